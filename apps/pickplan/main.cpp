@@ -1,0 +1,51 @@
+// pickplan — plans robot picks from CAD models. Flags -> Settings -> library call.
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "pickplan/core/error.hpp"
+#include "pickplan/core/log.hpp"
+
+namespace pickplan::cli {
+
+int guarded(const Globals& g, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const InputError& e) {
+    if (g.json) std::cout << nlohmann::json{{"error", e.what()}}.dump(2) << "\n";
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    if (g.json) std::cout << nlohmann::json{{"error", e.what()}}.dump(2) << "\n";
+    std::cerr << "internal error: " << e.what() << "\n";
+    return 3;
+  }
+}
+
+}  // namespace pickplan::cli
+
+int main(int argc, char** argv) {
+  using namespace pickplan;
+  CLI::App app{"pickplan " PICKPLAN_VERSION
+               " — plans robot picks from CAD models: meshes, hands, grasps, motion, "
+               "simulation."};
+  app.set_version_flag("--version", std::string("pickplan ") + PICKPLAN_VERSION);
+  app.require_subcommand(1);
+  app.footer(
+      "Examples:\n"
+      "  pickplan mesh info data/objects/bracket.stl\n"
+      "  pickplan mesh info part.stl --unit mm --json\n"
+      "  pickplan mesh repair broken.stl fixed.stl\n"
+      "Run `pickplan COMMAND --help` for a command's options.\n"
+      "Exit codes: 0 ok, 1 no result, 2 bad input or usage.");
+  cli::Globals g;
+  app.add_flag("-v,--verbose", g.verbosity, "more log output on stderr (-vv for debug)");
+  cli::add_mesh_commands(app, g);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  return g.exit_code;
+}

@@ -1,0 +1,9 @@
+# Every bench_*.cpp is one Google Benchmark executable.
+file(GLOB BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench_*.cpp)
+foreach(src ${BENCH_SOURCES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE pickplan::geometry benchmark::benchmark)
+  target_compile_definitions(${name} PRIVATE
+    PICKPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PICKPLAN_SHARED_DATA="${PICKPLAN_SHARED_DATA}")
+endforeach()

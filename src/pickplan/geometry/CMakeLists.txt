@@ -1,0 +1,17 @@
+pickplan_module(geometry
+  SOURCES
+    mesh.cpp
+    primitives.cpp
+    mesh_io.cpp
+    detail/stl_reader.cpp
+    detail/assimp_reader.cpp
+    detail/mesh_writers.cpp
+    validate.cpp
+    repair.cpp
+    mass_properties.cpp
+    bounding.cpp
+    sampling.cpp
+    mesh_bvh.cpp
+    raycaster.cpp
+  PUBLIC_DEPS pickplan::core Eigen3::Eigen
+  PRIVATE_DEPS assimp::assimp embree Qhull::qhull_r)

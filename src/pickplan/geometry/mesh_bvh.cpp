@@ -1,0 +1,451 @@
+#include "pickplan/geometry/mesh_bvh.hpp"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+#include <tuple>
+
+#include "pickplan/core/deadline.hpp"
+#include "pickplan/core/error.hpp"
+
+namespace pickplan::geometry {
+namespace {
+
+constexpr int kLeafSize = 4;
+constexpr int kBins = 16;
+// Below this depth splits follow the SAH; deeper ones split at the object median, which
+// bounds the depth by kSahDepth + log2(n) < MeshBvh::kMaxDepth.
+constexpr int kSahDepth = 56;
+
+double half_area(const Aabb& b) {
+  if (b.empty()) return 0;
+  const Vec3 e = b.max - b.min;
+  return e.x() * e.y() + e.y() * e.z() + e.z() * e.x();
+}
+
+// Closest point on segment [a, b] (b may equal a).
+TrianglePoint closest_on_segment(const Vec3& p, const Vec3& a, const Vec3& b, int ia, int ib) {
+  const Vec3 ab = b - a;
+  const double len2 = ab.squaredNorm();
+  double t = len2 > 0 ? (p - a).dot(ab) / len2 : 0.0;
+  t = std::clamp(t, 0.0, 1.0);
+  TrianglePoint r;
+  r.barycentric.setZero();
+  if (t <= 0) {
+    r.point = a;
+    r.feature = TriangleFeature::kVertex;
+    r.index = static_cast<std::uint8_t>(ia);
+    r.barycentric[ia] = 1;
+  } else if (t >= 1) {
+    r.point = b;
+    r.feature = TriangleFeature::kVertex;
+    r.index = static_cast<std::uint8_t>(ib);
+    r.barycentric[ib] = 1;
+  } else {
+    r.point = a + t * ab;
+    r.feature = TriangleFeature::kEdge;
+    r.index = static_cast<std::uint8_t>(ia);  // edges run ia -> (ia + 1) % 3
+    r.barycentric[ia] = 1 - t;
+    r.barycentric[ib] = t;
+  }
+  return r;
+}
+
+TrianglePoint vertex_point(const Vec3& q, int k) {
+  TrianglePoint r;
+  r.point = q;
+  r.barycentric.setZero();
+  r.barycentric[k] = 1;
+  r.feature = TriangleFeature::kVertex;
+  r.index = static_cast<std::uint8_t>(k);
+  return r;
+}
+
+TrianglePoint edge_point(const Vec3& q, int k, double wk, double wk1) {
+  TrianglePoint r;
+  r.point = q;
+  r.barycentric.setZero();
+  r.barycentric[k] = wk;
+  r.barycentric[(k + 1) % 3] = wk1;
+  r.feature = TriangleFeature::kEdge;
+  r.index = static_cast<std::uint8_t>(k);
+  return r;
+}
+
+inline double box_distance2(const double* lo, const double* hi, const Vec3& p) {
+  double d2 = 0;
+  for (int k = 0; k < 3; ++k) {
+    const double d = std::max({lo[k] - p[k], 0.0, p[k] - hi[k]});
+    d2 += d * d;
+  }
+  return d2;
+}
+
+void check_point(const Vec3& p, const char* where) {
+  if (!p.allFinite()) {
+    throw InputError(std::string("MeshBvh::") + where +
+                     ": query point has a non-finite coordinate; pass a finite point");
+  }
+}
+
+}  // namespace
+
+TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3& b,
+                                        const Vec3& c) {
+  const Vec3 ab = b - a;
+  const Vec3 ac = c - a;
+  // Near-degenerate triangles: the region tests divide by ~0, so take the nearest edge point.
+  const double cross2 = ab.cross(ac).squaredNorm();
+  if (!(cross2 > 1e-24 * ab.squaredNorm() * ac.squaredNorm())) {
+    TrianglePoint best = closest_on_segment(p, a, b, 0, 1);
+    double best_d2 = (p - best.point).squaredNorm();
+    const TrianglePoint s1 = closest_on_segment(p, b, c, 1, 2);
+    const double d1 = (p - s1.point).squaredNorm();
+    if (d1 < best_d2) {
+      best = s1;
+      best_d2 = d1;
+    }
+    const TrianglePoint s2 = closest_on_segment(p, c, a, 2, 0);
+    if ((p - s2.point).squaredNorm() < best_d2) best = s2;
+    return best;
+  }
+
+  const Vec3 ap = p - a;
+  const double d1 = ab.dot(ap);
+  const double d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return vertex_point(a, 0);
+
+  const Vec3 bp = p - b;
+  const double d3 = ab.dot(bp);
+  const double d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return vertex_point(b, 1);
+
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) {
+    const double t = d1 / (d1 - d3);
+    return edge_point(a + t * ab, 0, 1 - t, t);
+  }
+
+  const Vec3 cp = p - c;
+  const double d5 = ab.dot(cp);
+  const double d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return vertex_point(c, 2);
+
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) {
+    const double t = d2 / (d2 - d6);  // from a towards c; edge 2 runs c -> a
+    return edge_point(a + t * ac, 2, t, 1 - t);
+  }
+
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
+    const double t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    return edge_point(b + t * (c - b), 1, 1 - t, t);
+  }
+
+  const double inv = 1.0 / (va + vb + vc);
+  const double v = vb * inv;
+  const double w = vc * inv;
+  TrianglePoint r;
+  r.point = a + v * ab + w * ac;
+  r.barycentric = Vec3(1 - v - w, v, w);
+  r.feature = TriangleFeature::kFace;
+  r.index = 0;
+  return r;
+}
+
+MeshBvh::MeshBvh(const TriangleMesh& mesh) {
+  const Stopwatch watch;
+  const auto& verts = mesh.vertices();
+  std::vector<std::uint32_t> order;
+  std::vector<Aabb> boxes(mesh.num_triangles());
+  std::vector<Vec3> centroids(mesh.num_triangles());
+  order.reserve(mesh.num_triangles());
+  for (std::size_t f = 0; f < mesh.num_triangles(); ++f) {
+    const Vec3& a = mesh.corner(f, 0);
+    const Vec3& b = mesh.corner(f, 1);
+    const Vec3& c = mesh.corner(f, 2);
+    if (!a.allFinite() || !b.allFinite() || !c.allFinite()) continue;
+    boxes[f].extend(a);
+    boxes[f].extend(b);
+    boxes[f].extend(c);
+    centroids[f] = (a + b + c) / 3.0;
+    order.push_back(static_cast<std::uint32_t>(f));
+  }
+  if (order.empty()) {
+    build_seconds_ = watch.seconds();
+    return;
+  }
+  nodes_.reserve(order.size());
+  depth_ = build(order, boxes, centroids, 0, static_cast<std::uint32_t>(order.size()), 0);
+  bounds_.min = Vec3(nodes_[0].lo[0], nodes_[0].lo[1], nodes_[0].lo[2]);
+  bounds_.max = Vec3(nodes_[0].hi[0], nodes_[0].hi[1], nodes_[0].hi[2]);
+
+  // Triangle data in tree order.
+  const std::size_t n = order.size();
+  corners_.resize(n);
+  tri_ids_ = order;
+  face_normals_.resize(n);
+  vertex_ids_.resize(n);
+  edge_normals_.resize(n);
+  vertex_normals_.assign(verts.size(), Vec3::Zero());
+  for (std::size_t s = 0; s < n; ++s) {
+    const std::uint32_t f = order[s];
+    const Tri& t = mesh.triangle(f);
+    for (int k = 0; k < 3; ++k) corners_[s].p[k] = verts[t[k]];
+    vertex_ids_[s] = t;
+    face_normals_[s] = mesh.face_normal(f);
+  }
+
+  // Angle-weighted vertex pseudo-normals.
+  for (std::size_t s = 0; s < n; ++s) {
+    const Vec3& nf = face_normals_[s];
+    if (nf.squaredNorm() == 0) continue;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 e1 = corners_[s].p[(k + 1) % 3] - corners_[s].p[k];
+      const Vec3 e2 = corners_[s].p[(k + 2) % 3] - corners_[s].p[k];
+      const double angle = std::atan2(e1.cross(e2).norm(), e1.dot(e2));
+      vertex_normals_[vertex_ids_[s][k]] += angle * nf;
+    }
+  }
+  for (Vec3& v : vertex_normals_) {
+    const double len = v.norm();
+    if (len > 0) v /= len;
+  }
+
+  // Edge pseudo-normals: the (equally weighted) normals of all faces sharing the edge.
+  std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> edges;  // lo, hi, slot*3+k
+  edges.reserve(3 * n);
+  for (std::size_t s = 0; s < n; ++s) {
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t i = vertex_ids_[s][k];
+      const std::uint32_t j = vertex_ids_[s][(k + 1) % 3];
+      edges.emplace_back(std::min(i, j), std::max(i, j), static_cast<std::uint32_t>(3 * s + k));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t g = 0; g < edges.size();) {
+    std::size_t h = g;
+    Vec3 sum = Vec3::Zero();
+    while (h < edges.size() && std::get<0>(edges[h]) == std::get<0>(edges[g]) &&
+           std::get<1>(edges[h]) == std::get<1>(edges[g])) {
+      sum += face_normals_[std::get<2>(edges[h]) / 3];
+      ++h;
+    }
+    const double len = sum.norm();
+    if (len > 0) sum /= len;
+    for (std::size_t e = g; e < h; ++e) {
+      const std::uint32_t code = std::get<2>(edges[e]);
+      edge_normals_[code / 3][code % 3] = sum;
+    }
+    g = h;
+  }
+  build_seconds_ = watch.seconds();
+}
+
+int MeshBvh::build(std::vector<std::uint32_t>& order, std::vector<Aabb>& boxes,
+                   std::vector<Vec3>& centroids, std::uint32_t begin, std::uint32_t end,
+                   int depth) {
+  const auto node = static_cast<std::uint32_t>(nodes_.size());
+  nodes_.emplace_back();
+  Aabb bb;
+  Aabb cb;
+  for (std::uint32_t i = begin; i < end; ++i) {
+    bb.extend(boxes[order[i]]);
+    cb.extend(centroids[order[i]]);
+  }
+  for (int k = 0; k < 3; ++k) {
+    nodes_[node].lo[k] = bb.min[k];
+    nodes_[node].hi[k] = bb.max[k];
+  }
+  const std::uint32_t n = end - begin;
+  if (n <= kLeafSize) {
+    nodes_[node].first = begin;
+    nodes_[node].count = n;
+    return depth;
+  }
+
+  const Vec3 ext = cb.max - cb.min;
+  std::uint32_t mid = begin + n / 2;
+  int axis = 0;
+  ext.maxCoeff(&axis);
+  if (!(ext[axis] > 0)) {
+    // All centroids coincide: any halving is as good as another.
+  } else if (depth >= kSahDepth) {
+    std::nth_element(
+        order.begin() + begin, order.begin() + mid, order.begin() + end,
+        [&](std::uint32_t x, std::uint32_t y) { return centroids[x][axis] < centroids[y][axis]; });
+  } else {
+    // Binned SAH over all three axes.
+    double best_cost = std::numeric_limits<double>::infinity();
+    int best_axis = -1;
+    int best_split = 0;
+    for (int ax = 0; ax < 3; ++ax) {
+      if (!(ext[ax] > 0)) continue;
+      std::array<Aabb, kBins> bin_box;
+      std::array<std::uint32_t, kBins> bin_count{};
+      const double scale = kBins / ext[ax];
+      for (std::uint32_t i = begin; i < end; ++i) {
+        const std::uint32_t f = order[i];
+        const int b =
+            std::min(kBins - 1, static_cast<int>((centroids[f][ax] - cb.min[ax]) * scale));
+        bin_box[b].extend(boxes[f]);
+        ++bin_count[b];
+      }
+      std::array<double, kBins> right_area{};
+      std::array<std::uint32_t, kBins> right_count{};
+      Aabb acc;
+      std::uint32_t cnt = 0;
+      for (int b = kBins - 1; b > 0; --b) {
+        acc.extend(bin_box[b]);
+        cnt += bin_count[b];
+        right_area[b] = half_area(acc);
+        right_count[b] = cnt;
+      }
+      acc = Aabb{};
+      cnt = 0;
+      for (int b = 0; b + 1 < kBins; ++b) {  // split between bin b and b+1
+        acc.extend(bin_box[b]);
+        cnt += bin_count[b];
+        if (cnt == 0 || right_count[b + 1] == 0) continue;
+        const double cost = half_area(acc) * cnt + right_area[b + 1] * right_count[b + 1];
+        if (cost < best_cost) {
+          best_cost = cost;
+          best_axis = ax;
+          best_split = b + 1;
+        }
+      }
+    }
+    if (best_axis >= 0) {
+      const double scale = kBins / ext[best_axis];
+      const double lo = cb.min[best_axis];
+      auto it = std::partition(order.begin() + begin, order.begin() + end, [&](std::uint32_t f) {
+        const int b = std::min(kBins - 1, static_cast<int>((centroids[f][best_axis] - lo) * scale));
+        return b < best_split;
+      });
+      const auto m = static_cast<std::uint32_t>(it - order.begin());
+      if (m > begin && m < end) mid = m;
+    }
+  }
+  const int dl = build(order, boxes, centroids, begin, mid, depth + 1);
+  const auto right = static_cast<std::uint32_t>(nodes_.size());
+  nodes_[node].first = right;
+  nodes_[node].count = 0;
+  const int dr = build(order, boxes, centroids, mid, end, depth + 1);
+  return std::max(dl, dr);
+}
+
+std::uint32_t MeshBvh::closest(const Vec3& p, double max_d2, ClosestPoint& out) const {
+  out = ClosestPoint{};
+  if (nodes_.empty()) return kNoSlot;
+  struct Entry {
+    std::uint32_t node;
+    double d2;
+  };
+  Entry stack[kMaxDepth + 2];
+  int sp = 0;
+  double best = max_d2;
+  std::uint32_t best_slot = kNoSlot;
+  TrianglePoint best_tp;
+  std::uint32_t node = 0;
+  double node_d2 = box_distance2(nodes_[0].lo, nodes_[0].hi, p);
+  for (;;) {
+    if (node_d2 <= best) {
+      const Node& nd = nodes_[node];
+      if (nd.count > 0) {
+        for (std::uint32_t s = nd.first; s < nd.first + nd.count; ++s) {
+          const Corners& c = corners_[s];
+          const TrianglePoint tp = closest_point_on_triangle(p, c.p[0], c.p[1], c.p[2]);
+          const double d2 = (p - tp.point).squaredNorm();
+          if (d2 < best || (best_slot == kNoSlot && d2 <= best)) {
+            best = d2;
+            best_slot = s;
+            best_tp = tp;
+          }
+        }
+      } else {
+        const std::uint32_t l = node + 1;
+        const std::uint32_t r = nd.first;
+        const double dl = box_distance2(nodes_[l].lo, nodes_[l].hi, p);
+        const double dr = box_distance2(nodes_[r].lo, nodes_[r].hi, p);
+        const bool left_first = dl <= dr;
+        const std::uint32_t near = left_first ? l : r;
+        const std::uint32_t far = left_first ? r : l;
+        const double dnear = left_first ? dl : dr;
+        const double dfar = left_first ? dr : dl;
+        if (dfar <= best) stack[sp++] = {far, dfar};
+        node = near;
+        node_d2 = dnear;
+        continue;
+      }
+    }
+    if (sp == 0) break;
+    --sp;
+    node = stack[sp].node;
+    node_d2 = stack[sp].d2;
+  }
+  if (best_slot == kNoSlot) return kNoSlot;
+  out.found = true;
+  out.point = best_tp.point;
+  out.distance = std::sqrt(best);
+  out.triangle = tri_ids_[best_slot];
+  out.feature = best_tp.feature;
+  out.feature_index = best_tp.index;
+  out.barycentric = best_tp.barycentric;
+  return best_slot;
+}
+
+ClosestPoint MeshBvh::closest_point(const Vec3& p, double max_dist) const {
+  check_point(p, "closest_point");
+  if (!(max_dist >= 0)) {
+    throw InputError("MeshBvh::closest_point: max_dist is " + std::to_string(max_dist) +
+                     "; pass a non-negative distance (or infinity for no limit)");
+  }
+  ClosestPoint out;
+  closest(p, max_dist * max_dist, out);
+  return out;
+}
+
+Vec3 MeshBvh::pseudo_normal(std::uint32_t slot, const ClosestPoint& c) const {
+  switch (c.feature) {
+    case TriangleFeature::kFace:
+      return face_normals_[slot];
+    case TriangleFeature::kEdge:
+      return edge_normals_[slot][c.feature_index];
+    case TriangleFeature::kVertex:
+      return vertex_normals_[vertex_ids_[slot][c.feature_index]];
+  }
+  return Vec3::Zero();
+}
+
+double MeshBvh::signed_distance(const Vec3& p) const {
+  check_point(p, "signed_distance");
+  ClosestPoint c;
+  const std::uint32_t slot = closest(p, std::numeric_limits<double>::infinity(), c);
+  if (slot == kNoSlot) return std::numeric_limits<double>::infinity();
+  const double side = (p - c.point).dot(pseudo_normal(slot, c));
+  return side < 0 ? -c.distance : c.distance;
+}
+
+bool MeshBvh::inside(const Vec3& p) const { return signed_distance(p) < 0; }
+
+double MeshBvh::winding_number(const Vec3& p) const {
+  check_point(p, "winding_number");
+  double omega = 0;
+  for (const Corners& c : corners_) {
+    const Vec3 a = c.p[0] - p;
+    const Vec3 b = c.p[1] - p;
+    const Vec3 d = c.p[2] - p;
+    const double la = a.norm();
+    const double lb = b.norm();
+    const double ld = d.norm();
+    const double num = a.dot(b.cross(d));
+    const double den = la * lb * ld + a.dot(b) * ld + a.dot(d) * lb + b.dot(d) * la;
+    omega += 2.0 * std::atan2(num, den);
+  }
+  return omega / (4.0 * std::numbers::pi);
+}
+
+}  // namespace pickplan::geometry

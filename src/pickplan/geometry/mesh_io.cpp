@@ -1,0 +1,276 @@
+#include "pickplan/geometry/mesh_io.hpp"
+
+#include <bit>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <unordered_map>
+
+#include "pickplan/core/deadline.hpp"
+#include "pickplan/core/error.hpp"
+#include "pickplan/geometry/detail/readers.hpp"
+
+namespace pickplan::geometry {
+namespace {
+
+std::string lower(std::string s) {
+  for (auto& c : s) {
+    if (c >= 'A' && c <= 'Z') c = static_cast<char>(c - 'A' + 'a');
+  }
+  return s;
+}
+
+std::string extension_of(const std::filesystem::path& p) {
+  std::string e = p.extension().string();
+  if (!e.empty() && e[0] == '.') e.erase(0, 1);
+  return lower(e);
+}
+
+struct PositionKey {
+  std::uint64_t x, y, z;
+  bool operator==(const PositionKey&) const = default;
+};
+struct PositionHash {
+  std::size_t operator()(const PositionKey& k) const {
+    std::uint64_t h = k.x * 0x9e3779b97f4a7c15ULL;
+    h ^= k.y + 0x7f4a7c159e3779b9ULL + (h << 6) + (h >> 2);
+    h ^= k.z * 0xc2b2ae3d27d4eb4fULL + (h << 6) + (h >> 2);
+    return static_cast<std::size_t>(h ^ (h >> 29));
+  }
+};
+
+std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d == 0.0 ? 0.0 : d); }
+
+// Merges vertices with bit-identical coordinates (after folding -0 into +0) and drops
+// vertices no triangle uses. Non-finite vertices are kept apart (NaN != NaN).
+std::size_t merge_identical(detail::RawMesh& raw) {
+  const std::size_t n = raw.vertices.size();
+  std::vector<std::uint32_t> remap(n, UINT32_MAX);
+  std::vector<char> used(n, 0);
+  for (const auto& t : raw.triangles) {
+    for (auto i : t) used[i] = 1;
+  }
+  std::unordered_map<PositionKey, std::uint32_t, PositionHash> index;
+  index.reserve(n);
+  std::vector<Vec3> out;
+  out.reserve(n);
+  std::size_t referenced = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!used[i]) continue;
+    ++referenced;
+    const Vec3& p = raw.vertices[i];
+    if (!p.allFinite()) {
+      remap[i] = static_cast<std::uint32_t>(out.size());
+      out.push_back(p);
+      continue;
+    }
+    auto [it, inserted] = index.try_emplace(PositionKey{bits(p.x()), bits(p.y()), bits(p.z())},
+                                            static_cast<std::uint32_t>(out.size()));
+    if (inserted) out.push_back(p);
+    remap[i] = it->second;
+  }
+  for (auto& t : raw.triangles) {
+    for (auto& i : t) i = remap[i];
+  }
+  raw.vertices = std::move(out);
+  return referenced - raw.vertices.size();
+}
+
+std::string fmt_extent(const Aabb& b) {
+  const Vec3 e = b.extent();
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), "%.4g x %.4g x %.4g", e.x(), e.y(), e.z());
+  return buf;
+}
+
+MeshLoadResult finish(detail::RawMesh raw, const MeshLoadSettings& settings, std::string_view name,
+                      const Stopwatch& clock) {
+  const std::string nm(name);
+  MeshLoadResult r;
+  r.format = raw.format;
+  r.file_vertices = raw.vertices.size();
+  r.file_triangles = raw.triangles.size();
+  r.ignored_primitives = raw.ignored_primitives;
+  for (auto& w : raw.warnings) r.warnings.push_back(nm + ": " + w);
+  if (raw.triangles.empty()) {
+    throw InputError(nm + ": the file holds no triangles" +
+                     (raw.ignored_primitives > 0 ? " (only points or lines)" : std::string()));
+  }
+  if (raw.vertices.size() >= UINT32_MAX) throw InputError(nm + ": more than 4 billion vertices");
+  const std::size_t merged = merge_identical(raw);
+  r.merged_vertices = merged;
+  if (raw.indexed && merged > 0) {
+    r.warnings.push_back(nm + ": " + std::to_string(merged) +
+                         " vertices had exactly the same coordinates as another and were merged");
+  }
+  Aabb box;
+  for (const auto& v : raw.vertices) {
+    if (v.allFinite()) box.extend(v);
+  }
+  const double diag = box.diagonal();
+
+  LengthUnit unit = settings.unit;
+  if (unit == LengthUnit::kAuto) {
+    const bool mm_format = raw.format.rfind("stl", 0) == 0 || raw.format == "3mf";
+    if (raw.has_unit) {
+      unit = LengthUnit::kMetre;  // assimp already applied the file's own unit
+    } else if (mm_format) {
+      unit = diag < 0.5 ? LengthUnit::kMetre : LengthUnit::kMillimetre;
+      r.unit_guessed = true;
+      r.unit_note = (nm + ": no unit given; assumed " +
+                           (unit == LengthUnit::kMillimetre
+                                ? std::string("millimetres (usual for ") +
+                                      (raw.format == "3mf" ? "3MF" : "STL") + ")"
+                                : std::string("metres (the part would be under 0.5 mm)")) +
+                           ", extent " + fmt_extent(box) + " units; pass --unit m|mm|cm to set it");
+    } else {
+      unit = diag > 3.0 ? LengthUnit::kMillimetre : LengthUnit::kMetre;
+      r.unit_guessed = true;
+      r.unit_note = (nm + ": ." + raw.format + " has no unit; assumed " +
+                           (unit == LengthUnit::kMillimetre ? "millimetres" : "metres") +
+                           " from the extent " + fmt_extent(box) +
+                           " units; pass --unit m|mm|cm to set it");
+    }
+  }
+  r.unit_assumed = unit;
+  const double s = metres_per_unit(unit);
+  if (s != 1.0) {
+    for (auto& v : raw.vertices) v *= s;
+  }
+  r.mesh = TriangleMesh(std::move(raw.vertices), std::move(raw.triangles));
+  r.load_time_s = clock.seconds();
+  return r;
+}
+
+}  // namespace
+
+std::string_view to_string(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::kAuto:
+      return "auto";
+    case LengthUnit::kMetre:
+      return "m";
+    case LengthUnit::kCentimetre:
+      return "cm";
+    case LengthUnit::kMillimetre:
+      return "mm";
+    case LengthUnit::kInch:
+      return "in";
+  }
+  return "?";
+}
+
+LengthUnit parse_length_unit(std::string_view s) {
+  const std::string l = lower(std::string(s));
+  if (l == "auto") return LengthUnit::kAuto;
+  if (l == "m" || l == "metre" || l == "meter" || l == "metres" || l == "meters") {
+    return LengthUnit::kMetre;
+  }
+  if (l == "cm" || l == "centimetre" || l == "centimeter") return LengthUnit::kCentimetre;
+  if (l == "mm" || l == "millimetre" || l == "millimeter") return LengthUnit::kMillimetre;
+  if (l == "in" || l == "inch" || l == "inches") return LengthUnit::kInch;
+  throw InputError("unknown length unit '" + std::string(s) + "': use auto, m, cm, mm or in");
+}
+
+double metres_per_unit(LengthUnit u) {
+  switch (u) {
+    case LengthUnit::kCentimetre:
+      return 0.01;
+    case LengthUnit::kMillimetre:
+      return 0.001;
+    case LengthUnit::kInch:
+      return 0.0254;
+    default:
+      return 1.0;
+  }
+}
+
+std::vector<std::string> supported_mesh_extensions() {
+  return {"stl", "obj", "ply", "off", "3mf", "dae", "gltf", "glb"};
+}
+
+MeshLoadResult load_mesh_from_memory(std::span<const std::uint8_t> bytes, std::string_view format,
+                                     const MeshLoadSettings& settings, std::string_view name) {
+  Stopwatch clock;
+  const std::string ext = lower(std::string(format));
+  if (ext == "stl") return finish(detail::read_stl(bytes, name), settings, name, clock);
+  if (!detail::assimp_supports(ext)) {
+    throw InputError(std::string(name) + ": unknown mesh format '." + ext +
+                     "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
+  }
+  return finish(detail::read_with_assimp("", bytes, ext, name), settings, name, clock);
+}
+
+MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettings& settings) {
+  Stopwatch clock;
+  const std::string name = path.string();
+  std::error_code ec;
+  const auto status = std::filesystem::status(path, ec);
+  if (ec || !std::filesystem::exists(status)) throw InputError(name + ": no such file");
+  if (std::filesystem::is_directory(status)) {
+    throw InputError(name + ": is a directory, expected a mesh file");
+  }
+  const std::string ext = extension_of(path);
+  if (ext.empty()) {
+    throw InputError(name + ": no file extension; name the file .stl .obj .ply .off .3mf .dae "
+                            ".gltf or .glb so the format is known");
+  }
+  if (ext == "stl") {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(name + ": cannot open for reading");
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                    std::istreambuf_iterator<char>());
+    return finish(detail::read_stl(bytes, name), settings, name, clock);
+  }
+  if (!detail::assimp_supports(ext)) {
+    throw InputError(name + ": unknown mesh format '." + ext +
+                     "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
+  }
+  if (std::filesystem::file_size(path, ec) == 0 && !ec) {
+    throw InputError(name + ": the file is empty");
+  }
+  return finish(detail::read_with_assimp(name, {}, ext, name), settings, name, clock);
+}
+
+void save_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, LengthUnit unit) {
+  const std::string name = path.string();
+  const std::string ext = extension_of(path);
+  const double s = 1.0 / metres_per_unit(unit);
+  std::vector<Vec3> v = mesh.vertices();
+  if (s != 1.0) {
+    for (auto& p : v) p *= s;
+  }
+  std::ostringstream out(std::ios::binary);
+  if (ext == "stl") {
+    detail::write_stl(v, mesh.triangles(), out);
+  } else if (ext == "obj") {
+    detail::write_obj(v, mesh.triangles(), out);
+  } else if (ext == "ply") {
+    detail::write_ply(v, mesh.triangles(), out);
+  } else if (ext == "off") {
+    detail::write_off(v, mesh.triangles(), out);
+  } else {
+    throw InputError(name + ": cannot write '." + ext + "'; use .stl .obj .ply or .off");
+  }
+  const std::filesystem::path tmp = path.string() + ".tmp-pickplan";
+  {
+    std::ofstream f(tmp, std::ios::binary | std::ios::trunc);
+    if (!f) throw InputError(name + ": cannot open for writing (does the folder exist?)");
+    const std::string data = out.str();
+    f.write(data.data(), static_cast<std::streamsize>(data.size()));
+    if (!f) {
+      std::error_code ec;
+      std::filesystem::remove(tmp, ec);
+      throw InputError(name + ": write failed (disk full?)");
+    }
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::filesystem::remove(tmp, ec);
+    throw InputError(name + ": cannot replace the file: " + ec.message());
+  }
+}
+
+}  // namespace pickplan::geometry

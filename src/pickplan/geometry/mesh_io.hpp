@@ -1,0 +1,72 @@
+#pragma once
+// Mesh files in and out.
+//
+// Reading: binary and ASCII STL through pickplan's own strict reader (assimp accepts
+// malformed STL silently: a facet with four vertices, a missing `endsolid`), everything
+// else (OBJ, PLY, OFF, 3MF, DAE, glTF/GLB and the other formats assimp knows) through
+// assimp. Points with identical coordinates are merged so that triangle soups (STL, OBJ)
+// get their topology; nothing else is changed — repair is a separate, explicit step.
+// Writing: STL (binary), OBJ, PLY (binary little-endian), OFF.
+#include <cstdint>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pickplan/geometry/mesh.hpp"
+
+namespace pickplan::geometry {
+
+enum class LengthUnit { kAuto, kMetre, kCentimetre, kMillimetre, kInch };
+
+/// "auto", "m", "cm", "mm", "in".
+std::string_view to_string(LengthUnit u);
+/// Parses "auto", "m", "cm", "mm", "in" (and long names); throws InputError otherwise.
+LengthUnit parse_length_unit(std::string_view s);
+/// Metres per unit (kAuto → 1).
+double metres_per_unit(LengthUnit u);
+
+struct MeshLoadSettings {
+  /// Unit of the file's coordinates. kAuto: the format's unit where it has one (DAE, glTF:
+  /// metres), millimetres for STL/3MF unless the part would be under 0.5 mm, and for
+  /// unitless formats (OBJ, PLY, OFF) a guess from the extent; a guess always adds a warning.
+  LengthUnit unit = LengthUnit::kAuto;
+};
+
+struct MeshLoadResult {
+  TriangleMesh mesh;                  ///< in metres
+  std::string format;                 ///< "stl-binary", "stl-ascii", "obj", "off", "3mf", ...
+  LengthUnit unit_assumed = LengthUnit::kMetre;  ///< the unit the file was read in
+  bool unit_guessed = false;          ///< true when kAuto had to guess
+  std::size_t file_vertices = 0;      ///< vertices as stored (before merging identical points)
+  std::size_t file_triangles = 0;     ///< triangles after triangulating polygons
+  std::size_t merged_vertices = 0;    ///< vertices merged because their coordinates were equal
+  std::size_t ignored_primitives = 0; ///< points and lines skipped
+  std::vector<std::string> warnings;  ///< about the file's content, one line each, prefixed
+                                      ///< with the file name (facet normals, merged points)
+  std::string unit_note;              ///< set when the unit was guessed: what and why
+  double load_time_s = 0;
+};
+
+/// Loads a mesh file. Throws InputError (message starts with the path) when the file is
+/// missing, empty, malformed or holds no triangles.
+MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettings& settings = {});
+
+/// Same, from bytes in memory; `format` is a file extension ("stl", "obj", ...), `name` is
+/// used in messages. Formats that reference other files (OBJ materials, glTF buffers) read
+/// only what is in the buffer.
+MeshLoadResult load_mesh_from_memory(std::span<const std::uint8_t> bytes, std::string_view format,
+                                     const MeshLoadSettings& settings = {},
+                                     std::string_view name = "<memory>");
+
+/// Writes `mesh` (metres) to `path`, format from the extension (.stl .obj .ply .off),
+/// coordinates converted to `unit` (kAuto = metres). Writes to a temporary file and renames
+/// it, so an existing file is never left half-written. Throws InputError on failure.
+void save_mesh(const TriangleMesh& mesh, const std::filesystem::path& path,
+               LengthUnit unit = LengthUnit::kMetre);
+
+/// Extensions load_mesh reads, lower case without dot.
+std::vector<std::string> supported_mesh_extensions();
+
+}  // namespace pickplan::geometry

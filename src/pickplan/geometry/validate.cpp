@@ -1,0 +1,217 @@
+#include "pickplan/geometry/validate.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <unordered_map>
+
+#include "pickplan/geometry/detail/topology.hpp"
+
+namespace pickplan::geometry {
+namespace {
+
+struct CellKey {
+  std::int64_t x, y, z;
+  bool operator==(const CellKey&) const = default;
+};
+struct CellHash {
+  std::size_t operator()(const CellKey& k) const {
+    auto h = static_cast<std::uint64_t>(k.x) * 0x9e3779b97f4a7c15ULL;
+    h ^= static_cast<std::uint64_t>(k.y) * 0xc2b2ae3d27d4eb4fULL + (h >> 31);
+    h ^= static_cast<std::uint64_t>(k.z) * 0x165667b19e3779f9ULL + (h >> 29);
+    return static_cast<std::size_t>(h);
+  }
+};
+
+std::size_t count_near_duplicates(const std::vector<Vec3>& v, double tol) {
+  if (tol <= 0 || v.empty()) return 0;
+  const double inv = 1.0 / tol;
+  std::unordered_map<CellKey, std::uint32_t, CellHash> head;
+  head.reserve(v.size());
+  std::vector<std::uint32_t> next(v.size(), UINT32_MAX);
+  std::vector<CellKey> cell(v.size());
+  for (std::uint32_t i = 0; i < v.size(); ++i) {
+    if (!v[i].allFinite()) continue;
+    cell[i] = {static_cast<std::int64_t>(std::floor(v[i].x() * inv)),
+               static_cast<std::int64_t>(std::floor(v[i].y() * inv)),
+               static_cast<std::int64_t>(std::floor(v[i].z() * inv))};
+    auto [it, inserted] = head.try_emplace(cell[i], i);
+    if (!inserted) {
+      next[i] = it->second;
+      it->second = i;
+    }
+  }
+  const double tol2 = tol * tol;
+  std::size_t count = 0;
+  for (std::uint32_t i = 0; i < v.size(); ++i) {
+    if (!v[i].allFinite()) continue;
+    bool dup = false;
+    for (int dx = -1; dx <= 1 && !dup; ++dx) {
+      for (int dy = -1; dy <= 1 && !dup; ++dy) {
+        for (int dz = -1; dz <= 1 && !dup; ++dz) {
+          auto it = head.find({cell[i].x + dx, cell[i].y + dy, cell[i].z + dz});
+          if (it == head.end()) continue;
+          for (std::uint32_t j = it->second; j != UINT32_MAX; j = next[j]) {
+            if (j != i && (v[j] - v[i]).squaredNorm() < tol2) {
+              dup = true;
+              break;
+            }
+          }
+        }
+      }
+    }
+    if (dup) ++count;
+  }
+  return count;
+}
+
+std::string plural(std::size_t n, const char* one, const char* many) {
+  return std::to_string(n) + " " + (n == 1 ? one : many);
+}
+
+}  // namespace
+
+bool is_degenerate_triangle(const TriangleMesh& mesh, std::size_t f, double area_ratio) {
+  const Tri& t = mesh.triangle(f);
+  if (detail::index_degenerate(t)) return true;
+  const Vec3 &a = mesh.corner(f, 0), &b = mesh.corner(f, 1), &c = mesh.corner(f, 2);
+  const double l2 = std::max({(b - a).squaredNorm(), (c - b).squaredNorm(), (a - c).squaredNorm()});
+  if (!std::isfinite(l2)) return false;  // non-finite is reported separately
+  return l2 == 0 || mesh.face_area(f) <= area_ratio * l2;
+}
+
+MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings& settings) {
+  MeshReport r;
+  const auto& V = mesh.vertices();
+  const auto& T = mesh.triangles();
+  r.vertices = V.size();
+  r.triangles = T.size();
+
+  std::vector<char> used(V.size(), 0);
+  for (const auto& t : T) {
+    for (auto i : t) used[i] = 1;
+  }
+  for (std::size_t i = 0; i < V.size(); ++i) {
+    if (!V[i].allFinite()) ++r.nonfinite_vertices;
+    if (!used[i]) ++r.unreferenced_vertices;
+  }
+  r.finite = r.nonfinite_vertices == 0;
+
+  const double diag = mesh.bounds().diagonal();
+  r.duplicate_tolerance_used =
+      settings.duplicate_tolerance < 0 ? 1e-7 * diag : settings.duplicate_tolerance;
+  r.duplicate_vertices = count_near_duplicates(V, r.duplicate_tolerance_used);
+
+  for (std::size_t f = 0; f < T.size(); ++f) {
+    if (is_degenerate_triangle(mesh, f, settings.degenerate_area_ratio)) ++r.degenerate_triangles;
+  }
+
+  {  // duplicate triangles: same vertex set
+    std::vector<std::array<std::uint32_t, 3>> keys;
+    keys.reserve(T.size());
+    for (const auto& t : T) {
+      if (detail::index_degenerate(t)) continue;
+      std::array<std::uint32_t, 3> k = t;
+      std::sort(k.begin(), k.end());
+      keys.push_back(k);
+    }
+    std::sort(keys.begin(), keys.end());
+    for (std::size_t i = 1; i < keys.size(); ++i) {
+      if (keys[i] == keys[i - 1]) ++r.duplicate_triangles;
+    }
+  }
+
+  {  // edges
+    const auto e = detail::sorted_half_edges(T);
+    for (std::size_t i = 0; i < e.size();) {
+      std::size_t j = i;
+      while (j < e.size() && e[j].key == e[i].key) ++j;
+      const std::size_t n = j - i;
+      if (n == 1) {
+        ++r.boundary_edges;
+      } else if (n > 2) {
+        ++r.nonmanifold_edges;
+      } else if (e[i].forward == e[i + 1].forward) {
+        ++r.inconsistent_edges;
+      }
+      i = j;
+    }
+  }
+  r.watertight = !T.empty() && r.boundary_edges == 0 && r.nonmanifold_edges == 0;
+  r.consistently_oriented = r.inconsistent_edges == 0;
+
+  {  // components and volumes
+    detail::UnionFind uf(V.size());
+    for (const auto& t : T) {
+      uf.unite(t[0], t[1]);
+      uf.unite(t[1], t[2]);
+    }
+    std::unordered_map<std::uint32_t, double> comp_volume;
+    const Vec3 ref = mesh.bounds().center();
+    double total = 0;
+    for (std::size_t f = 0; f < T.size(); ++f) {
+      const double dv = detail::signed_tet_volume(mesh.corner(f, 0), mesh.corner(f, 1),
+                                                  mesh.corner(f, 2), ref);
+      comp_volume[uf.find(T[f][0])] += dv;
+      total += dv;
+    }
+    r.components = comp_volume.size();
+    r.signed_volume = r.finite ? total : std::nan("");
+    if (r.watertight && r.consistently_oriented && r.finite) {
+      for (const auto& [root, vol] : comp_volume) {
+        if (vol < 0) ++r.inward_components;
+      }
+    }
+  }
+  r.solid = r.finite && r.watertight && r.consistently_oriented &&
+            r.signed_volume > 0;
+
+  auto& is = r.issues;
+  if (T.empty()) is.push_back("the mesh has no triangles");
+  if (r.nonfinite_vertices > 0) {
+    is.push_back(plural(r.nonfinite_vertices, "vertex has", "vertices have") +
+                 " NaN/Inf coordinates (corrupt file); `pickplan mesh repair` drops the "
+                 "triangles that use them");
+  }
+  if (r.degenerate_triangles > 0) {
+    is.push_back(plural(r.degenerate_triangles, "degenerate triangle", "degenerate triangles") +
+                 " (zero area or a repeated vertex); `pickplan mesh repair` removes them");
+  }
+  if (r.duplicate_triangles > 0) {
+    is.push_back(plural(r.duplicate_triangles, "duplicate triangle", "duplicate triangles") +
+                 " (same three vertices as another); `pickplan mesh repair` removes them");
+  }
+  if (r.duplicate_vertices > 0) {
+    char tol[32];
+    std::snprintf(tol, sizeof(tol), "%.3g", r.duplicate_tolerance_used);
+    is.push_back(plural(r.duplicate_vertices, "vertex lies", "vertices lie") + " within " + tol +
+                 " m of another (cracks between faces); `pickplan mesh repair` welds them");
+  }
+  if (r.boundary_edges > 0) {
+    is.push_back(plural(r.boundary_edges, "boundary edge", "boundary edges") +
+                 ": the surface has holes, it is not watertight (volume, centre of mass and "
+                 "inside tests are unreliable; close the holes in a mesh editor)");
+  }
+  if (r.nonmanifold_edges > 0) {
+    is.push_back(plural(r.nonmanifold_edges, "non-manifold edge", "non-manifold edges") +
+                 " (shared by three or more triangles): overlapping or touching parts");
+  }
+  if (r.inconsistent_edges > 0) {
+    is.push_back(plural(r.inconsistent_edges, "edge joins", "edges join") +
+                 " triangles of opposite orientation; `pickplan mesh repair` orients them "
+                 "consistently");
+  }
+  if (r.inward_components > 0) {
+    is.push_back(r.inward_components == r.components
+                     ? std::string("the mesh faces inward (negative volume); `pickplan mesh "
+                                   "repair` flips it")
+                     : plural(r.inward_components, "component faces", "components face") +
+                           " inward (negative volume): an inner cavity, or flipped parts");
+  }
+  if (r.components > 1) {
+    is.push_back(std::to_string(r.components) +
+                 " separate connected components (loose parts or inner shells)");
+  }
+  return r;
+}
+
+}  // namespace pickplan::geometry

@@ -1,0 +1,118 @@
+// The `pickplan` CLI end to end: exit codes, JSON keys, messages.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+namespace pickplan::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+fs::path project() { return PICKPLAN_SOURCE_DIR; }
+
+struct Tmp {
+  fs::path dir = fs::temp_directory_path() / ("pickplan-cli-test-" + std::to_string(::getpid()));
+  Tmp() { fs::create_directories(dir); }
+  ~Tmp() { fs::remove_all(dir); }
+};
+
+TEST(CliMesh, HelpAndVersion) {
+  auto r = run_cli("--help");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("mesh"), std::string::npos);
+  r = run_cli("--version");
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("pickplan 0."), std::string::npos);
+  for (const char* sub : {"mesh info --help", "mesh repair --help", "mesh generate --help"}) {
+    r = run_cli(sub);
+    EXPECT_EQ(r.exit_code, 0) << sub;
+    EXPECT_NE(r.out.find("Example"), std::string::npos) << sub;
+  }
+}
+
+TEST(CliMesh, UsageErrorsExitTwo) {
+  EXPECT_EQ(run_cli("").exit_code, 2);
+  EXPECT_EQ(run_cli("mesh").exit_code, 2);
+  EXPECT_EQ(run_cli("mesh info").exit_code, 2);
+  EXPECT_EQ(run_cli("mesh info x.stl --bogus").exit_code, 2);
+  EXPECT_EQ(run_cli("mesh info x.stl --unit parsec").exit_code, 2);
+}
+
+TEST(CliMesh, InfoOnShippedDemoPart) {
+  const auto r = run_cli("mesh info " + quote(project() / "data/objects/bracket.stl") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  for (const char* key : {"triangles", "vertices", "watertight", "boundary_edges",
+                          "nonmanifold_edges", "components", "volume_m3", "center_of_mass_m",
+                          "bbox_min_m", "bbox_max_m", "unit_assumed", "issues"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_TRUE(j["watertight"].get<bool>());
+  EXPECT_EQ(j["unit_assumed"], "mm");
+  EXPECT_GT(j["volume_m3"].get<double>(), 0);
+  EXPECT_TRUE(j["issues"].empty()) << j["issues"].dump();
+}
+
+TEST(CliMesh, GenerateInfoRepairRoundTrip) {
+  Tmp t;
+  const auto box = t.dir / "box.stl";
+  auto r = run_cli("mesh generate box " + quote(box) +
+                   " --size-x 0.1 --size-y 0.2 --size-z 0.3 --unit mm");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = run_cli("mesh info " + quote(box) + " --json --density 500");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = json::parse(r.out);
+  EXPECT_NEAR(j["volume_m3"].get<double>(), 0.006, 1e-9);
+  EXPECT_NEAR(j["mass_kg"].get<double>(), 3.0, 1e-6);
+  EXPECT_NEAR(j["bbox_max_m"][2].get<double>(), 0.15, 1e-7);
+
+  const auto fixed = t.dir / "fixed.obj";
+  r = run_cli("mesh repair " + quote(box) + " " + quote(fixed) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = json::parse(r.out);
+  EXPECT_TRUE(j["watertight"].get<bool>());
+  EXPECT_EQ(j["output_unit"], "mm");
+  EXPECT_TRUE(fs::exists(fixed));
+}
+
+TEST(CliMesh, RepairFixesInwardMeshAndReportsIt) {
+  Tmp t;
+  const auto p = t.dir / "inward.obj";
+  std::ofstream(p) << "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\n"
+                      "f 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n";  // every face flipped
+  auto r = run_cli("mesh info " + quote(p) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = json::parse(r.out);
+  EXPECT_TRUE(j["volume_m3"].is_null());
+  EXPECT_NE(j["issues"].dump().find("inward"), std::string::npos);
+  const auto out = t.dir / "outward.stl";
+  r = run_cli("mesh repair " + quote(p) + " " + quote(out) + " --unit m");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("triangles flipped"), std::string::npos) << r.out;
+  r = run_cli("mesh info " + quote(out) + " --unit m --json");
+  j = json::parse(r.out);
+  EXPECT_NEAR(j["volume_m3"].get<double>(), 0.001 / 6, 1e-9);
+}
+
+TEST(CliMesh, BadFilesExitTwoWithOneLineReason) {
+  Tmp t;
+  const auto missing = t.dir / "missing.stl";
+  auto r = run_cli("mesh info " + quote(missing));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no such file"), std::string::npos);
+  const auto nan = t.dir / "nan.obj";
+  std::ofstream(nan) << "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n";
+  r = run_cli("mesh info " + quote(nan) + " --json");
+  EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
+  r = run_cli("mesh info " + quote(missing) + " --json");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(json::parse(r.out).contains("error"));
+}
+
+}  // namespace
+}  // namespace pickplan::testing
