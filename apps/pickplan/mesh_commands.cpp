@@ -6,6 +6,7 @@
 #include "commands.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/log.hpp"
+#include "pickplan/geometry/bounding.hpp"
 #include "pickplan/geometry/mass_properties.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/geometry/primitives.hpp"
@@ -97,6 +98,19 @@ int run_info(const Globals& g, const InfoOptions& o) {
     j["inertia_kg_m2"] = mat(mp->inertia);
     j["principal_moments_kg_m2"] = vec(mp->principal_moments);
   }
+  if (report.finite) {
+    const auto obb = geometry::compute_pca_obb(mesh);
+    j["obb"] = {{"center_m", vec(obb.center)},
+                {"axes", mat(obb.axes)},
+                {"half_extents_m", vec(obb.half_extents)}};
+    try {
+      const auto hull = geometry::convex_hull(mesh);
+      j["convex_hull_volume_m3"] = geometry::validate_mesh(hull).signed_volume;
+      j["convex_hull_vertices"] = hull.num_vertices();
+    } catch (const InputError&) {
+      j["convex_hull_volume_m3"] = 0.0;  // flat part: the hull has no volume
+    }
+  }
   j["load_time_s"] = loaded.load_time_s;
   j["issues"] = issues;
   const int code = report.finite ? 0 : 2;
@@ -117,6 +131,13 @@ int run_info(const Globals& g, const InfoOptions& o) {
   out << "bbox (m)    " << fmt3(box.min) << "  ..  " << fmt3(box.max) << "\n";
   out << "extent (m)  " << fmt3(box.extent()) << "\n";
   out << "area (m²)   " << fmt("%.6g", mesh.total_area()) << "\n";
+  if (j.contains("obb")) {
+    out << "OBB extents (m) "
+        << fmt3(2 * Vec3(j["obb"]["half_extents_m"][0], j["obb"]["half_extents_m"][1],
+                         j["obb"]["half_extents_m"][2]))
+        << "\n";
+    out << "convex hull (m³) " << fmt("%.6g", j["convex_hull_volume_m3"].get<double>()) << "\n";
+  }
   if (mp) {
     out << "volume (m³) " << fmt("%.6g", mp->volume) << "\n";
     out << "mass (kg)   " << fmt("%.6g", mp->mass) << " at " << fmt("%g", o.density)

@@ -199,7 +199,7 @@ MeshLoadResult load_mesh_from_memory(std::span<const std::uint8_t> bytes, std::s
     throw InputError(std::string(name) + ": unknown mesh format '." + ext +
                      "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
   }
-  return finish(detail::read_with_assimp("", bytes, ext, name), settings, name, clock);
+  return finish(detail::read_with_assimp("", bytes, ext, name, settings.timeout_s), settings, name, clock);
 }
 
 MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettings& settings) {
@@ -230,7 +230,7 @@ MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettin
   if (std::filesystem::file_size(path, ec) == 0 && !ec) {
     throw InputError(name + ": the file is empty");
   }
-  return finish(detail::read_with_assimp(name, {}, ext, name), settings, name, clock);
+  return finish(detail::read_with_assimp(name, {}, ext, name, settings.timeout_s), settings, name, clock);
 }
 
 void save_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, LengthUnit unit) {

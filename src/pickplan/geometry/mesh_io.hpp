@@ -32,6 +32,9 @@ struct MeshLoadSettings {
   /// metres), millimetres for STL/3MF unless the part would be under 0.5 mm, and for
   /// unitless formats (OBJ, PLY, OFF) a guess from the extent; a guess always adds a warning.
   LengthUnit unit = LengthUnit::kAuto;
+  /// Wall-clock budget for reading (s); ≤ 0 means none. Formats read through assimp run in a
+  /// child process, killed when the budget ends (assimp can crash or hang on broken files).
+  double timeout_s = 120;
 };
 
 struct MeshLoadResult {

@@ -174,7 +174,8 @@ MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings&
   }
   if (r.degenerate_triangles > 0) {
     is.push_back(plural(r.degenerate_triangles, "degenerate triangle", "degenerate triangles") +
-                 " (zero area or a repeated vertex); `pickplan mesh repair` removes them");
+                 " (zero area or a repeated vertex); `pickplan mesh repair` removes collapsed ones "
+                 "and keeps slivers whose removal would open holes");
   }
   if (r.duplicate_triangles > 0) {
     is.push_back(plural(r.duplicate_triangles, "duplicate triangle", "duplicate triangles") +

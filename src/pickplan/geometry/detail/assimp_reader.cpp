@@ -4,6 +4,14 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
+#include <cstring>
 #include <string>
 
 #include "pickplan/core/error.hpp"
@@ -89,8 +97,10 @@ bool assimp_supports(std::string_view ext) {
   return imp.IsExtensionSupported("." + lower(ext));
 }
 
-RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> bytes,
-                         std::string_view ext, std::string_view name) {
+namespace {
+
+RawMesh read_in_process(const std::string& path, std::span<const std::uint8_t> bytes,
+                        std::string_view ext, std::string_view name) {
   const std::string nm(name);
   Assimp::Importer imp;
   configure(imp);
@@ -128,6 +138,200 @@ RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> 
                            " point/line primitive(s); only triangles are used");
   }
   return raw;
+}
+
+}  // namespace
+
+// --- Isolation -----------------------------------------------------------------------------
+// assimp aborts (ai_assert) or crashes on some malformed files, which would take the whole
+// process down. So the import runs in a forked child that sends the triangles back through
+// a pipe; a crash or a hang of the child becomes an InputError in the parent.
+namespace {
+
+class Writer {
+ public:
+  explicit Writer(std::string& out) : out_(out) {}
+  template <class T>
+  void pod(const T& v) {
+    out_.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  void str(const std::string& s) {
+    pod<std::uint64_t>(s.size());
+    out_.append(s);
+  }
+
+ private:
+  std::string& out_;
+};
+
+class Reader {
+ public:
+  explicit Reader(const std::string& in) : in_(in) {}
+  template <class T>
+  T pod() {
+    if (pos_ + sizeof(T) > in_.size()) throw std::runtime_error("short message");
+    T v;
+    std::memcpy(&v, in_.data() + pos_, sizeof(T));
+    pos_ += sizeof(T);
+    return v;
+  }
+  std::string str() {
+    const auto n = pod<std::uint64_t>();
+    if (n > in_.size() - pos_) throw std::runtime_error("short message");
+    std::string s = in_.substr(pos_, n);
+    pos_ += n;
+    return s;
+  }
+
+ private:
+  const std::string& in_;
+  std::size_t pos_ = 0;
+};
+
+std::string serialize(const RawMesh& m) {
+  std::string out;
+  Writer w(out);
+  w.pod<std::uint8_t>(0);
+  w.str(m.format);
+  w.pod<std::uint8_t>(m.indexed);
+  w.pod<std::uint8_t>(m.has_unit);
+  w.pod<std::uint64_t>(m.ignored_primitives);
+  w.pod<std::uint64_t>(m.warnings.size());
+  for (const auto& s : m.warnings) w.str(s);
+  w.pod<std::uint64_t>(m.vertices.size());
+  for (const auto& v : m.vertices) {
+    w.pod(v.x());
+    w.pod(v.y());
+    w.pod(v.z());
+  }
+  w.pod<std::uint64_t>(m.triangles.size());
+  out.append(reinterpret_cast<const char*>(m.triangles.data()), m.triangles.size() * sizeof(Tri));
+  return out;
+}
+
+RawMesh deserialize(const std::string& in, const std::string& name) {
+  Reader r(in);
+  const auto status = r.pod<std::uint8_t>();
+  if (status == 1) throw InputError(r.str());
+  if (status != 0) throw std::runtime_error("bad status");
+  RawMesh m;
+  m.format = r.str();
+  m.indexed = r.pod<std::uint8_t>() != 0;
+  m.has_unit = r.pod<std::uint8_t>() != 0;
+  m.ignored_primitives = r.pod<std::uint64_t>();
+  const auto nw = r.pod<std::uint64_t>();
+  for (std::uint64_t i = 0; i < nw && i < 1000; ++i) m.warnings.push_back(r.str());
+  const auto nv = r.pod<std::uint64_t>();
+  if (nv > in.size() / 24) throw std::runtime_error("short message");
+  m.vertices.resize(nv);
+  for (auto& v : m.vertices) {
+    const double x = r.pod<double>(), y = r.pod<double>(), z = r.pod<double>();
+    v = Vec3(x, y, z);
+  }
+  const auto nt = r.pod<std::uint64_t>();
+  if (nt > in.size() / sizeof(Tri)) throw std::runtime_error("short message");
+  m.triangles.resize(nt);
+  for (auto& t : m.triangles) t = r.pod<Tri>();
+  (void)name;
+  return m;
+}
+
+void write_all(int fd, const std::string& data) {
+  std::size_t off = 0;
+  while (off < data.size()) {
+    const ssize_t n = ::write(fd, data.data() + off, data.size() - off);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      return;
+    }
+    off += static_cast<std::size_t>(n);
+  }
+}
+
+}  // namespace
+
+RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> bytes,
+                         std::string_view ext, std::string_view name, double timeout_s) {
+  const std::string nm(name);
+  int fds[2];
+  if (::pipe(fds) != 0) return read_in_process(path, bytes, ext, name);
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return read_in_process(path, bytes, ext, name);
+  }
+  if (pid == 0) {  // child: import, send, exit without running destructors or atexit hooks
+    ::close(fds[0]);
+    std::string msg;
+    try {
+      msg = serialize(read_in_process(path, bytes, ext, name));
+    } catch (const InputError& e) {
+      Writer w(msg);
+      w.pod<std::uint8_t>(1);
+      w.str(e.what());
+    } catch (const std::exception& e) {
+      Writer w(msg);
+      w.pod<std::uint8_t>(1);
+      w.str(nm + ": the importer failed: " + e.what());
+    }
+    write_all(fds[1], msg);
+    ::close(fds[1]);
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  std::string data;
+  const auto start = std::chrono::steady_clock::now();
+  bool timed_out = false;
+  char buf[1 << 16];
+  for (;;) {
+    int wait_ms = -1;
+    if (timeout_s > 0) {
+      const double left =
+          timeout_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      if (left <= 0) {
+        timed_out = true;
+        break;
+      }
+      wait_ms = static_cast<int>(std::min(left * 1000.0 + 1.0, 1e9));
+    }
+    pollfd p{fds[0], POLLIN, 0};
+    const int pr = ::poll(&p, 1, wait_ms);
+    if (pr < 0 && errno == EINTR) continue;
+    if (pr == 0) {
+      timed_out = true;
+      break;
+    }
+    const ssize_t n = ::read(fds[0], buf, sizeof(buf));
+    if (n < 0 && errno == EINTR) continue;
+    if (n <= 0) break;
+    data.append(buf, static_cast<std::size_t>(n));
+  }
+  ::close(fds[0]);
+  if (timed_out) ::kill(pid, SIGKILL);
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  if (timed_out) {
+    char t[32];
+    std::snprintf(t, sizeof(t), "%g", timeout_s);
+    throw InputError(nm + ": reading took longer than the " + t +
+                     " s budget (a malformed or enormous file?); raise the load timeout if it "
+                     "is really that big");
+  }
+  if (WIFSIGNALED(status)) {
+    throw InputError(nm + ": the ." + std::string(ext) + " importer (assimp) crashed on this file "
+                     "(signal " + std::to_string(WTERMSIG(status)) +
+                     "): the file is malformed; re-export it, or convert it to STL/OBJ");
+  }
+  try {
+    return deserialize(data, nm);
+  } catch (const InputError&) {
+    throw;
+  } catch (const std::exception&) {
+    throw InputError(nm + ": the ." + std::string(ext) +
+                     " importer (assimp) stopped without a result: the file is malformed");
+  }
 }
 
 }  // namespace pickplan::geometry::detail

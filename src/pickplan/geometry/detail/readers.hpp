@@ -25,9 +25,11 @@ struct RawMesh {
 RawMesh read_stl(std::span<const std::uint8_t> bytes, std::string_view name);
 
 /// Any assimp format. Reads from `path` when non-empty (so side files resolve), else from
-/// `bytes` with `ext` as the format hint. Throws InputError.
+/// `bytes` with `ext` as the format hint. The import runs in a forked child process so that
+/// an assimp crash or hang (seen on malformed files) becomes an InputError; `timeout_s` ≤ 0
+/// means no limit. Throws InputError.
 RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> bytes,
-                         std::string_view ext, std::string_view name);
+                         std::string_view ext, std::string_view name, double timeout_s);
 bool assimp_supports(std::string_view ext);
 
 void write_stl(const std::vector<Vec3>& v, const std::vector<Tri>& t, std::ostream& out);

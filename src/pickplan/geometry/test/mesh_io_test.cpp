@@ -236,3 +236,28 @@ TEST(MeshIo, MissingEmptyAndUnknownFiles) {
 
 }  // namespace
 }  // namespace pickplan::geometry
+
+namespace pickplan::geometry {
+namespace {
+
+// Found by the fuzzer: this PLY makes assimp 5.2.5 abort (ai_assert in TriangulateProcess).
+// The import runs in a child process, so it must come back as an InputError.
+TEST(MeshIo, ImporterCrashBecomesInputError) {
+  static const char kPly[] =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n\x01\x00\x01|3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  const std::string ply(kPly, sizeof(kPly) - 1);
+  ASSERT_EQ(ply.back(), '\n');
+  std::string msg;
+  try {
+    load_mesh_from_memory(bytes_of(ply), "ply", {}, "crash.ply");
+  } catch (const InputError& e) {
+    msg = e.what();
+  }
+  EXPECT_NE(msg.find("crash.ply"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("malformed"), std::string::npos) << msg;
+}
+
+}  // namespace
+}  // namespace pickplan::geometry

@@ -384,8 +384,22 @@ TEST(MeshBvhTest, ClosestPointOnTriangleMatchesIndependentMethod) {
   EXPECT_GT(vertices, 100);
 }
 
+// Regular tetrahedron: its edges are so sharp (109.5° between face normals) that a sign taken
+// from a single face normal goes wrong next to them; pseudo-normals must be used.
+TriangleMesh make_tetrahedron(double s) {
+  std::vector<Vec3> v = {s * Vec3(1, 1, 1), s * Vec3(1, -1, -1), s * Vec3(-1, 1, -1),
+                         s * Vec3(-1, -1, 1)};
+  std::vector<Tri> t = {{0, 1, 2}, {0, 1, 3}, {0, 2, 3}, {1, 2, 3}};
+  for (Tri& f : t) {  // orient outwards (the centroid is the origin)
+    const Vec3 n = (v[f[1]] - v[f[0]]).cross(v[f[2]] - v[f[0]]);
+    if (n.dot(v[f[0]]) < 0) std::swap(f[1], f[2]);
+  }
+  return TriangleMesh(std::move(v), std::move(t));
+}
+
 std::vector<TriangleMesh> test_meshes() {
   std::vector<TriangleMesh> m;
+  m.push_back(make_tetrahedron(0.05));
   m.push_back(make_icosphere(0.1, 3));
   m.push_back(make_torus(0.1, 0.03, 40, 16));
   m.push_back(make_box(Vec3(0.3, 0.2, 0.1), 4));
