@@ -18,7 +18,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   const char* format = kFormats[data[0] % 8];
   const std::span<const std::uint8_t> bytes(data + 1, size - 1);
   try {
-    const auto r = load_mesh_from_memory(bytes, format, {}, "fuzz");
+    MeshLoadSettings settings;
+    settings.timeout_s = 1.0;  // assimp loops forever on some inputs: that must end as an error
+    const auto r = load_mesh_from_memory(bytes, format, settings, "fuzz");
     const auto report = validate_mesh(r.mesh);
     if (r.mesh.num_triangles() < 20000) {
       const auto fixed = repair_mesh(r.mesh);

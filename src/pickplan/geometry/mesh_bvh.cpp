@@ -1,5 +1,7 @@
 #include "pickplan/geometry/mesh_bvh.hpp"
 
+#include "pickplan/geometry/detail/kernels.hpp"
+
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -435,15 +437,7 @@ double MeshBvh::winding_number(const Vec3& p) const {
   check_point(p, "winding_number");
   double omega = 0;
   for (const Corners& c : corners_) {
-    const Vec3 a = c.p[0] - p;
-    const Vec3 b = c.p[1] - p;
-    const Vec3 d = c.p[2] - p;
-    const double la = a.norm();
-    const double lb = b.norm();
-    const double ld = d.norm();
-    const double num = a.dot(b.cross(d));
-    const double den = la * lb * ld + a.dot(b) * ld + a.dot(d) * lb + b.dot(d) * la;
-    omega += 2.0 * std::atan2(num, den);
+    omega += detail::triangle_solid_angle(c.p[0] - p, c.p[1] - p, c.p[2] - p);
   }
   return omega / (4.0 * std::numbers::pi);
 }

@@ -143,6 +143,10 @@ MeshLoadResult finish(detail::RawMesh raw, const MeshLoadSettings& settings, std
   return r;
 }
 
+double load_budget(const MeshLoadSettings& s, std::uintmax_t bytes) {
+  return s.timeout_s < 0 ? 10.0 + 10.0 * static_cast<double>(bytes) / 1e6 : s.timeout_s;
+}
+
 }  // namespace
 
 std::string_view to_string(LengthUnit u) {
@@ -199,7 +203,7 @@ MeshLoadResult load_mesh_from_memory(std::span<const std::uint8_t> bytes, std::s
     throw InputError(std::string(name) + ": unknown mesh format '." + ext +
                      "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
   }
-  return finish(detail::read_with_assimp("", bytes, ext, name, settings.timeout_s), settings, name, clock);
+  return finish(detail::read_with_assimp("", bytes, ext, name, load_budget(settings, bytes.size())), settings, name, clock);
 }
 
 MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettings& settings) {
@@ -227,10 +231,10 @@ MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettin
     throw InputError(name + ": unknown mesh format '." + ext +
                      "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
   }
-  if (std::filesystem::file_size(path, ec) == 0 && !ec) {
-    throw InputError(name + ": the file is empty");
-  }
-  return finish(detail::read_with_assimp(name, {}, ext, name, settings.timeout_s), settings, name, clock);
+  const auto size = std::filesystem::file_size(path, ec);
+  if (size == 0 && !ec) throw InputError(name + ": the file is empty");
+  return finish(detail::read_with_assimp(name, {}, ext, name, load_budget(settings, ec ? 0 : size)),
+                settings, name, clock);
 }
 
 void save_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, LengthUnit unit) {

@@ -32,9 +32,10 @@ struct MeshLoadSettings {
   /// metres), millimetres for STL/3MF unless the part would be under 0.5 mm, and for
   /// unitless formats (OBJ, PLY, OFF) a guess from the extent; a guess always adds a warning.
   LengthUnit unit = LengthUnit::kAuto;
-  /// Wall-clock budget for reading (s); ≤ 0 means none. Formats read through assimp run in a
-  /// child process, killed when the budget ends (assimp can crash or hang on broken files).
-  double timeout_s = 120;
+  /// Wall-clock budget for reading (s): < 0 means automatic (10 s + 10 s per MB of file),
+  /// 0 means none. Formats read through assimp run in a child process that is killed when
+  /// the budget ends (assimp 5.2 crashes or loops forever on some broken files).
+  double timeout_s = -1;
 };
 
 struct MeshLoadResult {

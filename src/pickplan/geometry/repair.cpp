@@ -6,41 +6,27 @@
 #include <queue>
 #include <unordered_map>
 
+#include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/detail/topology.hpp"
 #include "pickplan/geometry/validate.hpp"
 
 namespace pickplan::geometry {
 namespace {
 
-struct CellKey {
-  std::int64_t x, y, z;
-  bool operator==(const CellKey&) const = default;
-};
-struct CellHash {
-  std::size_t operator()(const CellKey& k) const {
-    auto h = static_cast<std::uint64_t>(k.x) * 0x9e3779b97f4a7c15ULL;
-    h ^= static_cast<std::uint64_t>(k.y) * 0xc2b2ae3d27d4eb4fULL + (h >> 31);
-    h ^= static_cast<std::uint64_t>(k.z) * 0x165667b19e3779f9ULL + (h >> 29);
-    return static_cast<std::size_t>(h);
-  }
-};
-
 // Union of vertices closer than tol; returns representative (lowest index) per vertex.
 std::vector<std::uint32_t> weld(const std::vector<Vec3>& v, double tol) {
   detail::UnionFind uf(v.size());
   if (tol > 0) {
     const double inv = 1.0 / tol, tol2 = tol * tol;
-    std::unordered_map<CellKey, std::vector<std::uint32_t>, CellHash> grid;
+    std::unordered_map<detail::GridCell, std::vector<std::uint32_t>, detail::GridCellHash> grid;
     grid.reserve(v.size());
     for (std::uint32_t i = 0; i < v.size(); ++i) {
       if (!v[i].allFinite()) continue;
-      const CellKey c{static_cast<std::int64_t>(std::floor(v[i].x() * inv)),
-                      static_cast<std::int64_t>(std::floor(v[i].y() * inv)),
-                      static_cast<std::int64_t>(std::floor(v[i].z() * inv))};
+      const detail::GridCell c = detail::grid_cell(v[i], inv);
       for (int dx = -1; dx <= 1; ++dx) {
         for (int dy = -1; dy <= 1; ++dy) {
           for (int dz = -1; dz <= 1; ++dz) {
-            auto it = grid.find({c.x + dx, c.y + dy, c.z + dz});
+            auto it = grid.find(c.offset(dx, dy, dz));
             if (it == grid.end()) continue;
             for (auto j : it->second) {
               if ((v[j] - v[i]).squaredNorm() < tol2) uf.unite(i, j);
@@ -66,11 +52,8 @@ double winding_number(const TriangleMesh& mesh, const std::vector<std::uint32_t>
                       const Vec3& p) {
   double sum = 0;
   for (auto f : faces) {
-    const Vec3 a = mesh.corner(f, 0) - p, b = mesh.corner(f, 1) - p, c = mesh.corner(f, 2) - p;
-    const double la = a.norm(), lb = b.norm(), lc = c.norm();
-    const double num = a.dot(b.cross(c));
-    const double den = la * lb * lc + a.dot(b) * lc + b.dot(c) * la + c.dot(a) * lb;
-    sum += 2.0 * std::atan2(num, den);  // Van Oosterom–Strackee solid angle
+    sum += detail::triangle_solid_angle(mesh.corner(f, 0) - p, mesh.corner(f, 1) - p,
+                                        mesh.corner(f, 2) - p);
   }
   return sum / (4.0 * std::numbers::pi);
 }

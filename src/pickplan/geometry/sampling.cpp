@@ -10,6 +10,7 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/rng.hpp"
+#include "pickplan/geometry/detail/kernels.hpp"
 
 namespace pickplan::geometry {
 namespace {
@@ -86,7 +87,8 @@ class DiskGrid {
     for (std::int64_t dx = -1; dx <= 1; ++dx) {
       for (std::int64_t dy = -1; dy <= 1; ++dy) {
         for (std::int64_t dz = -1; dz <= 1; ++dz) {
-          const auto it = cells_.find({c[0] + dx, c[1] + dy, c[2] + dz});
+          const auto it = cells_.find(
+              c.offset(static_cast<int>(dx), static_cast<int>(dy), static_cast<int>(dz)));
           if (it == cells_.end()) continue;
           for (const auto& q : it->second) {
             if ((q - p).squaredNorm() < r2_) return false;
@@ -100,29 +102,14 @@ class DiskGrid {
   void insert(const Vec3& p) { cells_[cell_of(p)].push_back(p); }
 
  private:
-  using Cell = std::array<std::int64_t, 3>;
-  struct CellHash {
-    std::size_t operator()(const Cell& c) const {
-      std::uint64_t h = 0x9e3779b97f4a7c15ULL;
-      for (auto v : c) {
-        h ^= static_cast<std::uint64_t>(v) + 0x9e3779b97f4a7c15ULL + (h << 6) + (h >> 2);
-        h *= 0xff51afd7ed558ccdULL;
-      }
-      return static_cast<std::size_t>(h ^ (h >> 32));
-    }
-  };
-
-  Cell cell_of(const Vec3& p) const {
-    const Vec3 q = (p - origin_) * inv_cell_;
-    return {static_cast<std::int64_t>(std::floor(q.x())),
-            static_cast<std::int64_t>(std::floor(q.y())),
-            static_cast<std::int64_t>(std::floor(q.z()))};
+  detail::GridCell cell_of(const Vec3& p) const {
+    return detail::grid_cell(p - origin_, inv_cell_);
   }
 
   Vec3 origin_;
   double inv_cell_;
   double r2_;
-  std::unordered_map<Cell, std::vector<Vec3>, CellHash> cells_;
+  std::unordered_map<detail::GridCell, std::vector<Vec3>, detail::GridCellHash> cells_;
 };
 
 }  // namespace

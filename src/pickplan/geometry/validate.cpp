@@ -4,36 +4,22 @@
 #include <cstdio>
 #include <unordered_map>
 
+#include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/detail/topology.hpp"
 
 namespace pickplan::geometry {
 namespace {
 
-struct CellKey {
-  std::int64_t x, y, z;
-  bool operator==(const CellKey&) const = default;
-};
-struct CellHash {
-  std::size_t operator()(const CellKey& k) const {
-    auto h = static_cast<std::uint64_t>(k.x) * 0x9e3779b97f4a7c15ULL;
-    h ^= static_cast<std::uint64_t>(k.y) * 0xc2b2ae3d27d4eb4fULL + (h >> 31);
-    h ^= static_cast<std::uint64_t>(k.z) * 0x165667b19e3779f9ULL + (h >> 29);
-    return static_cast<std::size_t>(h);
-  }
-};
-
 std::size_t count_near_duplicates(const std::vector<Vec3>& v, double tol) {
   if (tol <= 0 || v.empty()) return 0;
   const double inv = 1.0 / tol;
-  std::unordered_map<CellKey, std::uint32_t, CellHash> head;
+  std::unordered_map<detail::GridCell, std::uint32_t, detail::GridCellHash> head;
   head.reserve(v.size());
   std::vector<std::uint32_t> next(v.size(), UINT32_MAX);
-  std::vector<CellKey> cell(v.size());
+  std::vector<detail::GridCell> cell(v.size());
   for (std::uint32_t i = 0; i < v.size(); ++i) {
     if (!v[i].allFinite()) continue;
-    cell[i] = {static_cast<std::int64_t>(std::floor(v[i].x() * inv)),
-               static_cast<std::int64_t>(std::floor(v[i].y() * inv)),
-               static_cast<std::int64_t>(std::floor(v[i].z() * inv))};
+    cell[i] = detail::grid_cell(v[i], inv);
     auto [it, inserted] = head.try_emplace(cell[i], i);
     if (!inserted) {
       next[i] = it->second;
@@ -48,7 +34,7 @@ std::size_t count_near_duplicates(const std::vector<Vec3>& v, double tol) {
     for (int dx = -1; dx <= 1 && !dup; ++dx) {
       for (int dy = -1; dy <= 1 && !dup; ++dy) {
         for (int dz = -1; dz <= 1 && !dup; ++dz) {
-          auto it = head.find({cell[i].x + dx, cell[i].y + dy, cell[i].z + dz});
+          auto it = head.find(cell[i].offset(dx, dy, dz));
           if (it == head.end()) continue;
           for (std::uint32_t j = it->second; j != UINT32_MAX; j = next[j]) {
             if (j != i && (v[j] - v[i]).squaredNorm() < tol2) {
