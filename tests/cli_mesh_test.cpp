@@ -116,3 +116,61 @@ TEST(CliMesh, BadFilesExitTwoWithOneLineReason) {
 
 }  // namespace
 }  // namespace pickplan::testing
+
+namespace pickplan::testing {
+namespace {
+
+// data/objects/bracket.stl is generated, not hand-made: regenerating it gives the same bytes.
+TEST(CliMesh, ShippedBracketIsTheGeneratorsOutput) {
+  Tmp t;
+  const auto out = t.dir / "bracket.stl";
+  const auto r = run_cli("mesh generate bracket " + quote(out) + " --unit mm");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto slurp = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  };
+  EXPECT_EQ(slurp(out), slurp(project() / "data/objects/bracket.stl"));
+}
+
+TEST(CliMesh, ColladaUnitAndGltfLoadFromFiles) {
+  Tmp t;
+  const auto dae = t.dir / "tri.dae";
+  std::ofstream(dae) << R"(<?xml version="1.0" encoding="utf-8"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+<asset><unit name="millimeter" meter="0.001"/><up_axis>Z_UP</up_axis></asset>
+<library_geometries><geometry id="g"><mesh>
+<source id="p"><float_array id="pa" count="12">0 0 0 10 0 0 0 10 0 0 0 10</float_array>
+<technique_common><accessor source="#pa" count="4" stride="3"><param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>
+<vertices id="v"><input semantic="POSITION" source="#p"/></vertices>
+<triangles count="4"><input semantic="VERTEX" source="#v" offset="0"/><p>0 2 1 0 1 3 0 3 2 1 2 3</p></triangles>
+</mesh></geometry></library_geometries>
+<library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#g"/></node></visual_scene></library_visual_scenes>
+<scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>
+)";
+  auto r = run_cli("mesh info " + quote(dae) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = json::parse(r.out);
+  EXPECT_EQ(j["triangles"], 4);
+  EXPECT_FALSE(j["unit_guessed"].get<bool>());
+  EXPECT_NEAR(j["bbox_max_m"][0].get<double>(), 0.01, 1e-9);  // 10 mm from <unit meter=0.001>
+  EXPECT_TRUE(j["watertight"].get<bool>());
+
+  const auto gltf = t.dir / "tri.gltf";
+  std::ofstream(gltf)
+      << R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"scene":0,"nodes":[{"mesh":0,"translation":[1,0,0]}],)"
+      << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],)"
+      << R"("buffers":[{"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAA","byteLength":36}],)"
+      << R"("bufferViews":[{"buffer":0,"byteOffset":0,"byteLength":36}],)"
+      << R"("accessors":[{"bufferView":0,"byteOffset":0,"componentType":5126,"count":3,"type":"VEC3","max":[1,1,0],"min":[0,0,0]}]})";
+  r = run_cli("mesh info " + quote(gltf) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  j = json::parse(r.out);
+  EXPECT_EQ(j["triangles"], 1);
+  EXPECT_NEAR(j["bbox_min_m"][0].get<double>(), 1.0, 1e-12);  // node translation applied
+  EXPECT_FALSE(j["watertight"].get<bool>());
+}
+
+}  // namespace
+}  // namespace pickplan::testing

@@ -263,6 +263,9 @@ RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> 
   }
   if (pid == 0) {  // child: import, send, exit without running destructors or atexit hooks
     ::close(fds[0]);
+    // Die of a crash plainly: no inherited crash handlers (sanitizers, libFuzzer, a host
+    // application's) may run in the child; the parent reports the signal.
+    for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(sig, SIG_DFL);
     std::string msg;
     try {
       msg = serialize(read_in_process(path, bytes, ext, name));
