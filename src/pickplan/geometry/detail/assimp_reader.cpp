@@ -5,6 +5,7 @@
 #include <assimp/scene.h>
 
 #include <poll.h>
+#include <sys/prctl.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -255,6 +256,7 @@ RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> 
   const std::string nm(name);
   int fds[2];
   if (::pipe(fds) != 0) return read_in_process(path, bytes, ext, name);
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
@@ -266,6 +268,9 @@ RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> 
     // Die of a crash plainly: no inherited crash handlers (sanitizers, libFuzzer, a host
     // application's) may run in the child; the parent reports the signal.
     for (int sig : {SIGSEGV, SIGBUS, SIGFPE, SIGILL, SIGABRT}) ::signal(sig, SIG_DFL);
+    // Die with the parent: an importer stuck in a loop must not outlive it.
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(1);
     std::string msg;
     try {
       msg = serialize(read_in_process(path, bytes, ext, name));
