@@ -242,6 +242,46 @@ QualityResult run_epa(Impl& w, Support&& support, double scale, const QualitySet
     for (int b = 0; b < k; ++b) e -= basis[b].dot(e) * basis[b];
     basis[k] = e.normalized();
   }
+  {
+    // Simplex walk: while the origin is outside the simplex, replace the vertex opposite the
+    // facet it lies beyond by the GWS support point in that facet's normal direction. Inside
+    // → force closure; a support plane with the origin on or beyond it → not force closure.
+    // Undecided after the step bound → the general search below, which also starts from
+    // the walk's simplex (around the origin, so fewer expansions far from it).
+    for (int step = 0; step < 64; ++step) {
+      Eigen::Matrix<double, 6, 6> E;
+      for (int j = 1; j < 7; ++j) E.col(j - 1) = w.pts[j] - w.pts[0];
+      const Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>> lu(E);
+      const Vec6 lam = lu.solve(-w.pts[0]);
+      double lam0 = 1.0 - lam.sum();
+      int worst = 0;
+      double worst_val = lam0;
+      for (int i = 0; i < 6; ++i) {
+        if (lam[i] < worst_val) {
+          worst_val = lam[i];
+          worst = i + 1;
+        }
+      }
+      if (!std::isfinite(worst_val)) break;
+      if (worst_val > 1e-12) {  // origin strictly inside: force closure
+        if (fc_only) {
+          r.force_closure = true;
+          return r;
+        }
+        break;  // ε: start the search from this simplex, which contains the origin
+      }
+      // Outward normal of the facet opposite `worst`: −∇λ_worst.
+      const Eigen::Matrix<double, 6, 6> Einv = lu.inverse();
+      Vec6 n = worst == 0 ? Vec6(Einv.colwise().sum().transpose())
+                          : Vec6(-Einv.row(worst - 1).transpose());
+      n.normalize();
+      const Vec6 p = support(n);
+      ++r.iterations;
+      if (n.dot(p) <= tol) return r;  // the GWS lies (up to tol) behind a plane through 0
+      if (worst_val > -1e-12) break;  // origin on the facet: let the general search decide
+      w.pts[worst] = p;
+    }
+  }
   w.interior.setZero();
   for (const auto& p : w.pts) w.interior += p;
   w.interior /= 7.0;
