@@ -12,6 +12,7 @@ function(pickplan_test name)
   cmake_parse_arguments(T "" "" "SOURCES;DEPS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_DEPS} GTest::gtest GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
   target_compile_definitions(${name} PRIVATE
     PICKPLAN_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
     PICKPLAN_SHARED_DATA="${PICKPLAN_SHARED_DATA}")

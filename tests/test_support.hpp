@@ -26,6 +26,7 @@ inline std::filesystem::path shared_data() { return PICKPLAN_SHARED_DATA; }
     }                                                                                     \
   } while (0)
 
+#ifdef PICKPLAN_CLI
 struct CommandResult {
   int exit_code = -1;
   std::string out;  // stdout
@@ -62,5 +63,6 @@ inline CommandResult run_cli(const std::string& args) {
 }
 
 inline std::string quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+#endif  // PICKPLAN_CLI
 
 }  // namespace pickplan::testing

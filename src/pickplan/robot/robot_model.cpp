@@ -1,0 +1,93 @@
+#include "pickplan/robot/robot_model.hpp"
+
+#include <cmath>
+
+namespace pickplan::robot {
+
+std::string_view to_string(JointType t) {
+  switch (t) {
+    case JointType::kFixed:
+      return "fixed";
+    case JointType::kRevolute:
+      return "revolute";
+    case JointType::kContinuous:
+      return "continuous";
+    case JointType::kPrismatic:
+      return "prismatic";
+  }
+  return "?";
+}
+
+int RobotModel::find_link(std::string_view n) const {
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    if (links[i].name == n) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+int RobotModel::find_joint(std::string_view n) const {
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    if (joints[i].name == n) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+double RobotModel::joint_value(int j, std::span<const double> q) const {
+  const Joint& J = joints[j];
+  if (J.type == JointType::kFixed) return 0;
+  if (J.mimic) return J.mimic->multiplier * joint_value(J.mimic->joint, q) + J.mimic->offset;
+  return J.q_index >= 0 ? q[J.q_index] : 0.0;
+}
+
+void forward_kinematics(const RobotModel& model, RobotData& data, std::span<const double> q) {
+  data.link_poses[model.root_link].setIdentity();
+  for (std::size_t j = 0; j < model.joints.size(); ++j) {
+    const Joint& J = model.joints[j];
+    const Pose frame = data.link_poses[J.parent_link] * J.origin;
+    data.joint_frames[j] = frame;
+    Pose motion = Pose::Identity();
+    switch (J.type) {
+      case JointType::kRevolute:
+      case JointType::kContinuous:
+        motion.linear() = Eigen::AngleAxisd(model.joint_value(static_cast<int>(j), q), J.axis)
+                              .toRotationMatrix();
+        break;
+      case JointType::kPrismatic:
+        motion.translation() = model.joint_value(static_cast<int>(j), q) * J.axis;
+        break;
+      case JointType::kFixed:
+        break;
+    }
+    data.link_poses[J.child_link] = frame * motion;
+  }
+}
+
+void jacobian(const RobotModel& model, const RobotData& data, int link, const Vec3& point_in_link,
+              Eigen::Matrix<double, 6, Eigen::Dynamic>& J) {
+  J.setZero(6, model.dof());
+  const Vec3 p = data.link_poses[link] * point_in_link;
+  // Walk from the link to the root.
+  for (int l = link; model.links[l].parent_joint >= 0;) {
+    const int j = model.links[l].parent_joint;
+    const Joint& jt = model.joints[j];
+    int col = jt.q_index;
+    double gain = 1.0;
+    if (jt.mimic) {
+      col = model.joints[jt.mimic->joint].q_index;
+      gain = jt.mimic->multiplier;
+    }
+    if (col >= 0 && jt.type != JointType::kFixed) {
+      const Vec3 axis = data.joint_frames[j].linear() * jt.axis;
+      if (jt.type == JointType::kPrismatic) {
+        J.block<3, 1>(0, col) += gain * axis;
+      } else {
+        const Vec3 o = data.joint_frames[j].translation();
+        J.block<3, 1>(0, col) += gain * axis.cross(p - o);
+        J.block<3, 1>(3, col) += gain * axis;
+      }
+    }
+    l = jt.parent_link;
+  }
+}
+
+}  // namespace pickplan::robot

@@ -1,0 +1,109 @@
+#pragma once
+// RobotModel: the kinematic tree of a URDF (links, joints, limits, mimic couplings,
+// collision geometry), constant after loading. RobotData: per-thread scratch (link poses).
+// Algorithms are free functions: forward_kinematics(model, data, q), jacobian(...).
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace pickplan::robot {
+
+using Vec3 = Eigen::Vector3d;
+using Pose = Eigen::Isometry3d;
+
+enum class JointType { kFixed, kRevolute, kContinuous, kPrismatic };
+std::string_view to_string(JointType t);
+
+struct Geometry {
+  enum class Kind { kBox, kCylinder, kSphere, kMesh } kind = Kind::kBox;
+  Pose origin = Pose::Identity();  ///< in the link frame
+  Vec3 size = Vec3::Zero();        ///< box edge lengths
+  double radius = 0;               ///< cylinder, sphere
+  double length = 0;               ///< cylinder (along z)
+  std::filesystem::path mesh;      ///< resolved path of a mesh file
+  Vec3 scale = Vec3::Ones();       ///< mesh scale
+};
+
+struct Link {
+  std::string name;
+  int parent_joint = -1;          ///< -1 for the root
+  std::vector<int> child_joints;
+  std::vector<Geometry> collision;
+};
+
+struct Mimic {
+  int joint = -1;  ///< the joint it follows
+  double multiplier = 1;
+  double offset = 0;
+};
+
+struct Joint {
+  std::string name;
+  JointType type = JointType::kFixed;
+  int parent_link = -1;
+  int child_link = -1;
+  Pose origin = Pose::Identity();  ///< child joint frame in the parent link frame
+  Vec3 axis = Vec3::UnitX();       ///< unit, in the joint frame
+  bool has_position_limits = false;
+  double lower = 0, upper = 0;     ///< rad or m
+  double velocity = 0;             ///< rad/s or m/s, 0 = not given
+  double effort = 0;
+  std::optional<Mimic> mimic;
+  int q_index = -1;                ///< index into q for independent moving joints, else -1
+};
+
+class RobotModel {
+ public:
+  std::string name;
+  std::filesystem::path source;    ///< file it was loaded from (may be empty)
+  std::vector<Link> links;
+  std::vector<Joint> joints;       ///< in topological order: a parent joint before its children
+  int root_link = -1;
+  std::vector<int> q_joints;       ///< joint index of each entry of q
+
+  int dof() const { return static_cast<int>(q_joints.size()); }
+  int find_link(std::string_view name) const;   ///< -1 if absent
+  int find_joint(std::string_view name) const;  ///< -1 if absent
+  /// Joint value of joint j given q (follows mimic couplings; fixed joints give 0).
+  double joint_value(int j, std::span<const double> q) const;
+};
+
+struct UrdfLoadSettings {
+  /// package:// name → folder. Unlisted packages resolve to the URDF's own folder and then
+  /// its parents (the common layout of downloaded robot descriptions).
+  std::map<std::string, std::filesystem::path> packages;
+  /// Fail when a collision mesh file does not exist (true), or keep the path (false).
+  bool require_meshes = true;
+};
+
+/// Parses a URDF file. Throws InputError naming the file, line and element on bad input:
+/// malformed XML, unknown joint type, missing or duplicate links, cycles or several roots,
+/// NaN/Inf numbers, lower > upper limits, mimic of an unknown joint, missing mesh files.
+RobotModel load_urdf(const std::filesystem::path& path, const UrdfLoadSettings& settings = {});
+/// Same from text; `name` is used in messages, `base_dir` resolves relative mesh paths.
+RobotModel parse_urdf(std::string_view xml, std::string_view name,
+                      const std::filesystem::path& base_dir, const UrdfLoadSettings& settings = {});
+
+struct RobotData {
+  std::vector<Pose> link_poses;   ///< base (root link) frame
+  std::vector<Pose> joint_frames; ///< joint frame (after origin, before motion), base frame
+  explicit RobotData(const RobotModel& m)
+      : link_poses(m.links.size(), Pose::Identity()),
+        joint_frames(m.joints.size(), Pose::Identity()) {}
+};
+
+/// Link poses for joint values q (size dof()). Allocation-free.
+void forward_kinematics(const RobotModel& model, RobotData& data, std::span<const double> q);
+
+/// Geometric Jacobian (rows: linear velocity, angular velocity; base frame) of the point
+/// `point_in_link` on `link`, after forward_kinematics with the same q. J is resized to
+/// 6 × dof(); mimic joints add to the column of the joint they follow.
+void jacobian(const RobotModel& model, const RobotData& data, int link, const Vec3& point_in_link,
+              Eigen::Matrix<double, 6, Eigen::Dynamic>& J);
+
+}  // namespace pickplan::robot
