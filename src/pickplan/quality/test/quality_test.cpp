@@ -151,14 +151,20 @@ TEST(Epsilon, TwoFlatPadsOnABoxAreForceClosure) {
   EXPECT_FALSE(evaluate_epsilon(points, s, ws).force_closure);
 }
 
-TEST(Epsilon, SymmetricThreeFingerGrasp) {
-  const double r = 0.05;
+// Three fingers 120° apart on the equator of a sphere of radius r, pushing to its centre.
+std::vector<Contact> three_finger_grasp(double r, double mu) {
   std::vector<Contact> c;
   for (int i = 0; i < 3; ++i) {
     const double th = 2 * kPi * i / 3;
     const Vec3 p(r * std::cos(th), r * std::sin(th), 0);
-    c.push_back(contact(p, -p, 0.5));
+    c.push_back(contact(p, -p, mu));
   }
+  return c;
+}
+
+TEST(Epsilon, SymmetricThreeFingerGrasp) {
+  const double r = 0.05;
+  std::vector<Contact> c = three_finger_grasp(r, 0.5);
   QualityWorkspace ws;
   const auto s = settings(r);
   const auto q = evaluate_epsilon(c, s, ws);
@@ -304,12 +310,7 @@ TEST(Epsilon, HotPathDoesNotAllocateOnceWarm) {
 
 TEST(WrenchSpace, VolumeGrowsWithFrictionAndBadInputThrows) {
   const double r = 0.05;
-  std::vector<Contact> c;
-  for (int i = 0; i < 3; ++i) {
-    const double th = 2 * kPi * i / 3;
-    const Vec3 p(r * std::cos(th), r * std::sin(th), 0);
-    c.push_back(contact(p, -p, 0.3));
-  }
+  std::vector<Contact> c = three_finger_grasp(r, 0.3);
   WrenchSpaceSettings w;
   w.torque_radius = r;
   const double v1 = wrench_space_volume(c, w);
