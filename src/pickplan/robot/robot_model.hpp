@@ -34,6 +34,7 @@ struct Link {
   int parent_joint = -1;          ///< -1 for the root
   std::vector<int> child_joints;
   std::vector<Geometry> collision;
+  bool has_visual = false;        ///< the URDF gives it <visual> geometry
 };
 
 struct Mimic {

@@ -39,6 +39,7 @@ class Parser {
            c = c->NextSiblingElement("collision")) {
         l.collision.push_back(geometry(c, l.name));
       }
+      l.has_visual = e->FirstChildElement("visual") != nullptr;
       link_index[l.name] = static_cast<int>(m.links.size());
       m.links.push_back(std::move(l));
     }

@@ -1,0 +1,67 @@
+// `pickplan robot check` end to end.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+namespace pickplan::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Dir {
+  fs::path p = fs::temp_directory_path() / ("pickplan-robot-test-" + std::to_string(::getpid()));
+  Dir() { fs::create_directories(p); }
+  ~Dir() { fs::remove_all(p); }
+};
+
+TEST(CliRobot, CheckPanda) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto r = run_cli("robot check " + quote(shared_data() / "robots/panda/panda.urdf") + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  EXPECT_EQ(j["dof"], 7);
+  EXPECT_EQ(j["root"], "panda_link0");
+  EXPECT_EQ(j["missing_meshes"], 0);
+}
+
+TEST(CliRobot, BrokenDescriptionsExplained) {
+  Dir d;
+  // Malformed: a cycle → exit 2 naming file and line.
+  const auto cyc = d.p / "cycle.urdf";
+  std::ofstream(cyc) << "<robot name='r'>\n<link name='a'/><link name='b'/>\n"
+                        "<joint name='j' type='fixed'><parent link='a'/><child link='b'/></joint>\n"
+                        "<joint name='k' type='fixed'><parent link='b'/><child link='a'/></joint>\n"
+                        "</robot>\n";
+  auto r = run_cli("robot check " + quote(cyc));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("cycle"), std::string::npos) << r.err;
+  // A millimetre mesh without scale, a missing mesh, a link without geometry.
+  const auto mesh = d.p / "big.stl";
+  ASSERT_EQ(run_cli("mesh generate box " + quote(mesh) + " --unit mm").exit_code, 0);
+  const auto urdf = d.p / "arm.urdf";
+  std::ofstream(urdf) << "<robot name='arm'>\n"
+                         "<link name='base'><collision><geometry><mesh filename='big.stl'/></geometry></collision></link>\n"
+                         "<link name='tool'><collision><geometry><mesh filename='package://nowhere/gone.stl'/></geometry></collision></link>\n"
+                         "<link name='bare'><visual><geometry><sphere radius='0.01'/></geometry></visual></link>\n"
+                         "<joint name='j1' type='revolute'><parent link='base'/><child link='tool'/><axis xyz='0 0 1'/>"
+                         "<limit lower='-1' upper='1' effort='1'/></joint>\n"
+                         "<joint name='j2' type='fixed'><parent link='tool'/><child link='bare'/></joint>\n"
+                         "</robot>\n";
+  r = run_cli("robot check " + quote(urdf) + " --json");
+  EXPECT_EQ(r.exit_code, 2);  // a mesh is missing
+  const auto j = json::parse(r.out);
+  EXPECT_EQ(j["missing_meshes"], 1);
+  const std::string issues = j["issues"].dump();
+  EXPECT_NE(issues.find("probably millimetres"), std::string::npos) << issues;
+  EXPECT_NE(issues.find("gone.stl"), std::string::npos) << issues;
+  EXPECT_NE(issues.find("'bare' has visual but no collision geometry"), std::string::npos) << issues;
+  EXPECT_NE(issues.find("no velocity limit"), std::string::npos) << issues;
+}
+
+}  // namespace
+}  // namespace pickplan::testing
