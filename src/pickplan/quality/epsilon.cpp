@@ -132,8 +132,11 @@ void link_new_facets(Impl& w, Id apex) {
       cs(1, 2);
       const std::uint64_t hi = (std::uint64_t{q[0]} << 32) | q[1];
       const std::uint64_t lo = (std::uint64_t{q[2]} << 32) | q[3];
-      std::size_t h = static_cast<std::size_t>((hi * 0x9e3779b97f4a7c15ULL) ^
-                                               (lo * 0xc2b2ae3d27d4eb4fULL) ^ (lo >> 29));
+      std::uint64_t mix = (hi * 0x9e3779b97f4a7c15ULL) ^ (lo * 0xc2b2ae3d27d4eb4fULL);
+      mix ^= mix >> 32;  // the table index uses the low bits: fold the high ones in
+      mix *= 0xd6e8feb86659fd93ULL;
+      mix ^= mix >> 29;
+      std::size_t h = static_cast<std::size_t>(mix);
       for (;; ++h) {
         RidgeSlot& slot = w.table[h & mask];
         if (slot.stamp != stamp) {  // empty: remember this half of the pair
