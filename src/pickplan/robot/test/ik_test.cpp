@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cstdlib>
 
 #include "pickplan/core/rng.hpp"
 #include "pickplan/robot/ik.hpp"
@@ -65,14 +66,21 @@ void check_arm(const Arm& arm, int poses, double min_rate) {
   EXPECT_GE(rate, min_rate);
 }
 
+// Issue 5: ≥ 99.5 % of 10,000 random reachable poses. PICKPLAN_IK_TEST_POSES overrides the
+// count (the sanitizer preset uses fewer).
+int poses() {
+  const char* e = std::getenv("PICKPLAN_IK_TEST_POSES");
+  return e ? std::atoi(e) : 10000;
+}
+
 TEST(Ik, PandaRandomReachablePoses) {
   PICKPLAN_REQUIRE_SHARED_DATA();
-  check_arm({"robots/panda/panda.urdf", "panda_link8"}, 10000, 0.995);
+  check_arm({"robots/panda/panda.urdf", "panda_link8"}, poses(), 0.995);
 }
 
 TEST(Ik, Ur5RandomReachablePoses) {
   PICKPLAN_REQUIRE_SHARED_DATA();
-  check_arm({"robots/ur5/ur5.urdf", "tool0"}, 10000, 0.995);
+  check_arm({"robots/ur5/ur5.urdf", "tool0"}, poses(), 0.995);
 }
 
 TEST(Ik, SeveralDistinctSolutionsRankedBySeedDistance) {
