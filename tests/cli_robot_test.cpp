@@ -65,3 +65,35 @@ TEST(CliRobot, BrokenDescriptionsExplained) {
 
 }  // namespace
 }  // namespace pickplan::testing
+
+namespace pickplan::testing {
+namespace {
+
+TEST(CliHand, ListAndInfo) {
+  auto r = run_cli("hand list --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  std::vector<std::string> names;
+  for (const auto& h : j["hands"]) {
+    names.push_back(h["name"]);
+    EXPECT_TRUE(fs::exists(h["file"].get<std::string>()));
+  }
+  EXPECT_NE(std::find(names.begin(), names.end(), "franka_hand"), names.end());
+  EXPECT_NE(std::find(names.begin(), names.end(), "robotiq_2f85"), names.end());
+  r = run_cli("hand info franka_hand --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto info = json::parse(r.out);
+  EXPECT_NEAR(info["max_aperture_m"].get<double>(), 0.08, 1e-12);
+  EXPECT_TRUE(info["preshapes"].contains("open"));
+  EXPECT_EQ(info["joints"].size(), 1u);
+  r = run_cli("hand info no_such_hand --json");
+  EXPECT_EQ(r.exit_code, 2);
+  Dir d;
+  std::ofstream(d.p / "bad.yaml") << "name: x\nurdf: missing.urdf\n";
+  r = run_cli("hand info " + quote(d.p / "bad.yaml"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("bad.yaml"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace pickplan::testing

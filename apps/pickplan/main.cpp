@@ -37,12 +37,14 @@ int main(int argc, char** argv) {
       "  pickplan mesh info part.stl --unit mm --json\n"
       "  pickplan mesh repair broken.stl fixed.stl\n"
       "  pickplan robot check panda.urdf --json\n"
+      "  pickplan hand info franka_hand --json\n"
       "Run `pickplan COMMAND --help` for a command's options.\n"
       "Exit codes: 0 ok, 1 no result, 2 bad input or usage.");
   cli::Globals g;
   app.add_flag("-v,--verbose", g.verbosity, "more log output on stderr (-vv for debug)");
   cli::add_mesh_commands(app, g);
   cli::add_robot_commands(app, g);
+  cli::add_hand_commands(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -1,0 +1,59 @@
+#pragma once
+// HandModel: a hand's kinematics (a URDF) plus the semantics URDF lacks (a small YAML file):
+// tool frame (TCP), approach axis, which joints close and how, coupling ratios, named
+// preshapes, eigengrasps, aperture, contact material. Format: docs/hands.md.
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pickplan/robot/robot_model.hpp"
+
+namespace pickplan::hand {
+
+using robot::Pose;
+using robot::Vec3;
+
+enum class ContactKind { kPoint, kSoftFinger };
+
+struct ClosingJoint {
+  int q_index = -1;       ///< index into the hand's q
+  std::string name;       ///< joint name
+  double direction = 1;   ///< +1: closing increases the joint value, -1: decreases it
+  double ratio = 1;       ///< closing speed relative to the other closing joints
+};
+
+struct HandModel {
+  std::string name;
+  std::filesystem::path yaml;             ///< the hand file
+  robot::RobotModel kinematics;           ///< from the URDF the YAML names
+  int palm_link = -1;                     ///< link the TCP is attached to
+  Pose tcp = Pose::Identity();            ///< TCP in the palm link frame: z approach, y closing
+  std::vector<ClosingJoint> closing;      ///< joints driven by "close"
+  std::map<std::string, std::vector<double>> preshapes;  ///< name → q (every joint)
+  std::vector<std::vector<double>> eigengrasps;          ///< each of size dof()
+  double max_aperture = 0;                ///< m, distance between the fingers fully open
+  std::string material = "rubber";
+  double friction = 0.5;                  ///< μ against the object (default material pair)
+  ContactKind contact = ContactKind::kPoint;
+  double torsional_friction = 0;          ///< γ (m) for soft-finger contacts
+  std::vector<std::string> grasp_types;   ///< taxonomy entries the hand supports
+
+  int dof() const { return kinematics.dof(); }
+  /// Preshape by name; throws InputError naming the hand and the known preshapes.
+  const std::vector<double>& preshape(const std::string& name) const;
+};
+
+/// Loads a hand YAML (which names its URDF relative to itself). Throws InputError naming the
+/// file and the field: missing/unknown keys, a joint the URDF lacks, a closing joint that is
+/// fixed or a mimic, a preshape outside the joint limits or of the wrong size, NaN numbers,
+/// and every URDF error (cycles, NaN limits, ...).
+HandModel load_hand(const std::filesystem::path& yaml);
+
+/// The hands shipped in data/hands (name → YAML path), found next to the executable's data
+/// folder: $PICKPLAN_DATA, else the source tree's data/ (set at build time).
+std::map<std::string, std::filesystem::path> shipped_hands();
+/// A shipped hand's name or a path to a YAML file.
+HandModel load_hand_by_name(const std::string& name_or_path);
+
+}  // namespace pickplan::hand
