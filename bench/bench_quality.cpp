@@ -48,7 +48,6 @@ QualitySettings settings() {
   return s;
 }
 
-
 void BM_EpsilonFast(benchmark::State& st) {
   const int n = static_cast<int>(st.range(0));
   const auto& S = sets(n);
@@ -85,9 +84,30 @@ void BM_ForceClosure(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(is_force_closure(S[i++ % kSets], s, ws));
 }
 
-BENCHMARK(BM_EpsilonFast)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Arg(10)->Arg(16)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_EpsilonQhull)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Arg(10)->Arg(16)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ForceClosure)->Arg(2)->Arg(3)->Arg(4)->Arg(6)->Arg(10)->Arg(16)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EpsilonFast)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(6)
+    ->Arg(10)
+    ->Arg(16)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EpsilonQhull)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(6)
+    ->Arg(10)
+    ->Arg(16)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ForceClosure)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(4)
+    ->Arg(6)
+    ->Arg(10)
+    ->Arg(16)
+    ->Unit(benchmark::kMicrosecond);
 
 // Collects the per-call times and prints the ratio table after the normal output.
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -98,7 +118,9 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const auto slash = name.find('/');
       const std::string fn = name.substr(0, slash);
       const int n = std::stoi(name.substr(slash + 1));
-      const std::string method = fn == "BM_EpsilonFast" ? "fast" : fn == "BM_EpsilonQhull" ? "qhull" : "fc";
+      const std::string method = fn == "BM_EpsilonFast"    ? "fast"
+                                 : fn == "BM_EpsilonQhull" ? "qhull"
+                                                           : "fc";
       g_ns[{method, n}] = r.GetAdjustedRealTime() * 1e3;  // reported in µs -> ns
     }
     ConsoleReporter::ReportRuns(runs);
@@ -111,8 +133,10 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  std::printf("\nFerrari-Canny epsilon (L1, 8 cone edges), %d random contact sets per size\n", kSets);
-  std::printf("%9s %14s %14s %9s %16s\n", "contacts", "qhull (us)", "fast (us)", "ratio", "FC test (us)");
+  std::printf("\nFerrari-Canny epsilon (L1, 8 cone edges), %d random contact sets per size\n",
+              kSets);
+  std::printf("%9s %14s %14s %9s %16s\n", "contacts", "qhull (us)", "fast (us)", "ratio",
+              "FC test (us)");
   for (int n : {2, 3, 4, 6, 10, 16}) {
     const double q = g_ns[{"qhull", n}], f = g_ns[{"fast", n}], c = g_ns[{"fc", n}];
     if (q == 0 || f == 0) continue;

@@ -47,9 +47,9 @@ TEST(CliMesh, InfoOnShippedDemoPart) {
   const auto r = run_cli("mesh info " + quote(project() / "data/objects/bracket.stl") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = json::parse(r.out);
-  for (const char* key : {"triangles", "vertices", "watertight", "boundary_edges",
-                          "nonmanifold_edges", "components", "volume_m3", "center_of_mass_m",
-                          "bbox_min_m", "bbox_max_m", "unit_assumed", "issues"}) {
+  for (const char* key :
+       {"triangles", "vertices", "watertight", "boundary_edges", "nonmanifold_edges", "components",
+        "volume_m3", "center_of_mass_m", "bbox_min_m", "bbox_max_m", "unit_assumed", "issues"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_TRUE(j["watertight"].get<bool>());

@@ -21,7 +21,8 @@ struct Dir {
 
 TEST(CliRobot, CheckPanda) {
   PICKPLAN_REQUIRE_SHARED_DATA();
-  const auto r = run_cli("robot check " + quote(shared_data() / "robots/panda/panda.urdf") + " --json");
+  const auto r =
+      run_cli("robot check " + quote(shared_data() / "robots/panda/panda.urdf") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = json::parse(r.out);
   EXPECT_EQ(j["dof"], 7);
@@ -44,14 +45,18 @@ TEST(CliRobot, BrokenDescriptionsExplained) {
   const auto mesh = d.p / "big.stl";
   ASSERT_EQ(run_cli("mesh generate box " + quote(mesh) + " --unit mm").exit_code, 0);
   const auto urdf = d.p / "arm.urdf";
-  std::ofstream(urdf) << "<robot name='arm'>\n"
-                         "<link name='base'><collision><geometry><mesh filename='big.stl'/></geometry></collision></link>\n"
-                         "<link name='tool'><collision><geometry><mesh filename='package://nowhere/gone.stl'/></geometry></collision></link>\n"
-                         "<link name='bare'><visual><geometry><sphere radius='0.01'/></geometry></visual></link>\n"
-                         "<joint name='j1' type='revolute'><parent link='base'/><child link='tool'/><axis xyz='0 0 1'/>"
-                         "<limit lower='-1' upper='1' effort='1'/></joint>\n"
-                         "<joint name='j2' type='fixed'><parent link='tool'/><child link='bare'/></joint>\n"
-                         "</robot>\n";
+  std::ofstream(urdf)
+      << "<robot name='arm'>\n"
+         "<link name='base'><collision><geometry><mesh "
+         "filename='big.stl'/></geometry></collision></link>\n"
+         "<link name='tool'><collision><geometry><mesh "
+         "filename='package://nowhere/gone.stl'/></geometry></collision></link>\n"
+         "<link name='bare'><visual><geometry><sphere radius='0.01'/></geometry></visual></link>\n"
+         "<joint name='j1' type='revolute'><parent link='base'/><child link='tool'/><axis xyz='0 0 "
+         "1'/>"
+         "<limit lower='-1' upper='1' effort='1'/></joint>\n"
+         "<joint name='j2' type='fixed'><parent link='tool'/><child link='bare'/></joint>\n"
+         "</robot>\n";
   r = run_cli("robot check " + quote(urdf) + " --json");
   EXPECT_EQ(r.exit_code, 2);  // a mesh is missing
   const auto j = json::parse(r.out);
@@ -59,7 +64,8 @@ TEST(CliRobot, BrokenDescriptionsExplained) {
   const std::string issues = j["issues"].dump();
   EXPECT_NE(issues.find("probably millimetres"), std::string::npos) << issues;
   EXPECT_NE(issues.find("gone.stl"), std::string::npos) << issues;
-  EXPECT_NE(issues.find("'bare' has visual but no collision geometry"), std::string::npos) << issues;
+  EXPECT_NE(issues.find("'bare' has visual but no collision geometry"), std::string::npos)
+      << issues;
   EXPECT_NE(issues.find("no velocity limit"), std::string::npos) << issues;
 }
 
@@ -93,6 +99,44 @@ TEST(CliHand, ListAndInfo) {
   r = run_cli("hand info " + quote(d.p / "bad.yaml"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("bad.yaml"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace pickplan::testing
+
+namespace pickplan::testing {
+namespace {
+
+TEST(CliGrasp, EvalOnGeneratedBoxAndBadInput) {
+  Dir d;
+  const auto box = d.p / "box.stl";
+  ASSERT_EQ(run_cli("mesh generate box " + quote(box) +
+                    " --size-x 0.04 --size-y 0.04 --size-z 0.06 --unit mm")
+                .exit_code,
+            0);
+  auto r =
+      run_cli("grasp eval " + quote(box) + " --hand franka_hand --pose \"0 0 0 1 0 0 0\" --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  for (const char* k : {"contacts", "force_closure", "epsilon", "volume", "collision"}) {
+    EXPECT_TRUE(j.contains(k)) << k;
+  }
+  EXPECT_TRUE(j["force_closure"].get<bool>());
+  EXPECT_FALSE(j["collision"].get<bool>());
+  EXPECT_EQ(j["contacts"].size(), 8u);
+  EXPECT_GT(j["epsilon"].get<double>(), 0);
+  // Bad pose, unknown hand, unknown preshape: exit 2 with a reason.
+  r = run_cli("grasp eval " + quote(box) + " --hand franka_hand --pose \"0 0 0 1 0 0\"");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("7 finite numbers"), std::string::npos) << r.err;
+  r = run_cli("grasp eval " + quote(box) + " --hand franka_hand --pose \"0 0 0 2 0 0 0\"");
+  EXPECT_EQ(r.exit_code, 2);
+  r = run_cli("grasp eval " + quote(box) + " --hand nobody --pose \"0 0 0 1 0 0 0\"");
+  EXPECT_EQ(r.exit_code, 2);
+  r = run_cli("grasp eval " + quote(box) +
+              " --hand franka_hand --preshape fist --pose \"0 0 0 1 0 0 0\"");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no preshape 'fist'"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -51,7 +51,7 @@ TEST(SharedData, EveryObjectLoadsAndValidates) {
       EXPECT_EQ(r.unit_assumed, LengthUnit::kMetre);
       EXPECT_TRUE(rep.solid);
       const auto mp = compute_mass_properties(r.mesh);
-      EXPECT_GT(mp.volume, 1e-6);   // YCB objects: cm³ to litres
+      EXPECT_GT(mp.volume, 1e-6);  // YCB objects: cm³ to litres
       EXPECT_LT(mp.volume, 1e-2);
     }
   }

@@ -14,16 +14,15 @@ namespace pickplan::testing {
 /// so a CI run can never pass by skipping the real-data suite.
 inline std::filesystem::path shared_data() { return PICKPLAN_SHARED_DATA; }
 
-#define PICKPLAN_REQUIRE_SHARED_DATA()                                                    \
-  do {                                                                                    \
-    if (!std::filesystem::is_directory(::pickplan::testing::shared_data() / "objects")) { \
-      const char* ci = std::getenv("CI");                                                 \
-      if (ci != nullptr && std::string(ci) == "true") {                                   \
-        FAIL() << "CI=true but shared data is missing at "                                \
-               << ::pickplan::testing::shared_data();                                     \
-      }                                                                                   \
-      GTEST_SKIP() << "shared data not found at " << ::pickplan::testing::shared_data();  \
-    }                                                                                     \
+#define PICKPLAN_REQUIRE_SHARED_DATA()                                                            \
+  do {                                                                                            \
+    if (!std::filesystem::is_directory(::pickplan::testing::shared_data() / "objects")) {         \
+      const char* ci = std::getenv("CI");                                                         \
+      if (ci != nullptr && std::string(ci) == "true") {                                           \
+        FAIL() << "CI=true but shared data is missing at " << ::pickplan::testing::shared_data(); \
+      }                                                                                           \
+      GTEST_SKIP() << "shared data not found at " << ::pickplan::testing::shared_data();          \
+    }                                                                                             \
   } while (0)
 
 #ifdef PICKPLAN_CLI

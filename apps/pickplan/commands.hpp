@@ -14,6 +14,7 @@ struct Globals {
 void add_mesh_commands(CLI::App& app, Globals& g);
 void add_robot_commands(CLI::App& app, Globals& g);
 void add_hand_commands(CLI::App& app, Globals& g);
+void add_grasp_commands(CLI::App& app, Globals& g);
 
 /// Runs `body`, mapping pickplan::InputError to exit code 2 with a one-line message
 /// (and {"error": ...} on stdout when --json).

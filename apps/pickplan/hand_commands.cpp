@@ -31,8 +31,10 @@ int run_info(const Globals& g, const std::string& name) {
   json joints = json::array();
   for (int qi = 0; qi < K.dof(); ++qi) {
     const auto& j = K.joints[K.q_joints[qi]];
-    joints.push_back({{"name", j.name}, {"type", std::string(robot::to_string(j.type))},
-                      {"lower", j.lower}, {"upper", j.upper}});
+    joints.push_back({{"name", j.name},
+                      {"type", std::string(robot::to_string(j.type))},
+                      {"lower", j.lower},
+                      {"upper", j.upper}});
   }
   json closing = json::array();
   for (const auto& c : h.closing) {
@@ -49,13 +51,15 @@ int run_info(const Globals& g, const std::string& name) {
               {"closing", closing},
               {"preshapes", pre},
               {"max_aperture_m", h.max_aperture},
-              {"tcp", {{"parent", K.links[h.palm_link].name},
-                       {"position", {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}}},
-                       {"orientation", {{"x", qt.x()}, {"y", qt.y()}, {"z", qt.z()}, {"w", qt.w()}}}}},
-              {"contact", {{"material", h.material},
-                           {"friction", h.friction},
-                           {"model", h.contact == hand::ContactKind::kSoftFinger ? "soft_finger" : "point"},
-                           {"torsional_friction", h.torsional_friction}}},
+              {"tcp",
+               {{"parent", K.links[h.palm_link].name},
+                {"position", {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}}},
+                {"orientation", {{"x", qt.x()}, {"y", qt.y()}, {"z", qt.z()}, {"w", qt.w()}}}}},
+              {"contact",
+               {{"material", h.material},
+                {"friction", h.friction},
+                {"model", h.contact == hand::ContactKind::kSoftFinger ? "soft_finger" : "point"},
+                {"torsional_friction", h.torsional_friction}}},
               {"grasp_types", h.grasp_types}};
   if (g.json) {
     std::cout << out.dump(2) << "\n";
@@ -81,8 +85,9 @@ void add_hand_commands(CLI::App& app, Globals& g) {
   auto* info = hand->add_subcommand("info", "joints, preshapes, aperture and contact of a hand");
   info->add_option("HAND", *name, "a shipped hand's name or a hand YAML file")->required();
   info->add_flag("--json", g.json, "print JSON for machines");
-  info->footer("Example:\n  pickplan hand info franka_hand --json\n  pickplan hand info my_hand.yaml\n"
-               "Exit code 2 when the hand file or its URDF is invalid (file and field named).");
+  info->footer(
+      "Example:\n  pickplan hand info franka_hand --json\n  pickplan hand info my_hand.yaml\n"
+      "Exit code 2 when the hand file or its URDF is invalid (file and field named).");
   info->callback([&g, name] { g.exit_code = guarded(g, [&] { return run_info(g, *name); }); });
 }
 

@@ -45,6 +45,7 @@ int main(int argc, char** argv) {
   cli::add_mesh_commands(app, g);
   cli::add_robot_commands(app, g);
   cli::add_hand_commands(app, g);
+  cli::add_grasp_commands(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -126,8 +126,8 @@ int run_info(const Globals& g, const InfoOptions& o) {
       << (loaded.unit_guessed ? " (guessed; --unit to set)" : "") << "\n";
   out << "triangles   " << report.triangles << "\nvertices    " << report.vertices << "\n";
   out << "components  " << report.components << "\n";
-  out << "watertight  " << (report.watertight ? "yes" : "no")
-      << "    oriented " << (report.consistently_oriented ? "yes" : "no") << "\n";
+  out << "watertight  " << (report.watertight ? "yes" : "no") << "    oriented "
+      << (report.consistently_oriented ? "yes" : "no") << "\n";
   out << "bbox (m)    " << fmt3(box.min) << "  ..  " << fmt3(box.max) << "\n";
   out << "extent (m)  " << fmt3(box.extent()) << "\n";
   out << "area (m²)   " << fmt("%.6g", mesh.total_area()) << "\n";
@@ -140,8 +140,7 @@ int run_info(const Globals& g, const InfoOptions& o) {
   }
   if (mp) {
     out << "volume (m³) " << fmt("%.6g", mp->volume) << "\n";
-    out << "mass (kg)   " << fmt("%.6g", mp->mass) << " at " << fmt("%g", o.density)
-        << " kg/m³\n";
+    out << "mass (kg)   " << fmt("%.6g", mp->mass) << " at " << fmt("%g", o.density) << " kg/m³\n";
     out << "centre of mass (m) " << fmt3(mp->center_of_mass) << "\n";
   } else {
     out << "volume      n/a (the mesh is not a closed, oriented solid)\n";
@@ -243,7 +242,8 @@ void add_mesh_commands(CLI::App& app, Globals& g) {
   mesh->require_subcommand(1);
 
   auto info_opts = std::make_shared<InfoOptions>();
-  auto* info = mesh->add_subcommand("info", "load a mesh and report what is in it and what is wrong");
+  auto* info =
+      mesh->add_subcommand("info", "load a mesh and report what is in it and what is wrong");
   info->add_option("FILE", info_opts->file, "mesh file (.stl .obj .ply .off .3mf .dae .gltf .glb)")
       ->required();
   info->add_option("--unit", info_opts->unit, "unit of the file: auto, m, cm, mm, in")
@@ -254,10 +254,12 @@ void add_mesh_commands(CLI::App& app, Globals& g) {
   info->footer(
       "Example:\n  pickplan mesh info data/objects/bracket.stl --json\n"
       "Exit code 2 when the file cannot be read or has NaN/Inf coordinates.");
-  info->callback([&g, info_opts] { g.exit_code = guarded(g, [&] { return run_info(g, *info_opts); }); });
+  info->callback(
+      [&g, info_opts] { g.exit_code = guarded(g, [&] { return run_info(g, *info_opts); }); });
 
   auto rep_opts = std::make_shared<RepairOptions>();
-  auto* rep = mesh->add_subcommand("repair", "weld, drop broken faces, orient outward, write a new file");
+  auto* rep =
+      mesh->add_subcommand("repair", "weld, drop broken faces, orient outward, write a new file");
   rep->add_option("IN", rep_opts->in, "input mesh")->required();
   rep->add_option("OUT", rep_opts->out, "output mesh (.stl .obj .ply .off)")->required();
   rep->add_option("--unit", rep_opts->unit, "unit of the input: auto, m, cm, mm, in")
@@ -267,11 +269,13 @@ void add_mesh_commands(CLI::App& app, Globals& g) {
                   "weld tolerance in metres (default 1e-7 × bounding-box diagonal; 0 = off)");
   rep->add_flag("--json", g.json, "print JSON for machines");
   rep->footer("Example:\n  pickplan mesh repair scan.stl scan-fixed.stl --unit mm");
-  rep->callback([&g, rep_opts] { g.exit_code = guarded(g, [&] { return run_repair(g, *rep_opts); }); });
+  rep->callback(
+      [&g, rep_opts] { g.exit_code = guarded(g, [&] { return run_repair(g, *rep_opts); }); });
 
   auto gen_opts = std::make_shared<GenerateOptions>();
   auto* gen = mesh->add_subcommand("generate", "write a closed mesh of an analytic shape");
-  gen->add_option("SHAPE", gen_opts->shape, "box, sphere, cylinder, torus or bracket (the demo part)")
+  gen->add_option("SHAPE", gen_opts->shape,
+                  "box, sphere, cylinder, torus or bracket (the demo part)")
       ->required();
   gen->add_option("OUT", gen_opts->out, "output mesh (.stl .obj .ply .off)")->required();
   gen->add_option("--size-x", gen_opts->size_x, "box size along x (m)")->capture_default_str();
@@ -285,8 +289,10 @@ void add_mesh_commands(CLI::App& app, Globals& g) {
       ->check(CLI::Range(3, 100000))
       ->capture_default_str();
   gen->add_option("--unit", gen_opts->unit, "unit to write: m, cm, mm, in")->capture_default_str();
-  gen->footer("Example:\n  pickplan mesh generate cylinder can.stl --radius 0.033 --height 0.1 --unit mm");
-  gen->callback([&g, gen_opts] { g.exit_code = guarded(g, [&] { return run_generate(g, *gen_opts); }); });
+  gen->footer(
+      "Example:\n  pickplan mesh generate cylinder can.stl --radius 0.033 --height 0.1 --unit mm");
+  gen->callback(
+      [&g, gen_opts] { g.exit_code = guarded(g, [&] { return run_generate(g, *gen_opts); }); });
 }
 
 }  // namespace pickplan::cli

@@ -46,7 +46,8 @@ int run_check(const Globals& g, const CheckOptions& o) {
           char buf[64];
           std::snprintf(buf, sizeof(buf), "%.3g", size);
           issues.push_back("link '" + l.name + "': collision mesh " + c.mesh.filename().string() +
-                           " is " + buf + " m across: probably millimetres; add scale=\"0.001 "
+                           " is " + buf +
+                           " m across: probably millimetres; add scale=\"0.001 "
                            "0.001 0.001\" to its <mesh>");
         }
       } catch (const InputError& e) {
@@ -58,21 +59,27 @@ int run_check(const Globals& g, const CheckOptions& o) {
   json joints = json::array();
   for (const auto& j : m.joints) {
     if (j.type != robot::JointType::kFixed && !j.mimic && j.velocity <= 0) {
-      issues.push_back("joint '" + j.name + "' has no velocity limit (time parameterisation needs one)");
+      issues.push_back("joint '" + j.name +
+                       "' has no velocity limit (time parameterisation needs one)");
     }
     json jj = {{"name", j.name}, {"type", std::string(robot::to_string(j.type))}};
     if (j.has_position_limits) jj["limits"] = {j.lower, j.upper};
     if (j.mimic) jj["mimic"] = m.joints[j.mimic->joint].name;
     joints.push_back(jj);
   }
-  json out = {{"robot", m.name},     {"file", o.urdf},        {"dof", m.dof()},
-              {"links", links},      {"joints", joints},      {"root", m.links[m.root_link].name},
-              {"missing_meshes", missing}, {"issues", issues}};
+  json out = {{"robot", m.name},
+              {"file", o.urdf},
+              {"dof", m.dof()},
+              {"links", links},
+              {"joints", joints},
+              {"root", m.links[m.root_link].name},
+              {"missing_meshes", missing},
+              {"issues", issues}};
   if (g.json) {
     std::cout << out.dump(2) << "\n";
   } else {
-    std::cout << "robot   " << m.name << " (" << m.dof() << " DoF, " << m.links.size() << " links, root "
-              << m.links[m.root_link].name << ")\n";
+    std::cout << "robot   " << m.name << " (" << m.dof() << " DoF, " << m.links.size()
+              << " links, root " << m.links[m.root_link].name << ")\n";
     if (issues.empty()) std::cout << "issues  none\n";
     for (const auto& s : issues) std::cout << "  - " << s << "\n";
   }

@@ -13,8 +13,8 @@ class Deadline {
   explicit Deadline(double seconds = std::numeric_limits<double>::infinity())
       : start_(Clock::now()) {
     if (seconds > 0 && seconds < 1e9) {
-      end_ = start_ + std::chrono::duration_cast<Clock::duration>(
-                          std::chrono::duration<double>(seconds));
+      end_ = start_ +
+             std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
       limited_ = true;
     }
   }
@@ -22,9 +22,7 @@ class Deadline {
 
   bool expired() const { return limited_ && Clock::now() >= end_; }
   bool limited() const { return limited_; }
-  double elapsed_s() const {
-    return std::chrono::duration<double>(Clock::now() - start_).count();
-  }
+  double elapsed_s() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
   double remaining_s() const {
     if (!limited_) return std::numeric_limits<double>::infinity();
     return std::chrono::duration<double>(end_ - Clock::now()).count();

@@ -22,9 +22,9 @@ Level g_level = Level::kWarn;
 
 void set_level(Level lvl) {
   g_level = lvl;
-  static constexpr spdlog::level::level_enum kMap[] = {
-      spdlog::level::debug, spdlog::level::info, spdlog::level::warn, spdlog::level::err,
-      spdlog::level::off};
+  static constexpr spdlog::level::level_enum kMap[] = {spdlog::level::debug, spdlog::level::info,
+                                                       spdlog::level::warn, spdlog::level::err,
+                                                       spdlog::level::off};
   logger().set_level(kMap[static_cast<int>(lvl)]);
 }
 Level level() { return g_level; }

@@ -25,8 +25,8 @@ MassProperties compute_mass_properties(const TriangleMesh& mesh, double density)
     vol += v;
     first += v * s / 4.0;
     // ∫ x xᵀ over a tetrahedron with a vertex at the origin: V/20 (Σ vₖvₖᵀ + s sᵀ).
-    second += (v / 20.0) * (a * a.transpose() + b * b.transpose() + c * c.transpose() +
-                            s * s.transpose());
+    second += (v / 20.0) *
+              (a * a.transpose() + b * b.transpose() + c * c.transpose() + s * s.transpose());
   }
   if (vol == 0) throw InputError("mass properties: the mesh encloses no volume");
   MassProperties m;

@@ -8,13 +8,13 @@
 namespace pickplan::geometry {
 
 struct MassProperties {
-  double volume = 0;          ///< m³ (negative if the mesh faces inward)
-  double mass = 0;            ///< kg = density × volume
-  double density = 0;         ///< kg/m³
-  double surface_area = 0;    ///< m²
-  Vec3 center_of_mass = Vec3::Zero();                    ///< m
-  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();     ///< about the centre of mass, kg·m²
-  Vec3 principal_moments = Vec3::Zero();                 ///< ascending, kg·m²
+  double volume = 0;                                  ///< m³ (negative if the mesh faces inward)
+  double mass = 0;                                    ///< kg = density × volume
+  double density = 0;                                 ///< kg/m³
+  double surface_area = 0;                            ///< m²
+  Vec3 center_of_mass = Vec3::Zero();                 ///< m
+  Eigen::Matrix3d inertia = Eigen::Matrix3d::Zero();  ///< about the centre of mass, kg·m²
+  Vec3 principal_moments = Vec3::Zero();              ///< ascending, kg·m²
   Eigen::Matrix3d principal_axes = Eigen::Matrix3d::Identity();  ///< columns, right-handed
 };
 

@@ -1,7 +1,5 @@
 #include "pickplan/geometry/mesh_bvh.hpp"
 
-#include "pickplan/geometry/detail/kernels.hpp"
-
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -11,6 +9,7 @@
 
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/geometry/detail/kernels.hpp"
 
 namespace pickplan::geometry {
 namespace {

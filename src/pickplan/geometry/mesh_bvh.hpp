@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <limits>
+#include <type_traits>
 #include <vector>
 
 #include "pickplan/geometry/mesh.hpp"
@@ -72,6 +73,122 @@ class MeshBvh {
   /// ≈1 inside and ≈0 outside a closed outward-oriented mesh, fractional for open ones.
   /// Exact but O(number of triangles): a reference, not a fast query.
   double winding_number(const Vec3& p) const;
+
+  /// Calls f(triangle) with the mesh index of every triangle whose bounding box overlaps
+  /// `box` (each once). If f returns bool, returning false stops the search. Allocation-free.
+  template <class F>
+  void for_each_overlap(const Aabb& box, F&& f) const {
+    if (nodes_.empty()) return;
+    std::uint32_t stack[2 * kMaxDepth + 2];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const std::uint32_t ni = stack[--top];
+      const Node& n = nodes_[ni];
+      if (n.lo[0] > box.max.x() || n.hi[0] < box.min.x() || n.lo[1] > box.max.y() ||
+          n.hi[1] < box.min.y() || n.lo[2] > box.max.z() || n.hi[2] < box.min.z()) {
+        continue;
+      }
+      if (n.count > 0) {
+        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
+          const Corners& c = corners_[s];
+          const Vec3 lo = c.p[0].cwiseMin(c.p[1]).cwiseMin(c.p[2]);
+          const Vec3 hi = c.p[0].cwiseMax(c.p[1]).cwiseMax(c.p[2]);
+          if ((lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all()) {
+            if constexpr (std::is_same_v<decltype(f(std::uint32_t{})), bool>) {
+              if (!f(tri_ids_[s])) return;
+            } else {
+              f(tri_ids_[s]);
+            }
+          }
+        }
+      } else {
+        stack[top++] = n.first;  // right child
+        stack[top++] = ni + 1;   // left child
+      }
+    }
+  }
+
+  /// Calls f(triangle) for the triangles of every leaf whose box passes test(lo, hi) (and
+  /// whose ancestors did): a custom culling shape (e.g. an oriented box). If f returns false
+  /// the search stops. Allocation-free.
+  template <class Test, class F>
+  void for_each_in(Test&& test, F&& f) const {
+    if (nodes_.empty()) return;
+    std::uint32_t stack[2 * kMaxDepth + 2];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const std::uint32_t ni = stack[--top];
+      const Node& n = nodes_[ni];
+      if (!test(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2]))) continue;
+      if (n.count > 0) {
+        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
+          if (!f(tri_ids_[s])) return;
+        }
+      } else {
+        stack[top++] = n.first;
+        stack[top++] = ni + 1;
+      }
+    }
+  }
+
+  /// Like for_each_overlap, but nearest-first along a direction: bound(lo, hi) gives a lower
+  /// bound of the caller's key over a box, f(triangle) processes a triangle and returns the
+  /// current cutoff; subtrees (children visited smaller bound first) whose bound exceeds the
+  /// cutoff are skipped. Used for first-contact searches. Allocation-free.
+  template <class Bound, class F>
+  void for_each_overlap_ordered(const Aabb& box, Bound&& bound, F&& f) const {
+    if (nodes_.empty()) return;
+    std::uint32_t stack[2 * kMaxDepth + 2];
+    double keys[2 * kMaxDepth + 2];
+    int top = 0;
+    double cutoff = std::numeric_limits<double>::infinity();
+    auto overlaps = [&box](const Node& n) {
+      return !(n.lo[0] > box.max.x() || n.hi[0] < box.min.x() || n.lo[1] > box.max.y() ||
+               n.hi[1] < box.min.y() || n.lo[2] > box.max.z() || n.hi[2] < box.min.z());
+    };
+    auto node_bound = [&](const Node& n) {
+      return bound(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2]));
+    };
+    if (!overlaps(nodes_[0])) return;
+    stack[top] = 0;
+    keys[top++] = node_bound(nodes_[0]);
+    while (top > 0) {
+      --top;
+      const std::uint32_t ni = stack[top];
+      if (keys[top] > cutoff) continue;
+      const Node& n = nodes_[ni];
+      if (n.count > 0) {
+        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
+          const Corners& c = corners_[s];
+          const Vec3 lo = c.p[0].cwiseMin(c.p[1]).cwiseMin(c.p[2]);
+          const Vec3 hi = c.p[0].cwiseMax(c.p[1]).cwiseMax(c.p[2]);
+          if ((lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all()) {
+            cutoff = f(tri_ids_[s]);
+          }
+        }
+        continue;
+      }
+      const std::uint32_t a = ni + 1, b = n.first;
+      const bool oa = overlaps(nodes_[a]), ob = overlaps(nodes_[b]);
+      const double ka = oa ? node_bound(nodes_[a]) : 0, kb = ob ? node_bound(nodes_[b]) : 0;
+      // Push the farther child first so the nearer one is processed next.
+      if (oa && ob) {
+        if (ka <= kb) {
+          stack[top] = b, keys[top++] = kb;
+          stack[top] = a, keys[top++] = ka;
+        } else {
+          stack[top] = a, keys[top++] = ka;
+          stack[top] = b, keys[top++] = kb;
+        }
+      } else if (oa) {
+        stack[top] = a, keys[top++] = ka;
+      } else if (ob) {
+        stack[top] = b, keys[top++] = kb;
+      }
+    }
+  }
 
   bool empty() const { return nodes_.empty(); }
   std::size_t num_triangles() const { return tri_ids_.size(); }  ///< triangles in the tree

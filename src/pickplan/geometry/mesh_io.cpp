@@ -119,18 +119,18 @@ MeshLoadResult finish(detail::RawMesh raw, const MeshLoadSettings& settings, std
       unit = diag < 0.5 ? LengthUnit::kMetre : LengthUnit::kMillimetre;
       r.unit_guessed = true;
       r.unit_note = (nm + ": no unit given; assumed " +
-                           (unit == LengthUnit::kMillimetre
-                                ? std::string("millimetres (usual for ") +
-                                      (raw.format == "3mf" ? "3MF" : "STL") + ")"
-                                : std::string("metres (the part would be under 0.5 mm)")) +
-                           ", extent " + fmt_extent(box) + " units; pass --unit m|mm|cm to set it");
+                     (unit == LengthUnit::kMillimetre
+                          ? std::string("millimetres (usual for ") +
+                                (raw.format == "3mf" ? "3MF" : "STL") + ")"
+                          : std::string("metres (the part would be under 0.5 mm)")) +
+                     ", extent " + fmt_extent(box) + " units; pass --unit m|mm|cm to set it");
     } else {
       unit = diag > 3.0 ? LengthUnit::kMillimetre : LengthUnit::kMetre;
       r.unit_guessed = true;
-      r.unit_note = (nm + ": ." + raw.format + " has no unit; assumed " +
-                           (unit == LengthUnit::kMillimetre ? "millimetres" : "metres") +
-                           " from the extent " + fmt_extent(box) +
-                           " units; pass --unit m|mm|cm to set it");
+      r.unit_note =
+          (nm + ": ." + raw.format + " has no unit; assumed " +
+           (unit == LengthUnit::kMillimetre ? "millimetres" : "metres") + " from the extent " +
+           fmt_extent(box) + " units; pass --unit m|mm|cm to set it");
     }
   }
   r.unit_assumed = unit;
@@ -203,7 +203,8 @@ MeshLoadResult load_mesh_from_memory(std::span<const std::uint8_t> bytes, std::s
     throw InputError(std::string(name) + ": unknown mesh format '." + ext +
                      "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
   }
-  return finish(detail::read_with_assimp("", bytes, ext, name, load_budget(settings, bytes.size())), settings, name, clock);
+  return finish(detail::read_with_assimp("", bytes, ext, name, load_budget(settings, bytes.size())),
+                settings, name, clock);
 }
 
 MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettings& settings) {
@@ -217,8 +218,9 @@ MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettin
   }
   const std::string ext = extension_of(path);
   if (ext.empty()) {
-    throw InputError(name + ": no file extension; name the file .stl .obj .ply .off .3mf .dae "
-                            ".gltf or .glb so the format is known");
+    throw InputError(name +
+                     ": no file extension; name the file .stl .obj .ply .off .3mf .dae "
+                     ".gltf or .glb so the format is known");
   }
   if (ext == "stl") {
     std::ifstream in(path, std::ios::binary);

@@ -39,17 +39,17 @@ struct MeshLoadSettings {
 };
 
 struct MeshLoadResult {
-  TriangleMesh mesh;                  ///< in metres
-  std::string format;                 ///< "stl-binary", "stl-ascii", "obj", "off", "3mf", ...
+  TriangleMesh mesh;   ///< in metres
+  std::string format;  ///< "stl-binary", "stl-ascii", "obj", "off", "3mf", ...
   LengthUnit unit_assumed = LengthUnit::kMetre;  ///< the unit the file was read in
-  bool unit_guessed = false;          ///< true when kAuto had to guess
-  std::size_t file_vertices = 0;      ///< vertices as stored (before merging identical points)
-  std::size_t file_triangles = 0;     ///< triangles after triangulating polygons
-  std::size_t merged_vertices = 0;    ///< vertices merged because their coordinates were equal
-  std::size_t ignored_primitives = 0; ///< points and lines skipped
-  std::vector<std::string> warnings;  ///< about the file's content, one line each, prefixed
-                                      ///< with the file name (facet normals, merged points)
-  std::string unit_note;              ///< set when the unit was guessed: what and why
+  bool unit_guessed = false;                     ///< true when kAuto had to guess
+  std::size_t file_vertices = 0;       ///< vertices as stored (before merging identical points)
+  std::size_t file_triangles = 0;      ///< triangles after triangulating polygons
+  std::size_t merged_vertices = 0;     ///< vertices merged because their coordinates were equal
+  std::size_t ignored_primitives = 0;  ///< points and lines skipped
+  std::vector<std::string> warnings;   ///< about the file's content, one line each, prefixed
+                                       ///< with the file name (facet normals, merged points)
+  std::string unit_note;               ///< set when the unit was guessed: what and why
   double load_time_s = 0;
 };
 

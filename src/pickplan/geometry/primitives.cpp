@@ -91,7 +91,8 @@ TriangleMesh make_uv_sphere(double radius, int slices, int stacks) {
       t.push_back(tri(ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)));
     }
   }
-  for (int j = 0; j < slices; ++j) t.push_back(tri(south, ring(stacks - 1, j + 1), ring(stacks - 1, j)));
+  for (int j = 0; j < slices; ++j)
+    t.push_back(tri(south, ring(stacks - 1, j + 1), ring(stacks - 1, j)));
   return TriangleMesh(std::move(v), std::move(t));
 }
 
@@ -99,9 +100,8 @@ TriangleMesh make_icosphere(double radius, int subdivisions) {
   require(std::isfinite(radius) && radius > 0, "make_icosphere: radius must be positive");
   require(subdivisions >= 0 && subdivisions <= 8, "make_icosphere: subdivisions must be in [0, 8]");
   const double g = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Vec3> v = {{-1, g, 0}, {1, g, 0}, {-1, -g, 0}, {1, -g, 0},
-                         {0, -1, g}, {0, 1, g}, {0, -1, -g}, {0, 1, -g},
-                         {g, 0, -1}, {g, 0, 1}, {-g, 0, -1}, {-g, 0, 1}};
+  std::vector<Vec3> v = {{-1, g, 0},  {1, g, 0},  {-1, -g, 0}, {1, -g, 0}, {0, -1, g},  {0, 1, g},
+                         {0, -1, -g}, {0, 1, -g}, {g, 0, -1},  {g, 0, 1},  {-g, 0, -1}, {-g, 0, 1}};
   std::vector<Tri> t = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                         {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
                         {3, 9, 4},  {3, 4, 2},  {3, 2, 6},   {3, 6, 8},  {3, 8, 9},
@@ -247,9 +247,9 @@ TriangleMesh make_prism(const std::vector<Eigen::Vector2d>& outline, double heig
 
 TriangleMesh make_demo_bracket() {
   const double mm = 1e-3;
-  return make_prism({{0, 0}, {40 * mm, 0}, {40 * mm, 4 * mm}, {4 * mm, 4 * mm},
-                     {4 * mm, 30 * mm}, {0, 30 * mm}},
-                    20 * mm);
+  return make_prism(
+      {{0, 0}, {40 * mm, 0}, {40 * mm, 4 * mm}, {4 * mm, 4 * mm}, {4 * mm, 30 * mm}, {0, 30 * mm}},
+      20 * mm);
 }
 
 }  // namespace pickplan::geometry

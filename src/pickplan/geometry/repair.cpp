@@ -71,8 +71,8 @@ MeshRepairResult repair_mesh(const TriangleMesh& mesh, const MeshRepairSettings&
     }
   }
   if (r.removed_nonfinite_triangles > 0) {
-    r.changes.push_back(count_line(r.removed_nonfinite_triangles,
-                                   "triangles with NaN/Inf vertices removed"));
+    r.changes.push_back(
+        count_line(r.removed_nonfinite_triangles, "triangles with NaN/Inf vertices removed"));
   }
 
   // Weld.
@@ -88,8 +88,8 @@ MeshRepairResult repair_mesh(const TriangleMesh& mesh, const MeshRepairSettings&
   if (r.welded_vertices > 0) {
     char tol[32];
     std::snprintf(tol, sizeof(tol), "%.3g", r.weld_tolerance_used);
-    r.changes.push_back(count_line(r.welded_vertices, std::string("vertices welded (tolerance ") +
-                                                          tol + " m)"));
+    r.changes.push_back(
+        count_line(r.welded_vertices, std::string("vertices welded (tolerance ") + tol + " m)"));
   }
 
   // Degenerate and duplicate faces.
@@ -129,8 +129,8 @@ MeshRepairResult repair_mesh(const TriangleMesh& mesh, const MeshRepairSettings&
     T = std::move(kept);
   }
   if (r.removed_degenerate > 0) {
-    r.changes.push_back(count_line(r.removed_degenerate,
-                                   "degenerate triangles (repeated vertex) removed"));
+    r.changes.push_back(
+        count_line(r.removed_degenerate, "degenerate triangles (repeated vertex) removed"));
   }
   if (r.removed_duplicates > 0) {
     r.changes.push_back(count_line(r.removed_duplicates, "duplicate triangles removed"));
@@ -213,8 +213,8 @@ MeshRepairResult repair_mesh(const TriangleMesh& mesh, const MeshRepairSettings&
       }
       const Vec3 ref = box.center();
       for (auto f : shells[s]) {
-        vol[s] += detail::signed_tet_volume(tmp.corner(f, 0), tmp.corner(f, 1), tmp.corner(f, 2),
-                                            ref);
+        vol[s] +=
+            detail::signed_tet_volume(tmp.corner(f, 0), tmp.corner(f, 1), tmp.corner(f, 2), ref);
       }
     }
     // Nesting depth: how many other shells contain a point of this one (bounded work).
@@ -243,8 +243,8 @@ MeshRepairResult repair_mesh(const TriangleMesh& mesh, const MeshRepairSettings&
     }
     if (r.flipped_triangles > 0) {
       r.changes.push_back(count_line(r.flipped_triangles, "triangles flipped") + " (" +
-                          std::to_string(flipped_shells) + " of " +
-                          std::to_string(shells.size()) + " shells turned outward)");
+                          std::to_string(flipped_shells) + " of " + std::to_string(shells.size()) +
+                          " shells turned outward)");
     }
     if (r.non_orientable_edges > 0) {
       r.changes.push_back("could not orient " + std::to_string(r.non_orientable_edges) +
@@ -257,8 +257,8 @@ MeshRepairResult repair_mesh(const TriangleMesh& mesh, const MeshRepairSettings&
     if (is_degenerate_triangle(r.mesh, f)) ++r.kept_zero_area;
   }
   if (r.kept_zero_area > 0) {
-    r.changes.push_back(count_line(r.kept_zero_area,
-                                   "zero-area triangles kept (removing them would open holes)"));
+    r.changes.push_back(
+        count_line(r.kept_zero_area, "zero-area triangles kept (removing them would open holes)"));
   }
   return r;
 }

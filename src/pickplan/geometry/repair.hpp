@@ -20,15 +20,15 @@ struct MeshRepairSettings {
 struct MeshRepairResult {
   TriangleMesh mesh;
   std::size_t removed_nonfinite_triangles = 0;
-  std::size_t welded_vertices = 0;        ///< vertices merged into another
+  std::size_t welded_vertices = 0;  ///< vertices merged into another
   std::size_t removed_degenerate = 0;
-  std::size_t kept_zero_area = 0;         ///< collinear slivers kept: removing opens holes
+  std::size_t kept_zero_area = 0;  ///< collinear slivers kept: removing opens holes
   std::size_t removed_duplicates = 0;
   std::size_t flipped_triangles = 0;
-  std::size_t non_orientable_edges = 0;   ///< edges no orientation can fix (Möbius-like)
+  std::size_t non_orientable_edges = 0;  ///< edges no orientation can fix (Möbius-like)
   std::size_t removed_unreferenced = 0;
   double weld_tolerance_used = 0;
-  std::vector<std::string> changes;       ///< one line per kind of change made
+  std::vector<std::string> changes;  ///< one line per kind of change made
 };
 
 MeshRepairResult repair_mesh(const TriangleMesh& mesh, const MeshRepairSettings& settings = {});

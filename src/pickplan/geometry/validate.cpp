@@ -135,8 +135,8 @@ MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings&
     const Vec3 ref = mesh.bounds().center();
     double total = 0;
     for (std::size_t f = 0; f < T.size(); ++f) {
-      const double dv = detail::signed_tet_volume(mesh.corner(f, 0), mesh.corner(f, 1),
-                                                  mesh.corner(f, 2), ref);
+      const double dv =
+          detail::signed_tet_volume(mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2), ref);
       comp_volume[uf.find(T[f][0])] += dv;
       total += dv;
     }
@@ -148,8 +148,7 @@ MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings&
       }
     }
   }
-  r.solid = r.finite && r.watertight && r.consistently_oriented &&
-            r.signed_volume > 0;
+  r.solid = r.finite && r.watertight && r.consistently_oriented && r.signed_volume > 0;
 
   auto& is = r.issues;
   if (T.empty()) is.push_back("the mesh has no triangles");

@@ -19,18 +19,18 @@ struct MeshValidationSettings {
 struct MeshReport {
   std::size_t vertices = 0;
   std::size_t triangles = 0;
-  std::size_t nonfinite_vertices = 0;    ///< NaN or Inf coordinates
+  std::size_t nonfinite_vertices = 0;  ///< NaN or Inf coordinates
   std::size_t unreferenced_vertices = 0;
-  std::size_t duplicate_vertices = 0;    ///< within duplicate_tolerance of another vertex
+  std::size_t duplicate_vertices = 0;  ///< within duplicate_tolerance of another vertex
   std::size_t degenerate_triangles = 0;
-  std::size_t duplicate_triangles = 0;   ///< same three vertices as an earlier triangle
-  std::size_t boundary_edges = 0;        ///< used by one triangle
-  std::size_t nonmanifold_edges = 0;     ///< used by three or more triangles
-  std::size_t inconsistent_edges = 0;    ///< two triangles traverse it in the same direction
-  std::size_t components = 0;            ///< connected through shared vertices
-  std::size_t inward_components = 0;     ///< closed components with negative volume
-  bool watertight = false;               ///< closed 2-manifold: no boundary/non-manifold edges
-  bool consistently_oriented = false;    ///< no inconsistent edges
+  std::size_t duplicate_triangles = 0;  ///< same three vertices as an earlier triangle
+  std::size_t boundary_edges = 0;       ///< used by one triangle
+  std::size_t nonmanifold_edges = 0;    ///< used by three or more triangles
+  std::size_t inconsistent_edges = 0;   ///< two triangles traverse it in the same direction
+  std::size_t components = 0;           ///< connected through shared vertices
+  std::size_t inward_components = 0;    ///< closed components with negative volume
+  bool watertight = false;              ///< closed 2-manifold: no boundary/non-manifold edges
+  bool consistently_oriented = false;   ///< no inconsistent edges
   bool finite = true;
   /// Signed volume (divergence theorem); meaningful when watertight and oriented.
   double signed_volume = 0;
@@ -38,7 +38,7 @@ struct MeshReport {
   /// consistently oriented, positive total volume (inner cavities may face inward).
   bool solid = false;
   double duplicate_tolerance_used = 0;
-  std::vector<std::string> issues;       ///< human-readable, one line each, with a fix hint
+  std::vector<std::string> issues;  ///< human-readable, one line each, with a fix hint
 };
 
 MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings& settings = {});

@@ -20,7 +20,8 @@ class Reader {
  public:
   explicit Reader(std::string file) : file_(std::move(file)) {}
 
-  [[noreturn]] void fail(const YAML::Node& n, const std::string& field, const std::string& what) const {
+  [[noreturn]] void fail(const YAML::Node& n, const std::string& field,
+                         const std::string& what) const {
     std::string where = file_;
     if (n.IsDefined() && n.Mark().line >= 0) where += ":" + std::to_string(n.Mark().line + 1);
     throw InputError(where + ": " + field + ": " + what);
@@ -45,7 +46,8 @@ class Reader {
   }
   Vec3 vec3(const YAML::Node& n, const std::string& field) const {
     if (n.IsSequence() && n.size() == 3) {
-      return {number(n[0], field + "[0]"), number(n[1], field + "[1]"), number(n[2], field + "[2]")};
+      return {number(n[0], field + "[0]"), number(n[1], field + "[1]"),
+              number(n[2], field + "[2]")};
     }
     if (n.IsMap()) {
       return {number(need(n, "x", field), field + ".x"), number(need(n, "y", field), field + ".y"),
@@ -61,7 +63,8 @@ class Reader {
                            number(need(o, "x", field + ".orientation"), field + ".orientation.x"),
                            number(need(o, "y", field + ".orientation"), field + ".orientation.y"),
                            number(need(o, "z", field + ".orientation"), field + ".orientation.z"));
-      if (std::abs(q.norm() - 1.0) > 1e-6) fail(o, field + ".orientation", "quaternion is not unit length");
+      if (std::abs(q.norm() - 1.0) > 1e-6)
+        fail(o, field + ".orientation", "quaternion is not unit length");
       p.linear() = q.normalized().toRotationMatrix();
     }
     return p;
@@ -97,13 +100,14 @@ HandModel load_hand(const fs::path& yaml) {
   const Reader r(file);
   if (!root.IsMap()) throw InputError(file + ": expected a mapping (name:, urdf:, tcp:, ...)");
   static const std::vector<std::string> kKeys = {
-      "name", "urdf", "tcp", "approach", "closing", "preshapes", "eigengrasps", "max_aperture",
-      "contact", "grasp_types"};
+      "name",      "urdf",        "tcp",          "approach", "closing",
+      "preshapes", "eigengrasps", "max_aperture", "contact",  "grasp_types"};
   for (const auto& kv : root) {
     const std::string key = kv.first.as<std::string>();
     if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
-      r.fail(kv.first, key, "unknown key (known: name, urdf, tcp, approach, closing, preshapes, "
-                            "eigengrasps, max_aperture, contact, grasp_types)");
+      r.fail(kv.first, key,
+             "unknown key (known: name, urdf, tcp, approach, closing, preshapes, "
+             "eigengrasps, max_aperture, contact, grasp_types)");
     }
   }
   HandModel h;
@@ -120,13 +124,15 @@ HandModel load_hand(const fs::path& yaml) {
   const YAML::Node tcp = r.need(root, "tcp", "");
   const std::string palm = r.text(r.need(tcp, "parent", "tcp"), "tcp.parent");
   h.palm_link = K.find_link(palm);
-  if (h.palm_link < 0) r.fail(tcp["parent"], "tcp.parent", "link '" + palm + "' is not in " + urdf.string());
+  if (h.palm_link < 0)
+    r.fail(tcp["parent"], "tcp.parent", "link '" + palm + "' is not in " + urdf.string());
   h.tcp = r.pose(tcp, "tcp");
   if (const YAML::Node a = root["approach"]) {
     const Vec3 ax = r.vec3(a, "approach");
     if ((ax.normalized() - Vec3::UnitZ()).norm() > 1e-9) {
-      r.fail(a, "approach", "must be [0, 0, 1]: the TCP's z axis is the approach direction "
-                            "(rotate tcp.orientation instead)");
+      r.fail(a, "approach",
+             "must be [0, 0, 1]: the TCP's z axis is the approach direction "
+             "(rotate tcp.orientation instead)");
     }
   }
   auto joint_q = [&](const YAML::Node& n, const std::string& field) {
@@ -139,7 +145,8 @@ HandModel load_hand(const fs::path& yaml) {
     return K.joints[j].q_index;
   };
   const YAML::Node closing = r.need(root, "closing", "");
-  if (!closing.IsSequence() || closing.size() == 0) r.fail(closing, "closing", "expected a list of joints");
+  if (!closing.IsSequence() || closing.size() == 0)
+    r.fail(closing, "closing", "expected a list of joints");
   for (std::size_t i = 0; i < closing.size(); ++i) {
     const std::string f = "closing[" + std::to_string(i) + "]";
     ClosingJoint c;
@@ -147,7 +154,8 @@ HandModel load_hand(const fs::path& yaml) {
     c.name = closing[i]["joint"].Scalar();
     if (closing[i]["direction"]) {
       c.direction = r.number(closing[i]["direction"], f + ".direction");
-      if (c.direction != 1 && c.direction != -1) r.fail(closing[i]["direction"], f + ".direction", "must be 1 or -1");
+      if (c.direction != 1 && c.direction != -1)
+        r.fail(closing[i]["direction"], f + ".direction", "must be 1 or -1");
     }
     if (closing[i]["ratio"]) {
       c.ratio = r.number(closing[i]["ratio"], f + ".ratio");
@@ -156,7 +164,8 @@ HandModel load_hand(const fs::path& yaml) {
     h.closing.push_back(c);
   }
   const YAML::Node pre = r.need(root, "preshapes", "");
-  if (!pre.IsMap() || pre.size() == 0) r.fail(pre, "preshapes", "expected name: {joint: value, ...}");
+  if (!pre.IsMap() || pre.size() == 0)
+    r.fail(pre, "preshapes", "expected name: {joint: value, ...}");
   for (const auto& kv : pre) {
     const std::string pn = kv.first.as<std::string>();
     const std::string f = "preshapes." + pn;
@@ -170,16 +179,17 @@ HandModel load_hand(const fs::path& yaml) {
       const auto& J = K.joints[j];
       if (J.has_position_limits && (v < J.lower - 1e-12 || v > J.upper + 1e-12)) {
         r.fail(jv.second, f + "." + jv.first.Scalar(),
-               std::to_string(v) + " is outside the joint limits [" + std::to_string(J.lower) + ", " +
-                   std::to_string(J.upper) + "]");
+               std::to_string(v) + " is outside the joint limits [" + std::to_string(J.lower) +
+                   ", " + std::to_string(J.upper) + "]");
       }
       q[qi] = v;
       set[qi] = 1;
     }
     for (int i = 0; i < K.dof(); ++i) {
       if (!set[i]) {
-        r.fail(kv.second, f, "no value for joint '" + K.joints[K.q_joints[i]].name +
-                                 "' (give every independent joint)");
+        r.fail(kv.second, f,
+               "no value for joint '" + K.joints[K.q_joints[i]].name +
+                   "' (give every independent joint)");
       }
     }
     h.preshapes[pn] = q;
@@ -188,7 +198,8 @@ HandModel load_hand(const fs::path& yaml) {
     for (std::size_t i = 0; i < eg.size(); ++i) {
       const std::string f = "eigengrasps[" + std::to_string(i) + "]";
       std::vector<double> v(K.dof(), 0.0);
-      for (const auto& jv : eg[i]) v[joint_q(jv.first, f)] = r.number(jv.second, f + "." + jv.first.Scalar());
+      for (const auto& jv : eg[i])
+        v[joint_q(jv.first, f)] = r.number(jv.second, f + "." + jv.first.Scalar());
       h.eigengrasps.push_back(v);
     }
   }

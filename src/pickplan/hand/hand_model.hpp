@@ -17,27 +17,27 @@ using robot::Vec3;
 enum class ContactKind { kPoint, kSoftFinger };
 
 struct ClosingJoint {
-  int q_index = -1;       ///< index into the hand's q
-  std::string name;       ///< joint name
-  double direction = 1;   ///< +1: closing increases the joint value, -1: decreases it
-  double ratio = 1;       ///< closing speed relative to the other closing joints
+  int q_index = -1;      ///< index into the hand's q
+  std::string name;      ///< joint name
+  double direction = 1;  ///< +1: closing increases the joint value, -1: decreases it
+  double ratio = 1;      ///< closing speed relative to the other closing joints
 };
 
 struct HandModel {
   std::string name;
-  std::filesystem::path yaml;             ///< the hand file
-  robot::RobotModel kinematics;           ///< from the URDF the YAML names
-  int palm_link = -1;                     ///< link the TCP is attached to
-  Pose tcp = Pose::Identity();            ///< TCP in the palm link frame: z approach, y closing
-  std::vector<ClosingJoint> closing;      ///< joints driven by "close"
+  std::filesystem::path yaml;         ///< the hand file
+  robot::RobotModel kinematics;       ///< from the URDF the YAML names
+  int palm_link = -1;                 ///< link the TCP is attached to
+  Pose tcp = Pose::Identity();        ///< TCP in the palm link frame: z approach, y closing
+  std::vector<ClosingJoint> closing;  ///< joints driven by "close"
   std::map<std::string, std::vector<double>> preshapes;  ///< name → q (every joint)
   std::vector<std::vector<double>> eigengrasps;          ///< each of size dof()
-  double max_aperture = 0;                ///< m, distance between the fingers fully open
+  double max_aperture = 0;  ///< m, distance between the fingers fully open
   std::string material = "rubber";
-  double friction = 0.5;                  ///< μ against the object (default material pair)
+  double friction = 0.5;  ///< μ against the object (default material pair)
   ContactKind contact = ContactKind::kPoint;
-  double torsional_friction = 0;          ///< γ (m) for soft-finger contacts
-  std::vector<std::string> grasp_types;   ///< taxonomy entries the hand supports
+  double torsional_friction = 0;         ///< γ (m) for soft-finger contacts
+  std::vector<std::string> grasp_types;  ///< taxonomy entries the hand supports
 
   int dof() const { return kinematics.dof(); }
   /// Preshape by name; throws InputError naming the hand and the known preshapes.

@@ -39,7 +39,8 @@ void build_wrench_generators(std::span<const Contact> contacts, const WrenchSpac
     const Vec3 n = c.normal / len;
     const Vec3 r = c.point - s.torque_center;
     // Tangent basis (see Contact::tangent).
-    if (!c.tangent.allFinite()) throw InputError("contact " + std::to_string(i) + ": tangent is not finite");
+    if (!c.tangent.allFinite())
+      throw InputError("contact " + std::to_string(i) + ": tangent is not finite");
     Vec3 t1 = c.tangent - c.tangent.dot(n) * n;
     if (t1.norm() <= 1e-9 * std::max(1.0, c.tangent.norm())) t1 = n.cross(r);
     if (t1.norm() <= 1e-9 * std::max(r.norm(), 1e-300)) {

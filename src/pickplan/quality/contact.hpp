@@ -27,11 +27,11 @@ enum class ContactModel : std::uint8_t {
 };
 
 struct Contact {
-  Vec3 point = Vec3::Zero();       ///< on the object's surface, object frame (m)
-  Vec3 normal = Vec3::UnitZ();     ///< unit, pointing INTO the object (direction of push)
-  double friction = 0.5;           ///< Coulomb μ ≥ 0
+  Vec3 point = Vec3::Zero();    ///< on the object's surface, object frame (m)
+  Vec3 normal = Vec3::UnitZ();  ///< unit, pointing INTO the object (direction of push)
+  double friction = 0.5;        ///< Coulomb μ ≥ 0
   ContactModel model = ContactModel::kPointWithFriction;
-  double torsional_friction = 0;   ///< γ (m) for soft fingers: |τ_n| ≤ γ f_n
+  double torsional_friction = 0;  ///< γ (m) for soft fingers: |τ_n| ≤ γ f_n
   /// Direction of the first friction-cone edge (projected onto the tangent plane). Zero:
   /// n × (point − torque_center), which moves with the grasp, so ε is invariant under rigid
   /// motions; when that vanishes (normal through the centre) the world axis least aligned
@@ -40,9 +40,9 @@ struct Contact {
 };
 
 struct WrenchSpaceSettings {
-  int cone_edges = 8;               ///< friction cone linearisation, ≥ 3
+  int cone_edges = 8;                 ///< friction cone linearisation, ≥ 3
   Vec3 torque_center = Vec3::Zero();  ///< the object's centre of mass (object frame)
-  double torque_radius = 1.0;       ///< ρ > 0: torques are divided by it
+  double torque_radius = 1.0;         ///< ρ > 0: torques are divided by it
 };
 
 /// Appends the wrench generators of every contact to `out` (cleared first) and the start of

@@ -33,9 +33,9 @@ struct QualitySettings {
 struct QualityResult {
   Status status = Status::kOk;  ///< kNoResult only if max_iterations ran out (never seen)
   bool force_closure = false;
-  double epsilon = 0;           ///< Ferrari–Canny ε (0 when not force closure)
-  int iterations = 0;           ///< support queries made
-  int facets = 0;               ///< facets of the final inner polytope
+  double epsilon = 0;  ///< Ferrari–Canny ε (0 when not force closure)
+  int iterations = 0;  ///< support queries made
+  int facets = 0;      ///< facets of the final inner polytope
 };
 
 /// Scratch memory of the fast method; keep one per thread and reuse it: after the first few

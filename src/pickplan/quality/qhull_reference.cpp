@@ -13,7 +13,7 @@ namespace pickplan::quality {
 namespace {
 
 struct HullResult {
-  bool ok = false;  // false: flat or degenerate input (no 6-D hull)
+  bool ok = false;          // false: flat or degenerate input (no 6-D hull)
   double min_distance = 0;  // min over facets of the origin's distance inside the facet plane
   double volume = 0;
 };

@@ -25,12 +25,8 @@ Vec6 pose_error(const Pose& cur, const Pose& target, double w, double& pos_err, 
   return e;
 }
 
-double limit_lo(const Joint& j) {
-  return j.has_position_limits ? j.lower : -std::numbers::pi;
-}
-double limit_hi(const Joint& j) {
-  return j.has_position_limits ? j.upper : std::numbers::pi;
-}
+double limit_lo(const Joint& j) { return j.has_position_limits ? j.lower : -std::numbers::pi; }
+double limit_hi(const Joint& j) { return j.has_position_limits ? j.upper : std::numbers::pi; }
 
 }  // namespace
 
@@ -136,7 +132,9 @@ IkResult solve_ik(const RobotModel& model, RobotData& data, int tip_link, const 
     }
   }
   std::sort(res.solutions.begin(), res.solutions.end(),
-            [](const IkSolution& a, const IkSolution& b) { return a.distance_to_seed < b.distance_to_seed; });
+            [](const IkSolution& a, const IkSolution& b) {
+              return a.distance_to_seed < b.distance_to_seed;
+            });
   if (!res.solutions.empty()) res.status = Status::kOk;
   double dseed = 0;
   for (int i = 0; i < n && !res.best.q.empty(); ++i) {

@@ -49,8 +49,8 @@ void forward_kinematics(const RobotModel& model, RobotData& data, std::span<cons
     switch (J.type) {
       case JointType::kRevolute:
       case JointType::kContinuous:
-        motion.linear() = Eigen::AngleAxisd(model.joint_value(static_cast<int>(j), q), J.axis)
-                              .toRotationMatrix();
+        motion.linear() =
+            Eigen::AngleAxisd(model.joint_value(static_cast<int>(j), q), J.axis).toRotationMatrix();
         break;
       case JointType::kPrismatic:
         motion.translation() = model.joint_value(static_cast<int>(j), q) * J.axis;

@@ -31,10 +31,10 @@ struct Geometry {
 
 struct Link {
   std::string name;
-  int parent_joint = -1;          ///< -1 for the root
+  int parent_joint = -1;  ///< -1 for the root
   std::vector<int> child_joints;
   std::vector<Geometry> collision;
-  bool has_visual = false;        ///< the URDF gives it <visual> geometry
+  bool has_visual = false;  ///< the URDF gives it <visual> geometry
 };
 
 struct Mimic {
@@ -51,21 +51,21 @@ struct Joint {
   Pose origin = Pose::Identity();  ///< child joint frame in the parent link frame
   Vec3 axis = Vec3::UnitX();       ///< unit, in the joint frame
   bool has_position_limits = false;
-  double lower = 0, upper = 0;     ///< rad or m
-  double velocity = 0;             ///< rad/s or m/s, 0 = not given
+  double lower = 0, upper = 0;  ///< rad or m
+  double velocity = 0;          ///< rad/s or m/s, 0 = not given
   double effort = 0;
   std::optional<Mimic> mimic;
-  int q_index = -1;                ///< index into q for independent moving joints, else -1
+  int q_index = -1;  ///< index into q for independent moving joints, else -1
 };
 
 class RobotModel {
  public:
   std::string name;
-  std::filesystem::path source;    ///< file it was loaded from (may be empty)
+  std::filesystem::path source;  ///< file it was loaded from (may be empty)
   std::vector<Link> links;
-  std::vector<Joint> joints;       ///< in topological order: a parent joint before its children
+  std::vector<Joint> joints;  ///< in topological order: a parent joint before its children
   int root_link = -1;
-  std::vector<int> q_joints;       ///< joint index of each entry of q
+  std::vector<int> q_joints;  ///< joint index of each entry of q
 
   int dof() const { return static_cast<int>(q_joints.size()); }
   int find_link(std::string_view name) const;   ///< -1 if absent
@@ -91,8 +91,8 @@ RobotModel parse_urdf(std::string_view xml, std::string_view name,
                       const std::filesystem::path& base_dir, const UrdfLoadSettings& settings = {});
 
 struct RobotData {
-  std::vector<Pose> link_poses;   ///< base (root link) frame
-  std::vector<Pose> joint_frames; ///< joint frame (after origin, before motion), base frame
+  std::vector<Pose> link_poses;    ///< base (root link) frame
+  std::vector<Pose> joint_frames;  ///< joint frame (after origin, before motion), base frame
   explicit RobotData(const RobotModel& m)
       : link_poses(m.links.size(), Pose::Identity()),
         joint_frames(m.joints.size(), Pose::Identity()) {}

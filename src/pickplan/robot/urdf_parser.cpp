@@ -31,7 +31,8 @@ class Parser {
     RobotModel m;
     m.name = attr(robot, "name", "robot");
     std::unordered_map<std::string, int> link_index;
-    for (const XMLElement* e = robot->FirstChildElement("link"); e; e = e->NextSiblingElement("link")) {
+    for (const XMLElement* e = robot->FirstChildElement("link"); e;
+         e = e->NextSiblingElement("link")) {
       Link l;
       l.name = attr(e, "name", "link");
       if (link_index.count(l.name)) fail(e, "duplicate link '" + l.name + "'");
@@ -52,7 +53,8 @@ class Parser {
     };
     std::vector<RawJoint> raw;
     std::unordered_map<std::string, int> joint_index;
-    for (const XMLElement* e = robot->FirstChildElement("joint"); e; e = e->NextSiblingElement("joint")) {
+    for (const XMLElement* e = robot->FirstChildElement("joint"); e;
+         e = e->NextSiblingElement("joint")) {
       RawJoint r{{}, {}, e};
       Joint& j = r.j;
       j.name = attr(e, "name", "joint");
@@ -76,7 +78,8 @@ class Parser {
         const std::string ln = attr(x, "link", std::string("<") + tag + ">");
         auto it = link_index.find(ln);
         if (it == link_index.end()) {
-          fail(x, "joint '" + j.name + "' names " + tag + " link '" + ln + "', which does not exist");
+          fail(x,
+               "joint '" + j.name + "' names " + tag + " link '" + ln + "', which does not exist");
         }
         return it->second;
       };
@@ -139,7 +142,8 @@ class Parser {
     m.root_link = roots[0];
     // Topological order by a walk from the root; links not reached sit on a cycle.
     std::vector<std::vector<int>> children(m.links.size());
-    for (std::size_t i = 0; i < raw.size(); ++i) children[raw[i].j.parent_link].push_back(static_cast<int>(i));
+    for (std::size_t i = 0; i < raw.size(); ++i)
+      children[raw[i].j.parent_link].push_back(static_cast<int>(i));
     std::vector<int> order;
     std::vector<int> stack = {m.root_link};
     std::vector<char> seen(m.links.size(), 0);
@@ -157,7 +161,8 @@ class Parser {
     }
     if (order.size() != raw.size()) {
       for (std::size_t i = 0; i < raw.size(); ++i) {
-        if (!seen[raw[i].j.child_link]) fail(raw[i].elem, "joint '" + raw[i].j.name + "' is on a cycle");
+        if (!seen[raw[i].j.child_link])
+          fail(raw[i].elem, "joint '" + raw[i].j.name + "' is on a cycle");
       }
     }
     std::vector<int> new_index(raw.size());
@@ -171,7 +176,8 @@ class Parser {
       if (!of.empty()) {
         auto it = joint_index.find(of);
         if (it == joint_index.end()) {
-          fail(raw[order[k]].elem, "joint '" + j.name + "' mimics '" + of + "', which does not exist");
+          fail(raw[order[k]].elem,
+               "joint '" + j.name + "' mimics '" + of + "', which does not exist");
         }
         j.mimic->joint = new_index[it->second];
       }
@@ -179,7 +185,8 @@ class Parser {
     // Mimic chains must end at an independent joint.
     for (std::size_t k = 0; k < m.joints.size(); ++k) {
       int x = static_cast<int>(k), hops = 0;
-      while (m.joints[x].mimic && ++hops <= static_cast<int>(m.joints.size())) x = m.joints[x].mimic->joint;
+      while (m.joints[x].mimic && ++hops <= static_cast<int>(m.joints.size()))
+        x = m.joints[x].mimic->joint;
       if (hops > static_cast<int>(m.joints.size())) {
         fail(raw[order[k]].elem, "joint '" + m.joints[k].name + "' is on a mimic cycle");
       }
@@ -205,18 +212,21 @@ class Parser {
     return v;
   }
 
-  double number(const XMLElement* e, const char* key, double fallback, const std::string& where) const {
+  double number(const XMLElement* e, const char* key, double fallback,
+                const std::string& where) const {
     const char* v = e->Attribute(key);
     if (v == nullptr) return fallback;
     char* end = nullptr;
     const double x = std::strtod(v, &end);
     while (end && (*end == ' ' || *end == '\t')) ++end;
-    if (end == v || (end && *end != '\0')) fail(e, where + " " + key + "='" + v + "' is not a number");
+    if (end == v || (end && *end != '\0'))
+      fail(e, where + " " + key + "='" + v + "' is not a number");
     if (!std::isfinite(x)) fail(e, where + " " + key + "='" + v + "' is not finite");
     return x;
   }
 
-  Vec3 vec(const XMLElement* e, const char* key, const Vec3& fallback, const std::string& where) const {
+  Vec3 vec(const XMLElement* e, const char* key, const Vec3& fallback,
+           const std::string& where) const {
     const char* v = e->Attribute(key);
     if (v == nullptr) return fallback;
     std::istringstream in(v);
@@ -238,9 +248,10 @@ class Parser {
     if (e == nullptr) return p;
     const Vec3 xyz = vec(e, "xyz", Vec3::Zero(), where + " <origin>");
     const Vec3 rpy = vec(e, "rpy", Vec3::Zero(), where + " <origin>");
-    p.linear() = (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
-                  Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
-                     .toRotationMatrix();
+    p.linear() =
+        (Eigen::AngleAxisd(rpy.z(), Vec3::UnitZ()) * Eigen::AngleAxisd(rpy.y(), Vec3::UnitY()) *
+         Eigen::AngleAxisd(rpy.x(), Vec3::UnitX()))
+            .toRotationMatrix();
     p.translation() = xyz;
     return p;
   }
@@ -296,7 +307,8 @@ class Parser {
       g.kind = Geometry::Kind::kCylinder;
       g.radius = number(s, "radius", -1, where + " <cylinder>");
       g.length = number(s, "length", -1, where + " <cylinder>");
-      if (g.radius <= 0 || g.length <= 0) fail(s, where + " <cylinder> needs positive radius and length");
+      if (g.radius <= 0 || g.length <= 0)
+        fail(s, where + " <cylinder> needs positive radius and length");
     } else if (kind == "sphere") {
       g.kind = Geometry::Kind::kSphere;
       g.radius = number(s, "radius", -1, where + " <sphere>");

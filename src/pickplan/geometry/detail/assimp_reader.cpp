@@ -1,15 +1,14 @@
 // Reads every non-STL format through assimp: triangulates polygons, applies the node
 // hierarchy's transforms (instanced meshes appear once per instance), skips points/lines.
-#include <assimp/Importer.hpp>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
-
 #include <poll.h>
-#include <sys/prctl.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <assimp/Importer.hpp>
 #include <cerrno>
 #include <chrono>
 #include <cstring>
@@ -24,10 +23,9 @@ namespace {
 void configure(Assimp::Importer& imp) {
   imp.SetPropertyInteger(AI_CONFIG_PP_RVC_FLAGS,
                          aiComponent_NORMALS | aiComponent_TANGENTS_AND_BITANGENTS |
-                             aiComponent_COLORS | aiComponent_TEXCOORDS |
-                             aiComponent_BONEWEIGHTS | aiComponent_ANIMATIONS |
-                             aiComponent_TEXTURES | aiComponent_LIGHTS | aiComponent_CAMERAS |
-                             aiComponent_MATERIALS);
+                             aiComponent_COLORS | aiComponent_TEXCOORDS | aiComponent_BONEWEIGHTS |
+                             aiComponent_ANIMATIONS | aiComponent_TEXTURES | aiComponent_LIGHTS |
+                             aiComponent_CAMERAS | aiComponent_MATERIALS);
 }
 
 constexpr unsigned kFlags =
@@ -120,8 +118,9 @@ RawMesh read_in_process(const std::string& path, std::span<const std::uint8_t> b
     throw InputError(nm + ": cannot read as ." + lower(ext) + ": " + why);
   }
   if ((scene->mFlags & AI_SCENE_FLAGS_INCOMPLETE) != 0 || scene->mRootNode == nullptr) {
-    throw InputError(nm + ": the file holds no complete mesh (only materials, cameras or "
-                          "animation?)");
+    throw InputError(nm +
+                     ": the file holds no complete mesh (only materials, cameras or "
+                     "animation?)");
   }
   RawMesh raw;
   raw.format = lower(ext);
@@ -296,7 +295,8 @@ RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> 
     int wait_ms = -1;
     if (timeout_s > 0) {
       const double left =
-          timeout_s - std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+          timeout_s -
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       if (left <= 0) {
         timed_out = true;
         break;
@@ -328,8 +328,10 @@ RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> 
                      "is really that big");
   }
   if (WIFSIGNALED(status)) {
-    throw InputError(nm + ": the ." + std::string(ext) + " importer (assimp) crashed on this file "
-                     "(signal " + std::to_string(WTERMSIG(status)) +
+    throw InputError(nm + ": the ." + std::string(ext) +
+                     " importer (assimp) crashed on this file "
+                     "(signal " +
+                     std::to_string(WTERMSIG(status)) +
                      "): the file is malformed; re-export it, or convert it to STL/OBJ");
   }
   try {

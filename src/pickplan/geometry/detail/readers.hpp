@@ -15,7 +15,7 @@ struct RawMesh {
   std::vector<Vec3> vertices;
   std::vector<Tri> triangles;
   std::string format;
-  bool indexed = true;  ///< false for triangle soups (every corner its own vertex)
+  bool indexed = true;    ///< false for triangle soups (every corner its own vertex)
   bool has_unit = false;  ///< the file carried its unit and coordinates are already metres
   std::size_t ignored_primitives = 0;
   std::vector<std::string> warnings;  ///< without the file-name prefix

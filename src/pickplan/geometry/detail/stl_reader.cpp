@@ -26,7 +26,9 @@ std::uint32_t read_u32(const std::uint8_t* p) {
          (static_cast<std::uint32_t>(p[2]) << 16) | (static_cast<std::uint32_t>(p[3]) << 24);
 }
 
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v'; }
+bool is_space(char c) {
+  return c == ' ' || c == '\t' || c == '\n' || c == '\r' || c == '\f' || c == '\v';
+}
 
 bool iequals(std::string_view a, std::string_view b) {
   if (a.size() != b.size()) return false;
@@ -127,12 +129,13 @@ class AsciiParser {
         if (iequals(tok, "endsolid")) {
           const std::string end_name = trim(rest_of_line());
           if (!end_name.empty() && end_name != name) {
-            m.warnings.push_back("line " + std::to_string(line_) + ": 'endsolid " +
-                                 clip(end_name) + "' does not match 'solid " + clip(name) + "'");
+            m.warnings.push_back("line " + std::to_string(line_) + ": 'endsolid " + clip(end_name) +
+                                 "' does not match 'solid " + clip(name) + "'");
           }
           break;
         }
-        if (!iequals(tok, "facet")) fail("expected 'facet' or 'endsolid', found '" + clip(tok) + "'");
+        if (!iequals(tok, "facet"))
+          fail("expected 'facet' or 'endsolid', found '" + clip(tok) + "'");
         expect("normal");
         const Vec3 n = read_vec("facet normal");
         expect("outer");
@@ -142,8 +145,7 @@ class AsciiParser {
           tok = next();
           if (!iequals(tok, "vertex")) {
             if (iequals(tok, "endloop")) {
-              fail("facet has " + std::to_string(k) +
-                   " vertices; STL facets have exactly 3");
+              fail("facet has " + std::to_string(k) + " vertices; STL facets have exactly 3");
             }
             fail("expected 'vertex', found '" + clip(tok) + "'");
           }
@@ -151,8 +153,9 @@ class AsciiParser {
         }
         tok = next();
         if (iequals(tok, "vertex")) {
-          fail("facet has more than 3 vertices; STL facets are triangles (split polygons "
-               "into triangles before export)");
+          fail(
+              "facet has more than 3 vertices; STL facets are triangles (split polygons "
+              "into triangles before export)");
         }
         if (!iequals(tok, "endloop")) fail("expected 'endloop', found '" + clip(tok) + "'");
         expect("endfacet");
@@ -199,7 +202,8 @@ class AsciiParser {
   void expect(std::string_view word) {
     const std::string_view tok = next();
     if (!iequals(tok, word)) {
-      fail("expected '" + std::string(word) + "', found '" + (tok.empty() ? "end of file" : clip(tok)) + "'");
+      fail("expected '" + std::string(word) + "', found '" +
+           (tok.empty() ? "end of file" : clip(tok)) + "'");
     }
   }
   Vec3 read_vec(const char* what) {
@@ -248,8 +252,9 @@ RawMesh read_stl(std::span<const std::uint8_t> b, std::string_view name) {
       if (count == 0) throw InputError(nm + ": binary STL with 0 triangles");
       RawMesh m = read_binary(b, count);
       if (starts_with_solid(b)) {
-        m.warnings.push_back("binary STL whose header starts with 'solid': other programs may "
-                             "misread it as ASCII STL; re-export with another header");
+        m.warnings.push_back(
+            "binary STL whose header starts with 'solid': other programs may "
+            "misread it as ASCII STL; re-export with another header");
       }
       return m;
     }
@@ -266,8 +271,8 @@ RawMesh read_stl(std::span<const std::uint8_t> b, std::string_view name) {
   }
   const std::uint32_t count = read_u32(b.data() + 80);
   const std::uint64_t held = (b.size() - kHeader) / kFacetBytes;
-  throw InputError(nm + ": binary STL header declares " + std::to_string(count) +
-                   " triangles (" + std::to_string(kHeader + std::uint64_t{count} * kFacetBytes) +
+  throw InputError(nm + ": binary STL header declares " + std::to_string(count) + " triangles (" +
+                   std::to_string(kHeader + std::uint64_t{count} * kFacetBytes) +
                    " bytes) but the file has " + std::to_string(b.size()) + " bytes (room for " +
                    std::to_string(held) +
                    " triangles): the file is truncated or its triangle count is wrong; "

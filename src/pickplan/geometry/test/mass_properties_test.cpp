@@ -1,4 +1,6 @@
 // Analytic cases: volume, centre of mass and inertia of generated shapes against formulas.
+#include "pickplan/geometry/mass_properties.hpp"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -7,7 +9,6 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/rng.hpp"
-#include "pickplan/geometry/mass_properties.hpp"
 #include "pickplan/geometry/primitives.hpp"
 #include "pickplan/geometry/validate.hpp"
 

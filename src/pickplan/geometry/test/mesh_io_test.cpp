@@ -1,3 +1,5 @@
+#include "pickplan/geometry/mesh_io.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
@@ -6,7 +8,6 @@
 #include <string>
 
 #include "pickplan/core/error.hpp"
-#include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/geometry/primitives.hpp"
 #include "pickplan/geometry/validate.hpp"
 
@@ -63,8 +64,9 @@ endsolid tet
 struct TempDir {
   fs::path path;
   TempDir() {
-    path = fs::temp_directory_path() / ("pickplan-test-" + std::to_string(::getpid()) + "-" +
-                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    path = fs::temp_directory_path() /
+           ("pickplan-test-" + std::to_string(::getpid()) + "-" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
     fs::create_directories(path);
   }
   ~TempDir() { fs::remove_all(path); }
@@ -160,8 +162,10 @@ TEST(MeshIo, BinaryStlAndTruncation) {
 TEST(MeshIo, ExplicitUnitsScale) {
   const auto box = make_box(Vec3(10, 20, 30));
   const std::string s = binary_stl(box, 12);
-  for (auto [u, f] : {std::pair{LengthUnit::kMetre, 1.0}, {LengthUnit::kCentimetre, 0.01},
-                      {LengthUnit::kMillimetre, 0.001}, {LengthUnit::kInch, 0.0254}}) {
+  for (auto [u, f] : {std::pair{LengthUnit::kMetre, 1.0},
+                      {LengthUnit::kCentimetre, 0.01},
+                      {LengthUnit::kMillimetre, 0.001},
+                      {LengthUnit::kInch, 0.0254}}) {
     MeshLoadSettings st;
     st.unit = u;
     const auto r = load_mesh_from_memory(bytes_of(s), "stl", st);
@@ -205,7 +209,8 @@ TEST(MeshIo, ObjPolygonsAreTriangulatedAndUnitGuessed) {
 }
 
 TEST(MeshIo, OffThroughAssimp) {
-  const std::string off = "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
+  const std::string off =
+      "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n";
   const auto r = load_mesh_from_memory(bytes_of(off), "off");
   EXPECT_EQ(r.mesh.num_triangles(), 4u);
   EXPECT_EQ(r.unit_assumed, LengthUnit::kMetre);

@@ -32,9 +32,9 @@ TriangleMesh soup(const TriangleMesh& m) {
 }
 
 TEST(Validate, GeneratedShapesAreCleanSolids) {
-  for (const auto& mesh : {make_box(Vec3(1, 2, 3), 2), make_uv_sphere(1, 24, 12),
-                           make_icosphere(0.5, 2), make_cylinder(0.2, 1, 20),
-                           make_torus(1, 0.3, 30, 12)}) {
+  for (const auto& mesh :
+       {make_box(Vec3(1, 2, 3), 2), make_uv_sphere(1, 24, 12), make_icosphere(0.5, 2),
+        make_cylinder(0.2, 1, 20), make_torus(1, 0.3, 30, 12)}) {
     const auto r = validate_mesh(mesh);
     EXPECT_TRUE(r.watertight);
     EXPECT_TRUE(r.consistently_oriented);
@@ -61,9 +61,9 @@ TEST(Validate, DetectsEveryKindOfDefect) {
   const auto box = make_box(Vec3(1, 1, 1));
   std::vector<Vec3> v = box.vertices();
   std::vector<Tri> t = box.triangles();
-  std::swap(t[0][1], t[0][2]);          // one flipped face: 3 inconsistent edges
-  t.push_back(t[2]);                    // duplicate face (+x side): 3 non-manifold edges
-  t.push_back({0, 0, 1});               // repeated-vertex face
+  std::swap(t[0][1], t[0][2]);            // one flipped face: 3 inconsistent edges
+  t.push_back(t[2]);                      // duplicate face (+x side): 3 non-manifold edges
+  t.push_back({0, 0, 1});                 // repeated-vertex face
   v.push_back(v[3] + Vec3(1e-12, 0, 0));  // near-duplicate vertex
   v.push_back(Vec3(std::nan(""), 0, 0));  // NaN vertex (unreferenced)
   const auto r = validate_mesh(TriangleMesh(v, t));
@@ -121,8 +121,8 @@ TEST(Repair, WeldsSoupIntoWatertightSolid) {
 
 TEST(Repair, OrientsRandomlyFlippedFacesOutward) {
   Rng rng(5);
-  for (const auto& mesh : {make_torus(1, 0.4, 20, 10), make_cylinder(0.3, 1, 12),
-                           make_box(Vec3(1, 2, 3), 3)}) {
+  for (const auto& mesh :
+       {make_torus(1, 0.4, 20, 10), make_cylinder(0.3, 1, 12), make_box(Vec3(1, 2, 3), 3)}) {
     std::vector<Tri> t = mesh.triangles();
     std::size_t flipped = 0;
     for (auto& f : t) {

@@ -1,10 +1,11 @@
+#include "pickplan/hand/hand_model.hpp"
+
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 
 #include "pickplan/core/error.hpp"
-#include "pickplan/hand/hand_model.hpp"
 
 namespace pickplan::hand {
 namespace {
@@ -94,10 +95,8 @@ TEST(HandModel, BadHandFilesNameFileAndField) {
          "closing[0].joint: joint 'finger_joint9' is not in");
   expect(sub(y, "open: {finger_joint1: 0.04}", "open: {finger_joint1: 0.07}"),
          "preshapes.open.finger_joint1: 0.070000 is outside the joint limits");
-  expect(sub(y, "max_aperture: 0.08", "max_aperture: .nan"),
-         "max_aperture");
-  expect(sub(y, "joint: finger_joint1", "joint: finger_joint2"),
-         "mimic");
+  expect(sub(y, "max_aperture: 0.08", "max_aperture: .nan"), "max_aperture");
+  expect(sub(y, "joint: finger_joint1", "joint: finger_joint2"), "mimic");
   expect(y + "colour: red\n", "colour: unknown key");
   expect(sub(y, "parent: hand", "parent: wrist"), "tcp.parent");
   expect("name: h\n", "urdf: missing");

@@ -84,8 +84,8 @@ TEST(Epsilon, RandomRotatedCrossPolytopes) {
   for (int t = 0; t < 200; ++t) {
     Eigen::Matrix<double, 6, 6> A;
     for (int i = 0; i < 36; ++i) A.data()[i] = rng.normal();
-    const Eigen::Matrix<double, 6, 6> Q = Eigen::HouseholderQR<Eigen::Matrix<double, 6, 6>>(A)
-                                              .householderQ();
+    const Eigen::Matrix<double, 6, 6> Q =
+        Eigen::HouseholderQR<Eigen::Matrix<double, 6, 6>>(A).householderQ();
     const double s = rng.uniform(0.1, 10);
     std::vector<Vec6> p;
     for (const auto& v : cross_polytope()) p.push_back(s * Q * v);

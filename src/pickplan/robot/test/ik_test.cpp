@@ -1,10 +1,11 @@
+#include "pickplan/robot/ik.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cstdlib>
 
 #include "pickplan/core/rng.hpp"
-#include "pickplan/robot/ik.hpp"
 #include "test_support.hpp"
 
 namespace pickplan::robot {
@@ -96,7 +97,7 @@ TEST(Ik, SeveralDistinctSolutionsRankedBySeedDistance) {
   s.timeout_s = 1.0;
   const auto r = solve_ik(m, d, tip, target, q, s);
   ASSERT_EQ(r.status, Status::kOk);
-  ASSERT_GE(r.solutions.size(), 2u);  // a 7-DoF arm has a continuum of solutions
+  ASSERT_GE(r.solutions.size(), 2u);                 // a 7-DoF arm has a continuum of solutions
   EXPECT_LT(r.solutions[0].distance_to_seed, 1e-3);  // the seed itself solves it
   for (std::size_t i = 1; i < r.solutions.size(); ++i) {
     EXPECT_GE(r.solutions[i].distance_to_seed, r.solutions[i - 1].distance_to_seed);

@@ -149,27 +149,51 @@ TEST(Urdf, BadInputGivesClearErrors) {
     EXPECT_NE(msg.find(part), std::string::npos) << "got: " << msg;
     EXPECT_EQ(msg.rfind("bad.urdf", 0), 0u) << msg;
   };
-  expect(error_of(head + R"(<joint name="j" type="floating"><parent link="a"/><child link="b"/></joint></robot>)"),
-         "type 'floating'");
-  expect(error_of(head + R"(<joint name="j" type="fixed"><parent link="a"/><child link="b"/><origin xyz="0 nan 0"/></joint></robot>)"),
-         "not finite");
-  expect(error_of(head + R"(<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>)"
-                         R"(<joint name="k" type="fixed"><parent link="b"/><child link="a"/></joint></robot>)"),
+  expect(
+      error_of(
+          head +
+          R"(<joint name="j" type="floating"><parent link="a"/><child link="b"/></joint></robot>)"),
+      "type 'floating'");
+  expect(
+      error_of(
+          head +
+          R"(<joint name="j" type="fixed"><parent link="a"/><child link="b"/><origin xyz="0 nan 0"/></joint></robot>)"),
+      "not finite");
+  expect(error_of(
+             head +
+             R"(<joint name="j" type="fixed"><parent link="a"/><child link="b"/></joint>)"
+             R"(<joint name="k" type="fixed"><parent link="b"/><child link="a"/></joint></robot>)"),
          "cycle");
-  expect(error_of(head + R"(<joint name="j" type="fixed"><parent link="a"/><child link="zz"/></joint></robot>)"),
-         "'zz', which does not exist");
+  expect(
+      error_of(
+          head +
+          R"(<joint name="j" type="fixed"><parent link="a"/><child link="zz"/></joint></robot>)"),
+      "'zz', which does not exist");
   expect(error_of(head + "</robot>"), "root links");
-  expect(error_of(head + R"(<joint name="j" type="revolute"><parent link="a"/><child link="b"/><limit lower="1" upper="0"/></joint></robot>)"),
-         "above upper limit");
-  expect(error_of(head + R"(<joint name="j" type="revolute"><parent link="a"/><child link="b"/></joint></robot>)"),
-         "has no <limit>");
-  expect(error_of(head + R"(<joint name="j" type="continuous"><parent link="a"/><child link="b"/><mimic joint="q"/></joint></robot>)"),
-         "mimics 'q'");
-  expect(error_of(R"(<robot name="r"><link name="a"><collision><geometry><mesh filename="package://x/m.stl"/></geometry></collision></link></robot>)"),
-         "not found");
-  EXPECT_EQ(error_of(R"(<robot name="r"><link name="a"><collision><geometry><mesh filename="package://x/m.stl"/></geometry></collision></link></robot>)",
-                     false),
-            "");
+  expect(
+      error_of(
+          head +
+          R"(<joint name="j" type="revolute"><parent link="a"/><child link="b"/><limit lower="1" upper="0"/></joint></robot>)"),
+      "above upper limit");
+  expect(
+      error_of(
+          head +
+          R"(<joint name="j" type="revolute"><parent link="a"/><child link="b"/></joint></robot>)"),
+      "has no <limit>");
+  expect(
+      error_of(
+          head +
+          R"(<joint name="j" type="continuous"><parent link="a"/><child link="b"/><mimic joint="q"/></joint></robot>)"),
+      "mimics 'q'");
+  expect(
+      error_of(
+          R"(<robot name="r"><link name="a"><collision><geometry><mesh filename="package://x/m.stl"/></geometry></collision></link></robot>)"),
+      "not found");
+  EXPECT_EQ(
+      error_of(
+          R"(<robot name="r"><link name="a"><collision><geometry><mesh filename="package://x/m.stl"/></geometry></collision></link></robot>)",
+          false),
+      "");
   expect(error_of("<robot><link name='a'>"), "malformed XML");
   EXPECT_THROW(load_urdf("/nonexistent/robot.urdf"), InputError);
 }
@@ -183,8 +207,8 @@ namespace {
 TEST(Urdf, EverySharedRobotLoads) {
   PICKPLAN_REQUIRE_SHARED_DATA();
   int n = 0;
-  for (const auto& e : std::filesystem::recursive_directory_iterator(
-           pickplan::testing::shared_data() / "robots")) {
+  for (const auto& e :
+       std::filesystem::recursive_directory_iterator(pickplan::testing::shared_data() / "robots")) {
     if (e.path().extension() != ".urdf") continue;
     SCOPED_TRACE(e.path().string());
     const auto m = load_urdf(e.path());

@@ -1,0 +1,91 @@
+// Closing simulation per grasp on a YCB mesh (issue 3 floor: parallel jaw ≤ 50 µs), and the
+// full evaluation (closing + fast ε, no volume).
+//   ./build/release/bench/bench_closing
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
+#include <filesystem>
+
+#include "pickplan/core/rng.hpp"
+#include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/grasp/evaluate.hpp"
+
+namespace {
+
+using namespace pickplan;
+
+struct Setup {
+  geometry::TriangleMesh mesh;
+  geometry::MeshBvh bvh;
+  grasp::ObjectFrameInfo info;
+  std::vector<hand::Pose> poses;
+};
+
+const Setup* setup() {
+  static std::unique_ptr<Setup> s;
+  if (!s) {
+    const auto file = std::filesystem::path(PICKPLAN_SHARED_DATA) /
+                      "objects/ycb/YcbMustardBottle/textured_simple_reoriented.obj";
+    if (!std::filesystem::exists(file)) return nullptr;
+    s = std::make_unique<Setup>();
+    s->mesh = geometry::load_mesh(file).mesh;
+    s->bvh = geometry::MeshBvh(s->mesh);
+    s->info = grasp::object_frame_info(s->mesh);
+    Rng rng(5);
+    const auto box = s->mesh.bounds();
+    for (int i = 0; i < 256; ++i) {  // TCP near the centre, random orientation
+      hand::Pose p = hand::Pose::Identity();
+      p.linear() = Eigen::Quaterniond(rng.normal(), rng.normal(), rng.normal(), rng.normal())
+                       .normalized()
+                       .toRotationMatrix();
+      p.translation() = box.center() + 0.3 * Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1),
+                                                             rng.uniform(-1, 1))
+                                                 .cwiseProduct(box.extent());
+      s->poses.push_back(p);
+    }
+  }
+  return s.get();
+}
+
+void BM_CloseParallelJaw(benchmark::State& st, const char* name) {
+  const Setup* s = setup();
+  if (s == nullptr) {
+    st.SkipWithError("shared data missing");
+    return;
+  }
+  const auto h = hand::load_hand(hand::shipped_hands().at(name));
+  std::size_t i = 0, touched = 0;
+  for (auto _ : st) {
+    const auto r = hand::close_hand(h, s->mesh, s->bvh, s->poses[i++ % s->poses.size()]);
+    touched += r.status == Status::kOk;
+    benchmark::DoNotOptimize(r.contacts.size());
+  }
+  st.counters["two_fingers_touch"] = static_cast<double>(touched) / static_cast<double>(i);
+}
+
+void BM_EvaluateParallelJaw(benchmark::State& st) {
+  const Setup* s = setup();
+  if (s == nullptr) {
+    st.SkipWithError("shared data missing");
+    return;
+  }
+  const auto h = hand::load_hand(hand::shipped_hands().at("franka_hand"));
+  grasp::GraspEvalSettings es;
+  es.compute_volume = false;
+  quality::QualityWorkspace ws;
+  std::size_t i = 0, fc = 0;
+  for (auto _ : st) {
+    const auto e =
+        grasp::evaluate_grasp(h, s->mesh, s->bvh, s->info, s->poses[i++ % s->poses.size()], es, ws);
+    fc += e.valid;
+  }
+  st.counters["valid_fraction"] = static_cast<double>(fc) / static_cast<double>(i);
+}
+
+BENCHMARK_CAPTURE(BM_CloseParallelJaw, franka_hand, "franka_hand")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CloseParallelJaw, robotiq_2f85, "robotiq_2f85")->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EvaluateParallelJaw)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,55 @@
+#include "pickplan/grasp/evaluate.hpp"
+
+#include "pickplan/geometry/mass_properties.hpp"
+#include "pickplan/geometry/validate.hpp"
+
+namespace pickplan::grasp {
+
+ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh) {
+  ObjectFrameInfo info;
+  const auto report = geometry::validate_mesh(mesh);
+  if (report.solid) {
+    info.center_of_mass = geometry::compute_mass_properties(mesh).center_of_mass;
+    info.com_exact = true;
+  } else {
+    info.center_of_mass = mesh.bounds().center();
+  }
+  for (const auto& v : mesh.vertices()) {
+    if (v.allFinite())
+      info.max_radius = std::max(info.max_radius, (v - info.center_of_mass).norm());
+  }
+  if (!(info.max_radius > 0)) info.max_radius = 1.0;
+  return info;
+}
+
+GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::TriangleMesh& object,
+                               const geometry::MeshBvh& bvh, const ObjectFrameInfo& info,
+                               const hand::Pose& tcp_in_object, const GraspEvalSettings& s,
+                               quality::QualityWorkspace& ws) {
+  GraspEvaluation e;
+  e.closing = hand::close_hand(hand, object, bvh, tcp_in_object, s.closing);
+  for (const auto& c : e.closing.contacts) {
+    quality::Contact q;
+    q.point = c.point;
+    q.normal = c.normal;
+    q.friction = hand.friction;
+    if (c.soft && hand.contact == hand::ContactKind::kSoftFinger) {
+      q.model = quality::ContactModel::kSoftFinger;
+      q.torsional_friction = hand.torsional_friction;
+    }
+    e.contacts.push_back(q);
+  }
+  quality::QualitySettings qs;
+  qs.norm = s.norm;
+  qs.wrench.cone_edges = s.cone_edges;
+  qs.wrench.torque_center = info.center_of_mass;
+  qs.wrench.torque_radius = info.max_radius;
+  e.quality = quality::evaluate_epsilon(e.contacts, qs, ws);
+  if (s.compute_volume && e.quality.force_closure) {
+    e.volume = quality::wrench_space_volume(e.contacts, qs.wrench);
+  }
+  e.valid = !e.closing.collision && e.closing.status == Status::kOk && e.quality.force_closure;
+  return e;
+}
+
+}  // namespace pickplan::grasp

@@ -1,0 +1,42 @@
+#pragma once
+// Evaluating one grasp: place the hand, close it to contact (hand module), score the
+// contacts (quality module).
+#include <vector>
+
+#include "pickplan/geometry/mesh.hpp"
+#include "pickplan/geometry/mesh_bvh.hpp"
+#include "pickplan/hand/closing.hpp"
+#include "pickplan/quality/epsilon.hpp"
+
+namespace pickplan::grasp {
+
+/// What quality needs to know about the object: the torque centre and radius.
+struct ObjectFrameInfo {
+  geometry::Vec3 center_of_mass = geometry::Vec3::Zero();  ///< exact if the mesh is solid
+  double max_radius = 0;   ///< largest vertex distance from the centre of mass (ρ)
+  bool com_exact = false;  ///< false: bounding-box centre (open or broken mesh)
+};
+ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh);
+
+struct GraspEvalSettings {
+  hand::ClosingSettings closing;
+  quality::QualityNorm norm = quality::QualityNorm::kL1;
+  int cone_edges = 8;
+  bool compute_volume = true;  ///< wrench-space volume (Qhull): the slow part, off in planners
+};
+
+struct GraspEvaluation {
+  hand::ClosingResult closing;
+  std::vector<quality::Contact> contacts;  ///< what quality scored
+  quality::QualityResult quality;
+  double volume = 0;
+  /// True when the hand does not collide, at least two fingers touch and it is force closure.
+  bool valid = false;
+};
+
+GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::TriangleMesh& object,
+                               const geometry::MeshBvh& bvh, const ObjectFrameInfo& info,
+                               const hand::Pose& tcp_in_object, const GraspEvalSettings& settings,
+                               quality::QualityWorkspace& ws);
+
+}  // namespace pickplan::grasp

@@ -1,0 +1,63 @@
+#include "pickplan/grasp/evaluate.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "pickplan/geometry/primitives.hpp"
+
+namespace pickplan::grasp {
+namespace {
+
+hand::Pose top_down(const geometry::Vec3& at, double yaw = 0) {
+  hand::Pose p = hand::Pose::Identity();
+  p.linear() = (Eigen::AngleAxisd(M_PI, geometry::Vec3::UnitX()) *
+                Eigen::AngleAxisd(yaw, geometry::Vec3::UnitZ()))
+                   .toRotationMatrix();
+  p.translation() = at;
+  return p;
+}
+
+TEST(EvaluateGrasp, ParallelJawPatchesOnBoxAreForceClosureAndRigidInvariant) {
+  const auto h = hand::load_hand(hand::shipped_hands().at("franka_hand"));
+  const auto box = geometry::make_box(geometry::Vec3(0.04, 0.04, 0.06), 2);
+  const geometry::MeshBvh bvh(box);
+  const auto info = object_frame_info(box);
+  EXPECT_TRUE(info.com_exact);
+  quality::QualityWorkspace ws;
+  const auto e = evaluate_grasp(h, box, bvh, info, top_down({0, 0, 0}), {}, ws);
+  EXPECT_TRUE(e.valid);
+  EXPECT_TRUE(e.quality.force_closure);
+  EXPECT_GT(e.quality.epsilon, 0);
+  EXPECT_GT(e.volume, 0);
+  // The same grasp on the moved object: same ε.
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.7, geometry::Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  const geometry::Vec3 t(0.3, -0.2, 0.5);
+  const auto moved = box.transformed(R, t);
+  const geometry::MeshBvh bvh2(moved);
+  hand::Pose T = hand::Pose::Identity();
+  T.linear() = R;
+  T.translation() = t;
+  const auto e2 =
+      evaluate_grasp(h, moved, bvh2, object_frame_info(moved), T * top_down({0, 0, 0}), {}, ws);
+  ASSERT_TRUE(e2.quality.force_closure);
+  EXPECT_NEAR(e2.quality.epsilon / e.quality.epsilon, 1.0, 1e-9);
+}
+
+TEST(EvaluateGrasp, SoftFingersHoldASphereOffCentreGraspsAreWorse) {
+  const auto h = hand::load_hand(hand::shipped_hands().at("franka_hand"));
+  const auto sphere = geometry::make_icosphere(0.03, 4);
+  const geometry::MeshBvh bvh(sphere);
+  const auto info = object_frame_info(sphere);
+  quality::QualityWorkspace ws;
+  const auto centred = evaluate_grasp(h, sphere, bvh, info, top_down({0, 0, 0}), {}, ws);
+  EXPECT_TRUE(centred.valid);
+  for (const auto& c : centred.contacts) EXPECT_EQ(c.model, quality::ContactModel::kSoftFinger);
+  // Near the sphere's top the pads touch at a steep angle: less stable (or not at all).
+  const auto high = evaluate_grasp(h, sphere, bvh, info, top_down({0, 0, 0.025}), {}, ws);
+  EXPECT_LT(high.quality.epsilon, centred.quality.epsilon);
+}
+
+}  // namespace
+}  // namespace pickplan::grasp
