@@ -24,14 +24,8 @@ void run(benchmark::State& st, const char* file, const char* tip) {
   RobotData d(m);
   const int link = m.find_link(tip);
   Rng rng(11);
-  auto random_q = [&] {
-    std::vector<double> q(m.dof());
-    for (int i = 0; i < m.dof(); ++i) {
-      const auto& j = m.joints[m.q_joints[i]];
-      q[i] = j.has_position_limits ? rng.uniform(j.lower, j.upper) : rng.uniform(-3.14, 3.14);
-    }
-    return q;
-  };
+  auto random_q = [&] { return random_configuration(m, rng); };
+
   std::vector<Pose> targets;
   std::vector<std::vector<double>> seeds;
   for (int i = 0; i < 1000; ++i) {

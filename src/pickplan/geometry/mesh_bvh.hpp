@@ -78,35 +78,10 @@ class MeshBvh {
   /// `box` (each once). If f returns bool, returning false stops the search. Allocation-free.
   template <class F>
   void for_each_overlap(const Aabb& box, F&& f) const {
-    if (nodes_.empty()) return;
-    std::uint32_t stack[2 * kMaxDepth + 2];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const std::uint32_t ni = stack[--top];
-      const Node& n = nodes_[ni];
-      if (n.lo[0] > box.max.x() || n.hi[0] < box.min.x() || n.lo[1] > box.max.y() ||
-          n.hi[1] < box.min.y() || n.lo[2] > box.max.z() || n.hi[2] < box.min.z()) {
-        continue;
-      }
-      if (n.count > 0) {
-        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
-          const Corners& c = corners_[s];
-          const Vec3 lo = c.p[0].cwiseMin(c.p[1]).cwiseMin(c.p[2]);
-          const Vec3 hi = c.p[0].cwiseMax(c.p[1]).cwiseMax(c.p[2]);
-          if ((lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all()) {
-            if constexpr (std::is_same_v<decltype(f(std::uint32_t{})), bool>) {
-              if (!f(tri_ids_[s])) return;
-            } else {
-              f(tri_ids_[s]);
-            }
-          }
-        }
-      } else {
-        stack[top++] = n.first;  // right child
-        stack[top++] = ni + 1;   // left child
-      }
-    }
+    traverse([&box](const Node& n) { return node_overlaps(n, box); },
+             [&](std::uint32_t slot) {
+               return !triangle_overlaps(slot, box) || call(f, tri_ids_[slot]);
+             });
   }
 
   /// Calls f(triangle) for the triangles of every leaf whose box passes test(lo, hi) (and
@@ -114,23 +89,11 @@ class MeshBvh {
   /// the search stops. Allocation-free.
   template <class Test, class F>
   void for_each_in(Test&& test, F&& f) const {
-    if (nodes_.empty()) return;
-    std::uint32_t stack[2 * kMaxDepth + 2];
-    int top = 0;
-    stack[top++] = 0;
-    while (top > 0) {
-      const std::uint32_t ni = stack[--top];
-      const Node& n = nodes_[ni];
-      if (!test(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2]))) continue;
-      if (n.count > 0) {
-        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
-          if (!f(tri_ids_[s])) return;
-        }
-      } else {
-        stack[top++] = n.first;
-        stack[top++] = ni + 1;
-      }
-    }
+    traverse(
+        [&test](const Node& n) {
+          return test(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2]));
+        },
+        [&](std::uint32_t slot) { return call(f, tri_ids_[slot]); });
   }
 
   /// Like for_each_overlap, but nearest-first along a direction: bound(lo, hi) gives a lower
@@ -144,10 +107,7 @@ class MeshBvh {
     double keys[2 * kMaxDepth + 2];
     int top = 0;
     double cutoff = std::numeric_limits<double>::infinity();
-    auto overlaps = [&box](const Node& n) {
-      return !(n.lo[0] > box.max.x() || n.hi[0] < box.min.x() || n.lo[1] > box.max.y() ||
-               n.hi[1] < box.min.y() || n.lo[2] > box.max.z() || n.hi[2] < box.min.z());
-    };
+    auto overlaps = [&box](const Node& n) { return node_overlaps(n, box); };
     auto node_bound = [&](const Node& n) {
       return bound(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2]));
     };
@@ -161,10 +121,7 @@ class MeshBvh {
       const Node& n = nodes_[ni];
       if (n.count > 0) {
         for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
-          const Corners& c = corners_[s];
-          const Vec3 lo = c.p[0].cwiseMin(c.p[1]).cwiseMin(c.p[2]);
-          const Vec3 hi = c.p[0].cwiseMax(c.p[1]).cwiseMax(c.p[2]);
-          if ((lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all()) {
+          if (triangle_overlaps(s, box)) {
             cutoff = f(tri_ids_[s]);
           }
         }
@@ -210,6 +167,48 @@ class MeshBvh {
   struct Corners {
     Vec3 p[3];
   };
+  // Does the bounding box of the triangle in `slot` overlap `box`?
+  bool triangle_overlaps(std::uint32_t slot, const Aabb& box) const {
+    const Corners& c = corners_[slot];
+    const Vec3 lo = c.p[0].cwiseMin(c.p[1]).cwiseMin(c.p[2]);
+    const Vec3 hi = c.p[0].cwiseMax(c.p[1]).cwiseMax(c.p[2]);
+    return (lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all();
+  }
+  // f(triangle) → continue? (void callbacks always continue)
+  template <class F>
+  static bool call(F& f, std::uint32_t tri) {
+    if constexpr (std::is_same_v<decltype(f(tri)), bool>) {
+      return f(tri);
+    } else {
+      f(tri);
+      return true;
+    }
+  }
+  // Depth-first over the nodes passing test(node); leaf(slot) → continue?
+  template <class Test, class Leaf>
+  void traverse(Test&& test, Leaf&& leaf) const {
+    if (nodes_.empty()) return;
+    std::uint32_t stack[2 * kMaxDepth + 2];
+    int top = 0;
+    stack[top++] = 0;
+    while (top > 0) {
+      const std::uint32_t ni = stack[--top];
+      const Node& n = nodes_[ni];
+      if (!test(n)) continue;
+      if (n.count > 0) {
+        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
+          if (!leaf(s)) return;
+        }
+      } else {
+        stack[top++] = n.first;  // right child
+        stack[top++] = ni + 1;   // left child
+      }
+    }
+  }
+  static bool node_overlaps(const Node& n, const Aabb& box) {
+    return !(n.lo[0] > box.max.x() || n.hi[0] < box.min.x() || n.lo[1] > box.max.y() ||
+             n.hi[1] < box.min.y() || n.lo[2] > box.max.z() || n.hi[2] < box.min.z());
+  }
 
   int build(std::vector<std::uint32_t>& order, std::vector<Aabb>& boxes,
             std::vector<Vec3>& centroids, std::uint32_t begin, std::uint32_t end, int depth);

@@ -25,9 +25,6 @@ Vec6 pose_error(const Pose& cur, const Pose& target, double w, double& pos_err, 
   return e;
 }
 
-double limit_lo(const Joint& j) { return j.has_position_limits ? j.lower : -std::numbers::pi; }
-double limit_hi(const Joint& j) { return j.has_position_limits ? j.upper : std::numbers::pi; }
-
 }  // namespace
 
 IkResult solve_ik(const RobotModel& model, RobotData& data, int tip_link, const Pose& target,
@@ -65,10 +62,7 @@ IkResult solve_ik(const RobotModel& model, RobotData& data, int tip_link, const 
     }
     ++res.attempts;
     if (attempt > 0) {
-      for (int i = 0; i < n; ++i) {
-        const Joint& jt = model.joints[model.q_joints[i]];
-        q[i] = rng.uniform(limit_lo(jt), limit_hi(jt));
-      }
+      q = random_configuration(model, rng);
     } else {
       clamp(q);
     }

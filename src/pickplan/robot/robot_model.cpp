@@ -1,6 +1,7 @@
 #include "pickplan/robot/robot_model.hpp"
 
 #include <cmath>
+#include <numbers>
 
 namespace pickplan::robot {
 
@@ -37,6 +38,16 @@ double RobotModel::joint_value(int j, std::span<const double> q) const {
   if (J.type == JointType::kFixed) return 0;
   if (J.mimic) return J.mimic->multiplier * joint_value(J.mimic->joint, q) + J.mimic->offset;
   return J.q_index >= 0 ? q[J.q_index] : 0.0;
+}
+
+std::vector<double> random_configuration(const RobotModel& model, Rng& rng) {
+  std::vector<double> q(model.dof());
+  for (int i = 0; i < model.dof(); ++i) {
+    const Joint& j = model.joints[model.q_joints[i]];
+    q[i] = j.has_position_limits ? rng.uniform(j.lower, j.upper)
+                                 : rng.uniform(-std::numbers::pi, std::numbers::pi);
+  }
+  return q;
 }
 
 void forward_kinematics(const RobotModel& model, RobotData& data, std::span<const double> q) {

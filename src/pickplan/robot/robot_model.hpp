@@ -11,6 +11,8 @@
 #include <string>
 #include <vector>
 
+#include "pickplan/core/rng.hpp"
+
 namespace pickplan::robot {
 
 using Vec3 = Eigen::Vector3d;
@@ -89,6 +91,10 @@ RobotModel load_urdf(const std::filesystem::path& path, const UrdfLoadSettings& 
 /// Same from text; `name` is used in messages, `base_dir` resolves relative mesh paths.
 RobotModel parse_urdf(std::string_view xml, std::string_view name,
                       const std::filesystem::path& base_dir, const UrdfLoadSettings& settings = {});
+
+/// A uniformly random configuration within the joint limits ([-π, π] for unlimited
+/// joints), drawn from `rng`.
+std::vector<double> random_configuration(const RobotModel& model, Rng& rng);
 
 struct RobotData {
   std::vector<Pose> link_poses;    ///< base (root link) frame

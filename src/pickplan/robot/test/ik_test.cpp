@@ -23,14 +23,8 @@ void check_arm(const Arm& arm, int poses, double min_rate) {
   ASSERT_GE(tip, 0);
   RobotData d(m);
   Rng rng(7);
-  auto random_q = [&] {
-    std::vector<double> q(m.dof());
-    for (int i = 0; i < m.dof(); ++i) {
-      const auto& j = m.joints[m.q_joints[i]];
-      q[i] = j.has_position_limits ? rng.uniform(j.lower, j.upper) : rng.uniform(-3.14, 3.14);
-    }
-    return q;
-  };
+  auto random_q = [&] { return random_configuration(m, rng); };
+
   int solved = 0;
   std::vector<double> times;
   for (int t = 0; t < poses; ++t) {
