@@ -14,7 +14,6 @@
 namespace pickplan::geometry {
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
 // Coordinates beyond this do not survive the conversion to Embree's float.
 constexpr double kFloatSafe = 1e30;
 
