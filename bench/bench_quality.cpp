@@ -84,30 +84,14 @@ void BM_ForceClosure(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(is_force_closure(S[i++ % kSets], s, ws));
 }
 
-BENCHMARK(BM_EpsilonFast)
-    ->Arg(2)
-    ->Arg(3)
-    ->Arg(4)
-    ->Arg(6)
-    ->Arg(10)
-    ->Arg(16)
-    ->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_EpsilonQhull)
-    ->Arg(2)
-    ->Arg(3)
-    ->Arg(4)
-    ->Arg(6)
-    ->Arg(10)
-    ->Arg(16)
-    ->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_ForceClosure)
-    ->Arg(2)
-    ->Arg(3)
-    ->Arg(4)
-    ->Arg(6)
-    ->Arg(10)
-    ->Arg(16)
-    ->Unit(benchmark::kMicrosecond);
+// The contact counts the issue asks for, shared by the three benchmarks and the table.
+void contact_counts(benchmark::internal::Benchmark* b) {
+  for (int n : {2, 3, 4, 6, 10, 16}) b->Arg(n);
+}
+
+BENCHMARK(BM_EpsilonFast)->Apply(contact_counts)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_EpsilonQhull)->Apply(contact_counts)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_ForceClosure)->Apply(contact_counts)->Unit(benchmark::kMicrosecond);
 
 // Collects the per-call times and prints the ratio table after the normal output.
 class RatioReporter : public benchmark::ConsoleReporter {

@@ -15,12 +15,6 @@ using nlohmann::json;
 
 fs::path project() { return PICKPLAN_SOURCE_DIR; }
 
-struct Tmp {
-  fs::path dir = fs::temp_directory_path() / ("pickplan-cli-test-" + std::to_string(::getpid()));
-  Tmp() { fs::create_directories(dir); }
-  ~Tmp() { fs::remove_all(dir); }
-};
-
 TEST(CliMesh, HelpAndVersion) {
   auto r = run_cli("--help");
   EXPECT_EQ(r.exit_code, 0);
@@ -59,8 +53,8 @@ TEST(CliMesh, InfoOnShippedDemoPart) {
 }
 
 TEST(CliMesh, GenerateInfoRepairRoundTrip) {
-  Tmp t;
-  const auto box = t.dir / "box.stl";
+  ScopedTempDir t;
+  const auto box = t.path / "box.stl";
   auto r = run_cli("mesh generate box " + quote(box) +
                    " --size-x 0.1 --size-y 0.2 --size-z 0.3 --unit mm");
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -71,7 +65,7 @@ TEST(CliMesh, GenerateInfoRepairRoundTrip) {
   EXPECT_NEAR(j["mass_kg"].get<double>(), 3.0, 1e-6);
   EXPECT_NEAR(j["bbox_max_m"][2].get<double>(), 0.15, 1e-7);
 
-  const auto fixed = t.dir / "fixed.obj";
+  const auto fixed = t.path / "fixed.obj";
   r = run_cli("mesh repair " + quote(box) + " " + quote(fixed) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   j = json::parse(r.out);
@@ -81,8 +75,8 @@ TEST(CliMesh, GenerateInfoRepairRoundTrip) {
 }
 
 TEST(CliMesh, RepairFixesInwardMeshAndReportsIt) {
-  Tmp t;
-  const auto p = t.dir / "inward.obj";
+  ScopedTempDir t;
+  const auto p = t.path / "inward.obj";
   std::ofstream(p) << "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\n"
                       "f 1 2 3\nf 1 4 2\nf 1 3 4\nf 2 4 3\n";  // every face flipped
   auto r = run_cli("mesh info " + quote(p) + " --json");
@@ -90,7 +84,7 @@ TEST(CliMesh, RepairFixesInwardMeshAndReportsIt) {
   auto j = json::parse(r.out);
   EXPECT_TRUE(j["volume_m3"].is_null());
   EXPECT_NE(j["issues"].dump().find("inward"), std::string::npos);
-  const auto out = t.dir / "outward.stl";
+  const auto out = t.path / "outward.stl";
   r = run_cli("mesh repair " + quote(p) + " " + quote(out) + " --unit m");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("triangles flipped"), std::string::npos) << r.out;
@@ -100,12 +94,12 @@ TEST(CliMesh, RepairFixesInwardMeshAndReportsIt) {
 }
 
 TEST(CliMesh, BadFilesExitTwoWithOneLineReason) {
-  Tmp t;
-  const auto missing = t.dir / "missing.stl";
+  ScopedTempDir t;
+  const auto missing = t.path / "missing.stl";
   auto r = run_cli("mesh info " + quote(missing));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no such file"), std::string::npos);
-  const auto nan = t.dir / "nan.obj";
+  const auto nan = t.path / "nan.obj";
   std::ofstream(nan) << "v 0 0 0\nv 1 0 0\nv 0 nan 0\nf 1 2 3\n";
   r = run_cli("mesh info " + quote(nan) + " --json");
   EXPECT_EQ(r.exit_code, 2) << r.out << r.err;
@@ -122,8 +116,8 @@ namespace {
 
 // data/objects/bracket.stl is generated, not hand-made: regenerating it gives the same bytes.
 TEST(CliMesh, ShippedBracketIsTheGeneratorsOutput) {
-  Tmp t;
-  const auto out = t.dir / "bracket.stl";
+  ScopedTempDir t;
+  const auto out = t.path / "bracket.stl";
   const auto r = run_cli("mesh generate bracket " + quote(out) + " --unit mm");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   auto slurp = [](const fs::path& p) {
@@ -134,8 +128,8 @@ TEST(CliMesh, ShippedBracketIsTheGeneratorsOutput) {
 }
 
 TEST(CliMesh, ColladaUnitAndGltfLoadFromFiles) {
-  Tmp t;
-  const auto dae = t.dir / "tri.dae";
+  ScopedTempDir t;
+  const auto dae = t.path / "tri.dae";
   std::ofstream(dae) << R"(<?xml version="1.0" encoding="utf-8"?>
 <COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
 <asset><unit name="millimeter" meter="0.001"/><up_axis>Z_UP</up_axis></asset>
@@ -157,7 +151,7 @@ TEST(CliMesh, ColladaUnitAndGltfLoadFromFiles) {
   EXPECT_NEAR(j["bbox_max_m"][0].get<double>(), 0.01, 1e-9);  // 10 mm from <unit meter=0.001>
   EXPECT_TRUE(j["watertight"].get<bool>());
 
-  const auto gltf = t.dir / "tri.gltf";
+  const auto gltf = t.path / "tri.gltf";
   std::ofstream(gltf)
       << R"({"asset":{"version":"2.0"},"scenes":[{"nodes":[0]}],"scene":0,"nodes":[{"mesh":0,"translation":[1,0,0]}],)"
       << R"("meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],)"

@@ -13,12 +13,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-struct Dir {
-  fs::path p = fs::temp_directory_path() / ("pickplan-robot-test-" + std::to_string(::getpid()));
-  Dir() { fs::create_directories(p); }
-  ~Dir() { fs::remove_all(p); }
-};
-
 TEST(CliRobot, CheckPanda) {
   PICKPLAN_REQUIRE_SHARED_DATA();
   const auto r =
@@ -31,9 +25,9 @@ TEST(CliRobot, CheckPanda) {
 }
 
 TEST(CliRobot, BrokenDescriptionsExplained) {
-  Dir d;
+  ScopedTempDir d;
   // Malformed: a cycle → exit 2 naming file and line.
-  const auto cyc = d.p / "cycle.urdf";
+  const auto cyc = d.path / "cycle.urdf";
   std::ofstream(cyc) << "<robot name='r'>\n<link name='a'/><link name='b'/>\n"
                         "<joint name='j' type='fixed'><parent link='a'/><child link='b'/></joint>\n"
                         "<joint name='k' type='fixed'><parent link='b'/><child link='a'/></joint>\n"
@@ -42,9 +36,9 @@ TEST(CliRobot, BrokenDescriptionsExplained) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("cycle"), std::string::npos) << r.err;
   // A millimetre mesh without scale, a missing mesh, a link without geometry.
-  const auto mesh = d.p / "big.stl";
+  const auto mesh = d.path / "big.stl";
   ASSERT_EQ(run_cli("mesh generate box " + quote(mesh) + " --unit mm").exit_code, 0);
-  const auto urdf = d.p / "arm.urdf";
+  const auto urdf = d.path / "arm.urdf";
   std::ofstream(urdf)
       << "<robot name='arm'>\n"
          "<link name='base'><collision><geometry><mesh "
@@ -94,9 +88,9 @@ TEST(CliHand, ListAndInfo) {
   EXPECT_EQ(info["joints"].size(), 1u);
   r = run_cli("hand info no_such_hand --json");
   EXPECT_EQ(r.exit_code, 2);
-  Dir d;
-  std::ofstream(d.p / "bad.yaml") << "name: x\nurdf: missing.urdf\n";
-  r = run_cli("hand info " + quote(d.p / "bad.yaml"));
+  ScopedTempDir d;
+  std::ofstream(d.path / "bad.yaml") << "name: x\nurdf: missing.urdf\n";
+  r = run_cli("hand info " + quote(d.path / "bad.yaml"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("bad.yaml"), std::string::npos) << r.err;
 }
@@ -108,8 +102,8 @@ namespace pickplan::testing {
 namespace {
 
 TEST(CliGrasp, EvalOnGeneratedBoxAndBadInput) {
-  Dir d;
-  const auto box = d.p / "box.stl";
+  ScopedTempDir d;
+  const auto box = d.path / "box.stl";
   ASSERT_EQ(run_cli("mesh generate box " + quote(box) +
                     " --size-x 0.04 --size-y 0.04 --size-z 0.06 --unit mm")
                 .exit_code,

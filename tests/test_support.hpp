@@ -1,6 +1,7 @@
 #pragma once
 // Shared helpers for integration tests: the real-data folder and running the CLI.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <array>
 #include <cstdio>
@@ -24,6 +25,25 @@ inline std::filesystem::path shared_data() { return PICKPLAN_SHARED_DATA; }
       GTEST_SKIP() << "shared data not found at " << ::pickplan::testing::shared_data();          \
     }                                                                                             \
   } while (0)
+
+/// A fresh folder under the system temp dir, named after the process and the running test,
+/// removed with everything in it when the object goes out of scope.
+struct ScopedTempDir {
+  std::filesystem::path path;
+  ScopedTempDir() {
+    const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+    path = std::filesystem::temp_directory_path() /
+           ("pickplan-test-" + std::to_string(::getpid()) + "-" +
+            (info ? std::string(info->test_suite_name()) + "." + info->name() : "global"));
+    std::filesystem::create_directories(path);
+  }
+  ~ScopedTempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  ScopedTempDir(const ScopedTempDir&) = delete;
+  ScopedTempDir& operator=(const ScopedTempDir&) = delete;
+};
 
 #ifdef PICKPLAN_CLI
 struct CommandResult {

@@ -10,6 +10,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/primitives.hpp"
 #include "pickplan/geometry/validate.hpp"
+#include "test_support.hpp"
 
 namespace pickplan::geometry {
 namespace {
@@ -60,17 +61,6 @@ facet normal 0.577 0.577 0.577
 endfacet
 endsolid tet
 )";
-
-struct TempDir {
-  fs::path path;
-  TempDir() {
-    path = fs::temp_directory_path() /
-           ("pickplan-test-" + std::to_string(::getpid()) + "-" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::create_directories(path);
-  }
-  ~TempDir() { fs::remove_all(path); }
-};
 
 TEST(MeshIo, AsciiStlTetrahedron) {
   MeshLoadSettings s;
@@ -177,7 +167,7 @@ TEST(MeshIo, ExplicitUnitsScale) {
 }
 
 TEST(MeshIo, RoundTripEveryWriter) {
-  TempDir tmp;
+  pickplan::testing::ScopedTempDir tmp;
   const auto torus = make_torus(0.05, 0.01, 24, 12);
   for (const char* ext : {"stl", "obj", "ply", "off"}) {
     const fs::path p = tmp.path / (std::string("torus.") + ext);
@@ -218,7 +208,7 @@ TEST(MeshIo, OffThroughAssimp) {
 }
 
 TEST(MeshIo, MissingEmptyAndUnknownFiles) {
-  TempDir tmp;
+  pickplan::testing::ScopedTempDir tmp;
   auto msg = [](const fs::path& p) {
     try {
       load_mesh(p);
