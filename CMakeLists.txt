@@ -13,6 +13,13 @@ option(PICKPLAN_BUILD_BENCH "Build benchmarks" ON)
 option(PICKPLAN_BUILD_FUZZ "Build libFuzzer targets (clang only)" OFF)
 set(PICKPLAN_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 
+# ccache, when installed, makes rebuilds (and several checkouts of the tree) cheap.
+find_program(PICKPLAN_CCACHE ccache)
+if(PICKPLAN_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${PICKPLAN_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${PICKPLAN_CCACHE})
+endif()
+
 add_compile_options(-Wall -Wextra -Wpedantic)
 if(PICKPLAN_WERROR)
   add_compile_options(-Werror)

@@ -1,3 +1,3 @@
 pickplan_module(grasp
-  SOURCES evaluate.cpp
+  SOURCES evaluate.cpp grasp.cpp
   PUBLIC_DEPS pickplan::hand pickplan::quality)
