@@ -27,7 +27,9 @@ GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::Tria
                                const hand::Pose& tcp_in_object, const GraspEvalSettings& s,
                                quality::QualityWorkspace& ws) {
   GraspEvaluation e;
-  e.closing = hand::close_hand(hand, object, bvh, tcp_in_object, s.closing);
+  e.closing = s.approach ? hand::approach_and_close(hand, object, bvh, tcp_in_object, s.closing,
+                                                    s.approach_settings)
+                         : hand::close_hand(hand, object, bvh, tcp_in_object, s.closing);
   for (const auto& c : e.closing.contacts) {
     quality::Contact q;
     q.point = c.point;

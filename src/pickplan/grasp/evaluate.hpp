@@ -23,6 +23,10 @@ struct GraspEvalSettings {
   quality::QualityNorm norm = quality::QualityNorm::kL1;
   int cone_edges = 8;
   bool compute_volume = true;  ///< wrench-space volume (Qhull): the slow part, off in planners
+  /// false: close the hand with its TCP at the given pose (close_hand). true: the pose is where
+  /// the approach starts; the hand moves along its z axis to contact first (approach_and_close).
+  bool approach = false;
+  hand::ApproachSettings approach_settings;
 };
 
 struct GraspEvaluation {

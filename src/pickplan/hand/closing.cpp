@@ -6,6 +6,8 @@
 #include <limits>
 
 #include "pickplan/core/deadline.hpp"
+#include "pickplan/hand/detail/closing_impl.hpp"
+#include "pickplan/hand/detail/distance.hpp"
 
 namespace pickplan::hand {
 namespace {
@@ -96,56 +98,126 @@ struct Finger {
   double dir = 1;    // closing direction of q
 };
 
-}  // namespace
-
-ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& object,
-                         const geometry::MeshBvh& bvh, const Pose& tcp_in_object,
-                         const ClosingSettings& s) {
-  Stopwatch clock;
+// Joints moved by the closing entries `entries` (with their mimics): finger links and how.
+std::vector<Finger> closing_fingers(const HandModel& hand, const std::vector<int>& entries) {
   const auto& K = hand.kinematics;
-  std::vector<double> q = hand.preshape(s.preshape);
-  robot::RobotData data(K);
-  robot::forward_kinematics(K, data, q);
-  // Object frame ← hand base frame: tcp_in_object = base_in_object * palm_in_base * tcp.
-  const Pose base_in_object =
-      tcp_in_object * (data.link_poses[hand.palm_link] * hand.tcp).inverse();
-
-  // Fingers: links moved by a closing joint or a joint mimicking one.
   std::vector<Finger> fingers;
   for (std::size_t j = 0; j < K.joints.size(); ++j) {
     const auto& J = K.joints[j];
+    if (J.type == robot::JointType::kFixed) continue;
     const int lead = J.mimic ? J.mimic->joint : static_cast<int>(j);
     const int qi = K.joints[lead].q_index;
-    for (const auto& c : hand.closing) {
+    for (int e : entries) {
+      const auto& c = hand.closing[e];
       if (c.q_index != qi || qi < 0) continue;
-      if (J.type != robot::JointType::kPrismatic) {
-        throw InputError("hand '" + hand.name + "': joint '" + J.name +
-                         "' is not prismatic; the closing simulation handles parallel jaws only "
-                         "so far");
-      }
       fingers.push_back({J.child_link, static_cast<int>(j), qi, J.mimic ? J.mimic->multiplier : 1.0,
                          c.direction});
     }
   }
-  if (fingers.empty()) throw InputError("hand '" + hand.name + "': no finger is moved by closing");
+  return fingers;
+}
 
-  ClosingResult r;
-  r.q = q;
-  // Collision of the opened hand.
-  for (std::size_t l = 0; l < K.links.size() && !r.collision; ++l) {
-    for (const auto& g : K.links[l].collision) {
-      if (g.kind != robot::Geometry::Kind::kBox) {
-        throw InputError("hand '" + hand.name + "': link '" + K.links[l].name +
-                         "' has non-box collision geometry; the closing simulation needs boxes");
-      }
-      if (box_hits_object(world_box(base_in_object * data.link_poses[l], g), object, bvh)) {
-        r.collision = true;
-        r.collision_link = K.links[l].name;
-        break;
-      }
+// Parallel jaws: every finger slides (prismatic) and is made of boxes.
+bool is_parallel_jaw(const HandModel& hand, const std::vector<Finger>& fingers) {
+  for (const auto& F : fingers) {
+    if (hand.kinematics.joints[F.joint].type != robot::JointType::kPrismatic) return false;
+    for (const auto& g : hand.kinematics.links[F.link].collision) {
+      if (g.kind != robot::Geometry::Kind::kBox) return false;
     }
   }
+  return !fingers.empty();
+}
 
+// Does link geometry g (at link pose P, object frame) intersect the object? Boxes: exact
+// clipping; capsules and spheres: exact distance, or the segment inside a closed object.
+bool geometry_hits_object(const HandModel& hand, const robot::Link& link, const Pose& P,
+                          const robot::Geometry& g, const geometry::TriangleMesh& object,
+                          const geometry::MeshBvh& bvh) {
+  using Kind = robot::Geometry::Kind;
+  if (g.kind == Kind::kBox) return box_hits_object(world_box(P, g), object, bvh);
+  if (g.kind == Kind::kCapsule || g.kind == Kind::kSphere) {
+    const auto c = detail::world_capsule(P, g);
+    const auto d = detail::capsule_mesh_distance(c.p0, c.p1, c.r, object, bvh, 1e-3);
+    if (d.triangle != geometry::ClosestPoint::kNoTriangle && d.distance <= 0) return true;
+    return bvh.inside(c.p0);
+  }
+  throw InputError("hand '" + hand.name + "': link '" + link.name +
+                   "' has cylinder or mesh collision geometry; hand links need box, capsule or "
+                   "sphere geometry");
+}
+
+// First travel along u (unit, object frame) at which box b touches the object: exact for a box
+// that moves along one of its face normals (the leading face's prism swept up to s_max);
+// +inf when nothing is hit. Negative: the box already overlaps the object there.
+struct Touch {
+  Vec3 point;
+  Vec3 normal;  // into the object
+  double travel;
+};
+double box_sweep_travel(const HandModel& hand, const std::string& link, const Box& b, const Vec3& u,
+                        double s_max, const geometry::TriangleMesh& object,
+                        const geometry::MeshBvh& bvh, double tol = 0,
+                        std::vector<Touch>* touches = nullptr) {
+  int k = 0;
+  for (int i = 1; i < 3; ++i) {
+    if (std::abs(b.R.col(i).dot(u)) > std::abs(b.R.col(k).dot(u))) k = i;
+  }
+  const double align = b.R.col(k).dot(u);
+  if (std::abs(std::abs(align) - 1.0) > 1e-9) {
+    throw InputError("hand '" + hand.name + "': link '" + link +
+                     "' has a box that does not face the approach axis (TCP z); align one of "
+                     "its faces with it or use capsule geometry");
+  }
+  const Vec3 n = align > 0 ? Vec3(b.R.col(k)) : Vec3(-b.R.col(k));
+  const Vec3 face_c = b.c + b.h[k] * n;
+  const int a1 = (k + 1) % 3, a2 = (k + 2) % 3;
+  const Vec3 e1 = b.R.col(a1), e2 = b.R.col(a2);
+  const double h1 = b.h[a1], h2 = b.h[a2];
+  Aabb sweep;
+  for (int c1 : {-1, 1}) {
+    for (int c2 : {-1, 1}) {
+      const Vec3 corner = face_c + c1 * h1 * e1 + c2 * h2 * e2;
+      sweep.extend(corner - 2 * b.h[k] * u);
+      sweep.extend(corner + s_max * u);
+    }
+  }
+  double best = std::numeric_limits<double>::infinity();
+  auto bound = [&](const Vec3& lo, const Vec3& hi) {
+    const Vec3 c = 0.5 * (lo + hi), e = 0.5 * (hi - lo);
+    return (c - face_c).dot(u) - e.dot(u.cwiseAbs());
+  };
+  bvh.for_each_overlap_ordered(sweep, bound, [&](std::uint32_t f) -> double {
+    Poly p;
+    for (int c = 0; c < 3; ++c) p.v[p.n++] = object.corner(f, c);
+    clip(p, e1, e1.dot(face_c) + h1);
+    if (p.n) clip(p, -e1, -e1.dot(face_c) + h1);
+    if (p.n) clip(p, e2, e2.dot(face_c) + h2);
+    if (p.n) clip(p, -e2, -e2.dot(face_c) + h2);
+    if (p.n) clip(p, -u, -u.dot(face_c) + 2 * b.h[k]);
+    for (int i = 0; i < p.n; ++i) {
+      const double t = (p.v[i] - face_c).dot(u);
+      best = std::min(best, t);
+      if (touches && t <= best + tol && object.face_normal(f).dot(u) < -1e-9)
+        touches->push_back({p.v[i], -object.face_normal(f), t});
+    }
+    return best + tol;
+  });
+  if (touches) {
+    std::erase_if(*touches, [&](const Touch& t) { return t.travel > best + tol; });
+  }
+  return best <= s_max ? best : std::numeric_limits<double>::infinity();
+}
+
+// Parallel-jaw closing (see closing.hpp); r.q holds the preshape.
+void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
+                    const geometry::MeshBvh& bvh, const Pose& base_in_object,
+                    const robot::RobotData& data, const std::vector<Finger>& fingers,
+                    const ClosingSettings& settings, ClosingResult& r) {
+  const auto& K = hand.kinematics;
+  const std::vector<double> q = r.q;
+  ClosingSettings s = settings;
+  s.patch_tolerance = std::max(s.patch_tolerance, hand.pad_compliance);
+  for (const auto& F : fingers) r.finger_names.push_back(K.links[F.link].name);
   std::vector<double> travel_per_q(K.dof(), std::numeric_limits<double>::infinity());
   for (std::size_t fi = 0; fi < fingers.size(); ++fi) {
     const Finger& F = fingers[fi];
@@ -313,14 +385,227 @@ ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& ob
   }
   for (int i = 0; i < K.dof(); ++i) {
     if (std::isfinite(travel_per_q[i])) {
-      for (const auto& c : hand.closing) {
-        if (c.q_index == i) r.q[i] = q[i] + c.direction * travel_per_q[i];
+      for (const auto& F : fingers) {
+        if (F.q_index == i) r.q[i] = q[i] + F.dir * travel_per_q[i];
       }
     }
+  }
+}
+
+}  // namespace
+
+namespace {
+
+std::vector<int> closing_entries(const HandModel& hand, const std::string& preshape) {
+  auto it = hand.preshape_semantics.find(preshape);
+  if (it != hand.preshape_semantics.end() && !it->second.close.empty()) return it->second.close;
+  std::vector<int> all(hand.closing.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = static_cast<int>(i);
+  return all;
+}
+
+struct Placed {
+  std::vector<double> q;
+  robot::RobotData data;
+  Pose base_in_object;
+};
+
+Placed place(const HandModel& hand, const std::string& preshape, const Pose& tcp_in_object) {
+  Placed p{hand.preshape(preshape), robot::RobotData(hand.kinematics), Pose::Identity()};
+  robot::forward_kinematics(hand.kinematics, p.data, p.q);
+  // Object frame ← hand base frame: tcp_in_object = base_in_object * palm_in_base * tcp.
+  p.base_in_object = tcp_in_object * (p.data.link_poses[hand.palm_link] * hand.tcp).inverse();
+  return p;
+}
+
+// The opened hand at `p` against the object: the first link in collision, or -1.
+int first_collision(const HandModel& hand, const Placed& p, const geometry::TriangleMesh& object,
+                    const geometry::MeshBvh& bvh) {
+  const auto& K = hand.kinematics;
+  for (std::size_t l = 0; l < K.links.size(); ++l) {
+    for (const auto& g : K.links[l].collision) {
+      if (geometry_hits_object(hand, K.links[l], p.base_in_object * p.data.link_poses[l], g, object,
+                               bvh)) {
+        return static_cast<int>(l);
+      }
+    }
+  }
+  return -1;
+}
+
+ClosingResult close_placed(const HandModel& hand, const geometry::TriangleMesh& object,
+                           const geometry::MeshBvh& bvh, const Placed& p, const Pose& tcp,
+                           const ClosingSettings& s, int collision_link) {
+  const auto entries = closing_entries(hand, s.preshape);
+  const auto fingers = closing_fingers(hand, entries);
+  if (fingers.empty()) throw InputError("hand '" + hand.name + "': no finger is moved by closing");
+  ClosingResult r;
+  r.q = p.q;
+  r.tcp = tcp;
+  if (collision_link >= 0) {
+    r.collision = true;
+    r.collision_link = hand.kinematics.links[collision_link].name;
+  }
+  if (is_parallel_jaw(hand, fingers)) {
+    close_parallel(hand, object, bvh, p.base_in_object, p.data, fingers, s, r);
+  } else {
+    detail::close_articulated(hand, object, bvh, p.base_in_object, entries, s, r);
   }
   int touched = 0;
   for (bool t : r.finger_touched) touched += t;
   r.status = touched >= 2 ? Status::kOk : Status::kNoResult;
+  return r;
+}
+
+// Is `link` one of the links whose contacts the closing already reported (a moving finger)?
+bool closing_fingers_contain(const HandModel& hand, int link, const ClosingResult& r) {
+  for (const auto& n : r.finger_names) {
+    if (hand.kinematics.links[link].name == n) return true;
+  }
+  for (const auto& c : r.contacts) {
+    if (c.link == link) return true;
+  }
+  return false;
+}
+
+// Contacts of a box resting on the object (all in the box face's plane): a subsample of its
+// distinct touching points when they span an area, else one soft contact.
+void add_box_contacts(int link, const std::vector<Touch>& touches, const ClosingSettings& s,
+                      ClosingResult& r) {
+  if (touches.empty()) return;
+  std::vector<Touch> pts;
+  for (const auto& t : touches) {
+    bool dup = false;
+    for (const auto& p : pts) dup |= (p.point - t.point).norm() < 1e-6;
+    if (!dup) pts.push_back(t);
+  }
+  double span = 0;
+  for (const auto& p : pts) span = std::max(span, (p.point - pts[0].point).norm());
+  if (pts.size() >= 3 && span * span > s.min_patch_area) {
+    const std::size_t keep = std::min<std::size_t>(pts.size(), std::max(3, s.max_patch_points));
+    for (std::size_t i = 0; i < keep; ++i) {
+      const auto& p = pts[i * pts.size() / keep];
+      r.contacts.push_back({p.point, p.normal, link, -1, false});
+    }
+  } else {
+    r.contacts.push_back({pts[0].point, pts[0].normal, link, -1, true});
+  }
+}
+
+}  // namespace
+
+ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& object,
+                         const geometry::MeshBvh& bvh, const Pose& tcp_in_object,
+                         const ClosingSettings& s) {
+  Stopwatch clock;
+  const Placed p = place(hand, s.preshape, tcp_in_object);
+  ClosingResult r =
+      close_placed(hand, object, bvh, p, tcp_in_object, s, first_collision(hand, p, object, bvh));
+  r.time_s = clock.seconds();
+  return r;
+}
+
+ClosingResult approach_and_close(const HandModel& hand, const geometry::TriangleMesh& object,
+                                 const geometry::MeshBvh& bvh, const Pose& start_tcp,
+                                 const ClosingSettings& s, const ApproachSettings& a) {
+  Stopwatch clock;
+  const auto& K = hand.kinematics;
+  const Placed p0 = place(hand, s.preshape, start_tcp);
+  const int hit = first_collision(hand, p0, object, bvh);
+  if (hit >= 0) {  // starts in collision: report, do not move
+    ClosingResult r = close_placed(hand, object, bvh, p0, start_tcp, s, hit);
+    r.status = Status::kNoResult;
+    r.time_s = clock.seconds();
+    return r;
+  }
+  // Travel to first contact along the TCP's z axis (object frame).
+  const Vec3 u = start_tcp.linear().col(2);
+  double travel = std::numeric_limits<double>::infinity();
+  struct Round {
+    detail::Capsule c;
+    double safe = 0;
+  };
+  std::vector<Round> rounds;
+  // Touching points of the boxes that stop first (e.g. the palm), per link.
+  std::vector<std::pair<int, std::vector<Touch>>> box_touch;
+  for (std::size_t l = 0; l < K.links.size(); ++l) {
+    const Pose P = p0.base_in_object * p0.data.link_poses[l];
+    for (const auto& g : K.links[l].collision) {
+      if (g.kind == robot::Geometry::Kind::kBox) {
+        std::vector<Touch> t;
+        const double bt = box_sweep_travel(hand, K.links[l].name, world_box(P, g), u,
+                                           a.max_distance, object, bvh, s.patch_tolerance, &t);
+        if (bt < travel - s.patch_tolerance) box_touch.clear();
+        if (bt <= travel + s.patch_tolerance) box_touch.emplace_back(static_cast<int>(l), t);
+        travel = std::min(travel, bt);
+      } else {
+        rounds.push_back({detail::world_capsule(P, g), 0.0});
+      }
+    }
+  }
+  // Capsules: conservative advancement (speed 1 per metre of travel), lazily per capsule.
+  const double tol = s.contact_tolerance;
+  double at = 0;
+  int steps = 0;
+  bool capsule_touch = false;
+  while (steps < s.max_steps && !capsule_touch && !rounds.empty()) {
+    double next = std::min(travel, a.max_distance);
+    for (auto& rd : rounds) {
+      if (rd.safe <= at) {
+        ++steps;
+        const auto d = detail::capsule_mesh_distance(rd.c.p0 + at * u, rd.c.p1 + at * u, rd.c.r,
+                                                     object, bvh, 0.05);
+        if (d.triangle != geometry::ClosestPoint::kNoTriangle && d.distance <= tol) {
+          capsule_touch = true;
+          break;
+        }
+        rd.safe = at + d.distance - 0.5 * tol;
+      }
+      next = std::min(next, rd.safe);
+    }
+    if (capsule_touch) break;
+    if (next <= at) break;  // reached the box contact or the limit
+    at = next;
+    if (at >= std::min(travel, a.max_distance)) break;
+  }
+  // A touching capsule ends the approach; so does a stalled search (a capsule grazing the
+  // object), conservatively where it stalled.
+  if (capsule_touch || steps >= s.max_steps) travel = std::min(travel, at);
+  ClosingResult r;
+  if (!(travel <= a.max_distance)) {  // nothing ahead
+    r = close_placed(hand, object, bvh, p0, start_tcp, s, -1);
+    r.status = Status::kNoResult;
+    r.steps += steps;
+    r.time_s = clock.seconds();
+    return r;
+  }
+  travel = std::max(0.0, travel);
+  auto sem = hand.preshape_semantics.find(s.preshape);
+  const bool precision = sem != hand.preshape_semantics.end() && sem->second.precision;
+  double d = precision ? std::max(0.0, travel - a.precision_standoff) : travel;
+  for (int attempt = 0;; ++attempt) {
+    Pose tcp = start_tcp;
+    tcp.translation() += d * u;
+    const Placed p = place(hand, s.preshape, tcp);
+    r = close_placed(hand, object, bvh, p, tcp, s, -1);
+    if (d >= travel && !capsule_touch) {
+      // The hand rests on a box (a palm): its touching region joins the contacts, as a patch
+      // of point contacts or, for a single touch, one soft contact. Moving fingers have their own.
+      for (const auto& [link, touches] : box_touch) {
+        if (!closing_fingers_contain(hand, link, r)) add_box_contacts(link, touches, s, r);
+      }
+    }
+    r.approach_travel = d;
+    r.retries = attempt;
+    r.steps += steps;
+    if (r.status == Status::kOk || attempt >= a.max_retries) break;
+    if (precision) {
+      if (d >= travel) break;
+      d = std::min(travel, d + a.precision_step);
+    } else {
+      d = std::max(0.0, d - a.retreat_step);
+    }
+  }
   r.time_s = clock.seconds();
   return r;
 }

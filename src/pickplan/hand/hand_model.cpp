@@ -172,7 +172,42 @@ HandModel load_hand(const fs::path& yaml) {
     std::vector<double> q(K.dof(), 0.0);
     std::vector<char> set(K.dof(), 0);
     if (!kv.second.IsMap()) r.fail(kv.second, f, "expected {joint: value, ...}");
-    for (const auto& jv : kv.second) {
+    // Extended form: {joints: {joint: value, ...}, close: [joint, ...], grip: power|precision,
+    // type: taxonomy entry}.
+    PreshapeSemantics sem;
+    YAML::Node values = kv.second;
+    if (kv.second["joints"]) {
+      for (const auto& e : kv.second) {
+        const std::string k = e.first.as<std::string>();
+        if (k != "joints" && k != "close" && k != "grip" && k != "type") {
+          r.fail(e.first, f + "." + k, "unknown key (known: joints, close, grip, type)");
+        }
+      }
+      values.reset(kv.second["joints"]);  // (operator= would overwrite kv.second itself)
+      if (!values.IsMap()) r.fail(values, f + ".joints", "expected {joint: value, ...}");
+      if (const YAML::Node c = kv.second["close"]) {
+        if (!c.IsSequence() || c.size() == 0)
+          r.fail(c, f + ".close", "expected a non-empty list of closing joints");
+        for (std::size_t i = 0; i < c.size(); ++i) {
+          const std::string cf = f + ".close[" + std::to_string(i) + "]";
+          const int qi = joint_q(c[i], cf);
+          int entry = -1;
+          for (std::size_t k = 0; k < h.closing.size(); ++k) {
+            if (h.closing[k].q_index == qi) entry = static_cast<int>(k);
+          }
+          if (entry < 0) r.fail(c[i], cf, "joint '" + c[i].Scalar() + "' is not in closing:");
+          sem.close.push_back(entry);
+        }
+      }
+      if (const YAML::Node g = kv.second["grip"]) {
+        const std::string gs = r.text(g, f + ".grip");
+        if (gs != "power" && gs != "precision")
+          r.fail(g, f + ".grip", "'" + gs + "': use power or precision");
+        sem.precision = gs == "precision";
+      }
+      if (kv.second["type"]) sem.grasp_type = r.text(kv.second["type"], f + ".type");
+    }
+    for (const auto& jv : values) {
       const int qi = joint_q(jv.first, f);
       const int j = K.q_joints[qi];
       const double v = r.number(jv.second, f + "." + jv.first.Scalar());
@@ -193,6 +228,7 @@ HandModel load_hand(const fs::path& yaml) {
       }
     }
     h.preshapes[pn] = q;
+    h.preshape_semantics[pn] = sem;
   }
   if (const YAML::Node eg = root["eigengrasps"]) {
     for (std::size_t i = 0; i < eg.size(); ++i) {
@@ -225,6 +261,11 @@ HandModel load_hand(const fs::path& yaml) {
     }
     if (c["torsional_friction"]) {
       h.torsional_friction = r.number(c["torsional_friction"], "contact.torsional_friction");
+    }
+    if (c["pad_compliance"]) {
+      h.pad_compliance = r.number(c["pad_compliance"], "contact.pad_compliance");
+      if (h.pad_compliance < 0 || h.pad_compliance > 0.02)
+        r.fail(c["pad_compliance"], "contact.pad_compliance", "must be in [0, 0.02] metres");
     }
   }
   if (const YAML::Node g = root["grasp_types"]) {

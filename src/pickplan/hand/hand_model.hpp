@@ -23,6 +23,17 @@ struct ClosingJoint {
   double ratio = 1;      ///< closing speed relative to the other closing joints
 };
 
+/// What a preshape means beyond its joint values (the extended preshape form in the YAML).
+struct PreshapeSemantics {
+  /// Entries of HandModel::closing that "close" drives from this preshape (empty: all). A pinch
+  /// closes only the thumb and the index finger.
+  std::vector<int> close;
+  /// Precision grasps stop the approach short of contact and close at a distance (stepping
+  /// forward when the fingers miss); power grasps approach to contact, then close.
+  bool precision = false;
+  std::string grasp_type;  ///< taxonomy entry, e.g. "power_spherical" (empty: unspecified)
+};
+
 struct HandModel {
   std::string name;
   std::filesystem::path yaml;         ///< the hand file
@@ -30,13 +41,17 @@ struct HandModel {
   int palm_link = -1;                 ///< link the TCP is attached to
   Pose tcp = Pose::Identity();        ///< TCP in the palm link frame: z approach, y closing
   std::vector<ClosingJoint> closing;  ///< joints driven by "close"
-  std::map<std::string, std::vector<double>> preshapes;  ///< name → q (every joint)
-  std::vector<std::vector<double>> eigengrasps;          ///< each of size dof()
+  std::map<std::string, std::vector<double>> preshapes;         ///< name → q (every joint)
+  std::map<std::string, PreshapeSemantics> preshape_semantics;  ///< one per preshape
+  std::vector<std::vector<double>> eigengrasps;                 ///< each of size dof()
   double max_aperture = 0;  ///< m, distance between the fingers fully open
   std::string material = "rubber";
   double friction = 0.5;  ///< μ against the object (default material pair)
   ContactKind contact = ContactKind::kPoint;
-  double torsional_friction = 0;         ///< γ (m) for soft-finger contacts
+  double torsional_friction = 0;  ///< γ (m) for soft-finger contacts
+  /// m: compliant pads (soft grippers) conform to the object over this depth: every surface
+  /// point within it of the pad at first contact touches (a patch of several contacts). 0: rigid.
+  double pad_compliance = 0;
   std::vector<std::string> grasp_types;  ///< taxonomy entries the hand supports
 
   int dof() const { return kinematics.dof(); }

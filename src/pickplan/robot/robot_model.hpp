@@ -22,11 +22,13 @@ enum class JointType { kFixed, kRevolute, kContinuous, kPrismatic };
 std::string_view to_string(JointType t);
 
 struct Geometry {
-  enum class Kind { kBox, kCylinder, kSphere, kMesh } kind = Kind::kBox;
+  /// kCapsule (a pickplan extension of URDF, `<capsule radius="" length=""/>`): the points
+  /// within `radius` of the segment of `length` along z centred at the origin.
+  enum class Kind { kBox, kCylinder, kSphere, kMesh, kCapsule } kind = Kind::kBox;
   Pose origin = Pose::Identity();  ///< in the link frame
   Vec3 size = Vec3::Zero();        ///< box edge lengths
   double radius = 0;               ///< cylinder, sphere
-  double length = 0;               ///< cylinder (along z)
+  double length = 0;               ///< cylinder, capsule (along z; capsule: without caps)
   std::filesystem::path mesh;      ///< resolved path of a mesh file
   Vec3 scale = Vec3::Ones();       ///< mesh scale
 };

@@ -309,6 +309,12 @@ class Parser {
       g.length = number(s, "length", -1, where + " <cylinder>");
       if (g.radius <= 0 || g.length <= 0)
         fail(s, where + " <cylinder> needs positive radius and length");
+    } else if (kind == "capsule") {  // extension (as in SDF/urdfdom forks): cylinder + caps
+      g.kind = Geometry::Kind::kCapsule;
+      g.radius = number(s, "radius", -1, where + " <capsule>");
+      g.length = number(s, "length", -1, where + " <capsule>");
+      if (g.radius <= 0 || g.length < 0)
+        fail(s, where + " <capsule> needs a positive radius and a length >= 0");
     } else if (kind == "sphere") {
       g.kind = Geometry::Kind::kSphere;
       g.radius = number(s, "radius", -1, where + " <sphere>");
@@ -318,7 +324,8 @@ class Parser {
       g.mesh = resolve(s, attr(s, "filename", where + " <mesh>"));
       g.scale = vec(s, "scale", Vec3::Ones(), where + " <mesh>");
     } else {
-      fail(s, where + " has unknown geometry <" + kind + ">; use box, cylinder, sphere or mesh");
+      fail(s, where + " has unknown geometry <" + kind +
+                  ">; use box, cylinder, sphere, capsule or mesh");
     }
     return g;
   }

@@ -59,5 +59,36 @@ TEST(EvaluateGrasp, SoftFingersHoldASphereOffCentreGraspsAreWorse) {
   EXPECT_LT(high.quality.epsilon, centred.quality.epsilon);
 }
 
+TEST(EvaluateGrasp, ArticulatedHandsGraspForceClosureAfterApproach) {
+  // Barrett power grasp around a 60 mm cylinder lying along x; five-finger power grasp of a
+  // 60 mm ball: both approach from 25 cm above and close to force closure.
+  hand::Pose lay = hand::Pose::Identity();
+  lay.linear() = Eigen::AngleAxisd(M_PI / 2, geometry::Vec3::UnitY()).toRotationMatrix();
+  const auto cyl = geometry::make_cylinder(0.03, 0.3, 64).transformed(lay.linear(), {0, 0, 0});
+  const auto ball = geometry::make_icosphere(0.03, 3);
+  struct Case {
+    const char* hand;
+    const char* preshape;
+    const geometry::TriangleMesh* mesh;
+  };
+  for (const Case& c :
+       {Case{"barrett_bh8", "power_cylindrical", &cyl},
+        Case{"barrett_bh8", "power_spherical", &ball}, Case{"armar_hand", "power_spherical", &ball},
+        Case{"armar_hand", "power_cylindrical", &cyl}}) {
+    SCOPED_TRACE(std::string(c.hand) + " " + c.preshape);
+    const auto h = hand::load_hand(hand::shipped_hands().at(c.hand));
+    const geometry::MeshBvh bvh(*c.mesh);
+    GraspEvalSettings s;
+    s.approach = true;
+    s.closing.preshape = c.preshape;
+    quality::QualityWorkspace ws;
+    const auto e =
+        evaluate_grasp(h, *c.mesh, bvh, object_frame_info(*c.mesh), top_down({0, 0, 0.25}), s, ws);
+    EXPECT_TRUE(e.valid);
+    EXPECT_GT(e.quality.epsilon, 0);
+    EXPECT_GE(e.contacts.size(), 3u);
+  }
+}
+
 }  // namespace
 }  // namespace pickplan::grasp

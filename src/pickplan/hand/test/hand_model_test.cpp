@@ -16,9 +16,9 @@ TEST(HandModel, ShippedParallelJawsLoadAndMatchTheirAperture) {
   const auto hands = shipped_hands();
   ASSERT_TRUE(hands.count("franka_hand"));
   ASSERT_TRUE(hands.count("robotiq_2f85"));
-  for (const auto& [name, file] : hands) {
+  for (const std::string name : {"franka_hand", "robotiq_2f85", "soft_gripper"}) {
     SCOPED_TRACE(name);
-    const HandModel h = load_hand(file);
+    const HandModel h = load_hand(hands.at(name));
     EXPECT_EQ(h.name, name);
     ASSERT_GE(h.dof(), 1);
     ASSERT_FALSE(h.closing.empty());

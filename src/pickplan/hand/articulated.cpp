@@ -1,0 +1,225 @@
+// Articulated closing by conservative advancement (see closing.hpp).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "pickplan/core/error.hpp"
+#include "pickplan/hand/detail/closing_impl.hpp"
+#include "pickplan/hand/detail/distance.hpp"
+
+namespace pickplan::hand::detail {
+
+int finger_root(const robot::RobotModel& K, int palm_link, int link) {
+  int l = link;
+  while (l >= 0) {
+    const int pj = K.links[l].parent_joint;
+    if (pj < 0) return -1;  // reached the root without meeting the palm
+    if (K.joints[pj].parent_link == palm_link) return l;
+    l = K.joints[pj].parent_link;
+  }
+  return -1;
+}
+
+Capsule world_capsule(const Pose& link_pose, const robot::Geometry& g) {
+  const Pose T = link_pose * g.origin;
+  const Vec3 half =
+      T.linear().col(2) * (g.kind == robot::Geometry::Kind::kCapsule ? 0.5 * g.length : 0.0);
+  return {T.translation() - half, T.translation() + half, g.radius};
+}
+
+namespace {
+
+bool is_round(const robot::Geometry& g) {
+  return g.kind == robot::Geometry::Kind::kCapsule || g.kind == robot::Geometry::Kind::kSphere;
+}
+
+struct ChainJoint {
+  int joint = -1;
+  int q = -1;        // driving independent joint, -1 for fixed joints
+  double gain = 0;   // d(joint value)/d(q)
+  double reach = 1;  // revolute: bound on the link's distance from this joint's axis; prismatic: 1
+};
+
+struct MovingLink {
+  int link = -1;
+  int finger = -1;
+  std::vector<ChainJoint> chain;
+  double safe_until = 0;  // closing time up to which the link certainly stays clear
+  bool touched = false;
+};
+
+}  // namespace
+
+void close_articulated(const HandModel& hand, const geometry::TriangleMesh& object,
+                       const geometry::MeshBvh& bvh, const Pose& base_in_object,
+                       const std::vector<int>& entries, const ClosingSettings& s,
+                       ClosingResult& r) {
+  const auto& K = hand.kinematics;
+  const int nq = K.dof();
+  std::vector<double>& q = r.q;
+  std::vector<double> rate(nq, 0.0);
+  for (int e : entries)
+    rate[hand.closing[e].q_index] = hand.closing[e].direction * hand.closing[e].ratio;
+  auto lower = [&](int i) {
+    const auto& J = K.joints[K.q_joints[i]];
+    return J.has_position_limits ? J.lower : -std::numeric_limits<double>::infinity();
+  };
+  auto upper = [&](int i) {
+    const auto& J = K.joints[K.q_joints[i]];
+    return J.has_position_limits ? J.upper : std::numeric_limits<double>::infinity();
+  };
+  auto room = [&](int i) {  // closing time left until q_i's limit
+    if (rate[i] == 0) return 0.0;
+    const double left = rate[i] > 0 ? upper(i) - q[i] : q[i] - lower(i);
+    return std::max(0.0, left) / std::abs(rate[i]);
+  };
+  std::vector<char> active(nq, 0);
+  for (int i = 0; i < nq; ++i) active[i] = rate[i] != 0 && room(i) > 0;
+
+  // Links moved by a closing joint, with their chains and speed bounds.
+  std::vector<MovingLink> links;
+  for (std::size_t l = 0; l < K.links.size(); ++l) {
+    MovingLink m;
+    m.link = static_cast<int>(l);
+    for (int j = K.links[l].parent_joint; j >= 0;
+         j = K.links[K.joints[j].parent_link].parent_joint) {
+      const auto& J = K.joints[j];
+      ChainJoint c;
+      c.joint = j;
+      if (J.type != robot::JointType::kFixed) {
+        const int lead = J.mimic ? J.mimic->joint : j;
+        c.q = K.joints[lead].q_index;
+        c.gain = J.mimic ? J.mimic->multiplier : 1.0;
+      }
+      m.chain.push_back(c);
+    }
+    std::reverse(m.chain.begin(), m.chain.end());  // root → link
+    bool moves = false;
+    for (const auto& c : m.chain) moves |= c.q >= 0 && rate[c.q] != 0;
+    if (!moves) continue;
+    double extent = 0;  // farthest point of the link's geometry from the link frame's origin
+    for (const auto& g : K.links[l].collision) {
+      if (!is_round(g)) {
+        throw InputError("hand '" + hand.name + "': link '" + K.links[l].name +
+                         "' is moved by a closing joint and has box/cylinder/mesh collision "
+                         "geometry; articulated fingers need <capsule> or <sphere> geometry");
+      }
+      const Capsule c = world_capsule(Pose::Identity(), g);
+      extent = std::max(extent, std::max(c.p0.norm(), c.p1.norm()) + c.r);
+    }
+    if (K.links[l].collision.empty()) continue;  // nothing to touch with
+    // reach of chain joint k: extent + the offsets (and prismatic travel) of the joints after it.
+    double tail = extent;
+    for (int k = static_cast<int>(m.chain.size()) - 1; k >= 0; --k) {
+      const auto& J = K.joints[m.chain[k].joint];
+      m.chain[k].reach = J.type == robot::JointType::kPrismatic ? 1.0 : tail;
+      tail += J.origin.translation().norm();
+      if (J.type == robot::JointType::kPrismatic)
+        tail += std::max(std::abs(J.lower), std::abs(J.upper));
+    }
+    m.finger = -1;
+    const int root = finger_root(K, hand.palm_link, m.link);
+    for (std::size_t f = 0; f < r.finger_names.size(); ++f) {
+      if (r.finger_names[f] == K.links[root].name) m.finger = static_cast<int>(f);
+    }
+    if (m.finger < 0) {
+      m.finger = static_cast<int>(r.finger_names.size());
+      r.finger_names.push_back(root >= 0 ? K.links[root].name : K.links[l].name);
+    }
+    links.push_back(std::move(m));
+  }
+  r.finger_touched.assign(r.finger_names.size(), false);
+  r.finger_travel.assign(r.finger_names.size(), 0.0);
+  const std::vector<double> q0 = q;
+
+  robot::RobotData data(K);
+  const double tol = s.contact_tolerance;
+  const double cap = 0.05;  // m: distances beyond this are not needed exactly
+  double tau = 0;
+  int steps = 0;
+  std::vector<double> speed(links.size());
+  while (steps < s.max_steps) {
+    bool any = false;
+    for (std::size_t i = 0; i < links.size(); ++i) {
+      double v = 0;
+      for (const auto& c : links[i].chain) {
+        if (c.q >= 0 && active[c.q]) v += std::abs(c.gain * rate[c.q]) * c.reach;
+      }
+      speed[i] = v;
+      any |= v > 0;
+    }
+    if (!any) break;
+    // Refresh the links whose certified-free interval ended.
+    bool fk = false, stopped = false;
+    for (std::size_t i = 0; i < links.size(); ++i) {
+      auto& m = links[i];
+      if (speed[i] == 0 || m.safe_until > tau) continue;
+      if (!fk) {
+        robot::forward_kinematics(K, data, q);
+        fk = true;
+      }
+      ++steps;
+      const Pose P = base_in_object * data.link_poses[m.link];
+      CapsuleDistance best;
+      best.distance = cap;
+      for (const auto& g : K.links[m.link].collision) {
+        const Capsule c = world_capsule(P, g);
+        const auto d = capsule_mesh_distance(c.p0, c.p1, c.r, object, bvh, best.distance);
+        if (d.triangle != geometry::ClosestPoint::kNoTriangle && d.distance < best.distance)
+          best = d;
+      }
+      if (best.triangle != geometry::ClosestPoint::kNoTriangle && best.distance <= tol) {
+        HandContact hc;
+        hc.point = best.on_mesh;
+        Vec3 n = best.on_mesh - best.on_axis;
+        hc.normal =
+            n.norm() > 1e-12 ? Vec3(n.normalized()) : Vec3(-object.face_normal(best.triangle));
+        hc.link = m.link;
+        hc.finger = m.finger;
+        hc.soft = true;
+        r.contacts.push_back(hc);
+        m.touched = true;
+        r.finger_touched[m.finger] = true;
+        for (const auto& c : m.chain) {
+          if (c.q >= 0 && active[c.q]) {
+            active[c.q] = 0;
+            stopped = true;
+          }
+        }
+      } else {
+        m.safe_until = tau + (best.distance - 0.5 * tol) / speed[i];
+      }
+    }
+    if (stopped) continue;  // speeds changed
+    double next = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < links.size(); ++i) {
+      if (speed[i] > 0) next = std::min(next, links[i].safe_until);
+    }
+    for (int i = 0; i < nq; ++i) {
+      if (active[i]) next = std::min(next, tau + room(i));
+    }
+    if (!std::isfinite(next)) next = tau + 2 * M_PI;  // unlimited joints: one turn at most
+    const double dt = next - tau;
+    for (int i = 0; i < nq; ++i) {
+      if (!active[i]) continue;
+      const double left = room(i);
+      if (left <= dt) {
+        q[i] = rate[i] > 0 ? upper(i) : lower(i);
+        active[i] = 0;
+      } else {
+        q[i] += rate[i] * dt;
+      }
+    }
+    tau = next;
+  }
+  r.steps = steps;
+  for (const auto& m : links) {
+    for (const auto& c : m.chain) {
+      if (c.q >= 0 && rate[c.q] != 0) {
+        r.finger_travel[m.finger] = std::max(r.finger_travel[m.finger], std::abs(q[c.q] - q0[c.q]));
+      }
+    }
+  }
+}
+
+}  // namespace pickplan::hand::detail

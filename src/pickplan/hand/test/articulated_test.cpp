@@ -1,0 +1,321 @@
+// Articulated closing (Barrett-like, five-finger hands), approach, capsule distances, soft pads.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <fstream>
+#include <set>
+
+#include "pickplan/core/rng.hpp"
+#include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/geometry/primitives.hpp"
+#include "pickplan/hand/closing.hpp"
+#include "pickplan/hand/detail/closing_impl.hpp"
+#include "pickplan/hand/detail/distance.hpp"
+#include "test_support.hpp"
+
+namespace pickplan::hand {
+namespace {
+
+using geometry::MeshBvh;
+using geometry::TriangleMesh;
+
+// TCP above `at`, approach (z) pointing down −z of the object.
+Pose looking_down_from(const Vec3& at, double yaw = 0) {
+  Pose p = Pose::Identity();
+  p.linear() = (Eigen::AngleAxisd(M_PI, Vec3::UnitX()) * Eigen::AngleAxisd(yaw, Vec3::UnitZ()))
+                   .toRotationMatrix();
+  p.translation() = at;
+  return p;
+}
+
+TriangleMesh transformed(const TriangleMesh& m, const Pose& T) {
+  std::vector<Vec3> v;
+  for (const auto& p : m.vertices()) v.push_back(T * p);
+  return TriangleMesh(v, m.triangles());
+}
+
+Vec3 random_point(Rng& rng, double s) {
+  return {rng.uniform(-s, s), rng.uniform(-s, s), rng.uniform(-s, s)};
+}
+
+TEST(CapsuleDistance, SegmentTriangleMatchesDenseSampling) {
+  Rng rng(7);
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Vec3 a = random_point(rng, 1), b = random_point(rng, 1), c = random_point(rng, 1);
+    const Vec3 p0 = random_point(rng, 1.5), p1 = random_point(rng, 1.5);
+    const auto st = detail::segment_triangle(p0, p1, a, b, c);
+    // Reference: the segment sampled densely against the exact point–triangle distance.
+    double ref = std::numeric_limits<double>::infinity();
+    const int n = 4000;
+    for (int i = 0; i <= n; ++i) {
+      const Vec3 p = p0 + (p1 - p0) * (static_cast<double>(i) / n);
+      ref = std::min(ref, (geometry::closest_point_on_triangle(p, a, b, c).point - p).norm());
+    }
+    const double step = (p1 - p0).norm() / n;
+    ASSERT_LE(st.distance, ref + 1e-12) << trial;
+    ASSERT_GE(st.distance, ref - step) << trial;
+    // The reported points realise the distance and lie on the segment and the triangle.
+    EXPECT_NEAR((st.on_segment - st.on_triangle).norm(), st.distance, 1e-12);
+    EXPECT_NEAR(
+        (geometry::closest_point_on_triangle(st.on_triangle, a, b, c).point - st.on_triangle)
+            .norm(),
+        0, 1e-12);
+  }
+}
+
+TEST(CapsuleDistance, MeshQueryMatchesBruteForce) {
+  const TriangleMesh m = geometry::make_icosphere(0.05, 3);
+  const MeshBvh bvh(m);
+  Rng rng(11);
+  for (int trial = 0; trial < 300; ++trial) {
+    const Vec3 p0 = random_point(rng, 0.09), p1 = p0 + random_point(rng, 0.04);
+    const double r = rng.uniform(0.001, 0.01);
+    double ref = std::numeric_limits<double>::infinity();
+    for (std::size_t f = 0; f < m.triangles().size(); ++f) {
+      ref = std::min(
+          ref, detail::segment_triangle(p0, p1, m.corner(f, 0), m.corner(f, 1), m.corner(f, 2))
+                       .distance -
+                   r);
+    }
+    const auto d = detail::capsule_mesh_distance(p0, p1, r, m, bvh, 0.05);
+    if (ref < 0.05) {
+      ASSERT_NE(d.triangle, geometry::ClosestPoint::kNoTriangle);
+      EXPECT_NEAR(d.distance, ref, 1e-12) << trial;
+    } else {
+      EXPECT_LE(d.distance, ref);
+    }
+  }
+}
+
+// Every capsule of the closed hand stays out of the object (distance ≥ 0) and every contact
+// lies on the surface within 0.1 mm.
+void expect_touching_not_inside(const HandModel& h, const TriangleMesh& m, const MeshBvh& bvh,
+                                const ClosingResult& r) {
+  const auto& K = h.kinematics;
+  robot::RobotData d(K);
+  robot::forward_kinematics(K, d, r.q);
+  const Pose base = r.tcp * (d.link_poses[h.palm_link] * h.tcp).inverse();
+  for (std::size_t l = 0; l < K.links.size(); ++l) {
+    for (const auto& g : K.links[l].collision) {
+      if (g.kind != robot::Geometry::Kind::kCapsule) continue;
+      const auto c = detail::world_capsule(base * d.link_poses[l], g);
+      const auto dist = detail::capsule_mesh_distance(c.p0, c.p1, c.r, m, bvh, 0.01);
+      EXPECT_GE(dist.distance, 0.0) << K.links[l].name;
+      EXPECT_FALSE(bvh.inside(c.p0)) << K.links[l].name;
+    }
+  }
+  for (const auto& c : r.contacts) {
+    EXPECT_LE(bvh.closest_point(c.point).distance, 1e-4);
+    // The finger surface is within 0.1 mm of the contact.
+    const auto& g = K.links[c.link].collision[0];
+    if (g.kind == robot::Geometry::Kind::kCapsule) {
+      const auto cap = detail::world_capsule(base * d.link_poses[c.link], g);
+      Vec3 on_axis, same;
+      detail::closest_segment_segment(cap.p0, cap.p1, c.point, c.point, on_axis, same);
+      EXPECT_NEAR((c.point - on_axis).norm() - cap.r, 0.0, 1e-4) << K.links[c.link].name;
+    }
+  }
+}
+
+void expect_within_limits(const HandModel& h, const std::vector<double>& q) {
+  const auto& K = h.kinematics;
+  for (int i = 0; i < h.dof(); ++i) {
+    const auto& J = K.joints[K.q_joints[i]];
+    EXPECT_GE(q[i], J.lower - 1e-12) << J.name;
+    EXPECT_LE(q[i], J.upper + 1e-12) << J.name;
+  }
+}
+
+int qi(const HandModel& h, const char* joint) {
+  return h.kinematics.joints[h.kinematics.find_joint(joint)].q_index;
+}
+
+TEST(ArticulatedClosing, BarrettInFreeSpaceClosesToLimitsKeepingTheCoupling) {
+  const HandModel h = load_hand(shipped_hands().at("barrett_bh8"));
+  const TriangleMesh far = geometry::make_box(Vec3(0.01, 0.01, 0.01), 1);
+  const MeshBvh bvh(far);
+  Pose p = looking_down_from(Vec3(1, 1, 1));
+  ClosingSettings s;
+  s.preshape = "open";
+  const auto r = close_hand(h, far, bvh, p, s);
+  EXPECT_EQ(r.status, Status::kNoResult);
+  EXPECT_TRUE(r.contacts.empty());
+  expect_within_limits(h, r.q);
+  for (const char* f : {"f1", "f2", "f3"}) {
+    const std::string n(f);
+    // The distal joint (1/3 rate, 48°) reaches its limit first, then the proximal goes on.
+    const auto& K = h.kinematics;
+    EXPECT_EQ(r.q[qi(h, (n + "_dist").c_str())], K.joints[K.find_joint(n + "_dist")].upper);
+    EXPECT_EQ(r.q[qi(h, (n + "_prox").c_str())], K.joints[K.find_joint(n + "_prox")].upper);
+    EXPECT_NEAR(K.joints[K.find_joint(n + "_dist")].upper, 48 * M_PI / 180, 1e-6);
+  }
+}
+
+TEST(ArticulatedClosing, BarrettWrapsACylinder) {
+  const HandModel h = load_hand(shipped_hands().at("barrett_bh8"));
+  // A 60 mm cylinder lying along x, approached from above; fingers close along ±y.
+  Pose lay = Pose::Identity();
+  lay.linear() = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()).toRotationMatrix();
+  const TriangleMesh cyl = transformed(geometry::make_cylinder(0.03, 0.3, 64), lay);
+  const MeshBvh bvh(cyl);
+  for (const char* pre : {"power_cylindrical", "precision_tripod"}) {
+    ClosingSettings s;
+    s.preshape = pre;
+    const auto r = approach_and_close(h, cyl, bvh, looking_down_from(Vec3(0, 0, 0.25)), s);
+    ASSERT_EQ(r.status, Status::kOk) << pre;
+    EXPECT_FALSE(r.collision);
+    int touched = 0;
+    for (bool t : r.finger_touched) touched += t;
+    // Power: all three fingers wrap the cylinder; precision: the tips of at least two.
+    EXPECT_GE(touched, std::string(pre) == "power_cylindrical" ? 3 : 2) << pre;
+    expect_touching_not_inside(h, cyl, bvh, r);
+    expect_within_limits(h, r.q);
+    // Coupling: the distal joint moves at 1/3 of the proximal rate while both move, and
+    // keeps moving after the proximal link stops, so its share is never below 1/3.
+    const auto& q0 = h.preshape(pre);
+    for (const char* f : {"f1", "f2", "f3"}) {
+      const std::string n(f);
+      const int a = qi(h, (n + "_prox").c_str()), b = qi(h, (n + "_dist").c_str());
+      EXPECT_GE(r.q[b] - q0[b], (r.q[a] - q0[a]) / 3.0 - 1e-9) << pre << " " << f;
+    }
+  }
+}
+
+TEST(ArticulatedClosing, FiveFingerPinchTouchesOnlyWithThumbAndIndex) {
+  const HandModel h = load_hand(shipped_hands().at("armar_hand"));
+  // A 16 mm ball where the thumb and index tips meet (palm frame (0.026, 0.0175, 0.048)).
+  const TriangleMesh ball = geometry::make_icosphere(0.008, 3);
+  const MeshBvh bvh(ball);
+  Pose tcp = Pose::Identity();
+  tcp.translation() = Vec3(0.01, 0, 0.04) - Vec3(0.026, 0.0175, 0.048);
+  ClosingSettings s;
+  s.preshape = "precision_pinch";
+  const auto r = close_hand(h, ball, bvh, tcp, s);
+  ASSERT_EQ(r.status, Status::kOk);
+  EXPECT_FALSE(r.collision);
+  std::set<std::string> links;
+  for (const auto& c : r.contacts) links.insert(h.kinematics.links[c.link].name);
+  bool thumb = false, index = false;
+  for (const auto& l : links) {
+    EXPECT_TRUE(l.rfind("thumb_", 0) == 0 || l.rfind("index_", 0) == 0) << l;
+    thumb |= l.rfind("thumb_", 0) == 0;
+    index |= l.rfind("index_", 0) == 0;
+  }
+  EXPECT_TRUE(thumb && index);
+  expect_touching_not_inside(h, ball, bvh, r);
+  // Joints outside the pinch keep their preshape values.
+  const auto& q0 = h.preshape("precision_pinch");
+  for (const char* j : {"middle_prox", "middle_dist", "ring_little", "thumb_rot"})
+    EXPECT_EQ(r.q[qi(h, j)], q0[qi(h, j)]) << j;
+}
+
+TEST(ArticulatedClosing, FiveFingerPowerGraspsWrapASphere) {
+  const HandModel h = load_hand(shipped_hands().at("armar_hand"));
+  const TriangleMesh sphere = geometry::make_icosphere(0.03, 3);
+  const MeshBvh bvh(sphere);
+  for (const char* pre : {"power_spherical", "power_cylindrical"}) {
+    ClosingSettings s;
+    s.preshape = pre;
+    const auto r = approach_and_close(h, sphere, bvh, looking_down_from(Vec3(0, 0, 0.2)), s);
+    ASSERT_EQ(r.status, Status::kOk) << pre;
+    std::set<std::string> fingers;
+    for (const auto& c : r.contacts) {
+      if (c.finger >= 0) fingers.insert(r.finger_names[c.finger]);  // -1: the palm
+    }
+    EXPECT_TRUE(fingers.count("thumb_base")) << pre;  // the thumb opposes the fingers
+    EXPECT_GE(fingers.size(), 3u) << pre;
+    expect_touching_not_inside(h, sphere, bvh, r);
+    expect_within_limits(h, r.q);
+  }
+  // Hook: fingers only, the thumb stays open.
+  ClosingSettings s;
+  s.preshape = "hook";
+  const auto r = approach_and_close(h, sphere, bvh, looking_down_from(Vec3(0, 0, 0.2)), s);
+  for (const auto& c : r.contacts) {
+    if (c.finger >= 0) {
+      EXPECT_NE(r.finger_names[c.finger], "thumb_base");
+    }
+  }
+}
+
+TEST(ArticulatedClosing, YcbObjectsWithBarrettAndFiveFinger) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto mesh =
+      geometry::load_mesh(pickplan::testing::shared_data() /
+                          "objects/ycb/YcbMustardBottle/textured_simple_reoriented.obj")
+          .mesh;
+  const MeshBvh bvh(mesh);
+  const Vec3 c = mesh.bounds().center();
+  for (const char* hand : {"barrett_bh8", "armar_hand"}) {
+    const HandModel h = load_hand(shipped_hands().at(hand));
+    int ok = 0;
+    for (int k = 0; k < 8; ++k) {
+      // Side approaches around the bottle's vertical axis.
+      const double yaw = k * M_PI / 4;
+      Pose p = Pose::Identity();
+      const Vec3 dir(std::cos(yaw), std::sin(yaw), 0);
+      p.linear().col(2) = -dir;                        // approach toward the axis
+      p.linear().col(1) = Vec3(-dir.y(), dir.x(), 0);  // close around it, horizontally
+      p.linear().col(0) = p.linear().col(1).cross(p.linear().col(2));
+      p.translation() = c + 0.25 * dir;
+      for (const char* pre : {"power_cylindrical", "power_spherical"}) {
+        ClosingSettings s;
+        s.preshape = pre;
+        const auto r = approach_and_close(h, mesh, bvh, p, s);
+        if (r.status == Status::kOk) ++ok;
+        if (!r.collision) expect_touching_not_inside(h, mesh, bvh, r);
+        expect_within_limits(h, r.q);
+      }
+    }
+    EXPECT_GE(ok, 8) << hand;
+  }
+}
+
+TEST(SoftGripper, CompliantPadsGiveSeveralContactsOnACurvedSurface) {
+  const HandModel soft = load_hand(shipped_hands().at("soft_gripper"));
+  const HandModel rigid = load_hand(shipped_hands().at("franka_hand"));
+  EXPECT_NEAR(soft.pad_compliance, 0.003, 1e-15);
+  const TriangleMesh sphere = geometry::make_icosphere(0.03, 4);
+  const MeshBvh bvh(sphere);
+  const auto r = close_hand(soft, sphere, bvh, looking_down_from(Vec3::Zero()));
+  ASSERT_EQ(r.status, Status::kOk);
+  EXPECT_GT(r.contacts.size(), 4u);  // a patch per pad, not one point each
+  for (const auto& c : r.contacts) EXPECT_LE(bvh.closest_point(c.point).distance, 1e-9);
+  const auto rr = close_hand(rigid, sphere, bvh, looking_down_from(Vec3::Zero()));
+  EXPECT_EQ(rr.contacts.size(), 2u);  // rigid pads: one soft-finger contact each
+}
+
+TEST(HandYaml, ExtendedPreshapeErrorsNameTheField) {
+  pickplan::testing::ScopedTempDir dir;
+  const auto src = shipped_hands().at("barrett_bh8").parent_path();
+  std::filesystem::copy(src / "barrett_bh8.urdf", dir.path / "barrett_bh8.urdf");
+  auto write = [&](const std::string& pre) {
+    std::ifstream in(src / "barrett_bh8.yaml");
+    std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto at = text.find("preshapes:\n");
+    text.insert(at + 11, pre);
+    std::ofstream(dir.path / "h.yaml") << text;
+    return dir.path / "h.yaml";
+  };
+  auto message = [&](const std::string& pre) {
+    try {
+      load_hand(write(pre));
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  const std::string all =
+      "f1_spread: 0, f1_prox: 0, f1_dist: 0, f2_prox: 0, f2_dist: 0, f3_prox: 0, f3_dist: 0";
+  EXPECT_NE(message("  bad: {joints: {" + all + "}, close: [f1_spread]}\n")
+                .find("preshapes.bad.close[0]"),
+            std::string::npos);
+  EXPECT_NE(message("  bad: {joints: {" + all + "}, grip: firm}\n").find("preshapes.bad.grip"),
+            std::string::npos);
+  EXPECT_NE(message("  bad: {joints: {" + all + "}, colse: [f1_prox]}\n").find("unknown key"),
+            std::string::npos);
+  EXPECT_EQ(message("  good: {joints: {" + all + "}, close: [f1_prox], grip: precision}\n"), "");
+}
+
+}  // namespace
+}  // namespace pickplan::hand
