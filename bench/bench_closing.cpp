@@ -1,5 +1,6 @@
-// Closing simulation per grasp on a YCB mesh (issue 3 floor: parallel jaw ≤ 50 µs), and the
-// full evaluation (closing + fast ε, no volume).
+// Closing simulation per grasp on a YCB mesh (issue 3 floors: parallel jaw ≤ 50 µs, Barrett
+// ≤ 2 ms, five-finger ≤ 5 ms), the approach + closing that planners run, and the full
+// evaluation (closing + fast ε, no volume).
 //   ./build/release/bench/bench_closing
 #include <benchmark/benchmark.h>
 
@@ -82,7 +83,51 @@ void BM_EvaluateParallelJaw(benchmark::State& st) {
   st.counters["valid_fraction"] = static_cast<double>(fc) / static_cast<double>(i);
 }
 
+// Approach from 25 cm out toward the object's centre along a random direction, then close
+// (approach_and_close, what the planners run per candidate).
+void BM_ApproachAndClose(benchmark::State& st, const char* name, const char* preshape) {
+  const Setup* s = setup();
+  if (s == nullptr) {
+    st.SkipWithError("shared data missing");
+    return;
+  }
+  const auto h = hand::load_hand(hand::shipped_hands().at(name));
+  hand::ClosingSettings cs;
+  cs.preshape = preshape;
+  std::vector<hand::Pose> starts;
+  for (const auto& p : s->poses) {
+    hand::Pose q = p;
+    q.translation() = s->mesh.bounds().center() - 0.25 * p.linear().col(2);
+    starts.push_back(q);
+  }
+  std::size_t i = 0, touched = 0, steps = 0;
+  for (auto _ : st) {
+    const auto r = hand::approach_and_close(h, s->mesh, s->bvh, starts[i++ % starts.size()], cs);
+    touched += r.status == Status::kOk;
+    steps += r.steps;
+    benchmark::DoNotOptimize(r.contacts.size());
+  }
+  st.counters["two_fingers_touch"] = static_cast<double>(touched) / static_cast<double>(i);
+  st.counters["ca_steps"] = static_cast<double>(steps) / static_cast<double>(i);
+}
+
 BENCHMARK_CAPTURE(BM_CloseParallelJaw, franka_hand, "franka_hand")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CloseParallelJaw, soft_gripper, "soft_gripper")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, franka_hand, "franka_hand", "open")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, barrett_power_cylindrical, "barrett_bh8",
+                  "power_cylindrical")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, barrett_precision_tripod, "barrett_bh8", "precision_tripod")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, armar_power_spherical, "armar_hand", "power_spherical")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, armar_power_cylindrical, "armar_hand", "power_cylindrical")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, armar_precision_pinch, "armar_hand", "precision_pinch")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, armar_hook, "armar_hand", "hook")
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_CloseParallelJaw, robotiq_2f85, "robotiq_2f85")->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EvaluateParallelJaw)->Unit(benchmark::kMicrosecond);
 

@@ -187,6 +187,17 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
     return (c - face_c).dot(u) - e.dot(u.cwiseAbs());
   };
   bvh.for_each_overlap_ordered(sweep, bound, [&](std::uint32_t f) -> double {
+    // Cheap rejection against the swept prism's slabs before clipping.
+    const Vec3 &A = object.corner(f, 0), &B = object.corner(f, 1), &C = object.corner(f, 2);
+    auto outside = [&](const Vec3& axis, double lo_lim, double hi_lim) {
+      const double c0 = axis.dot(face_c);
+      const double x0 = axis.dot(A) - c0, x1 = axis.dot(B) - c0, x2 = axis.dot(C) - c0;
+      return std::min({x0, x1, x2}) > hi_lim || std::max({x0, x1, x2}) < lo_lim;
+    };
+    if (outside(e1, -h1, h1) || outside(e2, -h2, h2) ||
+        outside(u, -2 * b.h[k], std::min(s_max, best) + tol)) {
+      return best + tol;
+    }
     Poly p;
     for (int c = 0; c < 3; ++c) p.v[p.n++] = object.corner(f, c);
     clip(p, e1, e1.dot(face_c) + h1);

@@ -94,8 +94,14 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
     return std::max(gap.norm(), around) - r;
   };
   bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
-    const auto st =
-        segment_triangle(p0, p1, mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2));
+    const Vec3 &a = mesh.corner(f, 0), &b = mesh.corner(f, 1), &c = mesh.corner(f, 2);
+    // Cheap lower bound first: the segment's distance to the triangle's bounding sphere.
+    const Vec3 m = (a + b + c) / 3.0;
+    const double rho =
+        std::sqrt(std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}));
+    const double t = dd > 0 ? std::clamp((m - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
+    if ((m - (p0 + t * d)).norm() - rho - r >= out.distance) return out.distance;
+    const auto st = segment_triangle(p0, p1, a, b, c);
     if (st.distance - r < out.distance) {
       out.distance = st.distance - r;
       out.on_axis = st.on_segment;
