@@ -15,6 +15,7 @@ using nlohmann::json;
 
 struct EvalOptions {
   std::string object, unit = "auto", hand, pose, preshape = "open";
+  bool approach = false;
 };
 
 hand::Pose parse_pose(const std::string& text) {
@@ -48,6 +49,7 @@ int run_eval(const Globals& g, const EvalOptions& o) {
   const auto info = grasp::object_frame_info(loaded.mesh);
   grasp::GraspEvalSettings s;
   s.closing.preshape = o.preshape;
+  s.approach = o.approach;
   quality::QualityWorkspace ws;
   const auto e = grasp::evaluate_grasp(h, loaded.mesh, bvh, info, pose, s, ws);
   json contacts = json::array();
@@ -76,6 +78,9 @@ int run_eval(const Globals& g, const EvalOptions& o) {
               {"center_of_mass_m",
                {info.center_of_mass.x(), info.center_of_mass.y(), info.center_of_mass.z()}},
               {"torque_radius_m", info.max_radius},
+              {"approach", o.approach},
+              {"approach_travel_m", e.closing.approach_travel},
+              {"retries", e.closing.retries},
               {"closing_time_s", e.closing.time_s}};
   if (g.json) {
     std::cout << out.dump(2) << "\n";
@@ -105,12 +110,18 @@ void add_grasp_commands(CLI::App& app, Globals& g) {
   ev->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)")
       ->required();
   ev->add_option("--preshape", o->preshape, "preshape to open to")->capture_default_str();
+  ev->add_flag("--approach", o->approach,
+               "the pose is where the approach starts: move along the TCP's z axis to the first "
+               "contact, then close (power: at contact; precision: 1 cm short of it)");
   ev->add_flag("--json", g.json, "print JSON for machines");
   ev->footer(
       "Example (approach from above, fingers closing along y):\n"
       "  pickplan grasp eval data/objects/bracket.stl --hand franka_hand \\\n"
       "      --pose \"0.002 0.015 0 1 0 0 0\" --json\n"
-      "The hand closes without an approach motion. Exit code 2 on bad input.");
+      "Barrett-like hand approaching a part from 20 cm above:\n"
+      "  pickplan grasp eval data/objects/bracket.stl --hand barrett_bh8 \\\n"
+      "      --preshape power_cylindrical --approach --pose \"0.02 0.015 0.2 1 0 0 0\" --json\n"
+      "Without --approach the hand closes where it is placed. Exit code 2 on bad input.");
   ev->callback([&g, o] { g.exit_code = guarded(g, [&] { return run_eval(g, *o); }); });
 }
 
