@@ -134,7 +134,9 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
 
   robot::RobotData data(K);
   const double tol = s.contact_tolerance;
-  const double cap = 0.05;  // m: distances beyond this are not needed exactly
+  const double cap = 0.05;  // m: distances beyond this are not needed at all
+  // m: beyond this a lower bound serves (exact near contact, where it matters)
+  const double kExactBelow = std::max(2e-3, 20 * tol);
   double tau = 0;
   int steps = 0;
   std::vector<double> speed(links.size());
@@ -164,9 +166,9 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
       best.distance = cap;
       for (const auto& g : K.links[m.link].collision) {
         const Capsule c = world_capsule(P, g);
-        const auto d = capsule_mesh_distance(c.p0, c.p1, c.r, object, bvh, best.distance);
-        if (d.triangle != geometry::ClosestPoint::kNoTriangle && d.distance < best.distance)
-          best = d;
+        const auto d =
+            capsule_mesh_distance(c.p0, c.p1, c.r, object, bvh, best.distance, kExactBelow);
+        if (d.distance < best.distance) best = d;
       }
       if (best.triangle != geometry::ClosestPoint::kNoTriangle && best.distance <= tol) {
         HandContact hc;

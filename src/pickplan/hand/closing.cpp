@@ -565,7 +565,7 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
       if (rd.safe <= at) {
         ++steps;
         const auto d = detail::capsule_mesh_distance(rd.c.p0 + at * u, rd.c.p1 + at * u, rd.c.r,
-                                                     object, bvh, 0.05);
+                                                     object, bvh, 0.05, std::max(2e-3, 20 * tol));
         if (d.triangle != geometry::ClosestPoint::kNoTriangle && d.distance <= tol) {
           capsule_touch = true;
           break;

@@ -74,7 +74,8 @@ SegmentTriangle segment_triangle(const Vec3& p0, const Vec3& p1, const Vec3& a, 
 
 CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
                                       const geometry::TriangleMesh& mesh,
-                                      const geometry::MeshBvh& bvh, double cap) {
+                                      const geometry::MeshBvh& bvh, double cap,
+                                      double exact_below) {
   CapsuleDistance out;
   out.distance = cap;
   const Vec3 smin = p0.cwiseMin(p1), smax = p0.cwiseMax(p1);
@@ -100,7 +101,13 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
     const double rho =
         std::sqrt(std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}));
     const double t = dd > 0 ? std::clamp((m - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-    if ((m - (p0 + t * d)).norm() - rho - r >= out.distance) return out.distance;
+    const double lower = (m - (p0 + t * d)).norm() - rho - r;
+    if (lower >= out.distance) return out.distance;
+    if (lower >= exact_below) {  // far: the bound stands in for the distance (see header)
+      out.distance = lower;
+      out.triangle = geometry::ClosestPoint::kNoTriangle;
+      return out.distance;
+    }
     const auto st = segment_triangle(p0, p1, a, b, c);
     if (st.distance - r < out.distance) {
       out.distance = st.distance - r;

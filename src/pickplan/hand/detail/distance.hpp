@@ -2,6 +2,7 @@
 // Exact distances between capsules (segments with a radius) and triangle meshes, used by the
 // closing simulation's conservative advancement. Internal to the hand module.
 #include <cstdint>
+#include <limits>
 
 #include "pickplan/geometry/mesh.hpp"
 #include "pickplan/geometry/mesh_bvh.hpp"
@@ -29,10 +30,14 @@ struct CapsuleDistance {
   Vec3 on_mesh = Vec3::Zero();  ///< closest point on the mesh
   std::uint32_t triangle = geometry::ClosestPoint::kNoTriangle;  ///< kNoTriangle: none within cap
 };
-/// Distance from the capsule (segment [p0, p1], radius r) to the mesh surface, exact when it is
-/// below `cap`; otherwise `distance` = cap (a valid lower bound) and triangle = kNoTriangle.
+/// Distance from the capsule (segment [p0, p1], radius r) to the mesh surface. Exact when it
+/// is below `exact_below` (then `triangle` is the closest triangle); otherwise a lower bound
+/// ≥ exact_below (triangle = kNoTriangle), at most `cap`: triangles whose bounding sphere is
+/// at least exact_below away contribute that bound instead of an exact distance, which is all
+/// conservative advancement needs far from contact.
 CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
                                       const geometry::TriangleMesh& mesh,
-                                      const geometry::MeshBvh& bvh, double cap);
+                                      const geometry::MeshBvh& bvh, double cap,
+                                      double exact_below = std::numeric_limits<double>::infinity());
 
 }  // namespace pickplan::hand::detail
