@@ -388,10 +388,34 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
       const std::size_t keep = std::min<std::size_t>(
           hull.size(), static_cast<std::size_t>(std::max(3, s.max_patch_points)));
       for (std::size_t i = 0; i < keep; ++i) r.contacts.push_back(hull[i * hull.size() / keep]);
-    } else {  // a single touch (or a line): one soft-finger contact at the first point
-      HandContact one = first->c;
-      one.soft = true;
-      r.contacts.push_back(one);
+    } else {
+      // A single touch or a line (a pad along a cylinder): soft-finger contacts at the two ends
+      // of the touching segment when it is at least `min_line_length` long, else one at the
+      // first touch; normals averaged over the touching facets.
+      Vec3 n = Vec3::Zero();
+      for (const auto& p : pts) n += p.normal;
+      n = n.norm() > 1e-12 ? Vec3(n.normalized()) : first->c.normal;
+      std::size_t a = 0, b = 0;
+      double far = 0;
+      for (std::size_t i = 0; i < pts.size(); ++i) {
+        for (std::size_t j = i + 1; j < pts.size(); ++j) {
+          const double d = (pts[i].point - pts[j].point).squaredNorm();
+          if (d > far) far = d, a = i, b = j;
+        }
+      }
+      if (std::sqrt(far) >= s.min_line_length) {
+        for (std::size_t i : {a, b}) {
+          HandContact c = pts[i];
+          c.normal = n;
+          c.soft = true;
+          r.contacts.push_back(c);
+        }
+      } else {
+        HandContact one = first->c;
+        one.normal = n;
+        one.soft = true;
+        r.contacts.push_back(one);
+      }
     }
   }
   for (int i = 0; i < K.dof(); ++i) {

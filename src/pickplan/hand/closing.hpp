@@ -8,8 +8,9 @@
 //   vertices is the first contact — no stepping. Each finger stops at its own contact (the
 //   object is assumed to centre itself between the jaws). Points within `patch_tolerance` (or
 //   the hand's pad compliance, for soft pads) of the pad's plane at that moment form a patch
-//   (the 2-D hull of the touching region, point contacts) if they span an area; else the touch
-//   is a single soft-finger contact.
+//   (the 2-D hull of the touching region, point contacts) if they span an area; a line of at
+//   least `min_line_length` (a pad along a cylinder) gives soft-finger contacts at its two
+//   ends; else the touch is a single soft-finger contact (normals averaged over the facets).
 // - Articulated fingers (revolute or prismatic closing joints, capsule links): conservative
 //   advancement. Every closing joint moves at its rate (direction × ratio); the exact
 //   capsule–mesh distance d of each moving link and a bound V on its speed (Σ |joint rate| ×
@@ -38,6 +39,9 @@ struct ClosingSettings {
   double patch_tolerance = 1e-6;
   double min_patch_area = 1e-6;  ///< m² (1 mm²): smaller touching regions count as a point
   int max_patch_points = 8;      ///< contact points kept per patch (hull vertices)
+  /// m: a touching region that is a line at least this long (a pad along a cylinder) gives two
+  /// soft contacts at its ends; shorter ones give one.
+  double min_line_length = 5e-3;
   /// m: articulated links stop when this close to the surface (never closer than half of it).
   double contact_tolerance = 5e-5;
   int max_steps = 2000;  ///< bound on conservative-advancement steps per closing

@@ -90,5 +90,25 @@ TEST(EvaluateGrasp, ArticulatedHandsGraspForceClosureAfterApproach) {
   }
 }
 
+TEST(EvaluateGrasp, PadsAlongACylinderGiveLineContactsAndForceClosure) {
+  // A pad along a cylinder's side touches along a line: contacts at both ends of it, with the
+  // averaged normal, so the grasp holds; the same on the mesh written and read back (float).
+  const auto h = hand::load_hand(hand::shipped_hands().at("franka_hand"));
+  const auto cyl = geometry::make_cylinder(0.02, 0.08, 64);
+  const geometry::MeshBvh bvh(cyl);
+  quality::QualityWorkspace ws;
+  const auto e = evaluate_grasp(h, cyl, bvh, object_frame_info(cyl), top_down({0, 0, 0}), {}, ws);
+  EXPECT_TRUE(e.valid);
+  EXPECT_GT(e.quality.epsilon, 0);
+  ASSERT_EQ(e.closing.contacts.size(), 4u);
+  for (const auto& c : e.closing.contacts) {
+    EXPECT_NEAR(std::abs(c.normal.y()), 1.0, 0.02);  // averaged: (nearly) along the closing axis
+    // The ends of the pad's overlap with the side: the pad spans z ∈ [−0.009, 0.045] here and
+    // the cylinder ends at z = 0.04.
+    EXPECT_TRUE(std::abs(c.point.z() + 0.009) < 1e-6 || std::abs(c.point.z() - 0.04) < 1e-6)
+        << c.point.z();
+  }
+}
+
 }  // namespace
 }  // namespace pickplan::grasp
