@@ -28,14 +28,16 @@ GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::Tria
                                quality::QualityWorkspace& ws) {
   GraspEvaluation e;
   e.closing = hand::close_hand(hand, object, bvh, tcp_in_object, s.closing);
+  const double mu = s.friction.value_or(hand.friction);
+  const double gamma = s.torsional_friction.value_or(hand.torsional_friction);
   for (const auto& c : e.closing.contacts) {
     quality::Contact q;
     q.point = c.point;
     q.normal = c.normal;
-    q.friction = hand.friction;
+    q.friction = mu;
     if (c.soft && hand.contact == hand::ContactKind::kSoftFinger) {
       q.model = quality::ContactModel::kSoftFinger;
-      q.torsional_friction = hand.torsional_friction;
+      q.torsional_friction = gamma;
     }
     e.contacts.push_back(q);
   }

@@ -1,6 +1,7 @@
 #pragma once
 // Evaluating one grasp: place the hand, close it to contact (hand module), score the
 // contacts (quality module).
+#include <optional>
 #include <vector>
 
 #include "pickplan/geometry/mesh.hpp"
@@ -23,6 +24,11 @@ struct GraspEvalSettings {
   quality::QualityNorm norm = quality::QualityNorm::kL1;
   int cone_edges = 8;
   bool compute_volume = true;  ///< wrench-space volume (Qhull): the slow part, off in planners
+  /// Coulomb μ of every contact instead of the hand's `friction` (e.g. another material pair,
+  /// or a perturbed μ in robust_epsilon); must be ≥ 0.
+  std::optional<double> friction;
+  /// γ (m) of soft-finger contacts instead of the hand's `torsional_friction`; ≥ 0.
+  std::optional<double> torsional_friction;
 };
 
 struct GraspEvaluation {
