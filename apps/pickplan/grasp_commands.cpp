@@ -1,4 +1,7 @@
 // `pickplan grasp ...`: eval.
+#include <charconv>
+#include <cmath>
+#include <cstdlib>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <sstream>
@@ -7,6 +10,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/evaluate.hpp"
+#include "pickplan/grasp/robust.hpp"
 
 namespace pickplan::cli {
 namespace {
@@ -15,7 +19,32 @@ using nlohmann::json;
 
 struct EvalOptions {
   std::string object, unit = "auto", hand, pose, preshape = "open";
+  bool robust = false;
+  grasp::RobustSettings robust_settings;
 };
+
+// Validators whose messages say what a value must be (CLI11's NonNegativeNumber prints the
+// range up to DBL_MAX).
+const CLI::Validator kFiniteNonNegative(
+    [](std::string& v) -> std::string {
+      char* end = nullptr;
+      const double x = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !std::isfinite(x) || x < 0) {
+        return "'" + v + "' must be a finite number >= 0 (0 turns that error off)";
+      }
+      return {};
+    },
+    "NUMBER>=0");
+const CLI::Validator kUnsignedInteger(
+    [](std::string& v) -> std::string {
+      std::uint64_t x = 0;
+      const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+      if (v.empty() || ec != std::errc() || end != v.data() + v.size()) {
+        return "'" + v + "' must be an integer in 0 ... 2^64-1";
+      }
+      return {};
+    },
+    "UINT64");
 
 hand::Pose parse_pose(const std::string& text) {
   std::istringstream in(text);
@@ -77,6 +106,22 @@ int run_eval(const Globals& g, const EvalOptions& o) {
                {info.center_of_mass.x(), info.center_of_mass.y(), info.center_of_mass.z()}},
               {"torque_radius_m", info.max_radius},
               {"closing_time_s", e.closing.time_s}};
+  if (o.robust) {
+    const grasp::RobustSettings& rs = o.robust_settings;
+    const auto r = grasp::robust_epsilon(h, loaded.mesh, bvh, info, pose, s, rs);
+    out["robust_epsilon"] = r.mean_epsilon;
+    out["robust_fc_fraction"] = r.fc_fraction;
+    out["robust_samples"] = r.samples;
+    out["seed"] = r.seed;
+    out["robust_min_epsilon"] = r.min_epsilon;
+    out["robust_max_epsilon"] = r.max_epsilon;
+    out["robust_std_epsilon"] = r.std_epsilon;
+    out["robust_collision_samples"] = r.collision_samples;
+    out["robust_sigmas"] = {{"position_m", rs.position_sigma},
+                            {"rotation_rad", rs.rotation_sigma},
+                            {"friction", rs.friction_sigma}};
+    out["robust_time_s"] = r.time_s;
+  }
   if (g.json) {
     std::cout << out.dump(2) << "\n";
   } else {
@@ -86,6 +131,12 @@ int run_eval(const Globals& g, const EvalOptions& o) {
               << (e.closing.collision ? "yes (" + e.closing.collision_link + ")"
                                       : std::string("no"))
               << "\n";
+    if (o.robust) {
+      std::cout << "robust epsilon " << out["robust_epsilon"].get<double>() << " (FC in "
+                << out["robust_fc_fraction"].get<double>() * 100 << "% of "
+                << out["robust_samples"].get<int>() << " samples, seed "
+                << out["seed"].get<std::uint64_t>() << ")\n";
+    }
   }
   return 0;
 }
@@ -105,11 +156,40 @@ void add_grasp_commands(CLI::App& app, Globals& g) {
   ev->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)")
       ->required();
   ev->add_option("--preshape", o->preshape, "preshape to open to")->capture_default_str();
+  auto* robust = ev->add_flag(
+      "--robust", o->robust,
+      "also the robust ε: mean ε over perturbed hand pose, object pose and friction, each "
+      "sample re-closing the hand (docs/quality.md)");
+  auto& rs = o->robust_settings;
+  ev->add_option("--robust-samples", rs.samples, "perturbed samples (1 ... 1000000)")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1000000))
+      ->needs(robust);
+  ev->add_option("--seed", rs.seed, "seed of the perturbations (written to the output)")
+      ->capture_default_str()
+      ->check(kUnsignedInteger)
+      ->needs(robust);
+  ev->add_option("--robust-position-sigma", rs.position_sigma,
+                 "σ (m) per axis of the hand and object translation errors")
+      ->capture_default_str()
+      ->check(kFiniteNonNegative)
+      ->needs(robust);
+  ev->add_option("--robust-rotation-sigma", rs.rotation_sigma,
+                 "σ (rad) of the hand and object rotation errors")
+      ->capture_default_str()
+      ->check(kFiniteNonNegative)
+      ->needs(robust);
+  ev->add_option("--robust-friction-sigma", rs.friction_sigma, "σ of the friction error")
+      ->capture_default_str()
+      ->check(kFiniteNonNegative)
+      ->needs(robust);
   ev->add_flag("--json", g.json, "print JSON for machines");
   ev->footer(
       "Example (approach from above, fingers closing along y):\n"
       "  pickplan grasp eval data/objects/bracket.stl --hand franka_hand \\\n"
       "      --pose \"0.002 0.015 0 1 0 0 0\" --json\n"
+      "  pickplan grasp eval box.stl --hand franka_hand --pose \"0 0 0 1 0 0 0\" \\\n"
+      "      --robust --robust-samples 100 --seed 7 --json\n"
       "The hand closes without an approach motion. Exit code 2 on bad input.");
   ev->callback([&g, o] { g.exit_code = guarded(g, [&] { return run_eval(g, *o); }); });
 }
