@@ -110,6 +110,11 @@ RobustResult robust_epsilon(const hand::HandModel& hand, const geometry::Triangl
   const Deadline deadline(s.time_budget_s);
   const double mu = eval.friction.value_or(hand.friction);
   const double gamma = eval.torsional_friction.value_or(hand.torsional_friction);
+  if (!std::isfinite(mu) || mu < 0 || !std::isfinite(gamma) || gamma < 0) {
+    throw InputError("robust_epsilon: friction μ = " + std::to_string(mu) +
+                     ", γ = " + std::to_string(gamma) + " (hand '" + hand.name +
+                     "' or GraspEvalSettings): both must be finite and ≥ 0");
+  }
   const auto n = static_cast<std::size_t>(s.samples);
   const int threads = std::min(s.threads, s.samples);
   if (ws.quality.size() < static_cast<std::size_t>(threads)) ws.quality.resize(threads);

@@ -310,6 +310,9 @@ TEST(RobustEpsilon, BadSettingsAreInputErrors) {
   GraspEvalSettings es;
   es.closing.preshape = "fist";
   EXPECT_THROW(robust(box(), T, {.threads = 3}, es), InputError);
+  es = GraspEvalSettings{};
+  es.friction = -0.1;
+  EXPECT_THROW(robust(box(), T, {}, es), InputError);
   hand::Pose bad = T;
   bad.translation().x() = std::nan("");
   EXPECT_THROW(robust(box(), bad, {}), InputError);
