@@ -121,12 +121,19 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
 };
 
-// The first run whose name starts with `prefix` (names gain /process_time, /real_time).
+// The run whose name starts with `prefix` (names gain /process_time, /real_time); with
+// --benchmark_repetitions the median.
 std::pair<double, double> find_run(const std::string& prefix) {
+  std::pair<double, double> found{0, 0};
   for (const auto& [name, t] : g_us) {
-    if (name.rfind(prefix, 0) == 0) return t;
+    if (name.rfind(prefix, 0) != 0) continue;
+    if (name.ends_with("_median")) return t;
+    if (found.first == 0 && !name.ends_with("_mean") && !name.ends_with("_stddev") &&
+        !name.ends_with("_cv")) {
+      found = t;
+    }
   }
-  return {0, 0};
+  return found;
 }
 
 }  // namespace
