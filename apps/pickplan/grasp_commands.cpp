@@ -19,6 +19,7 @@ using nlohmann::json;
 
 struct EvalOptions {
   std::string object, unit = "auto", hand, pose, preshape = "open";
+  bool approach = false;
   bool robust = false;
   grasp::RobustSettings robust_settings;
 };
@@ -77,6 +78,7 @@ int run_eval(const Globals& g, const EvalOptions& o) {
   const auto info = grasp::object_frame_info(loaded.mesh);
   grasp::GraspEvalSettings s;
   s.closing.preshape = o.preshape;
+  s.approach = o.approach;
   quality::QualityWorkspace ws;
   const auto e = grasp::evaluate_grasp(h, loaded.mesh, bvh, info, pose, s, ws);
   json contacts = json::array();
@@ -105,6 +107,9 @@ int run_eval(const Globals& g, const EvalOptions& o) {
               {"center_of_mass_m",
                {info.center_of_mass.x(), info.center_of_mass.y(), info.center_of_mass.z()}},
               {"torque_radius_m", info.max_radius},
+              {"approach", o.approach},
+              {"approach_travel_m", e.closing.approach_travel},
+              {"retries", e.closing.retries},
               {"closing_time_s", e.closing.time_s}};
   if (o.robust) {
     const grasp::RobustSettings& rs = o.robust_settings;
@@ -156,6 +161,9 @@ void add_grasp_commands(CLI::App& app, Globals& g) {
   ev->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)")
       ->required();
   ev->add_option("--preshape", o->preshape, "preshape to open to")->capture_default_str();
+  ev->add_flag("--approach", o->approach,
+               "the pose is where the approach starts: move along the TCP's z axis to the first "
+               "contact, then close (power: at contact; precision: 1 cm short of it)");
   auto* robust = ev->add_flag(
       "--robust", o->robust,
       "also the robust ε: mean ε over perturbed hand pose, object pose and friction, each "
@@ -188,9 +196,14 @@ void add_grasp_commands(CLI::App& app, Globals& g) {
       "Example (approach from above, fingers closing along y):\n"
       "  pickplan grasp eval data/objects/bracket.stl --hand franka_hand \\\n"
       "      --pose \"0.002 0.015 0 1 0 0 0\" --json\n"
-      "  pickplan grasp eval box.stl --hand franka_hand --pose \"0 0 0 1 0 0 0\" \\\n"
+      "Barrett-like hand approaching a part from 20 cm above:\n"
+      "  pickplan grasp eval data/objects/bracket.stl --hand barrett_bh8 \\\n"
+      "      --preshape power_cylindrical --approach --pose \"0.02 0.015 0.2 1 0 0 0\" --json\n"
+      "Robust epsilon (100 perturbed closings, seeded) of a 30 mm ball held at its equator:\n"
+      "  pickplan mesh generate sphere ball.obj --radius 0.03\n"
+      "  pickplan grasp eval ball.obj --hand franka_hand --pose \"0 0 0 1 0 0 0\" \\\n"
       "      --robust --robust-samples 100 --seed 7 --json\n"
-      "The hand closes without an approach motion. Exit code 2 on bad input.");
+      "Without --approach the hand closes where it is placed. Exit code 2 on bad input.");
   ev->callback([&g, o] { g.exit_code = guarded(g, [&] { return run_eval(g, *o); }); });
 }
 
