@@ -344,5 +344,41 @@ TEST(RobustEpsilon, StoredInTheGraspRecord) {
   EXPECT_EQ(q.robust_samples, 25);
 }
 
+TEST(RobustEpsilon, CompliantPadsSurviveTheTiltsThatRigidPadsDoNot) {
+  // The soft gripper's pads conform 3 mm (pad_compliance), so a tilted pad still touches the
+  // box face in a patch; the rigid Franka pads touch at a corner. Full default error model.
+  const auto soft = hand::load_hand(hand::shipped_hands().at("soft_gripper"));
+  RobustSettings s;
+  s.samples = 100;
+  s.seed = 7;
+  const hand::Pose T = top_down({0, 0, 0.035});
+  const auto compliant = robust_epsilon(soft, box().mesh, box().bvh, box().info, T, {}, s);
+  const auto rigid = robust(box(), T, s);
+  EXPECT_GT(compliant.fc_fraction, 0.9);
+  EXPECT_GT(compliant.fc_fraction, rigid.fc_fraction + 0.5);
+}
+
+TEST(RobustEpsilon, ArticulatedHandWithApproachIsRobustAndThreadInvariant) {
+  // Barrett power grasp of a 60 mm cylinder lying along x, approaching from 25 cm above: each
+  // sample approaches from its own perturbed start pose.
+  hand::Pose lay = hand::Pose::Identity();
+  lay.linear() = Eigen::AngleAxisd(M_PI / 2, geometry::Vec3::UnitY()).toRotationMatrix();
+  const Scene cyl(geometry::make_cylinder(0.03, 0.3, 64).transformed(lay.linear(), {0, 0, 0}));
+  const auto h = hand::load_hand(hand::shipped_hands().at("barrett_bh8"));
+  GraspEvalSettings es;
+  es.approach = true;
+  es.closing.preshape = "power_cylindrical";
+  RobustSettings s;
+  s.seed = 1;
+  s.keep_samples = true;
+  const auto a = robust_epsilon(h, cyl.mesh, cyl.bvh, cyl.info, top_down({0, 0, 0.25}), es, s);
+  EXPECT_GT(a.fc_fraction, 0.8);
+  EXPECT_GT(a.mean_epsilon, 0);
+  s.threads = 2;
+  const auto b = robust_epsilon(h, cyl.mesh, cyl.bvh, cyl.info, top_down({0, 0, 0.25}), es, s);
+  EXPECT_EQ(a.sample_epsilon, b.sample_epsilon);
+  EXPECT_EQ(a.mean_epsilon, b.mean_epsilon);
+}
+
 }  // namespace
 }  // namespace pickplan::grasp
