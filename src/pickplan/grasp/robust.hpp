@@ -50,8 +50,9 @@ struct RobustSettings {
   bool perturb_object = true;     ///< sample the object pose error Δo
   bool perturb_friction = true;   ///< sample μ'
   int threads = 1;                ///< worker threads, 1 … 256; the result does not depend on it
-  /// Wall-clock budget (s) for the whole call; infinite = none. When it runs out the result
-  /// covers the samples 0 … k−1 finished so far (status kTimeout).
+  /// Wall-clock budget (s) for the whole call, checked between samples; infinite or ≤ 0 = none
+  /// (core/deadline.hpp). When it runs out the result covers the samples 0 … k−1 finished so
+  /// far (status kTimeout).
   double time_budget_s = std::numeric_limits<double>::infinity();
   bool keep_samples = false;  ///< fill RobustResult::sample_epsilon
 };
