@@ -34,7 +34,7 @@ TEST(CliRobot, BrokenDescriptionsExplained) {
                         "</robot>\n";
   auto r = run_cli("robot check " + quote(cyc));
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("cycle"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("cycle.urdf:4: joint 'k' is on a cycle"), std::string::npos) << r.err;
   // A millimetre mesh without scale, a missing mesh, a link without geometry.
   const auto mesh = d.path / "big.stl";
   ASSERT_EQ(run_cli("mesh generate box " + quote(mesh) + " --unit mm").exit_code, 0);
@@ -61,6 +61,122 @@ TEST(CliRobot, BrokenDescriptionsExplained) {
   EXPECT_NE(issues.find("'bare' has visual but no collision geometry"), std::string::npos)
       << issues;
   EXPECT_NE(issues.find("no velocity limit"), std::string::npos) << issues;
+}
+
+TEST(CliRobot, ShippedRobotsPassWithTheirSrdf) {
+  for (const std::string name : {"panda", "ur5", "youbot"}) {
+    const fs::path dir = fs::path(PICKPLAN_SOURCE_DIR) / "data/robots" / name;
+    const auto r = run_cli("robot check " + quote(dir / (name + ".urdf")) + " --srdf " +
+                           quote(dir / (name + ".srdf")) + " --json");
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    const auto j = json::parse(r.out);
+    EXPECT_EQ(j["robot"], name);
+    EXPECT_EQ(j["missing_meshes"], 0);
+    EXPECT_TRUE(j["issues"].empty()) << name << ": " << j["issues"].dump();
+    EXPECT_TRUE(j["srdf"]["problems"].empty());
+    bool arm = false;
+    for (const auto& g : j["srdf"]["groups"]) {
+      if (g["name"] == "arm") {
+        arm = true;
+        EXPECT_EQ(g["joints"].size(), name == "panda" ? 7u : name == "ur5" ? 6u : 5u);
+      }
+    }
+    EXPECT_TRUE(arm) << name;
+    EXPECT_EQ(j["srdf"]["end_effectors"].size(), 1u);
+    EXPECT_GE(j["srdf"]["disabled_collisions"].get<int>(), 6);
+  }
+}
+
+// A small valid arm; each bad-input case below breaks one line of it.
+const char* kArm =
+    "<robot name='arm'>\n"  // 1
+    "<link name='base'><collision><geometry><box size='0.1 0.1 0.1'/></geometry></collision>"
+    "</link>\n"  // 2
+    "<link name='tool'><collision><geometry><sphere radius='0.05'/></geometry></collision>"
+    "</link>\n"                                                                     // 3
+    "<joint name='j1' type='revolute'><parent link='base'/><child link='tool'/>\n"  // 4
+    "<origin xyz='0 0 0.3'/><axis xyz='0 0 1'/>\n"                                  // 5
+    "<limit lower='-1' upper='1' velocity='1' effort='1'/></joint>\n"               // 6
+    "</robot>\n";
+
+std::string with(std::string text, const std::string& from, const std::string& to) {
+  const auto at = text.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at != std::string::npos) text.replace(at, from.size(), to);
+  return text;
+}
+
+TEST(CliRobot, BadInputNamesFileLineAndElement) {
+  ScopedTempDir d;
+  struct Case {
+    std::string name, from, to, expect;
+  };
+  const std::vector<Case> cases = {
+      {"mesh.urdf", "<sphere radius='0.05'/>", "<mesh filename='meshes/missing.stl'/>",
+       "mesh.urdf:3: link 'tool' <collision> <mesh>: collision mesh not found"},
+      {"type.urdf", "type='revolute'", "type='floating'",
+       "type.urdf:4: joint 'j1' has type 'floating'"},
+      {"nan.urdf", "xyz='0 0 0.3'", "xyz='0 nan 0.3'",
+       "nan.urdf:5: joint 'j1' <origin> xyz='0 nan 0.3' is not finite"},
+      {"self.urdf", "<parent link='base'/>", "<parent link='tool'/>",
+       "self.urdf:4: joint 'j1' joins a link to itself"},
+  };
+  for (const auto& c : cases) {
+    const auto path = d.path / c.name;
+    std::ofstream(path) << with(kArm, c.from, c.to);
+    const auto r = run_cli("robot check " + quote(path) + " --json");
+    EXPECT_EQ(r.exit_code, 2) << c.name;
+    EXPECT_NE(r.err.find(c.expect), std::string::npos) << c.name << ": " << r.err;
+  }
+  // The valid arm passes; an SRDF naming unknown links does not.
+  const auto urdf = d.path / "arm.urdf";
+  std::ofstream(urdf) << kArm;
+  ASSERT_EQ(run_cli("robot check " + quote(urdf)).exit_code, 0);
+  const auto srdf = d.path / "arm.srdf";
+  std::ofstream(srdf) << "<robot name='arm'>\n"
+                         "<group name='arm'><chain base_link='base' tip_link='tool'/></group>\n"
+                         "<disable_collisions link1='base' link2='ghost' reason='Adjacent'/>\n"
+                         "<end_effector name='e' group='arm' parent_link='wrist'/>\n"
+                         "</robot>\n";
+  const auto r = run_cli("robot check " + quote(urdf) + " --srdf " + quote(srdf) + " --json");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("arm.srdf:3: <disable_collisions> names link 'ghost'"), std::string::npos)
+      << r.err;
+  EXPECT_NE(r.err.find("arm.srdf:4: end_effector 'e' names link 'wrist'"), std::string::npos)
+      << r.err;
+  const auto j = json::parse(r.out);
+  EXPECT_EQ(j["srdf"]["problems"].size(), 2u);
+  // Malformed SRDF: exit 2 with the line.
+  std::ofstream(srdf) << "<robot name='arm'>\n<group name='arm'>\n</robot>\n";
+  const auto bad = run_cli("robot check " + quote(urdf) + " --srdf " + quote(srdf));
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("arm.srdf:"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("malformed XML"), std::string::npos) << bad.err;
+}
+
+TEST(CliRobot, ExplainsScaleMistakesFrozenJointsAndBareLinks) {
+  ScopedTempDir d;
+  // Millimetres: a 300 mm offset written as 300, a 100 mm box as 100.
+  std::string text = with(kArm, "xyz='0 0 0.3'", "xyz='0 0 300'");
+  text = with(text, "size='0.1 0.1 0.1'", "size='100 100 100'");
+  // A limit without lower/upper: the joint cannot move. A moving link without geometry.
+  text = with(text, "lower='-1' upper='1' ", "");
+  text = with(text, "<collision><geometry><sphere radius='0.05'/></geometry></collision>", "");
+  const auto path = d.path / "mm.urdf";
+  std::ofstream(path) << text;
+  const auto r = run_cli("robot check " + quote(path) + " --json");
+  EXPECT_EQ(r.exit_code, 0) << r.err;  // loadable, but explained
+  const std::string issues = json::parse(r.out)["issues"].dump();
+  EXPECT_NE(issues.find("joint 'j1' <origin> is 300 m from its parent link: probably millimetres"),
+            std::string::npos)
+      << issues;
+  EXPECT_NE(issues.find("link 'base': collision shape at line 2 is 100 m"), std::string::npos)
+      << issues;
+  EXPECT_NE(issues.find("joint 'j1' has lower = upper = 0: it cannot move"), std::string::npos)
+      << issues;
+  EXPECT_NE(issues.find("link 'tool' moves (joint 'j1') but has no collision geometry"),
+            std::string::npos)
+      << issues;
 }
 
 }  // namespace

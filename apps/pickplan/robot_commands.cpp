@@ -1,4 +1,5 @@
-// `pickplan robot ...`: check.
+// `pickplan robot ...`: check (URDF, optionally with its SRDF).
+#include <algorithm>
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -7,6 +8,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/robot/robot_model.hpp"
+#include "pickplan/robot/srdf.hpp"
 
 namespace pickplan::cli {
 namespace {
@@ -15,13 +17,25 @@ using nlohmann::json;
 
 struct CheckOptions {
   std::string urdf;
+  std::string srdf;
 };
+
+// Larger than any robot link or offset: almost always millimetres read as metres.
+constexpr double kScaleLimit = 5.0;
+
+std::string metres(double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.3g", x);
+  return buf;
+}
 
 int run_check(const Globals& g, const CheckOptions& o) {
   robot::UrdfLoadSettings ls;
   ls.require_meshes = false;  // collect missing meshes as issues instead of stopping at the first
   const auto m = robot::load_urdf(o.urdf, ls);
   std::vector<std::string> issues;
+  std::vector<std::string> errors;  // bad input: also on stderr, exit 2
+  json frames = json::array();      // links without geometry on fixed joints (TCP, flange)
   json links = json::array();
   int missing = 0;
   for (const auto& l : m.links) {
@@ -33,8 +47,10 @@ int run_check(const Globals& g, const CheckOptions& o) {
       if (c.kind != robot::Geometry::Kind::kMesh) continue;
       if (!std::filesystem::exists(c.mesh)) {
         ++missing;
-        issues.push_back("link '" + l.name + "': collision mesh not found: " + c.mesh.string() +
+        errors.push_back(o.urdf + ":" + std::to_string(c.source_line) + ": link '" + l.name +
+                         "' <collision> <mesh>: collision mesh not found: " + c.mesh.string() +
                          " (map the package or fix the path)");
+        issues.push_back(errors.back());
         continue;
       }
       try {
@@ -42,16 +58,36 @@ int run_check(const Globals& g, const CheckOptions& o) {
         ms.unit = geometry::LengthUnit::kMetre;  // URDF meshes are metres (times <mesh scale>)
         const auto mesh = geometry::load_mesh(c.mesh, ms).mesh;
         const double size = mesh.bounds().extent().cwiseProduct(c.scale.cwiseAbs()).maxCoeff();
-        if (size > 5.0) {
-          char buf[64];
-          std::snprintf(buf, sizeof(buf), "%.3g", size);
+        if (size > kScaleLimit) {
           issues.push_back("link '" + l.name + "': collision mesh " + c.mesh.filename().string() +
-                           " is " + buf +
+                           " is " + metres(size) +
                            " m across: probably millimetres; add scale=\"0.001 "
                            "0.001 0.001\" to its <mesh>");
         }
       } catch (const InputError& e) {
         issues.push_back("link '" + l.name + "': " + e.what());
+      }
+    }
+    for (const auto& c : l.collision) {
+      double size = c.origin.translation().norm();
+      if (c.kind == robot::Geometry::Kind::kBox) size = std::max(size, c.size.maxCoeff());
+      if (c.kind == robot::Geometry::Kind::kCylinder) size = std::max({size, c.radius, c.length});
+      if (c.kind == robot::Geometry::Kind::kSphere) size = std::max(size, c.radius);
+      if (size > kScaleLimit) {
+        issues.push_back("link '" + l.name + "': collision " +
+                         std::string(c.kind == robot::Geometry::Kind::kMesh ? "mesh" : "shape") +
+                         " at line " + std::to_string(c.source_line) + " is " + metres(size) +
+                         " m in size or offset: probably millimetres; divide by 1000");
+      }
+    }
+    if (l.collision.empty() && !l.has_visual) {
+      // A pure frame (flange, TCP) hangs on a fixed joint; a body that moves should collide.
+      const int pj = l.parent_joint;
+      if (pj >= 0 && m.joints[pj].type != robot::JointType::kFixed) {
+        issues.push_back("link '" + l.name + "' moves (joint '" + m.joints[pj].name +
+                         "') but has no collision geometry: it cannot collide");
+      } else {
+        frames.push_back(l.name);
       }
     }
     links.push_back({{"name", l.name}, {"collision_shapes", l.collision.size()}});
@@ -62,19 +98,74 @@ int run_check(const Globals& g, const CheckOptions& o) {
       issues.push_back("joint '" + j.name +
                        "' has no velocity limit (time parameterisation needs one)");
     }
+    if (j.has_position_limits && !j.mimic && j.lower == j.upper) {
+      issues.push_back("joint '" + j.name + "' has lower = upper = " + metres(j.lower) +
+                       ": it cannot move (a <limit> without lower/upper defaults to 0)");
+    }
+    if (j.type == robot::JointType::kContinuous && !j.mimic) {
+      issues.push_back("joint '" + j.name +
+                       "' is continuous: no position limits (planners sample it in [-pi, pi])");
+    }
+    const double offset = j.origin.translation().norm();
+    if (offset > kScaleLimit) {
+      issues.push_back("joint '" + j.name + "' <origin> is " + metres(offset) +
+                       " m from its parent link: probably millimetres; URDF lengths are metres");
+    }
     json jj = {{"name", j.name}, {"type", std::string(robot::to_string(j.type))}};
     if (j.has_position_limits) jj["limits"] = {j.lower, j.upper};
     if (j.mimic) jj["mimic"] = m.joints[j.mimic->joint].name;
     joints.push_back(jj);
   }
-  json out = {{"robot", m.name},
-              {"file", o.urdf},
-              {"dof", m.dof()},
-              {"links", links},
-              {"joints", joints},
-              {"root", m.links[m.root_link].name},
-              {"missing_meshes", missing},
+  json srdf_json;
+  int srdf_problems = 0;
+  if (!o.srdf.empty()) {
+    std::vector<std::string> problems;
+    const auto srdf = robot::load_srdf(o.srdf, &m, &problems);
+    srdf_problems = static_cast<int>(problems.size());
+    for (auto& p : problems) {
+      errors.push_back(p);
+      issues.push_back(p);
+    }
+    if (srdf.robot_name != m.name) {
+      issues.push_back(o.srdf + ": <robot name='" + srdf.robot_name + "'> but the URDF is '" +
+                       m.name + "'");
+    }
+    json groups = json::array();
+    for (const auto& gr : srdf.groups) {
+      json gj = {{"name", gr.name}};
+      if (problems.empty()) {
+        json names = json::array();
+        for (int jx : robot::group_joints(srdf, m, gr.name)) names.push_back(m.joints[jx].name);
+        gj["joints"] = names;
+      }
+      groups.push_back(gj);
+    }
+    json states = json::array();
+    for (const auto& st : srdf.group_states)
+      states.push_back({{"name", st.name}, {"group", st.group}});
+    json ees = json::array();
+    for (const auto& ee : srdf.end_effectors) {
+      ees.push_back({{"name", ee.name}, {"group", ee.group}, {"parent_link", ee.parent_link}});
+    }
+    srdf_json = {{"file", o.srdf},
+                 {"groups", groups},
+                 {"group_states", states},
+                 {"end_effectors", ees},
+                 {"disabled_collisions", srdf.disabled_collisions.size()},
+                 {"problems", problems}};
+  }
+  for (std::size_t i = 0; i < errors.size() && i < 10; ++i) {
+    std::cerr << "error: " << errors[i] << "\n";
+  }
+  if (errors.size() > 10) {
+    std::cerr << "error: ... and " << errors.size() - 10 << " more (see the issues list)\n";
+  }
+  json out = {{"robot", m.name},  {"file", o.urdf},
+              {"dof", m.dof()},   {"links", links},
+              {"joints", joints}, {"root", m.links[m.root_link].name},
+              {"frames", frames}, {"missing_meshes", missing},
               {"issues", issues}};
+  if (!o.srdf.empty()) out["srdf"] = srdf_json;
   if (g.json) {
     std::cout << out.dump(2) << "\n";
   } else {
@@ -83,21 +174,25 @@ int run_check(const Globals& g, const CheckOptions& o) {
     if (issues.empty()) std::cout << "issues  none\n";
     for (const auto& s : issues) std::cout << "  - " << s << "\n";
   }
-  return missing > 0 ? 2 : 0;
+  return missing > 0 || srdf_problems > 0 ? 2 : 0;
 }
 
 }  // namespace
 
 void add_robot_commands(CLI::App& app, Globals& g) {
-  auto* robot = app.add_subcommand("robot", "load and check robot descriptions (URDF)");
+  auto* robot = app.add_subcommand("robot", "load and check robot descriptions (URDF, SRDF)");
   robot->require_subcommand(1);
   auto opts = std::make_shared<CheckOptions>();
   auto* check = robot->add_subcommand("check", "explain what is wrong with a URDF");
   check->add_option("URDF", opts->urdf, "robot description (.urdf)")->required();
+  check->add_option("--srdf", opts->srdf,
+                    "semantic description (.srdf) to check against the URDF: groups, states, "
+                    "end effectors, disabled collision pairs");
   check->add_flag("--json", g.json, "print JSON for machines");
   check->footer(
-      "Example:\n  pickplan robot check panda.urdf --json\n"
-      "Exit code 2 when the URDF cannot be read (the line is named) or meshes are missing.");
+      "Example:\n  pickplan robot check panda.urdf --srdf panda.srdf --json\n"
+      "Exit code 2 when the URDF or SRDF cannot be read (the line is named), meshes are "
+      "missing or the SRDF names links, joints or groups that do not exist.");
   check->callback([&g, opts] { g.exit_code = guarded(g, [&] { return run_check(g, *opts); }); });
 }
 

@@ -29,6 +29,7 @@ struct Geometry {
   double length = 0;               ///< cylinder (along z)
   std::filesystem::path mesh;      ///< resolved path of a mesh file
   Vec3 scale = Vec3::Ones();       ///< mesh scale
+  int source_line = 0;             ///< line of its <collision> in the URDF (for messages)
 };
 
 struct Link {

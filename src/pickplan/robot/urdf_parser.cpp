@@ -133,7 +133,19 @@ class Parser {
     for (std::size_t l = 0; l < m.links.size(); ++l) {
       if (parent_joint[l] < 0) roots.push_back(static_cast<int>(l));
     }
-    if (roots.empty()) throw InputError(name_ + ": the joints form a cycle: no link is the root");
+    if (roots.empty()) {
+      // Every link has a parent: walking up from any link must revisit one, on a cycle.
+      std::vector<char> visited(m.links.size(), 0);
+      int l = 0;
+      while (!visited[l]) {
+        visited[l] = 1;
+        l = raw[parent_joint[l]].j.parent_link;
+      }
+      const RawJoint& on = raw[parent_joint[l]];
+      fail(on.elem, "joint '" + on.j.name +
+                        "' is on a cycle: no link is the root; a URDF is a "
+                        "tree, so remove the joint that closes the loop");
+    }
     if (roots.size() > 1) {
       throw InputError(name_ + ": " + std::to_string(roots.size()) + " root links ('" +
                        m.links[roots[0]].name + "', '" + m.links[roots[1]].name +
@@ -292,6 +304,7 @@ class Parser {
 
   Geometry geometry(const XMLElement* c, const std::string& link) const {
     Geometry g;
+    g.source_line = c->GetLineNum();
     const std::string where = "link '" + link + "' <collision>";
     g.origin = origin(c->FirstChildElement("origin"), where);
     const XMLElement* ge = c->FirstChildElement("geometry");
