@@ -71,7 +71,9 @@ int run_check(const Globals& g, const CheckOptions& o) {
     for (const auto& c : l.collision) {
       double size = c.origin.translation().norm();
       if (c.kind == robot::Geometry::Kind::kBox) size = std::max(size, c.size.maxCoeff());
-      if (c.kind == robot::Geometry::Kind::kCylinder) size = std::max({size, c.radius, c.length});
+      if (c.kind == robot::Geometry::Kind::kCylinder || c.kind == robot::Geometry::Kind::kCapsule) {
+        size = std::max({size, c.radius, c.length});
+      }
       if (c.kind == robot::Geometry::Kind::kSphere) size = std::max(size, c.radius);
       if (size > kScaleLimit) {
         issues.push_back("link '" + l.name + "': collision " +
