@@ -1,0 +1,259 @@
+#include "pickplan/db/detail/sqlite.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <ctime>
+
+#include "pickplan/db/grasp_db.hpp"
+
+namespace pickplan::db::detail {
+
+Connection::Connection(const std::filesystem::path& path, int flags) : path_(path) {
+  const int rc = sqlite3_open_v2(path.c_str(), &db_, flags | SQLITE_OPEN_NOMUTEX, nullptr);
+  if (rc != SQLITE_OK) {
+    const std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+    sqlite3_close_v2(db_);
+    db_ = nullptr;
+    throw InputError(path.string() + ": cannot open the database (" + msg +
+                     "); check the path and its permissions");
+  }
+  sqlite3_extended_result_codes(db_, 1);
+}
+
+Connection::~Connection() {
+  if (db_) sqlite3_close_v2(db_);
+}
+
+void Connection::fail(int rc, std::string_view what) const {
+  const int primary = rc & 0xff;
+  const std::string msg = db_ ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+  if (primary == SQLITE_CORRUPT || primary == SQLITE_NOTADB) {
+    throw InputError(path_.string() + ": the database file is corrupt (" + msg + ", during " +
+                     std::string(what) + "); restore it from a backup or delete it and plan again");
+  }
+  if (primary == SQLITE_BUSY || primary == SQLITE_LOCKED) {
+    throw Error(path_.string() + ": the database is locked by another process (" + msg +
+                ", during " + std::string(what) + "); retry when the other writer is done");
+  }
+  if (primary == SQLITE_READONLY || primary == SQLITE_CANTOPEN || primary == SQLITE_PERM) {
+    throw InputError(path_.string() + ": cannot write the database (" + msg + ", during " +
+                     std::string(what) + "); check the file's and the folder's permissions");
+  }
+  throw Error(path_.string() + ": SQLite error " + std::to_string(rc) + " (" + msg + ") during " +
+              std::string(what));
+}
+
+void Connection::exec(const std::string& sql) {
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
+  sqlite3_free(err);
+  if (rc != SQLITE_OK) fail(rc, sql.substr(0, 60));
+}
+
+Statement::Statement(const Connection& c, std::string_view sql) : c_(c) {
+  const int rc =
+      sqlite3_prepare_v2(c.get(), sql.data(), static_cast<int>(sql.size()), &s_, nullptr);
+  if (rc != SQLITE_OK) c.fail(rc, "prepare " + std::string(sql.substr(0, 60)));
+}
+
+Statement::~Statement() { sqlite3_finalize(s_); }
+
+Statement& Statement::bind(int i, std::int64_t v) {
+  const int rc = sqlite3_bind_int64(s_, i, v);
+  if (rc != SQLITE_OK) c_.fail(rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind(int i, double v) {
+  const int rc = std::isnan(v) ? sqlite3_bind_null(s_, i) : sqlite3_bind_double(s_, i, v);
+  if (rc != SQLITE_OK) c_.fail(rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind(int i, std::string_view v) {
+  const int rc = sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
+  if (rc != SQLITE_OK) c_.fail(rc, "bind");
+  return *this;
+}
+
+Statement& Statement::bind_null(int i) {
+  const int rc = sqlite3_bind_null(s_, i);
+  if (rc != SQLITE_OK) c_.fail(rc, "bind");
+  return *this;
+}
+
+bool Statement::step() {
+  const int rc = sqlite3_step(s_);
+  if (rc == SQLITE_ROW) return true;
+  if (rc == SQLITE_DONE) return false;
+  const std::string sql = sqlite3_sql(s_) ? sqlite3_sql(s_) : "";
+  sqlite3_reset(s_);
+  c_.fail(rc, sql.substr(0, 60));
+}
+
+void Statement::reset() {
+  sqlite3_reset(s_);
+  sqlite3_clear_bindings(s_);
+}
+
+bool Statement::is_null(int col) const { return sqlite3_column_type(s_, col) == SQLITE_NULL; }
+std::int64_t Statement::int64(int col) const { return sqlite3_column_int64(s_, col); }
+double Statement::real(int col) const {
+  return is_null(col) ? std::nan("") : sqlite3_column_double(s_, col);
+}
+std::string Statement::text(int col) const {
+  const auto* p = sqlite3_column_text(s_, col);
+  const int n = sqlite3_column_bytes(s_, col);
+  return p ? std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(n))
+           : std::string();
+}
+
+Transaction::Transaction(Connection& c) : c_(c) { c_.exec("BEGIN IMMEDIATE"); }
+
+Transaction::~Transaction() {
+  if (open_) sqlite3_exec(c_.get(), "ROLLBACK", nullptr, nullptr, nullptr);
+}
+
+void Transaction::commit() {
+  c_.exec("COMMIT");
+  open_ = false;
+}
+
+std::string utc_now() {
+  const auto now = std::chrono::system_clock::now();
+  const std::time_t t = std::chrono::system_clock::to_time_t(now);
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, static_cast<int>(ms));
+  return buf;
+}
+
+int read_schema_version(const Connection& c) {
+  Statement has(c, "SELECT 1 FROM sqlite_schema WHERE type='table' AND name='schema_version'");
+  if (!has.step()) return 0;
+  Statement v(c, "SELECT MAX(version) FROM schema_version");
+  if (!v.step() || v.is_null(0)) return 0;
+  return static_cast<int>(v.int64(0));
+}
+
+int migrate(Connection& c, std::span<const Migration> migrations) {
+  const int newest = migrations.empty() ? 0 : migrations.back().to_version;
+  int version = read_schema_version(c);
+  if (version > newest) {
+    throw InputError(c.path().string() + ": the database has schema version " +
+                     std::to_string(version) + ", newer than this pickplan knows (" +
+                     std::to_string(newest) +
+                     "); it was written by a newer pickplan: upgrade pickplan to read it");
+  }
+  for (const auto& m : migrations) {
+    if (m.to_version <= version) continue;
+    if (m.to_version != version + 1) {
+      throw Error("db migrations: no step from schema version " + std::to_string(version) + " to " +
+                  std::to_string(version + 1));
+    }
+    Transaction tx(c);
+    // Re-read inside the write lock: another process may have migrated meanwhile.
+    if (read_schema_version(c) >= m.to_version) {
+      version = read_schema_version(c);
+      continue;
+    }
+    m.apply(c);
+    Statement ins(c, "INSERT INTO schema_version(version, applied_at, description) VALUES(?,?,?)");
+    ins.bind(1, m.to_version).bind(2, utc_now()).bind(3, m.description).run();
+    c.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
+    tx.commit();
+    version = m.to_version;
+  }
+  return version;
+}
+
+namespace {
+
+// Schema version 1. Doubles that must round-trip bit-exactly (including -0.0) are in columns
+// declared without a type: SQLite stores integral values of REAL-affinity columns as integers
+// and -0.0 would come back as +0.0. Vectors are JSON arrays (shortest round-trip decimal).
+constexpr const char* kSchemaV1 = R"sql(
+CREATE TABLE schema_version(
+  version INTEGER NOT NULL PRIMARY KEY,
+  applied_at TEXT NOT NULL,
+  description TEXT NOT NULL);
+CREATE TABLE objects(
+  id INTEGER PRIMARY KEY,
+  hash TEXT NOT NULL UNIQUE,
+  name TEXT NOT NULL,
+  source_path TEXT NOT NULL,
+  unit TEXT NOT NULL,
+  triangles INTEGER NOT NULL,
+  has_mass_properties INTEGER NOT NULL,
+  volume, density, mass,
+  center_of_mass TEXT NOT NULL,
+  inertia TEXT NOT NULL,
+  created_at TEXT NOT NULL);
+CREATE INDEX objects_name ON objects(name);
+CREATE TABLE hands(
+  id INTEGER PRIMARY KEY,
+  name TEXT NOT NULL,
+  file_hash TEXT NOT NULL,
+  file_path TEXT NOT NULL,
+  joint_names TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  UNIQUE(name, file_hash));
+CREATE TABLE runs(
+  id INTEGER PRIMARY KEY,
+  object_id INTEGER NOT NULL REFERENCES objects(id),
+  hand_id INTEGER NOT NULL REFERENCES hands(id),
+  planner TEXT NOT NULL,
+  settings TEXT NOT NULL,
+  seed INTEGER NOT NULL,
+  status TEXT NOT NULL CHECK(status IN ('running', 'ok', 'timeout', 'no_result')),
+  started_at TEXT NOT NULL,
+  finished_at TEXT,
+  attempts INTEGER NOT NULL DEFAULT 1,
+  time_s,
+  timings TEXT NOT NULL DEFAULT '{}',
+  candidates INTEGER NOT NULL DEFAULT 0,
+  evaluated INTEGER NOT NULL DEFAULT 0,
+  force_closure INTEGER NOT NULL DEFAULT 0,
+  distinct_fc INTEGER NOT NULL DEFAULT 0,
+  UNIQUE(object_id, hand_id, planner, settings, seed));
+CREATE TABLE grasps(
+  id INTEGER PRIMARY KEY,
+  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  object_id INTEGER NOT NULL REFERENCES objects(id),
+  hand_id INTEGER NOT NULL REFERENCES hands(id),
+  candidate_index INTEGER NOT NULL,
+  grasp_type TEXT NOT NULL,
+  start_point TEXT NOT NULL,
+  approach TEXT NOT NULL,
+  roll,
+  preshape TEXT NOT NULL,
+  preshape_q TEXT NOT NULL,
+  final_q TEXT NOT NULL,
+  pose TEXT NOT NULL,
+  contacts TEXT NOT NULL,
+  force_closure INTEGER NOT NULL,
+  epsilon,
+  norm TEXT NOT NULL,
+  volume,
+  robust_epsilon,
+  robust_samples INTEGER NOT NULL,
+  created_at TEXT NOT NULL,
+  UNIQUE(run_id, candidate_index, pose));
+CREATE INDEX grasps_object_quality ON grasps(object_id, force_closure DESC, epsilon DESC);
+CREATE INDEX grasps_hand ON grasps(hand_id);
+)sql";
+
+}  // namespace
+
+const std::vector<Migration>& builtin_migrations() {
+  static const std::vector<Migration> m = {
+      {1, "objects, hands, runs, grasps", [](Connection& c) { c.exec(kSchemaV1); }},
+  };
+  return m;
+}
+
+}  // namespace pickplan::db::detail

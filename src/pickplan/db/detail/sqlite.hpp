@@ -1,0 +1,110 @@
+#pragma once
+// Thin RAII over the SQLite C API (private to the db module and its tests: it includes
+// sqlite3.h). Every failure throws: corruption and "not a database" as InputError naming the
+// file, everything else as pickplan::Error with SQLite's message.
+#include <sqlite3.h>
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pickplan/core/error.hpp"
+
+namespace pickplan::db::detail {
+
+class Connection {
+ public:
+  /// flags: SQLITE_OPEN_READONLY or SQLITE_OPEN_READWRITE [| SQLITE_OPEN_CREATE].
+  Connection(const std::filesystem::path& path, int flags);
+  ~Connection();
+  Connection(const Connection&) = delete;
+  Connection& operator=(const Connection&) = delete;
+
+  sqlite3* get() const { return db_; }
+  const std::filesystem::path& path() const { return path_; }
+  /// Runs one or more statements without results.
+  void exec(const std::string& sql);
+  /// Throws for rc (not SQLITE_OK/ROW/DONE) with `what` as context.
+  [[noreturn]] void fail(int rc, std::string_view what) const;
+
+ private:
+  sqlite3* db_ = nullptr;
+  std::filesystem::path path_;
+};
+
+class Statement {
+ public:
+  Statement(const Connection& c, std::string_view sql);
+  ~Statement();
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+
+  // Parameters are 1-based, as in SQLite.
+  Statement& bind(int i, std::int64_t v);
+  Statement& bind(int i, int v) { return bind(i, static_cast<std::int64_t>(v)); }
+  Statement& bind(int i, double v);  ///< NaN is stored as NULL (SQLite does so anyway)
+  Statement& bind(int i, std::string_view v);
+  Statement& bind(int i, const char* v) { return bind(i, std::string_view(v)); }
+  Statement& bind(int i, const std::string& v) { return bind(i, std::string_view(v)); }
+  Statement& bind_null(int i);
+
+  /// Steps once: true when a row is available, false when done.
+  bool step();
+  /// Steps to completion (for statements without results).
+  void run() {
+    while (step()) {
+    }
+  }
+  void reset();
+
+  bool is_null(int col) const;
+  std::int64_t int64(int col) const;
+  double real(int col) const;  ///< NULL reads as NaN
+  std::string text(int col) const;
+
+ private:
+  const Connection& c_;
+  sqlite3_stmt* s_ = nullptr;
+};
+
+/// BEGIN IMMEDIATE ... COMMIT; rolls back when destroyed uncommitted (an exception).
+class Transaction {
+ public:
+  explicit Transaction(Connection& c);
+  ~Transaction();
+  void commit();
+  Transaction(const Transaction&) = delete;
+  Transaction& operator=(const Transaction&) = delete;
+
+ private:
+  Connection& c_;
+  bool open_ = true;
+};
+
+/// One forward schema step: from version to_version - 1 to to_version.
+struct Migration {
+  int to_version;
+  std::string description;
+  std::function<void(Connection&)> apply;
+};
+
+/// The migrations this build knows, in order (the last one's to_version is kSchemaVersion).
+const std::vector<Migration>& builtin_migrations();
+
+/// 0 for a database without a schema_version table (empty or new), else MAX(version).
+int read_schema_version(const Connection& c);
+
+/// Applies every migration whose to_version exceeds the current version, each in its own
+/// transaction together with its schema_version row (a failing step leaves the previous
+/// version intact and throws). Throws InputError when the file's version is newer than the
+/// last migration. Returns the version afterwards.
+int migrate(Connection& c, std::span<const Migration> migrations);
+
+/// Current UTC time as ISO 8601 with milliseconds, e.g. 2026-12-13T00:10:00.123Z.
+std::string utc_now();
+
+}  // namespace pickplan::db::detail

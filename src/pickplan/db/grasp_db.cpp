@@ -1,0 +1,877 @@
+#include "pickplan/db/grasp_db.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "pickplan/db/detail/sha256.hpp"
+#include "pickplan/db/detail/sqlite.hpp"
+#include "pickplan/geometry/mass_properties.hpp"
+#include "pickplan/geometry/validate.hpp"
+
+namespace pickplan::db {
+
+namespace fs = std::filesystem;
+using detail::Connection;
+using detail::Statement;
+using detail::Transaction;
+using nlohmann::json;
+
+// ---------------------------------------------------------------------------------- hashes
+
+std::string sha256_hex(std::string_view bytes) {
+  detail::Sha256 h;
+  h.update(bytes);
+  return h.hex_digest();
+}
+
+std::string mesh_content_hash(const geometry::TriangleMesh& mesh) {
+  detail::Sha256 h;
+  h.update("pickplan-mesh-v1");
+  const std::uint64_t n = mesh.num_triangles();
+  std::uint8_t nb[8];
+  for (int i = 0; i < 8; ++i) nb[i] = static_cast<std::uint8_t>(n >> (8 * i));
+  h.update(nb, 8);
+  std::array<std::uint8_t, 72> buf;
+  for (std::size_t f = 0; f < mesh.num_triangles(); ++f) {
+    for (int k = 0; k < 3; ++k) {
+      const auto& p = mesh.corner(f, k);
+      for (int d = 0; d < 3; ++d) {
+        const double x = p[d] == 0.0 ? 0.0 : p[d];  // -0 → +0
+        std::uint64_t u;
+        std::memcpy(&u, &x, 8);
+        for (int i = 0; i < 8; ++i)
+          buf[(3 * k + d) * 8 + i] = static_cast<std::uint8_t>(u >> (8 * i));
+      }
+    }
+    h.update(buf.data(), buf.size());
+  }
+  return h.hex_digest();
+}
+
+namespace {
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw InputError(p.string() + ": cannot read the file");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+}  // namespace
+
+ObjectRecord make_object_record(const geometry::TriangleMesh& mesh, std::string name,
+                                std::string source_path, std::string unit, double density) {
+  if (mesh.empty()) throw InputError("object '" + name + "': the mesh has no triangles");
+  if (!mesh.all_finite()) throw InputError("object '" + name + "': the mesh has NaN/Inf vertices");
+  ObjectRecord r;
+  r.hash = mesh_content_hash(mesh);
+  r.name = std::move(name);
+  r.source_path = std::move(source_path);
+  r.unit = std::move(unit);
+  r.triangles = static_cast<std::int64_t>(mesh.num_triangles());
+  const double nan = std::nan("");
+  r.volume = r.density = r.mass = nan;
+  r.center_of_mass = Vec3::Constant(nan);
+  r.inertia = Eigen::Matrix3d::Constant(nan);
+  if (geometry::validate_mesh(mesh).solid) {
+    try {
+      const auto mp = geometry::compute_mass_properties(mesh, density);
+      if (mp.volume > 0) {
+        r.has_mass_properties = true;
+        r.volume = mp.volume;
+        r.density = mp.density;
+        r.mass = mp.mass;
+        r.center_of_mass = mp.center_of_mass;
+        r.inertia = mp.inertia;
+      }
+    } catch (const InputError&) {
+      // zero volume: left out (NaN)
+    }
+  }
+  return r;
+}
+
+HandRecord make_hand_record(const hand::HandModel& hand) {
+  HandRecord r;
+  r.name = hand.name;
+  r.file_path = hand.yaml.string();
+  detail::Sha256 h;
+  h.update("pickplan-hand-v1\nyaml\n");
+  if (!hand.yaml.empty()) h.update(slurp(hand.yaml));
+  h.update("\nurdf\n");
+  if (!hand.kinematics.source.empty() && fs::exists(hand.kinematics.source)) {
+    h.update(slurp(hand.kinematics.source));
+  }
+  r.file_hash = h.hex_digest();
+  for (const int j : hand.kinematics.q_joints)
+    r.joint_names.push_back(hand.kinematics.joints[j].name);
+  return r;
+}
+
+// ------------------------------------------------------------------------- JSON encodings
+
+namespace {
+
+json vec_json(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+
+Vec3 json_vec(const json& j) {
+  Vec3 v;
+  for (int i = 0; i < 3; ++i) v[i] = j.at(i).is_null() ? std::nan("") : j.at(i).get<double>();
+  return v;
+}
+
+std::vector<double> json_doubles(const json& j) {
+  std::vector<double> v;
+  v.reserve(j.size());
+  for (const auto& x : j) v.push_back(x.is_null() ? std::nan("") : x.get<double>());
+  return v;
+}
+
+std::string pose_text(const grasp::Pose& p) {
+  json a = json::array();
+  for (int i = 0; i < 3; ++i) a.push_back(p.translation()[i]);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) a.push_back(p.linear()(r, c));
+  return a.dump();
+}
+
+grasp::Pose text_pose(const std::string& s) {
+  const auto a = json::parse(s);
+  grasp::Pose p = grasp::Pose::Identity();
+  for (int i = 0; i < 3; ++i) p.translation()[i] = a.at(i).get<double>();
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) p.linear()(r, c) = a.at(3 + 3 * r + c).get<double>();
+  return p;
+}
+
+std::string contacts_text(const std::vector<hand::HandContact>& cs) {
+  json a = json::array();
+  for (const auto& c : cs) {
+    a.push_back({{"point", vec_json(c.point)},
+                 {"normal", vec_json(c.normal)},
+                 {"link", c.link},
+                 {"finger", c.finger},
+                 {"soft", c.soft}});
+  }
+  return a.dump();
+}
+
+std::vector<hand::HandContact> text_contacts(const std::string& s) {
+  std::vector<hand::HandContact> out;
+  for (const auto& j : json::parse(s)) {
+    hand::HandContact c;
+    c.point = json_vec(j.at("point"));
+    c.normal = json_vec(j.at("normal"));
+    c.link = j.at("link").get<int>();
+    c.finger = j.at("finger").get<int>();
+    c.soft = j.at("soft").get<bool>();
+    out.push_back(c);
+  }
+  return out;
+}
+
+std::string canonical_json(const std::string& text, std::string_view what, bool object_only) {
+  json j;
+  try {
+    j = json::parse(text.empty() ? std::string("{}") : text);
+  } catch (const json::exception& e) {
+    throw InputError(std::string(what) + ": not valid JSON (" + e.what() +
+                     "); pass a JSON object such as {\"n\": 100}");
+  }
+  if (object_only && !j.is_object()) {
+    throw InputError(std::string(what) + ": expected a JSON object, got " + j.type_name());
+  }
+  return j.dump();  // nlohmann objects are key-sorted: a canonical form
+}
+
+bool finite(const Vec3& v) { return v.allFinite(); }
+bool finite(const std::vector<double>& v) {
+  for (const double x : v)
+    if (!std::isfinite(x)) return false;
+  return true;
+}
+
+void check_grasp(const grasp::Grasp& g, std::size_t index) {
+  const std::string where =
+      "grasp " + std::to_string(index) + " (candidate " + std::to_string(g.candidate_index) + "): ";
+  if (!g.pose.matrix().allFinite()) throw InputError(where + "pose has NaN/Inf");
+  if (!finite(g.start_point) || !finite(g.approach) || !std::isfinite(g.roll)) {
+    throw InputError(where + "start_point, approach or roll has NaN/Inf");
+  }
+  if (!finite(g.preshape_q) || !finite(g.final_q)) {
+    throw InputError(where + "preshape_q or final_q has NaN/Inf");
+  }
+  for (const auto& c : g.contacts) {
+    if (!finite(c.point) || !finite(c.normal)) throw InputError(where + "a contact has NaN/Inf");
+  }
+}
+
+std::string status_text(Status s) { return std::string(to_string(s)); }
+
+Status text_status(const std::string& s) {
+  if (s == "timeout") return Status::kTimeout;
+  if (s == "no_result") return Status::kNoResult;
+  return Status::kOk;
+}
+
+// ----------------------------------------------------------------- file checks before SQLite
+
+std::uint32_t be32(const unsigned char* p) {
+  return (std::uint32_t(p[0]) << 24) | (std::uint32_t(p[1]) << 16) | (std::uint32_t(p[2]) << 8) |
+         std::uint32_t(p[3]);
+}
+
+/// Reads the 100-byte header without SQLite (which could otherwise write to a file that is not
+/// ours) and rejects what is plainly not an intact SQLite database or carries another
+/// application's id.
+void check_header(const fs::path& path, std::uintmax_t size) {
+  const std::string p = path.string();
+  const std::string keep = "; pickplan leaves the file untouched — pass another --db";
+  std::array<unsigned char, 100> h{};
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw InputError(p + ": cannot read the file; check its permissions");
+    in.read(reinterpret_cast<char*>(h.data()), h.size());
+    if (in.gcount() < 100) {
+      throw InputError(p + ": not a grasp database (" + std::to_string(size) +
+                       " bytes, shorter than a SQLite header: truncated or another file type)" +
+                       keep);
+    }
+  }
+  if (std::memcmp(h.data(), "SQLite format 3\0", 16) != 0) {
+    throw InputError(p +
+                     ": not a grasp database (no SQLite header: random bytes, another file "
+                     "type, or a damaged file)" +
+                     keep);
+  }
+  std::uint32_t page = (std::uint32_t(h[16]) << 8) | h[17];
+  if (page == 1) page = 65536;
+  if (page < 512 || page > 65536 || (page & (page - 1)) != 0) {
+    throw InputError(p + ": the database file is corrupt (invalid page size " +
+                     std::to_string(page) + ")" + keep);
+  }
+  std::error_code ec;
+  const fs::path wal = p + "-wal";
+  const bool wal_has_data = fs::exists(wal, ec) && fs::file_size(wal, ec) > 0;
+  if (!wal_has_data) {
+    const std::uint64_t pages = be32(&h[28]);
+    const bool count_valid = be32(&h[92]) == be32(&h[24]) && pages > 0;
+    if (size % page != 0 || (count_valid && pages * page > size)) {
+      throw InputError(p + ": the database file is truncated (" + std::to_string(size) +
+                       " bytes; the header promises " + std::to_string(pages) + " pages of " +
+                       std::to_string(page) + " bytes)" + keep);
+    }
+  }
+  const std::uint32_t app = be32(&h[68]);
+  if (app != 0 && app != static_cast<std::uint32_t>(kApplicationId)) {
+    char hex[16];
+    std::snprintf(hex, sizeof hex, "0x%08x", app);
+    throw InputError(p + ": another application's SQLite database (application_id " + hex +
+                     ", pickplan's is 0x506b506c)" + keep);
+  }
+}
+
+/// With SQLite, read-only: is it a pickplan db (or an empty SQLite file), which version?
+/// Returns the schema version (0: empty, adoptable).
+int inspect(const fs::path& path) {
+  const std::string p = path.string();
+  const std::string keep = "; pickplan leaves the file untouched — pass another --db";
+  Connection c(path, SQLITE_OPEN_READONLY);
+  std::vector<std::string> tables;
+  {
+    Statement s(c, "SELECT name FROM sqlite_schema WHERE type='table' ORDER BY name");
+    while (s.step()) tables.push_back(s.text(0));
+  }
+  Statement a(c, "PRAGMA application_id");
+  a.step();
+  const auto app = static_cast<std::int32_t>(a.int64(0));
+  if (app != kApplicationId) {
+    if (tables.empty() && app == 0) return 0;
+    std::string list;
+    for (std::size_t i = 0; i < tables.size() && i < 6; ++i) list += (i ? ", " : "") + tables[i];
+    if (tables.size() > 6) list += ", ...";
+    throw InputError(p + ": another application's SQLite database (application_id " +
+                     std::to_string(app) + ", tables: " + (list.empty() ? "none" : list) +
+                     "), not a pickplan grasp database" + keep);
+  }
+  const int v = detail::read_schema_version(c);
+  const int known = detail::builtin_migrations().back().to_version;
+  if (v > known) {
+    throw InputError(p + ": the database has schema version " + std::to_string(v) +
+                     ", newer than this pickplan knows (" + std::to_string(known) +
+                     "); it was written by a newer pickplan: upgrade pickplan to read it");
+  }
+  if (v == 0) {
+    throw InputError(p + ": a pickplan database without a schema_version table (damaged)" + keep);
+  }
+  return v;
+}
+
+}  // namespace
+
+// ------------------------------------------------------------------------------------ Impl
+
+struct GraspDatabase::Impl {
+  Connection conn;
+  bool read_only;
+  int version = 0;
+  std::unique_ptr<Statement> insert_grasp, find_grasp, run_info;
+
+  Impl(const fs::path& p, int flags, bool ro) : conn(p, flags), read_only(ro) {}
+
+  struct RunInfo {
+    std::int64_t object_id, hand_id;
+    std::string status, planner, settings, hand_name;
+    std::uint64_t seed;
+  };
+
+  RunInfo load_run_info(std::int64_t run_id) {
+    if (!run_info) {
+      run_info = std::make_unique<Statement>(
+          conn,
+          "SELECT r.object_id, r.hand_id, r.status, r.planner, r.settings, r.seed, h.name "
+          "FROM runs r JOIN hands h ON h.id = r.hand_id WHERE r.id = ?");
+    }
+    auto& s = *run_info;
+    s.reset();
+    s.bind(1, run_id);
+    if (!s.step()) {
+      s.reset();
+      throw InputError(conn.path().string() + ": no planner run with id " + std::to_string(run_id) +
+                       "; begin_run returns the id to use");
+    }
+    RunInfo r{s.int64(0),
+              s.int64(1),
+              s.text(2),
+              s.text(3),
+              s.text(4),
+              s.text(6),
+              static_cast<std::uint64_t>(s.int64(5))};
+    s.reset();
+    return r;
+  }
+
+  std::int64_t insert(const RunInfo& run, std::int64_t run_id, const grasp::Grasp& g,
+                      std::size_t index) {
+    check_grasp(g, index);
+    const std::string where = "grasp " + std::to_string(index) + ": ";
+    if (!g.hand.empty() && g.hand != run.hand_name) {
+      throw InputError(where + "hand '" + g.hand + "' differs from the run's hand '" +
+                       run.hand_name + "'");
+    }
+    if (!g.planner.empty() && g.planner != run.planner) {
+      throw InputError(where + "planner '" + g.planner + "' differs from the run's planner '" +
+                       run.planner + "'");
+    }
+    if (!g.planner_settings.empty() &&
+        canonical_json(g.planner_settings, "grasp planner_settings", false) != run.settings) {
+      throw InputError(where + "planner_settings differ from the run's settings " + run.settings);
+    }
+    if (g.seed != 0 && g.seed != run.seed) {
+      throw InputError(where + "seed " + std::to_string(g.seed) + " differs from the run's seed " +
+                       std::to_string(run.seed));
+    }
+    if (!insert_grasp) {
+      insert_grasp = std::make_unique<Statement>(
+          conn,
+          "INSERT INTO grasps(run_id, object_id, hand_id, candidate_index, grasp_type, "
+          "start_point, approach, roll, preshape, preshape_q, final_q, pose, contacts, "
+          "force_closure, epsilon, norm, volume, robust_epsilon, robust_samples, created_at) "
+          "VALUES(?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?,?) "
+          "ON CONFLICT(run_id, candidate_index, pose) DO NOTHING RETURNING id");
+      find_grasp = std::make_unique<Statement>(
+          conn, "SELECT id FROM grasps WHERE run_id = ? AND candidate_index = ? AND pose = ?");
+    }
+    const std::string pose = pose_text(g.pose);
+    auto& s = *insert_grasp;
+    s.reset();
+    s.bind(1, run_id)
+        .bind(2, run.object_id)
+        .bind(3, run.hand_id)
+        .bind(4, g.candidate_index)
+        .bind(5, g.grasp_type)
+        .bind(6, vec_json(g.start_point).dump())
+        .bind(7, vec_json(g.approach).dump())
+        .bind(8, g.roll)
+        .bind(9, g.preshape)
+        .bind(10, json(g.preshape_q).dump())
+        .bind(11, json(g.final_q).dump())
+        .bind(12, pose)
+        .bind(13, contacts_text(g.contacts))
+        .bind(14, g.quality.force_closure ? 1 : 0)
+        .bind(15, g.quality.epsilon)
+        .bind(16, g.quality.norm)
+        .bind(17, g.quality.volume)
+        .bind(18, g.quality.robust_epsilon)
+        .bind(19, g.quality.robust_samples)
+        .bind(20, detail::utc_now());
+    if (s.step()) {
+      const std::int64_t id = s.int64(0);
+      s.run();
+      s.reset();
+      return id;
+    }
+    s.reset();
+    auto& f = *find_grasp;
+    f.reset();
+    f.bind(1, run_id).bind(2, g.candidate_index).bind(3, pose);
+    if (!f.step()) throw Error("grasp insert conflicted but the stored grasp was not found");
+    const std::int64_t id = f.int64(0);
+    f.reset();
+    return id;
+  }
+
+  void require_writable() const {
+    if (read_only) {
+      throw Error(conn.path().string() + ": the database was opened read-only");
+    }
+  }
+};
+
+// --------------------------------------------------------------------------------- opening
+
+GraspDatabase::GraspDatabase(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+GraspDatabase::~GraspDatabase() = default;
+GraspDatabase::GraspDatabase(GraspDatabase&&) noexcept = default;
+GraspDatabase& GraspDatabase::operator=(GraspDatabase&&) noexcept = default;
+
+GraspDatabase GraspDatabase::open(const fs::path& path, OpenMode mode,
+                                  const OpenSettings& settings) {
+  const std::string p = path.string();
+  std::error_code ec;
+  const bool exists = fs::exists(path, ec);
+  if (exists && !fs::is_regular_file(path, ec)) {
+    throw InputError(p + ": not a regular file; pass a database file path");
+  }
+  std::uintmax_t size = exists ? fs::file_size(path, ec) : 0;
+  if (!exists && mode != OpenMode::kCreate) {
+    throw InputError(p +
+                     ": no grasp database here; pass --db FILE (or set PICKPLAN_DB), or "
+                     "create one by planning with --db");
+  }
+  if (exists && size == 0 && mode != OpenMode::kCreate) {
+    throw InputError(p + ": the file is empty, not a grasp database; pass another --db");
+  }
+  int found_version = 0;
+  if (exists && size > 0) {
+    check_header(path, size);
+    found_version = inspect(path);
+    if (mode == OpenMode::kReadOnly && found_version < kSchemaVersion) {
+      throw InputError(p + ": schema version " + std::to_string(found_version) +
+                       " is older than this pickplan's (" + std::to_string(kSchemaVersion) +
+                       "); open it once with a writing command to upgrade it");
+    }
+  }
+  const bool ro = mode == OpenMode::kReadOnly;
+  const int flags =
+      ro ? SQLITE_OPEN_READONLY
+         : (SQLITE_OPEN_READWRITE | (mode == OpenMode::kCreate ? SQLITE_OPEN_CREATE : 0));
+  auto impl = std::make_unique<Impl>(path, flags, ro);
+  auto& c = impl->conn;
+  sqlite3_busy_timeout(c.get(), settings.busy_timeout_ms);
+  if (ro) {
+    impl->version = detail::read_schema_version(c);
+  } else {
+    {
+      Statement jm(c, "PRAGMA journal_mode = WAL");
+      if (!jm.step() || jm.text(0) != "wal") {
+        throw InputError(p + ": cannot switch the database to WAL mode (journal_mode " +
+                         jm.text(0) + "); put it on a local file system");
+      }
+    }
+    c.exec(settings.synchronous == Synchronous::kFull ? "PRAGMA synchronous = FULL"
+                                                      : "PRAGMA synchronous = NORMAL");
+    c.exec("PRAGMA foreign_keys = ON");
+    impl->version = detail::migrate(c, detail::builtin_migrations());
+  }
+  return GraspDatabase(std::move(impl));
+}
+
+const fs::path& GraspDatabase::path() const { return impl_->conn.path(); }
+int GraspDatabase::schema_version() const { return impl_->version; }
+
+std::string GraspDatabase::integrity_check() const {
+  Statement s(impl_->conn, "PRAGMA integrity_check");
+  std::string out;
+  while (s.step()) out += (out.empty() ? "" : "\n") + s.text(0);
+  return out;
+}
+
+// --------------------------------------------------------------------------- objects, hands
+
+std::int64_t GraspDatabase::upsert_object(const ObjectRecord& o) {
+  impl_->require_writable();
+  if (o.hash.size() != 64) {
+    throw InputError("object '" + o.name + "': hash must be 64 hex digits (mesh_content_hash)");
+  }
+  auto& c = impl_->conn;
+  Transaction tx(c);
+  {
+    Statement f(c, "SELECT id FROM objects WHERE hash = ?");
+    f.bind(1, o.hash);
+    if (f.step()) return f.int64(0);  // tx rolls back: nothing written
+  }
+  json inertia = json::array();
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) inertia.push_back(o.inertia(r, k));
+  Statement s(c,
+              "INSERT INTO objects(hash, name, source_path, unit, triangles, has_mass_properties, "
+              "volume, density, mass, center_of_mass, inertia, created_at) "
+              "VALUES(?,?,?,?,?,?,?,?,?,?,?,?) RETURNING id");
+  s.bind(1, o.hash)
+      .bind(2, o.name)
+      .bind(3, o.source_path)
+      .bind(4, o.unit)
+      .bind(5, o.triangles)
+      .bind(6, o.has_mass_properties ? 1 : 0)
+      .bind(7, o.volume)
+      .bind(8, o.density)
+      .bind(9, o.mass)
+      .bind(10, vec_json(o.center_of_mass).dump())
+      .bind(11, inertia.dump())
+      .bind(12, detail::utc_now());
+  s.step();
+  const std::int64_t id = s.int64(0);
+  s.run();
+  tx.commit();
+  return id;
+}
+
+namespace {
+
+ObjectRecord read_object(const Statement& s) {
+  ObjectRecord o;
+  o.id = s.int64(0);
+  o.hash = s.text(1);
+  o.name = s.text(2);
+  o.source_path = s.text(3);
+  o.unit = s.text(4);
+  o.triangles = s.int64(5);
+  o.has_mass_properties = s.int64(6) != 0;
+  o.volume = s.real(7);
+  o.density = s.real(8);
+  o.mass = s.real(9);
+  o.center_of_mass = json_vec(json::parse(s.text(10)));
+  const auto in = json_doubles(json::parse(s.text(11)));
+  for (int r = 0; r < 3; ++r)
+    for (int k = 0; k < 3; ++k) o.inertia(r, k) = in.at(3 * r + k);
+  return o;
+}
+
+constexpr const char* kObjectCols =
+    "SELECT id, hash, name, source_path, unit, triangles, has_mass_properties, volume, density, "
+    "mass, center_of_mass, inertia FROM objects";
+
+}  // namespace
+
+std::optional<ObjectRecord> GraspDatabase::object(std::int64_t id) const {
+  Statement s(impl_->conn, std::string(kObjectCols) + " WHERE id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return read_object(s);
+}
+
+std::vector<ObjectRecord> GraspDatabase::objects() const {
+  Statement s(impl_->conn, std::string(kObjectCols) + " ORDER BY id");
+  std::vector<ObjectRecord> out;
+  while (s.step()) out.push_back(read_object(s));
+  return out;
+}
+
+std::int64_t GraspDatabase::upsert_hand(const HandRecord& h) {
+  impl_->require_writable();
+  if (h.name.empty()) throw InputError("hand record: empty name");
+  auto& c = impl_->conn;
+  Transaction tx(c);
+  {
+    Statement f(c, "SELECT id FROM hands WHERE name = ? AND file_hash = ?");
+    f.bind(1, h.name).bind(2, h.file_hash);
+    if (f.step()) return f.int64(0);
+  }
+  Statement s(c,
+              "INSERT INTO hands(name, file_hash, file_path, joint_names, created_at) "
+              "VALUES(?,?,?,?,?) RETURNING id");
+  s.bind(1, h.name)
+      .bind(2, h.file_hash)
+      .bind(3, h.file_path)
+      .bind(4, json(h.joint_names).dump())
+      .bind(5, detail::utc_now());
+  s.step();
+  const std::int64_t id = s.int64(0);
+  s.run();
+  tx.commit();
+  return id;
+}
+
+std::optional<HandRecord> GraspDatabase::hand(std::int64_t id) const {
+  Statement s(impl_->conn,
+              "SELECT id, name, file_hash, file_path, joint_names FROM hands WHERE id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  HandRecord h;
+  h.id = s.int64(0);
+  h.name = s.text(1);
+  h.file_hash = s.text(2);
+  h.file_path = s.text(3);
+  h.joint_names = json::parse(s.text(4)).get<std::vector<std::string>>();
+  return h;
+}
+
+// -------------------------------------------------------------------------------------- runs
+
+namespace {
+
+constexpr const char* kRunCols =
+    "SELECT r.id, r.object_id, r.hand_id, o.name, h.name, r.planner, r.settings, r.seed, "
+    "r.status, r.started_at, r.finished_at, r.attempts, r.time_s, r.timings, r.candidates, "
+    "r.evaluated, r.force_closure, r.distinct_fc, "
+    "(SELECT COUNT(*) FROM grasps g WHERE g.run_id = r.id) "
+    "FROM runs r JOIN objects o ON o.id = r.object_id JOIN hands h ON h.id = r.hand_id";
+
+PlannerRun read_run(const Statement& s) {
+  PlannerRun r;
+  r.id = s.int64(0);
+  r.object_id = s.int64(1);
+  r.hand_id = s.int64(2);
+  r.object_name = s.text(3);
+  r.hand_name = s.text(4);
+  r.planner = s.text(5);
+  r.settings_json = s.text(6);
+  r.seed = static_cast<std::uint64_t>(s.int64(7));
+  r.status = s.text(8);
+  r.started_at = s.text(9);
+  r.finished_at = s.text(10);
+  r.attempts = static_cast<int>(s.int64(11));
+  r.summary.status = text_status(r.status);
+  r.summary.time_s = s.real(12);
+  r.summary.timings_json = s.text(13);
+  r.summary.candidates = s.int64(14);
+  r.summary.evaluated = s.int64(15);
+  r.summary.force_closure = s.int64(16);
+  r.summary.distinct_fc = s.int64(17);
+  r.grasp_count = s.int64(18);
+  return r;
+}
+
+}  // namespace
+
+std::optional<PlannerRun> GraspDatabase::run(std::int64_t run_id) const {
+  Statement s(impl_->conn, std::string(kRunCols) + " WHERE r.id = ?");
+  s.bind(1, run_id);
+  if (!s.step()) return std::nullopt;
+  return read_run(s);
+}
+
+std::vector<PlannerRun> GraspDatabase::runs() const {
+  Statement s(impl_->conn, std::string(kRunCols) + " ORDER BY r.id");
+  std::vector<PlannerRun> out;
+  while (s.step()) out.push_back(read_run(s));
+  return out;
+}
+
+BeginRunResult GraspDatabase::begin_run(const RunRequest& q) {
+  impl_->require_writable();
+  if (q.planner.empty()) throw InputError("begin_run: empty planner name");
+  const std::string settings = canonical_json(q.settings_json, "planner settings", true);
+  auto& c = impl_->conn;
+  Transaction tx(c);
+  {
+    Statement o(c, "SELECT 1 FROM objects WHERE id = ?");
+    o.bind(1, q.object_id);
+    if (!o.step()) {
+      throw InputError("begin_run: no object with id " + std::to_string(q.object_id) +
+                       "; upsert_object returns the id to use");
+    }
+    Statement h(c, "SELECT 1 FROM hands WHERE id = ?");
+    h.bind(1, q.hand_id);
+    if (!h.step()) {
+      throw InputError("begin_run: no hand with id " + std::to_string(q.hand_id) +
+                       "; upsert_hand returns the id to use");
+    }
+  }
+  BeginRunResult out;
+  std::int64_t id = -1;
+  {
+    Statement f(c,
+                "SELECT id, status FROM runs WHERE object_id = ? AND hand_id = ? AND planner = ? "
+                "AND settings = ? AND seed = ?");
+    f.bind(1, q.object_id)
+        .bind(2, q.hand_id)
+        .bind(3, q.planner)
+        .bind(4, settings)
+        .bind(5, static_cast<std::int64_t>(q.seed));
+    if (f.step()) {
+      id = f.int64(0);
+      const bool running = f.text(1) == "running";
+      if (running) {
+        out.state = RunState::kResumed;
+        Statement u(c, "UPDATE runs SET attempts = attempts + 1 WHERE id = ?");
+        u.bind(1, id).run();
+      } else if (q.redo) {
+        Statement d(c, "DELETE FROM runs WHERE id = ?");  // grasps cascade
+        d.bind(1, id).run();
+        id = -1;
+      } else {
+        out.state = RunState::kFinished;
+      }
+    }
+  }
+  if (id < 0) {
+    Statement ins(c,
+                  "INSERT INTO runs(object_id, hand_id, planner, settings, seed, status, "
+                  "started_at) VALUES(?,?,?,?,?,'running',?) RETURNING id");
+    ins.bind(1, q.object_id)
+        .bind(2, q.hand_id)
+        .bind(3, q.planner)
+        .bind(4, settings)
+        .bind(5, static_cast<std::int64_t>(q.seed))
+        .bind(6, detail::utc_now());
+    ins.step();
+    id = ins.int64(0);
+    ins.run();
+    out.state = RunState::kNew;
+  }
+  tx.commit();
+  {
+    Statement s(c, "SELECT candidate_index FROM grasps WHERE run_id = ? ORDER BY candidate_index");
+    s.bind(1, id);
+    while (s.step()) out.stored_candidates.push_back(static_cast<int>(s.int64(0)));
+  }
+  out.run = *run(id);
+  return out;
+}
+
+std::int64_t GraspDatabase::add_grasp(std::int64_t run_id, const grasp::Grasp& g) {
+  return add_grasps(run_id, std::span<const grasp::Grasp>(&g, 1)).front();
+}
+
+std::vector<std::int64_t> GraspDatabase::add_grasps(std::int64_t run_id,
+                                                    std::span<const grasp::Grasp> gs) {
+  impl_->require_writable();
+  std::vector<std::int64_t> ids;
+  ids.reserve(gs.size());
+  Transaction tx(impl_->conn);
+  const auto info = impl_->load_run_info(run_id);
+  if (info.status != "running") {
+    throw Error(impl_->conn.path().string() + ": planner run " + std::to_string(run_id) +
+                " is finished (" + info.status + "); begin_run returned it as kFinished — " +
+                "pass redo to plan it again");
+  }
+  for (std::size_t i = 0; i < gs.size(); ++i) ids.push_back(impl_->insert(info, run_id, gs[i], i));
+  tx.commit();
+  return ids;
+}
+
+void GraspDatabase::finish_run(std::int64_t run_id, const RunSummary& s) {
+  impl_->require_writable();
+  const std::string timings = canonical_json(s.timings_json, "run timings", true);
+  if (s.candidates < 0 || s.evaluated < 0 || s.force_closure < 0 || s.distinct_fc < 0) {
+    throw InputError("finish_run: negative candidate counts");
+  }
+  auto& c = impl_->conn;
+  Transaction tx(c);
+  const auto info = impl_->load_run_info(run_id);
+  if (info.status != "running") {
+    throw Error(c.path().string() + ": planner run " + std::to_string(run_id) +
+                " is already finished (" + info.status + ")");
+  }
+  Statement u(c,
+              "UPDATE runs SET status = ?, finished_at = ?, time_s = ?, timings = ?, "
+              "candidates = ?, evaluated = ?, force_closure = ?, distinct_fc = ? WHERE id = ?");
+  u.bind(1, status_text(s.status))
+      .bind(2, detail::utc_now())
+      .bind(3, s.time_s)
+      .bind(4, timings)
+      .bind(5, s.candidates)
+      .bind(6, s.evaluated)
+      .bind(7, s.force_closure)
+      .bind(8, s.distinct_fc)
+      .bind(9, run_id)
+      .run();
+  tx.commit();
+}
+
+// ------------------------------------------------------------------------------------ grasps
+
+namespace {
+
+constexpr const char* kGraspCols =
+    "SELECT g.id, g.run_id, g.object_id, g.candidate_index, g.grasp_type, g.start_point, "
+    "g.approach, g.roll, g.preshape, g.preshape_q, g.final_q, g.pose, g.contacts, "
+    "g.force_closure, g.epsilon, g.norm, g.volume, g.robust_epsilon, g.robust_samples, "
+    "r.planner, r.settings, r.seed, h.name, h.joint_names, o.name, o.hash "
+    "FROM grasps g JOIN runs r ON r.id = g.run_id JOIN hands h ON h.id = g.hand_id "
+    "JOIN objects o ON o.id = g.object_id";
+
+StoredGrasp read_grasp(const Statement& s) {
+  StoredGrasp out;
+  auto& g = out.grasp;
+  g.id = s.int64(0);
+  out.run_id = s.int64(1);
+  out.object_id = s.int64(2);
+  g.candidate_index = static_cast<int>(s.int64(3));
+  g.grasp_type = s.text(4);
+  g.start_point = json_vec(json::parse(s.text(5)));
+  g.approach = json_vec(json::parse(s.text(6)));
+  g.roll = s.real(7);
+  g.preshape = s.text(8);
+  g.preshape_q = json_doubles(json::parse(s.text(9)));
+  g.final_q = json_doubles(json::parse(s.text(10)));
+  g.pose = text_pose(s.text(11));
+  g.contacts = text_contacts(s.text(12));
+  g.quality.force_closure = s.int64(13) != 0;
+  g.quality.epsilon = s.real(14);
+  g.quality.norm = s.text(15);
+  g.quality.volume = s.real(16);
+  g.quality.robust_epsilon = s.real(17);
+  g.quality.robust_samples = static_cast<int>(s.int64(18));
+  g.planner = s.text(19);
+  g.planner_settings = s.text(20);
+  g.seed = static_cast<std::uint64_t>(s.int64(21));
+  g.hand = s.text(22);
+  out.joint_names = json::parse(s.text(23)).get<std::vector<std::string>>();
+  out.object_name = s.text(24);
+  out.object_hash = s.text(25);
+  return out;
+}
+
+}  // namespace
+
+std::vector<StoredGrasp> GraspDatabase::query_grasps(const GraspQuery& q) const {
+  Statement s(impl_->conn,
+              std::string(kGraspCols) +
+                  " WHERE (?1 = '' OR o.name = ?1 OR o.hash = lower(?1) OR (length(?1) >= 6 AND "
+                  "substr(o.hash, 1, length(?1)) = lower(?1))) AND (?2 = '' OR h.name = ?2) AND "
+                  "(?3 = '' OR r.planner = ?3) AND (?4 < 0 OR g.run_id = ?4) AND "
+                  "(?5 = 0 OR g.force_closure = 1) "
+                  "ORDER BY g.force_closure DESC, g.epsilon DESC, g.volume DESC, g.id LIMIT ?6");
+  s.bind(1, q.object)
+      .bind(2, q.hand)
+      .bind(3, q.planner)
+      .bind(4, q.run_id)
+      .bind(5, q.force_closure_only ? 1 : 0)
+      .bind(6, q.limit);
+  std::vector<StoredGrasp> out;
+  while (s.step()) out.push_back(read_grasp(s));
+  return out;
+}
+
+std::optional<StoredGrasp> GraspDatabase::get_grasp(std::int64_t id) const {
+  Statement s(impl_->conn, std::string(kGraspCols) + " WHERE g.id = ?");
+  s.bind(1, id);
+  if (!s.step()) return std::nullopt;
+  return read_grasp(s);
+}
+
+std::int64_t GraspDatabase::count_grasps() const {
+  Statement s(impl_->conn, "SELECT COUNT(*) FROM grasps");
+  s.step();
+  return s.int64(0);
+}
+
+}  // namespace pickplan::db
