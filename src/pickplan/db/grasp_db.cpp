@@ -1,9 +1,11 @@
 #include "pickplan/db/grasp_db.hpp"
 
 #include <array>
+#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <sstream>
 
@@ -132,45 +134,165 @@ std::vector<double> json_doubles(const json& j) {
   return v;
 }
 
-std::string pose_text(const grasp::Pose& p) {
-  json a = json::array();
-  for (int i = 0; i < 3; ++i) a.push_back(p.translation()[i]);
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) a.push_back(p.linear()(r, c));
-  return a.dump();
+// Grasp vectors are JSON arrays of numbers written with std::to_chars (shortest decimal that
+// reads back to the same double) and read with std::from_chars: exact, and several times
+// faster than a general JSON parser on the query path. Only finite values are stored here.
+void put(std::string& s, double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof buf, x);
+  s.append(buf, r.ptr);
 }
 
-grasp::Pose text_pose(const std::string& s) {
-  const auto a = json::parse(s);
-  grasp::Pose p = grasp::Pose::Identity();
-  for (int i = 0; i < 3; ++i) p.translation()[i] = a.at(i).get<double>();
+std::string array_text(const double* v, std::size_t n) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i) s += ',';
+    put(s, v[i]);
+  }
+  s += ']';
+  return s;
+}
+std::string array_text(const Vec3& v) { return array_text(v.data(), 3); }
+std::string array_text(const std::vector<double>& v) { return array_text(v.data(), v.size()); }
+
+/// Reads a JSON array of numbers (or, nested = true, an array of such arrays; rows get the
+/// length of each inner array). Throws InputError naming the field when malformed.
+class ArrayReader {
+ public:
+  ArrayReader(std::string_view s, std::string_view field) : s_(s), field_(field) {}
+  void read(std::vector<double>& out, std::vector<std::size_t>* rows = nullptr) {
+    out.clear();
+    skip();
+    expect('[');
+    skip();
+    if (peek() == ']') {
+      ++i_;
+      return;
+    }
+    for (;;) {
+      skip();
+      if (rows) {
+        expect('[');
+        const std::size_t before = out.size();
+        numbers(out);
+        rows->push_back(out.size() - before);
+      } else {
+        number(out);
+      }
+      skip();
+      const char c = next();
+      if (c == ']') break;
+      if (c != ',') bad();
+    }
+  }
+
+ private:
+  void numbers(std::vector<double>& out) {  // after '[' up to and including ']'
+    skip();
+    if (peek() == ']') {
+      ++i_;
+      return;
+    }
+    for (;;) {
+      skip();
+      number(out);
+      skip();
+      const char c = next();
+      if (c == ']') return;
+      if (c != ',') bad();
+    }
+  }
+  void number(std::vector<double>& out) {
+    double x = 0;
+    const auto r = std::from_chars(s_.data() + i_, s_.data() + s_.size(), x);
+    if (r.ec != std::errc()) bad();
+    i_ = static_cast<std::size_t>(r.ptr - s_.data());
+    out.push_back(x);
+  }
+  void skip() {
+    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\n' || s_[i_] == '\t')) ++i_;
+  }
+  char peek() const { return i_ < s_.size() ? s_[i_] : '\0'; }
+  char next() { return i_ < s_.size() ? s_[i_++] : '\0'; }
+  void expect(char c) {
+    if (next() != c) bad();
+  }
+  [[noreturn]] void bad() const {
+    throw InputError("grasp field " + std::string(field_) + ": malformed number array '" +
+                     std::string(s_.substr(0, 80)) + "' (the file was edited or damaged)");
+  }
+  std::string_view s_, field_;
+  std::size_t i_ = 0;
+};
+
+std::vector<double> text_doubles(std::string_view s, std::string_view field) {
+  std::vector<double> v;
+  ArrayReader(s, field).read(v);
+  return v;
+}
+
+Vec3 text_vec(std::string_view s, std::string_view field) {
+  const auto v = text_doubles(s, field);
+  if (v.size() != 3) {
+    throw InputError("grasp field " + std::string(field) + ": expected 3 numbers, got " +
+                     std::to_string(v.size()));
+  }
+  return Vec3(v[0], v[1], v[2]);
+}
+
+/// Pose as 12 numbers: translation x y z, then the rotation matrix row by row.
+std::string pose_text(const grasp::Pose& p) {
+  double v[12];
+  for (int i = 0; i < 3; ++i) v[i] = p.translation()[i];
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) p.linear()(r, c) = a.at(3 + 3 * r + c).get<double>();
+    for (int c = 0; c < 3; ++c) v[3 + 3 * r + c] = p.linear()(r, c);
+  return array_text(v, 12);
+}
+
+grasp::Pose text_pose(std::string_view s) {
+  const auto v = text_doubles(s, "pose");
+  if (v.size() != 12) throw InputError("grasp field pose: expected 12 numbers");
+  grasp::Pose p = grasp::Pose::Identity();
+  for (int i = 0; i < 3; ++i) p.translation()[i] = v[i];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) p.linear()(r, c) = v[3 + 3 * r + c];
   return p;
 }
 
+/// Contacts as [[px,py,pz, nx,ny,nz, link, finger, soft], ...] (soft: 0 or 1).
 std::string contacts_text(const std::vector<hand::HandContact>& cs) {
-  json a = json::array();
-  for (const auto& c : cs) {
-    a.push_back({{"point", vec_json(c.point)},
-                 {"normal", vec_json(c.normal)},
-                 {"link", c.link},
-                 {"finger", c.finger},
-                 {"soft", c.soft}});
+  std::string s = "[";
+  for (std::size_t k = 0; k < cs.size(); ++k) {
+    const auto& c = cs[k];
+    const double v[9] = {c.point.x(),
+                         c.point.y(),
+                         c.point.z(),
+                         c.normal.x(),
+                         c.normal.y(),
+                         c.normal.z(),
+                         static_cast<double>(c.link),
+                         static_cast<double>(c.finger),
+                         c.soft ? 1.0 : 0.0};
+    if (k) s += ',';
+    s += array_text(v, 9);
   }
-  return a.dump();
+  s += ']';
+  return s;
 }
 
-std::vector<hand::HandContact> text_contacts(const std::string& s) {
-  std::vector<hand::HandContact> out;
-  for (const auto& j : json::parse(s)) {
-    hand::HandContact c;
-    c.point = json_vec(j.at("point"));
-    c.normal = json_vec(j.at("normal"));
-    c.link = j.at("link").get<int>();
-    c.finger = j.at("finger").get<int>();
-    c.soft = j.at("soft").get<bool>();
-    out.push_back(c);
+std::vector<hand::HandContact> text_contacts(std::string_view s) {
+  std::vector<double> v;
+  std::vector<std::size_t> rows;
+  ArrayReader(s, "contacts").read(v, &rows);
+  std::vector<hand::HandContact> out(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    if (rows[k] != 9) throw InputError("grasp field contacts: expected 9 numbers per contact");
+    const double* x = &v[9 * k];
+    out[k].point = Vec3(x[0], x[1], x[2]);
+    out[k].normal = Vec3(x[3], x[4], x[5]);
+    out[k].link = static_cast<int>(x[6]);
+    out[k].finger = static_cast<int>(x[7]);
+    out[k].soft = x[8] != 0;
   }
   return out;
 }
@@ -395,12 +517,12 @@ struct GraspDatabase::Impl {
         .bind(3, run.hand_id)
         .bind(4, g.candidate_index)
         .bind(5, g.grasp_type)
-        .bind(6, vec_json(g.start_point).dump())
-        .bind(7, vec_json(g.approach).dump())
+        .bind(6, array_text(g.start_point))
+        .bind(7, array_text(g.approach))
         .bind(8, g.roll)
         .bind(9, g.preshape)
-        .bind(10, json(g.preshape_q).dump())
-        .bind(11, json(g.final_q).dump())
+        .bind(10, array_text(g.preshape_q))
+        .bind(11, array_text(g.final_q))
         .bind(12, pose)
         .bind(13, contacts_text(g.contacts))
         .bind(14, g.quality.force_closure ? 1 : 0)
@@ -474,6 +596,7 @@ GraspDatabase GraspDatabase::open(const fs::path& path, OpenMode mode,
   auto impl = std::make_unique<Impl>(path, flags, ro);
   auto& c = impl->conn;
   sqlite3_busy_timeout(c.get(), settings.busy_timeout_ms);
+  c.exec("PRAGMA temp_store = MEMORY; PRAGMA cache_size = -32768");  // 32 MiB
   if (ro) {
     impl->version = detail::read_schema_version(c);
   } else {
@@ -808,7 +931,9 @@ constexpr const char* kGraspCols =
     "FROM grasps g JOIN runs r ON r.id = g.run_id JOIN hands h ON h.id = g.hand_id "
     "JOIN objects o ON o.id = g.object_id";
 
-StoredGrasp read_grasp(const Statement& s) {
+using JointNameCache = std::map<std::string, std::vector<std::string>>;
+
+StoredGrasp read_grasp(const Statement& s, JointNameCache& names) {
   StoredGrasp out;
   auto& g = out.grasp;
   g.id = s.int64(0);
@@ -816,12 +941,12 @@ StoredGrasp read_grasp(const Statement& s) {
   out.object_id = s.int64(2);
   g.candidate_index = static_cast<int>(s.int64(3));
   g.grasp_type = s.text(4);
-  g.start_point = json_vec(json::parse(s.text(5)));
-  g.approach = json_vec(json::parse(s.text(6)));
+  g.start_point = text_vec(s.text(5), "start_point");
+  g.approach = text_vec(s.text(6), "approach");
   g.roll = s.real(7);
   g.preshape = s.text(8);
-  g.preshape_q = json_doubles(json::parse(s.text(9)));
-  g.final_q = json_doubles(json::parse(s.text(10)));
+  g.preshape_q = text_doubles(s.text(9), "preshape_q");
+  g.final_q = text_doubles(s.text(10), "final_q");
   g.pose = text_pose(s.text(11));
   g.contacts = text_contacts(s.text(12));
   g.quality.force_closure = s.int64(13) != 0;
@@ -834,7 +959,12 @@ StoredGrasp read_grasp(const Statement& s) {
   g.planner_settings = s.text(20);
   g.seed = static_cast<std::uint64_t>(s.int64(21));
   g.hand = s.text(22);
-  out.joint_names = json::parse(s.text(23)).get<std::vector<std::string>>();
+  const std::string jn = s.text(23);
+  auto it = names.find(jn);
+  if (it == names.end()) {
+    it = names.emplace(jn, json::parse(jn).get<std::vector<std::string>>()).first;
+  }
+  out.joint_names = it->second;
   out.object_name = s.text(24);
   out.object_hash = s.text(25);
   return out;
@@ -842,22 +972,53 @@ StoredGrasp read_grasp(const Statement& s) {
 
 }  // namespace
 
+namespace {
+
+std::vector<std::int64_t> ids_of(const Connection& c, const char* sql, const std::string& key) {
+  Statement s(c, sql);
+  s.bind(1, key);
+  std::vector<std::int64_t> ids;
+  while (s.step()) ids.push_back(s.int64(0));
+  return ids;
+}
+
+std::string in_list(const std::vector<std::int64_t>& ids) {
+  std::string s = "(";
+  for (std::size_t i = 0; i < ids.size(); ++i) s += (i ? "," : "") + std::to_string(ids[i]);
+  return s + ")";
+}
+
+}  // namespace
+
 std::vector<StoredGrasp> GraspDatabase::query_grasps(const GraspQuery& q) const {
-  Statement s(impl_->conn,
-              std::string(kGraspCols) +
-                  " WHERE (?1 = '' OR o.name = ?1 OR o.hash = lower(?1) OR (length(?1) >= 6 AND "
-                  "substr(o.hash, 1, length(?1)) = lower(?1))) AND (?2 = '' OR h.name = ?2) AND "
-                  "(?3 = '' OR r.planner = ?3) AND (?4 < 0 OR g.run_id = ?4) AND "
-                  "(?5 = 0 OR g.force_closure = 1) "
-                  "ORDER BY g.force_closure DESC, g.epsilon DESC, g.volume DESC, g.id LIMIT ?6");
-  s.bind(1, q.object)
-      .bind(2, q.hand)
-      .bind(3, q.planner)
-      .bind(4, q.run_id)
-      .bind(5, q.force_closure_only ? 1 : 0)
-      .bind(6, q.limit);
+  const auto& c = impl_->conn;
+  // Resolve names to ids first so the (object_id, quality) index serves the query.
+  std::string where = " WHERE 1";
+  if (!q.object.empty()) {
+    const auto ids = ids_of(c,
+                            "SELECT id FROM objects WHERE name = ?1 OR hash = lower(?1) OR "
+                            "(length(?1) >= 6 AND substr(hash, 1, length(?1)) = lower(?1))",
+                            q.object);
+    if (ids.empty()) return {};
+    where += " AND g.object_id IN " + in_list(ids);
+  }
+  if (!q.hand.empty()) {
+    const auto ids = ids_of(c, "SELECT id FROM hands WHERE name = ?1", q.hand);
+    if (ids.empty()) return {};
+    where += " AND g.hand_id IN " + in_list(ids);
+  }
+  if (!q.planner.empty()) where += " AND r.planner = ?1";
+  if (q.run_id >= 0) where += " AND g.run_id = ?2";
+  if (q.force_closure_only) where += " AND g.force_closure = 1";
+  Statement s(c, std::string(kGraspCols) + where +
+                     " ORDER BY g.force_closure DESC, g.epsilon DESC, g.volume DESC, g.id "
+                     "LIMIT ?3");
+  if (!q.planner.empty()) s.bind(1, q.planner);
+  if (q.run_id >= 0) s.bind(2, q.run_id);
+  s.bind(3, q.limit);
   std::vector<StoredGrasp> out;
-  while (s.step()) out.push_back(read_grasp(s));
+  JointNameCache names;
+  while (s.step()) out.push_back(read_grasp(s, names));
   return out;
 }
 
@@ -865,7 +1026,8 @@ std::optional<StoredGrasp> GraspDatabase::get_grasp(std::int64_t id) const {
   Statement s(impl_->conn, std::string(kGraspCols) + " WHERE g.id = ?");
   s.bind(1, id);
   if (!s.step()) return std::nullopt;
-  return read_grasp(s);
+  JointNameCache names;
+  return read_grasp(s, names);
 }
 
 std::int64_t GraspDatabase::count_grasps() const {
