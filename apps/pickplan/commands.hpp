@@ -15,6 +15,12 @@ void add_mesh_commands(CLI::App& app, Globals& g);
 void add_robot_commands(CLI::App& app, Globals& g);
 void add_hand_commands(CLI::App& app, Globals& g);
 void add_grasp_commands(CLI::App& app, Globals& g);
+/// `grasps list|show|export` (the grasp database).
+void add_grasps_commands(CLI::App& app, Globals& g);
+/// The `grasps` group, created on first use: every `grasps` subcommand registers into it.
+CLI::App* grasps_group(CLI::App& app);
+/// Grasp database path: `flag` if given, else $PICKPLAN_DB, else "pickplan.db".
+std::string default_db_path(const std::string& flag);
 
 /// Runs `body`, mapping pickplan::InputError to exit code 2 with a one-line message
 /// (and {"error": ...} on stdout when --json).

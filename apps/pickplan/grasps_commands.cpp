@@ -1,0 +1,386 @@
+// `pickplan grasps ...`: list, show, export (the grasp database). `grasps plan` registers
+// itself into the same group through grasps_group().
+#include <Eigen/Geometry>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "pickplan/core/error.hpp"
+#include "pickplan/db/grasp_db.hpp"
+
+namespace pickplan::cli {
+
+std::string default_db_path(const std::string& flag) {
+  if (!flag.empty()) return flag;
+  const char* env = std::getenv("PICKPLAN_DB");
+  if (env != nullptr && *env != '\0') return env;
+  return "pickplan.db";
+}
+
+CLI::App* grasps_group(CLI::App& app) {
+  for (auto* sub : app.get_subcommands({})) {
+    if (sub->get_name() == "grasps") return sub;
+  }
+  auto* g = app.add_subcommand("grasps", "plan grasps and use the grasp database");
+  g->require_subcommand(1);
+  return g;
+}
+
+namespace {
+
+using nlohmann::json;
+namespace fs = std::filesystem;
+using db::Vec3;
+
+struct Filter {
+  std::string db, object, hand, planner;
+  std::int64_t run = -1;
+  bool fc_only = false;
+  std::int64_t limit = -1;
+};
+
+db::GraspQuery to_query(const Filter& f) {
+  db::GraspQuery q;
+  q.object = f.object;
+  q.hand = f.hand;
+  q.planner = f.planner;
+  q.run_id = f.run;
+  q.force_closure_only = f.fc_only;
+  q.limit = f.limit;
+  return q;
+}
+
+db::GraspDatabase open_db(const std::string& flag) {
+  return db::GraspDatabase::open(default_db_path(flag), db::OpenMode::kReadOnly);
+}
+
+json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+json xyz(const Vec3& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
+json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
+
+json contacts_json(const std::vector<hand::HandContact>& cs) {
+  json a = json::array();
+  for (const auto& c : cs) {
+    a.push_back({{"point_m", vec(c.point)},
+                 {"normal", vec(c.normal)},
+                 {"link", c.link},
+                 {"finger", c.finger},
+                 {"model", c.soft ? "soft_finger" : "point"}});
+  }
+  return a;
+}
+
+json settings_json(const std::string& text) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception&) {
+    return text;
+  }
+}
+
+json pose_json(const grasp::Pose& p) {
+  const Eigen::Quaterniond q(p.linear());
+  return {{"position", xyz(p.translation())},
+          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+}
+
+json summary_json(const db::StoredGrasp& s) {
+  const auto& g = s.grasp;
+  return {{"id", g.id},
+          {"object", s.object_name},
+          {"object_hash", s.object_hash},
+          {"hand", g.hand},
+          {"planner", g.planner},
+          {"run", s.run_id},
+          {"seed", g.seed},
+          {"candidate_index", g.candidate_index},
+          {"grasp_type", g.grasp_type},
+          {"force_closure", g.quality.force_closure},
+          {"epsilon", number_or_null(g.quality.epsilon)},
+          {"volume", number_or_null(g.quality.volume)},
+          {"contacts", g.contacts.size()}};
+}
+
+json full_json(const db::StoredGrasp& s) {
+  const auto& g = s.grasp;
+  json j = summary_json(s);
+  j["planner_settings"] = settings_json(g.planner_settings);
+  j["start_point_m"] = vec(g.start_point);
+  j["approach"] = vec(g.approach);
+  j["roll_rad"] = g.roll;
+  j["preshape"] = g.preshape;
+  j["joint_names"] = s.joint_names;
+  j["preshape_q"] = g.preshape_q;
+  j["final_q"] = g.final_q;
+  j["pose"] = pose_json(g.pose);
+  j["contacts"] = contacts_json(g.contacts);
+  j["quality"] = {{"force_closure", g.quality.force_closure},
+                  {"epsilon", number_or_null(g.quality.epsilon)},
+                  {"norm", g.quality.norm},
+                  {"volume", number_or_null(g.quality.volume)},
+                  {"robust_epsilon", number_or_null(g.quality.robust_epsilon)},
+                  {"robust_samples", g.quality.robust_samples}};
+  return j;
+}
+
+int run_list(const Globals& g, const Filter& f) {
+  const auto d = open_db(f.db);
+  const auto gs = d.query_grasps(to_query(f));
+  if (g.json) {
+    json a = json::array();
+    for (const auto& s : gs) a.push_back(summary_json(s));
+    std::cout << json{{"db", d.path().string()}, {"count", gs.size()}, {"grasps", a}}.dump(2)
+              << "\n";
+  } else if (gs.empty()) {
+    std::cout << "no grasps match in " << d.path().string() << "\n";
+  } else {
+    std::printf("%8s  %-16s %-14s %-15s %6s %3s %10s %10s\n", "id", "object", "hand", "planner",
+                "run", "fc", "epsilon", "volume");
+    for (const auto& s : gs) {
+      const auto& q = s.grasp.quality;
+      std::printf("%8lld  %-16.16s %-14.14s %-15.15s %6lld %3s %10.5f %10.3g\n",
+                  static_cast<long long>(s.grasp.id), s.object_name.c_str(), s.grasp.hand.c_str(),
+                  s.grasp.planner.c_str(), static_cast<long long>(s.run_id),
+                  q.force_closure ? "yes" : "no", q.epsilon, q.volume);
+    }
+    std::printf("%zu grasp%s\n", gs.size(), gs.size() == 1 ? "" : "s");
+  }
+  return gs.empty() ? 1 : 0;
+}
+
+int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
+  const auto d = open_db(db_flag);
+  const auto s = d.get_grasp(id);
+  if (!s) {
+    throw InputError("grasp " + std::to_string(id) + ": no such id in " + d.path().string() +
+                     "; `pickplan grasps list` shows the ids");
+  }
+  const auto run = d.run(s->run_id);
+  json j = full_json(*s);
+  if (run) {
+    j["run_info"] = {{"id", run->id},
+                     {"status", run->status},
+                     {"started_at", run->started_at},
+                     {"finished_at", run->finished_at},
+                     {"attempts", run->attempts},
+                     {"time_s", number_or_null(run->summary.time_s)},
+                     {"candidates", run->summary.candidates},
+                     {"evaluated", run->summary.evaluated},
+                     {"force_closure", run->summary.force_closure},
+                     {"distinct_fc", run->summary.distinct_fc},
+                     {"grasps", run->grasp_count}};
+  }
+  if (g.json) {
+    std::cout << j.dump(2) << "\n";
+    return 0;
+  }
+  const auto& gr = s->grasp;
+  const auto t = gr.pose.translation();
+  const Eigen::Quaterniond q(gr.pose.linear());
+  std::printf("grasp %lld  object %s (%s)  hand %s\n", static_cast<long long>(gr.id),
+              s->object_name.c_str(), s->object_hash.substr(0, 12).c_str(), gr.hand.c_str());
+  std::printf("planner        %s  seed %llu  run %lld  candidate %d\n", gr.planner.c_str(),
+              static_cast<unsigned long long>(gr.seed), static_cast<long long>(s->run_id),
+              gr.candidate_index);
+  std::printf("settings       %s\n", gr.planner_settings.c_str());
+  std::printf("type           %s  preshape %s\n", gr.grasp_type.c_str(), gr.preshape.c_str());
+  std::printf("pose           %.6f %.6f %.6f  q %.6f %.6f %.6f %.6f (x y z qx qy qz qw)\n", t.x(),
+              t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+  std::printf("approach       %.6f %.6f %.6f  roll %.6f rad\n", gr.approach.x(), gr.approach.y(),
+              gr.approach.z(), gr.roll);
+  std::printf("force closure  %s  epsilon %.6g (%s)  volume %.6g\n",
+              gr.quality.force_closure ? "yes" : "no", gr.quality.epsilon, gr.quality.norm.c_str(),
+              gr.quality.volume);
+  std::printf("contacts       %zu\n", gr.contacts.size());
+  for (const auto& c : gr.contacts) {
+    std::printf("  finger %d link %d  at %.6f %.6f %.6f  normal %.4f %.4f %.4f%s\n", c.finger,
+                c.link, c.point.x(), c.point.y(), c.point.z(), c.normal.x(), c.normal.y(),
+                c.normal.z(), c.soft ? "  (soft)" : "");
+  }
+  return 0;
+}
+
+struct ExportOptions {
+  Filter filter;
+  std::string format = "json";
+  std::string out;
+  double approach_distance = 0.10;
+  double min_distance = 0.05;
+  double max_contact_force = 0;
+};
+
+json trajectory(const std::vector<std::string>& names, const std::vector<double>& q) {
+  std::vector<std::string> n = names;
+  if (n.size() != q.size()) {  // hand changed since: keep positions, number the joints
+    n.clear();
+    for (std::size_t i = 0; i < q.size(); ++i) n.push_back("joint_" + std::to_string(i));
+  }
+  return {{"joint_names", n},
+          {"points",
+           json::array({{{"positions", q}, {"time_from_start", {{"sec", 0}, {"nanosec", 0}}}}})}};
+}
+
+json moveit_grasp(const db::StoredGrasp& s, const ExportOptions& o) {
+  const auto& g = s.grasp;
+  const json header = {{"frame_id", s.object_name}};
+  const Vec3 a = g.approach.normalized();
+  return {{"id", "pickplan-" + std::to_string(g.id)},
+          {"grasp_pose", {{"header", header}, {"pose", pose_json(g.pose)}}},
+          {"pre_grasp_posture", trajectory(s.joint_names, g.preshape_q)},
+          {"grasp_posture", trajectory(s.joint_names, g.final_q)},
+          {"pre_grasp_approach",
+           {{"direction", {{"header", header}, {"vector", xyz(a)}}},
+            {"desired_distance", o.approach_distance},
+            {"min_distance", o.min_distance}}},
+          {"post_grasp_retreat",
+           {{"direction", {{"header", header}, {"vector", xyz(-a)}}},
+            {"desired_distance", o.approach_distance},
+            {"min_distance", o.min_distance}}},
+          {"grasp_quality", number_or_null(g.quality.epsilon)},
+          {"max_contact_force", o.max_contact_force},
+          {"allowed_touch_objects", json::array()},
+          {"pickplan",
+           {{"db_id", g.id},
+            {"object_hash", s.object_hash},
+            {"hand", g.hand},
+            {"grasp_type", g.grasp_type},
+            {"start_point_m", vec(g.start_point)},
+            {"roll_rad", g.roll},
+            {"preshape", g.preshape},
+            {"contacts", contacts_json(g.contacts)},
+            {"force_closure", g.quality.force_closure},
+            {"epsilon", number_or_null(g.quality.epsilon)},
+            {"norm", g.quality.norm},
+            {"volume", number_or_null(g.quality.volume)},
+            {"robust_epsilon", number_or_null(g.quality.robust_epsilon)},
+            {"planner", g.planner},
+            {"planner_settings", settings_json(g.planner_settings)},
+            {"seed", g.seed},
+            {"run", s.run_id},
+            {"candidate_index", g.candidate_index}}}};
+}
+
+int run_export(const Globals& g, const ExportOptions& o) {
+  if (o.format != "json") {
+    throw InputError("--format " + o.format +
+                     ": only json (moveit_msgs/Grasp-shaped) is supported");
+  }
+  if (!(o.approach_distance >= 0) || !(o.min_distance >= 0) ||
+      o.min_distance > o.approach_distance || !std::isfinite(o.approach_distance)) {
+    throw InputError(
+        "--approach-distance / --min-distance: need 0 <= min-distance <= approach-distance (m)");
+  }
+  const auto d = open_db(o.filter.db);
+  const auto gs = d.query_grasps(to_query(o.filter));
+  json a = json::array();
+  for (const auto& s : gs) a.push_back(moveit_grasp(s, o));
+  const json doc = {{"format", "pickplan-moveit-grasps"},
+                    {"version", 1},
+                    {"db", d.path().string()},
+                    {"count", gs.size()},
+                    {"grasps", a}};
+  if (gs.empty()) {
+    std::cerr << "no grasps match in " << d.path().string() << "; nothing exported\n";
+    if (g.json) std::cout << json{{"count", 0}}.dump(2) << "\n";
+    return 1;
+  }
+  if (o.out.empty()) {
+    std::cout << doc.dump(2) << "\n";
+    return 0;
+  }
+  const fs::path out(o.out);
+  const fs::path tmp = out.string() + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::binary);
+    if (!f) throw InputError(o.out + ": cannot write here; check the folder and its permissions");
+    f << doc.dump(2) << "\n";
+    if (!f) throw InputError(o.out + ": write failed (disk full?)");
+  }
+  std::error_code ec;
+  fs::rename(tmp, out, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(o.out + ": cannot replace the file (" + ec.message() + ")");
+  }
+  if (g.json) {
+    std::cout << json{{"count", gs.size()}, {"out", o.out}}.dump(2) << "\n";
+  } else {
+    std::cout << "exported " << gs.size() << " grasp" << (gs.size() == 1 ? "" : "s") << " to "
+              << o.out << "\n";
+  }
+  return 0;
+}
+
+void add_filter_options(CLI::App* c, Filter& f) {
+  c->add_option("--object", f.object, "object name, mesh hash or hash prefix (>= 6 hex digits)");
+  c->add_option("--hand", f.hand, "hand name");
+  c->add_option("--planner", f.planner, "planner name");
+  c->add_option("--run", f.run, "planner run id");
+  c->add_flag("--fc", f.fc_only, "force-closure grasps only");
+  c->add_option("--limit", f.limit, "at most this many, best first (default: all)")
+      ->check(CLI::PositiveNumber);
+}
+
+constexpr const char* kDbHelp =
+    "grasp database file (default: $PICKPLAN_DB, else pickplan.db in the working directory)";
+
+}  // namespace
+
+void add_grasps_commands(CLI::App& app, Globals& g) {
+  auto* grasps = grasps_group(app);
+
+  auto lf = std::make_shared<Filter>();
+  auto* list = grasps->add_subcommand("list", "list stored grasps, best first");
+  list->add_option("--db", lf->db, kDbHelp);
+  add_filter_options(list, *lf);
+  list->add_flag("--json", g.json, "print JSON for machines");
+  list->footer(
+      "Example:\n  pickplan grasps list --db grasps.db --object bracket --hand franka_hand --fc\n"
+      "Order: force closure first, then epsilon, then volume (descending).\n"
+      "Exit codes: 0 grasps listed, 1 none match, 2 bad input (missing or foreign db file).");
+  list->callback([&g, lf] { g.exit_code = guarded(g, [&] { return run_list(g, *lf); }); });
+
+  struct ShowOptions {
+    std::string db;
+    std::int64_t id = -1;
+  };
+  auto so = std::make_shared<ShowOptions>();
+  auto* show = grasps->add_subcommand("show", "show every stored field of one grasp");
+  show->add_option("ID", so->id, "grasp id (from `grasps list`)")->required();
+  show->add_option("--db", so->db, kDbHelp);
+  show->add_flag("--json", g.json, "print JSON for machines");
+  show->footer(
+      "Example:\n  pickplan grasps show 17 --db grasps.db --json\n"
+      "Exit codes: 0 shown, 2 unknown id or bad database file.");
+  show->callback(
+      [&g, so] { g.exit_code = guarded(g, [&] { return run_show(g, so->db, so->id); }); });
+
+  auto eo = std::make_shared<ExportOptions>();
+  auto* ex = grasps->add_subcommand(
+      "export", "export grasps as moveit_msgs/Grasp-shaped JSON (with pickplan's extras)");
+  ex->add_option("--db", eo->filter.db, kDbHelp);
+  ex->add_option("--format", eo->format, "output format: json")->capture_default_str();
+  add_filter_options(ex, eo->filter);
+  ex->add_option("--out", eo->out, "write to this file (default: stdout)");
+  ex->add_option("--approach-distance", eo->approach_distance,
+                 "pre_grasp_approach / post_grasp_retreat desired_distance (m)")
+      ->capture_default_str();
+  ex->add_option("--min-distance", eo->min_distance, "their min_distance (m)")
+      ->capture_default_str();
+  ex->add_option("--max-contact-force", eo->max_contact_force,
+                 "max_contact_force (N; 0 = no limit)")
+      ->capture_default_str();
+  ex->add_flag("--json", g.json, "print a JSON summary (with --out)");
+  ex->footer(
+      "Example:\n  pickplan grasps export --db grasps.db --format json --object bracket --out "
+      "bracket_grasps.json\n"
+      "Format: docs/database.md. Frames: every pose and direction is in the object frame\n"
+      "(header.frame_id = the object's name). Exit codes: 0 exported, 1 none match, 2 bad input.");
+  ex->callback([&g, eo] { g.exit_code = guarded(g, [&] { return run_export(g, *eo); }); });
+}
+
+}  // namespace pickplan::cli
