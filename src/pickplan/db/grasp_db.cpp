@@ -297,6 +297,21 @@ std::vector<hand::HandContact> text_contacts(std::string_view s) {
   return out;
 }
 
+/// Parses a JSON column and converts it with `f`; a damaged value is an InputError naming the
+/// column (the file was edited or damaged), not an internal error.
+template <class F>
+auto stored_json(const std::string& text, std::string_view column, F f) -> decltype(f(json())) {
+  try {
+    return f(json::parse(text));
+  } catch (const std::exception& e) {
+    throw InputError("database column " + std::string(column) + ": damaged value '" +
+                     text.substr(0, 80) + "' (" + e.what() +
+                     "); the file was edited or damaged: restore it or plan again");
+  }
+}
+
+std::vector<std::string> string_list(const json& j) { return j.get<std::vector<std::string>>(); }
+
 std::string canonical_json(const std::string& text, std::string_view what, bool object_only) {
   json j;
   try {
@@ -679,8 +694,12 @@ ObjectRecord read_object(const Statement& s) {
   o.volume = s.real(7);
   o.density = s.real(8);
   o.mass = s.real(9);
-  o.center_of_mass = json_vec(json::parse(s.text(10)));
-  const auto in = json_doubles(json::parse(s.text(11)));
+  const auto in = stored_json(s.text(11), "objects.inertia", [](const json& j) {
+    auto v = json_doubles(j);
+    if (v.size() != 9) throw std::runtime_error("expected 9 numbers");
+    return v;
+  });
+  o.center_of_mass = stored_json(s.text(10), "objects.center_of_mass", json_vec);
   for (int r = 0; r < 3; ++r)
     for (int k = 0; k < 3; ++k) o.inertia(r, k) = in.at(3 * r + k);
   return o;
@@ -741,7 +760,7 @@ std::optional<HandRecord> GraspDatabase::hand(std::int64_t id) const {
   h.name = s.text(1);
   h.file_hash = s.text(2);
   h.file_path = s.text(3);
-  h.joint_names = json::parse(s.text(4)).get<std::vector<std::string>>();
+  h.joint_names = stored_json(s.text(4), "hands.joint_names", string_list);
   return h;
 }
 
@@ -962,7 +981,7 @@ StoredGrasp read_grasp(const Statement& s, JointNameCache& names) {
   const std::string jn = s.text(23);
   auto it = names.find(jn);
   if (it == names.end()) {
-    it = names.emplace(jn, json::parse(jn).get<std::vector<std::string>>()).first;
+    it = names.emplace(jn, stored_json(jn, "hands.joint_names", string_list)).first;
   }
   out.joint_names = it->second;
   out.object_name = s.text(24);

@@ -33,8 +33,9 @@ std::vector<grasp::Grasp> seeded_grasps(int n) {
     const auto oid = db.upsert_object(box_object());
     const auto hid = db.upsert_hand(test_hand());
     const auto run = db.begin_run({oid, hid, "surface-normal", "{}", 3}).run.id;
-    const auto gs = seeded_grasps(n);
-    for (const auto& g : gs) {
+    Rng rng(2024);  // the sequence of seeded_grasps(), generated as it goes
+    for (int i = 0; i < n; ++i) {
+      const auto g = random_grasp(rng, i);
       const std::int64_t id = db.add_grasp(run, g);
       std::int64_t msg[2] = {id, g.candidate_index};
       if (write(fd, msg, sizeof msg) != static_cast<ssize_t>(sizeof msg)) _exit(3);
