@@ -213,11 +213,12 @@ int main(int argc, char** argv) {
   Reporter rep;
   benchmark::RunSpecifiedBenchmarks(&rep);
   benchmark::Shutdown();
-  const double one = g_rate["BM_InsertOnePerTx_Normal/1"];
-  if (one > 0) {
-    std::printf("\n%-34s %14s %12s\n", "insert mode", "grasps/s", "vs 1/tx");
+  const auto base = g_rate.find("BM_InsertOnePerTx_Normal/1/real_time");
+  if (base != g_rate.end() && base->second > 0) {
+    const double one = base->second;
+    std::printf("\n%-40s %14s %12s\n", "insert mode (wall clock)", "grasps/s", "vs 1/tx");
     for (const auto& [name, rate] : g_rate) {
-      std::printf("%-34s %14.0f %11.2fx\n", name.c_str(), rate, rate / one);
+      std::printf("%-40s %14.0f %11.2fx\n", name.c_str(), rate, rate / one);
     }
   }
   return 0;
