@@ -397,3 +397,35 @@ TEST(GraspDb, ShippedHandRecord) {
 
 }  // namespace
 }  // namespace pickplan::db
+
+namespace pickplan::db {
+namespace {
+
+using pickplan::testing::ScopedTempDir;
+using namespace pickplan::db::testing;
+
+TEST(GraspDb, ReaderSeesEveryCommitWhileAWriterWorks) {
+  ScopedTempDir d;
+  const auto p = d.path / "g.db";
+  auto writer = GraspDatabase::open(p, OpenMode::kCreate);
+  const auto run = writer
+                       .begin_run({writer.upsert_object(box_object()),
+                                   writer.upsert_hand(test_hand()), "p", "{}", 1})
+                       .run.id;
+  auto reader = GraspDatabase::open(p, OpenMode::kReadOnly);
+  Rng rng(4);
+  for (int i = 0; i < 20; ++i) {
+    const auto id = writer.add_grasp(run, random_grasp(rng, i));
+    ASSERT_EQ(reader.count_grasps(), i + 1);
+    ASSERT_TRUE(reader.get_grasp(id).has_value());
+  }
+  EXPECT_EQ(reader.run(run)->status, "running");
+  writer.finish_run(run, {});
+  EXPECT_EQ(reader.run(run)->status, "ok");
+  // A second writer on the same file finds the finished run (nothing to redo).
+  auto writer2 = GraspDatabase::open(p, OpenMode::kReadWrite);
+  EXPECT_EQ(writer2.begin_run({1, 1, "p", "{}", 1}).state, RunState::kFinished);
+}
+
+}  // namespace
+}  // namespace pickplan::db
