@@ -308,8 +308,11 @@ TEST(CliGrasps, RealObjectHashIsStable) {
   geometry::MeshLoadSettings ls;
   ls.unit = geometry::LengthUnit::kMetre;
   const auto a = db::make_object_record(geometry::load_mesh(obj, ls).mesh, "soup", obj, "m");
-  const auto b = db::make_object_record(geometry::load_mesh(obj, ls).mesh, "soup2", obj, "m");
+  const auto b = db::make_object_record(geometry::load_mesh(obj, ls), obj);
   EXPECT_EQ(a.hash, b.hash);
+  EXPECT_EQ(b.name, "textured_simple_reoriented");
+  EXPECT_EQ(b.unit, "m");
+  EXPECT_EQ(b.source_path, obj.string());
   ScopedTempDir d;
   const auto p = d.path / "soup.db";
   {

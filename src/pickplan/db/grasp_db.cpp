@@ -98,6 +98,12 @@ ObjectRecord make_object_record(const geometry::TriangleMesh& mesh, std::string 
   return r;
 }
 
+ObjectRecord make_object_record(const geometry::MeshLoadResult& loaded, const fs::path& source,
+                                double density) {
+  return make_object_record(loaded.mesh, source.stem().string(), source.string(),
+                            std::string(geometry::to_string(loaded.unit_assumed)), density);
+}
+
 HandRecord make_hand_record(const hand::HandModel& hand) {
   HandRecord r;
   r.name = hand.name;

@@ -30,6 +30,7 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh.hpp"
+#include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/grasp.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
@@ -98,6 +99,9 @@ std::string sha256_hex(std::string_view bytes);
 /// (left out, NaN, when the mesh has no positive volume).
 ObjectRecord make_object_record(const geometry::TriangleMesh& mesh, std::string name,
                                 std::string source_path, std::string unit, double density = 1000.0);
+/// Same for a loaded file: name = the file's stem, unit = the unit it was read in.
+ObjectRecord make_object_record(const geometry::MeshLoadResult& loaded,
+                                const std::filesystem::path& source, double density = 1000.0);
 /// Hand record of a loaded hand: name, hash of its YAML + URDF files, joint names.
 HandRecord make_hand_record(const hand::HandModel& hand);
 
