@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <limits>
 #include <random>
+#include <set>
 
 #include "db_support.hpp"
 #include "pickplan/db/detail/sha256.hpp"
@@ -392,7 +393,15 @@ TEST(GraspDb, ShippedHandRecord) {
   EXPECT_EQ(r.file_hash.size(), 64u);
   EXPECT_EQ(static_cast<int>(r.joint_names.size()), h.dof());
   EXPECT_EQ(make_hand_record(h).file_hash, r.file_hash);
-  EXPECT_NE(make_hand_record(hand::load_hand_by_name("robotiq_2f85")).file_hash, r.file_hash);
+  // Every shipped hand: its own hash, one name per joint value.
+  std::set<std::string> hashes;
+  for (const auto& [name, path] : hands) {
+    const auto hh = hand::load_hand(path);
+    const auto rr = make_hand_record(hh);
+    EXPECT_EQ(static_cast<int>(rr.joint_names.size()), hh.dof()) << name;
+    EXPECT_TRUE(hashes.insert(rr.file_hash).second) << name;
+  }
+  EXPECT_GE(hashes.size(), 2u);
 }
 
 }  // namespace
