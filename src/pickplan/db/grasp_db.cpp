@@ -604,6 +604,10 @@ GraspDatabase GraspDatabase::open(const fs::path& path, OpenMode mode,
   if (exists && size > 0) {
     check_header(path, size);
     found_version = inspect(path);
+    if (found_version == 0 && mode != OpenMode::kCreate) {
+      throw InputError(p + ": an empty SQLite file (no tables), not a grasp database yet; " +
+                       "create the database by planning with --db");
+    }
     if (mode == OpenMode::kReadOnly && found_version < kSchemaVersion) {
       throw InputError(p + ": schema version " + std::to_string(found_version) +
                        " is older than this pickplan's (" + std::to_string(kSchemaVersion) +

@@ -181,6 +181,21 @@ TEST(GraspDbFiles, ForeignSqliteFileRejectedUntouched) {
   expect_rejected_untouched(g, "application_id 0x47504b47");
 }
 
+TEST(GraspDbFiles, EmptySqliteFileAdoptedByCreateOnly) {
+  ScopedTempDir d;
+  const auto p = d.path / "empty.sqlite";
+  {
+    detail::Connection c(p, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE);
+    c.exec("PRAGMA user_version = 3");  // writes a header page, no tables
+  }
+  ASSERT_GT(fs::file_size(p), 0u);
+  const FileSnapshot before(p);
+  EXPECT_THROW(GraspDatabase::open(p, OpenMode::kReadOnly), InputError);
+  EXPECT_THROW(GraspDatabase::open(p, OpenMode::kReadWrite), InputError);
+  EXPECT_TRUE(FileSnapshot(p) == before);
+  EXPECT_EQ(GraspDatabase::open(p, OpenMode::kCreate).schema_version(), kSchemaVersion);
+}
+
 TEST(GraspDbFiles, NewerSchemaRejectedUntouched) {
   ScopedTempDir d;
   const auto p = d.path / "future.db";
