@@ -1,0 +1,154 @@
+#include "pickplan/collision/checker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <sstream>
+#include <string>
+
+#include "pickplan/core/error.hpp"
+#include "pickplan/geometry/mesh_io.hpp"
+
+namespace pickplan::collision {
+namespace {
+
+void check_q(std::span<const double> q, std::size_t n, const char* what) {
+  for (std::size_t i = 0; i < q.size(); ++i)
+    if (!std::isfinite(q[i]))
+      throw InputError(std::string(what) + ": joint value " + std::to_string(i % n) +
+                       " of configuration " + std::to_string(i / n) + " is NaN or infinite");
+}
+
+}  // namespace
+
+bool CollisionChecker::in_collision(std::span<const double> q) {
+  if (q.size() != static_cast<std::size_t>(dof_))
+    throw InputError("in_collision: got " + std::to_string(q.size()) +
+                     " joint values, the robot has " + std::to_string(dof_));
+  check_q(q, dof_, "in_collision");
+  return do_in_collision(q);
+}
+
+void CollisionChecker::in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out) {
+  if (qs.size() != out.size() * static_cast<std::size_t>(dof_))
+    throw InputError("in_collision_batch: " + std::to_string(qs.size()) + " joint values for " +
+                     std::to_string(out.size()) + " configurations of " + std::to_string(dof_) +
+                     " joints");
+  check_q(qs, dof_, "in_collision_batch");
+  do_in_collision_batch(qs, out);
+}
+
+void CollisionChecker::do_in_collision_batch(std::span<const double> qs,
+                                             std::span<std::uint8_t> out) {
+  for (std::size_t i = 0; i < out.size(); ++i)
+    out[i] = do_in_collision(qs.subspan(i * dof_, dof_)) ? 1 : 0;
+}
+
+RobotBodies make_robot_bodies(const robot::RobotModel& model, const AllowedCollisionMatrix& acm) {
+  RobotBodies rb;
+  std::map<std::pair<std::string, std::string>, std::shared_ptr<const geometry::TriangleMesh>>
+      meshes;  // (path, scale) → mesh, so links sharing a file share the mesh
+  std::vector<int> body_of_link(model.links.size(), -1);
+  for (std::size_t l = 0; l < model.links.size(); ++l) {
+    const auto& link = model.links[l];
+    if (link.collision.empty()) continue;
+    Body b;
+    b.name = link.name;
+    b.link = static_cast<int>(l);
+    for (std::size_t g = 0; g < link.collision.size(); ++g) {
+      const robot::Geometry& geo = link.collision[g];
+      const std::string where =
+          model.name + ": link " + link.name + " collision " + std::to_string(g);
+      Shape s;
+      switch (geo.kind) {
+        case robot::Geometry::Kind::kBox:
+          s = Shape::box(geo.size, geo.origin);
+          break;
+        case robot::Geometry::Kind::kCylinder:
+          s = Shape::cylinder(geo.radius, geo.length, geo.origin);
+          break;
+        case robot::Geometry::Kind::kSphere:
+          s = Shape::sphere(geo.radius, geo.origin);
+          break;
+        case robot::Geometry::Kind::kMesh: {
+          std::ostringstream key;
+          key << geo.scale.transpose();
+          auto& mesh = meshes[{geo.mesh.string(), key.str()}];
+          if (!mesh) {
+            geometry::MeshLoadSettings ls;
+            ls.unit = geometry::LengthUnit::kMetre;  // URDF meshes are in metres
+            auto loaded = geometry::load_mesh(geo.mesh, ls);
+            std::vector<Vec3> v = loaded.mesh.vertices();
+            for (auto& p : v) p = p.cwiseProduct(geo.scale);
+            mesh = std::make_shared<const geometry::TriangleMesh>(std::move(v),
+                                                                  loaded.mesh.triangles());
+          }
+          s = Shape::triangle_mesh(mesh, geo.origin);
+          break;
+        }
+      }
+      validate(s, where);
+      b.shapes.push_back(std::move(s));
+    }
+    body_of_link[l] = static_cast<int>(rb.bodies.size());
+    rb.bodies.push_back(std::move(b));
+  }
+  AllowedCollisionMatrix skip = acm;
+  for (const auto& [a, b] : adjacent_link_pairs(model)) skip.allow(a, b);
+  const int n = static_cast<int>(rb.bodies.size());
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j)
+      if (!skip.allowed(rb.bodies[i].link, rb.bodies[j].link)) rb.self_pairs.emplace_back(i, j);
+  return rb;
+}
+
+RobotBodies add_attached_bodies(const RobotBodies& links, const robot::RobotModel& model,
+                                const Scene& scene) {
+  RobotBodies rb = links;
+  for (const Body& b : rb.bodies)
+    if (b.attached >= 0)
+      throw InputError("add_attached_bodies: bodies already hold attached objects");
+  if (scene.attached.empty()) return rb;
+  const int num_link_bodies = static_cast<int>(links.bodies.size());
+  for (std::size_t a = 0; a < scene.attached.size(); ++a) {
+    const AttachedObject& ao = scene.attached[a];
+    if (ao.link < 0 || ao.link >= static_cast<int>(model.links.size()))
+      throw InputError("attached object '" + ao.name + "': link index " + std::to_string(ao.link) +
+                       " is not a link of robot '" + model.name + "'");
+    for (int t : ao.touch_links)
+      if (t < 0 || t >= static_cast<int>(model.links.size()))
+        throw InputError("attached object '" + ao.name + "': touch link index " +
+                         std::to_string(t) + " is not a link of robot '" + model.name + "'");
+    Body b;
+    b.name = ao.name;
+    b.link = ao.link;
+    b.attached = static_cast<int>(a);
+    b.shapes = ao.shapes;
+    for (std::size_t k = 0; k < b.shapes.size(); ++k)
+      validate(b.shapes[k], "attached object '" + ao.name + "' shape " + std::to_string(k));
+    rb.bodies.push_back(std::move(b));
+  }
+
+  const int n = static_cast<int>(rb.bodies.size());
+  for (int i = 0; i < n; ++i)
+    for (int j = std::max(i + 1, num_link_bodies); j < n; ++j) {
+      const Body& A = rb.bodies[i];
+      const Body& B = rb.bodies[j];
+      if (i >= num_link_bodies) {
+        if (A.link == B.link) continue;
+      } else {
+        const Body& obj = i >= num_link_bodies ? A : B;
+        const Body& link = i >= num_link_bodies ? B : A;
+        const auto& touch = scene.attached[obj.attached].touch_links;
+        if (obj.link == link.link ||
+            std::find(touch.begin(), touch.end(), link.link) != touch.end())
+          continue;
+      }
+      rb.self_pairs.emplace_back(i, j);
+    }
+  std::sort(rb.self_pairs.begin(), rb.self_pairs.end());
+  return rb;
+}
+
+}  // namespace pickplan::collision

@@ -1,0 +1,72 @@
+#pragma once
+// The interface both collision checkers share (exact FCL checker, fast sphere checker), and
+// the robot "bodies" they check: one per link with collision geometry, one per attached
+// object. A checker holds its own scratch data: use one checker per thread.
+#include <cstdint>
+#include <span>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "pickplan/collision/scene.hpp"
+#include "pickplan/robot/robot_model.hpp"
+
+namespace pickplan::collision {
+
+/// A rigid group of shapes moving with robot link `link` (shape poses in the link frame).
+struct Body {
+  std::string name;   ///< link name, or the attached object's name
+  int link = -1;      ///< robot link it moves with
+  int attached = -1;  ///< index into Scene::attached, or -1 for a robot link
+  std::vector<Shape> shapes;
+};
+
+/// The bodies a checker moves, and the body pairs a self-collision check visits.
+struct RobotBodies {
+  std::vector<Body> bodies;
+  std::vector<std::pair<int, int>> self_pairs;  ///< body indices, first < second
+};
+
+/// The bodies of `model`'s links with collision geometry (mesh files loaded in metres and
+/// scaled; loading takes a while, so build this once and pass it to every checker) and the
+/// self-collision pairs: every link pair except adjacent links (adjacent_link_pairs) and
+/// pairs allowed by `acm`. Throws InputError on a missing or broken mesh.
+RobotBodies make_robot_bodies(const robot::RobotModel& model, const AllowedCollisionMatrix& acm);
+
+/// `links` plus the scene's attached objects as further bodies, paired with every body
+/// except their own link, their touch links and other objects on the same link.
+RobotBodies add_attached_bodies(const RobotBodies& links, const robot::RobotModel& model,
+                                const Scene& scene);
+
+struct CheckerSettings {
+  bool self_collision = true;  ///< check robot bodies against each other
+  bool environment = true;     ///< check robot bodies against the scene objects
+};
+
+class CollisionChecker {
+ public:
+  virtual ~CollisionChecker() = default;
+  CollisionChecker(const CollisionChecker&) = delete;
+  CollisionChecker& operator=(const CollisionChecker&) = delete;
+
+  int dof() const { return dof_; }
+
+  /// True when the robot at q (size dof(), in the model's q order) touches a scene object
+  /// or itself. Throws InputError when q has the wrong size or a non-finite value.
+  bool in_collision(std::span<const double> q);
+
+  /// Several configurations at once: `qs` holds n = out.size() configurations one after
+  /// the other (size n·dof()); out[i] = 1 when configuration i collides, else 0.
+  void in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out);
+
+ protected:
+  explicit CollisionChecker(int dof) : dof_(dof) {}
+  virtual bool do_in_collision(std::span<const double> q) = 0;
+  /// Default: one configuration after the other.
+  virtual void do_in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out);
+
+ private:
+  int dof_;
+};
+
+}  // namespace pickplan::collision

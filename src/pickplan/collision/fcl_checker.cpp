@@ -1,0 +1,233 @@
+#include "pickplan/collision/fcl_checker.hpp"
+
+#include <fcl/broadphase/broadphase_dynamic_AABB_tree.h>
+#include <fcl/geometry/bvh/BVH_model.h>
+#include <fcl/geometry/shape/box.h>
+#include <fcl/geometry/shape/capsule.h>
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/geometry/shape/sphere.h>
+#include <fcl/math/bv/OBBRSS.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
+#include <fcl/narrowphase/distance.h>
+
+#include <limits>
+#include <map>
+
+#include "pickplan/core/error.hpp"
+
+namespace pickplan::collision {
+
+namespace {
+
+using Geom = std::shared_ptr<fcl::CollisionGeometryd>;
+
+Geom make_geometry(const Shape& s, std::map<const geometry::TriangleMesh*, Geom>& mesh_cache) {
+  switch (s.kind) {
+    case Shape::Kind::kBox:
+      return std::make_shared<fcl::Boxd>(s.size.x(), s.size.y(), s.size.z());
+    case Shape::Kind::kCylinder:
+      return std::make_shared<fcl::Cylinderd>(s.radius, s.length);
+    case Shape::Kind::kCapsule:
+      return std::make_shared<fcl::Capsuled>(s.radius, s.length);
+    case Shape::Kind::kSphere:
+      return std::make_shared<fcl::Sphered>(s.radius);
+    case Shape::Kind::kMesh: {
+      Geom& g = mesh_cache[s.mesh.get()];
+      if (!g) {
+        auto bvh = std::make_shared<fcl::BVHModel<fcl::OBBRSSd>>();
+        std::vector<fcl::Vector3d> v(s.mesh->vertices().begin(), s.mesh->vertices().end());
+        std::vector<fcl::Triangle> t;
+        t.reserve(s.mesh->num_triangles());
+        for (const auto& tri : s.mesh->triangles()) t.emplace_back(tri[0], tri[1], tri[2]);
+        bvh->beginModel(static_cast<int>(t.size()), static_cast<int>(v.size()));
+        bvh->addSubModel(v, t);
+        bvh->endModel();
+        bvh->computeLocalAABB();
+        g = bvh;
+      }
+      return g;
+    }
+  }
+  return nullptr;
+}
+
+struct CollideData {
+  fcl::CollisionRequestd request;
+  fcl::CollisionResultd result;
+  bool done = false;
+  const fcl::CollisionObjectd* hit = nullptr;
+  const fcl::CollisionObjectd* hit2 = nullptr;
+};
+
+bool collide_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* p) {
+  auto* d = static_cast<CollideData*>(p);
+  if (d->done) return true;
+  d->result.clear();
+  fcl::collide(a, b, d->request, d->result);
+  if (d->result.isCollision()) {
+    d->done = true;
+    d->hit = a;
+    d->hit2 = b;
+  }
+  return d->done;
+}
+
+}  // namespace
+
+struct FclChecker::Impl {
+  robot::RobotModel model;
+  robot::RobotData data;
+  CheckerSettings settings;
+  RobotBodies rb;
+  std::vector<std::vector<std::unique_ptr<fcl::CollisionObjectd>>> body_objects;
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> env_objects;
+  std::vector<std::string> env_names;  // parallel to env_objects
+  std::map<const fcl::CollisionObjectd*, std::size_t> env_index;
+  fcl::DynamicAABBTreeCollisionManagerd env;
+
+  RobotBodies links;
+  std::map<const geometry::TriangleMesh*, Geom> cache;  // BVHs, kept across set_scene
+
+  Impl(const robot::RobotModel& m, const RobotBodies& l, const Scene& scene,
+       const CheckerSettings& s)
+      : model(m), data(model), settings(s), links(l) {
+    set_scene(scene);
+  }
+
+  void set_scene(const Scene& scene) {
+    rb = add_attached_bodies(links, model, scene);
+    body_objects.clear();
+    for (const Body& b : rb.bodies) {
+      auto& objs = body_objects.emplace_back();
+      for (const Shape& sh : b.shapes)
+        objs.push_back(std::make_unique<fcl::CollisionObjectd>(make_geometry(sh, cache)));
+    }
+    env.clear();
+    env_objects.clear();
+    env_names.clear();
+    env_index.clear();
+    std::vector<fcl::CollisionObjectd*> raw;
+    for (std::size_t o = 0; o < scene.objects.size(); ++o)
+      for (std::size_t k = 0; k < scene.objects[o].shapes.size(); ++k) {
+        const Shape& sh = scene.objects[o].shapes[k];
+        validate(sh, "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
+        auto obj = std::make_unique<fcl::CollisionObjectd>(make_geometry(sh, cache),
+                                                           fcl::Transform3d(sh.pose.matrix()));
+        obj->computeAABB();
+        env_index[obj.get()] = env_objects.size();
+        raw.push_back(obj.get());
+        env_objects.push_back(std::move(obj));
+        env_names.push_back(scene.objects[o].name + "/" + std::to_string(k));
+      }
+    if (!raw.empty()) env.registerObjects(raw);
+    env.setup();
+  }
+
+  void update(std::span<const double> q) {
+    robot::forward_kinematics(model, data, q);
+    for (std::size_t b = 0; b < rb.bodies.size(); ++b) {
+      const Pose& T = data.link_poses[rb.bodies[b].link];
+      for (std::size_t k = 0; k < body_objects[b].size(); ++k) {
+        const Pose P = T * rb.bodies[b].shapes[k].pose;
+        body_objects[b][k]->setTransform(fcl::Transform3d(P.matrix()));
+        body_objects[b][k]->computeAABB();
+      }
+    }
+  }
+
+  // After update(): first colliding (body, other) names, or empty.
+  std::pair<std::string, std::string> first_contact() {
+    if (settings.environment && !env_objects.empty()) {
+      for (std::size_t b = 0; b < rb.bodies.size(); ++b)
+        for (auto& obj : body_objects[b]) {
+          CollideData d;
+          env.collide(obj.get(), &d, collide_callback);
+          if (d.done) {
+            // The callback's argument order is not specified; name the scene side.
+            auto it = env_index.find(d.hit);
+            if (it == env_index.end()) it = env_index.find(d.hit2);
+            return {rb.bodies[b].name, it != env_index.end() ? env_names[it->second] : "scene"};
+          }
+        }
+    }
+    if (settings.self_collision) {
+      fcl::CollisionRequestd req;
+      fcl::CollisionResultd res;
+      for (const auto& [a, b] : rb.self_pairs)
+        for (auto& oa : body_objects[a])
+          for (auto& ob : body_objects[b]) {
+            if (!oa->getAABB().overlap(ob->getAABB())) continue;
+            res.clear();
+            if (fcl::collide(oa.get(), ob.get(), req, res) > 0)
+              return {rb.bodies[a].name, rb.bodies[b].name};
+          }
+    }
+    return {};
+  }
+};
+
+FclChecker::FclChecker(const robot::RobotModel& model, const Scene& scene,
+                       const AllowedCollisionMatrix& acm, const CheckerSettings& settings)
+    : CollisionChecker(model.dof()),
+      impl_(std::make_unique<Impl>(model, make_robot_bodies(model, acm), scene, settings)) {}
+
+FclChecker::FclChecker(const robot::RobotModel& model, const RobotBodies& links, const Scene& scene,
+                       const CheckerSettings& settings)
+    : CollisionChecker(model.dof()), impl_(std::make_unique<Impl>(model, links, scene, settings)) {}
+
+FclChecker::~FclChecker() = default;
+
+const RobotBodies& FclChecker::bodies() const { return impl_->rb; }
+
+void FclChecker::set_scene(const Scene& scene) { impl_->set_scene(scene); }
+
+bool FclChecker::do_in_collision(std::span<const double> q) {
+  impl_->update(q);
+  return !impl_->first_contact().first.empty();
+}
+
+std::pair<std::string, std::string> FclChecker::first_contact(std::span<const double> q) {
+  if (q.size() != static_cast<std::size_t>(dof()))
+    throw InputError("first_contact: wrong number of joint values");
+  impl_->update(q);
+  return impl_->first_contact();
+}
+
+DistanceResult FclChecker::distance(std::span<const double> q) {
+  if (q.size() != static_cast<std::size_t>(dof()))
+    throw InputError("distance: got " + std::to_string(q.size()) + " joint values, the robot has " +
+                     std::to_string(dof()));
+  Impl& I = *impl_;
+  I.update(q);
+  DistanceResult best;
+  best.distance = std::numeric_limits<double>::infinity();
+  fcl::DistanceRequestd req;
+  fcl::DistanceResultd res;
+  auto consider = [&](fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, const std::string& na,
+                      const std::string& nb) {
+    res.clear();
+    double d = fcl::distance(a, b, req, res);
+    if (d < 0) d = 0;  // FCL reports -1 for overlapping objects
+    if (d < best.distance) {
+      best.distance = d;
+      best.body_a = na;
+      best.body_b = nb;
+    }
+  };
+  if (I.settings.environment)
+    for (std::size_t b = 0; b < I.rb.bodies.size(); ++b)
+      for (auto& o : I.body_objects[b])
+        for (std::size_t e = 0; e < I.env_objects.size(); ++e)
+          consider(o.get(), I.env_objects[e].get(), I.rb.bodies[b].name, I.env_names[e]);
+  if (I.settings.self_collision)
+    for (const auto& [a, b] : I.rb.self_pairs)
+      for (auto& oa : I.body_objects[a])
+        for (auto& ob : I.body_objects[b])
+          consider(oa.get(), ob.get(), I.rb.bodies[a].name, I.rb.bodies[b].name);
+  // Distance queries between meshes report > 0 for some touching pairs; trust collide().
+  if (best.distance > 0 && !I.first_contact().first.empty()) best.distance = 0;
+  return best;
+}
+
+}  // namespace pickplan::collision

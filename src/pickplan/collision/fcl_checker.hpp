@@ -1,0 +1,50 @@
+#pragma once
+// Exact collision checking with FCL 0.7: robot link meshes as BVHModel<OBBRSS> (surfaces),
+// primitives as FCL primitives (solids), the scene in a dynamic AABB tree broadphase.
+// FCL stays behind a pimpl; this header does not include it.
+#include <memory>
+#include <span>
+#include <string>
+
+#include "pickplan/collision/checker.hpp"
+
+namespace pickplan::collision {
+
+struct DistanceResult {
+  double distance = 0;  ///< smallest distance between a checked pair (m); 0 when touching
+  std::string body_a;   ///< robot body of the closest pair
+  std::string body_b;   ///< the other robot body, or "<object>/<shape index>" for the scene
+};
+
+class FclChecker final : public CollisionChecker {
+ public:
+  /// Copies what it needs from `model` and `scene`; loads the link meshes (InputError when a
+  /// mesh is missing or broken).
+  FclChecker(const robot::RobotModel& model, const Scene& scene,
+             const AllowedCollisionMatrix& acm = {}, const CheckerSettings& settings = {});
+  /// With link bodies built once by make_robot_bodies (no mesh loading here).
+  FclChecker(const robot::RobotModel& model, const RobotBodies& links, const Scene& scene,
+             const CheckerSettings& settings = {});
+  ~FclChecker() override;
+
+  /// Smallest distance of the robot at q to the scene and between the self-collision pairs
+  /// (each as enabled in the settings); 0 when something touches.
+  DistanceResult distance(std::span<const double> q);
+
+  /// The first colliding pair at q as (body, other) names like distance(), or empty strings.
+  std::pair<std::string, std::string> first_contact(std::span<const double> q);
+
+  /// Replaces the scene (obstacles and attached objects); the robot's BVHs are kept.
+  void set_scene(const Scene& scene);
+
+  const RobotBodies& bodies() const;
+
+ protected:
+  bool do_in_collision(std::span<const double> q) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pickplan::collision
