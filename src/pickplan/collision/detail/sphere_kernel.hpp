@@ -1,0 +1,89 @@
+#pragma once
+// Plain data the sphere-checker kernels read (float, structure of arrays), and the kernels:
+// one build for any x86-64 (SSE2) and one for AVX2 + FMA, picked at run time.
+// Private to the collision module.
+#include <cstdint>
+
+namespace pickplan::collision::detail {
+
+inline constexpr int kLanes = 8;  ///< configurations per kernel call
+
+struct KJoint {
+  int parent = 0, child = 0;
+  int type = 0;  ///< 0 fixed, 1 revolute, 2 prismatic
+  int q = -1;    ///< q index the joint value comes from (after mimic resolution)
+  double multiplier = 1, offset = 0;
+  float R[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};  ///< origin rotation, row-major
+  float t[3] = {0, 0, 0};
+  float axis[3] = {0, 0, 1};
+};
+
+/// A group of neighbouring spheres of one body (a second level of bounding spheres).
+struct KGroup {
+  int begin = 0, end = 0;   ///< sphere range
+  float bc[3] = {0, 0, 0};  ///< bounding sphere (link frame) enclosing the group's spheres
+  float br = 0;
+};
+
+struct KBody {
+  int link = 0;
+  int begin = 0, end = 0;   ///< group range
+  float bc[3] = {0, 0, 0};  ///< bounding sphere centre (link frame) and radius
+  float br = 0;
+};
+
+/// Obstacles: boxes, cylinders, capsules as (centre[3], Rt[9] world→local row-major,
+/// a, b) with box a,b unused (half sizes in hx[3]); spheres as centre + radius.
+struct KObstacle {
+  int kind = 0;  ///< 0 box, 1 cylinder, 2 capsule, 3 sphere
+  float c[3] = {0, 0, 0};
+  float Rt[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
+  float h[3] = {0, 0, 0};   ///< box half sizes; cylinder/capsule: h[0] radius, h[2] half length
+  float r = 0;              ///< sphere radius
+  float bc[3] = {0, 0, 0};  ///< bounding sphere (world)
+  float br = 0;
+};
+
+struct KernelData {
+  const KJoint* joints = nullptr;
+  int num_joints = 0;
+  int num_links = 0;
+  int root = 0;
+  int dof = 0;
+  const KBody* bodies = nullptr;
+  int num_bodies = 0;
+  const KGroup* groups = nullptr;
+  int num_groups = 0;
+  const float* sx = nullptr;  ///< sphere centres (link frame) and radii (margin included)
+  const float* sy = nullptr;
+  const float* sz = nullptr;
+  const float* sr = nullptr;
+  int num_spheres = 0;
+  const int* pairs = nullptr;  ///< body index pairs, 2 per pair
+  int num_pairs = 0;
+  const KObstacle* obstacles = nullptr;
+  int num_obstacles = 0;
+};
+
+struct KernelScratch {
+  float* link_R = nullptr;     ///< num_links·9·kLanes
+  float* link_t = nullptr;     ///< num_links·3·kLanes
+  float* body_c = nullptr;     ///< num_bodies·3·kLanes (bounding centres, world)
+  float* group_c = nullptr;    ///< num_groups·3·kLanes (world centres)
+  float* sphere_w = nullptr;   ///< num_spheres·3·kLanes (world centres)
+  int* body_ready = nullptr;   ///< num_bodies: group centres computed
+  int* group_ready = nullptr;  ///< num_groups: sphere centres computed
+};
+
+/// Checks n ≤ kLanes configurations (qs: n·dof doubles); out[i] = 1 when i collides.
+using BatchKernel = void (*)(const KernelData&, KernelScratch&, const double* qs, int n,
+                             std::uint8_t* out);
+/// Only forward kinematics and world sphere centres of every body (for tests).
+using FkKernel = void (*)(const KernelData&, KernelScratch&, const double* qs, int n);
+
+void batch_generic(const KernelData&, KernelScratch&, const double*, int, std::uint8_t*);
+void fk_generic(const KernelData&, KernelScratch&, const double*, int);
+void batch_avx2(const KernelData&, KernelScratch&, const double*, int, std::uint8_t*);
+void fk_avx2(const KernelData&, KernelScratch&, const double*, int);
+
+}  // namespace pickplan::collision::detail

@@ -1,0 +1,333 @@
+#include "pickplan/collision/sphere_checker.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "pickplan/collision/detail/sphere_kernel.hpp"
+#include "pickplan/core/error.hpp"
+
+namespace pickplan::collision {
+
+namespace {
+
+bool cpu_has_avx2() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+#else
+  return false;
+#endif
+}
+
+void set_rotation(float* dst, const Eigen::Matrix3d& R) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) dst[r * 3 + c] = static_cast<float>(R(r, c));
+}
+
+}  // namespace
+
+struct SphereChecker::Impl {
+  robot::RobotModel model;
+  SphereModel spheres;
+  AllowedCollisionMatrix acm;
+  SphereCheckerSettings settings;
+  bool avx2 = false;
+
+  std::vector<detail::KJoint> joints;
+  std::vector<detail::KBody> bodies;
+  std::vector<detail::KGroup> groups;
+  std::vector<float> sx, sy, sz, sr;
+  std::vector<int> pairs;
+  std::vector<detail::KObstacle> obstacles;
+  std::vector<float> link_R, link_t, body_c, group_c, sphere_w;
+  std::vector<int> body_ready, group_ready;
+  detail::KernelData data;
+  detail::KernelScratch scratch;
+
+  Impl(const robot::RobotModel& m, const SphereModel& s, const AllowedCollisionMatrix& a,
+       const SphereCheckerSettings& st)
+      : model(m), spheres(s), acm(a), settings(st) {
+    if (spheres.link_spheres.size() != model.links.size())
+      throw InputError("SphereChecker: the sphere model has " +
+                       std::to_string(spheres.link_spheres.size()) + " links, robot '" +
+                       model.name + "' has " + std::to_string(model.links.size()) +
+                       "; make it for this robot");
+    for (const auto& ls : spheres.link_spheres)
+      for (const auto& sp : ls)
+        if (!sp.center.allFinite() || !std::isfinite(sp.radius) || sp.radius < 0)
+          throw InputError("SphereChecker: sphere model has a NaN or negative sphere");
+    const char* env = std::getenv("PICKPLAN_NO_AVX2");
+    avx2 = settings.use_avx2 && cpu_has_avx2() && !(env && *env && std::string(env) != "0");
+    for (std::size_t j = 0; j < model.joints.size(); ++j) {
+      const robot::Joint& J = model.joints[j];
+      detail::KJoint k;
+      k.parent = J.parent_link;
+      k.child = J.child_link;
+      set_rotation(k.R, J.origin.linear());
+      for (int r = 0; r < 3; ++r) {
+        k.t[r] = static_cast<float>(J.origin.translation()[r]);
+        k.axis[r] = static_cast<float>(J.axis[r]);
+      }
+      k.type = J.type == robot::JointType::kFixed       ? 0
+               : J.type == robot::JointType::kPrismatic ? 2
+                                                        : 1;
+      // Resolve mimic chains to one q index: value = multiplier · q[q] + offset.
+      int cur = static_cast<int>(j);
+      double mul = 1, off = 0;
+      while (model.joints[cur].mimic) {
+        const auto& mi = *model.joints[cur].mimic;
+        off = mul * mi.offset + off;
+        mul = mul * mi.multiplier;
+        cur = mi.joint;
+      }
+      k.q = model.joints[cur].q_index;
+      if (model.joints[cur].type == robot::JointType::kFixed || k.q < 0) k.type = 0;
+      k.multiplier = mul;
+      k.offset = off;
+      joints.push_back(k);
+    }
+  }
+
+  // Sphere enclosing spheres [begin, end) of `s`.
+  static Sphere enclose(const std::vector<Sphere>& s, std::size_t begin, std::size_t end) {
+    geometry::Aabb box;
+    for (std::size_t i = begin; i < end; ++i) {
+      box.extend(s[i].center - Vec3::Constant(s[i].radius));
+      box.extend(s[i].center + Vec3::Constant(s[i].radius));
+    }
+    const Vec3 c = box.center();
+    double r = 0;
+    for (std::size_t i = begin; i < end; ++i)
+      r = std::max(r, (s[i].center - c).norm() + s[i].radius);
+    return {c, r};
+  }
+
+  // Splits spheres [begin, end) into groups of at most kGroupSize neighbours.
+  void make_groups(std::vector<Sphere>& s, std::size_t begin, std::size_t end) {
+    constexpr std::size_t kGroupSize = 8;
+    if (end - begin <= kGroupSize) {
+      const Sphere e = enclose(s, begin, end);
+      detail::KGroup g;
+      g.begin = static_cast<int>(sr.size());
+      for (std::size_t i = begin; i < end; ++i) {
+        sx.push_back(static_cast<float>(s[i].center.x()));
+        sy.push_back(static_cast<float>(s[i].center.y()));
+        sz.push_back(static_cast<float>(s[i].center.z()));
+        sr.push_back(static_cast<float>(s[i].radius + kFloatMargin));
+      }
+      g.end = static_cast<int>(sr.size());
+      for (int k = 0; k < 3; ++k) g.bc[k] = static_cast<float>(e.center[k]);
+      g.br = static_cast<float>(e.radius * (1 + 1e-6) + 2 * kFloatMargin);
+      groups.push_back(g);
+      return;
+    }
+    geometry::Aabb box;
+    for (std::size_t i = begin; i < end; ++i) box.extend(s[i].center);
+    int axis = 0;
+    box.extent().maxCoeff(&axis);
+    const std::size_t mid = begin + (end - begin) / 2;
+    std::nth_element(
+        s.begin() + begin, s.begin() + mid, s.begin() + end,
+        [axis](const Sphere& x, const Sphere& y) { return x.center[axis] < y.center[axis]; });
+    make_groups(s, begin, mid);
+    make_groups(s, mid, end);
+  }
+
+  void add_body(int link, std::vector<Sphere> s) {
+    if (s.empty()) return;
+    detail::KBody b;
+    b.link = link;
+    b.begin = static_cast<int>(groups.size());
+    make_groups(s, 0, s.size());
+    b.end = static_cast<int>(groups.size());
+    const Sphere e = enclose(s, 0, s.size());
+    for (int k = 0; k < 3; ++k) b.bc[k] = static_cast<float>(e.center[k]);
+    b.br = static_cast<float>(e.radius * (1 + 1e-6) + 2 * kFloatMargin);
+    bodies.push_back(b);
+  }
+
+  void add_obstacle(const Shape& sh) {
+    if (sh.kind == Shape::Kind::kMesh) {
+      for (const auto& sp : cover_shape(sh, settings.cover))
+        add_obstacle(Shape::sphere(sp.radius, Pose(Eigen::Translation3d(sp.center))));
+      return;
+    }
+    detail::KObstacle o;
+    const Vec3 t = sh.pose.translation();
+    for (int k = 0; k < 3; ++k) o.c[k] = static_cast<float>(t[k]);
+    set_rotation(o.Rt, sh.pose.linear().transpose());
+    double br = 0;
+    switch (sh.kind) {
+      case Shape::Kind::kBox:
+        o.kind = 0;
+        for (int k = 0; k < 3; ++k) o.h[k] = static_cast<float>(0.5 * sh.size[k]);
+        br = 0.5 * sh.size.norm();
+        break;
+      case Shape::Kind::kCylinder:
+        o.kind = 1;
+        o.h[0] = static_cast<float>(sh.radius);
+        o.h[2] = static_cast<float>(0.5 * sh.length);
+        br = std::hypot(sh.radius, 0.5 * sh.length);
+        break;
+      case Shape::Kind::kCapsule:
+        o.kind = 2;
+        o.h[0] = static_cast<float>(sh.radius);
+        o.h[2] = static_cast<float>(0.5 * sh.length);
+        br = sh.radius + 0.5 * sh.length;
+        break;
+      case Shape::Kind::kSphere:
+        o.kind = 3;
+        o.r = static_cast<float>(sh.radius);
+        br = sh.radius;
+        break;
+      case Shape::Kind::kMesh:
+        break;
+    }
+    for (int k = 0; k < 3; ++k) o.bc[k] = o.c[k];
+    o.br = static_cast<float>(br * (1 + 1e-6) + kFloatMargin);
+    obstacles.push_back(o);
+  }
+
+  void set_scene(const Scene& scene) {
+    bodies.clear();
+    groups.clear();
+    sx.clear(), sy.clear(), sz.clear(), sr.clear();
+    pairs.clear();
+    obstacles.clear();
+    // Link bodies, then attached objects (covered by spheres).
+    RobotBodies rb;
+    for (std::size_t l = 0; l < model.links.size(); ++l)
+      if (!spheres.link_spheres[l].empty()) {
+        Body b;
+        b.name = model.links[l].name;
+        b.link = static_cast<int>(l);
+        rb.bodies.push_back(b);
+      }
+    AllowedCollisionMatrix skip = acm;
+    for (const auto& [a, b] : adjacent_link_pairs(model)) skip.allow(a, b);
+    for (std::size_t i = 0; i < rb.bodies.size(); ++i)
+      for (std::size_t j = i + 1; j < rb.bodies.size(); ++j)
+        if (!skip.allowed(rb.bodies[i].link, rb.bodies[j].link))
+          rb.self_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+    rb = add_attached_bodies(rb, model, scene);
+    for (const Body& b : rb.bodies) {
+      if (b.attached < 0) {
+        add_body(b.link, spheres.link_spheres[b.link]);
+      } else {
+        std::vector<Sphere> cover;
+        for (const Shape& s : b.shapes) {
+          auto c = cover_shape(s, settings.cover);
+          cover.insert(cover.end(), c.begin(), c.end());
+        }
+        add_body(b.link, cover);
+        if (cover.empty()) throw InputError("attached object '" + b.name + "' has no shapes");
+      }
+    }
+    if (settings.checks.self_collision)
+      for (const auto& [a, b] : rb.self_pairs) {
+        pairs.push_back(a);
+        pairs.push_back(b);
+      }
+    if (settings.checks.environment)
+      for (std::size_t o = 0; o < scene.objects.size(); ++o)
+        for (std::size_t k = 0; k < scene.objects[o].shapes.size(); ++k) {
+          const Shape& sh = scene.objects[o].shapes[k];
+          validate(sh, "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
+          add_obstacle(sh);
+        }
+    constexpr int W = detail::kLanes;
+    link_R.assign(model.links.size() * 9 * W, 0.f);
+    link_t.assign(model.links.size() * 3 * W, 0.f);
+    body_c.assign(bodies.size() * 3 * W, 0.f);
+    group_c.assign(groups.size() * 3 * W, 0.f);
+    sphere_w.assign(sr.size() * 3 * W, 0.f);
+    body_ready.assign(bodies.size(), 0);
+    group_ready.assign(groups.size(), 0);
+    data.joints = joints.data();
+    data.num_joints = static_cast<int>(joints.size());
+    data.num_links = static_cast<int>(model.links.size());
+    data.root = model.root_link;
+    data.dof = model.dof();
+    data.bodies = bodies.data();
+    data.num_bodies = static_cast<int>(bodies.size());
+    data.groups = groups.data();
+    data.num_groups = static_cast<int>(groups.size());
+    data.sx = sx.data(), data.sy = sy.data(), data.sz = sz.data(), data.sr = sr.data();
+    data.num_spheres = static_cast<int>(sr.size());
+    data.pairs = pairs.data();
+    data.num_pairs = static_cast<int>(pairs.size() / 2);
+    data.obstacles = obstacles.data();
+    data.num_obstacles = static_cast<int>(obstacles.size());
+    scratch.link_R = link_R.data();
+    scratch.link_t = link_t.data();
+    scratch.body_c = body_c.data();
+    scratch.group_c = group_c.data();
+    scratch.sphere_w = sphere_w.data();
+    scratch.body_ready = body_ready.data();
+    scratch.group_ready = group_ready.data();
+  }
+
+  void run(const double* qs, int n, std::uint8_t* out) {
+    if (avx2)
+      detail::batch_avx2(data, scratch, qs, n, out);
+    else
+      detail::batch_generic(data, scratch, qs, n, out);
+  }
+};
+
+SphereChecker::SphereChecker(const robot::RobotModel& model, const SphereModel& spheres,
+                             const Scene& scene, const AllowedCollisionMatrix& acm,
+                             const SphereCheckerSettings& settings)
+    : CollisionChecker(model.dof()), impl_(std::make_unique<Impl>(model, spheres, acm, settings)) {
+  impl_->set_scene(scene);
+}
+
+SphereChecker::~SphereChecker() = default;
+
+void SphereChecker::set_scene(const Scene& scene) { impl_->set_scene(scene); }
+
+std::string_view SphereChecker::kernel() const { return impl_->avx2 ? "avx2" : "generic"; }
+
+std::size_t SphereChecker::num_spheres() const { return impl_->sr.size(); }
+
+bool SphereChecker::do_in_collision(std::span<const double> q) {
+  std::uint8_t out = 0;
+  impl_->run(q.data(), 1, &out);
+  return out != 0;
+}
+
+void SphereChecker::do_in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out) {
+  const int n = static_cast<int>(out.size());
+  const int dof = this->dof();
+  for (int i = 0; i < n; i += detail::kLanes) {
+    const int m = std::min(detail::kLanes, n - i);
+    impl_->run(qs.data() + static_cast<std::size_t>(i) * dof, m, out.data() + i);
+  }
+}
+
+std::vector<SphereChecker::WorldSphere> SphereChecker::world_spheres(std::span<const double> q) {
+  if (q.size() != static_cast<std::size_t>(dof()))
+    throw InputError("world_spheres: wrong number of joint values");
+  Impl& I = *impl_;
+  if (I.avx2)
+    detail::fk_avx2(I.data, I.scratch, q.data(), 1);
+  else
+    detail::fk_generic(I.data, I.scratch, q.data(), 1);
+  std::vector<WorldSphere> out;
+  constexpr int W = detail::kLanes;
+  for (const auto& B : I.bodies)
+    for (int g = B.begin; g < B.end; ++g)
+      for (int s = I.groups[g].begin; s < I.groups[g].end; ++s) {
+        WorldSphere w;
+        w.link = B.link;
+        w.local = Vec3(I.sx[s], I.sy[s], I.sz[s]);
+        w.world = {
+            Vec3(I.sphere_w[(s * 3) * W], I.sphere_w[(s * 3 + 1) * W], I.sphere_w[(s * 3 + 2) * W]),
+            I.sr[s] - kFloatMargin};
+        out.push_back(w);
+      }
+  return out;
+}
+
+}  // namespace pickplan::collision

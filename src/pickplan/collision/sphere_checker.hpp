@@ -1,0 +1,59 @@
+#pragma once
+// The fast checker: each robot link as a set of spheres, forward kinematics and
+// sphere-vs-primitive tests in float, eight configurations at a time in SIMD lanes (AVX2 +
+// FMA when the CPU has them, checked at run time; plain SSE2 code otherwise).
+//
+// Conservative with a conservative sphere model: every link sphere is grown by
+// kFloatMargin against float rounding, obstacles are tested exactly (boxes, cylinders,
+// capsules, spheres) or through a conservative sphere cover (meshes); so whenever the
+// exact geometry collides, so do the spheres (see docs/collision.md).
+#include <memory>
+#include <span>
+#include <string_view>
+
+#include "pickplan/collision/checker.hpp"
+#include "pickplan/collision/sphere_model.hpp"
+
+namespace pickplan::collision {
+
+struct SphereCheckerSettings {
+  CheckerSettings checks;
+  SphereCoverSettings cover;  ///< for attached objects and scene meshes
+  bool use_avx2 = true;       ///< false: always the portable kernel
+};
+
+class SphereChecker final : public CollisionChecker {
+ public:
+  /// Metres added to every robot sphere radius: bounds the float error of the kernel's
+  /// forward kinematics (measured < 2 µm on the Panda, see the tests).
+  static constexpr double kFloatMargin = 2e-5;
+
+  SphereChecker(const robot::RobotModel& model, const SphereModel& spheres, const Scene& scene,
+                const AllowedCollisionMatrix& acm = {}, const SphereCheckerSettings& settings = {});
+  ~SphereChecker() override;
+
+  /// Replaces obstacles and attached objects.
+  void set_scene(const Scene& scene);
+
+  /// "avx2" or "generic": the kernel in use.
+  std::string_view kernel() const;
+  struct WorldSphere {
+    int link = -1;  ///< link the sphere moves with
+    Vec3 local;     ///< centre in the link frame (as stored, float)
+    Sphere world;   ///< centre in the world frame as the kernel computes it
+  };
+  /// Spheres of all bodies at q, as the kernel computes them (radii without the margin);
+  /// for tests and viewers.
+  std::vector<WorldSphere> world_spheres(std::span<const double> q);
+  std::size_t num_spheres() const;
+
+ protected:
+  bool do_in_collision(std::span<const double> q) override;
+  void do_in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out) override;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace pickplan::collision

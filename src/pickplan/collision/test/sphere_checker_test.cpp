@@ -1,0 +1,272 @@
+#include "pickplan/collision/sphere_checker.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+
+#include "mbm_data.hpp"
+#include "pickplan/collision/fcl_checker.hpp"
+#include "pickplan/collision/mbm.hpp"
+#include "pickplan/core/error.hpp"
+#include "robot_data.hpp"
+
+namespace pickplan::collision {
+namespace {
+
+int env_int(const char* name, int fallback) {
+  const char* v = std::getenv(name);
+  return v && *v ? std::atoi(v) : fallback;
+}
+
+struct Panda {
+  robot::RobotModel model;
+  AllowedCollisionMatrix acm;
+  RobotBodies links;
+  SphereModel generated;
+};
+
+const Panda& panda() {
+  static const Panda p = [] {
+    Panda x;
+    x.model = robot::load_urdf(testing::panda_dir() / "panda.urdf");
+    x.acm = testing::panda_acm(x.model);
+    x.links = make_robot_bodies(x.model, x.acm);
+    x.generated = generate_sphere_model(x.model, x.links);
+    return x;
+  }();
+  return p;
+}
+
+TEST(SphereCover, MeshTrianglesLieInASphere) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto& p = panda();
+  for (const Body& b : p.links.bodies)
+    for (const Shape& s : b.shapes) {
+      ASSERT_EQ(s.kind, Shape::Kind::kMesh);
+      const auto cover = cover_shape(s);
+      std::size_t uncovered = 0;
+      for (std::size_t f = 0; f < s.mesh->num_triangles(); ++f) {
+        // The triangle is covered when its subdivision pieces each lie in one sphere; test
+        // the stronger-looking but equivalent-for-coverage property on sample points:
+        // every point of the triangle (barycentric grid) lies in some sphere.
+        for (int i = 0; i <= 8; ++i)
+          for (int j = 0; i + j <= 8; ++j) {
+            const double u = i / 8.0, v = j / 8.0;
+            const Vec3 x = s.pose * ((1 - u - v) * s.mesh->corner(f, 0) + u * s.mesh->corner(f, 1) +
+                                     v * s.mesh->corner(f, 2));
+            bool in = false;
+            for (const auto& sp : cover) in |= (x - sp.center).norm() <= sp.radius;
+            uncovered += !in;
+          }
+      }
+      EXPECT_EQ(uncovered, 0u) << b.name;
+    }
+  std::printf("generated Panda sphere model: %zu spheres\n", p.generated.num_spheres());
+}
+
+TEST(SphereCover, PrimitiveSolidsAreCovered) {
+  Rng rng(5);
+  Pose P = Pose::Identity();
+  P.linear() = Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()).toRotationMatrix();
+  P.translation() = Vec3(0.3, -0.2, 1);
+  for (const Shape& s : {Shape::box(Vec3(0.3, 0.1, 0.05), P), Shape::cylinder(0.08, 0.3, P),
+                         Shape::capsule(0.05, 0.2, P), Shape::sphere(0.1, P)}) {
+    const auto cover = cover_shape(s, {0.03, 0.02});
+    int outside = 0;
+    for (int t = 0; t < 20000; ++t) {
+      // A random point of the solid (rejection sampling in the local bounding box).
+      const double a = s.kind == Shape::Kind::kBox ? 0.5 * s.size.x() : s.radius;
+      const double b = s.kind == Shape::Kind::kBox ? 0.5 * s.size.y() : s.radius;
+      const double c = s.kind == Shape::Kind::kBox       ? 0.5 * s.size.z()
+                       : s.kind == Shape::Kind::kSphere  ? s.radius
+                       : s.kind == Shape::Kind::kCapsule ? 0.5 * s.length + s.radius
+                                                         : 0.5 * s.length;
+      const Vec3 x(rng.uniform(-a, a), rng.uniform(-b, b), rng.uniform(-c, c));
+      bool inside = true;
+      if (s.kind == Shape::Kind::kCylinder) inside = x.head<2>().norm() <= s.radius;
+      if (s.kind == Shape::Kind::kSphere) inside = x.norm() <= s.radius;
+      if (s.kind == Shape::Kind::kCapsule)
+        inside =
+            (x - Vec3(0, 0, std::clamp(x.z(), -0.5 * s.length, 0.5 * s.length))).norm() <= s.radius;
+      if (!inside) continue;
+      const Vec3 w = P * x;
+      bool in = false;
+      for (const auto& sp : cover) in |= (w - sp.center).norm() <= sp.radius;
+      outside += !in;
+    }
+    EXPECT_EQ(outside, 0) << to_string(s.kind);
+  }
+  EXPECT_THROW(cover_shape(Shape::sphere(1), {0, 0.1}), InputError);
+}
+
+// The kernel's float FK against the double FK of the robot module.
+TEST(SphereChecker, FloatKinematicsMatchDouble) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto& p = panda();
+  for (bool avx2 : {false, true}) {
+    SphereCheckerSettings st;
+    st.use_avx2 = avx2;
+    SphereChecker c(p.model, p.generated, Scene{}, p.acm, st);
+    robot::RobotData d(p.model);
+    Rng rng(11);
+    double worst = 0;
+    for (int t = 0; t < 2000; ++t) {
+      auto q = robot::random_configuration(p.model, rng);
+      // also far outside the limits, to exercise the sin/cos range reduction
+      if (t % 4 == 0)
+        for (auto& v : q) v *= 9;
+      const auto ws = c.world_spheres(q);
+      robot::forward_kinematics(p.model, d, q);
+      for (const auto& w : ws)
+        worst = std::max(worst, (d.link_poses[w.link] * w.local - w.world.center).norm());
+      ASSERT_EQ(ws.size(), p.generated.num_spheres());
+    }
+    std::printf("kernel %s: worst float FK error %.3g m (margin %.3g m)\n",
+                std::string(c.kernel()).c_str(), worst, SphereChecker::kFloatMargin);
+    EXPECT_LT(worst, SphereChecker::kFloatMargin / 4);
+  }
+}
+
+TEST(SphereChecker, AnalyticPrimitives) {
+  // One sphere of radius 0.1 at the end of a 1 m arm rotating about z.
+  const auto m = robot::parse_urdf(R"(<robot name="r">
+    <link name="base"/>
+    <link name="arm"><collision><origin xyz="1 0 0"/><geometry><sphere radius="0.1"/></geometry></collision></link>
+    <joint name="j" type="continuous"><parent link="base"/><child link="arm"/><axis xyz="0 0 1"/></joint>
+  </robot>)",
+                                   "r.urdf", ".");
+  SphereModel sm;
+  sm.link_spheres.resize(m.links.size());
+  sm.link_spheres[m.find_link("arm")].push_back({Vec3(1, 0, 0), 0.1});
+  auto at = [](double x, double y, double z) {
+    Pose p = Pose::Identity();
+    p.translation() = Vec3(x, y, z);
+    return p;
+  };
+  struct Case {
+    Shape shape;
+    double free_angle, hit_angle;
+  };
+  // Obstacles around the circle of radius 1; the arm sphere reaches them at known angles.
+  const Pose tilted = at(0, 1, 0) * Eigen::AngleAxisd(0.5, Vec3::UnitZ());
+  const std::vector<Case> cases = {
+      {Shape::box(Vec3(0.2, 0.2, 0.2), at(0, 1.18, 0)), 0.0, 1.5708},  // face at y = 1.08
+      {Shape::sphere(0.05, at(0, 1.12, 0)), 0.0, 1.5708},
+      {Shape::cylinder(0.05, 1.0, at(0, 1.12, 0.3)), 0.0, 1.5708},
+      {Shape::capsule(0.05, 0.4, tilted), 0.0, 1.5708},
+      {Shape::box(Vec3(0.1, 0.1, 0.1), at(0, 1, 0.5)), 1.5708, 4.0},
+  };
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    Scene s;
+    s.objects.push_back({"o", {cases[i].shape}});
+    for (bool avx2 : {false, true}) {
+      SphereCheckerSettings st;
+      st.use_avx2 = avx2;
+      SphereChecker c(m, sm, s, {}, st);
+      FclChecker f(m, s);
+      for (double a : {cases[i].free_angle, cases[i].hit_angle}) {
+        const std::vector<double> q{a};
+        EXPECT_EQ(c.in_collision(q), f.in_collision(q)) << "case " << i << " angle " << a;
+      }
+    }
+  }
+  // The last case is never hit (the box sits above the circle), the others at π/2.
+  Scene s;
+  s.objects.push_back({"o", {cases[1].shape}});
+  SphereChecker c(m, sm, s);
+  EXPECT_TRUE(c.in_collision(std::vector<double>{1.5708}));
+  EXPECT_TRUE(c.in_collision(std::vector<double>{1.5708 + 2 * std::numbers::pi}));
+  EXPECT_FALSE(c.in_collision(std::vector<double>{-1.5708}));
+  EXPECT_FALSE(c.in_collision(std::vector<double>{0.9}));
+}
+
+TEST(SphereChecker, SpherizedUrdfLoads) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto& p = panda();
+  const auto sm = load_sphere_model(testing::panda_dir() / "panda_spherized.urdf", p.model);
+  EXPECT_EQ(sm.num_spheres(), 59u);
+  EXPECT_EQ(sm.link_spheres[p.model.find_link("panda_link0")].size(), 1u);
+  const auto other = robot::load_urdf(::pickplan::testing::shared_data() / "robots/ur5/ur5.urdf");
+  EXPECT_THROW(load_sphere_model(testing::panda_dir() / "panda_spherized.urdf", other), InputError);
+  EXPECT_THROW(load_sphere_model(testing::panda_dir() / "panda.urdf", p.model), InputError);
+  SphereModel wrong;
+  EXPECT_THROW(SphereChecker(p.model, wrong, Scene{}), InputError);
+}
+
+// The acceptance cross-check: random Panda configurations in the MBM scenes; the
+// conservative (generated) model never calls free what FCL calls colliding.
+// PICKPLAN_COLLISION_CROSSCHECK=N sets the number of configurations (default 4000).
+TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto& p = panda();
+  const auto& problems = testing::MbmData::problems("panda");
+  ASSERT_EQ(problems.size(), 700u);
+  const int total = env_int("PICKPLAN_COLLISION_CROSSCHECK", 4000);
+  const auto spherized = load_sphere_model(testing::panda_dir() / "panda_spherized.urdf", p.model);
+  FclChecker fcl(p.model, p.links, Scene{});
+  SphereCheckerSettings generic;
+  generic.use_avx2 = false;
+  SphereChecker fast(p.model, p.generated, Scene{}, p.acm);
+  SphereChecker fast_generic(p.model, p.generated, Scene{}, p.acm, generic);
+  SphereChecker hand(p.model, spherized, Scene{}, p.acm);
+  Rng rng(2024);
+  long both = 0, none = 0, false_free = 0, false_hit = 0, hand_false_free = 0, hand_false_hit = 0;
+  long batch_mismatch = 0, kernel_mismatch = 0;
+  const int per_scene = std::max(1, total / 700);
+  int done = 0;
+  for (std::size_t i = 0; i < problems.size() && done < total; ++i) {
+    const Scene scene = load_planning_scene(problems[i].scene);
+    fcl.set_scene(scene);
+    fast.set_scene(scene);
+    fast_generic.set_scene(scene);
+    hand.set_scene(scene);
+    const int n =
+        std::min(per_scene + (i < static_cast<std::size_t>(total % 700) ? 1 : 0), total - done);
+    std::vector<double> qs;
+    for (int k = 0; k < n; ++k) {
+      const auto q = robot::random_configuration(p.model, rng);
+      qs.insert(qs.end(), q.begin(), q.end());
+    }
+    std::vector<std::uint8_t> batch(n), batch_generic(n);
+    fast.in_collision_batch(qs, batch);
+    fast_generic.in_collision_batch(qs, batch_generic);
+    for (int k = 0; k < n; ++k) {
+      const std::span<const double> q(qs.data() + 7 * k, 7);
+      const bool exact = fcl.in_collision(q);
+      const bool f = fast.in_collision(q);
+      const bool h = hand.in_collision(q);
+      batch_mismatch += f != (batch[k] != 0);
+      kernel_mismatch += batch_generic[k] != batch[k];
+      if (exact && !f) {
+        ++false_free;
+        const auto c = fcl.first_contact(q);
+        ADD_FAILURE() << problems[i].scene << ": FCL finds " << c.first << " / " << c.second
+                      << ", sphere model says free";
+      }
+      false_hit += !exact && f;
+      both += exact && f;
+      none += !exact && !f;
+      hand_false_free += exact && !h;
+      hand_false_hit += !exact && h;
+    }
+    done += n;
+  }
+  const long exact_free = none + false_hit;
+  std::printf(
+      "%d configurations in %zu MBM scenes: FCL collides %ld, free %ld\n"
+      "generated model (%zu spheres): false free %ld, false collides %ld (%.2f%% of FCL-free)\n"
+      "spherized URDF (%zu spheres, not conservative): false free %ld, false collides %ld\n",
+      done, problems.size(), both + false_free, exact_free, p.generated.num_spheres(), false_free,
+      false_hit, 100.0 * false_hit / std::max(1L, exact_free), spherized.num_spheres(),
+      hand_false_free, hand_false_hit);
+  EXPECT_EQ(done, total);
+  EXPECT_EQ(false_free, 0);
+  EXPECT_EQ(batch_mismatch, 0);
+  EXPECT_LE(kernel_mismatch, done / 10000);  // float rounding differences only
+  EXPECT_GT(both, 0);
+  EXPECT_GT(none, 0);
+}
+
+}  // namespace
+}  // namespace pickplan::collision
