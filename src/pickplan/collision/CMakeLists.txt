@@ -6,8 +6,8 @@ pickplan_module(collision
   PRIVATE_DEPS yaml-cpp fcl)
 # The kernels: optimised for vectorisation in any build; the AVX2 copy is only called after
 # a run-time CPU check (SphereChecker), so the library still runs on any x86-64 machine.
-set_source_files_properties(sphere_kernel_generic.cpp PROPERTIES COMPILE_OPTIONS "-O3")
+set_source_files_properties(sphere_kernel_generic.cpp PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-Wno-psabi")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|i.86")
   set_source_files_properties(sphere_kernel_avx2.cpp PROPERTIES
-    COMPILE_OPTIONS "-O3;-mavx2;-mfma;-ffp-contract=fast")
+    COMPILE_OPTIONS "-O3;-fno-math-errno;-mavx2;-mfma;-ffp-contract=fast")
 endif()

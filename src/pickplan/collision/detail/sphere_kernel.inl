@@ -1,104 +1,102 @@
 // The sphere-checker kernel, included by sphere_kernel_generic.cpp and
 // sphere_kernel_avx2.cpp (compiled with -mavx2 -mfma) inside a namespace of their own.
-// Only builtins and own static functions here: no library inline functions, so the AVX2
-// copy can never be linked in place of the generic one.
-// Lane loops `for (l < W)` are written for the compiler to vectorise across configurations.
+// Written with GCC/Clang vector extensions: one vf holds one float of each of the 8
+// configurations (AVX2: one register; SSE2: two). Only builtins and own functions here:
+// no library inline functions, so the AVX2 copy can never be linked in place of the other.
 
 namespace {
 
 constexpr int W = kLanes;
+typedef float vf __attribute__((vector_size(4 * kLanes)));
+typedef int vi __attribute__((vector_size(4 * kLanes)));
 
-inline float kmax(float a, float b) { return a > b ? a : b; }
-inline float kabs(float a) { return a < 0 ? -a : a; }
+inline vf ld(const float* p) {
+  vf v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void st(float* p, vf v) { __builtin_memcpy(p, &v, sizeof v); }
+inline vf splat(float x) { return vf{} + x; }
+inline vf vmax0(vf a) { return a > 0.0f ? a : splat(0.0f); }
+inline vf vabs(vf a) { return a < 0.0f ? -a : a; }
+inline bool any(vi m) {
+  unsigned long long u[W / 2];
+  __builtin_memcpy(u, &m, sizeof m);
+  unsigned long long r = 0;
+  for (int i = 0; i < W / 2; ++i) r |= u[i];
+  return r != 0;
+}
+inline vf vsqrt(vf a) {
+  for (int l = 0; l < W; ++l) a[l] = __builtin_sqrtf(a[l]);
+  return a;
+}
 
-// sin and cos of x (|x| < 1e5) with Cephes-style minimax polynomials after reduction by
-// π/2 (three-part Cody–Waite). Error about 1e-7, branch-free.
-inline void sincos_lanes(const float* x, float* s, float* c) {
-  for (int l = 0; l < W; ++l) {
-    const float t = x[l] * 0.636619772367581343f;
-    const float kf = (t + 12582912.0f) - 12582912.0f;  // round to nearest integer
-    const int k = static_cast<int>(kf);
-    float r = x[l] - kf * 1.5703125f;
-    r = r - kf * 4.837512969970703125e-4f;
-    r = r - kf * 7.54978995489188216e-8f;
-    const float z = r * r;
-    const float sp =
-        r + r * z * (-1.6666654611e-1f + z * (8.3321608736e-3f + z * -1.9515295891e-4f));
-    const float cp =
-        1.0f - 0.5f * z +
-        z * z * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f));
-    const bool swap = (k & 1) != 0;
-    float sv = swap ? cp : sp;
-    float cv = swap ? sp : cp;
-    sv = (k & 2) ? -sv : sv;
-    cv = ((k + 1) & 2) ? -cv : cv;
-    s[l] = sv;
-    c[l] = cv;
-  }
+// sin and cos (|x| < 1e5) with Cephes-style minimax polynomials after reduction by π/2
+// (three-part Cody–Waite). Error about 1e-7, branch-free.
+inline void vsincos(vf x, vf& s, vf& c) {
+  const vf t = x * 0.636619772367581343f;
+  const vf kf = (t + 12582912.0f) - 12582912.0f;  // round to nearest integer
+  const vi k = __builtin_convertvector(kf, vi);
+  vf r = x - kf * 1.5703125f;
+  r = r - kf * 4.837512969970703125e-4f;
+  r = r - kf * 7.54978995489188216e-8f;
+  const vf z = r * r;
+  const vf sp = r + r * z * (-1.6666654611e-1f + z * (8.3321608736e-3f + z * -1.9515295891e-4f));
+  const vf cp =
+      1.0f - 0.5f * z +
+      z * z * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f));
+  const vi swap = (k & 1) != 0;
+  vf sv = swap ? cp : sp;
+  vf cv = swap ? sp : cp;
+  s = ((k & 2) != 0) ? -sv : sv;
+  c = (((k + 1) & 2) != 0) ? -cv : cv;
 }
 
 void forward_kinematics(const KernelData& d, KernelScratch& w, const double* qs, int n) {
   float* LR = w.link_R;
   float* Lt = w.link_t;
-  {
-    float* R = LR + d.root * 9 * W;
-    float* t = Lt + d.root * 3 * W;
-    for (int e = 0; e < 9; ++e)
-      for (int l = 0; l < W; ++l) R[e * W + l] = (e % 4 == 0) ? 1.0f : 0.0f;
-    for (int e = 0; e < 3; ++e)
-      for (int l = 0; l < W; ++l) t[e * W + l] = 0.0f;
-  }
-  alignas(32) float M[9 * W];
-  alignas(32) float tm[3 * W];
-  alignas(32) float ang[W], s[W], c[W];
+  for (int e = 0; e < 9; ++e) st(LR + (d.root * 9 + e) * W, splat(e % 4 == 0 ? 1.0f : 0.0f));
+  for (int e = 0; e < 3; ++e) st(Lt + (d.root * 3 + e) * W, splat(0.0f));
   for (int j = 0; j < d.num_joints; ++j) {
     const KJoint& J = d.joints[j];
-    if (J.type != 0) {
+    vf M[9], tm[3];
+    vf ang = splat(0.0f);
+    if (J.type != 0)
       for (int l = 0; l < W; ++l) {
         const int src = l < n ? l : n - 1;
         ang[l] = static_cast<float>(J.multiplier * qs[src * d.dof + J.q] + J.offset);
       }
-    }
     if (J.type == 1) {
-      sincos_lanes(ang, s, c);
+      vf s, c;
+      vsincos(ang, s, c);
       const float ax = J.axis[0], ay = J.axis[1], az = J.axis[2];
-      for (int l = 0; l < W; ++l) {
-        const float C = 1.0f - c[l];
-        const float S = s[l];
-        const float m[9] = {c[l] + ax * ax * C,   ax * ay * C - az * S, ax * az * C + ay * S,
-                            ay * ax * C + az * S, c[l] + ay * ay * C,   ay * az * C - ax * S,
-                            az * ax * C - ay * S, az * ay * C + ax * S, c[l] + az * az * C};
-        for (int r = 0; r < 3; ++r)
-          for (int k = 0; k < 3; ++k)
-            M[(r * 3 + k) * W + l] =
-                J.R[r * 3] * m[k] + J.R[r * 3 + 1] * m[3 + k] + J.R[r * 3 + 2] * m[6 + k];
-        for (int r = 0; r < 3; ++r) tm[r * W + l] = J.t[r];
+      const vf C = 1.0f - c;
+      const vf m[9] = {c + ax * ax * C,      ax * ay * C - az * s, ax * az * C + ay * s,
+                       ay * ax * C + az * s, c + ay * ay * C,      ay * az * C - ax * s,
+                       az * ax * C - ay * s, az * ay * C + ax * s, c + az * az * C};
+      for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k)
+          M[r * 3 + k] = J.R[r * 3] * m[k] + J.R[r * 3 + 1] * m[3 + k] + J.R[r * 3 + 2] * m[6 + k];
+        tm[r] = splat(J.t[r]);
       }
     } else {
-      for (int l = 0; l < W; ++l) {
-        for (int e = 0; e < 9; ++e) M[e * W + l] = J.R[e];
-        for (int r = 0; r < 3; ++r) {
-          float v = J.t[r];
-          if (J.type == 2)
-            v += ang[l] *
-                 (J.R[r * 3] * J.axis[0] + J.R[r * 3 + 1] * J.axis[1] + J.R[r * 3 + 2] * J.axis[2]);
-          tm[r * W + l] = v;
-        }
+      for (int e = 0; e < 9; ++e) M[e] = splat(J.R[e]);
+      for (int r = 0; r < 3; ++r) {
+        tm[r] = splat(J.t[r]);
+        if (J.type == 2)
+          tm[r] += ang * (J.R[r * 3] * J.axis[0] + J.R[r * 3 + 1] * J.axis[1] +
+                          J.R[r * 3 + 2] * J.axis[2]);
       }
     }
-    const float* PR = LR + J.parent * 9 * W;
-    const float* Pt = Lt + J.parent * 3 * W;
-    float* CR = LR + J.child * 9 * W;
-    float* Ct = Lt + J.child * 3 * W;
+    vf PR[9], Pt[3];
+    for (int e = 0; e < 9; ++e) PR[e] = ld(LR + (J.parent * 9 + e) * W);
+    for (int e = 0; e < 3; ++e) Pt[e] = ld(Lt + (J.parent * 3 + e) * W);
     for (int r = 0; r < 3; ++r) {
       for (int k = 0; k < 3; ++k)
-        for (int l = 0; l < W; ++l)
-          CR[(r * 3 + k) * W + l] = PR[(r * 3) * W + l] * M[k * W + l] +
-                                    PR[(r * 3 + 1) * W + l] * M[(3 + k) * W + l] +
-                                    PR[(r * 3 + 2) * W + l] * M[(6 + k) * W + l];
-      for (int l = 0; l < W; ++l)
-        Ct[r * W + l] = PR[(r * 3) * W + l] * tm[l] + PR[(r * 3 + 1) * W + l] * tm[W + l] +
-                        PR[(r * 3 + 2) * W + l] * tm[2 * W + l] + Pt[r * W + l];
+        st(LR + (J.child * 9 + r * 3 + k) * W,
+           PR[r * 3] * M[k] + PR[r * 3 + 1] * M[3 + k] + PR[r * 3 + 2] * M[6 + k]);
+      st(Lt + (J.child * 3 + r) * W,
+         PR[r * 3] * tm[0] + PR[r * 3 + 1] * tm[1] + PR[r * 3 + 2] * tm[2] + Pt[r]);
     }
   }
 }
@@ -108,9 +106,8 @@ inline void to_world(const KernelScratch& w, int link, float x, float y, float z
   const float* R = w.link_R + link * 9 * W;
   const float* t = w.link_t + link * 3 * W;
   for (int r = 0; r < 3; ++r)
-    for (int l = 0; l < W; ++l)
-      out[r * W + l] = R[(r * 3) * W + l] * x + R[(r * 3 + 1) * W + l] * y +
-                       R[(r * 3 + 2) * W + l] * z + t[r * W + l];
+    st(out + r * W, ld(R + (r * 3) * W) * x + ld(R + (r * 3 + 1) * W) * y +
+                        ld(R + (r * 3 + 2) * W) * z + ld(t + r * W));
 }
 
 void body_groups(const KernelData& d, KernelScratch& w, int b) {
@@ -138,52 +135,40 @@ void body_spheres(const KernelData& d, KernelScratch& w, int b) {
     group_spheres(d, w, d.bodies[b].link, g);
 }
 
-// hit[l] = sphere (p[.][l], r) meets obstacle o.
-inline void sphere_vs_obstacle(const float* p, const float* r, const KObstacle& o, int* hit) {
+// Lanes where the sphere (centre at p: x, y, z vectors; radius r) meets obstacle o.
+inline vi sphere_vs_obstacle(const float* p, float r, const KObstacle& o) {
+  const vf dx = ld(p) - o.c[0], dy = ld(p + W) - o.c[1], dz = ld(p + 2 * W) - o.c[2];
   if (o.kind == 3) {
-    for (int l = 0; l < W; ++l) {
-      const float dx = p[l] - o.c[0], dy = p[W + l] - o.c[1], dz = p[2 * W + l] - o.c[2];
-      const float rr = r[l] + o.r;
-      hit[l] = dx * dx + dy * dy + dz * dz <= rr * rr;
-    }
-    return;
+    const float rr = r + o.r;
+    return dx * dx + dy * dy + dz * dz <= rr * rr;
   }
-  for (int l = 0; l < W; ++l) {
-    const float dx = p[l] - o.c[0], dy = p[W + l] - o.c[1], dz = p[2 * W + l] - o.c[2];
-    const float x = o.Rt[0] * dx + o.Rt[1] * dy + o.Rt[2] * dz;
-    const float y = o.Rt[3] * dx + o.Rt[4] * dy + o.Rt[5] * dz;
-    const float z = o.Rt[6] * dx + o.Rt[7] * dy + o.Rt[8] * dz;
-    float d2;
-    float rr = r[l];
-    if (o.kind == 0) {
-      const float ex = kmax(kabs(x) - o.h[0], 0.0f);
-      const float ey = kmax(kabs(y) - o.h[1], 0.0f);
-      const float ez = kmax(kabs(z) - o.h[2], 0.0f);
-      d2 = ex * ex + ey * ey + ez * ez;
-    } else if (o.kind == 1) {
-      const float er = kmax(__builtin_sqrtf(x * x + y * y) - o.h[0], 0.0f);
-      const float ez = kmax(kabs(z) - o.h[2], 0.0f);
-      d2 = er * er + ez * ez;
-    } else {
-      const float ez = kmax(kabs(z) - o.h[2], 0.0f);
-      d2 = x * x + y * y + ez * ez;
-      rr += o.h[0];
-    }
-    hit[l] = d2 <= rr * rr;
+  const vf x = o.Rt[0] * dx + o.Rt[1] * dy + o.Rt[2] * dz;
+  const vf y = o.Rt[3] * dx + o.Rt[4] * dy + o.Rt[5] * dz;
+  const vf z = o.Rt[6] * dx + o.Rt[7] * dy + o.Rt[8] * dz;
+  if (o.kind == 0) {
+    const vf ex = vmax0(vabs(x) - o.h[0]), ey = vmax0(vabs(y) - o.h[1]),
+             ez = vmax0(vabs(z) - o.h[2]);
+    return ex * ex + ey * ey + ez * ez <= r * r;
   }
+  const vf ez = vmax0(vabs(z) - o.h[2]);
+  if (o.kind == 1) {
+    const vf er = vmax0(vsqrt(x * x + y * y) - o.h[0]);
+    return er * er + ez * ez <= r * r;
+  }
+  const float rr = r + o.h[0];
+  return x * x + y * y + ez * ez <= rr * rr;
 }
 
-inline bool all_set(const int* m, int n) {
-  int a = 1;
-  for (int l = 0; l < n; ++l) a &= m[l] != 0;
-  return a != 0;
+inline vi sphere_vs_sphere(const float* a, const float* b, float rr) {
+  const vf dx = ld(a) - ld(b), dy = ld(a + W) - ld(b + W), dz = ld(a + 2 * W) - ld(b + 2 * W);
+  return dx * dx + dy * dy + dz * dz <= rr * rr;
 }
 
 void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::uint8_t* out) {
   forward_kinematics(d, w, qs, n);
-  alignas(32) int coll[W] = {};
-  alignas(32) int mask[W], hit[W];
-  alignas(32) float rad[W];
+  vi coll = vi{};
+  vi active = vi{};  // lanes holding a real configuration
+  for (int l = 0; l < W; ++l) active[l] = l < n ? -1 : 0;
   for (int b = 0; b < d.num_bodies; ++b) {
     w.body_ready[b] = 0;
     const KBody& B = d.bodies[b];
@@ -192,100 +177,63 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
   auto finish = [&] {
     for (int l = 0; l < n; ++l) out[l] = coll[l] ? 1 : 0;
   };
-  // Environment.
+  // Environment: body bound → obstacle bound → obstacle → group → spheres.
   for (int b = 0; b < d.num_bodies; ++b) {
     const KBody& B = d.bodies[b];
-    for (int l = 0; l < W; ++l) rad[l] = B.br;
     const float* bc = w.body_c + b * 3 * W;
     for (int o = 0; o < d.num_obstacles; ++o) {
       const KObstacle& O = d.obstacles[o];
-      // Cheap sphere-vs-bounding-sphere cull, then the body's bounding sphere vs the shape.
-      int any = 0;
-      for (int l = 0; l < W; ++l) {
-        const float dx = bc[l] - O.bc[0], dy = bc[W + l] - O.bc[1], dz = bc[2 * W + l] - O.bc[2];
+      const vi open = active & ~coll;
+      {
+        const vf dx = ld(bc) - O.bc[0], dy = ld(bc + W) - O.bc[1], dz = ld(bc + 2 * W) - O.bc[2];
         const float rr = B.br + O.br;
-        any |= (dx * dx + dy * dy + dz * dz <= rr * rr) & !coll[l];
+        if (!any((dx * dx + dy * dy + dz * dz <= rr * rr) & open)) continue;
       }
-      if (!any) continue;
-      sphere_vs_obstacle(bc, rad, O, mask);
-      any = 0;
-      for (int l = 0; l < W; ++l) any |= mask[l] & !coll[l];
-      if (!any) continue;
+      const vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
+      if (!any(mask)) continue;
       body_groups(d, w, b);
       for (int g = B.begin; g < B.end; ++g) {
         const KGroup& G = d.groups[g];
-        alignas(32) float rg[W];
-        alignas(32) int gm[W];
-        for (int l = 0; l < W; ++l) rg[l] = G.br;
-        sphere_vs_obstacle(w.group_c + g * 3 * W, rg, O, gm);
-        int gany = 0;
-        for (int l = 0; l < W; ++l) {
-          gm[l] &= mask[l] & !coll[l];
-          gany |= gm[l];
-        }
-        if (!gany) continue;
+        const vi gm = sphere_vs_obstacle(w.group_c + g * 3 * W, G.br, O) & mask & ~coll;
+        if (!any(gm)) continue;
         group_spheres(d, w, B.link, g);
-        for (int s = G.begin; s < G.end; ++s) {
-          alignas(32) float rs[W];
-          for (int l = 0; l < W; ++l) rs[l] = d.sr[s];
-          sphere_vs_obstacle(w.sphere_w + s * 3 * W, rs, O, hit);
-          for (int l = 0; l < W; ++l) coll[l] |= hit[l] & gm[l];
-        }
+        vi hit = vi{};
+        for (int s = G.begin; s < G.end; ++s)
+          hit |= sphere_vs_obstacle(w.sphere_w + s * 3 * W, d.sr[s], O);
+        coll |= hit & gm;
       }
-      if (all_set(coll, n)) return finish();
+      if (!any(active & ~coll)) return finish();
     }
   }
-  // Self collision.
+  // Self collision: pair bounds → group pairs → sphere pairs.
   for (int p = 0; p < d.num_pairs; ++p) {
     const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
     const KBody& A = d.bodies[a];
     const KBody& B = d.bodies[b];
-    const float* ca = w.body_c + a * 3 * W;
-    const float* cb = w.body_c + b * 3 * W;
-    int any = 0;
-    for (int l = 0; l < W; ++l) {
-      const float dx = ca[l] - cb[l], dy = ca[W + l] - cb[W + l],
-                  dz = ca[2 * W + l] - cb[2 * W + l];
-      const float rr = A.br + B.br;
-      mask[l] = (dx * dx + dy * dy + dz * dz <= rr * rr) & !coll[l];
-      any |= mask[l];
-    }
-    if (!any) continue;
+    const vi mask =
+        sphere_vs_sphere(w.body_c + a * 3 * W, w.body_c + b * 3 * W, A.br + B.br) & active & ~coll;
+    if (!any(mask)) continue;
     body_groups(d, w, a);
     body_groups(d, w, b);
     for (int ga = A.begin; ga < A.end; ++ga) {
       const KGroup& GA = d.groups[ga];
-      const float* pa = w.group_c + ga * 3 * W;
       for (int gb = B.begin; gb < B.end; ++gb) {
         const KGroup& GB = d.groups[gb];
-        const float* pb = w.group_c + gb * 3 * W;
-        alignas(32) int gm[W];
-        int gany = 0;
-        const float rg = GA.br + GB.br;
-        for (int l = 0; l < W; ++l) {
-          const float dx = pa[l] - pb[l], dy = pa[W + l] - pb[W + l],
-                      dz = pa[2 * W + l] - pb[2 * W + l];
-          gm[l] = (dx * dx + dy * dy + dz * dz <= rg * rg) & mask[l] & !coll[l];
-          gany |= gm[l];
-        }
-        if (!gany) continue;
+        const vi gm =
+            sphere_vs_sphere(w.group_c + ga * 3 * W, w.group_c + gb * 3 * W, GA.br + GB.br) & mask &
+            ~coll;
+        if (!any(gm)) continue;
         group_spheres(d, w, A.link, ga);
         group_spheres(d, w, B.link, gb);
-        for (int i = GA.begin; i < GA.end; ++i) {
-          const float* pi = w.sphere_w + i * 3 * W;
-          for (int k = GB.begin; k < GB.end; ++k) {
-            const float* pk = w.sphere_w + k * 3 * W;
-            const float rr = d.sr[i] + d.sr[k];
-            for (int l = 0; l < W; ++l) {
-              const float dx = pi[l] - pk[l], dy = pi[W + l] - pk[W + l],
-                          dz = pi[2 * W + l] - pk[2 * W + l];
-              coll[l] |= (dx * dx + dy * dy + dz * dz <= rr * rr) & gm[l];
-            }
-          }
-        }
+        vi hit = vi{};
+        for (int i = GA.begin; i < GA.end; ++i)
+          for (int k = GB.begin; k < GB.end; ++k)
+            hit |=
+                sphere_vs_sphere(w.sphere_w + i * 3 * W, w.sphere_w + k * 3 * W, d.sr[i] + d.sr[k]);
+        coll |= hit & gm;
       }
     }
-    if (all_set(coll, n)) return finish();
+    if (!any(active & ~coll)) return finish();
   }
   finish();
 }

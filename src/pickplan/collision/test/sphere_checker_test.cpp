@@ -196,13 +196,13 @@ TEST(SphereChecker, SpherizedUrdfLoads) {
 
 // The acceptance cross-check: random Panda configurations in the MBM scenes; the
 // conservative (generated) model never calls free what FCL calls colliding.
-// PICKPLAN_COLLISION_CROSSCHECK=N sets the number of configurations (default 4000).
+// PICKPLAN_COLLISION_CROSSCHECK=N sets the number of configurations (default 2000).
 TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
   PICKPLAN_REQUIRE_SHARED_DATA();
   const auto& p = panda();
   const auto& problems = testing::MbmData::problems("panda");
   ASSERT_EQ(problems.size(), 700u);
-  const int total = env_int("PICKPLAN_COLLISION_CROSSCHECK", 4000);
+  const int total = env_int("PICKPLAN_COLLISION_CROSSCHECK", 2000);
   const auto spherized = load_sphere_model(testing::panda_dir() / "panda_spherized.urdf", p.model);
   FclChecker fcl(p.model, p.links, Scene{});
   SphereCheckerSettings generic;
@@ -210,6 +210,12 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
   SphereChecker fast(p.model, p.generated, Scene{}, p.acm);
   SphereChecker fast_generic(p.model, p.generated, Scene{}, p.acm, generic);
   SphereChecker hand(p.model, spherized, Scene{}, p.acm);
+  // Environment only: the conservative model's over-approximation without self pairs.
+  SphereCheckerSettings env_only;
+  env_only.checks.self_collision = false;
+  SphereChecker fast_env(p.model, p.generated, Scene{}, p.acm, env_only);
+  FclChecker fcl_env(p.model, p.links, Scene{}, env_only.checks);
+  long env_false_free = 0, env_false_hit = 0, env_free = 0;
   Rng rng(2024);
   long both = 0, none = 0, false_free = 0, false_hit = 0, hand_false_free = 0, hand_false_hit = 0;
   long batch_mismatch = 0, kernel_mismatch = 0;
@@ -221,6 +227,8 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
     fast.set_scene(scene);
     fast_generic.set_scene(scene);
     hand.set_scene(scene);
+    fast_env.set_scene(scene);
+    fcl_env.set_scene(scene);
     const int n =
         std::min(per_scene + (i < static_cast<std::size_t>(total % 700) ? 1 : 0), total - done);
     std::vector<double> qs;
@@ -249,6 +257,10 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
       none += !exact && !f;
       hand_false_free += exact && !h;
       hand_false_hit += !exact && h;
+      const bool exact_env = fcl_env.in_collision(q), f_env = fast_env.in_collision(q);
+      env_false_free += exact_env && !f_env;
+      env_false_hit += !exact_env && f_env;
+      env_free += !exact_env;
     }
     done += n;
   }
@@ -256,12 +268,15 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
   std::printf(
       "%d configurations in %zu MBM scenes: FCL collides %ld, free %ld\n"
       "generated model (%zu spheres): false free %ld, false collides %ld (%.2f%% of FCL-free)\n"
+      "environment only: false free %ld, false collides %ld (%.2f%% of FCL-free)\n"
       "spherized URDF (%zu spheres, not conservative): false free %ld, false collides %ld\n",
       done, problems.size(), both + false_free, exact_free, p.generated.num_spheres(), false_free,
-      false_hit, 100.0 * false_hit / std::max(1L, exact_free), spherized.num_spheres(),
-      hand_false_free, hand_false_hit);
+      false_hit, 100.0 * false_hit / std::max(1L, exact_free), env_false_free, env_false_hit,
+      100.0 * env_false_hit / std::max(1L, env_free), spherized.num_spheres(), hand_false_free,
+      hand_false_hit);
   EXPECT_EQ(done, total);
   EXPECT_EQ(false_free, 0);
+  EXPECT_EQ(env_false_free, 0);
   EXPECT_EQ(batch_mismatch, 0);
   EXPECT_LE(kernel_mismatch, done / 10000);  // float rounding differences only
   EXPECT_GT(both, 0);

@@ -1,0 +1,178 @@
+// Per-configuration cost of forward kinematics + a full collision check (self +
+// environment) of the Panda in MotionBenchMaker scenes: FCL (meshes) against the sphere
+// checker (generated conservative model, and the 59-sphere spherized URDF), measured in the
+// same run, ratio printed. Data: ../shared/data (robots/panda, motion/mbm).
+#include <benchmark/benchmark.h>
+#include <tinyxml2.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pickplan/collision/fcl_checker.hpp"
+#include "pickplan/collision/mbm.hpp"
+#include "pickplan/collision/sphere_checker.hpp"
+
+namespace {
+
+using namespace pickplan;
+using namespace pickplan::collision;
+
+const std::filesystem::path kData = PICKPLAN_SHARED_DATA;
+const char* kScenes[] = {"table_pick",     "table_under_pick", "box", "bookshelf_small",
+                         "bookshelf_tall", "bookshelf_thin",   "cage"};
+constexpr int kPool = 4096;  // random configurations per scene (seed 1)
+constexpr int kFclPerIter = 64;
+
+struct World {
+  robot::RobotModel model;
+  AllowedCollisionMatrix acm;
+  RobotBodies links;
+  SphereModel generated, spherized;
+  std::vector<Scene> scenes;
+  std::vector<double> pool;  // kPool × 7
+  std::filesystem::path tmp;
+  ~World() {
+    std::error_code ec;
+    std::filesystem::remove_all(tmp, ec);
+  }
+};
+
+World& world() {
+  static World w = [] {
+    World x;
+    x.model = robot::load_urdf(kData / "robots/panda/panda.urdf");
+    std::vector<std::pair<std::string, std::string>> pairs;
+    tinyxml2::XMLDocument doc;
+    doc.LoadFile((kData / "robots/panda/panda.srdf").c_str());
+    for (auto* e = doc.RootElement()->FirstChildElement("disable_collisions"); e;
+         e = e->NextSiblingElement("disable_collisions"))
+      pairs.emplace_back(e->Attribute("link1"), e->Attribute("link2"));
+    x.acm = AllowedCollisionMatrix::from_names(x.model, pairs);
+    x.links = make_robot_bodies(x.model, x.acm);
+    SphereCoverSettings cover;  // PICKPLAN_BENCH_COVER=R,E overrides max_radius, max_edge
+    if (const char* e = std::getenv("PICKPLAN_BENCH_COVER"))
+      std::sscanf(e, "%lf,%lf", &cover.max_radius, &cover.max_edge);
+    x.generated = generate_sphere_model(x.model, x.links, cover);
+    std::printf("generated model: %zu spheres (max_radius %g m, max_edge %g m)\n",
+                x.generated.num_spheres(), cover.max_radius, cover.max_edge);
+    x.spherized = load_sphere_model(kData / "robots/panda/panda_spherized.urdf", x.model);
+    x.tmp = std::filesystem::temp_directory_path() /
+            ("pickplan-bench-collision-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(x.tmp);
+    std::string files;
+    for (const char* s : kScenes) files += std::string(" problems/") + s + "_panda/scene0001.yaml";
+    const std::string cmd = "tar -xjf '" + (kData / "motion/mbm/panda_problems.tar.bz2").string() +
+                            "' -C '" + x.tmp.string() + "'" + files;
+    if (std::system(cmd.c_str()) != 0) std::fprintf(stderr, "cannot extract MBM scenes\n");
+    for (const char* s : kScenes)
+      x.scenes.push_back(
+          load_planning_scene(x.tmp / "problems" / (std::string(s) + "_panda") / "scene0001.yaml"));
+    Rng rng(1);
+    for (int i = 0; i < kPool; ++i) {
+      const auto q = robot::random_configuration(x.model, rng);
+      x.pool.insert(x.pool.end(), q.begin(), q.end());
+    }
+    return x;
+  }();
+  return w;
+}
+
+std::map<std::pair<std::string, int>, double> g_ns;  // (method, scene) → ns per configuration
+std::map<int, double> g_coll;                        // scene → fraction colliding (FCL)
+
+void BM_Fcl(benchmark::State& st) {
+  World& w = world();
+  const int s = static_cast<int>(st.range(0));
+  FclChecker c(w.model, w.links, w.scenes[s]);
+  int i = 0, hits = 0, calls = 0;
+  for (auto _ : st) {
+    for (int k = 0; k < kFclPerIter; ++k, i = (i + 1) % kPool, ++calls)
+      hits += c.in_collision(std::span<const double>(w.pool.data() + 7 * i, 7));
+  }
+  st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * kFclPerIter);
+  g_coll[s] = static_cast<double>(hits) / calls;
+}
+
+void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2) {
+  World& w = world();
+  const int s = static_cast<int>(st.range(0));
+  SphereCheckerSettings set;
+  set.use_avx2 = avx2;
+  SphereChecker c(w.model, model, w.scenes[s], w.acm, set);
+  std::vector<std::uint8_t> out(kPool);
+  for (auto _ : st) {
+    c.in_collision_batch(w.pool, out);
+    benchmark::DoNotOptimize(out.data());
+  }
+  st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * kPool);
+  st.SetLabel(std::string(c.kernel()));
+}
+
+void BM_SphereBatch(benchmark::State& st) { sphere_batch(st, world().generated, true); }
+void BM_SphereBatchGeneric(benchmark::State& st) { sphere_batch(st, world().generated, false); }
+void BM_SpherizedBatch(benchmark::State& st) { sphere_batch(st, world().spherized, true); }
+
+void BM_SphereSingle(benchmark::State& st) {
+  World& w = world();
+  const int s = static_cast<int>(st.range(0));
+  SphereChecker c(w.model, w.generated, w.scenes[s], w.acm);
+  int i = 0;
+  for (auto _ : st) {
+    for (int k = 0; k < 256; ++k, i = (i + 1) % kPool)
+      benchmark::DoNotOptimize(c.in_collision(std::span<const double>(w.pool.data() + 7 * i, 7)));
+  }
+  st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * 256);
+}
+
+void scenes(benchmark::internal::Benchmark* b) {
+  for (int s = 0; s < 7; ++s) b->Arg(s);
+}
+BENCHMARK(BM_Fcl)->Apply(scenes)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SphereBatch)->Apply(scenes)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SphereBatchGeneric)->Apply(scenes)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SpherizedBatch)->Apply(scenes)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SphereSingle)->Apply(scenes)->Unit(benchmark::kMicrosecond);
+
+class RatioReporter : public benchmark::ConsoleReporter {
+ public:
+  void ReportRuns(const std::vector<Run>& runs) override {
+    for (const auto& r : runs) {
+      const std::string name = r.benchmark_name();
+      const auto slash = name.find('/');
+      const std::string fn = name.substr(0, slash);
+      const int s = std::stoi(name.substr(slash + 1));
+      const double per_iter = fn == "BM_Fcl" ? kFclPerIter : fn == "BM_SphereSingle" ? 256 : kPool;
+      g_ns[{fn, s}] = r.GetAdjustedCPUTime() * 1e3 / per_iter;  // CPU µs per iteration → ns
+    }
+    ConsoleReporter::ReportRuns(runs);
+  }
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  RatioReporter reporter;
+  benchmark::RunSpecifiedBenchmarks(&reporter);
+  std::printf(
+      "\nPanda FK + self + environment check per configuration (ns), %d random configurations "
+      "(seed 1), MBM scene0001 of each scene\n",
+      kPool);
+  std::printf("%-17s %6s %11s %11s %9s %11s %11s %11s\n", "scene", "coll%", "FCL", "spheres",
+              "ratio", "sse2", "spherized", "single");
+  for (int s = 0; s < 7; ++s) {
+    const double f = g_ns[{"BM_Fcl", s}], b = g_ns[{"BM_SphereBatch", s}];
+    if (f == 0 || b == 0) continue;
+    std::printf("%-17s %5.1f%% %11.0f %11.1f %8.0fx %11.1f %11.1f %11.1f\n", kScenes[s],
+                100 * g_coll[s], f, b, f / b, g_ns[{"BM_SphereBatchGeneric", s}],
+                g_ns[{"BM_SpherizedBatch", s}], g_ns[{"BM_SphereSingle", s}]);
+  }
+  benchmark::Shutdown();
+  return 0;
+}
