@@ -13,6 +13,8 @@ struct Globals {
 
 void add_mesh_commands(CLI::App& app, Globals& g);
 void add_robot_commands(CLI::App& app, Globals& g);
+/// `robot acm` (collision module); call after add_robot_commands.
+void add_robot_acm_command(CLI::App& app, Globals& g);
 void add_hand_commands(CLI::App& app, Globals& g);
 void add_grasp_commands(CLI::App& app, Globals& g);
 

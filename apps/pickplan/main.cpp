@@ -44,6 +44,7 @@ int main(int argc, char** argv) {
   app.add_flag("-v,--verbose", g.verbosity, "more log output on stderr (-vv for debug)");
   cli::add_mesh_commands(app, g);
   cli::add_robot_commands(app, g);
+  cli::add_robot_acm_command(app, g);
   cli::add_hand_commands(app, g);
   cli::add_grasp_commands(app, g);
   try {

@@ -182,6 +182,32 @@ const RobotBodies& FclChecker::bodies() const { return impl_->rb; }
 
 void FclChecker::set_scene(const Scene& scene) { impl_->set_scene(scene); }
 
+void FclChecker::colliding_self_pairs(std::span<const double> q, std::vector<int>& out) {
+  if (q.size() != static_cast<std::size_t>(dof()))
+    throw InputError("colliding_self_pairs: wrong number of joint values");
+  Impl& I = *impl_;
+  I.update(q);
+  out.clear();
+  fcl::CollisionRequestd req;
+  fcl::CollisionResultd res;
+  for (std::size_t p = 0; p < I.rb.self_pairs.size(); ++p) {
+    const auto [a, b] = I.rb.self_pairs[p];
+    bool hit = false;
+    for (auto& oa : I.body_objects[a]) {
+      for (auto& ob : I.body_objects[b]) {
+        if (!oa->getAABB().overlap(ob->getAABB())) continue;
+        res.clear();
+        if (fcl::collide(oa.get(), ob.get(), req, res) > 0) {
+          hit = true;
+          break;
+        }
+      }
+      if (hit) break;
+    }
+    if (hit) out.push_back(static_cast<int>(p));
+  }
+}
+
 bool FclChecker::do_in_collision(std::span<const double> q) {
   impl_->update(q);
   return !impl_->first_contact().first.empty();

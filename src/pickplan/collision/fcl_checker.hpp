@@ -34,6 +34,10 @@ class FclChecker final : public CollisionChecker {
   /// The first colliding pair at q as (body, other) names like distance(), or empty strings.
   std::pair<std::string, std::string> first_contact(std::span<const double> q);
 
+  /// Every self-collision pair (indices into bodies().self_pairs) in contact at q,
+  /// appended to `out` (cleared first). Ignores the environment.
+  void colliding_self_pairs(std::span<const double> q, std::vector<int>& out);
+
   /// Replaces the scene (obstacles and attached objects); the robot's BVHs are kept.
   void set_scene(const Scene& scene);
 
