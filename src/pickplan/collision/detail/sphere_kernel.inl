@@ -20,11 +20,16 @@ inline vf splat(float x) { return vf{} + x; }
 inline vf vmax0(vf a) { return a > 0.0f ? a : splat(0.0f); }
 inline vf vabs(vf a) { return a < 0.0f ? -a : a; }
 inline bool any(vi m) {
+#if defined(__AVX__)
+  typedef long long v4di __attribute__((vector_size(32)));
+  return !__builtin_ia32_ptestz256(reinterpret_cast<v4di>(m), reinterpret_cast<v4di>(m));
+#else
   unsigned long long u[W / 2];
   __builtin_memcpy(u, &m, sizeof m);
   unsigned long long r = 0;
   for (int i = 0; i < W / 2; ++i) r |= u[i];
   return r != 0;
+#endif
 }
 inline vf vsqrt(vf a) {
   for (int l = 0; l < W; ++l) a[l] = __builtin_sqrtf(a[l]);
@@ -177,35 +182,8 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
   auto finish = [&] {
     for (int l = 0; l < n; ++l) out[l] = coll[l] ? 1 : 0;
   };
-  // Environment: body bound → obstacle bound → obstacle → group → spheres.
-  for (int b = 0; b < d.num_bodies; ++b) {
-    const KBody& B = d.bodies[b];
-    const float* bc = w.body_c + b * 3 * W;
-    for (int o = 0; o < d.num_obstacles; ++o) {
-      const KObstacle& O = d.obstacles[o];
-      const vi open = active & ~coll;
-      {
-        const vf dx = ld(bc) - O.bc[0], dy = ld(bc + W) - O.bc[1], dz = ld(bc + 2 * W) - O.bc[2];
-        const float rr = B.br + O.br;
-        if (!any((dx * dx + dy * dy + dz * dz <= rr * rr) & open)) continue;
-      }
-      const vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
-      if (!any(mask)) continue;
-      body_groups(d, w, b);
-      for (int g = B.begin; g < B.end; ++g) {
-        const KGroup& G = d.groups[g];
-        const vi gm = sphere_vs_obstacle(w.group_c + g * 3 * W, G.br, O) & mask & ~coll;
-        if (!any(gm)) continue;
-        group_spheres(d, w, B.link, g);
-        vi hit = vi{};
-        for (int s = G.begin; s < G.end; ++s)
-          hit |= sphere_vs_obstacle(w.sphere_w + s * 3 * W, d.sr[s], O);
-        coll |= hit & gm;
-      }
-      if (!any(active & ~coll)) return finish();
-    }
-  }
-  // Self collision: pair bounds → group pairs → sphere pairs.
+  // Self collision first (on random configurations it settles most lanes): pair bounds →
+  // group pairs → sphere pairs.
   for (int p = 0; p < d.num_pairs; ++p) {
     const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
     const KBody& A = d.bodies[a];
@@ -234,6 +212,36 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
       }
     }
     if (!any(active & ~coll)) return finish();
+  }
+  // Then the environment: body bound → obstacle bound → obstacle → group → spheres.
+  for (int b = 0; b < d.num_bodies; ++b) {
+    const KBody& B = d.bodies[b];
+    const float* bc = w.body_c + b * 3 * W;
+    for (int o = 0; o < d.num_obstacles; ++o) {
+      const KObstacle& O = d.obstacles[o];
+      const vi open = active & ~coll;
+      {
+        const vf dx = ld(bc) - O.bc[0], dy = ld(bc + W) - O.bc[1], dz = ld(bc + 2 * W) - O.bc[2];
+        const float rr = B.br + O.br;
+        if (!any((dx * dx + dy * dy + dz * dz <= rr * rr) & open)) continue;
+      }
+      const vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
+      if (!any(mask)) continue;
+      body_groups(d, w, b);
+      for (int g = B.begin; g < B.end; ++g) {
+        const KGroup& G = d.groups[g];
+        const vi gm = sphere_vs_obstacle(w.group_c + g * 3 * W, G.br, O) & mask & ~coll;
+        if (!any(gm)) continue;
+        group_spheres(d, w, B.link, g);
+        vi hit = vi{};
+        for (int s = G.begin; s < G.end; ++s) {
+          hit |= sphere_vs_obstacle(w.sphere_w + s * 3 * W, d.sr[s], O);
+          if (!any(gm & ~hit)) break;  // every open lane of this group already hit
+        }
+        coll |= hit & gm;
+      }
+      if (!any(active & ~coll)) return finish();
+    }
   }
   finish();
 }
