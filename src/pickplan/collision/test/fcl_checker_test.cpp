@@ -136,7 +136,7 @@ TEST(FclChecker, MbmStartsAndGoalsAreFree) {
   int random_hits = 0, random_total = 0;
   FclChecker c(m, links, Scene{});
   for (std::size_t i = 0; i < problems.size(); ++i) {
-    c.set_scene(load_planning_scene(problems[i].scene));
+    c.set_scene(testing::MbmData::panda_scenes()[i]);
     const auto r = load_motion_plan_request(problems[i].request, m);
     EXPECT_FALSE(c.in_collision(r.start))
         << problems[i].scene << " start: " << c.first_contact(r.start).first << " / "

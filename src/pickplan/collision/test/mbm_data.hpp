@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "pickplan/collision/mbm.hpp"
 #include "test_support.hpp"
 
 namespace pickplan::collision::testing {
@@ -20,6 +21,16 @@ struct MbmProblem {
 
 class MbmData {
  public:
+  /// The Panda scenes, parsed once per process (same order as problems("panda")).
+  static const std::vector<Scene>& panda_scenes() {
+    static const std::vector<Scene> scenes = [] {
+      std::vector<Scene> v;
+      for (const auto& p : problems("panda")) v.push_back(load_planning_scene(p.scene));
+      return v;
+    }();
+    return scenes;
+  }
+
   /// Problems of `robot` ("panda" or "ur5"), sorted by scene and number. Empty on failure.
   static const std::vector<MbmProblem>& problems(const std::string& robot) {
     static MbmData panda("panda"), ur5("ur5");

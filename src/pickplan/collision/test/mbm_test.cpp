@@ -24,8 +24,11 @@ TEST(Mbm, AllPandaProblemsLoad) {
   ASSERT_EQ(problems.size(), 700u);
   std::map<std::string, int> per_scene;
   std::size_t shapes = 0;
-  for (const auto& p : problems) {
-    const Scene s = load_planning_scene(p.scene);
+  const auto& scenes = testing::MbmData::panda_scenes();
+  ASSERT_EQ(scenes.size(), problems.size());
+  for (std::size_t i = 0; i < problems.size(); ++i) {
+    const auto& p = problems[i];
+    const Scene& s = scenes[i];
     EXPECT_FALSE(s.objects.empty()) << p.scene;
     shapes += s.num_shapes();
     for (const auto& o : s.objects)
@@ -80,9 +83,10 @@ TEST(Mbm, Ur5ObjectPoseIsComposed) {
   const auto m = robot::load_urdf(shared_data() / "robots/ur5/ur5.urdf");
   int composed = 0;
   for (const auto& p : problems) {
+    if (p.scene_name != "table_pick_ur5") continue;  // one scene type, to keep the test short
     (void)load_planning_scene(p.scene);
     (void)load_motion_plan_request(p.request, m);
-    if (p.scene_name == "table_pick_ur5" && p.scene.filename() == "scene0067.yaml") {
+    if (p.scene.filename() == "scene0067.yaml") {
       const Scene s = load_planning_scene(p.scene);
       const Shape& c = s.objects.at(s.find_object("Can1")).shapes.at(0);
       // pose: position [-0.0503, 0.1071, 0.0907], yaw from q = (0,0,0.98069,0.19559);

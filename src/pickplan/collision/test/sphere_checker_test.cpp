@@ -222,7 +222,7 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
   const int per_scene = std::max(1, total / 700);
   int done = 0;
   for (std::size_t i = 0; i < problems.size() && done < total; ++i) {
-    const Scene scene = load_planning_scene(problems[i].scene);
+    const Scene& scene = testing::MbmData::panda_scenes()[i];
     fcl.set_scene(scene);
     fast.set_scene(scene);
     fast_generic.set_scene(scene);
