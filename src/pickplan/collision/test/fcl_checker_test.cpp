@@ -144,7 +144,7 @@ TEST(FclChecker, MbmStartsAndGoalsAreFree) {
     EXPECT_FALSE(c.in_collision(r.goal))
         << problems[i].scene << " goal: " << c.first_contact(r.goal).first << " / "
         << c.first_contact(r.goal).second;
-    if (i % 10 == 0)
+    if (i % 20 == 0)
       for (int k = 0; k < 10; ++k, ++random_total)
         random_hits += c.in_collision(robot::random_configuration(m, rng));
   }

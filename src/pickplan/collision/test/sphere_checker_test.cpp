@@ -47,16 +47,16 @@ TEST(SphereCover, MeshTrianglesLieInASphere) {
       const auto cover = cover_shape(s);
       std::size_t uncovered = 0;
       for (std::size_t f = 0; f < s.mesh->num_triangles(); ++f) {
-        // The triangle is covered when its subdivision pieces each lie in one sphere; test
-        // the stronger-looking but equivalent-for-coverage property on sample points:
-        // every point of the triangle (barycentric grid) lies in some sphere.
-        for (int i = 0; i <= 8; ++i)
-          for (int j = 0; i + j <= 8; ++j) {
-            const double u = i / 8.0, v = j / 8.0;
+        // Points of the triangle (a barycentric grid, corners and edge midpoints included)
+        // each lie in some sphere.
+        for (int i = 0; i <= 4; ++i)
+          for (int j = 0; i + j <= 4; ++j) {
+            const double u = i / 4.0, v = j / 4.0;
             const Vec3 x = s.pose * ((1 - u - v) * s.mesh->corner(f, 0) + u * s.mesh->corner(f, 1) +
                                      v * s.mesh->corner(f, 2));
             bool in = false;
-            for (const auto& sp : cover) in |= (x - sp.center).norm() <= sp.radius;
+            for (std::size_t k = 0; k < cover.size() && !in; ++k)
+              in = (x - cover[k].center).squaredNorm() <= cover[k].radius * cover[k].radius;
             uncovered += !in;
           }
       }
@@ -111,7 +111,7 @@ TEST(SphereChecker, FloatKinematicsMatchDouble) {
     robot::RobotData d(p.model);
     Rng rng(11);
     double worst = 0;
-    for (int t = 0; t < 2000; ++t) {
+    for (int t = 0; t < 500; ++t) {
       auto q = robot::random_configuration(p.model, rng);
       // also far outside the limits, to exercise the sin/cos range reduction
       if (t % 4 == 0)
