@@ -141,6 +141,11 @@ struct SphereChecker::Impl {
     b.begin = static_cast<int>(groups.size());
     make_groups(s, 0, s.size());
     b.end = static_cast<int>(groups.size());
+    if (b.end - b.begin > detail::kMaxGroupsPerBody)
+      throw InputError("SphereChecker: link '" + model.links[link].name + "' has " +
+                       std::to_string(s.size()) + " spheres in more than " +
+                       std::to_string(detail::kMaxGroupsPerBody) +
+                       " groups of 8: use a coarser cover (larger max_radius)");
     const Sphere e = enclose(s, 0, s.size());
     for (int k = 0; k < 3; ++k) b.bc[k] = static_cast<float>(e.center[k]);
     b.br = static_cast<float>(e.radius * (1 + 1e-6) + 2 * kFloatMargin);

@@ -6,7 +6,8 @@
 
 namespace pickplan::collision::detail {
 
-inline constexpr int kLanes = 8;  ///< configurations per kernel call
+inline constexpr int kLanes = 8;               ///< configurations per kernel call
+inline constexpr int kMaxGroupsPerBody = 512;  ///< sphere groups (of ≤ 8 spheres) per body
 
 struct KJoint {
   int parent = 0, child = 0;

@@ -169,7 +169,13 @@ inline vi sphere_vs_sphere(const float* a, const float* b, float rr) {
   return dx * dx + dy * dy + dz * dz <= rr * rr;
 }
 
+struct PairLists {
+  int list_a[kMaxGroupsPerBody], list_b[kMaxGroupsPerBody];
+  vi mask_a[kMaxGroupsPerBody], mask_b[kMaxGroupsPerBody];
+};
+
 void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::uint8_t* out) {
+  PairLists L;  // uninitialised: filled before use
   forward_kinematics(d, w, qs, n);
   vi coll = vi{};
   vi active = vi{};  // lanes holding a real configuration
@@ -193,21 +199,40 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
     if (!any(mask)) continue;
     body_groups(d, w, a);
     body_groups(d, w, b);
+    // Groups of each body that reach the other body's bounding sphere, then pairs of those.
+    int na = 0, nb = 0;
     for (int ga = A.begin; ga < A.end; ++ga) {
+      const vi m =
+          sphere_vs_sphere(w.group_c + ga * 3 * W, w.body_c + b * 3 * W, d.groups[ga].br + B.br) &
+          mask;
+      if (any(m)) L.list_a[na] = ga, L.mask_a[na++] = m;
+    }
+    if (na == 0) continue;
+    for (int gb = B.begin; gb < B.end; ++gb) {
+      const vi m =
+          sphere_vs_sphere(w.group_c + gb * 3 * W, w.body_c + a * 3 * W, d.groups[gb].br + A.br) &
+          mask;
+      if (any(m)) L.list_b[nb] = gb, L.mask_b[nb++] = m;
+    }
+    for (int x = 0; x < na; ++x) {
+      const int ga = L.list_a[x];
       const KGroup& GA = d.groups[ga];
-      for (int gb = B.begin; gb < B.end; ++gb) {
+      for (int y = 0; y < nb; ++y) {
+        const int gb = L.list_b[y];
         const KGroup& GB = d.groups[gb];
         const vi gm =
-            sphere_vs_sphere(w.group_c + ga * 3 * W, w.group_c + gb * 3 * W, GA.br + GB.br) & mask &
-            ~coll;
+            sphere_vs_sphere(w.group_c + ga * 3 * W, w.group_c + gb * 3 * W, GA.br + GB.br) &
+            L.mask_a[x] & L.mask_b[y] & ~coll;
         if (!any(gm)) continue;
         group_spheres(d, w, A.link, ga);
         group_spheres(d, w, B.link, gb);
         vi hit = vi{};
-        for (int i = GA.begin; i < GA.end; ++i)
+        for (int i = GA.begin; i < GA.end; ++i) {
           for (int k = GB.begin; k < GB.end; ++k)
             hit |=
                 sphere_vs_sphere(w.sphere_w + i * 3 * W, w.sphere_w + k * 3 * W, d.sr[i] + d.sr[k]);
+          if (!any(gm & ~hit)) break;  // every open lane of this group pair already hit
+        }
         coll |= hit & gm;
       }
     }
