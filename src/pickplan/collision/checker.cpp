@@ -71,6 +71,9 @@ RobotBodies make_robot_bodies(const robot::RobotModel& model, const AllowedColli
         case robot::Geometry::Kind::kSphere:
           s = Shape::sphere(geo.radius, geo.origin);
           break;
+        case robot::Geometry::Kind::kCapsule:  // same convention: segment length, axis z
+          s = Shape::capsule(geo.radius, geo.length, geo.origin);
+          break;
         case robot::Geometry::Kind::kMesh: {
           std::ostringstream key;
           key << geo.scale.transpose();
