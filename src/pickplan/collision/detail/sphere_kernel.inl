@@ -1,0 +1,274 @@
+// The sphere-checker kernel, included by sphere_kernel_generic.cpp and
+// sphere_kernel_avx2.cpp (compiled with -mavx2 -mfma) inside a namespace of their own.
+// Written with GCC/Clang vector extensions: one vf holds one float of each of the 8
+// configurations (AVX2: one register; SSE2: two). Only builtins and own functions here:
+// no library inline functions, so the AVX2 copy can never be linked in place of the other.
+
+namespace {
+
+constexpr int W = kLanes;
+typedef float vf __attribute__((vector_size(4 * kLanes)));
+typedef int vi __attribute__((vector_size(4 * kLanes)));
+
+inline vf ld(const float* p) {
+  vf v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+inline void st(float* p, vf v) { __builtin_memcpy(p, &v, sizeof v); }
+inline vf splat(float x) { return vf{} + x; }
+inline vf vmax0(vf a) { return a > 0.0f ? a : splat(0.0f); }
+inline vf vabs(vf a) { return a < 0.0f ? -a : a; }
+inline bool any(vi m) {
+#if defined(__AVX__)
+  typedef long long v4di __attribute__((vector_size(32)));
+  return !__builtin_ia32_ptestz256(reinterpret_cast<v4di>(m), reinterpret_cast<v4di>(m));
+#else
+  unsigned long long u[W / 2];
+  __builtin_memcpy(u, &m, sizeof m);
+  unsigned long long r = 0;
+  for (int i = 0; i < W / 2; ++i) r |= u[i];
+  return r != 0;
+#endif
+}
+inline vf vsqrt(vf a) {
+  for (int l = 0; l < W; ++l) a[l] = __builtin_sqrtf(a[l]);
+  return a;
+}
+
+// sin and cos (|x| < 1e5) with Cephes-style minimax polynomials after reduction by π/2
+// (three-part Cody–Waite). Error about 1e-7, branch-free.
+inline void vsincos(vf x, vf& s, vf& c) {
+  const vf t = x * 0.636619772367581343f;
+  const vf kf = (t + 12582912.0f) - 12582912.0f;  // round to nearest integer
+  const vi k = __builtin_convertvector(kf, vi);
+  vf r = x - kf * 1.5703125f;
+  r = r - kf * 4.837512969970703125e-4f;
+  r = r - kf * 7.54978995489188216e-8f;
+  const vf z = r * r;
+  const vf sp = r + r * z * (-1.6666654611e-1f + z * (8.3321608736e-3f + z * -1.9515295891e-4f));
+  const vf cp =
+      1.0f - 0.5f * z +
+      z * z * (4.166664568298827e-2f + z * (-1.388731625493765e-3f + z * 2.443315711809948e-5f));
+  const vi swap = (k & 1) != 0;
+  vf sv = swap ? cp : sp;
+  vf cv = swap ? sp : cp;
+  s = ((k & 2) != 0) ? -sv : sv;
+  c = (((k + 1) & 2) != 0) ? -cv : cv;
+}
+
+void forward_kinematics(const KernelData& d, KernelScratch& w, const double* qs, int n) {
+  float* LR = w.link_R;
+  float* Lt = w.link_t;
+  for (int e = 0; e < 9; ++e) st(LR + (d.root * 9 + e) * W, splat(e % 4 == 0 ? 1.0f : 0.0f));
+  for (int e = 0; e < 3; ++e) st(Lt + (d.root * 3 + e) * W, splat(0.0f));
+  for (int j = 0; j < d.num_joints; ++j) {
+    const KJoint& J = d.joints[j];
+    vf M[9], tm[3];
+    vf ang = splat(0.0f);
+    if (J.type != 0)
+      for (int l = 0; l < W; ++l) {
+        const int src = l < n ? l : n - 1;
+        ang[l] = static_cast<float>(J.multiplier * qs[src * d.dof + J.q] + J.offset);
+      }
+    if (J.type == 1) {
+      vf s, c;
+      vsincos(ang, s, c);
+      const float ax = J.axis[0], ay = J.axis[1], az = J.axis[2];
+      const vf C = 1.0f - c;
+      const vf m[9] = {c + ax * ax * C,      ax * ay * C - az * s, ax * az * C + ay * s,
+                       ay * ax * C + az * s, c + ay * ay * C,      ay * az * C - ax * s,
+                       az * ax * C - ay * s, az * ay * C + ax * s, c + az * az * C};
+      for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k)
+          M[r * 3 + k] = J.R[r * 3] * m[k] + J.R[r * 3 + 1] * m[3 + k] + J.R[r * 3 + 2] * m[6 + k];
+        tm[r] = splat(J.t[r]);
+      }
+    } else {
+      for (int e = 0; e < 9; ++e) M[e] = splat(J.R[e]);
+      for (int r = 0; r < 3; ++r) {
+        tm[r] = splat(J.t[r]);
+        if (J.type == 2)
+          tm[r] += ang * (J.R[r * 3] * J.axis[0] + J.R[r * 3 + 1] * J.axis[1] +
+                          J.R[r * 3 + 2] * J.axis[2]);
+      }
+    }
+    vf PR[9], Pt[3];
+    for (int e = 0; e < 9; ++e) PR[e] = ld(LR + (J.parent * 9 + e) * W);
+    for (int e = 0; e < 3; ++e) Pt[e] = ld(Lt + (J.parent * 3 + e) * W);
+    for (int r = 0; r < 3; ++r) {
+      for (int k = 0; k < 3; ++k)
+        st(LR + (J.child * 9 + r * 3 + k) * W,
+           PR[r * 3] * M[k] + PR[r * 3 + 1] * M[3 + k] + PR[r * 3 + 2] * M[6 + k]);
+      st(Lt + (J.child * 3 + r) * W,
+         PR[r * 3] * tm[0] + PR[r * 3 + 1] * tm[1] + PR[r * 3 + 2] * tm[2] + Pt[r]);
+    }
+  }
+}
+
+// World position of a link-frame point for all lanes.
+inline void to_world(const KernelScratch& w, int link, float x, float y, float z, float* out) {
+  const float* R = w.link_R + link * 9 * W;
+  const float* t = w.link_t + link * 3 * W;
+  for (int r = 0; r < 3; ++r)
+    st(out + r * W, ld(R + (r * 3) * W) * x + ld(R + (r * 3 + 1) * W) * y +
+                        ld(R + (r * 3 + 2) * W) * z + ld(t + r * W));
+}
+
+void body_groups(const KernelData& d, KernelScratch& w, int b) {
+  if (w.body_ready[b]) return;
+  const KBody& B = d.bodies[b];
+  for (int g = B.begin; g < B.end; ++g) {
+    const KGroup& G = d.groups[g];
+    to_world(w, B.link, G.bc[0], G.bc[1], G.bc[2], w.group_c + g * 3 * W);
+    w.group_ready[g] = 0;
+  }
+  w.body_ready[b] = 1;
+}
+
+void group_spheres(const KernelData& d, KernelScratch& w, int link, int g) {
+  if (w.group_ready[g]) return;
+  const KGroup& G = d.groups[g];
+  for (int s = G.begin; s < G.end; ++s)
+    to_world(w, link, d.sx[s], d.sy[s], d.sz[s], w.sphere_w + s * 3 * W);
+  w.group_ready[g] = 1;
+}
+
+void body_spheres(const KernelData& d, KernelScratch& w, int b) {
+  body_groups(d, w, b);
+  for (int g = d.bodies[b].begin; g < d.bodies[b].end; ++g)
+    group_spheres(d, w, d.bodies[b].link, g);
+}
+
+// Lanes where the sphere (centre at p: x, y, z vectors; radius r) meets obstacle o.
+inline vi sphere_vs_obstacle(const float* p, float r, const KObstacle& o) {
+  const vf dx = ld(p) - o.c[0], dy = ld(p + W) - o.c[1], dz = ld(p + 2 * W) - o.c[2];
+  if (o.kind == 3) {
+    const float rr = r + o.r;
+    return dx * dx + dy * dy + dz * dz <= rr * rr;
+  }
+  const vf x = o.Rt[0] * dx + o.Rt[1] * dy + o.Rt[2] * dz;
+  const vf y = o.Rt[3] * dx + o.Rt[4] * dy + o.Rt[5] * dz;
+  const vf z = o.Rt[6] * dx + o.Rt[7] * dy + o.Rt[8] * dz;
+  if (o.kind == 0) {
+    const vf ex = vmax0(vabs(x) - o.h[0]), ey = vmax0(vabs(y) - o.h[1]),
+             ez = vmax0(vabs(z) - o.h[2]);
+    return ex * ex + ey * ey + ez * ez <= r * r;
+  }
+  const vf ez = vmax0(vabs(z) - o.h[2]);
+  if (o.kind == 1) {
+    const vf er = vmax0(vsqrt(x * x + y * y) - o.h[0]);
+    return er * er + ez * ez <= r * r;
+  }
+  const float rr = r + o.h[0];
+  return x * x + y * y + ez * ez <= rr * rr;
+}
+
+inline vi sphere_vs_sphere(const float* a, const float* b, float rr) {
+  const vf dx = ld(a) - ld(b), dy = ld(a + W) - ld(b + W), dz = ld(a + 2 * W) - ld(b + 2 * W);
+  return dx * dx + dy * dy + dz * dz <= rr * rr;
+}
+
+struct PairLists {
+  int list_a[kMaxGroupsPerBody], list_b[kMaxGroupsPerBody];
+  vi mask_a[kMaxGroupsPerBody], mask_b[kMaxGroupsPerBody];
+};
+
+void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::uint8_t* out) {
+  PairLists L;  // uninitialised: filled before use
+  forward_kinematics(d, w, qs, n);
+  vi coll = vi{};
+  vi active = vi{};  // lanes holding a real configuration
+  for (int l = 0; l < W; ++l) active[l] = l < n ? -1 : 0;
+  for (int b = 0; b < d.num_bodies; ++b) {
+    w.body_ready[b] = 0;
+    const KBody& B = d.bodies[b];
+    to_world(w, B.link, B.bc[0], B.bc[1], B.bc[2], w.body_c + b * 3 * W);
+  }
+  auto finish = [&] {
+    for (int l = 0; l < n; ++l) out[l] = coll[l] ? 1 : 0;
+  };
+  // Self collision first (on random configurations it settles most lanes): pair bounds →
+  // group pairs → sphere pairs.
+  for (int p = 0; p < d.num_pairs; ++p) {
+    const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
+    const KBody& A = d.bodies[a];
+    const KBody& B = d.bodies[b];
+    const vi mask =
+        sphere_vs_sphere(w.body_c + a * 3 * W, w.body_c + b * 3 * W, A.br + B.br) & active & ~coll;
+    if (!any(mask)) continue;
+    body_groups(d, w, a);
+    body_groups(d, w, b);
+    // Groups of each body that reach the other body's bounding sphere, then pairs of those.
+    int na = 0, nb = 0;
+    for (int ga = A.begin; ga < A.end; ++ga) {
+      const vi m =
+          sphere_vs_sphere(w.group_c + ga * 3 * W, w.body_c + b * 3 * W, d.groups[ga].br + B.br) &
+          mask;
+      if (any(m)) L.list_a[na] = ga, L.mask_a[na++] = m;
+    }
+    if (na == 0) continue;
+    for (int gb = B.begin; gb < B.end; ++gb) {
+      const vi m =
+          sphere_vs_sphere(w.group_c + gb * 3 * W, w.body_c + a * 3 * W, d.groups[gb].br + A.br) &
+          mask;
+      if (any(m)) L.list_b[nb] = gb, L.mask_b[nb++] = m;
+    }
+    for (int x = 0; x < na; ++x) {
+      const int ga = L.list_a[x];
+      const KGroup& GA = d.groups[ga];
+      for (int y = 0; y < nb; ++y) {
+        const int gb = L.list_b[y];
+        const KGroup& GB = d.groups[gb];
+        const vi gm =
+            sphere_vs_sphere(w.group_c + ga * 3 * W, w.group_c + gb * 3 * W, GA.br + GB.br) &
+            L.mask_a[x] & L.mask_b[y] & ~coll;
+        if (!any(gm)) continue;
+        group_spheres(d, w, A.link, ga);
+        group_spheres(d, w, B.link, gb);
+        vi hit = vi{};
+        for (int i = GA.begin; i < GA.end; ++i) {
+          for (int k = GB.begin; k < GB.end; ++k)
+            hit |=
+                sphere_vs_sphere(w.sphere_w + i * 3 * W, w.sphere_w + k * 3 * W, d.sr[i] + d.sr[k]);
+          if (!any(gm & ~hit)) break;  // every open lane of this group pair already hit
+        }
+        coll |= hit & gm;
+      }
+    }
+    if (!any(active & ~coll)) return finish();
+  }
+  // Then the environment: body bound → obstacle bound → obstacle → group → spheres.
+  for (int b = 0; b < d.num_bodies; ++b) {
+    const KBody& B = d.bodies[b];
+    const float* bc = w.body_c + b * 3 * W;
+    for (int o = 0; o < d.num_obstacles; ++o) {
+      const KObstacle& O = d.obstacles[o];
+      const vi open = active & ~coll;
+      {
+        const vf dx = ld(bc) - O.bc[0], dy = ld(bc + W) - O.bc[1], dz = ld(bc + 2 * W) - O.bc[2];
+        const float rr = B.br + O.br;
+        if (!any((dx * dx + dy * dy + dz * dz <= rr * rr) & open)) continue;
+      }
+      const vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
+      if (!any(mask)) continue;
+      body_groups(d, w, b);
+      for (int g = B.begin; g < B.end; ++g) {
+        const KGroup& G = d.groups[g];
+        const vi gm = sphere_vs_obstacle(w.group_c + g * 3 * W, G.br, O) & mask & ~coll;
+        if (!any(gm)) continue;
+        group_spheres(d, w, B.link, g);
+        vi hit = vi{};
+        for (int s = G.begin; s < G.end; ++s) {
+          hit |= sphere_vs_obstacle(w.sphere_w + s * 3 * W, d.sr[s], O);
+          if (!any(gm & ~hit)) break;  // every open lane of this group already hit
+        }
+        coll |= hit & gm;
+      }
+      if (!any(active & ~coll)) return finish();
+    }
+  }
+  finish();
+}
+
+}  // namespace
