@@ -1,3 +1,3 @@
 pickplan_module(grasp
-  SOURCES evaluate.cpp grasp.cpp
+  SOURCES evaluate.cpp generator.cpp grasp.cpp medial.cpp sampling_generators.cpp
   PUBLIC_DEPS pickplan::hand pickplan::quality)

@@ -1,0 +1,234 @@
+// End-to-end grasp planning on the shared objects (issue 4): for each object × hand × planner
+// one run of plan_grasps (stop at 100 distinct force-closure grasps or the budget), printed as
+// a table in the form of Przybylski et al.'s: candidates, % force closure, median ε, time,
+// distinct force-closure grasps per second; then medial / medial-grid vs surface-normal side by
+// side with the issue's floors checked.
+//   ./build/release/bench/bench_grasps                 (table only)
+//   PICKPLAN_BENCH_BUDGET=1 PICKPLAN_BENCH_N=100 ./build/release/bench/bench_grasps
+//   ./build/release/bench/bench_grasps --benchmark_filter=.   (also the Google Benchmark entry)
+// Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
+// parts (about unit size) and the bunny scaled so that their largest extent is 10 cm.
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pickplan/core/error.hpp"
+#include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/grasp/generator.hpp"
+#include "pickplan/hand/hand_model.hpp"
+
+namespace {
+
+using namespace pickplan;
+namespace fs = std::filesystem;
+
+struct Object {
+  std::string name;
+  fs::path file;
+  bool normalise = false;  // scale so the largest extent is 10 cm
+};
+
+std::vector<Object> objects() {
+  const fs::path root = fs::path(PICKPLAN_SHARED_DATA) / "objects";
+  std::vector<Object> out;
+  if (!fs::is_directory(root)) return out;
+  std::vector<fs::path> ycb;
+  for (const auto& e : fs::directory_iterator(root / "ycb")) ycb.push_back(e.path());
+  std::sort(ycb.begin(), ycb.end());
+  for (const auto& d : ycb)
+    out.push_back({d.filename().string(), d / "textured_simple_reoriented.obj", false});
+  std::vector<fs::path> cgal;
+  for (const auto& e : fs::directory_iterator(root / "cgal")) cgal.push_back(e.path());
+  std::sort(cgal.begin(), cgal.end());
+  for (const auto& f : cgal) out.push_back({"cgal/" + f.stem().string(), f, true});
+  out.push_back({"bunny", root / "bunny/bunny.obj", true});
+  out.push_back({"3DBenchy", root / "benchy/3DBenchy.3mf", false});
+  const char* only = std::getenv("PICKPLAN_BENCH_OBJECTS");  // comma-separated substrings
+  if (only != nullptr && *only != 0) {
+    std::vector<Object> kept;
+    for (auto& o : out) {
+      std::string list = only;
+      std::size_t pos = 0;
+      while (pos <= list.size()) {
+        const std::size_t end = std::min(list.find(',', pos), list.size());
+        if (end > pos && o.name.find(list.substr(pos, end - pos)) != std::string::npos) {
+          kept.push_back(o);
+          break;
+        }
+        pos = end + 1;
+      }
+    }
+    out = kept;
+  }
+  return out;
+}
+
+geometry::TriangleMesh load(const Object& o) {
+  auto mesh = geometry::load_mesh(o.file).mesh;
+  if (o.normalise) {
+    const double ext = mesh.bounds().extent().maxCoeff();
+    mesh = mesh.scaled(0.1 / ext);
+  }
+  return mesh;
+}
+
+double env_or(const char* name, double fallback) {
+  const char* v = std::getenv(name);
+  return v != nullptr && *v != 0 ? std::atof(v) : fallback;
+}
+
+void BM_PlanMustard(benchmark::State& st, const char* planner) {
+  const fs::path file = fs::path(PICKPLAN_SHARED_DATA) /
+                        "objects/ycb/YcbMustardBottle/textured_simple_reoriented.obj";
+  if (!fs::exists(file)) {
+    st.SkipWithError("shared data missing");
+    return;
+  }
+  static const grasp::ObjectContext ctx(geometry::load_mesh(file).mesh);
+  const auto h = hand::load_hand_by_name("franka_hand");
+  grasp::PlanSettings s;
+  s.n = 100;
+  s.budget_s = 1;
+  std::uint64_t seed = 1;
+  for (auto _ : st) {
+    s.seed = seed++;
+    const auto r = grasp::plan_grasps(planner, ctx, h, s);
+    benchmark::DoNotOptimize(r.distinct_fc);
+  }
+}
+BENCHMARK_CAPTURE(BM_PlanMustard, surface_normal, "surface-normal")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlanMustard, antipodal, "antipodal")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlanMustard, medial, "medial")->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_PlanMustard, medial_grid, "medial-grid")->Unit(benchmark::kMillisecond);
+
+struct Row {
+  bool ok = false;
+  std::string error;
+  grasp::PlanResult r;
+  double median_eps = 0;
+};
+
+void print_table() {
+  const int n = static_cast<int>(env_or("PICKPLAN_BENCH_N", 100));
+  const double budget = env_or("PICKPLAN_BENCH_BUDGET", 1.0);
+  const std::vector<std::string> hands = {"franka_hand", "robotiq_2f85"};
+  const auto planners = grasp::generator_names();
+  const auto objs = objects();
+  if (objs.empty()) {
+    std::printf("shared data missing at %s: no table\n", PICKPLAN_SHARED_DATA);
+    return;
+  }
+  std::printf(
+      "\nGrasp planning: stop at %d distinct force-closure grasps or %.2f s (preparation "
+      "included, one core, seed 1)\n",
+      n, budget);
+  std::printf("%-26s %-13s %-15s %8s %6s %6s %7s %9s %8s %9s %8s %s\n", "object", "hand",
+              "planner", "cand", "coll%", "miss%", "FC %", "med eps", "time s", "dFC/s", "dFC", "status");
+  std::map<std::string, std::map<std::string, Row>> rows;  // object|hand → planner → row
+  int floor_fail = 0;
+  for (const auto& o : objs) {
+    std::unique_ptr<grasp::ObjectContext> ctx;
+    try {
+      ctx = std::make_unique<grasp::ObjectContext>(load(o));
+    } catch (const Error& e) {
+      std::printf("%-26s load failed: %s\n", o.name.c_str(), e.what());
+      continue;
+    }
+    for (const auto& hn : hands) {
+      const auto h = hand::load_hand_by_name(hn);
+      for (const auto& p : planners) {
+        Row row;
+        grasp::PlanSettings s;
+        s.n = n;
+        s.budget_s = budget;
+        s.seed = 1;
+        try {
+          row.r = grasp::plan_grasps(p, *ctx, h, s);
+          row.ok = true;
+          std::vector<double> eps;
+          for (const auto& g : row.r.grasps) eps.push_back(g.quality.epsilon);
+          if (!eps.empty()) {
+            std::nth_element(eps.begin(), eps.begin() + eps.size() / 2, eps.end());
+            row.median_eps = eps[eps.size() / 2];
+          }
+          const double cand = std::max<double>(1, row.r.candidates);
+          std::printf("%-26s %-13s %-15s %8ld %6.1f %6.1f %7.1f %9.4f %8.3f %9.0f %8ld %s\n",
+                      o.name.c_str(), hn.c_str(), p.c_str(), row.r.candidates,
+                      100 * row.r.collision_rejected / cand, 100 * row.r.missed / cand,
+                      100 * row.r.fc_ratio,
+                      row.median_eps, row.r.time_s,
+                      row.r.time_s > 0 ? row.r.distinct_fc / row.r.time_s : 0.0,
+                      row.r.distinct_fc, std::string(to_string(row.r.status)).c_str());
+        } catch (const InputError& e) {
+          row.error = e.what();
+          std::printf("%-26s %-13s %-15s n/a: %.60s\n", o.name.c_str(), hn.c_str(), p.c_str(),
+                      e.what());
+        }
+        rows[o.name + "|" + hn][p] = std::move(row);
+      }
+    }
+  }
+  std::printf(
+      "\nMedial planners vs surface-normal (FC %%; floors: medial-family >= 80%% and >= "
+      "surface-normal; >= %d distinct FC within 0.1 s)\n",
+      n);
+  std::printf("%-26s %-13s %8s %8s %8s %8s  %-10s %-10s %s\n", "object", "hand", "surf-n",
+              "antipod", "medial", "m-grid", "best", "t100 best", "floors");
+  for (const auto& [key, by] : rows) {
+    const auto bar = key.find('|');
+    auto pct = [&](const std::string& p) {
+      const auto it = by.find(p);
+      return it != by.end() && it->second.ok ? 100 * it->second.r.fc_ratio : -1.0;
+    };
+    const double sn = pct("surface-normal"), an = pct("antipodal"), me = pct("medial"),
+                 mg = pct("medial-grid");
+    const std::string best = mg >= me ? "medial-grid" : "medial";
+    const auto& br = by.at(best);
+    const bool fc_ok = std::max(me, mg) >= 80 && std::max(me, mg) >= sn;
+    // fastest planner to n distinct FC grasps
+    double t_best = 1e9;
+    std::string fastest = "-";
+    for (const auto& [p, row] : by) {
+      if (row.ok && row.r.distinct_fc >= n && row.r.time_s < t_best) {
+        t_best = row.r.time_s;
+        fastest = p;
+      }
+    }
+    const bool speed_ok = t_best <= 0.1;
+    floor_fail += !(fc_ok && speed_ok);
+    auto cell = [](double v) {
+      static char buf[4][16];
+      static int k = 0;
+      char* b = buf[k++ & 3];
+      if (v < 0)
+        std::snprintf(b, 16, "%8s", "n/a");
+      else
+        std::snprintf(b, 16, "%8.1f", v);
+      return b;
+    };
+    std::printf("%-26s %-13s %s %s %s %s  %-10s %5.3f %-10s %s%s\n", key.substr(0, bar).c_str(),
+                key.substr(bar + 1).c_str(), cell(sn), cell(an), cell(me), cell(mg),
+                br.ok ? best.c_str() : "n/a", t_best < 1e9 ? t_best : -1.0, fastest.c_str(),
+                fc_ok ? "FC ok" : "FC FAIL", speed_ok ? ", 0.1s ok" : ", 0.1s FAIL");
+  }
+  std::printf("rows failing a floor: %d\n", floor_fail);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  bool run_benchmarks = false;
+  for (int i = 1; i < argc; ++i) run_benchmarks |= std::strstr(argv[i], "--benchmark") != nullptr;
+  if (run_benchmarks) benchmark::RunSpecifiedBenchmarks();
+  print_table();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -1,0 +1,245 @@
+#include "pickplan/grasp/generator.hpp"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <unordered_map>
+
+#include "pickplan/core/error.hpp"
+#include "pickplan/geometry/validate.hpp"
+#include "pickplan/grasp/detail/generators.hpp"
+
+namespace pickplan::grasp {
+
+Vec3 reference_closing(const Vec3& approach) {
+  const Vec3 a = approach.normalized();
+  const Vec3 ref = std::abs(a.x()) < 0.9 ? Vec3::UnitX() : Vec3::UnitY();
+  return a.cross(ref).normalized();
+}
+
+double roll_for_closing(const Vec3& approach, const Vec3& closing) {
+  const Vec3 a = approach.normalized();
+  const Vec3 y0 = reference_closing(a);
+  const Vec3 y1 = a.cross(y0);
+  return std::atan2(closing.dot(y1), closing.dot(y0));
+}
+
+Pose candidate_tcp_pose(const GraspCandidate& c, double depth) {
+  const Vec3 z = c.approach.normalized();
+  const Vec3 y0 = reference_closing(z);
+  const Vec3 y = std::cos(c.roll) * y0 + std::sin(c.roll) * z.cross(y0);
+  const Vec3 x = y.cross(z);
+  Pose p = Pose::Identity();
+  p.linear().col(0) = x;
+  p.linear().col(1) = y;
+  p.linear().col(2) = z;
+  p.translation() = c.start_point + depth * z;
+  return p;
+}
+
+namespace {
+geometry::TriangleMesh checked_mesh(geometry::TriangleMesh m) {
+  if (m.empty()) throw InputError("object mesh has no triangles");
+  if (!m.all_finite()) {
+    throw InputError("object mesh has NaN/Inf vertices (fix the file or run pickplan mesh repair)");
+  }
+  if (!(m.total_area() > 0)) throw InputError("object mesh has no surface area");
+  return m;
+}
+}  // namespace
+
+ObjectContext::ObjectContext(geometry::TriangleMesh m)
+    : mesh(checked_mesh(std::move(m))), bvh(), rays(mesh) {
+  Stopwatch sw;
+  bvh = geometry::MeshBvh(mesh);
+  info = object_frame_info(mesh);
+  solid = geometry::validate_mesh(mesh).solid;
+  build_s = sw.seconds();
+}
+
+void CandidateGenerator::prepare(const ObjectContext& object, const hand::HandModel& hand,
+                                 std::uint64_t seed, const Deadline& deadline) {
+  seed_ = seed;
+  prepared_ = false;
+  if (hand.max_aperture <= 0 || !std::isfinite(hand.max_aperture)) {
+    throw InputError("hand '" + hand.name + "': max_aperture must be positive for planner '" +
+                     name_ + "' (set max_aperture in the hand YAML)");
+  }
+  do_prepare(object, hand, seed, deadline);
+  prepared_ = true;
+}
+
+bool CandidateGenerator::next(GraspCandidate& out) {
+  if (!prepared_) return false;
+  if (!do_next(out)) return false;
+  if (!out.approach.allFinite() || out.approach.norm() < 1e-9 || !out.start_point.allFinite() ||
+      !std::isfinite(out.roll) || !std::isfinite(out.depth)) {
+    throw Error("generator '" + name_ + "' produced a non-finite candidate (a bug)");
+  }
+  out.approach.normalize();
+  return true;
+}
+
+std::vector<std::string> generator_names() {
+  return {"surface-normal", "antipodal", "medial", "medial-grid"};
+}
+
+std::unique_ptr<CandidateGenerator> make_generator(const std::string& name) {
+  if (name == "surface-normal") return detail::make_surface_normal();
+  if (name == "antipodal") return detail::make_antipodal();
+  if (name == "medial") return detail::make_medial();
+  if (name == "medial-grid") return detail::make_medial_grid();
+  std::string known;
+  for (const auto& n : generator_names()) known += (known.empty() ? "" : ", ") + n;
+  throw InputError("unknown planner '" + name + "' (known: " + known + ")");
+}
+
+namespace {
+
+// Distinct force-closure grasps, indexed by TCP position in cells of min_translation: a grasp
+// that is not distinct from a kept one lies within min_translation, so in one of 27 cells.
+class DistinctIndex {
+ public:
+  explicit DistinctIndex(const DistinctSettings& s) : s_(s), cell_(s.min_translation) {
+    if (!(cell_ > 0)) cell_ = 1e-3;
+  }
+  // Adds the pose when it is distinct from every kept one; returns whether it was added.
+  bool add(const Pose& p) {
+    const Eigen::Vector3i c = cell(p.translation());
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = map_.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+          if (it == map_.end()) continue;
+          for (int i : it->second) {
+            if (!distinct(poses_[i], p, s_)) return false;
+          }
+        }
+    map_[key(c)].push_back(static_cast<int>(poses_.size()));
+    poses_.push_back(p);
+    return true;
+  }
+
+ private:
+  Eigen::Vector3i cell(const Vec3& x) const {
+    return Eigen::Vector3i(static_cast<int>(std::floor(x.x() / cell_)),
+                           static_cast<int>(std::floor(x.y() / cell_)),
+                           static_cast<int>(std::floor(x.z() / cell_)));
+  }
+  static std::uint64_t key(const Eigen::Vector3i& c) {
+    const auto u = [](int v) { return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1fffff; };
+    return u(c.x()) | (u(c.y()) << 21) | (u(c.z()) << 42);
+  }
+  DistinctSettings s_;
+  double cell_;
+  std::unordered_map<std::uint64_t, std::vector<int>> map_;
+  std::vector<Pose> poses_;
+};
+
+}  // namespace
+
+PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
+                       const hand::HandModel& hand, const PlanSettings& s) {
+  if (s.n <= 0) {
+    throw InputError("--n " + std::to_string(s.n) +
+                     ": the number of grasps to find must be at least 1");
+  }
+  if (!(s.budget_s > 0)) {
+    throw InputError("--budget: the budget must be a positive number of seconds");
+  }
+  if (s.max_candidates <= 0) throw InputError("max_candidates must be at least 1");
+  if (!(s.retreat_step > 0) || !(s.max_retreat >= 0)) {
+    throw InputError("retreat_step must be > 0 and max_retreat >= 0");
+  }
+  const Deadline deadline(s.budget_s);
+  PlanResult r;
+  r.planner = gen.name();
+  r.hand = hand.name;
+  r.seed = s.seed;
+  (void)hand.preshape(s.eval.closing.preshape);  // unknown preshape → InputError up front
+  gen.prepare(object, hand, s.seed, deadline);
+  r.prepare_s = deadline.elapsed_s();
+  r.settings_json = gen.settings_json();
+  r.stats_json = gen.stats_json();
+
+  DistinctIndex index(s.distinct);
+  quality::QualityWorkspace ws;
+  GraspEvalSettings es = s.eval;
+  GraspCandidate c;
+  r.status = Status::kNoResult;
+  while (true) {
+    if (deadline.expired()) {
+      r.status = Status::kTimeout;
+      break;
+    }
+    if (r.candidates >= s.max_candidates) break;
+    if (!gen.next(c)) break;
+    const long index_of_candidate = r.candidates++;
+    es.closing.preshape = c.preshape;
+    // candidate → pose → evaluate: the one place that places the hand. Slide the opened hand
+    // back along the approach until it no longer intersects the object.
+    GraspEvaluation e;
+    Pose pose = Pose::Identity();
+    bool placed = false;
+    for (double back = 0; back <= s.max_retreat + 1e-12; back += s.retreat_step) {
+      pose = candidate_tcp_pose(c, c.depth - back);
+      e = evaluate_grasp(hand, object.mesh, object.bvh, object.info, pose, es, ws);
+      if (!e.closing.collision) {
+        placed = true;
+        break;
+      }
+      if (deadline.expired()) break;
+    }
+    CandidateRecord rec;
+    rec.candidate = c;
+    rec.pose = pose;
+    rec.collision_rejected = !placed;
+    if (!placed) {
+      ++r.collision_rejected;
+    } else if (e.closing.status != Status::kOk) {
+      ++r.missed;
+    } else if (e.valid) {
+      ++r.force_closure;
+      rec.force_closure = true;
+      if (index.add(pose)) {
+        rec.distinct = true;
+        Grasp g;
+        g.hand = hand.name;
+        g.grasp_type = c.grasp_type;
+        g.start_point = c.start_point;
+        g.approach = c.approach;
+        g.roll = c.roll;
+        g.preshape = c.preshape;
+        g.preshape_q = hand.preshape(c.preshape);
+        g.final_q = e.closing.q;
+        g.pose = pose;
+        g.contacts = e.closing.contacts;
+        g.quality.force_closure = true;
+        g.quality.epsilon = e.quality.epsilon;
+        g.quality.norm = s.eval.norm == quality::QualityNorm::kL1 ? "L1" : "Linf";
+        g.quality.volume = e.volume;
+        g.planner = gen.name();
+        g.planner_settings = r.settings_json;
+        g.seed = s.seed;
+        g.candidate_index = static_cast<int>(index_of_candidate);
+        r.grasps.push_back(std::move(g));
+      }
+    }
+    if (s.record_candidates) r.records.push_back(std::move(rec));
+    if (static_cast<long>(r.grasps.size()) >= s.n) {
+      r.status = Status::kOk;
+      break;
+    }
+  }
+  r.distinct_fc = static_cast<long>(r.grasps.size());
+  r.fc_ratio = r.candidates > 0 ? static_cast<double>(r.force_closure) / r.candidates : 0.0;
+  r.time_s = deadline.elapsed_s();
+  return r;
+}
+
+PlanResult plan_grasps(const std::string& planner, const ObjectContext& object,
+                       const hand::HandModel& hand, const PlanSettings& settings) {
+  auto gen = make_generator(planner);
+  return plan_grasps(*gen, object, hand, settings);
+}
+
+}  // namespace pickplan::grasp

@@ -1,0 +1,149 @@
+#pragma once
+// Grasp candidate generators and the common planning driver.
+//
+// A generator proposes candidates in the OBJECT frame: a grasp type, a start point, an approach
+// direction (unit, from the hand toward the object), a roll about it and a preshape. The driver
+// (plan_grasps) turns each candidate into a TCP pose (candidate_tcp_pose, then slides the opened
+// hand back along the approach until it is collision-free), closes the hand and scores the
+// contacts (evaluate_grasp), and keeps the distinct force-closure grasps (1 cm / 15°, found with
+// a spatial hash). It stops after N distinct force-closure grasps, when the generator runs dry,
+// or when the wall-clock budget ends. Every generator is seeded and the seed is recorded.
+//
+// Plug-in point (DESIGN.md habit 4): CandidateGenerator::prepare/next are non-virtual and check
+// their inputs; subclasses implement do_prepare/do_next. Generators are made by name
+// (make_generator, generator_names).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pickplan/core/deadline.hpp"
+#include "pickplan/geometry/mesh.hpp"
+#include "pickplan/geometry/mesh_bvh.hpp"
+#include "pickplan/geometry/raycaster.hpp"
+#include "pickplan/grasp/evaluate.hpp"
+#include "pickplan/grasp/grasp.hpp"
+
+namespace pickplan::grasp {
+
+/// One proposal. The TCP starts at start_point + depth · approach (depth > 0: past the start
+/// point, into the object), z axis = approach, closing (y) axis set by roll
+/// (see candidate_tcp_pose).
+struct GraspCandidate {
+  std::string grasp_type = "power_parallel";
+  Vec3 start_point = Vec3::Zero();
+  Vec3 approach = Vec3::UnitZ();
+  double roll = 0;
+  std::string preshape = "open";
+  double depth = 0;
+};
+
+/// The closing direction at roll 0 for an approach direction: a fixed unit vector
+/// perpendicular to it (approach × x, or approach × y when approach is near x).
+Vec3 reference_closing(const Vec3& approach);
+/// The roll that turns the closing (y) axis to `closing` projected onto the plane normal to
+/// `approach`.
+double roll_for_closing(const Vec3& approach, const Vec3& closing);
+/// TCP pose of a candidate with the TCP `depth` past start_point along the approach:
+/// z = approach, y = reference_closing rotated by roll about z, x = y × z.
+Pose candidate_tcp_pose(const GraspCandidate& c, double depth);
+
+/// What generators see of the object. Build once per object (BVH, ray caster, validation).
+struct ObjectContext {
+  explicit ObjectContext(geometry::TriangleMesh mesh);
+  geometry::TriangleMesh mesh;
+  geometry::MeshBvh bvh;
+  geometry::RayCaster rays;
+  ObjectFrameInfo info;
+  bool solid = false;  ///< watertight, consistently oriented, positive volume
+  double build_s = 0;  ///< time to build the BVH, ray caster and validation
+};
+
+class CandidateGenerator {
+ public:
+  virtual ~CandidateGenerator() = default;
+  const std::string& name() const { return name_; }
+  /// Prepares for an object and a hand (e.g. computes medial balls) within `deadline`.
+  /// Throws InputError when the generator cannot work on the object (e.g. medial planners on
+  /// a non-watertight mesh) or the hand.
+  void prepare(const ObjectContext& object, const hand::HandModel& hand, std::uint64_t seed,
+               const Deadline& deadline);
+  /// Writes the next candidate; false when the generator has no more (or was not prepared).
+  bool next(GraspCandidate& out);
+  std::uint64_t seed() const { return seed_; }
+  /// The generator's settings as JSON text (recorded with every grasp).
+  virtual std::string settings_json() const = 0;
+  /// Statistics of the preparation step (e.g. "balls": 812) as JSON text.
+  virtual std::string stats_json() const { return "{}"; }
+
+ protected:
+  explicit CandidateGenerator(std::string name) : name_(std::move(name)) {}
+  virtual void do_prepare(const ObjectContext& object, const hand::HandModel& hand,
+                          std::uint64_t seed, const Deadline& deadline) = 0;
+  virtual bool do_next(GraspCandidate& out) = 0;
+
+ private:
+  std::string name_;
+  std::uint64_t seed_ = 0;
+  bool prepared_ = false;
+};
+
+/// Names of the registered generators, in a fixed order.
+std::vector<std::string> generator_names();
+/// A generator by name with default settings; InputError naming the known ones otherwise.
+std::unique_ptr<CandidateGenerator> make_generator(const std::string& name);
+
+struct PlanSettings {
+  int n = 100;                 ///< stop after this many distinct force-closure grasps (> 0)
+  double budget_s = 10;        ///< wall-clock budget in seconds (> 0; preparation included)
+  std::uint64_t seed = 0;      ///< generator seed
+  long max_candidates = 1000000;  ///< hard bound on evaluated candidates (> 0)
+  /// The opened hand is slid back along -approach in these steps until collision-free, at
+  /// most max_retreat in total; a candidate still colliding then is dropped (counted in
+  /// collision_rejected and in candidates, never closed).
+  double retreat_step = 0.005;
+  double max_retreat = 0.06;
+  GraspEvalSettings eval = [] {
+    GraspEvalSettings e;
+    e.compute_volume = false;
+    return e;
+  }();
+  DistinctSettings distinct;
+  bool record_candidates = false;  ///< fill PlanResult::records (tests, debugging)
+};
+
+/// One evaluated candidate (PlanSettings::record_candidates).
+struct CandidateRecord {
+  GraspCandidate candidate;
+  Pose pose = Pose::Identity();  ///< TCP pose closed at (after retreat)
+  bool collision_rejected = false;
+  bool force_closure = false;
+  bool distinct = false;
+};
+
+struct PlanResult {
+  Status status = Status::kOk;  ///< kOk: n reached; kTimeout: budget; kNoResult: generator dry
+  std::string planner, hand;
+  std::uint64_t seed = 0;
+  long candidates = 0;          ///< candidates evaluated (collision-rejected ones included)
+  long collision_rejected = 0;  ///< still colliding after the full retreat
+  long missed = 0;              ///< placed, but fewer than two fingers touched the object
+  long force_closure = 0;       ///< candidates that gave a valid force-closure grasp
+  double fc_ratio = 0;          ///< force_closure / candidates
+  long distinct_fc = 0;         ///< = grasps.size()
+  double time_s = 0;            ///< wall time of the whole run (preparation included)
+  double prepare_s = 0;         ///< of which the generator's preparation
+  std::string settings_json, stats_json;
+  std::vector<Grasp> grasps;  ///< distinct force-closure grasps in the order found
+  std::vector<CandidateRecord> records;
+};
+
+/// Runs `generator` on the object with `hand`. Throws InputError for n ≤ 0, a non-positive or
+/// NaN budget, max_candidates ≤ 0, or what the generator's prepare throws.
+PlanResult plan_grasps(CandidateGenerator& generator, const ObjectContext& object,
+                       const hand::HandModel& hand, const PlanSettings& settings);
+/// The same with a generator made by name.
+PlanResult plan_grasps(const std::string& planner, const ObjectContext& object,
+                       const hand::HandModel& hand, const PlanSettings& settings);
+
+}  // namespace pickplan::grasp

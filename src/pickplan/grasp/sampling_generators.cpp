@@ -1,0 +1,153 @@
+// surface-normal and antipodal candidate generators.
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "pickplan/core/rng.hpp"
+#include "pickplan/geometry/sampling.hpp"
+#include "pickplan/grasp/detail/generators.hpp"
+
+namespace pickplan::grasp::detail {
+namespace {
+
+// An endless, seeded stream of area-weighted surface samples, drawn in batches.
+class SampleStream {
+ public:
+  void reset(const geometry::TriangleMesh* mesh, std::uint64_t seed) {
+    mesh_ = mesh;
+    seed_ = seed;
+    batch_ = 0;
+    pos_ = 0;
+    buf_.clear();
+  }
+  const geometry::SurfaceSample& next() {
+    if (pos_ >= buf_.size()) {
+      buf_ = geometry::sample_surface(*mesh_, kBatch, seed_ ^ (0x9e3779b97f4a7c15ULL * ++batch_));
+      pos_ = 0;
+    }
+    return buf_[pos_++];
+  }
+
+ private:
+  static constexpr std::size_t kBatch = 512;
+  const geometry::TriangleMesh* mesh_ = nullptr;
+  std::uint64_t seed_ = 0, batch_ = 0;
+  std::size_t pos_ = 0;
+  std::vector<geometry::SurfaceSample> buf_;
+};
+
+// A unit vector perpendicular to `d`, uniformly random around it.
+Vec3 random_perpendicular(const Vec3& d, Rng& rng) {
+  const Vec3 u = reference_closing(d);
+  const Vec3 v = d.cross(u);
+  const double a = rng.uniform(0, 2 * M_PI);
+  return std::cos(a) * u + std::sin(a) * v;
+}
+
+// A unit vector within `half_angle` of `axis`, uniform over the spherical cap.
+Vec3 random_in_cone(const Vec3& axis, double half_angle, Rng& rng) {
+  const double cos_max = std::cos(half_angle);
+  const double z = rng.uniform(cos_max, 1.0);
+  const double s = std::sqrt(std::max(0.0, 1 - z * z));
+  const Vec3 u = random_perpendicular(axis, rng);
+  return (z * axis + s * u).normalized();
+}
+
+/// surface-normal: a random surface point, the approach along its inward normal, a random roll
+/// (Berenson et al.; Simox GraspStudio's generic approach planner).
+class SurfaceNormal final : public CandidateGenerator {
+ public:
+  SurfaceNormal() : CandidateGenerator("surface-normal") {}
+  std::string settings_json() const override {
+    return nlohmann::json{{"depth_m", depth_}}.dump();
+  }
+
+ protected:
+  void do_prepare(const ObjectContext& object, const hand::HandModel&, std::uint64_t seed,
+                  const Deadline&) override {
+    samples_.reset(&object.mesh, seed);
+    rng_.reseed(seed);
+  }
+  bool do_next(GraspCandidate& c) override {
+    const auto& s = samples_.next();
+    c.grasp_type = "power_parallel";
+    c.start_point = s.point;
+    c.approach = -s.normal;
+    c.roll = rng_.uniform(0, 2 * M_PI);
+    c.preshape = "open";
+    c.depth = depth_;
+    return true;
+  }
+
+ private:
+  double depth_ = 0.01;  // TCP this far past the surface point, then slid back if colliding
+  SampleStream samples_;
+  Rng rng_;
+};
+
+/// antipodal (Dex-Net style): a random surface point p1, a closing direction d inside its
+/// friction cone, a ray along d to the far side p2; kept when d lies inside p2's friction cone
+/// as well and |p2 - p1| fits the hand; the TCP at the midpoint, closing along d, the approach a
+/// random direction perpendicular to d.
+class Antipodal final : public CandidateGenerator {
+ public:
+  Antipodal() : CandidateGenerator("antipodal") {}
+  std::string settings_json() const override {
+    return nlohmann::json{{"cone_fraction", cone_fraction_},
+                          {"aperture_fraction", aperture_fraction_},
+                          {"max_attempts", max_attempts_}}
+        .dump();
+  }
+  std::string stats_json() const override { return "{}"; }
+
+ protected:
+  void do_prepare(const ObjectContext& object, const hand::HandModel& hand, std::uint64_t seed,
+                  const Deadline&) override {
+    object_ = &object;
+    samples_.reset(&object.mesh, seed);
+    rng_.reseed(seed);
+    half_angle_ = cone_fraction_ * std::atan(hand.friction);
+    max_width_ = aperture_fraction_ * hand.max_aperture;
+  }
+  bool do_next(GraspCandidate& c) override {
+    const double eps = 1e-6 * std::max(1e-3, object_->mesh.bounds().diagonal());
+    for (int attempt = 0; attempt < max_attempts_; ++attempt) {
+      const auto& s = samples_.next();
+      const Vec3 d = random_in_cone(-s.normal, half_angle_, rng_);
+      geometry::Ray ray;
+      ray.origin = s.point;
+      ray.dir = d;
+      ray.tmin = eps;
+      ray.tmax = max_width_;
+      const auto hit = object_->rays.intersect(ray);
+      if (!hit.hit || hit.t < 10 * eps) continue;
+      // At the exit point the finger pushes along -d; its cone is around the inward normal.
+      if (hit.normal.dot(d) < std::cos(half_angle_)) continue;
+      c.grasp_type = "precision_pinch";
+      c.start_point = 0.5 * (s.point + hit.point);
+      c.approach = random_perpendicular(d, rng_);
+      c.roll = roll_for_closing(c.approach, d);
+      c.preshape = "open";
+      c.depth = 0;
+      return true;
+    }
+    return false;  // no antipodal pair in max_attempts tries: the object does not fit the hand
+  }
+
+ private:
+  double cone_fraction_ = 0.8;      // of the friction cone's half angle
+  double aperture_fraction_ = 0.95;  // of the hand's max aperture
+  int max_attempts_ = 4096;
+  const ObjectContext* object_ = nullptr;
+  double half_angle_ = 0, max_width_ = 0;
+  SampleStream samples_;
+  Rng rng_;
+};
+
+}  // namespace
+
+std::unique_ptr<CandidateGenerator> make_surface_normal() {
+  return std::make_unique<SurfaceNormal>();
+}
+std::unique_ptr<CandidateGenerator> make_antipodal() { return std::make_unique<Antipodal>(); }
+
+}  // namespace pickplan::grasp::detail
