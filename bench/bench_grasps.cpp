@@ -166,6 +166,8 @@ void print_table() {
                       row.median_eps, row.r.time_s,
                       row.r.time_s > 0 ? row.r.distinct_fc / row.r.time_s : 0.0,
                       row.r.distinct_fc, std::string(to_string(row.r.status)).c_str());
+          if (std::getenv("PICKPLAN_BENCH_VERBOSE") != nullptr)
+            std::printf("    prepare %.3f s, %s\n", row.r.prepare_s, row.r.stats_json.c_str());
         } catch (const InputError& e) {
           row.error = e.what();
           std::printf("%-26s %-13s %-15s n/a: %.60s\n", o.name.c_str(), hn.c_str(), p.c_str(),

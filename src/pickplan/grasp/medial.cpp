@@ -144,13 +144,6 @@ Vec3 random_perpendicular(const Vec3& d, Rng& rng) {
   return std::cos(a) * u + std::sin(a) * v;
 }
 
-Vec3 random_unit(Rng& rng) {
-  for (;;) {
-    const Vec3 v(rng.normal(), rng.normal(), rng.normal());
-    if (v.norm() > 1e-9) return v.normalized();
-  }
-}
-
 Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis.normalized()) * v;
 }
@@ -162,6 +155,7 @@ struct Site {
   Vec3 center = Vec3::Zero();
   Vec3 axis = Vec3::UnitZ();    // kAxis: symmetry axis; planes: the sheet normal
   Vec3 inward = Vec3::UnitX();  // kPlaneRim: in-sheet direction from the rim inward
+  Vec3 closing = Vec3::UnitY();  // kPoint, kAxis: along the ball's spokes (across the part)
   double radius = 0;
 };
 
@@ -184,6 +178,9 @@ class MedialBase : public CandidateGenerator {
   Rng rng_;
   std::size_t cursor_ = 0;
   int round_ = 0;
+  const ObjectContext* object_ = nullptr;
+  double half_aperture_ = 0, clearance_ = 0;
+  static constexpr int kApproachTries = 8;
 
   nlohmann::json base_settings() const {
     return {{"samples", ball_settings_.samples},
@@ -212,6 +209,9 @@ class MedialBase : public CandidateGenerator {
       kept_.push_back(i);
     }
     sites_.clear();
+    object_ = &object;
+    half_aperture_ = 0.5 * hand.max_aperture;
+    clearance_ = hand.max_aperture;
     rng_.reseed(seed ^ 0x5bd1e995ULL);
     cursor_ = 0;
     round_ = 0;
@@ -223,38 +223,54 @@ class MedialBase : public CandidateGenerator {
     }
   }
 
-  bool do_next(GraspCandidate& c) override {
-    if (sites_.empty() || round_ >= rounds_) return false;
-    const Site& s = sites_[cursor_];
-    const bool exact = round_ == 0;
-    c.start_point = s.center;
-    c.preshape = "open";
-    c.depth = 0;
-    Vec3 closing;
+  // Approach and closing directions for a site; `exact` = the site's own directions,
+  // otherwise jittered about the site's axis.
+  void propose(const Site& s, bool exact, Vec3& approach, Vec3& closing) {
+    const double turn = exact ? 0.0 : rng_.uniform(-jitter_, jitter_);
     switch (s.kind) {
       case MedialClass::kPoint:
-        c.grasp_type = "precision_sphere";
-        c.approach = random_unit(rng_);
-        closing = random_perpendicular(c.approach, rng_);
+        // Close along the spokes (tilted by up to the jitter angle), approach around them.
+        closing = exact ? s.closing
+                        : rotate_about(s.closing, random_perpendicular(s.closing, rng_), turn);
+        approach = random_perpendicular(closing, rng_);
         break;
-      case MedialClass::kAxis:
-        c.grasp_type = "power_cylindrical";
-        c.approach = random_perpendicular(s.axis, rng_);
-        closing = s.axis.cross(c.approach);
+      case MedialClass::kAxis: {
+        // Close across the axis (along the ball's spokes), approach perpendicular to both.
+        closing = rotate_about(s.closing, s.axis, turn);
+        approach = s.axis.cross(closing).normalized();
+        if (rng_.uniform() < 0.5) approach = -approach;
         break;
+      }
       case MedialClass::kPlaneRim:
-        c.grasp_type = "power_parallel";
-        c.approach =
-            exact ? s.inward : rotate_about(s.inward, s.axis, rng_.uniform(-jitter_, jitter_));
         closing = s.axis;
+        approach = rotate_about(s.inward, s.axis, turn);
         break;
       case MedialClass::kPlaneInside:
-        c.grasp_type = "precision_pinch";
-        c.approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
+        approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
         closing = random_perpendicular(s.axis, rng_);
         break;
     }
-    c.roll = roll_for_closing(c.approach, closing);
+  }
+
+  bool do_next(GraspCandidate& c) override {
+    if (sites_.empty() || round_ >= rounds_) return false;
+    const Site& s = sites_[cursor_];
+    c.start_point = s.center;
+    c.preshape = "open";
+    // Rims: put the TCP a ball radius past the rim ball so the fingers overlap the part.
+    c.depth = s.kind == MedialClass::kPlaneRim ? s.radius : 0.0;
+    static constexpr const char* kTypes[] = {"precision_sphere", "power_cylindrical",
+                                             "power_parallel", "precision_pinch"};
+    c.grasp_type = kTypes[static_cast<int>(s.kind)];
+    Vec3 approach, closing;
+    for (int k = 0; k < kApproachTries; ++k) {
+      propose(s, round_ == 0 && k == 0, approach, closing);
+      if (detail::approach_clear(*object_, s.center + c.depth * approach, approach, closing,
+                                 half_aperture_, clearance_))
+        break;
+    }
+    c.approach = approach;
+    c.roll = roll_for_closing(approach, closing);
     if (++cursor_ >= sites_.size()) {
       cursor_ = 0;
       ++round_;
@@ -305,14 +321,26 @@ Pca pca(std::size_t n, Get&& get) {
   return r;
 }
 
+// Unit direction between a ball's two touching points (the closing direction across it).
+Vec3 spoke_axis(const MedialBall& b) {
+  const Vec3 d = b.touch_a - b.touch_b;
+  if (d.norm() > 1e-12) return d.normalized();
+  const Vec3 s = b.touch_a - b.center;
+  return s.norm() > 1e-12 ? Vec3(s.normalized()) : Vec3::UnitY();
+}
+
+// The part of v perpendicular to axis, unit (any perpendicular when v is parallel to it).
+Vec3 perpendicular_part(const Vec3& v, const Vec3& axis) {
+  const Vec3 w = v - v.dot(axis) * axis;
+  return w.norm() > 1e-9 ? Vec3(w.normalized()) : reference_closing(axis);
+}
+
 // Sheet normal from the spokes of the balls (sign-aligned mean of their unit spokes).
 Vec3 spoke_normal(const std::vector<MedialBall>& balls, const std::vector<std::size_t>& idx,
                   const Vec3& fallback) {
   Vec3 sum = Vec3::Zero();
   for (std::size_t i : idx) {
-    Vec3 s = balls[i].touch_a - balls[i].center;
-    if (s.norm() <= 0) continue;
-    s.normalize();
+    Vec3 s = spoke_axis(balls[i]);
     if (sum.dot(s) < 0) s = -s;
     sum += s;
   }
@@ -358,14 +386,19 @@ class MedialGrid final : public MedialBase {
       Site s;
       s.center = b.center;
       s.radius = b.radius;
+      s.closing = spoke_axis(b);
       if (nb.size() < 3 || std::sqrt(p.values[0]) < point_spread_ * b.radius) {
         s.kind = MedialClass::kPoint;
       } else if (p.values[1] < axis_ratio_ * p.values[0]) {
         s.kind = MedialClass::kAxis;
         s.axis = p.vectors.col(0);
+        s.closing = perpendicular_part(s.closing, s.axis);
       } else {
-        Vec3 nrm = b.touch_a - b.center;
-        nrm = nrm.norm() > 0 ? Vec3(nrm.normalized()) : Vec3(p.vectors.col(2));
+        // Sheet normal: the neighbours' mean spoke direction (one ball's spokes are noisy).
+        nb_balls.clear();
+        for (std::size_t i : nb) nb_balls.push_back(kept_[i]);
+        Vec3 nrm = spoke_normal(balls, nb_balls, p.vectors.col(2));
+        if (nrm.dot(s.closing) < 0) nrm = -nrm;
         s.axis = nrm;
         Vec3 off = p.mean - b.center;
         off -= off.dot(nrm) * nrm;
@@ -474,6 +507,11 @@ class Medial final : public MedialBase {
       s.kind = MedialClass::kAxis;  // a symmetry axis crosses this slice
       s.center = mean3;
       s.axis = ax;
+      std::size_t nearest = members.front();
+      for (std::size_t i : members)
+        if ((balls[i].center - mean3).squaredNorm() < (balls[nearest].center - mean3).squaredNorm())
+          nearest = i;
+      s.closing = perpendicular_part(spoke_axis(balls[nearest]), ax);
       sites_.push_back(s);
       return;
     }

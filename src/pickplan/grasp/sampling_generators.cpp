@@ -7,6 +7,29 @@
 #include "pickplan/grasp/detail/generators.hpp"
 
 namespace pickplan::grasp::detail {
+
+bool approach_clear(const ObjectContext& object, const Vec3& centre, const Vec3& approach,
+                    const Vec3& closing, double half_width, double clearance) {
+  const double tip = 0.01;  // start the finger rays this far past the TCP (fingertips)
+  geometry::Ray ray;
+  ray.dir = -approach;
+  ray.tmin = 0;
+  ray.tmax = clearance + tip;
+  for (const double side : {-1.0, 1.0}) {
+    ray.origin = centre + side * half_width * closing + tip * approach;
+    if (object.rays.occluded(ray)) return false;
+  }
+  // The centre ray: leave the part the TCP sits in, then nothing may follow.
+  ray.origin = centre;
+  ray.tmax = clearance;
+  const auto exit = object.rays.intersect(ray);
+  if (!exit.hit) return true;
+  ray.origin = exit.point;
+  ray.tmin = 1e-6 * std::max(1e-3, object.mesh.bounds().diagonal());
+  ray.tmax = clearance;
+  return !object.rays.occluded(ray);
+}
+
 namespace {
 
 // An endless, seeded stream of area-weighted surface samples, drawn in batches.
@@ -107,6 +130,8 @@ class Antipodal final : public CandidateGenerator {
     rng_.reseed(seed);
     half_angle_ = cone_fraction_ * std::atan(hand.friction);
     max_width_ = aperture_fraction_ * hand.max_aperture;
+    half_aperture_ = 0.5 * hand.max_aperture;
+    clearance_ = hand.max_aperture;
   }
   bool do_next(GraspCandidate& c) override {
     const double eps = 1e-6 * std::max(1e-3, object_->mesh.bounds().diagonal());
@@ -124,7 +149,11 @@ class Antipodal final : public CandidateGenerator {
       if (hit.normal.dot(d) < std::cos(half_angle_)) continue;
       c.grasp_type = "precision_pinch";
       c.start_point = 0.5 * (s.point + hit.point);
-      c.approach = random_perpendicular(d, rng_);
+      for (int k = 0; k < kApproachTries; ++k) {
+        c.approach = random_perpendicular(d, rng_);
+        if (approach_clear(*object_, c.start_point, c.approach, d, half_aperture_, clearance_))
+          break;
+      }
       c.roll = roll_for_closing(c.approach, d);
       c.preshape = "open";
       c.depth = 0;
@@ -138,7 +167,8 @@ class Antipodal final : public CandidateGenerator {
   double aperture_fraction_ = 0.95;  // of the hand's max aperture
   int max_attempts_ = 4096;
   const ObjectContext* object_ = nullptr;
-  double half_angle_ = 0, max_width_ = 0;
+  double half_angle_ = 0, max_width_ = 0, half_aperture_ = 0, clearance_ = 0;
+  static constexpr int kApproachTries = 8;  // approach directions tried for free space
   SampleStream samples_;
   Rng rng_;
 };
