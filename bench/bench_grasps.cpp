@@ -7,7 +7,7 @@
 //   PICKPLAN_BENCH_BUDGET=1 PICKPLAN_BENCH_N=100 ./build/release/bench/bench_grasps
 //   ./build/release/bench/bench_grasps --benchmark_filter=.   (also the Google Benchmark entry)
 // Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
-// parts (about unit size) and the bunny scaled so that their largest extent is 10 cm.
+// parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an 8 cm parallel jaw).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -29,10 +29,12 @@ namespace {
 using namespace pickplan;
 namespace fs = std::filesystem;
 
+constexpr double kPartSize = 0.06;  // m: largest extent of the normalised parts
+
 struct Object {
   std::string name;
   fs::path file;
-  bool normalise = false;  // scale so the largest extent is 10 cm
+  bool normalise = false;  // scale so the largest extent is kPartSize
 };
 
 std::vector<Object> objects() {
@@ -74,7 +76,7 @@ geometry::TriangleMesh load(const Object& o) {
   auto mesh = geometry::load_mesh(o.file).mesh;
   if (o.normalise) {
     const double ext = mesh.bounds().extent().maxCoeff();
-    mesh = mesh.scaled(0.1 / ext);
+    mesh = mesh.scaled(kPartSize / ext);
   }
   return mesh;
 }

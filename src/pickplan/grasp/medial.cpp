@@ -54,10 +54,13 @@ MedialBalls compute_medial_balls(const geometry::TriangleMesh& mesh, const geome
     geometry::Ray ray;
     ray.origin = p;
     ray.dir = m;
-    ray.tmin = 1e-7 * diag;
+    ray.tmin = 1e-5 * diag;
     const auto hit = rays.intersect(ray);
-    double r = hit.hit ? 0.5 * hit.t : diag;
-    Vec3 q = hit.hit ? hit.point : p;
+    // The far side along the inward normal bounds the diameter; a hit that is not an exit
+    // (the ray grazing a neighbour) gives no bound.
+    const bool exit = hit.hit && hit.normal.dot(m) > 0;
+    double r = exit ? 0.5 * hit.t : diag;
+    Vec3 q = exit ? hit.point : p;
     bool ok = true;
     for (int it = 0; it < s.max_iterations; ++it) {
       const Vec3 c = p + r * m;
@@ -71,6 +74,13 @@ MedialBalls compute_medial_balls(const geometry::TriangleMesh& mesh, const geome
       }
       const double r_new = d.squaredNorm() / denom;
       if (!(r_new < r)) break;
+      // Denoising (Ma et al.): a shrink that would make the spokes nearly parallel is caused
+      // by surface noise next to p; keep the previous ball.
+      if (s.denoise_angle > 0 && it > 0) {
+        const Vec3 cn = p + r_new * m;
+        const Vec3 sa = (p - cn).normalized(), sb = (cp.point - cn).normalized();
+        if (std::acos(std::clamp(sa.dot(sb), -1.0, 1.0)) < s.denoise_angle) break;
+      }
       r = r_new;
       q = cp.point;
       if (r < 1e-6 * diag) {

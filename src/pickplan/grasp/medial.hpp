@@ -9,6 +9,7 @@
 // through q, r = |p - q|² / (2 m·(q - p)). The result touches the surface at p and q; its
 // object angle is the angle between the spokes p - c and q - c (180° for a ball inside a slab
 // or a tube, small near convex edges, where the medial axis is surface detail).
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -30,8 +31,11 @@ struct MedialBall {
 };
 
 struct MedialBallSettings {
-  int samples = 1500;       ///< area-weighted surface samples, one ball each
+  int samples = 500;        ///< area-weighted surface samples, one ball each
   int max_iterations = 40;  ///< shrink steps per ball
+  /// rad: a shrink step (after the first) that would leave the spokes closer than this is
+  /// surface noise next to the sample: the previous ball is kept. 0 = exact inscribed balls.
+  double denoise_angle = 30.0 * M_PI / 180.0;
 };
 
 struct MedialBalls {
