@@ -7,7 +7,8 @@
 //   PICKPLAN_BENCH_BUDGET=1 PICKPLAN_BENCH_N=100 ./build/release/bench/bench_grasps
 //   ./build/release/bench/bench_grasps --benchmark_filter=.   (also the Google Benchmark entry)
 // Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
-// parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an 8 cm parallel jaw).
+// parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an
+// 8 cm parallel jaw).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -131,8 +132,8 @@ void print_table() {
       "\nGrasp planning: stop at %d distinct force-closure grasps or %.2f s (preparation "
       "included, one core, seed 1)\n",
       n, budget);
-  std::printf("%-26s %-13s %-15s %8s %6s %6s %7s %9s %8s %9s %8s %s\n", "object", "hand",
-              "planner", "cand", "coll%", "miss%", "FC %", "med eps", "time s", "dFC/s", "dFC", "status");
+  std::printf("%-26s %-13s %-15s %8s %6s %6s %7s %9s %8s %9s %8s %s\n", "object", "hand", "planner",
+              "cand", "coll%", "miss%", "FC %", "med eps", "time s", "dFC/s", "dFC", "status");
   std::map<std::string, std::map<std::string, Row>> rows;  // object|hand → planner → row
   int floor_fail = 0;
   for (const auto& o : objs) {
@@ -164,10 +165,9 @@ void print_table() {
           std::printf("%-26s %-13s %-15s %8ld %6.1f %6.1f %7.1f %9.4f %8.3f %9.0f %8ld %s\n",
                       o.name.c_str(), hn.c_str(), p.c_str(), row.r.candidates,
                       100 * row.r.collision_rejected / cand, 100 * row.r.missed / cand,
-                      100 * row.r.fc_ratio,
-                      row.median_eps, row.r.time_s,
-                      row.r.time_s > 0 ? row.r.distinct_fc / row.r.time_s : 0.0,
-                      row.r.distinct_fc, std::string(to_string(row.r.status)).c_str());
+                      100 * row.r.fc_ratio, row.median_eps, row.r.time_s,
+                      row.r.time_s > 0 ? row.r.distinct_fc / row.r.time_s : 0.0, row.r.distinct_fc,
+                      std::string(to_string(row.r.status)).c_str());
           if (std::getenv("PICKPLAN_BENCH_VERBOSE") != nullptr)
             std::printf("    prepare %.3f s, %s\n", row.r.prepare_s, row.r.stats_json.c_str());
         } catch (const InputError& e) {

@@ -94,18 +94,23 @@ std::vector<std::string> generator_names();
 std::unique_ptr<CandidateGenerator> make_generator(const std::string& name);
 
 struct PlanSettings {
-  int n = 100;                 ///< stop after this many distinct force-closure grasps (> 0)
-  double budget_s = 10;        ///< wall-clock budget in seconds (> 0; preparation included)
-  std::uint64_t seed = 0;      ///< generator seed
+  int n = 100;                    ///< stop after this many distinct force-closure grasps (> 0)
+  double budget_s = 10;           ///< wall-clock budget in seconds (> 0; preparation included)
+  std::uint64_t seed = 0;         ///< generator seed
   long max_candidates = 1000000;  ///< hard bound on evaluated candidates (> 0)
   /// The opened hand is slid back along -approach in these steps until collision-free, at
   /// most max_retreat in total; a candidate still colliding then is dropped (counted in
   /// collision_rejected and in candidates, never closed).
   double retreat_step = 0.005;
   double max_retreat = 0.06;
+  /// Scoring: no wrench volume (slow), and pads that give by 0.5 mm: the object points within
+  /// 0.5 mm of a pad's plane at first contact form its contact patch, so a pad meeting a
+  /// ruled or slightly tilted surface holds along the touching strip instead of at one
+  /// arbitrary end of it (hand::ClosingSettings::patch_tolerance; 1 µm there by default).
   GraspEvalSettings eval = [] {
     GraspEvalSettings e;
     e.compute_volume = false;
+    e.closing.patch_tolerance = 5e-4;
     return e;
   }();
   DistinctSettings distinct;

@@ -6,14 +6,13 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <numeric>
-#include <map>
 #include <unordered_map>
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/rng.hpp"
-#include "pickplan/geometry/bounding.hpp"
 #include "pickplan/geometry/sampling.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
 
@@ -44,13 +43,45 @@ MedialBalls compute_medial_balls(const geometry::TriangleMesh& mesh, const geome
   const double diag = std::max(mesh.bounds().diagonal(), 1e-9);
   const double eps = 1e-9 * diag;
   out.balls.reserve(samples.size());
+  // Smooth normals at the samples: per triangle corner, the area-weighted mean of the faces
+  // around that vertex within 30° of the sample's face (creases stay sharp), interpolated
+  // barycentrically. Faceting then no longer tilts the ball (the denoising angle rejects the
+  // shrink that the sample's own facet would cause).
+  const auto& tris = mesh.triangles();
+  std::vector<std::uint32_t> first(mesh.num_vertices() + 1, 0), faces(3 * tris.size());
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) ++first[t[k] + 1];
+  for (std::size_t v = 0; v < mesh.num_vertices(); ++v) first[v + 1] += first[v];
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (std::uint32_t f = 0; f < tris.size(); ++f)
+      for (int k = 0; k < 3; ++k) faces[fill[tris[f][k]]++] = f;
+  }
+  const double crease = std::cos(30.0 * M_PI / 180.0);
+  auto smooth_normal = [&](const geometry::SurfaceSample& smp) {
+    const auto& t = tris[smp.triangle];
+    const Vec3 nf = mesh.face_normal(smp.triangle);
+    const auto bary = geometry::closest_point_on_triangle(smp.point, mesh.vertex(t[0]),
+                                                          mesh.vertex(t[1]), mesh.vertex(t[2]))
+                          .barycentric;
+    Vec3 n = Vec3::Zero();
+    for (int k = 0; k < 3; ++k) {
+      Vec3 nk = Vec3::Zero();
+      for (std::uint32_t j = first[t[k]]; j < first[t[k] + 1]; ++j) {
+        const Vec3& ng = mesh.face_normal(faces[j]);
+        if (ng.dot(nf) >= crease) nk += mesh.face_area(faces[j]) * ng;
+      }
+      if (nk.norm() > 0) n += bary[k] * nk.normalized();
+    }
+    return n.norm() > 1e-12 ? Vec3(n.normalized()) : nf;
+  };
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    if ((i & 63) == 63 && deadline.expired()) {
+    if (deadline.expired()) {
       out.complete = false;
       break;
     }
     const Vec3 p = samples[i].point;
-    const Vec3 m = -samples[i].normal;
+    const Vec3 m = s.smooth_normals ? Vec3(-smooth_normal(samples[i])) : Vec3(-samples[i].normal);
     geometry::Ray ray;
     ray.origin = p;
     ray.dir = m;
@@ -64,8 +95,9 @@ MedialBalls compute_medial_balls(const geometry::TriangleMesh& mesh, const geome
     bool ok = true;
     for (int it = 0; it < s.max_iterations; ++it) {
       const Vec3 c = p + r * m;
-      const auto cp = bvh.closest_point(c, r);
-      if (!cp.found || cp.distance >= r - 1e-7 * r - eps) break;
+      // Only a point clearly inside the ball shrinks it (relative 1e-4: faceting round-off).
+      const auto cp = bvh.closest_point(c, r * (1 - 1e-4));
+      if (!cp.found || cp.distance >= r * (1 - 1e-4) - eps) break;
       const Vec3 d = cp.point - p;
       const double denom = 2 * m.dot(d);
       if (!(denom > 0)) {
@@ -75,8 +107,8 @@ MedialBalls compute_medial_balls(const geometry::TriangleMesh& mesh, const geome
       const double r_new = d.squaredNorm() / denom;
       if (!(r_new < r)) break;
       // Denoising (Ma et al.): a shrink that would make the spokes nearly parallel is caused
-      // by surface noise next to p; keep the previous ball.
-      if (s.denoise_angle > 0 && it > 0) {
+      // by surface noise or faceting next to p; keep the previous ball.
+      if (s.denoise_angle > 0 && (it > 0 || exit)) {
         const Vec3 cn = p + r_new * m;
         const Vec3 sa = (p - cn).normalized(), sb = (cp.point - cn).normalized();
         if (std::acos(std::clamp(sa.dot(sb), -1.0, 1.0)) < s.denoise_angle) break;
@@ -97,10 +129,24 @@ MedialBalls compute_medial_balls(const geometry::TriangleMesh& mesh, const geome
     b.radius = r;
     b.touch_a = p;
     b.touch_b = q;
-    const Vec3 sa = p - b.center, sb = q - b.center;
-    const double na = sa.norm(), nb = sb.norm();
-    b.object_angle = (na > 0 && nb > 0) ? std::acos(std::clamp(sa.dot(sb) / (na * nb), -1.0, 1.0))
-                                        : 0.0;
+    // Object angle: the widest angle at the centre between p and a touching point — the
+    // point that stopped the shrinking, or the surface straight across from p if it lies
+    // within touch_tolerance · r of the ball.
+    auto angle_to = [&](const Vec3& x) {
+      const Vec3 sa = p - b.center, sb = x - b.center;
+      const double na = sa.norm(), nb = sb.norm();
+      return (na > 0 && nb > 0) ? std::acos(std::clamp(sa.dot(sb) / (na * nb), -1.0, 1.0)) : 0.0;
+    };
+    b.object_angle = angle_to(q);
+    geometry::Ray across;
+    across.origin = b.center;
+    across.dir = m;  // away from p
+    across.tmax = (1 + s.touch_tolerance) * r;
+    const auto far = rays.intersect(across);
+    if (far.hit && angle_to(far.point) > b.object_angle) {
+      b.object_angle = angle_to(far.point);
+      b.touch_b = far.point;
+    }
     out.balls.push_back(b);
   }
   return out;
@@ -163,9 +209,10 @@ Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
 struct Site {
   MedialClass kind = MedialClass::kAxis;
   Vec3 center = Vec3::Zero();
-  Vec3 axis = Vec3::UnitZ();    // kAxis: symmetry axis; planes: the sheet normal
-  Vec3 inward = Vec3::UnitX();  // kPlaneRim: in-sheet direction from the rim inward
+  Vec3 axis = Vec3::UnitZ();     // kAxis: symmetry axis; planes: the sheet normal
+  Vec3 inward = Vec3::UnitX();   // kPlaneRim: in-sheet direction from the rim inward
   Vec3 closing = Vec3::UnitY();  // kPoint, kAxis: along the ball's spokes (across the part)
+  Vec3 bend = Vec3::UnitX();     // kAxis: second principal direction of the centres (⟂ axis)
   double radius = 0;
 };
 
@@ -208,8 +255,8 @@ class MedialBase : public CandidateGenerator {
                        "axis of the solid); run `pickplan mesh repair` or use the "
                        "surface-normal or antipodal planner");
     }
-    balls_ = compute_medial_balls(object.mesh, object.bvh, object.rays, ball_settings_, seed,
-                                  deadline);
+    balls_ =
+        compute_medial_balls(object.mesh, object.bvh, object.rays, ball_settings_, seed, deadline);
     kept_.clear();
     const double max_d = aperture_fraction_ * hand.max_aperture;
     for (std::size_t i = 0; i < balls_.balls.size(); ++i) {
@@ -245,8 +292,20 @@ class MedialBase : public CandidateGenerator {
         approach = random_perpendicular(closing, rng_);
         break;
       case MedialClass::kAxis: {
-        // Close across the axis (along the ball's spokes), approach perpendicular to both.
-        closing = rotate_about(s.closing, s.axis, turn);
+        // Close across the axis (along the ball's spokes first; later rounds turn the hand
+        // about the axis by up to ±90°: round bars and handles hold from every side, and a
+        // turned hand clears what lies beside them), approach perpendicular to both.
+        if (exact) {
+          closing = s.closing;
+        } else {
+          // A spoke, or the bend's normal or binormal (a curved handle holds best when closed
+          // along the normal of the plane it bends in), turned by up to ±jitter/3.
+          const double pick = rng_.uniform();
+          const Vec3 base = pick < 1.0 / 3   ? s.closing
+                            : pick < 2.0 / 3 ? s.bend
+                                             : s.axis.cross(s.bend);
+          closing = rotate_about(base, s.axis, turn / 3);
+        }
         approach = s.axis.cross(closing).normalized();
         if (rng_.uniform() < 0.5) approach = -approach;
         break;
@@ -403,6 +462,7 @@ class MedialGrid final : public MedialBase {
         s.kind = MedialClass::kAxis;
         s.axis = p.vectors.col(0);
         s.closing = perpendicular_part(s.closing, s.axis);
+        s.bend = perpendicular_part(p.vectors.col(1), s.axis);
       } else {
         // Sheet normal: the neighbours' mean spoke direction (one ball's spokes are noisy).
         nb_balls.clear();
@@ -455,17 +515,17 @@ class Medial final : public MedialBase {
                   const Deadline& deadline) override {
     compute_balls(object, hand, seed, deadline);
     const auto& balls = balls_.balls;
-    const auto obb = geometry::compute_pca_obb(object.mesh);
+    // Principal axes of the kept centres: the directions to slice along.
+    const Pca axes = pca(kept_.size(), [&](std::size_t i) { return Vec3(balls[kept_[i]].center); });
     const double h = slice_spacings_ * balls_.sample_spacing;
     const double link = link_spacings_ * balls_.sample_spacing;
     std::vector<std::size_t> members, cluster, stack, nb;
     std::vector<Vec3> pts;
     for (int k = 0; k < 3 && !deadline.expired(); ++k) {
-      const Vec3 ax = obb.axes.col(k).normalized();
+      const Vec3 ax = axes.vectors.col(k).normalized();
       std::map<long, std::vector<std::size_t>> slices;  // slice number → kept-ball indices
       for (std::size_t i : kept_) {
-        slices[static_cast<long>(std::floor(ax.dot(balls[i].center - obb.center) / h))]
-            .push_back(i);
+        slices[static_cast<long>(std::floor(ax.dot(balls[i].center - axes.mean) / h))].push_back(i);
       }
       for (auto& [slice, idx] : slices) {
         if (deadline.expired()) break;
@@ -522,6 +582,7 @@ class Medial final : public MedialBase {
         if ((balls[i].center - mean3).squaredNorm() < (balls[nearest].center - mean3).squaredNorm())
           nearest = i;
       s.closing = perpendicular_part(spoke_axis(balls[nearest]), ax);
+      s.bend = s.closing;
       sites_.push_back(s);
       return;
     }

@@ -8,7 +8,10 @@
 // to the centre (MeshBvh) and, while |c - q| < r, set r to the radius of the ball tangent at p
 // through q, r = |p - q|² / (2 m·(q - p)). The result touches the surface at p and q; its
 // object angle is the angle between the spokes p - c and q - c (180° for a ball inside a slab
-// or a tube, small near convex edges, where the medial axis is surface detail).
+// or a tube, small near convex edges, where the medial axis is surface detail). Samples grow
+// along crease-preserving smoothed normals, and a shrink step that would leave the two spokes
+// closer than a denoising angle is refused (Ma et al.'s planar denoising), so faceting and scan
+// noise do not collapse the balls.
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -36,6 +39,11 @@ struct MedialBallSettings {
   /// rad: a shrink step (after the first) that would leave the spokes closer than this is
   /// surface noise next to the sample: the previous ball is kept. 0 = exact inscribed balls.
   double denoise_angle = 30.0 * M_PI / 180.0;
+  /// Grow the balls along crease-preserving smoothed normals (30°) instead of face normals.
+  bool smooth_normals = true;
+  /// A surface point within (1 + touch_tolerance)·r of the centre counts as touching the
+  /// ball when the object angle is measured (faceted and noisy surfaces).
+  double touch_tolerance = 0.1;
 };
 
 struct MedialBalls {

@@ -80,9 +80,7 @@ Vec3 random_in_cone(const Vec3& axis, double half_angle, Rng& rng) {
 class SurfaceNormal final : public CandidateGenerator {
  public:
   SurfaceNormal() : CandidateGenerator("surface-normal") {}
-  std::string settings_json() const override {
-    return nlohmann::json{{"depth_m", depth_}}.dump();
-  }
+  std::string settings_json() const override { return nlohmann::json{{"depth_m", depth_}}.dump(); }
 
  protected:
   void do_prepare(const ObjectContext& object, const hand::HandModel&, std::uint64_t seed,
@@ -163,7 +161,7 @@ class Antipodal final : public CandidateGenerator {
   }
 
  private:
-  double cone_fraction_ = 0.8;      // of the friction cone's half angle
+  double cone_fraction_ = 0.8;       // of the friction cone's half angle
   double aperture_fraction_ = 0.95;  // of the hand's max aperture
   int max_attempts_ = 4096;
   const ObjectContext* object_ = nullptr;

@@ -1,0 +1,294 @@
+// Candidate generators: shared conformance tests over every registered generator, the medial
+// balls of analytic shapes against their known medial axes, handle grasps on a mug, bad input.
+#include "pickplan/grasp/generator.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cstdlib>
+
+#include "pickplan/core/error.hpp"
+#include "pickplan/geometry/primitives.hpp"
+#include "pickplan/grasp/medial.hpp"
+#include "pickplan/hand/hand_model.hpp"
+
+namespace pickplan::grasp {
+namespace {
+
+const hand::HandModel& franka() {
+  static const hand::HandModel h = hand::load_hand_by_name("franka_hand");
+  return h;
+}
+
+// The conformance object: a ball 5 cm across. Doubly curved, so every pad touches it in one
+// point (on ruled surfaces such as a cylinder's side the parallel-jaw closing simulation
+// reports one soft contact at an arbitrary point of the touching segment).
+const ObjectContext& ball_object() {
+  static const ObjectContext ctx(geometry::make_icosphere(0.025, 3));
+  return ctx;
+}
+
+geometry::TriangleMesh merge(const geometry::TriangleMesh& a, const geometry::TriangleMesh& b) {
+  auto v = a.vertices();
+  auto t = a.triangles();
+  const auto off = static_cast<std::uint32_t>(v.size());
+  v.insert(v.end(), b.vertices().begin(), b.vertices().end());
+  for (auto tri : b.triangles()) t.push_back({tri[0] + off, tri[1] + off, tri[2] + off});
+  return geometry::TriangleMesh(std::move(v), std::move(t));
+}
+
+// A mug-like object: a closed body 10 cm across (too wide for an 8 cm parallel jaw) and a ring
+// handle (tube 1.6 cm thick) standing beside it in the xz plane, 2 mm from the body.
+constexpr double kBodyRadius = 0.05, kHandleMajor = 0.03, kHandleMinor = 0.008;
+const Vec3 kHandleCentre(kBodyRadius + 0.002 + kHandleMajor + kHandleMinor, 0, 0);
+geometry::TriangleMesh make_mug() {
+  const auto body = geometry::make_cylinder(kBodyRadius, 0.1, 64);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()).toRotationMatrix();
+  const auto handle =
+      geometry::make_torus(kHandleMajor, kHandleMinor, 48, 16).transformed(R, kHandleCentre);
+  return merge(body, handle);
+}
+
+class GeneratorConformance : public ::testing::TestWithParam<std::string> {};
+
+PlanSettings bounded(std::uint64_t seed, long max_candidates) {
+  PlanSettings s;
+  s.n = 1000000;
+  s.budget_s = 30;
+  s.seed = seed;
+  s.max_candidates = max_candidates;
+  s.record_candidates = true;
+  return s;
+}
+
+TEST_P(GeneratorConformance, SameSeedSameCandidatesAndGrasps) {
+  const auto& obj = ball_object();
+  const auto a = plan_grasps(GetParam(), obj, franka(), bounded(7, 150));
+  const auto b = plan_grasps(GetParam(), obj, franka(), bounded(7, 150));
+  ASSERT_EQ(a.records.size(), b.records.size());
+  ASSERT_GT(a.records.size(), 0u);
+  for (std::size_t i = 0; i < a.records.size(); ++i) {
+    EXPECT_EQ(a.records[i].candidate.start_point, b.records[i].candidate.start_point) << i;
+    EXPECT_EQ(a.records[i].candidate.approach, b.records[i].candidate.approach) << i;
+    EXPECT_EQ(a.records[i].candidate.roll, b.records[i].candidate.roll) << i;
+    EXPECT_TRUE(a.records[i].pose.isApprox(b.records[i].pose, 0)) << i;
+  }
+  ASSERT_EQ(a.grasps.size(), b.grasps.size());
+  EXPECT_EQ(a.seed, 7u);
+  for (const auto& g : a.grasps) EXPECT_EQ(g.seed, 7u);
+  const auto c = plan_grasps(GetParam(), obj, franka(), bounded(8, 150));
+  bool differs = c.records.size() != a.records.size();
+  for (std::size_t i = 0; !differs && i < a.records.size(); ++i)
+    differs = a.records[i].candidate.start_point != c.records[i].candidate.start_point ||
+              a.records[i].candidate.approach != c.records[i].candidate.approach;
+  EXPECT_TRUE(differs) << "seed 8 gave the same candidates as seed 7";
+}
+
+TEST_P(GeneratorConformance, BudgetRespected) {
+  // A denser object so that preparation and evaluation take real time.
+  static const ObjectContext obj(geometry::make_icosphere(0.03, 5));
+  PlanSettings s;
+  s.n = 1000000;
+  s.budget_s = 0.03;
+  s.max_candidates = 100000000;
+  const auto r = plan_grasps(GetParam(), obj, franka(), s);
+  EXPECT_LE(r.time_s, s.budget_s + 0.02);
+  EXPECT_NE(r.status, Status::kOk);
+}
+
+TEST_P(GeneratorConformance, CandidatesInObjectFrameNearObjectAndNeverClosedInCollision) {
+  const auto& obj = ball_object();
+  const auto r = plan_grasps(GetParam(), obj, franka(), bounded(3, 200));
+  const auto box = obj.mesh.bounds();
+  for (const auto& rec : r.records) {
+    const Vec3 p = rec.candidate.start_point;
+    EXPECT_TRUE((p.array() >= box.min.array() - 0.005).all() &&
+                (p.array() <= box.max.array() + 0.005).all())
+        << p.transpose();
+    EXPECT_NEAR(rec.candidate.approach.norm(), 1.0, 1e-12);
+    // The pose the driver closed at: approach = TCP z, TCP on the approach line.
+    EXPECT_TRUE(rec.pose.linear().col(2).isApprox(rec.candidate.approach, 1e-12));
+    const Vec3 off = rec.pose.translation() - p;
+    EXPECT_LT((off - off.dot(rec.candidate.approach) * rec.candidate.approach).norm(), 1e-9);
+    if (!rec.collision_rejected) {
+      // Independent check: the opened hand at that pose does not intersect the object.
+      const auto cl = hand::close_hand(franka(), obj.mesh, obj.bvh, rec.pose);
+      EXPECT_FALSE(cl.collision) << cl.collision_link;
+    }
+  }
+}
+
+TEST_P(GeneratorConformance, FindsDistinctForceClosureGraspsOnABall) {
+  PlanSettings s;
+  s.n = 10;
+  s.budget_s = 5;
+  s.seed = 1;
+  const auto r = plan_grasps(GetParam(), ball_object(), franka(), s);
+  EXPECT_EQ(r.status, Status::kOk) << r.candidates << " candidates";
+  EXPECT_EQ(r.distinct_fc, 10);
+  EXPECT_EQ(r.planner, GetParam());
+  EXPECT_NEAR(r.fc_ratio, static_cast<double>(r.force_closure) / r.candidates, 1e-12);
+  // The spatial hash against the obvious O(n²) check.
+  for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+    EXPECT_TRUE(r.grasps[i].quality.force_closure);
+    EXPECT_GT(r.grasps[i].quality.epsilon, 0);
+    EXPECT_EQ(r.grasps[i].planner, GetParam());
+    for (std::size_t j = 0; j < i; ++j) EXPECT_TRUE(distinct(r.grasps[i].pose, r.grasps[j].pose));
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(AllGenerators, GeneratorConformance,
+                         ::testing::ValuesIn(generator_names()), [](const auto& info) {
+                           std::string n = info.param;
+                           for (char& ch : n)
+                             if (ch == '-') ch = '_';
+                           return n;
+                         });
+
+TEST(PlanGrasps, DuplicatesAreCountedOnceWithTheSpatialHash) {
+  // Force closure is counted per candidate, distinct grasps once per 1 cm / 15° cell.
+  PlanSettings s;
+  s.n = 1000000;
+  s.max_candidates = 400;
+  s.record_candidates = true;
+  const auto r = plan_grasps("medial-grid", ball_object(), franka(), s);
+  long fc = 0, dist = 0;
+  for (const auto& rec : r.records) fc += rec.force_closure, dist += rec.distinct;
+  EXPECT_EQ(fc, r.force_closure);
+  EXPECT_EQ(dist, r.distinct_fc);
+  EXPECT_LT(r.distinct_fc, r.force_closure)
+      << r.stats_json << " " << r.candidates << " " << r.missed << " "
+      << r.collision_rejected;  // later rounds revisit the same sites
+  // Every FC candidate not kept is within 1 cm / 15° of a kept grasp.
+  for (const auto& rec : r.records) {
+    if (!rec.force_closure || rec.distinct) continue;
+    bool near = false;
+    for (const auto& g : r.grasps) near = near || !distinct(g.pose, rec.pose);
+    EXPECT_TRUE(near);
+  }
+}
+
+// Medial balls against analytic medial axes. Tolerance: 2 % of the shape's smallest size
+// (faceting of the generated meshes and the denoising angle).
+TEST(MedialBalls, SphereBallsAreTheSphere) {
+  const double R = 0.03;
+  const ObjectContext obj(geometry::make_icosphere(R, 4));
+  const auto mb = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, {}, 1);
+  ASSERT_EQ(mb.balls.size(), 500u);
+  for (const auto& b : mb.balls) {
+    EXPECT_LT(b.center.norm(), 0.02 * R);
+    EXPECT_NEAR(b.radius, R, 0.02 * R);
+  }
+}
+
+TEST(MedialBalls, BoxBallsLieOnItsMedialAxis) {
+  const Vec3 h(0.02, 0.03, 0.04);  // half sizes
+  const ObjectContext obj(geometry::make_box(2 * h, 2));
+  const auto mb = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, {}, 2);
+  const double tol = 0.02 * 2 * h.minCoeff();
+  int far_from_axis = 0;
+  for (const auto& b : mb.balls) {
+    std::array<double, 6> d;
+    for (int k = 0; k < 3; ++k) {
+      d[2 * k] = h[k] - b.center[k];
+      d[2 * k + 1] = h[k] + b.center[k];
+    }
+    std::sort(d.begin(), d.end());
+    EXPECT_NEAR(b.radius, d[0], tol);    // inscribed: touches the nearest face
+    far_from_axis += d[1] - d[0] > tol;  // medial: a second face as near
+  }
+  EXPECT_EQ(far_from_axis, 0) << "of " << mb.balls.size();
+}
+
+TEST(MedialBalls, CylinderBallsLieOnItsMedialAxis) {
+  const double R = 0.02, H = 0.1;
+  const ObjectContext obj(geometry::make_cylinder(R, H, 128));
+  const auto mb = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, {}, 3);
+  const double tol = 0.02 * 2 * R;
+  int off_axis = 0;
+  for (const auto& b : mb.balls) {
+    const double rho = std::hypot(b.center.x(), b.center.y());
+    const double side = R - rho, cap = H / 2 - std::abs(b.center.z());
+    EXPECT_NEAR(b.radius, std::min(side, cap), tol);
+    // On the axis (the ball touches the side all round) or on the cones side = cap.
+    off_axis += !(rho < tol || std::abs(side - cap) < tol);
+  }
+  EXPECT_EQ(off_axis, 0) << "of " << mb.balls.size();
+}
+
+TEST(MedialGrid, FindsHandleGraspsOnAMugWhoseBodyIsTooWide) {
+  const ObjectContext mug(make_mug());
+  ASSERT_TRUE(mug.solid);
+  PlanSettings s;
+  s.n = 10;
+  s.budget_s = 5;
+  s.seed = 4;
+  const auto r = plan_grasps("medial-grid", mug, franka(), s);
+  ASSERT_EQ(r.distinct_fc, 10) << r.stats_json << " candidates " << r.candidates << " missed "
+                               << r.missed << " collision " << r.collision_rejected << " fc "
+                               << r.force_closure;
+  for (const auto& g : r.grasps) {
+    for (const auto& c : g.contacts) {
+      // distance from the handle's tube centre circle (in the xz plane around kHandleCentre)
+      const Vec3 q = c.point - kHandleCentre;
+      const double ring = std::hypot(std::hypot(q.x(), q.z()) - kHandleMajor, q.y());
+      EXPECT_NEAR(ring, kHandleMinor, 0.002) << c.point.transpose();
+    }
+  }
+  // The body alone: every medial ball is wider than the hand opens, so no site at all.
+  const ObjectContext body(geometry::make_cylinder(kBodyRadius, 0.1, 64));
+  const auto rb = plan_grasps("medial-grid", body, franka(), s);
+  EXPECT_EQ(rb.distinct_fc, 0);
+  EXPECT_EQ(rb.status, Status::kNoResult);
+}
+
+TEST(PlanGrasps, BadInput) {
+  const auto& obj = ball_object();
+  PlanSettings s;
+  s.n = 0;
+  EXPECT_THROW(plan_grasps("surface-normal", obj, franka(), s), InputError);
+  s.n = 5;
+  s.budget_s = 0;
+  EXPECT_THROW(plan_grasps("surface-normal", obj, franka(), s), InputError);
+  s.budget_s = 1;
+  try {
+    plan_grasps("simulated-annealing", obj, franka(), s);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("medial-grid"), std::string::npos) << e.what();
+  }
+  s.eval.closing.preshape = "wide";
+  EXPECT_THROW(plan_grasps("antipodal", obj, franka(), s), InputError);
+  s.eval.closing.preshape = "open";
+  // An open box (one face missing): no volume, so no medial axis; the sampling planners work.
+  const auto box = geometry::make_box(Vec3(0.04, 0.04, 0.06));
+  std::vector<geometry::Tri> tris(box.triangles().begin() + 2, box.triangles().end());
+  const ObjectContext open(geometry::TriangleMesh(box.vertices(), tris));
+  EXPECT_FALSE(open.solid);
+  for (const char* p : {"medial", "medial-grid"}) {
+    try {
+      plan_grasps(p, open, franka(), s);
+      FAIL() << p;
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("mesh repair"), std::string::npos) << e.what();
+    }
+  }
+  EXPECT_NO_THROW(plan_grasps("surface-normal", open, franka(), s));
+  EXPECT_NO_THROW(plan_grasps("antipodal", open, franka(), s));
+  EXPECT_THROW(ObjectContext(geometry::TriangleMesh()), InputError);
+}
+
+TEST(CandidatePose, RollTurnsTheClosingAxis) {
+  GraspCandidate c;
+  c.approach = Vec3(0.3, -0.2, 0.9).normalized();
+  const Vec3 closing = c.approach.cross(Vec3(1, 2, 3)).normalized();
+  c.roll = roll_for_closing(c.approach, closing);
+  const Pose p = candidate_tcp_pose(c, 0.01);
+  EXPECT_TRUE(p.linear().col(1).isApprox(closing, 1e-12));
+  EXPECT_TRUE(p.linear().col(2).isApprox(c.approach, 1e-12));
+  EXPECT_NEAR(p.linear().determinant(), 1.0, 1e-12);
+  EXPECT_TRUE(p.translation().isApprox(0.01 * c.approach, 1e-12));
+}
+
+}  // namespace
+}  // namespace pickplan::grasp
