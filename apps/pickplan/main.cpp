@@ -38,6 +38,7 @@ int main(int argc, char** argv) {
       "  pickplan mesh repair broken.stl fixed.stl\n"
       "  pickplan robot check panda.urdf --json\n"
       "  pickplan hand info franka_hand --json\n"
+      "  pickplan grasps plan part.stl --hand franka_hand --planner medial-grid --json\n"
       "Run `pickplan COMMAND --help` for a command's options.\n"
       "Exit codes: 0 ok, 1 no result, 2 bad input or usage.");
   cli::Globals g;
@@ -46,6 +47,7 @@ int main(int argc, char** argv) {
   cli::add_robot_commands(app, g);
   cli::add_hand_commands(app, g);
   cli::add_grasp_commands(app, g);
+  cli::add_grasps_plan_command(cli::grasps_group(app), g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

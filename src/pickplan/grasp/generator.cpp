@@ -166,6 +166,7 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
   GraspEvalSettings es = s.eval;
   GraspCandidate c;
   r.status = Status::kNoResult;
+  double next_progress = s.progress_interval_s;
   while (true) {
     if (deadline.expired()) {
       r.status = Status::kTimeout;
@@ -225,6 +226,10 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
       }
     }
     if (s.record_candidates) r.records.push_back(std::move(rec));
+    if (s.progress && deadline.elapsed_s() >= next_progress) {
+      s.progress(r.candidates, static_cast<long>(r.grasps.size()), deadline.elapsed_s());
+      next_progress = deadline.elapsed_s() + s.progress_interval_s;
+    }
     if (static_cast<long>(r.grasps.size()) >= s.n) {
       r.status = Status::kOk;
       break;

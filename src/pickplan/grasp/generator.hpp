@@ -13,6 +13,7 @@
 // their inputs; subclasses implement do_prepare/do_next. Generators are made by name
 // (make_generator, generator_names).
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -115,6 +116,10 @@ struct PlanSettings {
   }();
   DistinctSettings distinct;
   bool record_candidates = false;  ///< fill PlanResult::records (tests, debugging)
+  /// Called about every progress_interval_s with (candidates, distinct_fc, elapsed s): the
+  /// CLI's progress line. Empty: not called.
+  std::function<void(long, long, double)> progress;
+  double progress_interval_s = 0.2;
 };
 
 /// One evaluated candidate (PlanSettings::record_candidates).

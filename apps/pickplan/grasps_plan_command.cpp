@@ -1,0 +1,164 @@
+// `pickplan grasps plan`: run a grasp candidate generator on an object with a hand.
+#include <unistd.h>
+
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "pickplan/core/error.hpp"
+#include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/grasp/generator.hpp"
+#include "pickplan/hand/hand_model.hpp"
+
+namespace pickplan::cli {
+namespace {
+
+using nlohmann::json;
+
+struct PlanOptions {
+  std::string object, unit = "auto", hand, planner;
+  int n = 100;
+  double budget = 10;
+  std::uint64_t seed = 0;
+};
+
+json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+
+json pose_json(const grasp::Pose& p) {
+  const Eigen::Quaterniond q(p.linear());
+  return {{"position",
+           {{"x", p.translation().x()}, {"y", p.translation().y()}, {"z", p.translation().z()}}},
+          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
+}
+
+int run_plan(const Globals& g, const PlanOptions& o) {
+  if (o.n <= 0) {
+    throw InputError("--n " + std::to_string(o.n) + ": must be at least 1 (grasps to find)");
+  }
+  if (!(o.budget > 0)) throw InputError("--budget: must be a positive number of seconds");
+  const auto gen = grasp::make_generator(o.planner);  // unknown planner → exit 2 before loading
+  const auto h = hand::load_hand_by_name(o.hand);
+  geometry::MeshLoadSettings ls;
+  ls.unit = geometry::parse_length_unit(o.unit);
+  const auto loaded = geometry::load_mesh(o.object, ls);
+  const grasp::ObjectContext ctx(loaded.mesh);
+  grasp::PlanSettings s;
+  s.n = o.n;
+  s.budget_s = o.budget;
+  s.seed = o.seed;
+  if (::isatty(STDERR_FILENO)) {
+    s.progress = [&](long cand, long found, double t) {
+      std::fprintf(stderr, "\r%s: %ld candidates, %ld/%d grasps, %.1f s ", o.planner.c_str(), cand,
+                   found, o.n, t);
+      std::fflush(stderr);
+    };
+  }
+  const auto r = grasp::plan_grasps(*gen, ctx, h, s);
+  if (s.progress) std::fprintf(stderr, "\r\033[K");
+  if (g.json) {
+    json grasps = json::array();
+    for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+      const auto& gr = r.grasps[i];
+      json contacts = json::array();
+      for (const auto& c : gr.contacts) {
+        contacts.push_back({{"point_m", vec(c.point)},
+                            {"normal", vec(c.normal)},
+                            {"link", h.kinematics.links[c.link].name},
+                            {"finger", c.finger},
+                            {"model", c.soft ? "soft_finger" : "point"}});
+      }
+      grasps.push_back({{"index", i},
+                        {"grasp_type", gr.grasp_type},
+                        {"pose", pose_json(gr.pose)},
+                        {"start_point_m", vec(gr.start_point)},
+                        {"approach", vec(gr.approach)},
+                        {"roll_rad", gr.roll},
+                        {"preshape", gr.preshape},
+                        {"preshape_q", gr.preshape_q},
+                        {"final_q", gr.final_q},
+                        {"force_closure", gr.quality.force_closure},
+                        {"epsilon", gr.quality.epsilon},
+                        {"norm", gr.quality.norm},
+                        {"contacts", contacts},
+                        {"candidate_index", gr.candidate_index}});
+    }
+    const json out = {{"object", o.object},
+                      {"unit", std::string(geometry::to_string(loaded.unit_assumed))},
+                      {"unit_guessed", loaded.unit_guessed},
+                      {"hand", h.name},
+                      {"planner", r.planner},
+                      {"seed", r.seed},
+                      {"n", o.n},
+                      {"budget_s", o.budget},
+                      {"status", std::string(to_string(r.status))},
+                      {"candidates", r.candidates},
+                      {"collision_rejected", r.collision_rejected},
+                      {"missed", r.missed},
+                      {"force_closure", r.force_closure},
+                      {"fc_ratio", r.fc_ratio},
+                      {"distinct_fc", r.distinct_fc},
+                      {"time_s", r.time_s},
+                      {"prepare_s", r.prepare_s},
+                      {"settings", json::parse(r.settings_json)},
+                      {"stats", json::parse(r.stats_json)},
+                      {"grasps", grasps}};
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("planner         %s (seed %llu)\nhand            %s\nstatus          %s\n",
+                r.planner.c_str(), static_cast<unsigned long long>(r.seed), h.name.c_str(),
+                std::string(to_string(r.status)).c_str());
+    std::printf("candidates      %ld (%ld still colliding after the retreat, %ld missed)\n",
+                r.candidates, r.collision_rejected, r.missed);
+    std::printf(
+        "force closure   %ld (%.1f %%)\ndistinct FC     %ld\ntime            %.3f s "
+        "(preparation %.3f s)\n",
+        r.force_closure, 100 * r.fc_ratio, r.distinct_fc, r.time_s, r.prepare_s);
+    const std::size_t show = std::min<std::size_t>(r.grasps.size(), 5);
+    if (show > 0) std::printf("first grasps    (TCP position m, epsilon)\n");
+    for (std::size_t i = 0; i < show; ++i) {
+      const auto& p = r.grasps[i].pose.translation();
+      std::printf("  %zu  %-18s % .4f % .4f % .4f  %.4f\n", i, r.grasps[i].grasp_type.c_str(),
+                  p.x(), p.y(), p.z(), r.grasps[i].quality.epsilon);
+    }
+  }
+  return r.distinct_fc > 0 ? 0 : 1;
+}
+
+}  // namespace
+
+CLI::App& grasps_group(CLI::App& app) {
+  try {
+    return *app.get_subcommand("grasps");
+  } catch (const CLI::OptionNotFound&) {
+    auto* grasps = app.add_subcommand("grasps", "plan grasp sets (and browse them)");
+    grasps->require_subcommand(1);
+    return *grasps;
+  }
+}
+
+void add_grasps_plan_command(CLI::App& grasps, Globals& g) {
+  auto o = std::make_shared<PlanOptions>();
+  auto* plan = grasps.add_subcommand(
+      "plan", "generate grasp candidates on an object, close the hand, keep distinct FC grasps");
+  plan->add_option("OBJECT", o->object, "object mesh")->required();
+  plan->add_option("--unit", o->unit, "unit of the mesh file: auto, m, cm, mm, in")
+      ->capture_default_str();
+  plan->add_option("--hand", o->hand, "shipped hand name or hand YAML")->required();
+  plan->add_option("--planner", o->planner, "surface-normal, antipodal, medial or medial-grid")
+      ->required();
+  plan->add_option("--n", o->n, "stop after this many distinct force-closure grasps")
+      ->capture_default_str();
+  plan->add_option("--budget", o->budget, "wall-clock budget in seconds")->capture_default_str();
+  plan->add_option("--seed", o->seed, "seed of the generator")->capture_default_str();
+  plan->add_flag("--json", g.json, "print JSON for machines");
+  plan->footer(
+      "Example:\n"
+      "  pickplan grasps plan data/objects/bracket.stl --hand franka_hand \\\n"
+      "      --planner medial-grid --n 50 --budget 2 --seed 1 --json\n"
+      "Exit codes: 0 grasps found, 1 none found, 2 bad input (missing mesh, unknown hand or\n"
+      "planner, --n < 1, open mesh for the medial planners).");
+  plan->callback([&g, o] { g.exit_code = guarded(g, [&] { return run_plan(g, *o); }); });
+}
+
+}  // namespace pickplan::cli

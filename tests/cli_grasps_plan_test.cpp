@@ -1,0 +1,109 @@
+// `pickplan grasps plan` end to end.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+#include "test_support.hpp"
+
+namespace pickplan::testing {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+const fs::path kBracket = fs::path(PICKPLAN_SOURCE_DIR) / "data/objects/bracket.stl";
+
+TEST(CliGraspsPlan, JsonSummaryAndGrasps) {
+  const auto r = run_cli("grasps plan " + quote(kBracket) +
+                         " --hand franka_hand --planner medial-grid --n 10 --budget 5 --seed 3 "
+                         "--json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  for (const char* k : {"candidates", "force_closure", "fc_ratio", "distinct_fc", "time_s", "seed",
+                        "planner", "hand", "grasps", "status", "settings", "stats"}) {
+    EXPECT_TRUE(j.contains(k)) << k;
+  }
+  EXPECT_EQ(j["planner"], "medial-grid");
+  EXPECT_EQ(j["hand"], "franka_hand");
+  EXPECT_EQ(j["seed"], 3);
+  EXPECT_EQ(j["distinct_fc"], 10);
+  EXPECT_EQ(j["grasps"].size(), 10u);
+  EXPECT_EQ(j["status"], "ok");
+  EXPECT_NEAR(j["fc_ratio"].get<double>(),
+              j["force_closure"].get<double>() / j["candidates"].get<double>(), 1e-12);
+  const auto& g0 = j["grasps"][0];
+  EXPECT_TRUE(g0["force_closure"].get<bool>());
+  EXPECT_GT(g0["epsilon"].get<double>(), 0);
+  EXPECT_TRUE(g0["pose"]["orientation"].contains("w"));
+  EXPECT_GE(g0["contacts"].size(), 2u);
+  // Same seed, same grasps (timings aside).
+  const auto r2 = run_cli("grasps plan " + quote(kBracket) +
+                          " --hand franka_hand --planner medial-grid --n 10 --budget 5 --seed 3 "
+                          "--json");
+  ASSERT_EQ(r2.exit_code, 0);
+  EXPECT_EQ(json::parse(r2.out)["grasps"], j["grasps"]);
+}
+
+TEST(CliGraspsPlan, HumanOutput) {
+  const auto r = run_cli("grasps plan " + quote(kBracket) +
+                         " --hand robotiq_2f85 --planner antipodal --n 5 --seed 1");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("distinct FC     5"), std::string::npos) << r.out;
+  EXPECT_EQ(r.err, "");  // no progress line when stderr is not a terminal
+}
+
+TEST(CliGraspsPlan, BadInputExitsTwo) {
+  ScopedTempDir d;
+  auto r = run_cli("grasps plan " + quote(d.path / "missing.stl") +
+                   " --hand franka_hand --planner antipodal");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("missing.stl"), std::string::npos) << r.err;
+  r = run_cli("grasps plan " + quote(kBracket) + " --hand no_such_hand --planner antipodal");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("no_such_hand"), std::string::npos) << r.err;
+  r = run_cli("grasps plan " + quote(kBracket) + " --hand franka_hand --planner annealing");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("medial-grid"), std::string::npos) << r.err;
+  r = run_cli("grasps plan " + quote(kBracket) + " --hand franka_hand --planner antipodal --n 0");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--n"), std::string::npos) << r.err;
+  r = run_cli("grasps plan " + quote(kBracket) +
+              " --hand franka_hand --planner antipodal --n -3 "
+              "--json");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_TRUE(json::parse(r.out).contains("error"));
+  r = run_cli("grasps plan " + quote(kBracket) + " --planner antipodal");  // --hand missing
+  EXPECT_EQ(r.exit_code, 2);
+  // An open surface (one square of a box): no volume, so no medial axis.
+  const auto open = d.path / "open.stl";
+  std::ofstream(open) << "solid s\n"
+                         "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.03 0 0\n"
+                         "vertex 0.03 0.03 0\nendloop\nendfacet\n"
+                         "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.03 0.03 0\n"
+                         "vertex 0 0.03 0\nendloop\nendfacet\nendsolid s\n";
+  r = run_cli("grasps plan " + quote(open) + " --unit m --hand franka_hand --planner medial");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("mesh repair"), std::string::npos) << r.err;
+  // The sampling planners run on it; a flat sheet gives no force closure: exit 1.
+  r = run_cli("grasps plan " + quote(open) +
+              " --unit m --hand franka_hand --planner surface-normal --budget 0.2 --json");
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(json::parse(r.out)["distinct_fc"], 0);
+}
+
+TEST(CliGraspsPlan, YcbMustardWithinBudget) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto obj = shared_data() / "objects/ycb/YcbMustardBottle/textured_simple_reoriented.obj";
+  const auto r = run_cli("grasps plan " + quote(obj) +
+                         " --hand franka_hand --planner medial-grid --n 20 --budget 3 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  EXPECT_EQ(j["distinct_fc"], 20);
+  EXPECT_LT(j["time_s"].get<double>(), 3.0);
+  EXPECT_GT(j["fc_ratio"].get<double>(), 0.5);
+}
+
+}  // namespace
+}  // namespace pickplan::testing
