@@ -22,12 +22,11 @@ ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh) {
   return info;
 }
 
-GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::TriangleMesh& object,
-                               const geometry::MeshBvh& bvh, const ObjectFrameInfo& info,
-                               const hand::Pose& tcp_in_object, const GraspEvalSettings& s,
-                               quality::QualityWorkspace& ws) {
+GraspEvaluation score_closing(const hand::HandModel& hand, const ObjectFrameInfo& info,
+                              hand::ClosingResult closing, const GraspEvalSettings& s,
+                              quality::QualityWorkspace& ws, bool epsilon) {
   GraspEvaluation e;
-  e.closing = hand::close_hand(hand, object, bvh, tcp_in_object, s.closing);
+  e.closing = std::move(closing);
   for (const auto& c : e.closing.contacts) {
     quality::Contact q;
     q.point = c.point;
@@ -44,12 +43,24 @@ GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::Tria
   qs.wrench.cone_edges = s.cone_edges;
   qs.wrench.torque_center = info.center_of_mass;
   qs.wrench.torque_radius = info.max_radius;
-  e.quality = quality::evaluate_epsilon(e.contacts, qs, ws);
-  if (s.compute_volume && e.quality.force_closure) {
+  if (epsilon) {
+    e.quality = quality::evaluate_epsilon(e.contacts, qs, ws);
+  } else {
+    e.quality.force_closure = quality::is_force_closure(e.contacts, qs, ws);
+  }
+  if (epsilon && s.compute_volume && e.quality.force_closure) {
     e.volume = quality::wrench_space_volume(e.contacts, qs.wrench);
   }
   e.valid = !e.closing.collision && e.closing.status == Status::kOk && e.quality.force_closure;
   return e;
+}
+
+GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::TriangleMesh& object,
+                               const geometry::MeshBvh& bvh, const ObjectFrameInfo& info,
+                               const hand::Pose& tcp_in_object, const GraspEvalSettings& s,
+                               quality::QualityWorkspace& ws) {
+  return score_closing(hand, info, hand::close_hand(hand, object, bvh, tcp_in_object, s.closing), s,
+                       ws, true);
 }
 
 }  // namespace pickplan::grasp

@@ -39,4 +39,11 @@ GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::Tria
                                const hand::Pose& tcp_in_object, const GraspEvalSettings& settings,
                                quality::QualityWorkspace& ws);
 
+/// Scores a closing that was already simulated (what evaluate_grasp does after close_hand).
+/// With epsilon = false only force closure is decided (quality::is_force_closure, faster:
+/// planners skip ε for grasps they will drop as duplicates); quality.epsilon stays 0.
+GraspEvaluation score_closing(const hand::HandModel& hand, const ObjectFrameInfo& info,
+                              hand::ClosingResult closing, const GraspEvalSettings& settings,
+                              quality::QualityWorkspace& ws, bool epsilon = true);
+
 }  // namespace pickplan::grasp

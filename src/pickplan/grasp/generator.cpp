@@ -7,6 +7,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/validate.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/hand/closing.hpp"
 
 namespace pickplan::grasp {
 
@@ -102,8 +103,8 @@ class DistinctIndex {
   explicit DistinctIndex(const DistinctSettings& s) : s_(s), cell_(s.min_translation) {
     if (!(cell_ > 0)) cell_ = 1e-3;
   }
-  // Adds the pose when it is distinct from every kept one; returns whether it was added.
-  bool add(const Pose& p) {
+  // Is the pose distinct from every kept one?
+  bool is_new(const Pose& p) const {
     const Eigen::Vector3i c = cell(p.translation());
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
@@ -114,9 +115,11 @@ class DistinctIndex {
             if (!distinct(poses_[i], p, s_)) return false;
           }
         }
-    map_[key(c)].push_back(static_cast<int>(poses_.size()));
-    poses_.push_back(p);
     return true;
+  }
+  void insert(const Pose& p) {
+    map_[key(cell(p.translation()))].push_back(static_cast<int>(poses_.size()));
+    poses_.push_back(p);
   }
 
  private:
@@ -178,13 +181,13 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
     es.closing.preshape = c.preshape;
     // candidate → pose → evaluate: the one place that places the hand. Slide the opened hand
     // back along the approach until it no longer intersects the object.
-    GraspEvaluation e;
+    hand::ClosingResult closing;
     Pose pose = Pose::Identity();
     bool placed = false;
     for (double back = 0; back <= s.max_retreat + 1e-12; back += s.retreat_step) {
       pose = candidate_tcp_pose(c, c.depth - back);
-      e = evaluate_grasp(hand, object.mesh, object.bvh, object.info, pose, es, ws);
-      if (!e.closing.collision) {
+      closing = hand::close_hand(hand, object.mesh, object.bvh, pose, es.closing);
+      if (!closing.collision) {
         placed = true;
         break;
       }
@@ -194,14 +197,20 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
     rec.candidate = c;
     rec.pose = pose;
     rec.collision_rejected = !placed;
+    GraspEvaluation e;
     if (!placed) {
       ++r.collision_rejected;
-    } else if (e.closing.status != Status::kOk) {
+    } else if (closing.status != Status::kOk) {
       ++r.missed;
-    } else if (e.valid) {
+    } else if ((e = score_closing(hand, object.info, std::move(closing), es, ws, false)).valid) {
+      // Force closure decided cheaply; ε only for a grasp that is kept.
       ++r.force_closure;
       rec.force_closure = true;
-      if (index.add(pose)) {
+      if (index.is_new(pose)) {
+        e = score_closing(hand, object.info, std::move(e.closing), es, ws, true);
+      }
+      if (index.is_new(pose) && e.valid) {
+        index.insert(pose);
         rec.distinct = true;
         Grasp g;
         g.hand = hand.name;

@@ -328,6 +328,17 @@ class MedialBase : public CandidateGenerator {
     c.preshape = "open";
     // Rims: put the TCP a ball radius past the rim ball so the fingers overlap the part.
     c.depth = s.kind == MedialClass::kPlaneRim ? s.radius : 0.0;
+    if (round_ > 0) {
+      // Later rounds also move along the feature: along the axis or the rim (up to one sample
+      // spacing) and deeper from the rim (up to one ball radius), so revisits are new grasps.
+      const double h = balls_.sample_spacing;
+      if (s.kind == MedialClass::kAxis) c.start_point += rng_.uniform(-h, h) * s.axis;
+      if (s.kind == MedialClass::kPlaneRim) {
+        c.depth += rng_.uniform(0, 1) * s.radius;
+        const Vec3 along_rim = s.axis.cross(s.inward);
+        if (along_rim.norm() > 1e-9) c.start_point += rng_.uniform(-h, h) * along_rim.normalized();
+      }
+    }
     static constexpr const char* kTypes[] = {"precision_sphere", "power_cylindrical",
                                              "power_parallel", "precision_pinch"};
     c.grasp_type = kTypes[static_cast<int>(s.kind)];
