@@ -104,7 +104,7 @@ struct PlanSettings {
   /// collision_rejected and in candidates, never closed).
   double retreat_step = 0.005;
   double max_retreat = 0.06;
-  /// Scoring: no wrench volume (slow); pads that give by 0.1 mm: object points within 0.1 mm
+  /// Scoring: no wrench volume (slow); pads that give by 0.5 mm: object points within 0.5 mm
   /// of a pad's plane at first contact form its contact patch, so a pad meeting a ruled or
   /// slightly tilted surface (a faceted handle) holds along the touching strip instead of at
   /// one arbitrary end of it (hand::ClosingSettings::patch_tolerance, 1 µm by default); at most
@@ -112,7 +112,7 @@ struct PlanSettings {
   GraspEvalSettings eval = [] {
     GraspEvalSettings e;
     e.compute_volume = false;
-    e.closing.patch_tolerance = 1e-4;
+    e.closing.patch_tolerance = 5e-4;
     e.closing.max_patch_points = 4;
     return e;
   }();
