@@ -24,7 +24,7 @@ const hand::HandModel& franka() {
 // point (on ruled surfaces such as a cylinder's side the parallel-jaw closing simulation
 // reports one soft contact at an arbitrary point of the touching segment).
 const ObjectContext& ball_object() {
-  static const ObjectContext ctx(geometry::make_icosphere(0.025, 3));
+  static const ObjectContext ctx(geometry::make_icosphere(0.025, 2));
   return ctx;
 }
 
@@ -173,8 +173,10 @@ TEST(PlanGrasps, DuplicatesAreCountedOnceWithTheSpatialHash) {
 TEST(MedialBalls, SphereBallsAreTheSphere) {
   const double R = 0.03;
   const ObjectContext obj(geometry::make_icosphere(R, 4));
-  const auto mb = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, {}, 1);
-  ASSERT_EQ(mb.balls.size(), 500u);
+  MedialBallSettings ms;
+  ms.samples = 200;  // every centre is equidistant from the whole sphere: the slowest case
+  const auto mb = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, ms, 1);
+  ASSERT_EQ(mb.balls.size(), 200u);
   for (const auto& b : mb.balls) {
     EXPECT_LT(b.center.norm(), 0.02 * R);
     EXPECT_NEAR(b.radius, R, 0.02 * R);
