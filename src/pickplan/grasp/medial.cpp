@@ -94,6 +94,11 @@ MedialBalls compute_medial_balls(const geometry::TriangleMesh& mesh, const geome
     Vec3 q = exit ? hit.point : p;
     bool ok = true;
     for (int it = 0; it < s.max_iterations; ++it) {
+      if (it > 0 && deadline.expired()) {  // one query can be slow on round parts
+        ok = false;
+        out.complete = false;
+        break;
+      }
       const Vec3 c = p + r * m;
       // Only a point clearly inside the ball shrinks it (relative 1e-4: faceting round-off).
       const auto cp = bvh.closest_point(c, r * (1 - 1e-4));
@@ -550,6 +555,10 @@ class Medial final : public MedialBase {
           stack.assign(1, s0);
           seen[s0] = 1;
           while (!stack.empty()) {
+            if (deadline.expired()) {  // budget: keep the sites found so far
+              shuffle_sites();
+              return;
+            }
             const std::size_t a = stack.back();
             stack.pop_back();
             cluster.push_back(a);

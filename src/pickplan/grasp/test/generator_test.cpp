@@ -92,7 +92,13 @@ TEST_P(GeneratorConformance, BudgetRespected) {
   s.budget_s = 0.03;
   s.max_candidates = 100000000;
   const auto r = plan_grasps(GetParam(), obj, franka(), s);
-  EXPECT_LE(r.time_s, s.budget_s + 0.02);
+  // Overrun: at most one candidate evaluation (a few ms; ~10× that under the sanitizers).
+#ifdef __SANITIZE_ADDRESS__
+  const double slack = 0.1;
+#else
+  const double slack = 0.02;
+#endif
+  EXPECT_LE(r.time_s, s.budget_s + slack);
   EXPECT_NE(r.status, Status::kOk);
 }
 
