@@ -27,14 +27,16 @@ GraspEvaluation score_closing(const hand::HandModel& hand, const ObjectFrameInfo
                               quality::QualityWorkspace& ws, bool epsilon) {
   GraspEvaluation e;
   e.closing = std::move(closing);
+  const double mu = s.friction.value_or(hand.friction);
+  const double gamma = s.torsional_friction.value_or(hand.torsional_friction);
   for (const auto& c : e.closing.contacts) {
     quality::Contact q;
     q.point = c.point;
     q.normal = c.normal;
-    q.friction = hand.friction;
+    q.friction = mu;
     if (c.soft && hand.contact == hand::ContactKind::kSoftFinger) {
       q.model = quality::ContactModel::kSoftFinger;
-      q.torsional_friction = hand.torsional_friction;
+      q.torsional_friction = gamma;
     }
     e.contacts.push_back(q);
   }
@@ -59,8 +61,11 @@ GraspEvaluation evaluate_grasp(const hand::HandModel& hand, const geometry::Tria
                                const geometry::MeshBvh& bvh, const ObjectFrameInfo& info,
                                const hand::Pose& tcp_in_object, const GraspEvalSettings& s,
                                quality::QualityWorkspace& ws) {
-  return score_closing(hand, info, hand::close_hand(hand, object, bvh, tcp_in_object, s.closing), s,
-                       ws, true);
+  return score_closing(hand, info,
+                       s.approach ? hand::approach_and_close(hand, object, bvh, tcp_in_object,
+                                                             s.closing, s.approach_settings)
+                                  : hand::close_hand(hand, object, bvh, tcp_in_object, s.closing),
+                       s, ws, true);
 }
 
 }  // namespace pickplan::grasp

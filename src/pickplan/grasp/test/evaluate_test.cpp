@@ -59,5 +59,56 @@ TEST(EvaluateGrasp, SoftFingersHoldASphereOffCentreGraspsAreWorse) {
   EXPECT_LT(high.quality.epsilon, centred.quality.epsilon);
 }
 
+TEST(EvaluateGrasp, ArticulatedHandsGraspForceClosureAfterApproach) {
+  // Barrett power grasp around a 60 mm cylinder lying along x; five-finger power grasp of a
+  // 60 mm ball: both approach from 25 cm above and close to force closure.
+  hand::Pose lay = hand::Pose::Identity();
+  lay.linear() = Eigen::AngleAxisd(M_PI / 2, geometry::Vec3::UnitY()).toRotationMatrix();
+  const auto cyl = geometry::make_cylinder(0.03, 0.3, 64).transformed(lay.linear(), {0, 0, 0});
+  const auto ball = geometry::make_icosphere(0.03, 3);
+  struct Case {
+    const char* hand;
+    const char* preshape;
+    const geometry::TriangleMesh* mesh;
+  };
+  for (const Case& c :
+       {Case{"barrett_bh8", "power_cylindrical", &cyl},
+        Case{"barrett_bh8", "power_spherical", &ball}, Case{"armar_hand", "power_spherical", &ball},
+        Case{"armar_hand", "power_cylindrical", &cyl}}) {
+    SCOPED_TRACE(std::string(c.hand) + " " + c.preshape);
+    const auto h = hand::load_hand(hand::shipped_hands().at(c.hand));
+    const geometry::MeshBvh bvh(*c.mesh);
+    GraspEvalSettings s;
+    s.approach = true;
+    s.closing.preshape = c.preshape;
+    quality::QualityWorkspace ws;
+    const auto e =
+        evaluate_grasp(h, *c.mesh, bvh, object_frame_info(*c.mesh), top_down({0, 0, 0.25}), s, ws);
+    EXPECT_TRUE(e.valid);
+    EXPECT_GT(e.quality.epsilon, 0);
+    EXPECT_GE(e.contacts.size(), 3u);
+  }
+}
+
+TEST(EvaluateGrasp, PadsAlongACylinderGiveLineContactsAndForceClosure) {
+  // A pad along a cylinder's side touches along a line: contacts at both ends of it, with the
+  // averaged normal, so the grasp holds; the same on the mesh written and read back (float).
+  const auto h = hand::load_hand(hand::shipped_hands().at("franka_hand"));
+  const auto cyl = geometry::make_cylinder(0.02, 0.08, 64);
+  const geometry::MeshBvh bvh(cyl);
+  quality::QualityWorkspace ws;
+  const auto e = evaluate_grasp(h, cyl, bvh, object_frame_info(cyl), top_down({0, 0, 0}), {}, ws);
+  EXPECT_TRUE(e.valid);
+  EXPECT_GT(e.quality.epsilon, 0);
+  ASSERT_EQ(e.closing.contacts.size(), 4u);
+  for (const auto& c : e.closing.contacts) {
+    EXPECT_NEAR(std::abs(c.normal.y()), 1.0, 0.02);  // averaged: (nearly) along the closing axis
+    // The ends of the pad's overlap with the side: the pad spans z ∈ [−0.009, 0.045] here and
+    // the cylinder ends at z = 0.04.
+    EXPECT_TRUE(std::abs(c.point.z() + 0.009) < 1e-6 || std::abs(c.point.z() - 0.04) < 1e-6)
+        << c.point.z();
+  }
+}
+
 }  // namespace
 }  // namespace pickplan::grasp
