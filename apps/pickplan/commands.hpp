@@ -23,6 +23,8 @@ void add_grasps_commands(CLI::App& app, Globals& g);
 CLI::App* grasps_group(CLI::App& app);
 /// Grasp database path: `flag` if given, else $PICKPLAN_DB, else "pickplan.db".
 std::string default_db_path(const std::string& flag);
+/// `pickplan grasps plan` (grasps_plan_command.cpp), with --db into the grasp database.
+void add_grasps_plan_command(CLI::App& grasps, Globals& g);
 
 /// Runs `body`, mapping pickplan::InputError to exit code 2 with a one-line message
 /// (and {"error": ...} on stdout when --json).
