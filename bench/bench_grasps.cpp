@@ -121,7 +121,18 @@ struct Row {
 void print_table() {
   const int n = static_cast<int>(env_or("PICKPLAN_BENCH_N", 100));
   const double budget = env_or("PICKPLAN_BENCH_BUDGET", 1.0);
-  const std::vector<std::string> hands = {"franka_hand", "robotiq_2f85"};
+  // Parallel jaws place the hand at each candidate; the articulated hands approach from
+  // 15 cm behind it (PlanSettings::Placement::kAuto) with a power preshape.
+  const std::vector<std::pair<std::string, std::string>> hand_preshapes = {
+      {"franka_hand", ""},
+      {"robotiq_2f85", ""},
+      {"barrett_bh8", "power_cylindrical"},
+      {"armar_hand", "power_spherical"}};
+  std::vector<std::string> hands;
+  for (const auto& [hn, pre] : hand_preshapes) {
+    const char* only = std::getenv("PICKPLAN_BENCH_HANDS");  // e.g. "barrett_bh8,armar_hand"
+    if (only == nullptr || std::string(only).find(hn) != std::string::npos) hands.push_back(hn);
+  }
   const auto planners = grasp::generator_names();
   const auto objs = objects();
   if (objs.empty()) {
@@ -152,6 +163,9 @@ void print_table() {
         s.n = n;
         s.budget_s = budget;
         s.seed = 1;
+        for (const auto& [name, pre] : hand_preshapes) {
+          if (name == hn) s.preshape = pre;
+        }
         try {
           row.r = grasp::plan_grasps(p, *ctx, h, s);
           row.ok = true;
@@ -181,7 +195,8 @@ void print_table() {
   }
   std::printf(
       "\nMedial planners vs surface-normal (FC %%; floors: medial-family >= 80%% and >= "
-      "surface-normal; >= %d distinct FC within 0.1 s)\n",
+      "surface-normal; >= %d distinct FC within 0.1 s parallel jaw, 0.3 s Barrett, 0.5 s "
+      "five-finger)\n",
       n);
   std::printf("%-26s %-13s %8s %8s %8s %8s  %-10s %-10s %s\n", "object", "hand", "surf-n",
               "antipod", "medial", "m-grid", "best", "t100 best", "floors");
@@ -205,7 +220,10 @@ void print_table() {
         fastest = p;
       }
     }
-    const bool speed_ok = t_best <= 0.1;
+    const std::string hand_name = key.substr(bar + 1);
+    const double t_floor =
+        hand_name == "barrett_bh8" ? 0.3 : hand_name == "armar_hand" ? 0.5 : 0.1;
+    const bool speed_ok = t_best <= t_floor;
     floor_fail += !(fc_ok && speed_ok);
     auto cell = [](double v) {
       static char buf[4][16];
@@ -220,7 +238,7 @@ void print_table() {
     std::printf("%-26s %-13s %s %s %s %s  %-10s %5.3f %-10s %s%s\n", key.substr(0, bar).c_str(),
                 key.substr(bar + 1).c_str(), cell(sn), cell(an), cell(me), cell(mg),
                 br.ok ? best.c_str() : "n/a", t_best < 1e9 ? t_best : -1.0, fastest.c_str(),
-                fc_ok ? "FC ok" : "FC FAIL", speed_ok ? ", 0.1s ok" : ", 0.1s FAIL");
+                fc_ok ? "FC ok" : "FC FAIL", speed_ok ? ", time ok" : ", time FAIL");
   }
   std::printf("rows failing a floor: %d\n", floor_fail);
 }

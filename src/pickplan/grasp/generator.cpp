@@ -159,6 +159,14 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
   r.hand = hand.name;
   r.seed = s.seed;
   (void)hand.preshape(s.eval.closing.preshape);  // unknown preshape → InputError up front
+  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);
+  bool approach = s.placement == PlanSettings::Placement::kApproach;
+  if (s.placement == PlanSettings::Placement::kAuto) {
+    for (const auto& cj : hand.closing) {
+      approach |= hand.kinematics.joints[hand.kinematics.q_joints[cj.q_index]].type !=
+                  robot::JointType::kPrismatic;
+    }
+  }
   gen.prepare(object, hand, s.seed, deadline);
   r.prepare_s = deadline.elapsed_s();
   r.settings_json = gen.settings_json();
@@ -178,13 +186,21 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
     if (r.candidates >= s.max_candidates) break;
     if (!gen.next(c)) break;
     const long index_of_candidate = r.candidates++;
+    if (!s.preshape.empty()) c.preshape = s.preshape;
     es.closing.preshape = c.preshape;
     // candidate → pose → evaluate: the one place that places the hand. Slide the opened hand
     // back along the approach until it no longer intersects the object.
     hand::ClosingResult closing;
     Pose pose = Pose::Identity();
     bool placed = false;
-    for (double back = 0; back <= s.max_retreat + 1e-12; back += s.retreat_step) {
+    for (int k = 1; approach && k <= 2 && !placed; ++k) {
+      closing = hand::approach_and_close(hand, object.mesh, object.bvh,
+                                         candidate_tcp_pose(c, c.depth - k * s.approach_standoff),
+                                         es.closing, es.approach_settings);
+      placed = !closing.collision;
+      pose = closing.tcp;
+    }
+    for (double back = 0; !approach && back <= s.max_retreat + 1e-12; back += s.retreat_step) {
       pose = candidate_tcp_pose(c, c.depth - back);
       closing = hand::close_hand(hand, object.mesh, object.bvh, pose, es.closing);
       if (!closing.collision) {

@@ -104,6 +104,16 @@ struct PlanSettings {
   /// collision_rejected and in candidates, never closed).
   double retreat_step = 0.005;
   double max_retreat = 0.06;
+  /// How a candidate is turned into a closed hand. kPlace: at the candidate pose, slid back
+  /// until collision-free, then close_hand (parallel jaws). kApproach: start approach_standoff
+  /// behind the candidate pose (twice that if the hand collides there) and run
+  /// hand::approach_and_close along the approach (power: to contact; precision: short of it).
+  /// kAuto: kApproach for hands with a revolute closing joint, else kPlace.
+  enum class Placement { kAuto, kPlace, kApproach } placement = Placement::kAuto;
+  double approach_standoff = 0.15;
+  /// Non-empty: every candidate opens to this preshape instead of the generator's (e.g.
+  /// "power_cylindrical" for the Barrett-like hand).
+  std::string preshape;
   /// Scoring: no wrench volume (slow); pads that give by 0.5 mm: object points within 0.5 mm
   /// of a pad's plane at first contact form its contact patch, so a pad meeting a ruled or
   /// slightly tilted surface (a faceted handle) holds along the touching strip instead of at
