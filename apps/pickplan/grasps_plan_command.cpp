@@ -19,7 +19,7 @@ namespace {
 using nlohmann::json;
 
 struct PlanOptions {
-  std::string object, unit = "auto", hand, planner, db;
+  std::string object, unit = "auto", hand, planner, db, preshape;
   int n = 100;
   double budget = 10;
   std::uint64_t seed = 0;
@@ -49,6 +49,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   s.n = o.n;
   s.budget_s = o.budget;
   s.seed = o.seed;
+  s.preshape = o.preshape;
   if (::isatty(STDERR_FILENO)) {
     s.progress = [&](long cand, long found, double t) {
       std::fprintf(stderr, "\r%s: %ld candidates, %ld/%d grasps, %.1f s ", o.planner.c_str(), cand,
@@ -62,8 +63,10 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   std::optional<db::GraspDatabase> database;
   std::int64_t run_id = -1;
   db::RunState state = db::RunState::kNew;
-  const json run_settings = {
-      {"n", o.n}, {"budget_s", o.budget}, {"generator", json::parse(gen->settings_json())}};
+  const json run_settings = {{"n", o.n},
+                             {"budget_s", o.budget},
+                             {"preshape", o.preshape},
+                             {"generator", json::parse(gen->settings_json())}};
   if (!o.db.empty()) {
     database.emplace(db::GraspDatabase::open(o.db, db::OpenMode::kCreate));
     db::RunRequest req;
@@ -218,6 +221,9 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g) {
   plan->add_option("--n", o->n, "stop after this many distinct force-closure grasps")
       ->capture_default_str();
   plan->add_option("--budget", o->budget, "wall-clock budget in seconds")->capture_default_str();
+  plan->add_option("--preshape", o->preshape,
+                   "open every candidate to this preshape (default: the generator's, 'open'); "
+                   "e.g. power_cylindrical for barrett_bh8");
   plan->add_option("--seed", o->seed, "seed of the generator")->capture_default_str();
   plan->add_option("--db", o->db,
                    "store the run and its grasps in this grasp database (created if missing; an "
