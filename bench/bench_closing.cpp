@@ -7,6 +7,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 
+#include "bench_support.hpp"
 #include "pickplan/core/rng.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/evaluate.hpp"
@@ -35,13 +36,7 @@ const Setup* setup() {
     Rng rng(5);
     const auto box = s->mesh.bounds();
     for (int i = 0; i < 256; ++i) {  // TCP near the centre, random orientation
-      hand::Pose p = hand::Pose::Identity();
-      p.linear() = Eigen::Quaterniond(rng.normal(), rng.normal(), rng.normal(), rng.normal())
-                       .normalized()
-                       .toRotationMatrix();
-      p.translation() = box.center() + 0.3 * Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1),
-                                                             rng.uniform(-1, 1))
-                                                 .cwiseProduct(box.extent());
+      const hand::Pose p = bench::random_pose_near(rng, box);
       s->poses.push_back(p);
     }
   }

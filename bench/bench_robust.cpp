@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 
+#include "bench_support.hpp"
 #include "pickplan/core/rng.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/robust.hpp"
@@ -47,13 +48,7 @@ const Setup* setup() {
     const auto box = s->mesh.bounds();
     quality::QualityWorkspace ws;
     while (s->poses.size() < 64) {
-      hand::Pose p = hand::Pose::Identity();
-      p.linear() = Eigen::Quaterniond(rng.normal(), rng.normal(), rng.normal(), rng.normal())
-                       .normalized()
-                       .toRotationMatrix();
-      p.translation() = box.center() + 0.3 * Eigen::Vector3d(rng.uniform(-1, 1), rng.uniform(-1, 1),
-                                                             rng.uniform(-1, 1))
-                                                 .cwiseProduct(box.extent());
+      const hand::Pose p = bench::random_pose_near(rng, box);
       if (grasp::evaluate_grasp(s->hand, s->mesh, s->bvh, s->info, p, eval_settings(), ws).valid) {
         s->poses.push_back(p);
       }

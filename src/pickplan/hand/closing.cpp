@@ -149,6 +149,38 @@ bool geometry_hits_object(const HandModel& hand, const robot::Link& link, const 
 // First travel along u (unit, object frame) at which box b touches the object: exact for a box
 // that moves along one of its face normals (the leading face's prism swept up to s_max);
 // +inf when nothing is hit. Negative: the box already overlaps the object there.
+// The face of box b leading a motion along u (one of its face normals), and the region that
+// face sweeps over [-(box depth), s_max] along u. Throws `error` if no face normal is u.
+struct LeadingFace {
+  int k = 0;              // box axis along u
+  Vec3 c, e1, e2;         // face centre and in-face axes
+  double h1 = 0, h2 = 0;  // half sizes along e1, e2
+  Aabb sweep;
+};
+LeadingFace leading_face(const Box& b, const Vec3& u, double s_max, const std::string& error) {
+  LeadingFace f;
+  for (int i = 1; i < 3; ++i) {
+    if (std::abs(b.R.col(i).dot(u)) > std::abs(b.R.col(f.k).dot(u))) f.k = i;
+  }
+  const double align = b.R.col(f.k).dot(u);
+  if (std::abs(std::abs(align) - 1.0) > 1e-9) throw InputError(error);
+  const Vec3 n = align > 0 ? Vec3(b.R.col(f.k)) : Vec3(-b.R.col(f.k));
+  f.c = b.c + b.h[f.k] * n;
+  const int a1 = (f.k + 1) % 3, a2 = (f.k + 2) % 3;
+  f.e1 = b.R.col(a1);
+  f.e2 = b.R.col(a2);
+  f.h1 = b.h[a1];
+  f.h2 = b.h[a2];
+  for (int c1 : {-1, 1}) {
+    for (int c2 : {-1, 1}) {
+      const Vec3 corner = f.c + c1 * f.h1 * f.e1 + c2 * f.h2 * f.e2;
+      f.sweep.extend(corner - 2 * b.h[f.k] * u);
+      f.sweep.extend(corner + s_max * u);
+    }
+  }
+  return f;
+}
+
 struct Touch {
   Vec3 point;
   Vec3 normal;  // into the object
@@ -158,29 +190,15 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
                         double s_max, const geometry::TriangleMesh& object,
                         const geometry::MeshBvh& bvh, double tol = 0,
                         std::vector<Touch>* touches = nullptr) {
-  int k = 0;
-  for (int i = 1; i < 3; ++i) {
-    if (std::abs(b.R.col(i).dot(u)) > std::abs(b.R.col(k).dot(u))) k = i;
-  }
-  const double align = b.R.col(k).dot(u);
-  if (std::abs(std::abs(align) - 1.0) > 1e-9) {
-    throw InputError("hand '" + hand.name + "': link '" + link +
-                     "' has a box that does not face the approach axis (TCP z); align one of "
-                     "its faces with it or use capsule geometry");
-  }
-  const Vec3 n = align > 0 ? Vec3(b.R.col(k)) : Vec3(-b.R.col(k));
-  const Vec3 face_c = b.c + b.h[k] * n;
-  const int a1 = (k + 1) % 3, a2 = (k + 2) % 3;
-  const Vec3 e1 = b.R.col(a1), e2 = b.R.col(a2);
-  const double h1 = b.h[a1], h2 = b.h[a2];
-  Aabb sweep;
-  for (int c1 : {-1, 1}) {
-    for (int c2 : {-1, 1}) {
-      const Vec3 corner = face_c + c1 * h1 * e1 + c2 * h2 * e2;
-      sweep.extend(corner - 2 * b.h[k] * u);
-      sweep.extend(corner + s_max * u);
-    }
-  }
+  const LeadingFace lf =
+      leading_face(b, u, s_max,
+                   "hand '" + hand.name + "': link '" + link +
+                       "' has a box that does not face the approach axis (TCP z); align one of "
+                       "its faces with it or use capsule geometry");
+  const int k = lf.k;
+  const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
+  const double h1 = lf.h1, h2 = lf.h2;
+  const Aabb& sweep = lf.sweep;
   double best = std::numeric_limits<double>::infinity();
   auto bound = [&](const Vec3& lo, const Vec3& hi) {
     const Vec3 c = 0.5 * (lo + hi), e = 0.5 * (hi - lo);
@@ -253,29 +271,14 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
     for (const auto& g : K.links[F.link].collision) {
       const Box b = world_box(base_in_object * data.link_poses[F.link], g);
       // Leading face: the box axis most aligned with u must be the motion direction.
-      int k = 0;
-      for (int i = 1; i < 3; ++i) {
-        if (std::abs(b.R.col(i).dot(u)) > std::abs(b.R.col(k).dot(u))) k = i;
-      }
-      const double align = b.R.col(k).dot(u);
-      if (std::abs(std::abs(align) - 1.0) > 1e-9) {
-        throw InputError("hand '" + hand.name + "': finger '" + K.links[F.link].name +
-                         "' does not move along a face normal of its box");
-      }
-      const Vec3 n = align > 0 ? Vec3(b.R.col(k)) : Vec3(-b.R.col(k));
-      const Vec3 face_c = b.c + b.h[k] * n;
-      const int a1 = (k + 1) % 3, a2 = (k + 2) % 3;
-      const Vec3 e1 = b.R.col(a1), e2 = b.R.col(a2);
-      const double h1 = b.h[a1], h2 = b.h[a2];
-      // Swept region: the face rectangle moved over [-(box depth), s_max] along u.
-      Aabb sweep;
-      for (int c1 : {-1, 1}) {
-        for (int c2 : {-1, 1}) {
-          const Vec3 corner = face_c + c1 * h1 * e1 + c2 * h2 * e2;
-          sweep.extend(corner - 2 * b.h[k] * u);
-          sweep.extend(corner + s_max * u);
-        }
-      }
+      const LeadingFace lf =
+          leading_face(b, u, s_max,
+                       "hand '" + hand.name + "': finger '" + K.links[F.link].name +
+                           "' does not move along a face normal of its box");
+      const int k = lf.k;
+      const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
+      const double h1 = lf.h1, h2 = lf.h2;
+      const Aabb& sweep = lf.sweep;
       // Lower bound of the travel s over a box: nearest-first search, pruned by `best`.
       auto bound = [&](const Vec3& lo, const Vec3& hi) {
         const Vec3 c = 0.5 * (lo + hi), e = 0.5 * (hi - lo);
