@@ -5,6 +5,7 @@
 #include <unordered_map>
 
 #include "pickplan/core/error.hpp"
+#include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/validate.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
 #include "pickplan/hand/closing.hpp"
@@ -100,16 +101,17 @@ namespace {
 // that is not distinct from a kept one lies within min_translation, so in one of 27 cells.
 class DistinctIndex {
  public:
-  explicit DistinctIndex(const DistinctSettings& s) : s_(s), cell_(s.min_translation) {
-    if (!(cell_ > 0)) cell_ = 1e-3;
+  explicit DistinctIndex(const DistinctSettings& s) : s_(s) {
+    const double cell = s.min_translation > 0 ? s.min_translation : 1e-3;
+    inv_cell_ = 1.0 / cell;
   }
   // Is the pose distinct from every kept one?
   bool is_new(const Pose& p) const {
-    const Eigen::Vector3i c = cell(p.translation());
+    const auto c = geometry::detail::grid_cell(p.translation(), inv_cell_);
     for (int dx = -1; dx <= 1; ++dx)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dz = -1; dz <= 1; ++dz) {
-          const auto it = map_.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+          const auto it = map_.find(c.offset(dx, dy, dz));
           if (it == map_.end()) continue;
           for (int i : it->second) {
             if (!distinct(poses_[i], p, s_)) return false;
@@ -118,23 +120,16 @@ class DistinctIndex {
     return true;
   }
   void insert(const Pose& p) {
-    map_[key(cell(p.translation()))].push_back(static_cast<int>(poses_.size()));
+    map_[geometry::detail::grid_cell(p.translation(), inv_cell_)].push_back(
+        static_cast<int>(poses_.size()));
     poses_.push_back(p);
   }
 
  private:
-  Eigen::Vector3i cell(const Vec3& x) const {
-    return Eigen::Vector3i(static_cast<int>(std::floor(x.x() / cell_)),
-                           static_cast<int>(std::floor(x.y() / cell_)),
-                           static_cast<int>(std::floor(x.z() / cell_)));
-  }
-  static std::uint64_t key(const Eigen::Vector3i& c) {
-    const auto u = [](int v) { return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1fffff; };
-    return u(c.x()) | (u(c.y()) << 21) | (u(c.z()) << 42);
-  }
   DistinctSettings s_;
-  double cell_;
-  std::unordered_map<std::uint64_t, std::vector<int>> map_;
+  double inv_cell_;
+  std::unordered_map<geometry::detail::GridCell, std::vector<int>, geometry::detail::GridCellHash>
+      map_;
   std::vector<Pose> poses_;
 };
 

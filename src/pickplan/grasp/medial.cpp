@@ -13,6 +13,7 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/rng.hpp"
+#include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/sampling.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
 
@@ -165,17 +166,18 @@ using hand::HandModel;
 class PointGrid {
  public:
   PointGrid(const std::vector<Vec3>& pts, double cell) : pts_(pts), cell_(cell) {
-    for (std::size_t i = 0; i < pts.size(); ++i) map_[key(cell_of(pts[i]))].push_back(i);
+    for (std::size_t i = 0; i < pts.size(); ++i)
+      map_[geometry::detail::grid_cell(pts[i], 1.0 / cell_)].push_back(i);
   }
   // Indices of points within `radius` of x.
   void within(const Vec3& x, double radius, std::vector<std::size_t>& out) const {
     out.clear();
     const int k = static_cast<int>(std::ceil(radius / cell_));
-    const Eigen::Vector3i c = cell_of(x);
+    const auto c = geometry::detail::grid_cell(x, 1.0 / cell_);
     for (int dx = -k; dx <= k; ++dx)
       for (int dy = -k; dy <= k; ++dy)
         for (int dz = -k; dz <= k; ++dz) {
-          const auto it = map_.find(key(c + Eigen::Vector3i(dx, dy, dz)));
+          const auto it = map_.find(c.offset(dx, dy, dz));
           if (it == map_.end()) continue;
           for (std::size_t i : it->second)
             if ((pts_[i] - x).squaredNorm() <= radius * radius) out.push_back(i);
@@ -184,18 +186,11 @@ class PointGrid {
   }
 
  private:
-  Eigen::Vector3i cell_of(const Vec3& x) const {
-    return Eigen::Vector3i(static_cast<int>(std::floor(x.x() / cell_)),
-                           static_cast<int>(std::floor(x.y() / cell_)),
-                           static_cast<int>(std::floor(x.z() / cell_)));
-  }
-  static std::uint64_t key(const Eigen::Vector3i& c) {
-    const auto u = [](int v) { return static_cast<std::uint64_t>(v + (1 << 20)) & 0x1fffff; };
-    return u(c.x()) | (u(c.y()) << 21) | (u(c.z()) << 42);
-  }
   const std::vector<Vec3>& pts_;
   double cell_;
-  std::unordered_map<std::uint64_t, std::vector<std::size_t>> map_;
+  std::unordered_map<geometry::detail::GridCell, std::vector<std::size_t>,
+                     geometry::detail::GridCellHash>
+      map_;
 };
 
 Vec3 random_perpendicular(const Vec3& d, Rng& rng) {
