@@ -2,10 +2,15 @@
 // environment) of the Panda in MotionBenchMaker scenes: FCL (meshes) against the sphere
 // checker (generated conservative model, and the 59-sphere spherized URDF), measured in the
 // same run, ratio printed. Data: ../shared/data (robots/panda, motion/mbm).
+// Diagnostics (environment variables): PICKPLAN_BENCH_OVERSHOOT=fine,piece,coarse (m) sets the
+// generated cover; PICKPLAN_BENCH_NOTABLES skips the pair tables; PICKPLAN_BENCH_NOSELF /
+// PICKPLAN_BENCH_NOENV check only the environment / only self collision in the sphere
+// checkers; PICKPLAN_BENCH_NO5 allows the wrist pairs link5–{link7, hand, fingers}.
 #include <benchmark/benchmark.h>
 #include <tinyxml2.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -35,7 +40,8 @@ struct World {
   RobotBodies links;
   SphereModel generated, spherized;
   std::vector<Scene> scenes;
-  std::vector<double> pool;  // kPool × 7
+  std::vector<double> pool;                            // kPool × 7
+  std::vector<std::vector<std::uint8_t>> fcl_verdict;  // per scene, per pool configuration
   std::filesystem::path tmp;
   ~World() {
     std::error_code ec;
@@ -53,14 +59,30 @@ World& world() {
     for (auto* e = doc.RootElement()->FirstChildElement("disable_collisions"); e;
          e = e->NextSiblingElement("disable_collisions"))
       pairs.emplace_back(e->Attribute("link1"), e->Attribute("link2"));
+    if (std::getenv("PICKPLAN_BENCH_NO5"))
+      for (const char* o : {"panda_link7", "panda_hand", "panda_leftfinger", "panda_rightfinger"})
+        pairs.emplace_back("panda_link5", o);
     x.acm = AllowedCollisionMatrix::from_names(x.model, pairs);
     x.links = make_robot_bodies(x.model, x.acm);
     SphereCoverSettings cover;  // PICKPLAN_BENCH_COVER=R,E overrides max_radius, max_edge
     if (const char* e = std::getenv("PICKPLAN_BENCH_COVER"))
       std::sscanf(e, "%lf,%lf", &cover.max_radius, &cover.max_edge);
-    x.generated = generate_sphere_model(x.model, x.links, cover);
-    std::printf("generated model: %zu spheres (max_radius %g m, max_edge %g m)\n",
-                x.generated.num_spheres(), cover.max_radius, cover.max_edge);
+    if (const char* e = std::getenv("PICKPLAN_BENCH_OVERSHOOT"))
+      std::sscanf(e, "%lf,%lf,%lf", &cover.max_overshoot, &cover.piece_edge,
+                  &cover.coarse_overshoot);
+    const auto t0 = std::chrono::steady_clock::now();
+    x.generated =
+        generate_sphere_model(x.model, x.links, cover, !std::getenv("PICKPLAN_BENCH_NOTABLES"));
+    std::printf("sphere model generated in %.2f s\n",
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+    std::printf("generated model: %zu spheres + %zu coarse (max_overshoot %g m, piece_edge %g m)\n",
+                x.generated.num_spheres(), x.generated.num_coarse_spheres(), cover.max_overshoot,
+                cover.piece_edge);
+    for (const auto& t : x.generated.pair_tables)
+      std::printf(
+          "  pair table %s-%s: %zu joints, %.1f%% of cells certified apart, %zu evaluations\n",
+          x.model.links[t.link_a].name.c_str(), x.model.links[t.link_b].name.c_str(), t.q.size(),
+          100 * t.certified, t.evaluations);
     x.spherized = load_sphere_model(kData / "robots/panda/panda_spherized.urdf", x.model);
     x.tmp = std::filesystem::temp_directory_path() /
             ("pickplan-bench-collision-" + std::to_string(::getpid()));
@@ -78,13 +100,22 @@ World& world() {
       const auto q = robot::random_configuration(x.model, rng);
       x.pool.insert(x.pool.end(), q.begin(), q.end());
     }
+    for (const Scene& sc : x.scenes) {
+      FclChecker c(x.model, x.links, sc);
+      std::vector<std::uint8_t> v(kPool);
+      for (int i = 0; i < kPool; ++i)
+        v[i] = c.in_collision(std::span<const double>(x.pool.data() + 7 * i, 7));
+      x.fcl_verdict.push_back(std::move(v));
+    }
     return x;
   }();
   return w;
 }
 
-std::map<std::pair<std::string, int>, double> g_ns;  // (method, scene) → ns per configuration
-std::map<int, double> g_coll;                        // scene → fraction colliding (FCL)
+std::map<std::pair<std::string, int>, double> g_ns;     // (method, scene) → ns per configuration
+std::map<int, double> g_coll;                           // scene → fraction colliding (FCL)
+std::map<std::pair<std::string, int>, double> g_false;  // FCL-free flagged colliding, fraction
+std::map<std::pair<std::string, int>, long> g_missed;   // FCL-colliding reported free
 
 void BM_Fcl(benchmark::State& st) {
   World& w = world();
@@ -99,11 +130,13 @@ void BM_Fcl(benchmark::State& st) {
   g_coll[s] = static_cast<double>(hits) / calls;
 }
 
-void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2) {
+void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2, const char* key) {
   World& w = world();
   const int s = static_cast<int>(st.range(0));
   SphereCheckerSettings set;
   set.use_avx2 = avx2;
+  if (std::getenv("PICKPLAN_BENCH_NOSELF")) set.checks.self_collision = false;
+  if (std::getenv("PICKPLAN_BENCH_NOENV")) set.checks.environment = false;
   SphereChecker c(w.model, model, w.scenes[s], w.acm, set);
   std::vector<std::uint8_t> out(kPool);
   for (auto _ : st) {
@@ -112,11 +145,26 @@ void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2) {
   }
   st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * kPool);
   st.SetLabel(std::string(c.kernel()));
+  long free = 0, flagged = 0, missed = 0;
+  for (int i = 0; i < kPool; ++i) {
+    const bool f = w.fcl_verdict[s][i];
+    free += !f;
+    flagged += !f && out[i];
+    missed += f && !out[i];
+  }
+  g_false[{key, s}] = free ? static_cast<double>(flagged) / free : 0;
+  g_missed[{key, s}] = missed;
 }
 
-void BM_SphereBatch(benchmark::State& st) { sphere_batch(st, world().generated, true); }
-void BM_SphereBatchGeneric(benchmark::State& st) { sphere_batch(st, world().generated, false); }
-void BM_SpherizedBatch(benchmark::State& st) { sphere_batch(st, world().spherized, true); }
+void BM_SphereBatch(benchmark::State& st) {
+  sphere_batch(st, world().generated, true, "generated");
+}
+void BM_SphereBatchGeneric(benchmark::State& st) {
+  sphere_batch(st, world().generated, false, "generic");
+}
+void BM_SpherizedBatch(benchmark::State& st) {
+  sphere_batch(st, world().spherized, true, "spherized");
+}
 
 void BM_SphereSingle(benchmark::State& st) {
   World& w = world();
@@ -164,15 +212,20 @@ int main(int argc, char** argv) {
       "\nPanda FK + self + environment check per configuration (ns), %d random configurations "
       "(seed 1), MBM scene0001 of each scene\n",
       kPool);
-  std::printf("%-17s %6s %11s %11s %9s %11s %11s %11s\n", "scene", "coll%", "FCL", "spheres",
-              "ratio", "sse2", "spherized", "single");
+  std::printf("%-17s %6s %9s %9s %7s %7s %6s %9s %11s %9s %8s\n", "scene", "coll%", "FCL",
+              "spheres", "ratio", "false%", "missed", "sse2", "spherized", "false%", "single");
   for (int s = 0; s < 7; ++s) {
     const double f = g_ns[{"BM_Fcl", s}], b = g_ns[{"BM_SphereBatch", s}];
     if (f == 0 || b == 0) continue;
-    std::printf("%-17s %5.1f%% %11.0f %11.1f %8.0fx %11.1f %11.1f %11.1f\n", kScenes[s],
-                100 * g_coll[s], f, b, f / b, g_ns[{"BM_SphereBatchGeneric", s}],
-                g_ns[{"BM_SpherizedBatch", s}], g_ns[{"BM_SphereSingle", s}]);
+    std::printf("%-17s %5.1f%% %9.0f %9.1f %6.0fx %6.1f%% %6ld %9.1f %11.1f %8.1f%% %8.1f\n",
+                kScenes[s], 100 * g_coll[s], f, b, f / b, 100 * g_false[{"generated", s}],
+                g_missed[{"generated", s}], g_ns[{"BM_SphereBatchGeneric", s}],
+                g_ns[{"BM_SpherizedBatch", s}], 100 * g_false[{"spherized", s}],
+                g_ns[{"BM_SphereSingle", s}]);
   }
+  std::printf(
+      "false%%: FCL-free configurations the sphere model reports colliding; missed: FCL-colliding "
+      "configurations it reports free (must be 0 for the generated, conservative model)\n");
   benchmark::Shutdown();
   return 0;
 }

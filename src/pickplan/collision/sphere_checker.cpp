@@ -38,10 +38,12 @@ struct SphereChecker::Impl {
   std::vector<detail::KBody> bodies;
   std::vector<detail::KGroup> groups;
   std::vector<float> sx, sy, sz, sr;
-  std::vector<int> pairs;
+  std::vector<float> cx, cy, cz, cr;
+  std::vector<int> pairs, pair_table;
+  std::vector<detail::KTable> tables;
   std::vector<detail::KObstacle> obstacles;
-  std::vector<float> link_R, link_t, body_c, group_c, sphere_w;
-  std::vector<int> body_ready, group_ready;
+  std::vector<float> link_R, link_t, body_c, group_c, sphere_w, coarse_w;
+  std::vector<int> body_ready, group_ready, coarse_ready;
   detail::KernelData data;
   detail::KernelScratch scratch;
 
@@ -53,10 +55,15 @@ struct SphereChecker::Impl {
                        std::to_string(spheres.link_spheres.size()) + " links, robot '" +
                        model.name + "' has " + std::to_string(model.links.size()) +
                        "; make it for this robot");
-    for (const auto& ls : spheres.link_spheres)
-      for (const auto& sp : ls)
-        if (!sp.center.allFinite() || !std::isfinite(sp.radius) || sp.radius < 0)
-          throw InputError("SphereChecker: sphere model has a NaN or negative sphere");
+    if (!spheres.link_coarse.empty() && spheres.link_coarse.size() != model.links.size())
+      throw InputError("SphereChecker: the coarse sphere cover has " +
+                       std::to_string(spheres.link_coarse.size()) + " links, robot '" + model.name +
+                       "' has " + std::to_string(model.links.size()));
+    for (const auto* list : {&spheres.link_spheres, &spheres.link_coarse})
+      for (const auto& ls : *list)
+        for (const auto& sp : ls)
+          if (!sp.center.allFinite() || !std::isfinite(sp.radius) || sp.radius < 0)
+            throw InputError("SphereChecker: sphere model has a NaN or negative sphere");
     const char* env = std::getenv("PICKPLAN_NO_AVX2");
     avx2 = settings.use_avx2 && cpu_has_avx2() && !(env && *env && std::string(env) != "0");
     for (std::size_t j = 0; j < model.joints.size(); ++j) {
@@ -134,10 +141,18 @@ struct SphereChecker::Impl {
     make_groups(s, mid, end);
   }
 
-  void add_body(int link, std::vector<Sphere> s) {
+  void add_body(int link, std::vector<Sphere> s, const std::vector<Sphere>& coarse = {}) {
     if (s.empty()) return;
     detail::KBody b;
     b.link = link;
+    b.cbegin = static_cast<int>(cr.size());
+    for (const Sphere& c : coarse) {
+      cx.push_back(static_cast<float>(c.center.x()));
+      cy.push_back(static_cast<float>(c.center.y()));
+      cz.push_back(static_cast<float>(c.center.z()));
+      cr.push_back(static_cast<float>(c.radius + kFloatMargin));
+    }
+    b.cend = static_cast<int>(cr.size());
     b.begin = static_cast<int>(groups.size());
     make_groups(s, 0, s.size());
     b.end = static_cast<int>(groups.size());
@@ -198,8 +213,23 @@ struct SphereChecker::Impl {
     bodies.clear();
     groups.clear();
     sx.clear(), sy.clear(), sz.clear(), sr.clear();
+    cx.clear(), cy.clear(), cz.clear(), cr.clear();
     pairs.clear();
+    pair_table.clear();
+    tables.clear();
     obstacles.clear();
+    for (const PairTable& t : spheres.pair_tables) {
+      detail::KTable k;
+      k.dims = static_cast<int>(t.q.size());
+      k.bits = t.bits;
+      for (int i = 0; i < k.dims; ++i) {
+        k.q[i] = t.q[i];
+        k.lo[i] = t.lo[i];
+        k.inv_step[i] = (1 << t.bits) / (t.hi[i] - t.lo[i]);
+      }
+      k.free = t.free.data();
+      tables.push_back(k);
+    }
     // Link bodies, then attached objects (covered by spheres).
     RobotBodies rb;
     for (std::size_t l = 0; l < model.links.size(); ++l)
@@ -218,7 +248,8 @@ struct SphereChecker::Impl {
     rb = add_attached_bodies(rb, model, scene);
     for (const Body& b : rb.bodies) {
       if (b.attached < 0) {
-        add_body(b.link, spheres.link_spheres[b.link]);
+        add_body(b.link, spheres.link_spheres[b.link],
+                 spheres.link_coarse.empty() ? std::vector<Sphere>{} : spheres.link_coarse[b.link]);
       } else {
         std::vector<Sphere> cover;
         for (const Shape& s : b.shapes) {
@@ -233,6 +264,17 @@ struct SphereChecker::Impl {
       for (const auto& [a, b] : rb.self_pairs) {
         pairs.push_back(a);
         pairs.push_back(b);
+        int table = -1;
+        const Body& A = rb.bodies[a];
+        const Body& B = rb.bodies[b];
+        if (A.attached < 0 && B.attached < 0)
+          for (std::size_t t = 0; t < spheres.pair_tables.size(); ++t) {
+            const PairTable& T = spheres.pair_tables[t];
+            if ((T.link_a == A.link && T.link_b == B.link) ||
+                (T.link_a == B.link && T.link_b == A.link))
+              table = static_cast<int>(t);
+          }
+        pair_table.push_back(table);
       }
     if (settings.checks.environment)
       for (std::size_t o = 0; o < scene.objects.size(); ++o)
@@ -247,6 +289,8 @@ struct SphereChecker::Impl {
     body_c.assign(bodies.size() * 3 * W, 0.f);
     group_c.assign(groups.size() * 3 * W, 0.f);
     sphere_w.assign(sr.size() * 3 * W, 0.f);
+    coarse_w.assign(cr.size() * 3 * W, 0.f);
+    coarse_ready.assign(bodies.size(), 0);
     body_ready.assign(bodies.size(), 0);
     group_ready.assign(groups.size(), 0);
     data.joints = joints.data();
@@ -260,8 +304,12 @@ struct SphereChecker::Impl {
     data.num_groups = static_cast<int>(groups.size());
     data.sx = sx.data(), data.sy = sy.data(), data.sz = sz.data(), data.sr = sr.data();
     data.num_spheres = static_cast<int>(sr.size());
+    data.cx = cx.data(), data.cy = cy.data(), data.cz = cz.data(), data.cr = cr.data();
+    data.num_coarse = static_cast<int>(cr.size());
     data.pairs = pairs.data();
     data.num_pairs = static_cast<int>(pairs.size() / 2);
+    data.pair_table = pair_table.data();
+    data.tables = tables.data();
     data.obstacles = obstacles.data();
     data.num_obstacles = static_cast<int>(obstacles.size());
     scratch.link_R = link_R.data();
@@ -270,6 +318,8 @@ struct SphereChecker::Impl {
     scratch.group_c = group_c.data();
     scratch.sphere_w = sphere_w.data();
     scratch.body_ready = body_ready.data();
+    scratch.coarse_w = coarse_w.data();
+    scratch.coarse_ready = coarse_ready.data();
     scratch.group_ready = group_ready.data();
   }
 

@@ -3,15 +3,26 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <numeric>
+#include <queue>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/geometry/mesh_bvh.hpp"
 
 namespace pickplan::collision {
 
 std::size_t SphereModel::num_spheres() const {
   std::size_t n = 0;
   for (const auto& l : link_spheres) n += l.size();
+  return n;
+}
+
+std::size_t SphereModel::num_coarse_spheres() const {
+  std::size_t n = 0;
+  for (const auto& l : link_coarse) n += l.size();
   return n;
 }
 
@@ -145,11 +156,140 @@ bool square_meets_disc(const Vec3& lo, const Vec3& hi, double R) {
   return x * x + y * y <= R * R;
 }
 
+// Inner cover of a mesh given in the target frame (see cover_shape). Returns false (and adds
+// nothing) when the mesh encloses no volume, so the caller falls back to the cluster cover.
+bool inner_cover(const std::vector<Vec3>& verts, const std::vector<geometry::Tri>& faces,
+                 const SphereCoverSettings& st, std::vector<Sphere>& out) {
+  const geometry::TriangleMesh mesh(verts, faces);
+  if (mesh.num_triangles() < 4 || !(mesh.total_area() > 0)) return false;
+  const geometry::MeshBvh bvh(mesh);
+  const double eps = st.max_overshoot;
+  // Surface pieces (for the coverage test) with the outward normal of their face.
+  std::vector<Triangle> pieces;
+  std::vector<Vec3> piece_normal;
+  for (std::size_t f = 0; f < mesh.num_triangles(); ++f) {
+    subdivide({mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2)}, st.piece_edge, pieces);
+    piece_normal.resize(pieces.size(), mesh.face_normal(f));
+  }
+  const std::size_t np = pieces.size();
+  // A BVH over the pieces finds those near a candidate ball.
+  std::vector<Vec3> pv;
+  std::vector<geometry::Tri> pf;
+  pv.reserve(3 * np);
+  pf.reserve(np);
+  for (std::size_t i = 0; i < np; ++i) {
+    const auto b = static_cast<std::uint32_t>(pv.size());
+    pv.insert(pv.end(), pieces[i].begin(), pieces[i].end());
+    pf.push_back({b, b + 1, b + 2});
+  }
+  const geometry::TriangleMesh piece_mesh(std::move(pv), std::move(pf));
+  const geometry::MeshBvh piece_bvh(piece_mesh);
+  // Candidate balls: under the centroid of each piece (at most ~800 origins), at the medial
+  // depth and halves of it down to ε/2 (thin walls: the medial depth only), while the point stays
+  // about as far from the surface as it is deep (past the medial axis the distance stops growing).
+  struct Candidate {
+    Sphere s;
+    std::vector<std::uint32_t> covers;
+  };
+  std::vector<Candidate> cands;
+  const std::size_t stride = std::max<std::size_t>(1, np / 800);
+  const double max_depth = mesh.bounds().diagonal();
+  bool any_inside = false;
+  auto add_candidate = [&](const Vec3& c, double d) {
+    Candidate cand;
+    cand.s = {c, d + eps};
+    const double r2 = cand.s.radius * cand.s.radius;
+    geometry::Aabb box;
+    box.extend(c - Vec3::Constant(cand.s.radius));
+    box.extend(c + Vec3::Constant(cand.s.radius));
+    piece_bvh.for_each_overlap(box, [&](std::uint32_t k) {
+      const Triangle& T = pieces[k];
+      if ((T[0] - c).squaredNorm() <= r2 && (T[1] - c).squaredNorm() <= r2 &&
+          (T[2] - c).squaredNorm() <= r2)
+        cand.covers.push_back(k);
+    });
+    if (!cand.covers.empty()) cands.push_back(std::move(cand));
+  };
+  for (std::size_t i = 0; i < np; i += stride) {
+    const Vec3 p = (pieces[i][0] + pieces[i][1] + pieces[i][2]) / 3;
+    const Vec3 n = piece_normal[i];
+    auto dist = [&](double t) { return bvh.closest_point(p - t * n).distance; };
+    // The medial depth under p (the shrinking ball): the largest t whose point is still
+    // t from the surface (within 2 %), by doubling then bisection.
+    double lo = 0, hi = 0.05 * eps;
+    while (hi < max_depth && dist(hi) >= 0.98 * hi) lo = hi, hi *= 2;
+    for (int it = 0; it < 8 && lo > 0; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (dist(mid) >= 0.98 * mid ? lo : hi) = mid;
+    }
+    if (lo <= 0) continue;
+    if (bvh.winding_number(p - lo * n) < 0.25) continue;  // not inside the solid (0.25: open seams)
+    any_inside = true;
+    for (double t = lo; t >= std::min(lo, 0.5 * eps); t *= 0.5) add_candidate(p - t * n, dist(t));
+  }
+  if (!any_inside) return false;
+  // Greedy set cover with lazy gains (gains only shrink).
+  std::vector<char> covered(np, 0);
+  std::vector<int> owner(np, -1);
+  std::priority_queue<std::pair<std::size_t, std::size_t>> heap;  // (gain, candidate)
+  for (std::size_t k = 0; k < cands.size(); ++k) heap.push({cands[k].covers.size(), k});
+  std::vector<Sphere> chosen;
+  while (!heap.empty()) {
+    const auto [gain, k] = heap.top();
+    heap.pop();
+    std::size_t now = 0;
+    for (const auto i : cands[k].covers) now += !covered[i];
+    if (now == 0) continue;
+    if (now < gain) {
+      heap.push({now, k});
+      continue;
+    }
+    for (const auto i : cands[k].covers)
+      if (!covered[i]) covered[i] = 1, owner[i] = static_cast<int>(chosen.size());
+    chosen.push_back(cands[k].s);
+  }
+  // Shrink each ball to the pieces it holds.
+  std::vector<double> need(chosen.size(), 0);
+  for (std::size_t i = 0; i < np; ++i)
+    if (owner[i] >= 0)
+      for (const Vec3& v : pieces[i])
+        need[owner[i]] = std::max(need[owner[i]], (v - chosen[owner[i]].center).squaredNorm());
+  for (std::size_t k = 0; k < chosen.size(); ++k)
+    out.push_back({chosen[k].center, std::sqrt(need[k]) * (1 + 1e-12) + 1e-9});
+  // Pieces no interior ball holds (thin fins, sharp tips): their own bounding spheres.
+  std::vector<Triangle> rest;
+  for (std::size_t i = 0; i < np; ++i)
+    if (!covered[i]) rest.push_back(pieces[i]);
+  if (!rest.empty()) cluster(rest, 0, rest.size(), 2 * eps, out);
+  return true;
+}
+
 }  // namespace
+
+double max_cover_overshoot(const geometry::TriangleMesh& mesh, const std::vector<Sphere>& spheres,
+                           int samples_per_sphere) {
+  const geometry::MeshBvh bvh(mesh);
+  double worst = 0;
+  const double golden = std::numbers::pi * (3 - std::sqrt(5.0));
+  for (const Sphere& s : spheres)
+    for (int k = 0; k < samples_per_sphere; ++k) {
+      // Fibonacci points on the sphere.
+      const double z = 1 - (2 * k + 1.0) / samples_per_sphere;
+      const double r = std::sqrt(std::max(0.0, 1 - z * z));
+      const Vec3 u(r * std::cos(golden * k), r * std::sin(golden * k), z);
+      const Vec3 x = s.center + s.radius * u;
+      worst = std::max(worst, bvh.signed_distance(x));
+    }
+  return worst;
+}
 
 std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& settings) {
   if (!(settings.max_radius > 0) || !(settings.max_edge > 0))
     throw InputError("SphereCoverSettings: max_radius and max_edge must be positive");
+  if (!(settings.max_overshoot >= 0) || !(settings.piece_edge > 0))
+    throw InputError(
+        "SphereCoverSettings: max_overshoot must be >= 0 (0: surface clusters) and piece_edge "
+        "positive");
   std::vector<Sphere> out;
   const Pose& P = shape.pose;
   switch (shape.kind) {
@@ -178,8 +318,14 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
       break;
     }
     case Shape::Kind::kMesh: {
-      std::vector<Triangle> tris;
       const auto& m = *shape.mesh;
+      if (settings.max_overshoot > 0) {
+        std::vector<Vec3> verts;
+        verts.reserve(m.num_vertices());
+        for (const Vec3& v : m.vertices()) verts.push_back(P * v);
+        if (inner_cover(verts, m.triangles(), settings, out)) break;
+      }
+      std::vector<Triangle> tris;
       for (std::size_t f = 0; f < m.num_triangles(); ++f)
         subdivide({P * m.corner(f, 0), P * m.corner(f, 1), P * m.corner(f, 2)}, settings.max_edge,
                   tris);
@@ -190,16 +336,262 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
   return out;
 }
 
+namespace {
+
+// A moving joint on the tree path between two links: its q index (mimics resolved), the
+// multiplier, prismatic or not, and the link on its child side (one of the two).
+struct PathJoint {
+  int joint = -1, q = -1;
+  double mul = 1;
+  bool prismatic = false;
+  int side = -1;  ///< 0: on link a's side, 1: on link b's side
+};
+
+// Joints from `link` up to the root, nearest first.
+std::vector<int> joints_to_root(const robot::RobotModel& m, int link) {
+  std::vector<int> out;
+  while (link >= 0 && m.links[link].parent_joint >= 0) {
+    out.push_back(m.links[link].parent_joint);
+    link = m.joints[m.links[link].parent_joint].parent_link;
+  }
+  return out;
+}
+
+// Upper bound of the distance from the child-link origin of path joint `k` (index in the
+// chain from the body up) to any point of the body: offsets of the joints below it plus the
+// body's reach from its own origin.
+double chain_reach(const robot::RobotModel& m, const std::vector<int>& chain, std::size_t k,
+                   double body_reach) {
+  double r = body_reach;
+  for (std::size_t i = 0; i < k; ++i) {
+    const robot::Joint& J = m.joints[chain[i]];
+    r += J.origin.translation().norm();
+    if (J.type == robot::JointType::kPrismatic)
+      r += std::max(std::abs(J.lower), std::abs(J.upper)) *
+           (J.mimic ? std::abs(J.mimic->multiplier) + std::abs(J.mimic->offset) : 1.0);
+  }
+  return r;
+}
+
+double cover_reach(const SphereModel& sm, int link) {
+  double r = 0;
+  for (const auto* list : {&sm.link_spheres, &sm.link_coarse})
+    if (static_cast<std::size_t>(link) < list->size())
+      for (const Sphere& s : (*list)[link]) r = std::max(r, s.center.norm() + s.radius);
+  return r;
+}
+
+// Sphere sets a (pose Ta) and b (pose Tb) compared with `gap`: 1 when every pair keeps more
+// than gap apart, -1 when some pair overlaps by more than gap (so it overlaps throughout a
+// cell whose motion bound is gap), else 0. Spheres of a far from b's bounding sphere (in b's
+// frame) are skipped.
+int compare_covers(const std::vector<Sphere>& a, const Pose& Ta, const std::vector<Sphere>& b,
+                   const Pose& Tb, const Sphere& b_bound, double gap) {
+  const Pose T = Tb.inverse() * Ta;  // a's frame → b's frame
+  int verdict = 1;
+  for (const Sphere& s : a) {
+    const Vec3 c = T * s.center;
+    const double cut = verdict == 1 ? gap : -gap;
+    if ((c - b_bound.center).norm() - s.radius - b_bound.radius > cut) continue;
+    for (const Sphere& u : b) {
+      const double g = (c - u.center).norm() - s.radius - u.radius;
+      if (g < -gap) return -1;
+      if (g <= gap) verdict = 0;
+    }
+  }
+  return verdict;
+}
+
+Sphere bound_of(const std::vector<Sphere>& s) {
+  if (s.empty()) return {};
+  geometry::Aabb box;
+  for (const Sphere& x : s) {
+    box.extend(x.center - Vec3::Constant(x.radius));
+    box.extend(x.center + Vec3::Constant(x.radius));
+  }
+  const Vec3 c = box.center();
+  double r = 0;
+  for (const Sphere& x : s) r = std::max(r, (x.center - c).norm() + x.radius);
+  return {c, r};
+}
+
+}  // namespace
+
+bool pair_table_free(const PairTable& t, std::span<const double> q) {
+  const int n = 1 << t.bits;
+  std::size_t idx = 0;
+  for (std::size_t i = 0; i < t.q.size(); ++i) {
+    const double u = (q[t.q[i]] - t.lo[i]) / (t.hi[i] - t.lo[i]) * n;
+    if (!(u >= 0 && u < n)) return false;
+    idx += static_cast<std::size_t>(u) << (i * t.bits);
+  }
+  return (t.free[idx >> 6] >> (idx & 63)) & 1;
+}
+
+void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
+                     const std::vector<std::pair<int, int>>& link_pairs,
+                     const PairTableSettings& st) {
+  if (sm.link_spheres.size() != model.links.size())
+    throw InputError("add_pair_tables: the sphere model is not made for robot '" + model.name +
+                     "'");
+  for (const auto& [la, lb] : link_pairs) {
+    if (la < 0 || lb < 0 || la >= static_cast<int>(model.links.size()) ||
+        lb >= static_cast<int>(model.links.size()) || la == lb)
+      throw InputError("add_pair_tables: bad link pair");
+    if (sm.link_spheres[la].empty() || sm.link_spheres[lb].empty()) continue;
+    // The joints between the two links: the chains up to their common ancestor.
+    const std::vector<int> ca = joints_to_root(model, la), cb = joints_to_root(model, lb);
+    std::size_t na = ca.size(), nb = cb.size();
+    while (na > 0 && nb > 0 && ca[na - 1] == cb[nb - 1]) --na, --nb;
+    std::vector<PathJoint> path;
+    bool ok = true;
+    std::vector<int> qs;
+    std::vector<double> rho;  // per entry of qs
+    const double reach[2] = {cover_reach(sm, la), cover_reach(sm, lb)};
+    for (int side = 0; side < 2 && ok; ++side) {
+      const std::vector<int>& chain = side == 0 ? ca : cb;
+      const std::size_t n = side == 0 ? na : nb;
+      for (std::size_t k = 0; k < n; ++k) {
+        int j = chain[k];
+        const robot::Joint& J = model.joints[j];
+        if (J.type == robot::JointType::kFixed) continue;
+        double mul = 1;
+        int src = j;
+        while (model.joints[src].mimic) {
+          mul *= model.joints[src].mimic->multiplier;
+          src = model.joints[src].mimic->joint;
+        }
+        const robot::Joint& S = model.joints[src];
+        if (S.q_index < 0 || S.type == robot::JointType::kFixed) continue;
+        if (!S.has_position_limits || !(S.upper > S.lower)) {
+          ok = false;
+          break;
+        }
+        const double r = J.type == robot::JointType::kPrismatic
+                             ? 1.0
+                             : chain_reach(model, chain, k, reach[side]);
+        const auto it = std::find(qs.begin(), qs.end(), S.q_index);
+        if (it == qs.end()) {
+          qs.push_back(S.q_index);
+          rho.push_back(std::abs(mul) * r);
+        } else {
+          rho[it - qs.begin()] += std::abs(mul) * r;
+        }
+      }
+    }
+    if (!ok || qs.empty() || static_cast<int>(qs.size()) > st.max_joints) continue;
+    const int dims = static_cast<int>(qs.size());
+    PairTable t;
+    t.link_a = la, t.link_b = lb;
+    t.q = qs;
+    for (int q : qs) {
+      const robot::Joint& S = model.joints[model.q_joints[q]];
+      t.lo.push_back(S.lower);
+      t.hi.push_back(S.upper);
+    }
+    t.bits = dims == 3 ? st.bits_3d : st.bits_2d;
+    const std::size_t cells = std::size_t{1} << (t.bits * dims);
+    t.free.assign((cells + 63) / 64, 0);
+    // Base configuration: the middle of every joint's range (the pair does not depend on it).
+    std::vector<double> q0(model.dof(), 0.0);
+    for (int i = 0; i < model.dof(); ++i) {
+      const robot::Joint& J = model.joints[model.q_joints[i]];
+      if (J.has_position_limits) q0[i] = 0.5 * (J.lower + J.upper);
+    }
+    robot::RobotData data(model);
+    const bool coarse =
+        !sm.link_coarse.empty() && !sm.link_coarse[la].empty() && !sm.link_coarse[lb].empty();
+    const Sphere bound_b = bound_of(sm.link_spheres[lb]);
+    const Sphere bound_b_coarse = coarse ? bound_of(sm.link_coarse[lb]) : Sphere{};
+    const Deadline deadline(st.max_seconds);
+    std::size_t certified = 0;
+    const int n = 1 << t.bits;
+    // Depth-first refinement of cell blocks: (level, integer corner in finest cells).
+    struct Block {
+      int level;
+      int c[3];
+    };
+    std::vector<Block> stack{{0, {0, 0, 0}}};
+    while (!stack.empty() && !deadline.expired()) {
+      const Block b = stack.back();
+      stack.pop_back();
+      const int size = n >> b.level;  // finest cells per axis in this block
+      double slack = 0;
+      for (int i = 0; i < dims; ++i) {
+        const double step = (t.hi[i] - t.lo[i]) / n;
+        q0[qs[i]] = t.lo[i] + (b.c[i] + 0.5 * size) * step;
+        slack += rho[i] * 0.5 * size * step;
+      }
+      robot::forward_kinematics(model, data, q0);
+      const Pose& Ta = data.link_poses[la];
+      const Pose& Tb = data.link_poses[lb];
+      int verdict = 0;
+      if (coarse) {
+        verdict = compare_covers(sm.link_coarse[la], Ta, sm.link_coarse[lb], Tb, bound_b_coarse,
+                                 slack) == 1;
+        ++t.evaluations;
+      }
+      if (verdict != 1) {
+        verdict = compare_covers(sm.link_spheres[la], Ta, sm.link_spheres[lb], Tb, bound_b, slack);
+        ++t.evaluations;
+      }
+      const bool apart = verdict == 1;
+      if (apart) {
+        // Certified: every finest cell of the block.
+        const int z1 = dims > 2 ? size : 1, y1 = dims > 1 ? size : 1;
+        for (int z = 0; z < z1; ++z)
+          for (int y = 0; y < y1; ++y)
+            for (int x = 0; x < size; ++x) {
+              std::size_t idx = static_cast<std::size_t>(b.c[0] + x);
+              if (dims > 1) idx += static_cast<std::size_t>(b.c[1] + y) << t.bits;
+              if (dims > 2) idx += static_cast<std::size_t>(b.c[2] + z) << (2 * t.bits);
+              t.free[idx >> 6] |= std::uint64_t{1} << (idx & 63);
+            }
+        certified += static_cast<std::size_t>(size) * y1 * z1;
+        continue;
+      }
+      if (size == 1 || verdict < 0) continue;  // finest, or overlapping throughout
+      const int half = size / 2;
+      for (int k = 0; k < (1 << dims); ++k) {
+        Block c{b.level + 1, {b.c[0], b.c[1], b.c[2]}};
+        for (int i = 0; i < dims; ++i)
+          if (k >> i & 1) c.c[i] += half;
+        stack.push_back(c);
+      }
+    }
+    t.certified = static_cast<double>(certified) / static_cast<double>(cells);
+    std::erase_if(sm.pair_tables, [&](const PairTable& x) {
+      return (x.link_a == la && x.link_b == lb) || (x.link_a == lb && x.link_b == la);
+    });
+    sm.pair_tables.push_back(std::move(t));
+  }
+}
+
 SphereModel generate_sphere_model(const robot::RobotModel& model, const RobotBodies& links,
-                                  const SphereCoverSettings& settings) {
+                                  const SphereCoverSettings& settings, bool pair_tables) {
   SphereModel sm;
   sm.link_spheres.resize(model.links.size());
+  SphereCoverSettings coarse = settings;
+  coarse.max_overshoot = settings.coarse_overshoot;
+  coarse.piece_edge = std::max(settings.piece_edge, 0.25 * settings.coarse_overshoot);
+  if (settings.coarse_overshoot > 0) sm.link_coarse.resize(model.links.size());
   for (const Body& b : links.bodies) {
     if (b.attached >= 0) continue;
     for (const Shape& s : b.shapes) {
       auto c = cover_shape(s, settings);
       sm.link_spheres[b.link].insert(sm.link_spheres[b.link].end(), c.begin(), c.end());
+      if (settings.coarse_overshoot > 0) {
+        auto k = cover_shape(s, coarse);
+        sm.link_coarse[b.link].insert(sm.link_coarse[b.link].end(), k.begin(), k.end());
+      }
     }
+  }
+  if (pair_tables) {
+    std::vector<std::pair<int, int>> pairs;
+    for (const auto& [i, j] : links.self_pairs)
+      if (links.bodies[i].attached < 0 && links.bodies[j].attached < 0)
+        pairs.emplace_back(links.bodies[i].link, links.bodies[j].link);
+    add_pair_tables(sm, model, pairs);
   }
   return sm;
 }

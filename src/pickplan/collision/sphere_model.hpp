@@ -2,7 +2,9 @@
 // Sphere models of robot links: read from a "spherized" URDF (every collision geometry a
 // <sphere>), or generated from the link's collision geometry with a guaranteed
 // conservative cover (see cover_shape).
+#include <cstdint>
 #include <filesystem>
+#include <span>
 #include <vector>
 
 #include "pickplan/collision/checker.hpp"
@@ -15,10 +17,34 @@ struct Sphere {
   double radius = 0;
 };
 
+/// A joint-space table for one pair of links whose relative pose depends on at most three
+/// joint values (e.g. the Panda's link5 and hand: joints 6 and 7): a grid over those values
+/// in which a set bit certifies that, for every configuration inside that cell, the two
+/// links' sphere covers keep apart — so the links cannot touch, if the covers are conservative.
+/// Built by certifying cells with a Lipschitz bound (cover distance at the cell centre minus
+/// the most the links can move within the cell), refining cells near contact.
+struct PairTable {
+  int link_a = -1, link_b = -1;
+  std::vector<int> q;               ///< q indices of the grid axes (1–3)
+  std::vector<double> lo, hi;       ///< grid range per axis (the joints' limits)
+  int bits = 0;                     ///< 2^bits cells per axis
+  std::vector<std::uint64_t> free;  ///< bit per cell (axis 0 fastest): 1 = certified apart
+  double certified = 0;             ///< fraction of cells certified
+  std::size_t evaluations = 0;      ///< cover distances computed to build it
+};
+
 struct SphereModel {
   /// Spheres of each link of the robot model it was made for (index = link index).
   std::vector<std::vector<Sphere>> link_spheres;
+  /// Optional second, coarser conservative cover of each link (empty, or one list per link):
+  /// the checker tests these first and looks at a link's fine spheres only where a coarse
+  /// sphere meets something. Both covers must cover the link's geometry, or neither is
+  /// conservative.
+  std::vector<std::vector<Sphere>> link_coarse;
+  /// Joint-space tables of self-collision pairs (see PairTable; may be empty).
+  std::vector<PairTable> pair_tables;
   std::size_t num_spheres() const;
+  std::size_t num_coarse_spheres() const;
 };
 
 /// Spheres of a spherized URDF, matched by link name to `model`'s links (links the file
@@ -36,20 +62,59 @@ struct SphereCoverSettings {
   /// Mesh triangles with a longer edge are cut in halves first (m), so long thin triangles
   /// do not force large spheres.
   double max_edge = 0.02;
+  /// Meshes that enclose a volume (winding number ≈ 1 at interior points): spheres centred
+  /// inside the solid that reach at most this far (m) outside its surface ("inner cover").
+  /// 0, or a mesh with no interior: the surface-cluster cover above (max_radius, max_edge).
+  double max_overshoot = 0.006;
+  /// Inner cover: the surface is cut into pieces no longer than this (m); every piece lies
+  /// inside one sphere (its three corners do). Pieces no interior sphere holds get their own
+  /// bounding sphere.
+  double piece_edge = 0.008;
+  /// generate_sphere_model: overshoot of the coarse cover (SphereModel::link_coarse), m;
+  /// 0: no coarse cover.
+  double coarse_overshoot = 0.03;
 };
 
 /// Spheres covering `shape` (in the frame `shape.pose` is given in), conservatively:
 ///  - mesh: every triangle lies entirely inside at least one sphere (its three corners do,
 ///    and balls are convex), so the union covers the whole surface — what FCL tests for a
-///    BVHModel; a shape touching a triangle therefore touches a sphere;
+///    BVHModel; a shape touching a triangle therefore touches a sphere. Closed meshes get
+///    the inner cover (max_overshoot): candidate balls centred inside the solid at several
+///    depths under the surface, radius = distance to the surface + max_overshoot, chosen by
+///    greedy set cover of the surface pieces, then shrunk to the pieces each one holds;
 ///  - box, cylinder, capsule: every point of the solid lies inside a sphere (grid cells
 ///    meeting the solid, each covered by its circumscribed sphere); sphere: itself.
 /// Radii are rounded up by 1e-9 m against floating-point error in the construction.
 std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& settings = {});
 
-/// A conservative sphere model of every body in `links` (make_robot_bodies of `model`).
+/// Whether `table` certifies its links apart at configuration q (false outside its range).
+bool pair_table_free(const PairTable& table, std::span<const double> q);
+
+struct PairTableSettings {
+  int max_joints = 3;        ///< pairs whose relative pose depends on more joints get no table
+  int bits_2d = 9;           ///< cells per axis 2^bits for tables over 1 or 2 joints
+  int bits_3d = 5;           ///< and over 3 joints
+  double max_seconds = 2.0;  ///< build budget per table; cells left open stay uncertified
+};
+
+/// Builds PairTables for the given link pairs of `model` from the model's spheres (fine and
+/// coarse covers), skipping pairs whose relative pose depends on more than max_joints joint
+/// values or on an unlimited joint; replaces tables of the same pairs.
+void add_pair_tables(SphereModel& spheres, const robot::RobotModel& model,
+                     const std::vector<std::pair<int, int>>& link_pairs,
+                     const PairTableSettings& settings = {});
+
+/// A conservative sphere model of every body in `links` (make_robot_bodies of `model`),
+/// with pair tables for links.self_pairs (pair_tables: false to skip them).
 SphereModel generate_sphere_model(const robot::RobotModel& model, const RobotBodies& links,
-                                  const SphereCoverSettings& settings = {});
+                                  const SphereCoverSettings& settings = {},
+                                  bool pair_tables = true);
+
+/// Largest distance (m) from `spheres` to the surface of the closed `mesh` outside it,
+/// estimated at `samples_per_sphere` points on each sphere (for tests and reports): how far
+/// the cover reaches into free space.
+double max_cover_overshoot(const geometry::TriangleMesh& mesh, const std::vector<Sphere>& spheres,
+                           int samples_per_sphere = 200);
 
 /// Smallest sphere (approximately; always enclosing) around points.
 Sphere bounding_sphere(const std::vector<Vec3>& points);

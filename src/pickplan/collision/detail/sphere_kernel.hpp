@@ -28,8 +28,9 @@ struct KGroup {
 
 struct KBody {
   int link = 0;
-  int begin = 0, end = 0;   ///< group range
-  float bc[3] = {0, 0, 0};  ///< bounding sphere centre (link frame) and radius
+  int begin = 0, end = 0;    ///< group range
+  int cbegin = 0, cend = 0;  ///< coarse sphere range (empty: none)
+  float bc[3] = {0, 0, 0};   ///< bounding sphere centre (link frame) and radius
   float br = 0;
 };
 
@@ -43,6 +44,14 @@ struct KObstacle {
   float r = 0;              ///< sphere radius
   float bc[3] = {0, 0, 0};  ///< bounding sphere (world)
   float br = 0;
+};
+
+/// A pair table (see PairTable): 2^bits cells per axis over up to three q entries.
+struct KTable {
+  int dims = 0, bits = 0;
+  int q[3] = {0, 0, 0};
+  double lo[3] = {0, 0, 0}, inv_step[3] = {0, 0, 0};
+  const std::uint64_t* free = nullptr;
 };
 
 struct KernelData {
@@ -60,20 +69,29 @@ struct KernelData {
   const float* sz = nullptr;
   const float* sr = nullptr;
   int num_spheres = 0;
+  const float* cx = nullptr;  ///< coarse cover spheres (link frame; margin included)
+  const float* cy = nullptr;
+  const float* cz = nullptr;
+  const float* cr = nullptr;
+  int num_coarse = 0;
   const int* pairs = nullptr;  ///< body index pairs, 2 per pair
   int num_pairs = 0;
+  const int* pair_table = nullptr;  ///< per pair: index into tables, or -1
+  const KTable* tables = nullptr;
   const KObstacle* obstacles = nullptr;
   int num_obstacles = 0;
 };
 
 struct KernelScratch {
-  float* link_R = nullptr;     ///< num_links·9·kLanes
-  float* link_t = nullptr;     ///< num_links·3·kLanes
-  float* body_c = nullptr;     ///< num_bodies·3·kLanes (bounding centres, world)
-  float* group_c = nullptr;    ///< num_groups·3·kLanes (world centres)
-  float* sphere_w = nullptr;   ///< num_spheres·3·kLanes (world centres)
-  int* body_ready = nullptr;   ///< num_bodies: group centres computed
-  int* group_ready = nullptr;  ///< num_groups: sphere centres computed
+  float* link_R = nullptr;      ///< num_links·9·kLanes
+  float* link_t = nullptr;      ///< num_links·3·kLanes
+  float* body_c = nullptr;      ///< num_bodies·3·kLanes (bounding centres, world)
+  float* group_c = nullptr;     ///< num_groups·3·kLanes (world centres)
+  float* sphere_w = nullptr;    ///< num_spheres·3·kLanes (world centres)
+  float* coarse_w = nullptr;    ///< num_coarse·3·kLanes (world centres)
+  int* body_ready = nullptr;    ///< num_bodies: group centres computed
+  int* coarse_ready = nullptr;  ///< num_bodies: coarse sphere centres computed
+  int* group_ready = nullptr;   ///< num_groups: sphere centres computed
 };
 
 /// Checks n ≤ kLanes configurations (qs: n·dof doubles); out[i] = 1 when i collides.

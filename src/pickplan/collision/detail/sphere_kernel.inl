@@ -134,6 +134,14 @@ void group_spheres(const KernelData& d, KernelScratch& w, int link, int g) {
   w.group_ready[g] = 1;
 }
 
+void body_coarse(const KernelData& d, KernelScratch& w, int b) {
+  if (w.coarse_ready[b]) return;
+  const KBody& B = d.bodies[b];
+  for (int c = B.cbegin; c < B.cend; ++c)
+    to_world(w, B.link, d.cx[c], d.cy[c], d.cz[c], w.coarse_w + c * 3 * W);
+  w.coarse_ready[b] = 1;
+}
+
 void body_spheres(const KernelData& d, KernelScratch& w, int b) {
   body_groups(d, w, b);
   for (int g = d.bodies[b].begin; g < d.bodies[b].end; ++g)
@@ -169,9 +177,25 @@ inline vi sphere_vs_sphere(const float* a, const float* b, float rr) {
   return dx * dx + dy * dy + dz * dz <= rr * rr;
 }
 
+// Does the pair table certify the pair apart at configuration q?
+inline bool table_free(const KTable& T, const double* q) {
+  const int n = 1 << T.bits;
+  unsigned long idx = 0;
+  for (int i = 0; i < T.dims; ++i) {
+    const double u = (q[T.q[i]] - T.lo[i]) * T.inv_step[i];
+    if (!(u >= 0.0 && u < n)) return false;
+    idx += static_cast<unsigned long>(static_cast<int>(u)) << (i * T.bits);
+  }
+  return (T.free[idx >> 6] >> (idx & 63)) & 1;
+}
+
 struct PairLists {
   int list_a[kMaxGroupsPerBody], list_b[kMaxGroupsPerBody];
   vi mask_a[kMaxGroupsPerBody], mask_b[kMaxGroupsPerBody];
+  // Coarse spheres of each body in an overlapping coarse pair, with the lanes where they are.
+  int coarse_a[kMaxGroupsPerBody], coarse_b[kMaxGroupsPerBody];
+  vi cmask_a[kMaxGroupsPerBody], cmask_b[kMaxGroupsPerBody];
+  int ncoarse_a = 0, ncoarse_b = 0;
 };
 
 void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::uint8_t* out) {
@@ -182,6 +206,7 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
   for (int l = 0; l < W; ++l) active[l] = l < n ? -1 : 0;
   for (int b = 0; b < d.num_bodies; ++b) {
     w.body_ready[b] = 0;
+    w.coarse_ready[b] = 0;
     const KBody& B = d.bodies[b];
     to_world(w, B.link, B.bc[0], B.bc[1], B.bc[2], w.body_c + b * 3 * W);
   }
@@ -194,24 +219,96 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
     const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
     const KBody& A = d.bodies[a];
     const KBody& B = d.bodies[b];
-    const vi mask =
+    vi mask =
         sphere_vs_sphere(w.body_c + a * 3 * W, w.body_c + b * 3 * W, A.br + B.br) & active & ~coll;
     if (!any(mask)) continue;
+    if (d.pair_table[p] >= 0) {
+      const KTable& T = d.tables[d.pair_table[p]];
+      for (int l = 0; l < n; ++l)
+        if (mask[l] && table_free(T, qs + l * d.dof)) mask[l] = 0;
+      if (!any(mask)) continue;
+    }
+    bool coarse = false;
+    if (A.cend > A.cbegin && B.cend > B.cbegin) {
+      // Coarse covers: only lanes where some coarse pair meets go on to the fine spheres.
+      body_coarse(d, w, a);
+      body_coarse(d, w, b);
+      // Coarse spheres of each body that reach the other's bounding sphere, then their pairs.
+      int na = 0, nb = 0;
+      for (int i = A.cbegin; i < A.cend; ++i) {
+        const vi m =
+            sphere_vs_sphere(w.coarse_w + i * 3 * W, w.body_c + b * 3 * W, d.cr[i] + B.br) & mask;
+        if (any(m)) L.list_a[na] = i, L.mask_a[na++] = m;
+      }
+      if (na == 0) continue;
+      for (int k = B.cbegin; k < B.cend; ++k) {
+        const vi m =
+            sphere_vs_sphere(w.coarse_w + k * 3 * W, w.body_c + a * 3 * W, d.cr[k] + A.br) & mask;
+        if (any(m)) L.list_b[nb] = k, L.mask_b[nb++] = m;
+      }
+      vi cm = vi{};
+      vi mb[kMaxGroupsPerBody];
+      for (int y = 0; y < nb; ++y) mb[y] = vi{};
+      L.ncoarse_a = 0;
+      for (int x = 0; x < na; ++x) {
+        const int i = L.list_a[x];
+        vi ma = vi{};
+        for (int y = 0; y < nb; ++y) {
+          const int k = L.list_b[y];
+          const vi o =
+              sphere_vs_sphere(w.coarse_w + i * 3 * W, w.coarse_w + k * 3 * W, d.cr[i] + d.cr[k]) &
+              L.mask_a[x] & L.mask_b[y];
+          ma |= o;
+          mb[y] |= o;
+        }
+        if (any(ma)) L.coarse_a[L.ncoarse_a] = i, L.cmask_a[L.ncoarse_a++] = ma;
+        cm |= ma;
+      }
+      mask &= cm;
+      if (!any(mask)) continue;
+      L.ncoarse_b = 0;
+      for (int y = 0; y < nb; ++y)
+        if (any(mb[y])) L.coarse_b[L.ncoarse_b] = L.list_b[y], L.cmask_b[L.ncoarse_b++] = mb[y];
+      coarse = true;
+    }
     body_groups(d, w, a);
     body_groups(d, w, b);
-    // Groups of each body that reach the other body's bounding sphere, then pairs of those.
+    // Groups of each body that reach the other body: its bounding sphere, or (with coarse
+    // covers) one of its coarse spheres in an overlapping coarse pair — a point where the
+    // links touch lies in such a coarse sphere of each link and in a fine sphere of each, so
+    // the fine spheres' groups reach those coarse spheres. Then pairs of those groups.
     int na = 0, nb = 0;
     for (int ga = A.begin; ga < A.end; ++ga) {
-      const vi m =
-          sphere_vs_sphere(w.group_c + ga * 3 * W, w.body_c + b * 3 * W, d.groups[ga].br + B.br) &
-          mask;
+      vi m = vi{};
+      if (coarse) {
+        for (int y = 0; y < L.ncoarse_b; ++y) {
+          const int k = L.coarse_b[y];
+          m |= sphere_vs_sphere(w.group_c + ga * 3 * W, w.coarse_w + k * 3 * W,
+                                d.groups[ga].br + d.cr[k]) &
+               L.cmask_b[y];
+        }
+        m &= mask;
+      } else {
+        m = sphere_vs_sphere(w.group_c + ga * 3 * W, w.body_c + b * 3 * W, d.groups[ga].br + B.br) &
+            mask;
+      }
       if (any(m)) L.list_a[na] = ga, L.mask_a[na++] = m;
     }
     if (na == 0) continue;
     for (int gb = B.begin; gb < B.end; ++gb) {
-      const vi m =
-          sphere_vs_sphere(w.group_c + gb * 3 * W, w.body_c + a * 3 * W, d.groups[gb].br + A.br) &
-          mask;
+      vi m = vi{};
+      if (coarse) {
+        for (int x = 0; x < L.ncoarse_a; ++x) {
+          const int i = L.coarse_a[x];
+          m |= sphere_vs_sphere(w.group_c + gb * 3 * W, w.coarse_w + i * 3 * W,
+                                d.groups[gb].br + d.cr[i]) &
+               L.cmask_a[x];
+        }
+        m &= mask;
+      } else {
+        m = sphere_vs_sphere(w.group_c + gb * 3 * W, w.body_c + a * 3 * W, d.groups[gb].br + A.br) &
+            mask;
+      }
       if (any(m)) L.list_b[nb] = gb, L.mask_b[nb++] = m;
     }
     for (int x = 0; x < na; ++x) {
@@ -250,8 +347,16 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
         const float rr = B.br + O.br;
         if (!any((dx * dx + dy * dy + dz * dz <= rr * rr) & open)) continue;
       }
-      const vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
+      vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
       if (!any(mask)) continue;
+      if (B.cend > B.cbegin) {
+        body_coarse(d, w, b);
+        vi cm = vi{};
+        for (int c = B.cbegin; c < B.cend && any(mask & ~cm); ++c)
+          cm |= sphere_vs_obstacle(w.coarse_w + c * 3 * W, d.cr[c], O);
+        mask &= cm;
+        if (!any(mask)) continue;
+      }
       body_groups(d, w, b);
       for (int g = B.begin; g < B.end; ++g) {
         const KGroup& G = d.groups[g];

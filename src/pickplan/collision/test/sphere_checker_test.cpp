@@ -9,6 +9,7 @@
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/mbm.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/geometry/primitives.hpp"
 #include "robot_data.hpp"
 
 namespace pickplan::collision {
@@ -98,6 +99,81 @@ TEST(SphereCover, PrimitiveSolidsAreCovered) {
     EXPECT_EQ(outside, 0) << to_string(s.kind);
   }
   EXPECT_THROW(cover_shape(Shape::sphere(1), {0, 0.1}), InputError);
+}
+
+// The inner cover of closed meshes: every surface point inside a sphere, spheres reaching at
+// most max_overshoot (+ the piece size for the few pieces covered on their own) outside.
+TEST(SphereCover, InnerCoverOfClosedMeshesIsTightAndCovers) {
+  struct Case {
+    const char* name;
+    geometry::TriangleMesh mesh;
+  };
+  const Case cases[] = {{"cylinder", geometry::make_cylinder(0.05, 0.2, 48)},
+                        {"box", geometry::make_box(Vec3(0.12, 0.08, 0.05))},
+                        {"sphere", geometry::make_icosphere(0.06, 3)},
+                        {"bracket", geometry::make_demo_bracket()}};
+  for (const Case& c : cases) {
+    SphereCoverSettings st;
+    const auto mesh = std::make_shared<const geometry::TriangleMesh>(c.mesh);
+    const auto cover = cover_shape(Shape::triangle_mesh(mesh), st);
+    Rng rng(3);
+    int uncovered = 0;
+    for (std::size_t f = 0; f < mesh->num_triangles(); ++f)
+      for (int k = 0; k < 40; ++k) {
+        double u = rng.uniform(), v = rng.uniform();
+        if (u + v > 1) u = 1 - u, v = 1 - v;
+        const Vec3 x =
+            (1 - u - v) * mesh->corner(f, 0) + u * mesh->corner(f, 1) + v * mesh->corner(f, 2);
+        bool in = false;
+        for (const auto& sp : cover) in |= (x - sp.center).norm() <= sp.radius;
+        uncovered += !in;
+      }
+    EXPECT_EQ(uncovered, 0) << c.name;
+    const double over = max_cover_overshoot(*mesh, cover);
+    std::printf("%s: %zu spheres, overshoot %.2f mm\n", c.name, cover.size(), over * 1e3);
+    EXPECT_LE(over, st.max_overshoot + 0.5 * st.piece_edge) << c.name;
+    EXPECT_LE(cover.size(), 400u) << c.name;
+  }
+}
+
+// Pair tables: wherever a table certifies its links apart, both links' sphere covers
+// (computed directly in double precision) are apart — through the fine or the coarse cover.
+TEST(PairTables, CertifiedCellsHaveCoversApart) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto& p = panda();
+  ASSERT_FALSE(p.generated.pair_tables.empty());
+  Rng rng(11);
+  robot::RobotData data(p.model);
+  auto gap = [&](const std::vector<Sphere>& a, const Pose& Ta, const std::vector<Sphere>& b,
+                 const Pose& Tb) {
+    double g = 1e9;
+    for (const auto& s : a)
+      for (const auto& u : b)
+        g = std::min(g, (Ta * s.center - Tb * u.center).norm() - s.radius - u.radius);
+    return g;
+  };
+  for (const PairTable& t : p.generated.pair_tables) {
+    EXPECT_GT(t.certified, 0.5) << p.model.links[t.link_a].name << "-"
+                                << p.model.links[t.link_b].name;
+    int certified = 0;
+    for (int i = 0; i < 3000; ++i) {
+      const auto q = robot::random_configuration(p.model, rng);
+      if (!pair_table_free(t, q)) continue;
+      ++certified;
+      robot::forward_kinematics(p.model, data, q);
+      const Pose& Ta = data.link_poses[t.link_a];
+      const Pose& Tb = data.link_poses[t.link_b];
+      const double fine =
+          gap(p.generated.link_spheres[t.link_a], Ta, p.generated.link_spheres[t.link_b], Tb);
+      const double coarse =
+          gap(p.generated.link_coarse[t.link_a], Ta, p.generated.link_coarse[t.link_b], Tb);
+      EXPECT_TRUE(fine > 0 || coarse > 0) << "fine " << fine << " coarse " << coarse;
+    }
+    EXPECT_GT(certified, 0);
+  }
+  std::vector<double> q(p.model.dof(), 0.0);
+  q[p.generated.pair_tables[0].q[0]] = 1e3;  // outside the range: never certified
+  EXPECT_FALSE(pair_table_free(p.generated.pair_tables[0], q));
 }
 
 // The kernel's float FK against the double FK of the robot module.
