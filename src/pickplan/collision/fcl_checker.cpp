@@ -75,6 +75,32 @@ bool collide_callback(fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, void* 
 
 }  // namespace
 
+struct BodyPairDistance::Impl {
+  std::map<const geometry::TriangleMesh*, Geom> cache;
+  std::vector<std::pair<Geom, Pose>> a, b;
+};
+
+BodyPairDistance::BodyPairDistance(const Body& a, const Body& b) : impl_(std::make_unique<Impl>()) {
+  for (const Shape& s : a.shapes) impl_->a.emplace_back(make_geometry(s, impl_->cache), s.pose);
+  for (const Shape& s : b.shapes) impl_->b.emplace_back(make_geometry(s, impl_->cache), s.pose);
+}
+
+BodyPairDistance::~BodyPairDistance() = default;
+
+double BodyPairDistance::operator()(const Pose& Ta, const Pose& Tb) {
+  double best = std::numeric_limits<double>::infinity();
+  fcl::DistanceRequestd request;
+  for (const auto& [ga, pa] : impl_->a)
+    for (const auto& [gb, pb] : impl_->b) {
+      fcl::DistanceResultd result;
+      fcl::distance(ga.get(), fcl::Transform3d((Ta * pa).matrix()), gb.get(),
+                    fcl::Transform3d((Tb * pb).matrix()), request, result);
+      best = std::min(best, std::max(0.0, result.min_distance));
+      if (best <= 0) return 0;
+    }
+  return best;
+}
+
 struct FclChecker::Impl {
   robot::RobotModel model;
   robot::RobotData data;

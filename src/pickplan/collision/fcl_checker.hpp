@@ -16,6 +16,21 @@ struct DistanceResult {
   std::string body_b;   ///< the other robot body, or "<object>/<shape index>" for the scene
 };
 
+/// Exact distance (FCL) between the shapes of two bodies placed at link poses Ta and Tb
+/// (world frame): 0 when they touch. Builds the BVHs once; each call is allocation-light.
+class BodyPairDistance {
+ public:
+  BodyPairDistance(const Body& a, const Body& b);
+  ~BodyPairDistance();
+  BodyPairDistance(const BodyPairDistance&) = delete;
+  BodyPairDistance& operator=(const BodyPairDistance&) = delete;
+  double operator()(const Pose& Ta, const Pose& Tb);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 class FclChecker final : public CollisionChecker {
  public:
   /// Copies what it needs from `model` and `scene`; loads the link meshes (InputError when a

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 
 #include "pickplan/collision/detail/sphere_kernel.hpp"
 #include "pickplan/core/error.hpp"
@@ -42,6 +43,7 @@ struct SphereChecker::Impl {
   std::vector<int> pairs, pair_table;
   std::vector<detail::KTable> tables;
   std::vector<detail::KObstacle> obstacles;
+  std::vector<int> body_obstacle_begin, body_obstacles;
   std::vector<float> link_R, link_t, body_c, group_c, sphere_w, coarse_w;
   std::vector<int> body_ready, group_ready, coarse_ready;
   detail::KernelData data;
@@ -222,6 +224,7 @@ struct SphereChecker::Impl {
       detail::KTable k;
       k.dims = static_cast<int>(t.q.size());
       k.bits = t.bits;
+      k.exact = t.exact ? 1 : 0;
       for (int i = 0; i < k.dims; ++i) {
         k.q[i] = t.q[i];
         k.lo[i] = t.lo[i];
@@ -283,6 +286,35 @@ struct SphereChecker::Impl {
           validate(sh, "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
           add_obstacle(sh);
         }
+    // Per body, the obstacles its bounding sphere can reach in some configuration: its centre
+    // stays within `reach` of the root frame's origin (joint offsets and prismatic strokes up
+    // the chain, plus its offset in the link frame).
+    body_obstacle_begin.assign(1, 0);
+    body_obstacles.clear();
+    for (const detail::KBody& B : bodies) {
+      double reach = Vec3(B.bc[0], B.bc[1], B.bc[2]).norm();
+      for (int l = B.link; model.links[l].parent_joint >= 0;) {
+        const robot::Joint& J = model.joints[model.links[l].parent_joint];
+        reach += J.origin.translation().norm();
+        if (J.type == robot::JointType::kPrismatic) {
+          const robot::Joint* S = &J;
+          double mul = 1;
+          while (S->mimic) mul *= S->mimic->multiplier, S = &model.joints[S->mimic->joint];
+          const double stroke = S->has_position_limits
+                                    ? std::max(std::abs(S->lower), std::abs(S->upper))
+                                    : std::numeric_limits<double>::infinity();
+          reach += std::abs(mul) * stroke + (J.mimic ? std::abs(J.mimic->offset) : 0.0);
+        }
+        l = J.parent_link;
+      }
+      for (std::size_t o = 0; o < obstacles.size(); ++o) {
+        const detail::KObstacle& O = obstacles[o];
+        const double centre = Vec3(O.bc[0], O.bc[1], O.bc[2]).norm();
+        if (centre - O.br - B.br <= reach * (1 + 1e-6) + 1e-6)
+          body_obstacles.push_back(static_cast<int>(o));
+      }
+      body_obstacle_begin.push_back(static_cast<int>(body_obstacles.size()));
+    }
     constexpr int W = detail::kLanes;
     link_R.assign(model.links.size() * 9 * W, 0.f);
     link_t.assign(model.links.size() * 3 * W, 0.f);
@@ -312,6 +344,8 @@ struct SphereChecker::Impl {
     data.tables = tables.data();
     data.obstacles = obstacles.data();
     data.num_obstacles = static_cast<int>(obstacles.size());
+    data.body_obstacle_begin = body_obstacle_begin.data();
+    data.body_obstacles = body_obstacles.data();
     scratch.link_R = link_R.data();
     scratch.link_t = link_t.data();
     scratch.body_c = body_c.data();

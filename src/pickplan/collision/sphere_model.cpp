@@ -4,10 +4,12 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <numbers>
 #include <numeric>
 #include <queue>
 
+#include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_bvh.hpp"
@@ -430,7 +432,7 @@ bool pair_table_free(const PairTable& t, std::span<const double> q) {
 
 void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
                      const std::vector<std::pair<int, int>>& link_pairs,
-                     const PairTableSettings& st) {
+                     const PairTableSettings& st, const RobotBodies* exact) {
   if (sm.link_spheres.size() != model.links.size())
     throw InputError("add_pair_tables: the sphere model is not made for robot '" + model.name +
                      "'");
@@ -439,6 +441,15 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
         lb >= static_cast<int>(model.links.size()) || la == lb)
       throw InputError("add_pair_tables: bad link pair");
     if (sm.link_spheres[la].empty() || sm.link_spheres[lb].empty()) continue;
+    const Body* body_a = nullptr;
+    const Body* body_b = nullptr;
+    if (exact)
+      for (const Body& b : exact->bodies)
+        if (b.attached < 0) {
+          if (b.link == la) body_a = &b;
+          if (b.link == lb) body_b = &b;
+        }
+    if (exact && (!body_a || !body_b)) continue;
     // The joints between the two links: the chains up to their common ancestor.
     const std::vector<int> ca = joints_to_root(model, la), cb = joints_to_root(model, lb);
     std::size_t na = ca.size(), nb = cb.size();
@@ -503,6 +514,10 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
         !sm.link_coarse.empty() && !sm.link_coarse[la].empty() && !sm.link_coarse[lb].empty();
     const Sphere bound_b = bound_of(sm.link_spheres[lb]);
     const Sphere bound_b_coarse = coarse ? bound_of(sm.link_coarse[lb]) : Sphere{};
+    std::unique_ptr<BodyPairDistance> distance;
+    if (exact && dims <= st.exact_max_joints)
+      distance = std::make_unique<BodyPairDistance>(*body_a, *body_b);
+    t.exact = distance != nullptr;
     const Deadline deadline(st.max_seconds);
     std::size_t certified = 0;
     const int n = 1 << t.bits;
@@ -535,6 +550,13 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
         verdict = compare_covers(sm.link_spheres[la], Ta, sm.link_spheres[lb], Tb, bound_b, slack);
         ++t.evaluations;
       }
+      bool touching = false;
+      if (verdict != 1 && distance) {
+        const double dist = (*distance)(Ta, Tb);
+        ++t.evaluations;
+        if (dist > slack) verdict = 1;
+        touching = dist <= 0;
+      }
       const bool apart = verdict == 1;
       if (apart) {
         // Certified: every finest cell of the block.
@@ -550,7 +572,10 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
         certified += static_cast<std::size_t>(size) * y1 * z1;
         continue;
       }
-      if (size == 1 || verdict < 0) continue;  // finest, or overlapping throughout
+      // Finest; covers overlapping throughout (cover tables); touching at the centre of a
+      // small block (exact tables: left colliding).
+      if (size == 1 || (!distance && verdict < 0) || (touching && size <= (1 << st.stop_levels)))
+        continue;
       const int half = size / 2;
       for (int k = 0; k < (1 << dims); ++k) {
         Block c{b.level + 1, {b.c[0], b.c[1], b.c[2]}};
@@ -591,7 +616,7 @@ SphereModel generate_sphere_model(const robot::RobotModel& model, const RobotBod
     for (const auto& [i, j] : links.self_pairs)
       if (links.bodies[i].attached < 0 && links.bodies[j].attached < 0)
         pairs.emplace_back(links.bodies[i].link, links.bodies[j].link);
-    add_pair_tables(sm, model, pairs);
+    add_pair_tables(sm, model, pairs, {}, &links);
   }
   return sm;
 }

@@ -29,8 +29,12 @@ struct PairTable {
   std::vector<double> lo, hi;       ///< grid range per axis (the joints' limits)
   int bits = 0;                     ///< 2^bits cells per axis
   std::vector<std::uint64_t> free;  ///< bit per cell (axis 0 fastest): 1 = certified apart
-  double certified = 0;             ///< fraction of cells certified
-  std::size_t evaluations = 0;      ///< cover distances computed to build it
+  /// true: built with the links' exact geometry (FCL distances): cells not certified count as
+  /// colliding (conservative; they lie within the Lipschitz slack of contact). false: from
+  /// the sphere covers only: cells not certified go on to the sphere test.
+  bool exact = false;
+  double certified = 0;         ///< fraction of cells certified
+  std::size_t evaluations = 0;  ///< cover distances computed to build it
 };
 
 struct SphereModel {
@@ -65,7 +69,7 @@ struct SphereCoverSettings {
   /// Meshes that enclose a volume (winding number ≈ 1 at interior points): spheres centred
   /// inside the solid that reach at most this far (m) outside its surface ("inner cover").
   /// 0, or a mesh with no interior: the surface-cluster cover above (max_radius, max_edge).
-  double max_overshoot = 0.006;
+  double max_overshoot = 0.008;
   /// Inner cover: the surface is cut into pieces no longer than this (m); every piece lies
   /// inside one sphere (its three corners do). Pieces no interior sphere holds get their own
   /// bounding sphere.
@@ -95,17 +99,24 @@ struct PairTableSettings {
   int bits_2d = 9;           ///< cells per axis 2^bits for tables over 1 or 2 joints
   int bits_3d = 5;           ///< and over 3 joints
   double max_seconds = 2.0;  ///< build budget per table; cells left open stay uncertified
+  /// Exact tables: a block whose centre configuration touches is not refined below blocks of
+  /// 2^stop_levels cells per axis (it is left uncertified: colliding).
+  int stop_levels = 2;
+  /// Tables over more joints than this stay sphere-cover tables even with exact geometry (a
+  /// coarse 3-D grid would leave too much free space uncertified, i.e. colliding).
+  int exact_max_joints = 2;
 };
 
 /// Builds PairTables for the given link pairs of `model` from the model's spheres (fine and
-/// coarse covers), skipping pairs whose relative pose depends on more than max_joints joint
-/// values or on an unlimited joint; replaces tables of the same pairs.
+/// coarse covers) and, when `exact` is given (make_robot_bodies of `model`), the links' exact
+/// geometry; skips pairs whose relative pose depends on more than max_joints joint values or
+/// on an unlimited joint; replaces tables of the same pairs.
 void add_pair_tables(SphereModel& spheres, const robot::RobotModel& model,
                      const std::vector<std::pair<int, int>>& link_pairs,
-                     const PairTableSettings& settings = {});
+                     const PairTableSettings& settings = {}, const RobotBodies* exact = nullptr);
 
 /// A conservative sphere model of every body in `links` (make_robot_bodies of `model`),
-/// with pair tables for links.self_pairs (pair_tables: false to skip them).
+/// with exact pair tables for links.self_pairs (pair_tables: false to skip them).
 SphereModel generate_sphere_model(const robot::RobotModel& model, const RobotBodies& links,
                                   const SphereCoverSettings& settings = {},
                                   bool pair_tables = true);

@@ -49,6 +49,7 @@ struct KObstacle {
 /// A pair table (see PairTable): 2^bits cells per axis over up to three q entries.
 struct KTable {
   int dims = 0, bits = 0;
+  int exact = 0;  ///< 1: lanes not certified collide (no sphere test)
   int q[3] = {0, 0, 0};
   double lo[3] = {0, 0, 0}, inv_step[3] = {0, 0, 0};
   const std::uint64_t* free = nullptr;
@@ -80,6 +81,10 @@ struct KernelData {
   const KTable* tables = nullptr;
   const KObstacle* obstacles = nullptr;
   int num_obstacles = 0;
+  /// Obstacles each body can reach at all (CSR: body b's are body_obstacles[
+  /// body_obstacle_begin[b] .. body_obstacle_begin[b + 1])).
+  const int* body_obstacle_begin = nullptr;
+  const int* body_obstacles = nullptr;
 };
 
 struct KernelScratch {

@@ -226,6 +226,11 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
       const KTable& T = d.tables[d.pair_table[p]];
       for (int l = 0; l < n; ++l)
         if (mask[l] && table_free(T, qs + l * d.dof)) mask[l] = 0;
+      if (T.exact) {  // lanes the exact table does not certify may touch: colliding
+        coll |= mask;
+        if (!any(active & ~coll)) return finish();
+        continue;
+      }
       if (!any(mask)) continue;
     }
     bool coarse = false;
@@ -339,8 +344,8 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
   for (int b = 0; b < d.num_bodies; ++b) {
     const KBody& B = d.bodies[b];
     const float* bc = w.body_c + b * 3 * W;
-    for (int o = 0; o < d.num_obstacles; ++o) {
-      const KObstacle& O = d.obstacles[o];
+    for (int k = d.body_obstacle_begin[b]; k < d.body_obstacle_begin[b + 1]; ++k) {
+      const KObstacle& O = d.obstacles[d.body_obstacles[k]];
       const vi open = active & ~coll;
       {
         const vf dx = ld(bc) - O.bc[0], dy = ld(bc + W) - O.bc[1], dz = ld(bc + 2 * W) - O.bc[2];

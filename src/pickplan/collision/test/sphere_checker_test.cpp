@@ -136,9 +136,11 @@ TEST(SphereCover, InnerCoverOfClosedMeshesIsTightAndCovers) {
   }
 }
 
-// Pair tables: wherever a table certifies its links apart, both links' sphere covers
-// (computed directly in double precision) are apart — through the fine or the coarse cover.
-TEST(PairTables, CertifiedCellsHaveCoversApart) {
+// Pair tables: wherever a table certifies its links apart, they are — by the exact geometry
+// (FCL distance, for exact tables) or by both links' sphere covers (computed directly in
+// double precision, through the fine or the coarse cover, for cover tables). Exact tables
+// leave few free configurations uncertified.
+TEST(PairTables, CertifiedCellsAreApart) {
   PICKPLAN_REQUIRE_SHARED_DATA();
   const auto& p = panda();
   ASSERT_FALSE(p.generated.pair_tables.empty());
@@ -152,25 +154,46 @@ TEST(PairTables, CertifiedCellsHaveCoversApart) {
         g = std::min(g, (Ta * s.center - Tb * u.center).norm() - s.radius - u.radius);
     return g;
   };
+  auto body = [&](int link) {
+    for (const Body& b : p.links.bodies)
+      if (b.link == link) return &b;
+    return static_cast<const Body*>(nullptr);
+  };
+  int exact_tables = 0;
   for (const PairTable& t : p.generated.pair_tables) {
-    EXPECT_GT(t.certified, 0.5) << p.model.links[t.link_a].name << "-"
-                                << p.model.links[t.link_b].name;
-    int certified = 0;
-    for (int i = 0; i < 3000; ++i) {
+    const std::string name = p.model.links[t.link_a].name + "-" + p.model.links[t.link_b].name;
+    EXPECT_GT(t.certified, 0.5) << name;
+    BodyPairDistance exact(*body(t.link_a), *body(t.link_b));
+    int certified = 0, free_uncertified = 0, free = 0;
+    for (int i = 0; i < 2000; ++i) {
       const auto q = robot::random_configuration(p.model, rng);
-      if (!pair_table_free(t, q)) continue;
-      ++certified;
       robot::forward_kinematics(p.model, data, q);
       const Pose& Ta = data.link_poses[t.link_a];
       const Pose& Tb = data.link_poses[t.link_b];
-      const double fine =
-          gap(p.generated.link_spheres[t.link_a], Ta, p.generated.link_spheres[t.link_b], Tb);
-      const double coarse =
-          gap(p.generated.link_coarse[t.link_a], Ta, p.generated.link_coarse[t.link_b], Tb);
-      EXPECT_TRUE(fine > 0 || coarse > 0) << "fine " << fine << " coarse " << coarse;
+      const double d = exact(Ta, Tb);
+      free += d > 0;
+      if (!pair_table_free(t, q)) {
+        free_uncertified += d > 0.01;
+        continue;
+      }
+      ++certified;
+      EXPECT_GT(d, 0) << name;
+      if (!t.exact) {
+        const double fine =
+            gap(p.generated.link_spheres[t.link_a], Ta, p.generated.link_spheres[t.link_b], Tb);
+        const double coarse =
+            gap(p.generated.link_coarse[t.link_a], Ta, p.generated.link_coarse[t.link_b], Tb);
+        EXPECT_TRUE(fine > 0 || coarse > 0) << name << ": fine " << fine << " coarse " << coarse;
+      }
     }
-    EXPECT_GT(certified, 0);
+    EXPECT_GT(certified, 0) << name;
+    if (t.exact) {
+      ++exact_tables;
+      // Configurations more than 1 cm apart that the table leaves uncertified (colliding).
+      EXPECT_LT(free_uncertified, 0.01 * free) << name;
+    }
   }
+  EXPECT_GE(exact_tables, 2);
   std::vector<double> q(p.model.dof(), 0.0);
   q[p.generated.pair_tables[0].q[0]] = 1e3;  // outside the range: never certified
   EXPECT_FALSE(pair_table_free(p.generated.pair_tables[0], q));
