@@ -10,6 +10,7 @@
 #include <tinyxml2.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -33,6 +34,7 @@ const char* kScenes[] = {"table_pick",     "table_under_pick", "box", "bookshelf
                          "bookshelf_tall", "bookshelf_thin",   "cage"};
 constexpr int kPool = 4096;  // random configurations per scene (seed 1)
 constexpr int kFclPerIter = 64;
+constexpr double kEdge = 0.5;  // rad: joint-space length of a motion in pools[1]
 
 struct World {
   robot::RobotModel model;
@@ -40,8 +42,12 @@ struct World {
   RobotBodies links;
   SphereModel generated, spherized;
   std::vector<Scene> scenes;
-  std::vector<double> pool;                            // kPool × 7
-  std::vector<std::vector<std::uint8_t>> fcl_verdict;  // per scene, per pool configuration
+  // pools[0]: kPool random configurations; pools[1]: kPool/8 motions (a random start, a
+  // straight segment of kEdge rad in a random joint-space direction, kept within the limits)
+  // of 8 evenly spaced configurations each, one motion per kernel batch (the edge checks of a
+  // sampling-based planner).
+  std::vector<double> pools[2];                           // kPool × 7 each
+  std::vector<std::vector<std::uint8_t>> fcl_verdict[2];  // per pool, per scene, per config
   std::filesystem::path tmp;
   ~World() {
     std::error_code ec;
@@ -98,41 +104,54 @@ World& world() {
     Rng rng(1);
     for (int i = 0; i < kPool; ++i) {
       const auto q = robot::random_configuration(x.model, rng);
-      x.pool.insert(x.pool.end(), q.begin(), q.end());
+      x.pools[0].insert(x.pools[0].end(), q.begin(), q.end());
     }
-    for (const Scene& sc : x.scenes) {
-      FclChecker c(x.model, x.links, sc);
-      std::vector<std::uint8_t> v(kPool);
-      for (int i = 0; i < kPool; ++i)
-        v[i] = c.in_collision(std::span<const double>(x.pool.data() + 7 * i, 7));
-      x.fcl_verdict.push_back(std::move(v));
+    for (int e = 0; e < kPool / 8; ++e) {
+      const auto a = robot::random_configuration(x.model, rng);
+      Eigen::VectorXd dir(7);
+      for (int j = 0; j < 7; ++j) dir[j] = rng.uniform(-1, 1);
+      dir *= kEdge / dir.norm();
+      for (int k = 0; k < 8; ++k)
+        for (int j = 0; j < 7; ++j) {
+          const auto& J = x.model.joints[x.model.q_joints[j]];
+          x.pools[1].push_back(std::clamp(a[j] + dir[j] * k / 7.0, J.lower, J.upper));
+        }
     }
+    for (int p = 0; p < 2; ++p)
+      for (const Scene& sc : x.scenes) {
+        FclChecker c(x.model, x.links, sc);
+        std::vector<std::uint8_t> v(kPool);
+        for (int i = 0; i < kPool; ++i)
+          v[i] = c.in_collision(std::span<const double>(x.pools[p].data() + 7 * i, 7));
+        x.fcl_verdict[p].push_back(std::move(v));
+      }
     return x;
   }();
   return w;
 }
 
-std::map<std::pair<std::string, int>, double> g_ns;     // (method, scene) → ns per configuration
-std::map<int, double> g_coll;                           // scene → fraction colliding (FCL)
+// Keys: (method, scene · 2 + pool).
+std::map<std::pair<std::string, int>, double> g_ns;     // ns per configuration
+std::map<int, double> g_coll;                           // fraction colliding (FCL)
 std::map<std::pair<std::string, int>, double> g_false;  // FCL-free flagged colliding, fraction
 std::map<std::pair<std::string, int>, long> g_missed;   // FCL-colliding reported free
 
 void BM_Fcl(benchmark::State& st) {
   World& w = world();
-  const int s = static_cast<int>(st.range(0));
+  const int s = static_cast<int>(st.range(0)), p = static_cast<int>(st.range(1));
   FclChecker c(w.model, w.links, w.scenes[s]);
   int i = 0, hits = 0, calls = 0;
   for (auto _ : st) {
     for (int k = 0; k < kFclPerIter; ++k, i = (i + 1) % kPool, ++calls)
-      hits += c.in_collision(std::span<const double>(w.pool.data() + 7 * i, 7));
+      hits += c.in_collision(std::span<const double>(w.pools[p].data() + 7 * i, 7));
   }
   st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * kFclPerIter);
-  g_coll[s] = static_cast<double>(hits) / calls;
+  g_coll[2 * s + p] = static_cast<double>(hits) / calls;
 }
 
 void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2, const char* key) {
   World& w = world();
-  const int s = static_cast<int>(st.range(0));
+  const int s = static_cast<int>(st.range(0)), p = static_cast<int>(st.range(1));
   SphereCheckerSettings set;
   set.use_avx2 = avx2;
   if (std::getenv("PICKPLAN_BENCH_NOSELF")) set.checks.self_collision = false;
@@ -140,20 +159,20 @@ void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2, con
   SphereChecker c(w.model, model, w.scenes[s], w.acm, set);
   std::vector<std::uint8_t> out(kPool);
   for (auto _ : st) {
-    c.in_collision_batch(w.pool, out);
+    c.in_collision_batch(w.pools[p], out);
     benchmark::DoNotOptimize(out.data());
   }
   st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * kPool);
   st.SetLabel(std::string(c.kernel()));
   long free = 0, flagged = 0, missed = 0;
   for (int i = 0; i < kPool; ++i) {
-    const bool f = w.fcl_verdict[s][i];
+    const bool f = w.fcl_verdict[p][s][i];
     free += !f;
     flagged += !f && out[i];
     missed += f && !out[i];
   }
-  g_false[{key, s}] = free ? static_cast<double>(flagged) / free : 0;
-  g_missed[{key, s}] = missed;
+  g_false[{key, 2 * s + p}] = free ? static_cast<double>(flagged) / free : 0;
+  g_missed[{key, 2 * s + p}] = missed;
 }
 
 void BM_SphereBatch(benchmark::State& st) {
@@ -173,18 +192,23 @@ void BM_SphereSingle(benchmark::State& st) {
   int i = 0;
   for (auto _ : st) {
     for (int k = 0; k < 256; ++k, i = (i + 1) % kPool)
-      benchmark::DoNotOptimize(c.in_collision(std::span<const double>(w.pool.data() + 7 * i, 7)));
+      benchmark::DoNotOptimize(
+          c.in_collision(std::span<const double>(w.pools[0].data() + 7 * i, 7)));
   }
   st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * 256);
 }
 
-void scenes(benchmark::internal::Benchmark* b) {
-  for (int s = 0; s < 7; ++s) b->Arg(s);
+void scenes_pools(benchmark::internal::Benchmark* b) {
+  for (int p = 0; p < 2; ++p)
+    for (int s = 0; s < 7; ++s) b->Args({s, p});
 }
-BENCHMARK(BM_Fcl)->Apply(scenes)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_SphereBatch)->Apply(scenes)->Unit(benchmark::kMicrosecond);
+void scenes(benchmark::internal::Benchmark* b) {
+  for (int s = 0; s < 7; ++s) b->Args({s, 0});
+}
+BENCHMARK(BM_Fcl)->Apply(scenes_pools)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SphereBatch)->Apply(scenes_pools)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SphereBatchGeneric)->Apply(scenes)->Unit(benchmark::kMicrosecond);
-BENCHMARK(BM_SpherizedBatch)->Apply(scenes)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_SpherizedBatch)->Apply(scenes_pools)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_SphereSingle)->Apply(scenes)->Unit(benchmark::kMicrosecond);
 
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -194,7 +218,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const std::string name = r.benchmark_name();
       const auto slash = name.find('/');
       const std::string fn = name.substr(0, slash);
-      const int s = std::stoi(name.substr(slash + 1));
+      const auto slash2 = name.find('/', slash + 1);
+      const int s = 2 * std::stoi(name.substr(slash + 1)) + std::stoi(name.substr(slash2 + 1));
       const double per_iter = fn == "BM_Fcl" ? kFclPerIter : fn == "BM_SphereSingle" ? 256 : kPool;
       g_ns[{fn, s}] = r.GetAdjustedCPUTime() * 1e3 / per_iter;  // CPU µs per iteration → ns
     }
@@ -208,20 +233,29 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
   RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
-  std::printf(
-      "\nPanda FK + self + environment check per configuration (ns), %d random configurations "
-      "(seed 1), MBM scene0001 of each scene\n",
-      kPool);
-  std::printf("%-17s %6s %9s %9s %7s %7s %6s %9s %11s %9s %8s\n", "scene", "coll%", "FCL",
-              "spheres", "ratio", "false%", "missed", "sse2", "spherized", "false%", "single");
-  for (int s = 0; s < 7; ++s) {
-    const double f = g_ns[{"BM_Fcl", s}], b = g_ns[{"BM_SphereBatch", s}];
-    if (f == 0 || b == 0) continue;
-    std::printf("%-17s %5.1f%% %9.0f %9.1f %6.0fx %6.1f%% %6ld %9.1f %11.1f %8.1f%% %8.1f\n",
-                kScenes[s], 100 * g_coll[s], f, b, f / b, 100 * g_false[{"generated", s}],
-                g_missed[{"generated", s}], g_ns[{"BM_SphereBatchGeneric", s}],
-                g_ns[{"BM_SpherizedBatch", s}], 100 * g_false[{"spherized", s}],
-                g_ns[{"BM_SphereSingle", s}]);
+  for (int p = 0; p < 2; ++p) {
+    if (p == 0)
+      std::printf(
+          "\nPanda FK + self + environment check per configuration (ns), %d random "
+          "configurations (seed 1), MBM scene0001 of each scene\n",
+          kPool);
+    else
+      std::printf(
+          "\nThe same on %d motions of %g rad, 8 evenly spaced configurations each (one "
+          "motion per 8-lane batch)\n",
+          kPool / 8, kEdge);
+    std::printf("%-17s %6s %9s %9s %7s %7s %6s %9s %11s %9s %8s\n", "scene", "coll%", "FCL",
+                "spheres", "ratio", "false%", "missed", "sse2", "spherized", "false%", "single");
+    for (int s = 0; s < 7; ++s) {
+      const int k = 2 * s + p;
+      const double f = g_ns[{"BM_Fcl", k}], b = g_ns[{"BM_SphereBatch", k}];
+      if (f == 0 || b == 0) continue;
+      std::printf("%-17s %5.1f%% %9.0f %9.1f %6.0fx %6.1f%% %6ld %9.1f %11.1f %8.1f%% %8.1f\n",
+                  kScenes[s], 100 * g_coll[k], f, b, f / b, 100 * g_false[{"generated", k}],
+                  g_missed[{"generated", k}], g_ns[{"BM_SphereBatchGeneric", k}],
+                  g_ns[{"BM_SpherizedBatch", k}], 100 * g_false[{"spherized", k}],
+                  g_ns[{"BM_SphereSingle", k}]);
+    }
   }
   std::printf(
       "false%%: FCL-free configurations the sphere model reports colliding; missed: FCL-colliding "
