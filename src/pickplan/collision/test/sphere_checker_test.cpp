@@ -384,3 +384,73 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
 
 }  // namespace
 }  // namespace pickplan::collision
+
+namespace pickplan::collision {
+namespace {
+
+// The shipped UR5 (primitive collision geometry: grid covers) in random cluttered scenes:
+// the generated model is conservative against FCL there too.
+TEST(SphereChecker, ConservativeAgainstFclOnShippedUr5) {
+  const auto dir = std::filesystem::path(PICKPLAN_SOURCE_DIR) / "data/robots/ur5";
+  const auto model = robot::load_urdf(dir / "ur5.urdf");
+  std::vector<std::pair<std::string, std::string>> pairs =
+      testing::srdf_disabled_pairs(dir / "ur5.srdf");
+  ASSERT_FALSE(pairs.empty());
+  const auto acm = AllowedCollisionMatrix::from_names(model, pairs);
+  const auto links = make_robot_bodies(model, acm);
+  const auto spheres = generate_sphere_model(model, links);
+  Rng rng(77);
+  long false_free = 0, exact_hits = 0, fast_hits = 0, total = 0;
+  for (int sc = 0; sc < 20; ++sc) {
+    Scene scene;
+    for (int k = 0; k < 6; ++k) {
+      Pose P = Pose::Identity();
+      P.linear() =
+          Eigen::AngleAxisd(
+              rng.uniform(-3, 3),
+              Vec3(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1)).normalized())
+              .toRotationMatrix();
+      P.translation() =
+          Vec3(rng.uniform(-0.8, 0.8), rng.uniform(-0.8, 0.8), rng.uniform(-0.3, 0.9));
+      SceneObject o;
+      o.name = "o" + std::to_string(k);
+      switch (k % 4) {
+        case 0:
+          o.shapes.push_back(Shape::box(
+              Vec3(rng.uniform(0.05, 0.4), rng.uniform(0.05, 0.4), rng.uniform(0.02, 0.3)), P));
+          break;
+        case 1:
+          o.shapes.push_back(Shape::cylinder(rng.uniform(0.02, 0.1), rng.uniform(0.1, 0.4), P));
+          break;
+        case 2:
+          o.shapes.push_back(Shape::capsule(rng.uniform(0.02, 0.08), rng.uniform(0.05, 0.3), P));
+          break;
+        default:
+          o.shapes.push_back(Shape::sphere(rng.uniform(0.03, 0.12), P));
+      }
+      scene.objects.push_back(o);
+    }
+    FclChecker fcl(model, links, scene);
+    SphereChecker fast(model, spheres, scene, acm);
+    for (int i = 0; i < 300; ++i, ++total) {
+      const auto q = robot::random_configuration(model, rng);
+      const bool e = fcl.in_collision(q), f = fast.in_collision(q);
+      exact_hits += e;
+      fast_hits += f;
+      if (e && !f) {
+        ++false_free;
+        const auto c = fcl.first_contact(q);
+        ADD_FAILURE() << "scene " << sc << ": FCL finds " << c.first << " / " << c.second
+                      << ", sphere model says free";
+      }
+    }
+  }
+  std::printf(
+      "UR5: %ld configurations, FCL collides %ld, spheres %ld (%zu spheres), false free %ld\n",
+      total, exact_hits, fast_hits, spheres.num_spheres(), false_free);
+  EXPECT_EQ(false_free, 0);
+  EXPECT_GT(exact_hits, total / 20);  // the scenes do collide sometimes
+}
+
+}  // namespace
+}  // namespace pickplan::collision
