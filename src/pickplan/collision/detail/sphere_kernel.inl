@@ -71,6 +71,27 @@ void forward_kinematics(const KernelData& d, KernelScratch& w, const double* qs,
         const int src = l < n ? l : n - 1;
         ang[l] = static_cast<float>(J.multiplier * qs[src * d.dof + J.q] + J.offset);
       }
+    vf PR[9], Pt[3];
+    for (int e = 0; e < 9; ++e) PR[e] = ld(LR + (J.parent * 9 + e) * W);
+    for (int e = 0; e < 3; ++e) Pt[e] = ld(Lt + (J.parent * 3 + e) * W);
+    if (J.type == 1 && J.axis[0] == 0.0f && J.axis[1] == 0.0f &&
+        (J.axis[2] == 1.0f || J.axis[2] == -1.0f)) {
+      // Rotation about ±z (the usual URDF joint axis): child = (parent · origin) · Rz(±θ).
+      vf s, c;
+      vsincos(ang, s, c);
+      if (J.axis[2] < 0) s = -s;
+      for (int r = 0; r < 3; ++r) {
+        const vf a0 = PR[r * 3] * J.R[0] + PR[r * 3 + 1] * J.R[3] + PR[r * 3 + 2] * J.R[6];
+        const vf a1 = PR[r * 3] * J.R[1] + PR[r * 3 + 1] * J.R[4] + PR[r * 3 + 2] * J.R[7];
+        const vf a2 = PR[r * 3] * J.R[2] + PR[r * 3 + 1] * J.R[5] + PR[r * 3 + 2] * J.R[8];
+        st(LR + (J.child * 9 + r * 3) * W, a0 * c + a1 * s);
+        st(LR + (J.child * 9 + r * 3 + 1) * W, a1 * c - a0 * s);
+        st(LR + (J.child * 9 + r * 3 + 2) * W, a2);
+        st(Lt + (J.child * 3 + r) * W,
+           PR[r * 3] * J.t[0] + PR[r * 3 + 1] * J.t[1] + PR[r * 3 + 2] * J.t[2] + Pt[r]);
+      }
+      continue;
+    }
     if (J.type == 1) {
       vf s, c;
       vsincos(ang, s, c);
@@ -93,9 +114,6 @@ void forward_kinematics(const KernelData& d, KernelScratch& w, const double* qs,
                           J.R[r * 3 + 2] * J.axis[2]);
       }
     }
-    vf PR[9], Pt[3];
-    for (int e = 0; e < 9; ++e) PR[e] = ld(LR + (J.parent * 9 + e) * W);
-    for (int e = 0; e < 3; ++e) Pt[e] = ld(Lt + (J.parent * 3 + e) * W);
     for (int r = 0; r < 3; ++r) {
       for (int k = 0; k < 3; ++k)
         st(LR + (J.child * 9 + r * 3 + k) * W,
