@@ -424,8 +424,8 @@ bool pair_table_free(const PairTable& t, std::span<const double> q) {
   std::size_t idx = 0;
   for (std::size_t i = 0; i < t.q.size(); ++i) {
     const double u = (q[t.q[i]] - t.lo[i]) / (t.hi[i] - t.lo[i]) * n;
-    if (!(u >= 0 && u < n)) return false;
-    idx += static_cast<std::size_t>(u) << (i * t.bits);
+    if (!(u >= 0 && u <= n)) return false;  // a cell holds its closed box: q = upper is in
+    idx += std::min(static_cast<std::size_t>(u), static_cast<std::size_t>(n - 1)) << (i * t.bits);
   }
   return (t.free[idx >> 6] >> (idx & 63)) & 1;
 }

@@ -201,8 +201,9 @@ inline bool table_free(const KTable& T, const double* q) {
   unsigned long idx = 0;
   for (int i = 0; i < T.dims; ++i) {
     const double u = (q[T.q[i]] - T.lo[i]) * T.inv_step[i];
-    if (!(u >= 0.0 && u < n)) return false;
-    idx += static_cast<unsigned long>(static_cast<int>(u)) << (i * T.bits);
+    if (!(u >= 0.0 && u <= n)) return false;  // a cell holds its closed box: q = upper is in
+    const int c = static_cast<int>(u);
+    idx += static_cast<unsigned long>(c < n ? c : n - 1) << (i * T.bits);
   }
   return (T.free[idx >> 6] >> (idx & 63)) & 1;
 }
