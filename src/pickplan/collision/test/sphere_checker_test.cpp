@@ -197,6 +197,19 @@ TEST(PairTables, CertifiedCellsAreApart) {
   std::vector<double> q(p.model.dof(), 0.0);
   q[p.generated.pair_tables[0].q[0]] = 1e3;  // outside the range: never certified
   EXPECT_FALSE(pair_table_free(p.generated.pair_tables[0], q));
+  // A joint at its upper limit lies in the last cell (closed), like one just below it.
+  for (const PairTable& t : p.generated.pair_tables) {
+    int same = 0, total = 0;
+    for (int i = 0; i < 200; ++i) {
+      auto a = robot::random_configuration(p.model, rng);
+      a[t.q[0]] = t.hi[0];
+      auto b = a;
+      b[t.q[0]] = t.hi[0] - 1e-9;
+      same += pair_table_free(t, a) == pair_table_free(t, b);
+      ++total;
+    }
+    EXPECT_EQ(same, total);
+  }
 }
 
 // The kernel's float FK against the double FK of the robot module.
