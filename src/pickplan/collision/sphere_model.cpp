@@ -158,19 +158,22 @@ bool square_meets_disc(const Vec3& lo, const Vec3& hi, double R) {
   return x * x + y * y <= R * R;
 }
 
-// Inner cover of a mesh given in the target frame (see cover_shape). Returns false (and adds
-// nothing) when the mesh encloses no volume, so the caller falls back to the cluster cover.
-bool inner_cover(const std::vector<Vec3>& verts, const std::vector<geometry::Tri>& faces,
-                 const SphereCoverSettings& st, std::vector<Sphere>& out) {
+// Inner covers of a mesh given in the target frame (see cover_shape), one per overshoot in
+// `eps` (the candidate centres are found once and serve every overshoot). Returns false (and
+// adds nothing) when the mesh encloses no volume, so the caller falls back to the cluster
+// cover.
+bool inner_covers(const std::vector<Vec3>& verts, const std::vector<geometry::Tri>& faces,
+                  double piece_edge, const std::vector<double>& eps,
+                  std::vector<std::vector<Sphere>>& out) {
   const geometry::TriangleMesh mesh(verts, faces);
-  if (mesh.num_triangles() < 4 || !(mesh.total_area() > 0)) return false;
+  if (mesh.num_triangles() < 4 || !(mesh.total_area() > 0) || eps.empty()) return false;
   const geometry::MeshBvh bvh(mesh);
-  const double eps = st.max_overshoot;
+  const double eps_min = *std::min_element(eps.begin(), eps.end());
   // Surface pieces (for the coverage test) with the outward normal of their face.
   std::vector<Triangle> pieces;
   std::vector<Vec3> piece_normal;
   for (std::size_t f = 0; f < mesh.num_triangles(); ++f) {
-    subdivide({mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2)}, st.piece_edge, pieces);
+    subdivide({mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2)}, piece_edge, pieces);
     piece_normal.resize(pieces.size(), mesh.face_normal(f));
   }
   const std::size_t np = pieces.size();
@@ -186,83 +189,94 @@ bool inner_cover(const std::vector<Vec3>& verts, const std::vector<geometry::Tri
   }
   const geometry::TriangleMesh piece_mesh(std::move(pv), std::move(pf));
   const geometry::MeshBvh piece_bvh(piece_mesh);
-  // Candidate balls: under the centroid of each piece (at most ~800 origins), at the medial
-  // depth and halves of it down to ε/2 (thin walls: the medial depth only), while the point stays
-  // about as far from the surface as it is deep (past the medial axis the distance stops growing).
-  struct Candidate {
-    Sphere s;
-    std::vector<std::uint32_t> covers;
-  };
-  std::vector<Candidate> cands;
+  // Candidate centres: under the centroid of each piece (at most ~800 origins), at the medial
+  // depth and halves of it down to ε/2 (thin walls: the medial depth only), with their exact
+  // distance to the surface.
+  std::vector<Sphere> centres;  // radius = distance to the surface
   const std::size_t stride = std::max<std::size_t>(1, np / 800);
   const double max_depth = mesh.bounds().diagonal();
-  bool any_inside = false;
-  auto add_candidate = [&](const Vec3& c, double d) {
-    Candidate cand;
-    cand.s = {c, d + eps};
-    const double r2 = cand.s.radius * cand.s.radius;
-    geometry::Aabb box;
-    box.extend(c - Vec3::Constant(cand.s.radius));
-    box.extend(c + Vec3::Constant(cand.s.radius));
-    piece_bvh.for_each_overlap(box, [&](std::uint32_t k) {
-      const Triangle& T = pieces[k];
-      if ((T[0] - c).squaredNorm() <= r2 && (T[1] - c).squaredNorm() <= r2 &&
-          (T[2] - c).squaredNorm() <= r2)
-        cand.covers.push_back(k);
-    });
-    if (!cand.covers.empty()) cands.push_back(std::move(cand));
-  };
   for (std::size_t i = 0; i < np; i += stride) {
     const Vec3 p = (pieces[i][0] + pieces[i][1] + pieces[i][2]) / 3;
     const Vec3 n = piece_normal[i];
     auto dist = [&](double t) { return bvh.closest_point(p - t * n).distance; };
     // The medial depth under p (the shrinking ball): the largest t whose point is still
     // t from the surface (within 2 %), by doubling then bisection.
-    double lo = 0, hi = 0.05 * eps;
+    double lo = 0, hi = 0.05 * eps_min;
     while (hi < max_depth && dist(hi) >= 0.98 * hi) lo = hi, hi *= 2;
-    for (int it = 0; it < 8 && lo > 0; ++it) {
+    for (int it = 0; it < 5 && lo > 0; ++it) {
       const double mid = 0.5 * (lo + hi);
       (dist(mid) >= 0.98 * mid ? lo : hi) = mid;
     }
     if (lo <= 0) continue;
     if (bvh.winding_number(p - lo * n) < 0.25) continue;  // not inside the solid (0.25: open seams)
-    any_inside = true;
-    for (double t = lo; t >= std::min(lo, 0.5 * eps); t *= 0.5) add_candidate(p - t * n, dist(t));
+    for (double t = lo; t >= std::min(lo, 0.5 * eps_min); t *= 0.5)
+      centres.push_back({p - t * n, dist(t)});
   }
-  if (!any_inside) return false;
-  // Greedy set cover with lazy gains (gains only shrink).
-  std::vector<char> covered(np, 0);
-  std::vector<int> owner(np, -1);
-  std::priority_queue<std::pair<std::size_t, std::size_t>> heap;  // (gain, candidate)
-  for (std::size_t k = 0; k < cands.size(); ++k) heap.push({cands[k].covers.size(), k});
-  std::vector<Sphere> chosen;
-  while (!heap.empty()) {
-    const auto [gain, k] = heap.top();
-    heap.pop();
-    std::size_t now = 0;
-    for (const auto i : cands[k].covers) now += !covered[i];
-    if (now == 0) continue;
-    if (now < gain) {
-      heap.push({now, k});
-      continue;
+  if (centres.empty()) return false;
+  std::vector<std::uint32_t> flat;  // coverage lists, concatenated
+  std::vector<std::size_t> begin;
+  for (const double e : eps) {
+    auto& cover = out.emplace_back();
+    flat.clear();
+    begin.assign(1, 0);
+    std::vector<Sphere> balls;
+    // Larger overshoots need few balls: a subset of the centres serves (coverage lists of big
+    // balls are long, and computing them is most of the work).
+    const std::size_t step =
+        e > 2 * eps_min ? std::max<std::size_t>(1, centres.size() / 400) : std::size_t{1};
+    for (std::size_t ci = 0; ci < centres.size(); ci += step) {
+      const Sphere& c = centres[ci];
+      const double R = c.radius + e, r2 = R * R;
+      geometry::Aabb box;
+      box.extend(c.center - Vec3::Constant(R));
+      box.extend(c.center + Vec3::Constant(R));
+      const std::size_t before = flat.size();
+      piece_bvh.for_each_overlap(box, [&](std::uint32_t k) {
+        const Triangle& T = pieces[k];
+        if ((T[0] - c.center).squaredNorm() <= r2 && (T[1] - c.center).squaredNorm() <= r2 &&
+            (T[2] - c.center).squaredNorm() <= r2)
+          flat.push_back(k);
+      });
+      if (flat.size() > before) {
+        balls.push_back({c.center, R});
+        begin.push_back(flat.size());
+      }
     }
-    for (const auto i : cands[k].covers)
-      if (!covered[i]) covered[i] = 1, owner[i] = static_cast<int>(chosen.size());
-    chosen.push_back(cands[k].s);
+    // Greedy set cover with lazy gains (gains only shrink).
+    std::vector<char> covered(np, 0);
+    std::vector<int> owner(np, -1);
+    std::priority_queue<std::pair<std::size_t, std::size_t>> heap;  // (gain, ball)
+    for (std::size_t k = 0; k < balls.size(); ++k) heap.push({begin[k + 1] - begin[k], k});
+    std::vector<Sphere> chosen;
+    while (!heap.empty()) {
+      const auto [gain, k] = heap.top();
+      heap.pop();
+      std::size_t now = 0;
+      for (std::size_t j = begin[k]; j < begin[k + 1]; ++j) now += !covered[flat[j]];
+      if (now == 0) continue;
+      if (now < gain) {
+        heap.push({now, k});
+        continue;
+      }
+      for (std::size_t j = begin[k]; j < begin[k + 1]; ++j)
+        if (!covered[flat[j]])
+          covered[flat[j]] = 1, owner[flat[j]] = static_cast<int>(chosen.size());
+      chosen.push_back(balls[k]);
+    }
+    // Shrink each ball to the pieces it holds.
+    std::vector<double> need(chosen.size(), 0);
+    for (std::size_t i = 0; i < np; ++i)
+      if (owner[i] >= 0)
+        for (const Vec3& v : pieces[i])
+          need[owner[i]] = std::max(need[owner[i]], (v - chosen[owner[i]].center).squaredNorm());
+    for (std::size_t k = 0; k < chosen.size(); ++k)
+      cover.push_back({chosen[k].center, std::sqrt(need[k]) * (1 + 1e-12) + 1e-9});
+    // Pieces no interior ball holds (thin fins, sharp tips): their own bounding spheres.
+    std::vector<Triangle> rest;
+    for (std::size_t i = 0; i < np; ++i)
+      if (!covered[i]) rest.push_back(pieces[i]);
+    if (!rest.empty()) cluster(rest, 0, rest.size(), 2 * e, cover);
   }
-  // Shrink each ball to the pieces it holds.
-  std::vector<double> need(chosen.size(), 0);
-  for (std::size_t i = 0; i < np; ++i)
-    if (owner[i] >= 0)
-      for (const Vec3& v : pieces[i])
-        need[owner[i]] = std::max(need[owner[i]], (v - chosen[owner[i]].center).squaredNorm());
-  for (std::size_t k = 0; k < chosen.size(); ++k)
-    out.push_back({chosen[k].center, std::sqrt(need[k]) * (1 + 1e-12) + 1e-9});
-  // Pieces no interior ball holds (thin fins, sharp tips): their own bounding spheres.
-  std::vector<Triangle> rest;
-  for (std::size_t i = 0; i < np; ++i)
-    if (!covered[i]) rest.push_back(pieces[i]);
-  if (!rest.empty()) cluster(rest, 0, rest.size(), 2 * eps, out);
   return true;
 }
 
@@ -325,7 +339,12 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
         std::vector<Vec3> verts;
         verts.reserve(m.num_vertices());
         for (const Vec3& v : m.vertices()) verts.push_back(P * v);
-        if (inner_cover(verts, m.triangles(), settings, out)) break;
+        std::vector<std::vector<Sphere>> covers;
+        if (inner_covers(verts, m.triangles(), settings.piece_edge, {settings.max_overshoot},
+                         covers)) {
+          out.insert(out.end(), covers[0].begin(), covers[0].end());
+          break;
+        }
       }
       std::vector<Triangle> tris;
       for (std::size_t f = 0; f < m.num_triangles(); ++f)
@@ -598,17 +617,31 @@ SphereModel generate_sphere_model(const robot::RobotModel& model, const RobotBod
   sm.link_spheres.resize(model.links.size());
   SphereCoverSettings coarse = settings;
   coarse.max_overshoot = settings.coarse_overshoot;
-  coarse.piece_edge = std::max(settings.piece_edge, 0.25 * settings.coarse_overshoot);
-  if (settings.coarse_overshoot > 0) sm.link_coarse.resize(model.links.size());
+  const bool two = settings.coarse_overshoot > 0;
+  if (two) sm.link_coarse.resize(model.links.size());
+  auto append = [](std::vector<Sphere>& to, const std::vector<Sphere>& from) {
+    to.insert(to.end(), from.begin(), from.end());
+  };
   for (const Body& b : links.bodies) {
     if (b.attached >= 0) continue;
     for (const Shape& s : b.shapes) {
-      auto c = cover_shape(s, settings);
-      sm.link_spheres[b.link].insert(sm.link_spheres[b.link].end(), c.begin(), c.end());
-      if (settings.coarse_overshoot > 0) {
-        auto k = cover_shape(s, coarse);
-        sm.link_coarse[b.link].insert(sm.link_coarse[b.link].end(), k.begin(), k.end());
+      // Closed meshes: both inner covers from one search for candidate centres.
+      std::vector<std::vector<Sphere>> covers;
+      if (s.kind == Shape::Kind::kMesh && settings.max_overshoot > 0 && two) {
+        std::vector<Vec3> verts;
+        verts.reserve(s.mesh->num_vertices());
+        for (const Vec3& v : s.mesh->vertices()) verts.push_back(s.pose * v);
+        if (!inner_covers(verts, s.mesh->triangles(), settings.piece_edge,
+                          {settings.max_overshoot, settings.coarse_overshoot}, covers))
+          covers.clear();
       }
+      if (covers.size() == 2) {
+        append(sm.link_spheres[b.link], covers[0]);
+        append(sm.link_coarse[b.link], covers[1]);
+        continue;
+      }
+      append(sm.link_spheres[b.link], cover_shape(s, settings));
+      if (two) append(sm.link_coarse[b.link], cover_shape(s, coarse));
     }
   }
   if (pair_tables) {

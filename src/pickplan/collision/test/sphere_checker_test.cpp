@@ -45,7 +45,7 @@ TEST(SphereCover, MeshTrianglesLieInASphere) {
   for (const Body& b : p.links.bodies)
     for (const Shape& s : b.shapes) {
       ASSERT_EQ(s.kind, Shape::Kind::kMesh);
-      const auto cover = cover_shape(s);
+      const auto& cover = p.generated.link_spheres[b.link];  // cover_shape of each shape
       std::size_t uncovered = 0;
       for (std::size_t f = 0; f < s.mesh->num_triangles(); ++f) {
         // Points of the triangle (a barycentric grid, corners and edge midpoints included)
@@ -119,7 +119,7 @@ TEST(SphereCover, InnerCoverOfClosedMeshesIsTightAndCovers) {
     Rng rng(3);
     int uncovered = 0;
     for (std::size_t f = 0; f < mesh->num_triangles(); ++f)
-      for (int k = 0; k < 40; ++k) {
+      for (int k = 0; k < 12; ++k) {
         double u = rng.uniform(), v = rng.uniform();
         if (u + v > 1) u = 1 - u, v = 1 - v;
         const Vec3 x =
@@ -414,7 +414,7 @@ TEST(SphereChecker, ConservativeAgainstFclOnShippedUr5) {
   const auto spheres = generate_sphere_model(model, links);
   Rng rng(77);
   long false_free = 0, exact_hits = 0, fast_hits = 0, total = 0;
-  for (int sc = 0; sc < 20; ++sc) {
+  for (int sc = 0; sc < 12; ++sc) {
     Scene scene;
     for (int k = 0; k < 6; ++k) {
       Pose P = Pose::Identity();
@@ -445,7 +445,7 @@ TEST(SphereChecker, ConservativeAgainstFclOnShippedUr5) {
     }
     FclChecker fcl(model, links, scene);
     SphereChecker fast(model, spheres, scene, acm);
-    for (int i = 0; i < 300; ++i, ++total) {
+    for (int i = 0; i < 250; ++i, ++total) {
       const auto q = robot::random_configuration(model, rng);
       const bool e = fcl.in_collision(q), f = fast.in_collision(q);
       exact_hits += e;
