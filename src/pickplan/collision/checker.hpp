@@ -59,6 +59,16 @@ class CollisionChecker {
   /// the other (size n·dof()); out[i] = 1 when configuration i collides, else 0.
   void in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out);
 
+  /// The straight joint-space motion from a to b, checked at evenly spaced states no more
+  /// than max_step apart in any joint (rad or m), both ends included: true when one of them
+  /// collides. States go to in_collision_batch eight at a time, coarse to fine (the ends, the
+  /// middle, the quarters, ...), and the check stops at the first batch with a collision, so
+  /// colliding motions are usually rejected after a few states. `states_checked` (optional)
+  /// receives how many were checked. Throws InputError for wrong sizes, non-finite values or
+  /// max_step not > 0. Like every sampled check, it can miss a collision between states.
+  bool motion_in_collision(std::span<const double> a, std::span<const double> b, double max_step,
+                           int* states_checked = nullptr);
+
  protected:
   explicit CollisionChecker(int dof) : dof_(dof) {}
   virtual bool do_in_collision(std::span<const double> q) = 0;
@@ -67,6 +77,9 @@ class CollisionChecker {
 
  private:
   int dof_;
+  std::vector<double> motion_qs_;  // motion_in_collision scratch, reused
+  std::vector<char> motion_seen_;
+  std::vector<int> motion_order_;
 };
 
 }  // namespace pickplan::collision

@@ -467,3 +467,67 @@ TEST(SphereChecker, ConservativeAgainstFclOnShippedUr5) {
 
 }  // namespace
 }  // namespace pickplan::collision
+
+namespace pickplan::collision {
+namespace {
+
+// motion_in_collision agrees with checking every state of the motion one by one, for both
+// checkers, and stops early on colliding motions.
+TEST(MotionCheck, AgreesWithEveryStateAndStopsEarly) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto& p = panda();
+  const Scene& scene = testing::MbmData::panda_scenes()[0];
+  FclChecker fcl(p.model, p.links, scene);
+  SphereChecker fast(p.model, p.generated, scene, p.acm);
+  Rng rng(5);
+  int colliding = 0, free = 0;
+  long early = 0, total_states = 0;
+  for (int m = 0; m < 60; ++m) {
+    const auto a = robot::random_configuration(p.model, rng);
+    auto b = a;
+    for (int j = 0; j < 7; ++j) {
+      const auto& J = p.model.joints[p.model.q_joints[j]];
+      b[j] = std::clamp(a[j] + rng.uniform(-0.6, 0.6), J.lower, J.upper);
+    }
+    const double step = 0.05;
+    for (CollisionChecker* c :
+         {static_cast<CollisionChecker*>(&fcl), static_cast<CollisionChecker*>(&fast)}) {
+      int checked = 0;
+      const bool hit = c->motion_in_collision(a, b, step, &checked);
+      double span = 0;
+      for (int j = 0; j < 7; ++j) span = std::max(span, std::abs(b[j] - a[j]));
+      const int n = static_cast<int>(std::ceil(span / step)) + 1;
+      bool any = false;
+      std::vector<double> q(7);
+      for (int i = 0; i < n; ++i) {
+        const double t = n > 1 ? static_cast<double>(i) / (n - 1) : 0.0;
+        for (int j = 0; j < 7; ++j) q[j] = a[j] + t * (b[j] - a[j]);
+        any |= c->in_collision(q);
+      }
+      EXPECT_EQ(hit, any) << "motion " << m;
+      if (!hit) {
+        EXPECT_EQ(checked, n);
+      }
+      if (hit) {
+        early += n - checked;
+        total_states += n;
+      }
+      (hit ? colliding : free) += 1;
+    }
+  }
+  EXPECT_GT(colliding, 5);
+  EXPECT_GT(free, 5);
+  EXPECT_GT(early, 0);  // colliding motions stop before checking every state
+  std::vector<double> a(7, 0.0), b(7, 0.0), bad(6, 0.0);
+  EXPECT_THROW(fast.motion_in_collision(a, b, 0.0), InputError);
+  EXPECT_THROW(fast.motion_in_collision(a, bad, 0.1), InputError);
+  b[0] = std::nan("");
+  EXPECT_THROW(fast.motion_in_collision(a, b, 0.1), InputError);
+  int checked = 0;
+  b[0] = 0;
+  fast.motion_in_collision(a, b, 0.1, &checked);
+  EXPECT_EQ(checked, 1);  // a zero-length motion is one state
+}
+
+}  // namespace
+}  // namespace pickplan::collision
