@@ -13,5 +13,6 @@ pickplan_module(geometry
     sampling.cpp
     mesh_bvh.cpp
     raycaster.cpp
+    primitive_fit.cpp
   PUBLIC_DEPS pickplan::core Eigen3::Eigen
   PRIVATE_DEPS assimp::assimp embree Qhull::qhull_r)
