@@ -1,5 +1,5 @@
 find_package(Threads REQUIRED)
 pickplan_module(grasp
-  SOURCES evaluate.cpp generator.cpp grasp.cpp medial.cpp robust.cpp sampling_generators.cpp
+  SOURCES evaluate.cpp generator.cpp grasp.cpp medial.cpp primitives.cpp robust.cpp sampling_generators.cpp
   PUBLIC_DEPS pickplan::hand pickplan::quality
   PRIVATE_DEPS Threads::Threads)

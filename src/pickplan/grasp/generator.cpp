@@ -82,12 +82,13 @@ bool CandidateGenerator::next(GraspCandidate& out) {
 }
 
 std::vector<std::string> generator_names() {
-  return {"surface-normal", "antipodal", "medial", "medial-grid"};
+  return {"surface-normal", "antipodal", "primitives", "medial", "medial-grid"};
 }
 
 std::unique_ptr<CandidateGenerator> make_generator(const std::string& name) {
   if (name == "surface-normal") return detail::make_surface_normal();
   if (name == "antipodal") return detail::make_antipodal();
+  if (name == "primitives") return detail::make_primitives();
   if (name == "medial") return detail::make_medial();
   if (name == "medial-grid") return detail::make_medial_grid();
   std::string known;

@@ -15,6 +15,7 @@ bool approach_clear(const ObjectContext& object, const Vec3& centre, const Vec3&
 
 std::unique_ptr<CandidateGenerator> make_surface_normal();
 std::unique_ptr<CandidateGenerator> make_antipodal();
+std::unique_ptr<CandidateGenerator> make_primitives();
 std::unique_ptr<CandidateGenerator> make_medial();
 std::unique_ptr<CandidateGenerator> make_medial_grid();
 

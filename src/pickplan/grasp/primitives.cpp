@@ -1,0 +1,432 @@
+// `primitives`: the object decomposed into boxes, cylinders, spheres and cones
+// (geometry::decompose_into_primitives) and Miller-style grasp rules per primitive (Miller,
+// Knoop, Christensen & Allen, "Automatic grasp planning using shape primitives", ICRA 2003):
+// start points, approach directions, rolls and a preshape per primitive kind.
+//
+//   box:      approach each face along its inward normal, at the face centre and at ±1/4 of the
+//             face along the edge that is not the closing axis; closing parallel to each face
+//             edge whose box width fits the hand (rolls 0° / 90° to the edges, then +180°);
+//   cylinder: approach perpendicular to the axis, toward it, at 8 angles around it and at the
+//             middle and ±0.3 of the height, closing across the diameter; onto the end caps along
+//             the axis (closing across the cap, 4 rolls) when the diameter fits; from the side
+//             closing along the axis when the height fits;
+//   sphere:   approach toward the centre from 32 directions spread evenly (Fibonacci sphere),
+//             rolls 0° and 90°;
+//   cone:     like the cylinder side (closing perpendicular to the axis, where the local diameter
+//             fits) and the caps that fit.
+// Candidates come best-first: tier 0 (face centres, mid heights, main rolls), tier 1 (offsets,
+// other rolls), tier 2 (the same turned by 180°), tier 3 (rules whose approach line is blocked
+// by the object, e.g. a face hidden behind another part); within a tier the primitives take
+// turns, largest area first. When the rules are exhausted the stream continues with seeded
+// random jitter of the valid rules (positions along the face / axis, angles around the
+// primitive, tilts and rolls up to ±jitter), so the generator does not run dry.
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "pickplan/core/rng.hpp"
+#include "pickplan/geometry/primitive_fit.hpp"
+#include "pickplan/grasp/detail/generators.hpp"
+
+namespace pickplan::grasp::detail {
+
+namespace {
+
+using geometry::FittedPrimitive;
+using geometry::PrimitiveKind;
+
+enum class Family : std::uint8_t { kBoxFace, kSide, kCap, kSphere, kAlongAxis };
+
+// One grasp rule: a candidate plus what its jitter may vary.
+struct Rule {
+  int prim = 0;
+  Family family = Family::kBoxFace;
+  int tier = 0;
+  Vec3 start = Vec3::Zero();
+  Vec3 approach = Vec3::UnitZ();
+  Vec3 closing = Vec3::UnitY();
+  double depth = 0;
+  // kBoxFace: face axis k, closing axis j, the other axis o, face side sign.
+  int k = 0, j = 1, o = 2;
+  double sign = 1;
+  bool blocked = false;
+};
+
+Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
+  return Eigen::AngleAxisd(angle, axis.normalized()) * v;
+}
+
+// A preshape of the hand whose taxonomy type is the first of `wanted` it has, else "open"
+// (else the first preshape). `type` receives the preshape's type (or `fallback_type`).
+std::string pick_preshape(const hand::HandModel& hand, std::initializer_list<const char*> wanted,
+                          const char* fallback_type, std::string& type) {
+  for (const char* w : wanted) {
+    for (const auto& [name, sem] : hand.preshape_semantics) {
+      if (sem.grasp_type == w) {
+        type = sem.grasp_type;
+        return name;
+      }
+    }
+  }
+  type = fallback_type;
+  if (hand.preshapes.count("open") != 0 || hand.preshapes.empty()) return "open";
+  return hand.preshapes.begin()->first;
+}
+
+class Primitives final : public CandidateGenerator {
+ public:
+  Primitives() : CandidateGenerator("primitives") {}
+
+  std::string settings_json() const override {
+    return nlohmann::json{{"samples", fit_.samples},
+                          {"max_error", fit_.max_error},
+                          {"max_depth", fit_.max_depth},
+                          {"max_primitives", fit_.max_primitives},
+                          {"min_part_aperture_fraction", min_part_fraction_},
+                          {"split_gain", fit_.split_gain},
+                          {"split_planes", fit_.split_planes},
+                          {"cones", fit_.cones},
+                          {"aperture_fraction", aperture_fraction_},
+                          {"depth_aperture_fraction", depth_fraction_},
+                          {"side_angles", side_angles_},
+                          {"sphere_directions", sphere_directions_},
+                          {"jitter_deg", jitter_ * 180.0 / M_PI}}
+        .dump();
+  }
+
+  std::string stats_json() const override {
+    nlohmann::json prims = nlohmann::json::array();
+    for (std::size_t i = 0; i < dec_.primitives.size(); ++i) {
+      const auto& p = dec_.primitives[i];
+      const Eigen::Quaterniond q(p.axes);
+      prims.push_back({{"kind", geometry::to_string(p.kind)},
+                       {"center_m", {p.center.x(), p.center.y(), p.center.z()}},
+                       {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}},
+                       {"size_m", {p.size.x(), p.size.y(), p.size.z()}},
+                       {"fit_error", p.fit_error},
+                       {"mean_distance_m", p.mean_distance},
+                       {"area_m2", p.area},
+                       {"samples", p.samples},
+                       {"depth", p.depth},
+                       {"rules", rules_per_prim_.empty() ? 0 : rules_per_prim_[i]}});
+    }
+    return nlohmann::json{{"primitives", prims},
+                          {"samples", dec_.samples},
+                          {"splits", dec_.splits},
+                          {"decomposition_complete", dec_.complete},
+                          {"rules", rules_.size()},
+                          {"rules_blocked", blocked_},
+                          {"rules_complete", rules_complete_}}
+        .dump();
+  }
+
+ protected:
+  void do_prepare(const ObjectContext& object, const hand::HandModel& hand, std::uint64_t seed,
+                  const Deadline& deadline) override {
+    object_ = &object;
+    rng_.reseed(seed ^ 0x2545f4914f6cdd1dULL);
+    rules_.clear();
+    valid_.clear();
+    rules_per_prim_.clear();
+    cursor_ = 0;
+    blocked_ = 0;
+    rules_complete_ = true;
+    max_width_ = aperture_fraction_ * hand.max_aperture;
+    depth_cap_ = depth_fraction_ * hand.max_aperture;
+    half_aperture_ = 0.5 * hand.max_aperture;
+    geometry::PrimitiveFitSettings fs = fit_;
+    fs.min_part_size = min_part_fraction_ * hand.max_aperture;
+    dec_ = geometry::decompose_into_primitives(object.mesh, fs, seed, deadline);
+    preshape_[0] = pick_preshape(hand, {"power_parallel", "power_cylindrical"}, "power_parallel",
+                                 type_[0]);  // box
+    preshape_[1] = pick_preshape(hand, {"power_cylindrical"}, "power_parallel", type_[1]);
+    preshape_[2] =
+        pick_preshape(hand, {"power_spherical", "precision_tripod"}, "power_parallel", type_[2]);
+    preshape_[3] = preshape_[1];  // cone: as the cylinder
+    type_[3] = type_[1];
+
+    std::vector<std::vector<Rule>> per(dec_.primitives.size());
+    for (std::size_t i = 0; i < dec_.primitives.size(); ++i) {
+      if (deadline.expired()) {
+        rules_complete_ = false;
+        break;
+      }
+      make_rules(static_cast<int>(i), per[i]);
+    }
+    rules_per_prim_.assign(dec_.primitives.size(), 0);
+    // Blocked approach lines go last (tier 3).
+    for (auto& list : per) {
+      for (auto& r : list) {
+        if (deadline.expired()) {
+          rules_complete_ = false;
+          break;
+        }
+        r.blocked = !approach_clear(object, r.start + r.depth * r.approach, r.approach, r.closing,
+                                    half_aperture_, hand.max_aperture);
+        if (r.blocked) r.tier = 3, ++blocked_;
+      }
+    }
+    // Best-first order: by tier, the primitives (largest area first) taking turns.
+    for (int tier = 0; tier <= 3; ++tier) {
+      std::vector<std::size_t> pos(per.size(), 0);
+      bool any = true;
+      while (any) {
+        any = false;
+        for (std::size_t i = 0; i < per.size(); ++i) {
+          while (pos[i] < per[i].size() && per[i][pos[i]].tier != tier) ++pos[i];
+          if (pos[i] < per[i].size()) {
+            rules_.push_back(per[i][pos[i]++]);
+            ++rules_per_prim_[i];
+            any = true;
+          }
+        }
+      }
+    }
+    for (std::size_t r = 0; r < rules_.size(); ++r)
+      if (!rules_[r].blocked) valid_.push_back(r);
+    if (valid_.empty())
+      for (std::size_t r = 0; r < rules_.size(); ++r) valid_.push_back(r);
+  }
+
+  bool do_next(GraspCandidate& c) override {
+    if (rules_.empty()) return false;  // no primitive fits the hand: an empty generator
+    if (cursor_ < rules_.size()) {
+      emit(rules_[cursor_++], c);
+      return true;
+    }
+    // Jitter phase: a random valid rule, varied; the first of a few draws whose approach line
+    // is clear.
+    Rule r;
+    for (int k = 0; k < kJitterTries; ++k) {
+      r = jittered(rules_[valid_[rng_.uniform_int(valid_.size())]]);
+      if (approach_clear(*object_, r.start + r.depth * r.approach, r.approach, r.closing,
+                         half_aperture_, 2 * half_aperture_))
+        break;
+    }
+    emit(r, c);
+    return true;
+  }
+
+ private:
+  void emit(const Rule& r, GraspCandidate& c) const {
+    const int kind = static_cast<int>(dec_.primitives[static_cast<std::size_t>(r.prim)].kind);
+    c.grasp_type = type_[kind];
+    c.preshape = preshape_[kind];
+    c.start_point = r.start;
+    c.approach = r.approach;
+    c.roll = roll_for_closing(r.approach, r.closing);
+    c.depth = r.depth;
+  }
+
+  bool fits(double width) const { return width > 0 && width <= max_width_; }
+  double depth_for(double half_extent) const { return std::min(half_extent, depth_cap_); }
+
+  void make_rules(int pi, std::vector<Rule>& out) const {
+    const FittedPrimitive& p = dec_.primitives[static_cast<std::size_t>(pi)];
+    Rule base;
+    base.prim = pi;
+    switch (p.kind) {
+      case PrimitiveKind::kBox:
+        for (int k = 0; k < 3; ++k)
+          for (const double sign : {1.0, -1.0})
+            for (int j = 0; j < 3; ++j) {
+              if (j == k || !fits(p.size[j])) continue;
+              const int o = 3 - k - j;
+              Rule r = base;
+              r.family = Family::kBoxFace;
+              r.k = k, r.j = j, r.o = o, r.sign = sign;
+              r.approach = -sign * p.axes.col(k);
+              r.closing = p.axes.col(j);
+              r.depth = depth_for(0.5 * p.size[k]);
+              const Vec3 face = p.center + sign * 0.5 * p.size[k] * p.axes.col(k);
+              for (const double off : {0.0, 0.25, -0.25}) {
+                if (off != 0 && std::abs(off) * p.size[o] < kMinOffset) continue;
+                r.start = face + off * p.size[o] * p.axes.col(o);
+                r.tier = off == 0 ? 0 : 1;
+                out.push_back(r);
+              }
+            }
+        break;
+      case PrimitiveKind::kCylinder:
+      case PrimitiveKind::kCone: {
+        const Vec3 a = p.axis();
+        const Vec3 u0 = p.axes.col(0);
+        const double h = p.size.z();
+        const bool cone = p.kind == PrimitiveKind::kCone;
+        auto radius_at = [&](double z) {  // z from the centre along the axis
+          if (!cone) return p.size.x();
+          return p.size.x() + (p.size.y() - p.size.x()) * (z / h + 0.5);
+        };
+        for (const double zf : {0.0, 0.3, -0.3}) {
+          const double z = zf * h;
+          if (zf != 0 && std::abs(z) < kMinOffset) continue;
+          const double rz = radius_at(z);
+          if (!fits(2 * rz)) continue;
+          for (int q = 0; q < side_angles_; ++q) {
+            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / side_angles_);
+            Rule r = base;
+            r.family = Family::kSide;
+            r.approach = -out_dir;
+            r.closing = a.cross(out_dir).normalized();
+            r.start = p.center + z * a + rz * out_dir;
+            r.depth = depth_for(rz);
+            r.tier = zf == 0 ? 0 : 1;
+            out.push_back(r);
+          }
+        }
+        for (const double sign : {1.0, -1.0}) {
+          const double rc = radius_at(sign * 0.5 * h);
+          if (!fits(2 * rc)) continue;
+          for (int q = 0; q < 4; ++q) {
+            Rule r = base;
+            r.family = Family::kCap;
+            r.sign = sign;
+            r.approach = -sign * a;
+            r.closing = rotate_about(u0, a, M_PI / 4 * q);
+            r.start = p.center + sign * 0.5 * h * a;
+            r.depth = depth_for(0.5 * h);
+            r.tier = q == 0 ? 0 : 1;
+            out.push_back(r);
+          }
+        }
+        if (fits(h)) {  // short parts: from the side, closing along the axis
+          const double rm = std::max(p.size.x(), cone ? p.size.y() : 0.0);
+          for (int q = 0; q < side_angles_; q += 2) {
+            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / side_angles_);
+            Rule r = base;
+            r.family = Family::kAlongAxis;
+            r.approach = -out_dir;
+            r.closing = a;
+            r.start = p.center + radius_at(0) * out_dir;
+            r.depth = depth_for(rm);
+            r.tier = 1;
+            out.push_back(r);
+          }
+        }
+        break;
+      }
+      case PrimitiveKind::kSphere: {
+        const double rs = p.size.x();
+        if (!fits(2 * rs)) break;
+        const double golden = M_PI * (3 - std::sqrt(5.0));
+        for (int roll = 0; roll < 2; ++roll)
+          for (int q = 0; q < sphere_directions_; ++q) {
+            const double z = 1 - (2 * q + 1.0) / sphere_directions_;
+            const double rho = std::sqrt(std::max(0.0, 1 - z * z));
+            const Vec3 dir_local(rho * std::cos(golden * q), rho * std::sin(golden * q), z);
+            const Vec3 out_dir = p.axes * dir_local;
+            Rule r = base;
+            r.family = Family::kSphere;
+            r.approach = -out_dir;
+            r.closing = rotate_about(reference_closing(r.approach), r.approach, roll * M_PI / 2);
+            r.start = p.center + rs * out_dir;
+            r.depth = depth_for(rs);
+            r.tier = roll;
+            out.push_back(r);
+          }
+        break;
+      }
+    }
+    // Tier 2: every rule of tiers 0 and 1 with the hand turned by 180° about the approach (a
+    // different hand pose; for asymmetric hands a different grasp).
+    const std::size_t n = out.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (out[i].family == Family::kSphere) continue;  // its rolls already cover the circle
+      Rule r = out[i];
+      r.closing = -r.closing;
+      r.tier = 2;
+      out.push_back(r);
+    }
+  }
+
+  Rule jittered(const Rule& base) {
+    const FittedPrimitive& p = dec_.primitives[static_cast<std::size_t>(base.prim)];
+    Rule r = base;
+    switch (base.family) {
+      case Family::kBoxFace: {
+        const Vec3 face = p.center + base.sign * 0.5 * p.size[base.k] * p.axes.col(base.k);
+        r.start = face + rng_.uniform(-0.4, 0.4) * p.size[base.o] * p.axes.col(base.o) +
+                  rng_.uniform(-0.1, 0.1) * p.size[base.j] * p.axes.col(base.j);
+        // Tilt the approach about the closing axis (the fingers stay on their faces).
+        r.approach = rotate_about(base.approach, base.closing, rng_.uniform(-jitter_, jitter_));
+        break;
+      }
+      case Family::kSide:
+      case Family::kAlongAxis: {
+        const Vec3 a = p.axis();
+        const double h = p.size.z();
+        const bool cone = p.kind == PrimitiveKind::kCone;
+        double z = rng_.uniform(-0.4, 0.4) * h;
+        double rz = cone ? p.size.x() + (p.size.y() - p.size.x()) * (z / h + 0.5) : p.size.x();
+        if (base.family == Family::kSide && !fits(2 * rz)) {  // keep the rule's height
+          z = (base.start - p.center).dot(a);
+          rz = cone ? p.size.x() + (p.size.y() - p.size.x()) * (z / h + 0.5) : p.size.x();
+        }
+        if (base.family == Family::kAlongAxis)
+          z = 0, rz = cone ? 0.5 * (p.size.x() + p.size.y()) : rz;
+        const Vec3 out_dir = rotate_about(p.axes.col(0), a, rng_.uniform(0, 2 * M_PI));
+        r.approach = -out_dir;
+        r.closing = base.family == Family::kSide ? Vec3(a.cross(out_dir).normalized()) : a;
+        r.start = p.center + z * a + rz * out_dir;
+        // Tilt about the closing axis.
+        r.approach = rotate_about(r.approach, r.closing, rng_.uniform(-jitter_, jitter_));
+        break;
+      }
+      case Family::kCap: {
+        const Vec3 a = p.axis();
+        const double rc =
+            p.kind == PrimitiveKind::kCone ? (base.sign > 0 ? p.size.y() : p.size.x()) : p.size.x();
+        const Vec3 off = rotate_about(p.axes.col(0), a, rng_.uniform(0, 2 * M_PI));
+        r.start = p.center + base.sign * 0.5 * p.size.z() * a + rng_.uniform(0, 0.2) * rc * off;
+        r.closing = rotate_about(p.axes.col(0), a, rng_.uniform(0, 2 * M_PI));
+        r.approach = rotate_about(base.approach, r.closing, rng_.uniform(-jitter_, jitter_));
+        break;
+      }
+      case Family::kSphere: {
+        Vec3 d(rng_.normal(), rng_.normal(), rng_.normal());
+        if (d.norm() < 1e-9) d = Vec3::UnitZ();
+        d.normalize();
+        r.approach = -d;
+        r.start = p.center + p.size.x() * d;
+        r.closing =
+            rotate_about(reference_closing(r.approach), r.approach, rng_.uniform(0, 2 * M_PI));
+        return r;
+      }
+    }
+    // Roll jitter: the closing axis turned about the (new) approach.
+    r.closing = r.closing - r.closing.dot(r.approach) * r.approach;
+    if (r.closing.norm() < 1e-9) r.closing = reference_closing(r.approach);
+    r.closing = rotate_about(r.closing.normalized(), r.approach, rng_.uniform(-jitter_, jitter_));
+    return r;
+  }
+
+  static constexpr double kMinOffset = 0.01;  // m: offsets closer than this give no new grasp
+  static constexpr int kJitterTries = 4;
+
+  geometry::PrimitiveFitSettings fit_;
+  double min_part_fraction_ = 0.25;  // parts thinner than this × max aperture are not split off
+  double aperture_fraction_ = 0.9;   // a width across the closing axis up to this × max aperture
+  double depth_fraction_ = 0.4;      // TCP at most this × max aperture past the start point
+  int side_angles_ = 8;
+  int sphere_directions_ = 32;
+  double jitter_ = 10.0 * M_PI / 180.0;
+
+  const ObjectContext* object_ = nullptr;
+  geometry::PrimitiveDecomposition dec_;
+  std::vector<Rule> rules_;
+  std::vector<std::size_t> valid_;
+  std::vector<int> rules_per_prim_;
+  std::string preshape_[4], type_[4];
+  std::size_t cursor_ = 0;
+  long blocked_ = 0;
+  bool rules_complete_ = true;
+  double max_width_ = 0, depth_cap_ = 0, half_aperture_ = 0;
+  Rng rng_;
+};
+
+}  // namespace
+
+std::unique_ptr<CandidateGenerator> make_primitives() { return std::make_unique<Primitives>(); }
+
+}  // namespace pickplan::grasp::detail
