@@ -133,7 +133,13 @@ void print_table() {
     const char* only = std::getenv("PICKPLAN_BENCH_HANDS");  // e.g. "barrett_bh8,armar_hand"
     if (only == nullptr || std::string(only).find(hn) != std::string::npos) hands.push_back(hn);
   }
-  const auto planners = grasp::generator_names();
+  std::vector<std::string> planners;
+  for (const auto& p : grasp::generator_names()) {
+    const char* only = std::getenv("PICKPLAN_BENCH_PLANNERS");  // e.g. "primitives,antipodal"
+    if (only == nullptr || *only == 0 ||
+        (std::string(",") + only + ",").find("," + p + ",") != std::string::npos)
+      planners.push_back(p);
+  }
   const auto objs = objects();
   if (objs.empty()) {
     std::printf("shared data missing at %s: no table\n", PICKPLAN_SHARED_DATA);
@@ -198,8 +204,8 @@ void print_table() {
       "surface-normal; >= %d distinct FC within 0.1 s parallel jaw, 0.3 s Barrett, 0.5 s "
       "five-finger)\n",
       n);
-  std::printf("%-26s %-13s %8s %8s %8s %8s  %-10s %-10s %s\n", "object", "hand", "surf-n",
-              "antipod", "medial", "m-grid", "best", "t100 best", "floors");
+  std::printf("%-26s %-13s %8s %8s %8s %8s %8s  %-10s %-10s %s\n", "object", "hand", "surf-n",
+              "antipod", "prims", "medial", "m-grid", "best", "t100 best", "floors");
   for (const auto& [key, by] : rows) {
     const auto bar = key.find('|');
     auto pct = [&](const std::string& p) {
@@ -208,8 +214,10 @@ void print_table() {
     };
     const double sn = pct("surface-normal"), an = pct("antipodal"), me = pct("medial"),
                  mg = pct("medial-grid");
+    const double pr = pct("primitives");
     const std::string best = mg >= me ? "medial-grid" : "medial";
-    const auto& br = by.at(best);
+    const auto bit = by.find(best);
+    const bool best_ok = bit != by.end() && bit->second.ok;
     const bool fc_ok = std::max(me, mg) >= 80 && std::max(me, mg) >= sn;
     // fastest planner to n distinct FC grasps
     double t_best = 1e9;
@@ -221,23 +229,22 @@ void print_table() {
       }
     }
     const std::string hand_name = key.substr(bar + 1);
-    const double t_floor =
-        hand_name == "barrett_bh8" ? 0.3 : hand_name == "armar_hand" ? 0.5 : 0.1;
+    const double t_floor = hand_name == "barrett_bh8" ? 0.3 : hand_name == "armar_hand" ? 0.5 : 0.1;
     const bool speed_ok = t_best <= t_floor;
     floor_fail += !(fc_ok && speed_ok);
     auto cell = [](double v) {
-      static char buf[4][16];
+      static char buf[8][16];
       static int k = 0;
-      char* b = buf[k++ & 3];
+      char* b = buf[k++ & 7];
       if (v < 0)
         std::snprintf(b, 16, "%8s", "n/a");
       else
         std::snprintf(b, 16, "%8.1f", v);
       return b;
     };
-    std::printf("%-26s %-13s %s %s %s %s  %-10s %5.3f %-10s %s%s\n", key.substr(0, bar).c_str(),
-                key.substr(bar + 1).c_str(), cell(sn), cell(an), cell(me), cell(mg),
-                br.ok ? best.c_str() : "n/a", t_best < 1e9 ? t_best : -1.0, fastest.c_str(),
+    std::printf("%-26s %-13s %s %s %s %s %s  %-10s %5.3f %-10s %s%s\n", key.substr(0, bar).c_str(),
+                key.substr(bar + 1).c_str(), cell(sn), cell(an), cell(pr), cell(me), cell(mg),
+                best_ok ? best.c_str() : "n/a", t_best < 1e9 ? t_best : -1.0, fastest.c_str(),
                 fc_ok ? "FC ok" : "FC FAIL", speed_ok ? ", time ok" : ", time FAIL");
   }
   std::printf("rows failing a floor: %d\n", floor_fail);

@@ -1,6 +1,7 @@
 // `pickplan grasps plan` end to end.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -14,6 +15,27 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 const fs::path kBracket = fs::path(PICKPLAN_SOURCE_DIR) / "data/objects/bracket.stl";
+
+TEST(CliGraspsPlan, PrimitivesPlannerReportsItsPrimitives) {
+  // The demo L-bracket: two (or three, the corner) thin boxes, grasped across their 4 mm.
+  const auto r = run_cli("grasps plan " + quote(kBracket) +
+                         " --hand franka_hand --planner primitives --n 10 --budget 5 --seed 2 "
+                         "--json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  EXPECT_EQ(j["planner"], "primitives");
+  EXPECT_EQ(j["distinct_fc"], 10);
+  const auto& prims = j["stats"]["primitives"];
+  ASSERT_GE(prims.size(), 2u) << j["stats"].dump();
+  for (const auto& p : prims) {
+    EXPECT_EQ(p["kind"], "box") << p.dump();
+    EXPECT_NEAR(std::min({p["size_m"][0].get<double>(), p["size_m"][1].get<double>(),
+                          p["size_m"][2].get<double>()}),
+                0.004, 0.0005)
+        << p.dump();
+  }
+  EXPECT_GT(j["stats"]["rules"].get<int>(), 0);
+}
 
 TEST(CliGraspsPlan, JsonSummaryAndGrasps) {
   const auto r = run_cli("grasps plan " + quote(kBracket) +

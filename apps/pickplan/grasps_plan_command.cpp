@@ -216,7 +216,8 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g) {
   plan->add_option("--unit", o->unit, "unit of the mesh file: auto, m, cm, mm, in")
       ->capture_default_str();
   plan->add_option("--hand", o->hand, "shipped hand name or hand YAML")->required();
-  plan->add_option("--planner", o->planner, "surface-normal, antipodal, medial or medial-grid")
+  plan->add_option("--planner", o->planner,
+                   "surface-normal, antipodal, primitives, medial or medial-grid")
       ->required();
   plan->add_option("--n", o->n, "stop after this many distinct force-closure grasps")
       ->capture_default_str();

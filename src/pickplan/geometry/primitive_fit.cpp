@@ -492,12 +492,23 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
     std::vector<double> t(n);
     double best_score = kInf, best_t = 0;
     int best_axis = -1;
-    auto evaluate = [&](int ax, double cut, double tmin, double tmax) {
-      if (cut - tmin < st.min_part_size || tmax - cut < st.min_part_size) return;
+    auto evaluate = [&](int ax, double cut) {
       lo.clear();
       hi.clear();
-      for (std::size_t i = 0; i < n; ++i) (t[i] < cut ? lo : hi).push_back(p.s[i]);
+      Aabb lo_box, hi_box;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (t[i] < cut) {
+          lo.push_back(p.s[i]);
+          lo_box.extend(p.s[i].point);
+        } else {
+          hi.push_back(p.s[i]);
+          hi_box.extend(p.s[i].point);
+        }
+      }
       if (lo.size() < min_child || hi.size() < min_child) return;
+      if (lo_box.extent().maxCoeff() < st.min_part_size ||
+          hi_box.extent().maxCoeff() < st.min_part_size)
+        return;
       const FittedPrimitive a = best_fit(lo, st, frames, true);
       const FittedPrimitive b = best_fit(hi, st, frames, true);
       const double sc = (a.mean_distance * static_cast<double>(lo.size()) +
@@ -517,8 +528,7 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
       tmins[ax] = tmin;
       tmaxs[ax] = tmax;
       for (int k = 1; k <= st.split_planes; ++k) {
-        evaluate(static_cast<int>(ax), tmin + (tmax - tmin) * k / (st.split_planes + 1.0), tmin,
-                 tmax);
+        evaluate(static_cast<int>(ax), tmin + (tmax - tmin) * k / (st.split_planes + 1.0));
       }
     }
     if (best_axis < 0) return false;
@@ -529,8 +539,8 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
       for (int r = 0; r < 3 && !deadline.expired(); ++r) {
         step *= 0.5;
         const double centre = best_t;
-        evaluate(best_axis, centre - step, tmins[ax], tmaxs[ax]);
-        evaluate(best_axis, centre + step, tmins[ax], tmaxs[ax]);
+        evaluate(best_axis, centre - step);
+        evaluate(best_axis, centre + step);
       }
     }
     if (!(best_score < st.split_gain * p.fit.mean_distance)) return false;

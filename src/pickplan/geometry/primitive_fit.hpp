@@ -64,7 +64,7 @@ struct PrimitiveFitSettings {
   double max_error = 0.04;   ///< a part with a larger fit error is split (if allowed)
   int max_depth = 3;         ///< splits along one branch at most
   int max_primitives = 8;    ///< parts in the result at most (≥ 1)
-  double min_part_size = 0;  ///< m: a part whose children would be smaller (largest extent) stays
+  double min_part_size = 0;  ///< m: no split leaves a child whose largest extent is smaller
   double split_gain = 0.6;   ///< split only when the children's mean distance is below this ×
   int split_planes = 8;      ///< coarse plane positions per axis (then 2 refinements)
   double min_split_fraction = 0.05;  ///< each child keeps at least this share of the samples

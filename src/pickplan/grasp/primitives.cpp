@@ -91,7 +91,8 @@ class Primitives final : public CandidateGenerator {
                           {"depth_aperture_fraction", depth_fraction_},
                           {"side_angles", side_angles_},
                           {"sphere_directions", sphere_directions_},
-                          {"jitter_deg", jitter_ * 180.0 / M_PI}}
+                          {"tilt_deg", tilt_ * 180.0 / M_PI},
+                          {"roll_jitter_deg", jitter_ * 180.0 / M_PI}}
         .dump();
   }
 
@@ -349,7 +350,7 @@ class Primitives final : public CandidateGenerator {
         r.start = face + rng_.uniform(-0.4, 0.4) * p.size[base.o] * p.axes.col(base.o) +
                   rng_.uniform(-0.1, 0.1) * p.size[base.j] * p.axes.col(base.j);
         // Tilt the approach about the closing axis (the fingers stay on their faces).
-        r.approach = rotate_about(base.approach, base.closing, rng_.uniform(-jitter_, jitter_));
+        r.approach = rotate_about(base.approach, base.closing, rng_.uniform(-tilt_, tilt_));
         break;
       }
       case Family::kSide:
@@ -370,7 +371,7 @@ class Primitives final : public CandidateGenerator {
         r.closing = base.family == Family::kSide ? Vec3(a.cross(out_dir).normalized()) : a;
         r.start = p.center + z * a + rz * out_dir;
         // Tilt about the closing axis.
-        r.approach = rotate_about(r.approach, r.closing, rng_.uniform(-jitter_, jitter_));
+        r.approach = rotate_about(r.approach, r.closing, rng_.uniform(-tilt_, tilt_));
         break;
       }
       case Family::kCap: {
@@ -380,7 +381,7 @@ class Primitives final : public CandidateGenerator {
         const Vec3 off = rotate_about(p.axes.col(0), a, rng_.uniform(0, 2 * M_PI));
         r.start = p.center + base.sign * 0.5 * p.size.z() * a + rng_.uniform(0, 0.2) * rc * off;
         r.closing = rotate_about(p.axes.col(0), a, rng_.uniform(0, 2 * M_PI));
-        r.approach = rotate_about(base.approach, r.closing, rng_.uniform(-jitter_, jitter_));
+        r.approach = rotate_about(base.approach, r.closing, rng_.uniform(-tilt_, tilt_));
         break;
       }
       case Family::kSphere: {
@@ -410,7 +411,8 @@ class Primitives final : public CandidateGenerator {
   double depth_fraction_ = 0.4;      // TCP at most this × max aperture past the start point
   int side_angles_ = 8;
   int sphere_directions_ = 32;
-  double jitter_ = 10.0 * M_PI / 180.0;
+  double tilt_ = 25.0 * M_PI / 180.0;    // jitter: approach tilt about the closing axis
+  double jitter_ = 10.0 * M_PI / 180.0;  // jitter: roll about the approach
 
   const ObjectContext* object_ = nullptr;
   geometry::PrimitiveDecomposition dec_;

@@ -175,7 +175,7 @@ TEST(PrimitiveFit, LimitsAndDeadline) {
   s.max_depth = 0;
   EXPECT_EQ(decompose_into_primitives(mesh, s, 1).primitives.size(), 1u);
   s.max_depth = 3;
-  s.min_part_size = 0.05;  // no child may be thinner than 5 cm along the cut axis
+  s.min_part_size = 0.11;  // no child may be smaller than 11 cm: the ring is 10 cm across
   EXPECT_EQ(decompose_into_primitives(mesh, s, 1).primitives.size(), 1u);
   s.min_part_size = 0;
   const auto d = decompose_into_primitives(mesh, s, 1, Deadline(1e-9));

@@ -89,14 +89,14 @@ TEST(PrimitivesPlanner, CylinderSideRulesApproachTheAxisAndCloseAcrossIt) {
   for (std::size_t i = 0; i < r.records.size() && i < 300; ++i) {
     const auto& c = r.records[i].candidate;
     const Vec3 closing = candidate_tcp_pose(c, 0).linear().col(1);
-    if (std::abs(c.approach.z()) < 0.2) {  // from the side (exact or tilted ≤ 10°)
+    if (std::abs(c.approach.z()) < 0.5) {  // from the side (exact or tilted ≤ 25°)
       ++side;
       const Vec3 radial(c.start_point.x(), c.start_point.y(), 0);
       EXPECT_NEAR(radial.norm(), 0.025, 0.002) << i;
-      EXPECT_GT(-c.approach.dot(radial.normalized()), 0.97) << i;  // toward the axis
-      EXPECT_LT(std::abs(closing.z()), 0.2) << i;                  // across the diameter
+      EXPECT_GT(-c.approach.dot(radial.normalized()), 0.9) << i;  // toward the axis
+      EXPECT_LT(std::abs(closing.z()), 0.2) << i;                 // across the diameter
     } else {
-      EXPECT_GT(std::abs(c.approach.z()), 0.97) << i;  // onto a cap
+      EXPECT_GT(std::abs(c.approach.z()), 0.9) << i;  // onto a cap
     }
   }
   EXPECT_GT(side, 100);
