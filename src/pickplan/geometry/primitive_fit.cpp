@@ -29,6 +29,14 @@ const char* to_string(PrimitiveKind k) {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// A round fit (sphere, cylinder, cone) must be seen from around its centre / axis: the mean of
+// the unit directions from the centre (sphere) or from the axis (cylinder, cone) to the samples
+// is 0 for a full surface, 0.5 for a hemisphere, 2/π = 0.64 for half a cylinder and near 1 for
+// a shallow arc or cap. Above this bound the samples are a sheet (an open, curved shell) and
+// the round primitive a fiction: no fit.
+constexpr double kMaxOneSided = 0.75;
+// A split child whose mean normal component along the cut axis exceeds this is a peel.
+constexpr double kMaxPeel = 0.5;
 
 // Distance from (x, y) to the segment (ax, ay)-(bx, by) in 2-d.
 double segment_distance(double x, double y, double ax, double ay, double bx, double by) {
@@ -207,6 +215,14 @@ FittedPrimitive fit_round(std::span<const SurfaceSample> s, const Vec3& m, const
   Eigen::Vector2d c;
   double r = 0;
   if (!fit_circle(pts, c, r)) return failed(kind);
+  {
+    Eigen::Vector2d mean_dir = Eigen::Vector2d::Zero();
+    for (const auto& q : pts) {
+      const Eigen::Vector2d d = q - c;
+      if (d.norm() > 0) mean_dir += d.normalized();
+    }
+    if (mean_dir.norm() > kMaxOneSided * static_cast<double>(pts.size())) return failed(kind);
+  }
   FittedPrimitive p;
   p.kind = kind;
   p.center = m + c.x() * u + c.y() * v + 0.5 * (zmin + zmax) * a;
@@ -370,6 +386,13 @@ FittedPrimitive fit_sphere(std::span<const SurfaceSample> s) {
   const Vec3 c = -0.5 * x.head<3>();
   const double r2 = c.squaredNorm() - x[3];
   if (!(r2 > 0)) return failed(PrimitiveKind::kSphere);
+  Vec3 mean_dir = Vec3::Zero();
+  for (const auto& x : s) {
+    const Vec3 d = x.point - m - c;
+    if (d.norm() > 0) mean_dir += d.normalized();
+  }
+  if (mean_dir.norm() > kMaxOneSided * static_cast<double>(s.size()))
+    return failed(PrimitiveKind::kSphere);
   FittedPrimitive p;
   p.kind = PrimitiveKind::kSphere;
   p.center = m + c;
@@ -496,18 +519,27 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
       lo.clear();
       hi.clear();
       Aabb lo_box, hi_box;
+      double lo_n = 0, hi_n = 0;  // Σ n·axis per child
       for (std::size_t i = 0; i < n; ++i) {
+        const double na = p.s[i].normal.dot(axes[static_cast<std::size_t>(ax)]);
         if (t[i] < cut) {
           lo.push_back(p.s[i]);
           lo_box.extend(p.s[i].point);
+          lo_n += na;
         } else {
           hi.push_back(p.s[i]);
           hi_box.extend(p.s[i].point);
+          hi_n += na;
         }
       }
       if (lo.size() < min_child || hi.size() < min_child) return;
       if (lo_box.extent().maxCoeff() < st.min_part_size ||
           hi_box.extent().maxCoeff() < st.min_part_size)
+        return;
+      // A child whose normals mostly point one way along the cut axis is a peel (one face of
+      // the part sliced off with its skin), not a part.
+      if (std::abs(lo_n) > kMaxPeel * static_cast<double>(lo.size()) ||
+          std::abs(hi_n) > kMaxPeel * static_cast<double>(hi.size()))
         return;
       const FittedPrimitive a = best_fit(lo, st, frames, true);
       const FittedPrimitive b = best_fit(hi, st, frames, true);

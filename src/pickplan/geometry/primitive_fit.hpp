@@ -15,6 +15,8 @@
 //     over the non-cap samples), a frustum with radii r0 (bottom) and r1 (top);
 //   - box: candidate frames (the principal axes; the dominant face-normal frame of the whole
 //     object; each turned about its axes in 15° steps), extents from the samples; least volume.
+// A round fit whose samples lie on one side of its centre or axis (the mean unit direction from
+// it to the samples longer than 0.75: a shallow arc or cap, i.e. a curved sheet) is rejected.
 // Fit error of a primitive: mean |distance of the samples to the primitive's surface| divided by
 // the RMS distance of the samples from their centroid (dimensionless; 0 = exact). The kind of a
 // part is the fit with the least error (a cone only when it beats the cylinder clearly).
@@ -23,6 +25,8 @@
 // and size allow), try planes normal to the part's box axes and its longest principal axis at
 // evenly spaced positions (then refined around the best one), score each split by the
 // children's mean absolute distance, and split when that is below split_gain × the part's.
+// A split whose child's normals point mostly one way along the cut axis (mean component > 0.5:
+// one face sliced off with its skin, a "peel") is not considered.
 #include <cstdint>
 #include <span>
 #include <string>
