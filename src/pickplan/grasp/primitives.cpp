@@ -15,11 +15,14 @@
 //   cone:     like the cylinder side (closing perpendicular to the axis, where the local diameter
 //             fits) and the caps that fit.
 // Candidates come best-first: tier 0 (face centres, mid heights, main rolls), tier 1 (offsets,
-// other rolls), tier 2 (the same turned by 180°), tier 3 (rules whose approach line is blocked
-// by the object, e.g. a face hidden behind another part); within a tier the primitives take
-// turns, largest area first. When the rules are exhausted the stream continues with seeded
-// random jitter of the valid rules (positions along the face / axis, angles around the
-// primitive, tilts and rolls up to ±jitter), so the generator does not run dry.
+// other rolls), tier 2 (the same turned by 180°); then the same tiers for the rules whose
+// fingers would not meet the object inside the friction cone (two rays along the closing line:
+// the object is wider than the primitive there, or its faces are slanted); last the rules whose
+// approach line is blocked by the object (e.g. a face hidden behind another part). Within a
+// tier the primitives take turns, largest area first. When the rules are exhausted the stream
+// continues with seeded random jitter of the unblocked rules (positions along the face / axis,
+// angles around the primitive, tilts and rolls), the first of up to 6 draws whose approach is
+// free and whose contacts pass the friction-cone test, so the generator does not run dry.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
@@ -57,6 +60,24 @@ Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis.normalized()) * v;
 }
 
+// Would parallel fingers closing along `closing` through `centre` meet the object where its
+// surface faces them? Rays from centre ± half_open · closing inward: each must enter the object
+// (not start inside it) at a face whose outward normal is within the cone (cos_cone) around
+// the side it faces. The cheap stand-in for "the contacts are antipodal".
+bool antipodal_ok(const ObjectContext& object, const Vec3& centre, const Vec3& closing,
+                  double half_open, double cos_cone) {
+  for (const double side : {1.0, -1.0}) {
+    geometry::Ray ray;
+    ray.origin = centre + side * half_open * closing;
+    ray.dir = -side * closing;
+    ray.tmin = 0;
+    ray.tmax = 2 * half_open;
+    const auto hit = object.rays.intersect(ray);
+    if (!hit.hit || hit.normal.dot(-ray.dir) < cos_cone) return false;
+  }
+  return true;
+}
+
 // A preshape of the hand whose taxonomy type is the first of `wanted` it has, else "open"
 // (else the first preshape). `type` receives the preshape's type (or `fallback_type`).
 std::string pick_preshape(const hand::HandModel& hand, std::initializer_list<const char*> wanted,
@@ -88,6 +109,7 @@ class Primitives final : public CandidateGenerator {
                           {"split_planes", fit_.split_planes},
                           {"cones", fit_.cones},
                           {"aperture_fraction", aperture_fraction_},
+                          {"cone_fraction", cone_fraction_},
                           {"depth_aperture_fraction", depth_fraction_},
                           {"side_angles", side_angles_},
                           {"sphere_directions", sphere_directions_},
@@ -112,13 +134,10 @@ class Primitives final : public CandidateGenerator {
                        {"depth", p.depth},
                        {"rules", rules_per_prim_.empty() ? 0 : rules_per_prim_[i]}});
     }
-    return nlohmann::json{{"primitives", prims},
-                          {"samples", dec_.samples},
-                          {"splits", dec_.splits},
-                          {"decomposition_complete", dec_.complete},
-                          {"rules", rules_.size()},
-                          {"rules_blocked", blocked_},
-                          {"rules_complete", rules_complete_}}
+    return nlohmann::json{{"primitives", prims},          {"samples", dec_.samples},
+                          {"splits", dec_.splits},        {"decomposition_complete", dec_.complete},
+                          {"rules", rules_.size()},       {"rules_blocked", blocked_},
+                          {"rules_not_antipodal", poor_}, {"rules_complete", rules_complete_}}
         .dump();
   }
 
@@ -134,6 +153,8 @@ class Primitives final : public CandidateGenerator {
     blocked_ = 0;
     rules_complete_ = true;
     max_width_ = aperture_fraction_ * hand.max_aperture;
+    cos_cone_ = std::cos(cone_fraction_ * std::atan(hand.friction));
+    poor_ = 0;
     depth_cap_ = depth_fraction_ * hand.max_aperture;
     half_aperture_ = 0.5 * hand.max_aperture;
     geometry::PrimitiveFitSettings fs = fit_;
@@ -156,20 +177,25 @@ class Primitives final : public CandidateGenerator {
       make_rules(static_cast<int>(i), per[i]);
     }
     rules_per_prim_.assign(dec_.primitives.size(), 0);
-    // Blocked approach lines go last (tier 3).
+    // Rules failing the friction-cone test go after the others, blocked approach lines last.
     for (auto& list : per) {
       for (auto& r : list) {
         if (deadline.expired()) {
           rules_complete_ = false;
           break;
         }
-        r.blocked = !approach_clear(object, r.start + r.depth * r.approach, r.approach, r.closing,
-                                    half_aperture_, hand.max_aperture);
-        if (r.blocked) r.tier = 3, ++blocked_;
+        const Vec3 tcp = r.start + r.depth * r.approach;
+        r.blocked =
+            !approach_clear(object, tcp, r.approach, r.closing, half_aperture_, hand.max_aperture);
+        if (r.blocked) {
+          r.tier = 2 * kTiers, ++blocked_;
+        } else if (!antipodal_ok(object, tcp, r.closing, half_aperture_, cos_cone_)) {
+          r.tier += kTiers, ++poor_;
+        }
       }
     }
     // Best-first order: by tier, the primitives (largest area first) taking turns.
-    for (int tier = 0; tier <= 3; ++tier) {
+    for (int tier = 0; tier <= 2 * kTiers; ++tier) {
       std::vector<std::size_t> pos(per.size(), 0);
       bool any = true;
       while (any) {
@@ -198,14 +224,17 @@ class Primitives final : public CandidateGenerator {
     }
     // Jitter phase: a random valid rule, varied; the first of a few draws whose approach line
     // is clear.
-    Rule r;
-    for (int k = 0; k < kJitterTries; ++k) {
+    Rule r, fallback;
+    bool have_fallback = false, good = false;
+    for (int k = 0; k < kJitterTries && !good; ++k) {
       r = jittered(rules_[valid_[rng_.uniform_int(valid_.size())]]);
-      if (approach_clear(*object_, r.start + r.depth * r.approach, r.approach, r.closing,
-                         half_aperture_, 2 * half_aperture_))
-        break;
+      const Vec3 tcp = r.start + r.depth * r.approach;
+      if (!approach_clear(*object_, tcp, r.approach, r.closing, half_aperture_, 2 * half_aperture_))
+        continue;
+      good = antipodal_ok(*object_, tcp, r.closing, half_aperture_, cos_cone_);
+      if (!good && !have_fallback) fallback = r, have_fallback = true;
     }
-    emit(r, c);
+    emit(good || !have_fallback ? r : fallback, c);
     return true;
   }
 
@@ -403,11 +432,13 @@ class Primitives final : public CandidateGenerator {
   }
 
   static constexpr double kMinOffset = 0.01;  // m: offsets closer than this give no new grasp
-  static constexpr int kJitterTries = 4;
+  static constexpr int kJitterTries = 6;
+  static constexpr int kTiers = 3;  // rule tiers 0..2; +kTiers: not antipodal; 2·kTiers: blocked
 
   geometry::PrimitiveFitSettings fit_;
   double min_part_fraction_ = 0.25;  // parts thinner than this × max aperture are not split off
   double aperture_fraction_ = 0.9;   // a width across the closing axis up to this × max aperture
+  double cone_fraction_ = 1.0;       // antipodal test: this × the friction cone's half angle
   double depth_fraction_ = 0.4;      // TCP at most this × max aperture past the start point
   int side_angles_ = 8;
   int sphere_directions_ = 32;
@@ -421,7 +452,8 @@ class Primitives final : public CandidateGenerator {
   std::vector<int> rules_per_prim_;
   std::string preshape_[4], type_[4];
   std::size_t cursor_ = 0;
-  long blocked_ = 0;
+  long blocked_ = 0, poor_ = 0;
+  double cos_cone_ = 0;
   bool rules_complete_ = true;
   double max_width_ = 0, depth_cap_ = 0, half_aperture_ = 0;
   Rng rng_;
