@@ -491,6 +491,8 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
   };
   std::vector<Part> parts;
   parts.push_back({all, best_fit(all, st, frames, false), 0, false});
+  out.whole = parts.front().fit;
+  out.whole.area = mesh.total_area();
   const std::size_t min_samples = 16;
 
   // Split attempt: the best plane, or false.

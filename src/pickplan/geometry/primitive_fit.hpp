@@ -78,9 +78,10 @@ struct PrimitiveFitSettings {
 
 struct PrimitiveDecomposition {
   std::vector<FittedPrimitive> primitives;  ///< largest area first
-  int samples = 0;                          ///< surface samples used
-  int splits = 0;                           ///< accepted splits
-  bool complete = true;                     ///< false when the deadline stopped the refinement
+  FittedPrimitive whole;  ///< the fit of the whole object (the only part when splits = 0)
+  int samples = 0;        ///< surface samples used
+  int splits = 0;         ///< accepted splits
+  bool complete = true;   ///< false when the deadline stopped the refinement
 };
 
 /// Fits of one kind to a set of samples (at least 4; fewer or degenerate input gives a

@@ -120,24 +120,33 @@ class Primitives final : public CandidateGenerator {
 
   std::string stats_json() const override {
     nlohmann::json prims = nlohmann::json::array();
-    for (std::size_t i = 0; i < dec_.primitives.size(); ++i) {
-      const auto& p = dec_.primitives[i];
+    auto entry = [&](std::size_t i) {
+      const auto& p = prims_[i];
       const Eigen::Quaterniond q(p.axes);
-      prims.push_back({{"kind", geometry::to_string(p.kind)},
-                       {"center_m", {p.center.x(), p.center.y(), p.center.z()}},
-                       {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}},
-                       {"size_m", {p.size.x(), p.size.y(), p.size.z()}},
-                       {"fit_error", p.fit_error},
-                       {"mean_distance_m", p.mean_distance},
-                       {"area_m2", p.area},
-                       {"samples", p.samples},
-                       {"depth", p.depth},
-                       {"rules", rules_per_prim_.empty() ? 0 : rules_per_prim_[i]}});
-    }
-    return nlohmann::json{{"primitives", prims},          {"samples", dec_.samples},
-                          {"splits", dec_.splits},        {"decomposition_complete", dec_.complete},
-                          {"rules", rules_.size()},       {"rules_blocked", blocked_},
-                          {"rules_not_antipodal", poor_}, {"rules_complete", rules_complete_}}
+      return nlohmann::json{
+          {"kind", geometry::to_string(p.kind)},
+          {"center_m", {p.center.x(), p.center.y(), p.center.z()}},
+          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}},
+          {"size_m", {p.size.x(), p.size.y(), p.size.z()}},
+          {"fit_error", p.fit_error},
+          {"mean_distance_m", p.mean_distance},
+          {"area_m2", p.area},
+          {"samples", p.samples},
+          {"depth", p.depth},
+          {"rules", rules_per_prim_.empty() ? 0 : rules_per_prim_[i]}};
+    };
+    for (std::size_t i = 0; i < dec_.primitives.size(); ++i) prims.push_back(entry(i));
+    return nlohmann::json{
+        {"primitives", prims},
+        {"whole_object", prims_.size() > dec_.primitives.size() ? entry(prims_.size() - 1)
+                                                                : nlohmann::json(nullptr)},
+        {"samples", dec_.samples},
+        {"splits", dec_.splits},
+        {"decomposition_complete", dec_.complete},
+        {"rules", rules_.size()},
+        {"rules_blocked", blocked_},
+        {"rules_not_antipodal", poor_},
+        {"rules_complete", rules_complete_}}
         .dump();
   }
 
@@ -168,15 +177,20 @@ class Primitives final : public CandidateGenerator {
     preshape_[3] = preshape_[1];  // cone: as the cylinder
     type_[3] = type_[1];
 
-    std::vector<std::vector<Rule>> per(dec_.primitives.size());
-    for (std::size_t i = 0; i < dec_.primitives.size(); ++i) {
+    // The leaves, then (when the object was split) the whole-object fit as a coarse primitive:
+    // its rules compete in the same tiers (a flattened bottle split into two half shells is
+    // still one box across its thickness).
+    prims_ = dec_.primitives;
+    if (dec_.splits > 0) prims_.push_back(dec_.whole);
+    std::vector<std::vector<Rule>> per(prims_.size());
+    for (std::size_t i = 0; i < prims_.size(); ++i) {
       if (deadline.expired()) {
         rules_complete_ = false;
         break;
       }
       make_rules(static_cast<int>(i), per[i]);
     }
-    rules_per_prim_.assign(dec_.primitives.size(), 0);
+    rules_per_prim_.assign(prims_.size(), 0);
     // Rules failing the friction-cone test go after the others, blocked approach lines last.
     for (auto& list : per) {
       for (auto& r : list) {
@@ -240,7 +254,7 @@ class Primitives final : public CandidateGenerator {
 
  private:
   void emit(const Rule& r, GraspCandidate& c) const {
-    const int kind = static_cast<int>(dec_.primitives[static_cast<std::size_t>(r.prim)].kind);
+    const int kind = static_cast<int>(prims_[static_cast<std::size_t>(r.prim)].kind);
     c.grasp_type = type_[kind];
     c.preshape = preshape_[kind];
     c.start_point = r.start;
@@ -253,7 +267,7 @@ class Primitives final : public CandidateGenerator {
   double depth_for(double half_extent) const { return std::min(half_extent, depth_cap_); }
 
   void make_rules(int pi, std::vector<Rule>& out) const {
-    const FittedPrimitive& p = dec_.primitives[static_cast<std::size_t>(pi)];
+    const FittedPrimitive& p = prims_[static_cast<std::size_t>(pi)];
     Rule base;
     base.prim = pi;
     switch (p.kind) {
@@ -371,7 +385,7 @@ class Primitives final : public CandidateGenerator {
   }
 
   Rule jittered(const Rule& base) {
-    const FittedPrimitive& p = dec_.primitives[static_cast<std::size_t>(base.prim)];
+    const FittedPrimitive& p = prims_[static_cast<std::size_t>(base.prim)];
     Rule r = base;
     switch (base.family) {
       case Family::kBoxFace: {
@@ -447,6 +461,7 @@ class Primitives final : public CandidateGenerator {
 
   const ObjectContext* object_ = nullptr;
   geometry::PrimitiveDecomposition dec_;
+  std::vector<FittedPrimitive> prims_;  // rule sources: the leaves, then the whole object
   std::vector<Rule> rules_;
   std::vector<std::size_t> valid_;
   std::vector<int> rules_per_prim_;
