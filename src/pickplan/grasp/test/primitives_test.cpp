@@ -61,6 +61,9 @@ TEST(PrimitivesPlanner, BoxRulesCloseOnlyAcrossWidthsThatFit) {
   const auto stats = nlohmann::json::parse(r.stats_json);
   ASSERT_EQ(stats["primitives"].size(), 1u);
   EXPECT_EQ(stats["primitives"][0]["kind"], "box");
+  EXPECT_TRUE(stats["whole_object"].is_null());  // not split: the one part is the object
+  EXPECT_EQ(stats["rules_blocked"], 0);
+  EXPECT_EQ(stats["rules_not_antipodal"], 0);  // a box's faces all face the fingers
   // Faces ±x: 3 start points closing along y; ±y: 3 closing along x; ±z: 3 + 3 (x: 4 cm, so
   // its ±1 cm offsets count); each also turned by 180°.
   const std::size_t rules = stats["rules"].get<std::size_t>();
@@ -174,6 +177,11 @@ TEST(PrimitivesPlanner, DumbbellGraspsBothParts) {
   EXPECT_EQ(r.distinct_fc, 30) << r.stats_json;
   const auto stats = nlohmann::json::parse(r.stats_json);
   ASSERT_EQ(stats["primitives"].size(), 2u) << r.stats_json;
+  // The whole object is a rule source too (a cylinder around bar and ball, too wide here).
+  ASSERT_FALSE(stats["whole_object"].is_null());
+  EXPECT_EQ(stats["splits"], 1);
+  EXPECT_LE(stats["rules_blocked"].get<int>() + stats["rules_not_antipodal"].get<int>(),
+            stats["rules"].get<int>());
   int on_bar = 0, on_ball = 0;
   for (const auto& g : r.grasps) {
     const double z = g.start_point.z();
