@@ -7,12 +7,28 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <atomic>
+#include <cstdlib>
+#include <new>
 #include <nlohmann/json.hpp>
 
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/generator.hpp"
 #include "pickplan/hand/hand_model.hpp"
 #include "test_support.hpp"
+
+// Counts heap allocations so a test can assert that next() makes none (this binary's only
+// replacement of the global operator new). GCC 12 flags the malloc/free pairing of a replaced
+// operator new as mismatched when it inlines both.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+static std::atomic<long> g_allocations{0};
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 
 namespace pickplan::grasp {
 namespace {
@@ -149,6 +165,20 @@ TEST(PrimitivesPlanner, KeepsProposingAfterTheRulesAndStaysDeterministic) {
     ASSERT_EQ(ca.approach, cb.approach) << i;
     ASSERT_EQ(ca.roll, cb.roll) << i;
   }
+}
+
+TEST(PrimitivesPlanner, NextDoesNotAllocate) {
+  const ObjectContext obj(geometry::make_cylinder(0.02, 0.08, 32));
+  auto gen = make_generator("primitives");
+  gen->prepare(obj, hand::load_hand_by_name("barrett_bh8"), 5, Deadline());
+  const auto rules = nlohmann::json::parse(gen->stats_json())["rules"].get<long>();
+  ASSERT_GT(rules, 10);
+  GraspCandidate c;
+  c.grasp_type.reserve(32);
+  c.preshape.reserve(32);
+  const long before = g_allocations.load();
+  for (long i = 0; i < 3 * rules; ++i) ASSERT_TRUE(gen->next(c));  // rules, then jitter
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 TEST(PrimitivesPlanner, NothingFitsTheHandGivesAnEmptyGenerator) {
