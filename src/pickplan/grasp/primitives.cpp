@@ -236,8 +236,8 @@ class Primitives final : public CandidateGenerator {
       emit(rules_[cursor_++], c);
       return true;
     }
-    // Jitter phase: a random valid rule, varied; the first of a few draws whose approach line
-    // is clear.
+    // Jitter phase: a random unblocked rule, varied; the first of a few draws whose approach
+    // line is clear and whose contacts pass the friction-cone test, else the first clear one.
     Rule r, fallback;
     bool have_fallback = false, good = false;
     for (int k = 0; k < kJitterTries && !good; ++k) {
