@@ -8,18 +8,21 @@
 // open or non-manifold meshes are fine. Fits:
 //   - sphere: algebraic least squares (|p|² + D·p + G = 0);
 //   - cylinder: for each candidate axis (the principal axes of the points and the eigenvectors
-//     of the normals' scatter matrix Σ n nᵀ: a cylinder's side normals are perpendicular to its
-//     axis), a least-squares circle of the side samples (|n·axis| < 0.3) projected onto the
-//     plane normal to the axis, the height from the samples' extent along it; best axis kept;
+//     of the normals' scatter matrix Σ n nᵀ), refined to the direction of least variance of the
+//     side normals (a cylinder's side normals are perpendicular to its axis, a cone's make one
+//     angle with it), a least-squares circle of the side samples (|n·axis| < 0.3) projected onto
+//     the plane normal to the axis, the height from the samples' extent along it; best axis kept;
 //   - cone: the cylinder's axis candidates, radius a linear function of height (least squares
 //     over the non-cap samples), a frustum with radii r0 (bottom) and r1 (top);
-//   - box: candidate frames (the principal axes; the dominant face-normal frame of the whole
-//     object; each turned about its axes in 15° steps), extents from the samples; least volume.
+//   - box: candidate frames (the principal axes, the normals' eigenvectors, the dominant
+//     face-normal frame of the whole object; each turned about its axes in 15° steps), extents
+//     from the samples; least volume.
 // A round fit whose samples lie on one side of its centre or axis (the mean unit direction from
 // it to the samples longer than 0.75: a shallow arc or cap, i.e. a curved sheet) is rejected.
-// Fit error of a primitive: mean |distance of the samples to the primitive's surface| divided by
-// the RMS distance of the samples from their centroid (dimensionless; 0 = exact). The kind of a
-// part is the fit with the least error (a cone only when it beats the cylinder clearly).
+// The kind of a part is the fit with the least mean |distance of the samples to its surface|
+// (a cone only below cone_gain × the cylinder's). Fit error of a primitive: that mean distance
+// divided by half the primitive's smallest dimension, the farthest a point inside it can be from
+// its surface (dimensionless; 0 = exact).
 //
 // Decomposition: fit the whole sample; while a part's error exceeds max_error (and depth, count
 // and size allow), try planes normal to the part's box axes and its longest principal axis at
