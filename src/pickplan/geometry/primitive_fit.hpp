@@ -55,7 +55,7 @@ struct FittedPrimitive {
   Vec3 center = Vec3::Zero();
   Eigen::Matrix3d axes = Eigen::Matrix3d::Identity();
   Vec3 size = Vec3::Zero();
-  double fit_error = 0;      ///< mean |distance| / RMS radius of the samples (see the header)
+  double fit_error = 0;      ///< mean |distance| / half the smallest dimension (header)
   double mean_distance = 0;  ///< m, mean |distance| of the samples to the surface
   double area = 0;           ///< m², surface area the part's samples stand for
   int samples = 0;           ///< samples in the part
