@@ -341,6 +341,49 @@ FittedPrimitive best_fit(std::span<const SurfaceSample> s, const PrimitiveFitSet
   return best;
 }
 
+// Fills p.cover: each sample within half the thickness of the surface counts toward its nearest
+// face (a face cut open by a split gets none: the samples next to it lie on the other faces).
+void fill_cover(FittedPrimitive& p, std::span<const SurfaceSample> s, double area_per_sample) {
+  std::array<double, 6> area = {0, 0, 0, 0, 0, 0};
+  const double tol = std::max(half_thickness(p), 1e-9);  // any sample in or near the part
+  for (const auto& x : s) {
+    const Vec3 q = p.axes.transpose() * (x.point - p.center);
+    int face = -1;
+    double best = tol;
+    if (p.kind == PrimitiveKind::kBox) {
+      for (int k = 0; k < 3; ++k)
+        for (int side = 0; side < 2; ++side) {
+          const double d = std::abs(q[k] - (side == 0 ? 0.5 : -0.5) * p.size[k]);
+          if (d <= best) best = d, face = 2 * k + side;
+        }
+    } else if (p.kind == PrimitiveKind::kCylinder || p.kind == PrimitiveKind::kCone) {
+      const double rho = std::hypot(q.x(), q.y()), h = 0.5 * p.size.z();
+      const double r0 = p.size.x(), r1 = p.kind == PrimitiveKind::kCone ? p.size.y() : r0;
+      const double side = segment_distance(rho, q.z(), r0, -h, r1, h);
+      const double top = std::abs(q.z() - h), bottom = std::abs(q.z() + h);
+      if (top <= best && top < side) best = top, face = 4;
+      if (bottom <= best && bottom < side) best = bottom, face = 5;
+    }
+    if (face >= 0) area[static_cast<std::size_t>(face)] += area_per_sample;
+  }
+  for (int f = 0; f < 6; ++f) {
+    double face_area = 1;
+    if (p.kind == PrimitiveKind::kBox) {
+      const int k = f / 2;
+      face_area = p.size[(k + 1) % 3] * p.size[(k + 2) % 3];
+    } else if (f >= 4 && (p.kind == PrimitiveKind::kCylinder || p.kind == PrimitiveKind::kCone)) {
+      const double r =
+          f == 4 ? (p.kind == PrimitiveKind::kCone ? p.size.y() : p.size.x()) : p.size.x();
+      face_area = M_PI * r * r;
+    } else {
+      p.cover[static_cast<std::size_t>(f)] = 1;
+      continue;
+    }
+    p.cover[static_cast<std::size_t>(f)] =
+        face_area > 0 ? std::min(1.0, area[static_cast<std::size_t>(f)] / face_area) : 0.0;
+  }
+}
+
 }  // namespace
 
 double FittedPrimitive::distance(const Vec3& p) const {
@@ -618,9 +661,11 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
     parts[static_cast<std::size_t>(pick)] = std::move(lo);
     parts.push_back(std::move(hi));
   }
+  fill_cover(out.whole, all, area_per_sample);
   for (auto& p : parts) {
     p.fit.area = area_per_sample * static_cast<double>(p.s.size());
     p.fit.depth = p.depth;
+    fill_cover(p.fit, p.s, area_per_sample);
     out.primitives.push_back(p.fit);
   }
   std::stable_sort(

@@ -30,6 +30,7 @@
 // children's mean absolute distance, and split when that is below split_gain × the part's.
 // A split whose child's normals point mostly one way along the cut axis (mean component > 0.5:
 // one face sliced off with its skin, a "peel") is not considered.
+#include <array>
 #include <cstdint>
 #include <span>
 #include <string>
@@ -60,6 +61,11 @@ struct FittedPrimitive {
   double area = 0;           ///< m², surface area the part's samples stand for
   int samples = 0;           ///< samples in the part
   int depth = 0;             ///< splits from the whole object to this part
+  /// Share of each face covered by the part's samples (sample area near the face / face area;
+  /// decompose_into_primitives fills it, the single fits leave 1). Box: faces +x, -x, +y, -y,
+  /// +z, -z of its axes; cylinder and cone: [4] the +z cap, [5] the -z cap; a face cut open by
+  /// a split (or missing in the mesh) is near 0.
+  std::array<double, 6> cover = {1, 1, 1, 1, 1, 1};
 
   Vec3 axis() const { return axes.col(2); }
   /// Unsigned distance from p to the primitive's surface.

@@ -276,6 +276,9 @@ class Primitives final : public CandidateGenerator {
           for (const double sign : {1.0, -1.0})
             for (int j = 0; j < 3; ++j) {
               if (j == k || !fits(p.size[j])) continue;
+              // The fingers land on the two faces across j: a face cut open by a split (inside
+              // the object, where the next part goes on) is no place for a finger.
+              if (p.cover[2 * j] < kMinCover || p.cover[2 * j + 1] < kMinCover) continue;
               const int o = 3 - k - j;
               Rule r = base;
               r.family = Family::kBoxFace;
@@ -321,7 +324,7 @@ class Primitives final : public CandidateGenerator {
         }
         for (const double sign : {1.0, -1.0}) {
           const double rc = radius_at(sign * 0.5 * h);
-          if (!fits(2 * rc)) continue;
+          if (!fits(2 * rc) || p.cover[sign > 0 ? 4 : 5] < kMinCover) continue;  // cut caps
           for (int q = 0; q < 4; ++q) {
             Rule r = base;
             r.family = Family::kCap;
@@ -334,7 +337,8 @@ class Primitives final : public CandidateGenerator {
             out.push_back(r);
           }
         }
-        if (fits(h)) {  // short parts: from the side, closing along the axis
+        if (fits(h) && p.cover[4] >= kMinCover && p.cover[5] >= kMinCover) {
+          // Short parts: from the side, closing along the axis onto both caps.
           const double rm = std::max(p.size.x(), cone ? p.size.y() : 0.0);
           for (int q = 0; q < side_angles_; q += 2) {
             const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / side_angles_);
@@ -446,6 +450,7 @@ class Primitives final : public CandidateGenerator {
   }
 
   static constexpr double kMinOffset = 0.01;  // m: offsets closer than this give no new grasp
+  static constexpr double kMinCover = 0.1;    // a face less covered by samples is cut open
   static constexpr int kJitterTries = 6;
   static constexpr int kTiers = 3;  // rule tiers 0..2; +kTiers: not antipodal; 2·kTiers: blocked
 

@@ -75,6 +75,7 @@ TEST(PrimitiveFit, BoxIsOneBoxWithItsSizeAndAxes) {
   EXPECT_LT(p.fit_error, 0.01);
   EXPECT_NEAR(p.area, 2 * (0.04 * 0.06 + 0.04 * 0.1 + 0.06 * 0.1), 1e-9);
   EXPECT_NEAR(p.axes.determinant(), 1.0, 1e-9);
+  for (double c : p.cover) EXPECT_GT(c, 0.75);  // every face is there (sampling noise ±10 %)
 }
 
 TEST(PrimitiveFit, CylindersTallAndSquatAreCylinders) {
@@ -148,6 +149,14 @@ TEST(PrimitiveFit, LShapeSplitsIntoTwoBoxes) {
   EXPECT_NEAR(a[1], 0.03, 0.001);
   EXPECT_NEAR(b[1], 0.03, 0.001);
   EXPECT_NEAR(a[2] + b[2], 0.16, 0.004);
+  // The cut leaves one face of a part uncovered; the other faces are (mostly) there.
+  double least = 1;
+  for (const auto& p : d.primitives) {
+    int covered = 0;
+    for (double c : p.cover) covered += c > 0.5, least = std::min(least, c);
+    EXPECT_GE(covered, 5);
+  }
+  EXPECT_LT(least, 0.1);
 }
 
 TEST(PrimitiveFit, SameSeedSameDecomposition) {
