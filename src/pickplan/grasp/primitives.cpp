@@ -133,6 +133,7 @@ class Primitives final : public CandidateGenerator {
           {"area_m2", p.area},
           {"samples", p.samples},
           {"depth", p.depth},
+          {"cover", p.cover},
           {"rules", rules_per_prim_.empty() ? 0 : rules_per_prim_[i]}};
     };
     for (std::size_t i = 0; i < dec_.primitives.size(); ++i) prims.push_back(entry(i));
