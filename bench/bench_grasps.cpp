@@ -6,6 +6,8 @@
 //   ./build/release/bench/bench_grasps                 (table only)
 //   PICKPLAN_BENCH_BUDGET=1 PICKPLAN_BENCH_N=100 ./build/release/bench/bench_grasps
 //   ./build/release/bench/bench_grasps --benchmark_filter=.   (also the Google Benchmark entry)
+//   PICKPLAN_BENCH_OBJECTS=Ycb,bunny PICKPLAN_BENCH_HANDS=franka_hand
+//   PICKPLAN_BENCH_PLANNERS=surface-normal,medial-grid ./build/release/bench/bench_grasps (subsets)
 // Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
 // parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an
 // 8 cm parallel jaw).
@@ -118,6 +120,36 @@ struct Row {
   double median_eps = 0;
 };
 
+// PICKPLAN_BENCH_DIAG: why candidates fail, per grasp type (the generators' site kinds):
+// collision-rejected, missed (fewer than two fingers touch), closed but not force closure, and
+// the mean retreat (how far the driver slid the hand back from the candidate's TCP).
+void print_diagnosis(const grasp::PlanResult& r) {
+  struct Count {
+    long n = 0, coll = 0, miss = 0, fc = 0;
+    double retreat = 0;
+  };
+  std::map<std::string, Count> by;
+  for (const auto& rec : r.records) {
+    auto& c = by[rec.candidate.grasp_type];
+    ++c.n;
+    const auto p0 = grasp::candidate_tcp_pose(rec.candidate, rec.candidate.depth);
+    c.retreat += (rec.pose.translation() - p0.translation()).dot(-rec.candidate.approach);
+    if (rec.collision_rejected)
+      ++c.coll;
+    else if (rec.force_closure)
+      ++c.fc;
+  }
+  long missed_total = r.missed;  // not split per type in the records: printed in total
+  for (const auto& [type, c] : by) {
+    const long closed = c.n - c.coll - c.fc;
+    std::printf(
+        "    %-18s n %5ld  coll %5.1f%%  FC %5.1f%%  placed-not-FC %5.1f%%  retreat %.1f mm\n",
+        type.c_str(), c.n, 100.0 * c.coll / c.n, 100.0 * c.fc / c.n, 100.0 * closed / c.n,
+        1000 * c.retreat / c.n);
+  }
+  std::printf("    missed (of placed-not-FC, all types): %ld\n", missed_total);
+}
+
 void print_table() {
   const int n = static_cast<int>(env_or("PICKPLAN_BENCH_N", 100));
   const double budget = env_or("PICKPLAN_BENCH_BUDGET", 1.0);
@@ -133,7 +165,16 @@ void print_table() {
     const char* only = std::getenv("PICKPLAN_BENCH_HANDS");  // e.g. "barrett_bh8,armar_hand"
     if (only == nullptr || std::string(only).find(hn) != std::string::npos) hands.push_back(hn);
   }
-  const auto planners = grasp::generator_names();
+  std::vector<std::string> planners;
+  for (const auto& p : grasp::generator_names()) {
+    const char* only = std::getenv("PICKPLAN_BENCH_PLANNERS");  // e.g. "medial,surface-normal"
+    if (only == nullptr || *only == 0) {
+      planners.push_back(p);
+      continue;
+    }
+    const std::string list = std::string(",") + only + ",";
+    if (list.find("," + p + ",") != std::string::npos) planners.push_back(p);
+  }
   const auto objs = objects();
   if (objs.empty()) {
     std::printf("shared data missing at %s: no table\n", PICKPLAN_SHARED_DATA);
@@ -166,6 +207,8 @@ void print_table() {
         for (const auto& [name, pre] : hand_preshapes) {
           if (name == hn) s.preshape = pre;
         }
+        const bool diag = std::getenv("PICKPLAN_BENCH_DIAG") != nullptr;
+        s.record_candidates = diag;
         try {
           row.r = grasp::plan_grasps(p, *ctx, h, s);
           row.ok = true;
@@ -184,6 +227,7 @@ void print_table() {
                       std::string(to_string(row.r.status)).c_str());
           if (std::getenv("PICKPLAN_BENCH_VERBOSE") != nullptr)
             std::printf("    prepare %.3f s, %s\n", row.r.prepare_s, row.r.stats_json.c_str());
+          if (diag) print_diagnosis(row.r);
         } catch (const InputError& e) {
           row.error = e.what();
           std::printf("%-26s %-13s %-15s n/a: %.60s\n", o.name.c_str(), hn.c_str(), p.c_str(),
@@ -209,7 +253,8 @@ void print_table() {
     const double sn = pct("surface-normal"), an = pct("antipodal"), me = pct("medial"),
                  mg = pct("medial-grid");
     const std::string best = mg >= me ? "medial-grid" : "medial";
-    const auto& br = by.at(best);
+    const auto best_it = by.find(best);
+    const bool best_ok = best_it != by.end() && best_it->second.ok;
     const bool fc_ok = std::max(me, mg) >= 80 && std::max(me, mg) >= sn;
     // fastest planner to n distinct FC grasps
     double t_best = 1e9;
@@ -221,8 +266,7 @@ void print_table() {
       }
     }
     const std::string hand_name = key.substr(bar + 1);
-    const double t_floor =
-        hand_name == "barrett_bh8" ? 0.3 : hand_name == "armar_hand" ? 0.5 : 0.1;
+    const double t_floor = hand_name == "barrett_bh8" ? 0.3 : hand_name == "armar_hand" ? 0.5 : 0.1;
     const bool speed_ok = t_best <= t_floor;
     floor_fail += !(fc_ok && speed_ok);
     auto cell = [](double v) {
@@ -237,7 +281,7 @@ void print_table() {
     };
     std::printf("%-26s %-13s %s %s %s %s  %-10s %5.3f %-10s %s%s\n", key.substr(0, bar).c_str(),
                 key.substr(bar + 1).c_str(), cell(sn), cell(an), cell(me), cell(mg),
-                br.ok ? best.c_str() : "n/a", t_best < 1e9 ? t_best : -1.0, fastest.c_str(),
+                best_ok ? best.c_str() : "n/a", t_best < 1e9 ? t_best : -1.0, fastest.c_str(),
                 fc_ok ? "FC ok" : "FC FAIL", speed_ok ? ", time ok" : ", time FAIL");
   }
   std::printf("rows failing a floor: %d\n", floor_fail);

@@ -16,6 +16,7 @@
 #include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/sampling.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/robot/robot_model.hpp"
 
 namespace pickplan::grasp {
 
@@ -204,6 +205,273 @@ Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis.normalized()) * v;
 }
 
+// ---- Geometric pre-checks (ray casts) before a candidate is emitted -------------------------
+//
+// The hand's collision boxes at the open preshape, as axis-aligned boxes in the TCP frame
+// (x = y × z, y = closing, z = approach). Fingers: links behind a movable joint.
+struct TcpBox {
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+};
+struct HandShape {
+  bool parallel = false;  // every closing joint prismatic: the driver places, retreats, closes
+  std::vector<TcpBox> palm, fingers;
+  int finger_pos = -1, finger_neg = -1;  // the fingers on the +y and -y side (parallel jaws)
+};
+
+HandShape hand_shape(const HandModel& hand) {
+  HandShape hs;
+  const auto& K = hand.kinematics;
+  hs.parallel = !hand.closing.empty();
+  for (const auto& cj : hand.closing)
+    hs.parallel &= K.joints[K.q_joints[cj.q_index]].type == robot::JointType::kPrismatic;
+  if (!hs.parallel || hand.palm_link < 0) return hs;
+  robot::RobotData data(K);
+  const auto& q = hand.preshape("open");
+  if (static_cast<int>(q.size()) != K.dof()) return hs;
+  robot::forward_kinematics(K, data, q);
+  const Pose tcp_inv = (data.link_poses[hand.palm_link] * hand.tcp).inverse();
+  for (std::size_t l = 0; l < K.links.size(); ++l) {
+    bool moving = false;
+    for (int j = K.links[l].parent_joint; j >= 0; j = K.links[K.joints[j].parent_link].parent_joint)
+      moving |= K.joints[j].type != robot::JointType::kFixed;
+    for (const auto& g : K.links[l].collision) {
+      Vec3 half;
+      switch (g.kind) {
+        case robot::Geometry::Kind::kBox:
+          half = 0.5 * g.size;
+          break;
+        case robot::Geometry::Kind::kCylinder:
+          half = Vec3(g.radius, g.radius, 0.5 * g.length);
+          break;
+        case robot::Geometry::Kind::kSphere:
+          half = Vec3::Constant(g.radius);
+          break;
+        case robot::Geometry::Kind::kCapsule:
+          half = Vec3(g.radius, g.radius, 0.5 * g.length + g.radius);
+          break;
+        default:
+          continue;  // meshes: no extent known here (the driver's exact check still runs)
+      }
+      const Pose T = tcp_inv * data.link_poses[l] * g.origin;
+      TcpBox b;
+      b.lo = Vec3::Constant(1e9);
+      b.hi = Vec3::Constant(-1e9);
+      for (int c = 0; c < 8; ++c) {
+        const Vec3 corner((c & 1) ? half.x() : -half.x(), (c & 2) ? half.y() : -half.y(),
+                          (c & 4) ? half.z() : -half.z());
+        const Vec3 x = T * corner;
+        b.lo = b.lo.cwiseMin(x);
+        b.hi = b.hi.cwiseMax(x);
+      }
+      (moving ? hs.fingers : hs.palm).push_back(b);
+    }
+  }
+  for (std::size_t i = 0; i < hs.fingers.size(); ++i) {
+    const double cy = 0.5 * (hs.fingers[i].lo.y() + hs.fingers[i].hi.y());
+    int& slot = cy > 0 ? hs.finger_pos : hs.finger_neg;
+    // The finger whose inner face is nearest the closing axis holds the pad.
+    auto inner = [&](int k) { return cy > 0 ? hs.fingers[k].lo.y() : -hs.fingers[k].hi.y(); };
+    if (slot < 0 || inner(static_cast<int>(i)) < inner(slot)) slot = static_cast<int>(i);
+  }
+  if (hs.finger_pos < 0 || hs.finger_neg < 0) hs.parallel = false;  // not a two-pad jaw
+  return hs;
+}
+
+// Exact sweep of a rectangle through the object: in the frame (U, V, W) at `o`, the smallest
+// w of an object point inside the prism u0 ≤ u ≤ u1, v0 ≤ v ≤ v1, w ≤ w_max (each triangle
+// clipped to the rectangle), and the area-weighted mean outward normal of the triangles that
+// reach within `tol` of it. found = false when no object point lies in the prism.
+struct PrismHit {
+  bool found = false;
+  double w = std::numeric_limits<double>::infinity();
+  Vec3 normal = Vec3::Zero();
+};
+PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, const Vec3& V,
+                     const Vec3& W, double u0, double u1, double v0, double v1, double w_min,
+                     double w_max, double tol) {
+  // The object's own extent along W bounds the prism (w_min may be -∞-like).
+  {
+    const auto& ob = obj.mesh.bounds();
+    const Vec3 mid = 0.5 * (ob.min + ob.max) - o, half = 0.5 * (ob.max - ob.min);
+    w_min = std::max(w_min, mid.dot(W) - half.dot(W.cwiseAbs()));
+    if (w_min > w_max) return {};
+  }
+  geometry::Aabb box;
+  for (int c = 0; c < 8; ++c)
+    box.extend(o + ((c & 1) ? u1 : u0) * U + ((c & 2) ? v1 : v0) * V +
+               ((c & 4) ? w_max : w_min) * W);
+  const Vec3 Uabs = U.cwiseAbs(), Vabs = V.cwiseAbs(), Wabs = W.cwiseAbs();
+  // Lower bound of w over a node; +inf for a node outside the prism's rectangle or below
+  // w_min (never opened: the cutoff is finite).
+  auto bound = [&](const Vec3& lo, const Vec3& hi) {
+    const Vec3 mid = 0.5 * (lo + hi) - o, half = 0.5 * (hi - lo);
+    const double cu = mid.dot(U), ru = half.dot(Uabs), cv = mid.dot(V), rv = half.dot(Vabs);
+    const double cw = mid.dot(W), rw = half.dot(Wabs);
+    if (cu + ru < u0 || cu - ru > u1 || cv + rv < v0 || cv - rv > v1 || cw + rw < w_min)
+      return std::numeric_limits<double>::infinity();
+    return cw - rw;
+  };
+  const auto& tris = obj.mesh.triangles();
+  // Smallest w of triangle f clipped to the rectangle (+inf when it misses it).
+  auto clipped_min = [&](std::uint32_t f) {
+    Vec3 poly[9], next[9];
+    int n = 3;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 d = obj.mesh.vertex(tris[f][k]) - o;
+      poly[k] = Vec3(d.dot(U), d.dot(V), d.dot(W));
+    }
+    // Keep a·p ≥ b for the four half planes (u ≥ u0, -u ≥ -u1, v ≥ v0, -v ≥ -v1).
+    const double sgn[4] = {1, -1, 1, -1}, lim[4] = {u0, -u1, v0, -v1};
+    for (int e = 0; e < 4 && n > 0; ++e) {
+      const int ax = e / 2;
+      int m = 0;
+      for (int i = 0; i < n; ++i) {
+        const Vec3& A = poly[i];
+        const Vec3& B = poly[(i + 1) % n];
+        const double da = sgn[e] * A[ax] - lim[e], db = sgn[e] * B[ax] - lim[e];
+        if (da >= 0) next[m++] = A;
+        if ((da >= 0) != (db >= 0)) next[m++] = A + (da / (da - db)) * (B - A);
+      }
+      n = m;
+      for (int i = 0; i < n; ++i) poly[i] = next[i];
+    }
+    double w = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
+    return w;
+  };
+  PrismHit r;
+  // The cutoff starts at w_max: subtrees entirely beyond it are never opened.
+  const double none = std::nextafter(w_max, std::numeric_limits<double>::infinity());
+  double best = none;
+  obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
+    const double w = clipped_min(f);
+    if (w >= w_min && w < best) best = w;
+    return best;
+  });
+  if (!(best < none)) return r;
+  r.found = true;
+  r.w = best;
+  if (!(tol > 0)) return r;
+  const double cut = r.w + tol;
+  obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
+    const double w = clipped_min(f);
+    if (w >= w_min && w <= cut) r.normal += obj.mesh.face_area(f) * obj.mesh.face_normal(f);
+    return cut;
+  });
+  if (r.normal.norm() > 1e-300) r.normal.normalize();
+  return r;
+}
+
+// What a parallel-jaw pre-check found.
+struct JawCheck {
+  bool ok = false;
+  double depth = 0;  // TCP depth (along the approach) at which the opened hand is free
+  Vec3 contact_pos = Vec3::Zero(), contact_neg = Vec3::Zero();  // first pad contacts
+  Vec3 normal_pos = Vec3::Zero(), normal_neg = Vec3::Zero();    // their outward normals
+  enum class Fail { kNone, kRetreat, kMiss, kWidth, kCone } fail = Fail::kNone;
+};
+
+// Emulates the driver's placement of a parallel jaw: (1) how far back along the approach the
+// opened hand must sit so that no palm or finger box overlaps the object (each box's footprint
+// swept along the approach: the rearmost object point in it must lie in front of the box);
+// (2) where each pad first touches as it closes (the pad's face swept along its motion, up to
+// the closing axis); (3) whether the two touches can hold: both found, and the line joining
+// them inside both friction cones (cosine `cone_cos`; normals averaged over the facets within
+// the patch tolerance of the first touch).
+JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& start,
+                   const Vec3& approach, const Vec3& closing, double depth0, double max_retreat,
+                   double cone_cos, double patch_tol) {
+  JawCheck r;
+  const Vec3 Z = approach.normalized();
+  const Vec3 Y = (closing - closing.dot(Z) * Z).normalized();
+  const Vec3 X = Y.cross(Z);
+  const double L = obj.mesh.bounds().diagonal() + 1.0;
+  const double margin = 5e-4;
+  double d = depth0;
+  for (const auto* boxes : {&hs.palm, &hs.fingers}) {
+    for (const auto& b : *boxes) {
+      const auto h = prism_sweep(obj, start, X, Y, Z, b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), -L,
+                                 d + b.hi.z() + margin, 0);
+      if (h.found) d = std::min(d, h.w - b.hi.z() - margin);
+    }
+  }
+  if (depth0 - d > max_retreat) {
+    r.fail = JawCheck::Fail::kRetreat;
+    return r;
+  }
+  r.depth = d;
+  double palm_front = -1e9;
+  for (const auto& b : hs.palm) palm_front = std::max(palm_front, b.hi.z());
+  const Vec3 tcp = start + d * Z;
+  // Pad of finger f on side `side` (+1: at +y, closing along -y): sweep its face toward y = 0.
+  auto touch = [&](const TcpBox& f, double side, Vec3& point, Vec3& normal) {
+    const double y_in = side > 0 ? f.lo.y() : -f.hi.y();  // distance of the face from the axis
+    const double z_lo = std::max(f.lo.z(), palm_front);
+    // Frame (X, Z, -side·Y) at the TCP: w = -side·y, the face at w = -y_in moves toward w = 0.
+    const auto h = prism_sweep(obj, tcp, X, Z, -side * Y, f.lo.x(), f.hi.x(), z_lo, f.hi.z(),
+                               -y_in - margin, 1e-4, patch_tol);
+    if (!h.found) return false;
+    point = tcp - side * h.w * Y;  // on the pad's line through the TCP (its depth is enough)
+    normal = h.normal;
+    return true;
+  };
+  const bool tp = touch(hs.fingers[hs.finger_pos], 1, r.contact_pos, r.normal_pos);
+  const bool tn = touch(hs.fingers[hs.finger_neg], -1, r.contact_neg, r.normal_neg);
+  if (!tp || !tn) {
+    r.fail = JawCheck::Fail::kMiss;
+    return r;
+  }
+  if ((r.contact_pos - r.contact_neg).dot(Y) <= 1e-6) {
+    r.fail = JawCheck::Fail::kWidth;
+    return r;
+  }
+  // The pads push along ∓Y: each touch's normal must lie within the friction cone about the
+  // closing axis (pad patches hold along it; the contacts' offsets across the pad are taken
+  // by the patch, not by a point-contact line).
+  if (r.normal_pos.dot(Y) < cone_cos || r.normal_neg.dot(-Y) < cone_cos) {
+    r.fail = JawCheck::Fail::kCone;
+    return r;
+  }
+  r.ok = true;
+  return r;
+}
+
+// Articulated hands (approach to contact, then close): the approach line from the site's
+// centre backwards leaves the object once and then runs through free space, and no part of the
+// object within the hand's reach lies much further toward the hand than the site's own surface
+// (the palm would stop on a protrusion before the fingers reach the site).
+bool approach_check(const ObjectContext& obj, const Vec3& centre, const Vec3& approach,
+                    const Vec3& closing, double reach, double radius, double clearance) {
+  const Vec3 Z = approach.normalized();
+  const Vec3 Y = (closing - closing.dot(Z) * Z).normalized();
+  const Vec3 X = Y.cross(Z);
+  const double diag = std::max(1e-3, obj.mesh.bounds().diagonal());
+  geometry::Ray ray;
+  ray.origin = centre;
+  ray.dir = -Z;
+  ray.tmin = 0;
+  ray.tmax = clearance;
+  const auto exit = obj.rays.intersect(ray);
+  if (!exit.hit) return false;  // the centre is not inside the object
+  ray.origin = exit.point;
+  ray.tmin = 1e-6 * diag;
+  ray.tmax = clearance;
+  if (obj.rays.occluded(ray)) return false;
+  // Rearmost object point along lines around the centre over the hand's reach.
+  const double L = 2 * diag + 0.5;
+  const double allowed = exit.t + std::max(radius, 0.005);
+  ray.dir = Z;
+  ray.tmin = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * M_PI / 4;
+    ray.origin = centre + reach * (std::cos(a) * X + std::sin(a) * Y) - L * Z;
+    ray.tmax = L;
+    const auto h = obj.rays.intersect(ray);
+    if (h.hit && L - h.t > allowed) return false;
+  }
+  return true;
+}
+
 // One grasp site a medial planner found: where, which kind, the directions that define the
 // approach family.
 struct Site {
@@ -214,6 +482,8 @@ struct Site {
   Vec3 closing = Vec3::UnitY();  // kPoint, kAxis: along the ball's spokes (across the part)
   Vec3 bend = Vec3::UnitX();     // kAxis: second principal direction of the centres (⟂ axis)
   double radius = 0;
+  int passed = 0, failed = 0;  // proposals that passed the pre-checks; dry visits in a row
+  bool dead = false;           // dropped: no proposal ever passed
 };
 
 // Shared by both medial planners: settings, ball computation, and the candidate stream over
@@ -238,13 +508,27 @@ class MedialBase : public CandidateGenerator {
   const ObjectContext* object_ = nullptr;
   double half_aperture_ = 0, clearance_ = 0;
   static constexpr int kApproachTries = 8;
+  static constexpr int kDeadVisits = 2;
+  bool prechecks_ = true;       // ray pre-checks (off: only the old free-approach test)
+  double cone_fraction_ = 0.9;  // of the friction cone's half angle, for the pad contacts
+  double max_retreat_ = 0.06;   // m: the driver's default (PlanSettings::max_retreat)
+  double cone_cos_ = 1;
+  double patch_tolerance_ = 5e-4;  // m: the driver's default pad give (PlanSettings::eval)
+  HandShape shape_;
+  Deadline deadline_;
+  struct {
+    long checked = 0, emitted = 0, realigned = 0;
+    long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
+  } stats_;
 
   nlohmann::json base_settings() const {
     return {{"samples", ball_settings_.samples},
             {"min_object_angle_deg", min_object_angle_ * 180.0 / M_PI},
             {"aperture_fraction", aperture_fraction_},
             {"min_diameter_m", min_diameter_},
-            {"rounds", rounds_}};
+            {"rounds", rounds_},
+            {"prechecks", prechecks_},
+            {"cone_fraction", cone_fraction_}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
@@ -272,6 +556,10 @@ class MedialBase : public CandidateGenerator {
     rng_.reseed(seed ^ 0x5bd1e995ULL);
     cursor_ = 0;
     round_ = 0;
+    shape_ = hand_shape(hand);
+    cone_cos_ = std::cos(cone_fraction_ * std::atan(hand.friction));
+    deadline_ = deadline;
+    stats_ = {};
   }
 
   void shuffle_sites() {
@@ -282,7 +570,9 @@ class MedialBase : public CandidateGenerator {
 
   // Approach and closing directions for a site; `exact` = the site's own directions,
   // otherwise jittered about the site's axis.
-  void propose(const Site& s, bool exact, Vec3& approach, Vec3& closing) {
+  // `wide`: re-aiming after the site's own directions failed the pre-checks: axes turn the
+  // closing by up to ±90° about the axis, rims take any approach within the sheet.
+  void propose(const Site& s, bool exact, bool wide, Vec3& approach, Vec3& closing) {
     const double turn = exact ? 0.0 : rng_.uniform(-jitter_, jitter_);
     switch (s.kind) {
       case MedialClass::kPoint:
@@ -297,6 +587,8 @@ class MedialBase : public CandidateGenerator {
         // turned hand clears what lies beside them), approach perpendicular to both.
         if (exact) {
           closing = s.closing;
+        } else if (wide) {
+          closing = rotate_about(s.closing, s.axis, rng_.uniform(-M_PI / 2, M_PI / 2));
         } else {
           // A spoke, or the bend's normal or binormal (a curved handle holds best when closed
           // along the normal of the plane it bends in), turned by up to ±jitter/3.
@@ -312,7 +604,7 @@ class MedialBase : public CandidateGenerator {
       }
       case MedialClass::kPlaneRim:
         closing = s.axis;
-        approach = rotate_about(s.inward, s.axis, turn);
+        approach = rotate_about(s.inward, s.axis, wide ? rng_.uniform(-M_PI, M_PI) : turn);
         break;
       case MedialClass::kPlaneInside:
         approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
@@ -321,17 +613,20 @@ class MedialBase : public CandidateGenerator {
     }
   }
 
-  bool do_next(GraspCandidate& c) override {
-    if (sites_.empty() || round_ >= rounds_) return false;
-    const Site& s = sites_[cursor_];
+  // One proposal for site s into c (start point, depth, type, approach, roll); `exact` = the
+  // site's own directions.
+  void fill(const Site& s, bool exact, bool wide, GraspCandidate& c, Vec3& closing) {
     c.start_point = s.center;
     c.preshape = "open";
     // Rims: put the TCP a ball radius past the rim ball so the fingers overlap the part.
     c.depth = s.kind == MedialClass::kPlaneRim ? s.radius : 0.0;
-    if (round_ > 0) {
-      // Later rounds also move along the feature: along the axis or the rim (up to one sample
-      // spacing) and deeper from the rim (up to one ball radius), so revisits are new grasps.
-      const double h = balls_.sample_spacing;
+    if (!exact) {
+      // Later proposals also move along the feature: along the axis or the rim (up to one
+      // sample spacing) and deeper from the rim (up to one ball radius), so revisits are new
+      // grasps.
+      // Re-aimed (wide) proposals slide three times as far: the pre-checks decide where the
+      // pads still hold.
+      const double h = (wide ? 3 : 1) * balls_.sample_spacing;
       if (s.kind == MedialClass::kAxis) c.start_point += rng_.uniform(-h, h) * s.axis;
       if (s.kind == MedialClass::kPlaneRim) {
         c.depth += rng_.uniform(0, 1) * s.radius;
@@ -342,20 +637,91 @@ class MedialBase : public CandidateGenerator {
     static constexpr const char* kTypes[] = {"precision_sphere", "power_cylindrical",
                                              "power_parallel", "precision_pinch"};
     c.grasp_type = kTypes[static_cast<int>(s.kind)];
-    Vec3 approach, closing;
-    for (int k = 0; k < kApproachTries; ++k) {
-      propose(s, round_ == 0 && k == 0, approach, closing);
-      if (detail::approach_clear(*object_, s.center + c.depth * approach, approach, closing,
-                                 half_aperture_, clearance_))
-        break;
-    }
+    Vec3 approach = Vec3::UnitZ();
+    propose(s, exact, wide, approach, closing);
     c.approach = approach;
     c.roll = roll_for_closing(approach, closing);
-    if (++cursor_ >= sites_.size()) {
-      cursor_ = 0;
-      ++round_;
+  }
+
+  // The pre-checks for one proposal; may move its depth (parallel jaws: to where the opened
+  // hand is free, so the driver does not slide it off the site).
+  bool check(const Site& s, GraspCandidate& c, const Vec3& closing) {
+    ++stats_.checked;
+    const Vec3 centre = c.start_point + c.depth * c.approach;
+    if (!prechecks_) {
+      return detail::approach_clear(*object_, centre, c.approach, closing, half_aperture_,
+                                    clearance_);
+    }
+    if (shape_.parallel) {
+      auto j = jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth,
+                         max_retreat_, cone_cos_, patch_tolerance_);
+      if (j.fail == JawCheck::Fail::kCone) {
+        // Re-aim once: turn the closing axis (about the approach) toward the direction the two
+        // touched surfaces face each other along, then check again.
+        Vec3 y = j.normal_pos - j.normal_neg;
+        y -= y.dot(c.approach) * c.approach;
+        if (y.norm() > 1e-9) {
+          const double depth0 = c.depth;
+          const Vec3 y_new = y.normalized();
+          j = jaw_check(*object_, shape_, c.start_point, c.approach, y_new, depth0, max_retreat_,
+                        cone_cos_, patch_tolerance_);
+          if (j.ok) {
+            c.roll = roll_for_closing(c.approach, y_new);
+            ++stats_.realigned;
+          }
+        }
+      }
+      if (!j.ok) {
+        ++stats_.fail[static_cast<int>(j.fail)];
+        return false;
+      }
+      c.depth = j.depth;
+      return true;
+    }
+    if (!approach_check(*object_, centre, c.approach, closing, half_aperture_, s.radius,
+                        clearance_)) {
+      ++stats_.fail[0];
+      return false;
     }
     return true;
+  }
+
+  bool do_next(GraspCandidate& c) override {
+    // Visit sites in turn; each visit tries up to kApproachTries proposals (the site's exact
+    // directions first, on its first visit) and emits the first that passes the pre-checks.
+    // A site none of whose proposals passed on its last kDeadVisits visits (and never once)
+    // is dropped. At the deadline the last proposal is emitted unchecked (the driver stops).
+    std::size_t dry_visits = 0;
+    while (!sites_.empty() && round_ < rounds_) {
+      Site& s = sites_[cursor_];
+      const bool first_visit = round_ == 0;
+      if (++cursor_ >= sites_.size()) {
+        cursor_ = 0;
+        ++round_;
+      }
+      if (s.dead) {
+        if (++dry_visits > sites_.size()) return false;  // every site dropped
+        continue;
+      }
+      Vec3 closing = Vec3::UnitY();
+      for (int k = 0; k < kApproachTries; ++k) {
+        // Re-aim after half the tries failed; on revisits also half the time at random (the
+        // pre-checks keep what holds, and the sites' wider neighbourhoods give new grasps).
+        const bool wide =
+            prechecks_ && (k >= kApproachTries / 2 || (!first_visit && rng_.uniform() < 0.5));
+        fill(s, first_visit && k == 0, wide, c, closing);
+        if (deadline_.expired()) return true;
+        if (check(s, c, closing)) {
+          ++s.passed;
+          s.failed = 0;
+          ++stats_.emitted;
+          return true;
+        }
+      }
+      if (s.passed == 0 && ++s.failed >= kDeadVisits) s.dead = true;
+      if (++dry_visits > 4 * sites_.size() + 64) return false;  // nothing passes any more
+    }
+    return false;
   }
 
   std::string stats_json() const override {
@@ -370,7 +736,15 @@ class MedialBase : public CandidateGenerator {
                           {"sites_point", counts[0]},
                           {"sites_axis", counts[1]},
                           {"sites_plane_rim", counts[2]},
-                          {"sites_plane_inside", counts[3]}}
+                          {"sites_plane_inside", counts[3]},
+                          {"proposals_checked", stats_.checked},
+                          {"proposals_emitted", stats_.emitted},
+                          {"proposals_realigned", stats_.realigned},
+                          {"fail_approach", stats_.fail[0]},
+                          {"fail_retreat", stats_.fail[1]},
+                          {"fail_miss", stats_.fail[2]},
+                          {"fail_width", stats_.fail[3]},
+                          {"fail_cone", stats_.fail[4]}}
         .dump();
   }
 };
