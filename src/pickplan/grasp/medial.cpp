@@ -285,10 +285,11 @@ struct PrismHit {
   bool found = false;
   double w = std::numeric_limits<double>::infinity();
   Vec3 normal = Vec3::Zero();
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // (u, v, w) range of the touching region (tol > 0)
 };
 PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, const Vec3& V,
                      const Vec3& W, double u0, double u1, double v0, double v1, double w_min,
-                     double w_max, double tol) {
+                     double w_max, double tol, double facing_cos = -2) {
   // The object's own extent along W bounds the prism (w_min may be -∞-like).
   {
     const auto& ob = obj.mesh.bounds();
@@ -312,9 +313,10 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
     return cw - rw;
   };
   const auto& tris = obj.mesh.triangles();
-  // Smallest w of triangle f clipped to the rectangle (+inf when it misses it).
-  auto clipped_min = [&](std::uint32_t f) {
-    Vec3 poly[9], next[9];
+  // Triangle f clipped to the rectangle (u, v, w coordinates) into poly; returns the vertex
+  // count (0 when it misses the rectangle).
+  auto clip = [&](std::uint32_t f, Vec3* poly) {
+    Vec3 next[9];
     int n = 3;
     for (int k = 0; k < 3; ++k) {
       const Vec3 d = obj.mesh.vertex(tris[f][k]) - o;
@@ -335,6 +337,11 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
       n = m;
       for (int i = 0; i < n; ++i) poly[i] = next[i];
     }
+    return n;
+  };
+  auto clipped_min = [&](std::uint32_t f) {
+    Vec3 poly[9];
+    const int n = clip(f, poly);
     double w = std::numeric_limits<double>::infinity();
     for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
     return w;
@@ -353,12 +360,29 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
   r.w = best;
   if (!(tol > 0)) return r;
   const double cut = r.w + tol;
+  r.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  r.hi = -r.lo;
   obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
-    const double w = clipped_min(f);
-    if (w >= w_min && w <= cut) r.normal += obj.mesh.face_area(f) * obj.mesh.face_normal(f);
+    Vec3 poly[9];
+    const int n = clip(f, poly);
+    double w = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
+    if (!(w >= w_min && w <= cut)) return cut;
+    if (-obj.mesh.face_normal(f).dot(W) < facing_cos) return cut;  // not facing the sweep
+    r.normal += obj.mesh.face_area(f) * obj.mesh.face_normal(f);
+    for (int i = 0; i < n; ++i) {
+      if (poly[i].z() > cut) continue;
+      r.lo = r.lo.cwiseMin(poly[i]);
+      r.hi = r.hi.cwiseMax(poly[i]);
+    }
     return cut;
   });
-  if (r.normal.norm() > 1e-300) r.normal.normalize();
+  if (!(r.normal.norm() > 1e-300)) {
+    r.found = facing_cos < -1;  // touched only by facets that face away (an edge or corner)
+    r.normal = Vec3::Zero();
+    return r;
+  }
+  r.normal.normalize();
   return r;
 }
 
@@ -404,19 +428,33 @@ JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& st
   for (const auto& b : hs.palm) palm_front = std::max(palm_front, b.hi.z());
   const Vec3 tcp = start + d * Z;
   // Pad of finger f on side `side` (+1: at +y, closing along -y): sweep its face toward y = 0.
+  double patch_lo[2][2], patch_hi[2][2], touch_y[2];  // per side: (x, z) range, y of the touch
+  bool edge_touch = false;  // a pad touches only facets outside its friction cone
   auto touch = [&](const TcpBox& f, double side, Vec3& point, Vec3& normal) {
     const double y_in = side > 0 ? f.lo.y() : -f.hi.y();  // distance of the face from the axis
     const double z_lo = std::max(f.lo.z(), palm_front);
     // Frame (X, Z, -side·Y) at the TCP: w = -side·y, the face at w = -y_in moves toward w = 0.
     const auto h = prism_sweep(obj, tcp, X, Z, -side * Y, f.lo.x(), f.hi.x(), z_lo, f.hi.z(),
-                               -y_in - margin, 1e-4, patch_tol);
-    if (!h.found) return false;
-    point = tcp - side * h.w * Y;  // on the pad's line through the TCP (its depth is enough)
+                               -y_in - margin, 1e-4, patch_tol, cone_cos);
+    if (!h.found) {
+      edge_touch |= std::isfinite(h.w);
+      return false;
+    }
+    const int k = side > 0 ? 0 : 1;
+    patch_lo[k][0] = h.lo.x(), patch_hi[k][0] = h.hi.x();
+    patch_lo[k][1] = h.lo.y(), patch_hi[k][1] = h.hi.y();
+    touch_y[k] = -side * h.w;
+    point =
+        tcp + 0.5 * (h.lo.x() + h.hi.x()) * X + 0.5 * (h.lo.y() + h.hi.y()) * Z + touch_y[k] * Y;
     normal = h.normal;
     return true;
   };
   const bool tp = touch(hs.fingers[hs.finger_pos], 1, r.contact_pos, r.normal_pos);
   const bool tn = touch(hs.fingers[hs.finger_neg], -1, r.contact_neg, r.normal_neg);
+  if (edge_touch) {
+    r.fail = JawCheck::Fail::kCone;
+    return r;
+  }
   if (!tp || !tn) {
     r.fail = JawCheck::Fail::kMiss;
     return r;
@@ -429,6 +467,28 @@ JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& st
   // closing axis (pad patches hold along it; the contacts' offsets across the pad are taken
   // by the patch, not by a point-contact line).
   if (r.normal_pos.dot(Y) < cone_cos || r.normal_neg.dot(-Y) < cone_cos) {
+    r.fail = JawCheck::Fail::kCone;
+    return r;
+  }
+  // The squeeze: some line between the two touching regions must lie inside both friction
+  // cones (about the surfaces' normals). Each region is its (x, z) range on the pad at the
+  // touch's y; a 3 × 3 grid of points on each is tried pairwise.
+  auto region_point = [&](int k, int i, int j) {
+    const double x = patch_lo[k][0] + 0.5 * i * (patch_hi[k][0] - patch_lo[k][0]);
+    const double z = patch_lo[k][1] + 0.5 * j * (patch_hi[k][1] - patch_lo[k][1]);
+    return Vec3(tcp + x * X + z * Z + touch_y[k] * Y);
+  };
+  bool squeeze = false;
+  for (int p = 0; p < 9 && !squeeze; ++p) {
+    const Vec3 a = region_point(0, p / 3, p % 3);
+    for (int q = 0; q < 9 && !squeeze; ++q) {
+      const Vec3 u = a - region_point(1, q / 3, q % 3);
+      const double n = u.norm();
+      squeeze =
+          n > 1e-9 && r.normal_pos.dot(u) >= cone_cos * n && -r.normal_neg.dot(u) >= cone_cos * n;
+    }
+  }
+  if (!squeeze) {
     r.fail = JawCheck::Fail::kCone;
     return r;
   }
