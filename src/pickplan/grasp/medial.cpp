@@ -290,17 +290,19 @@ struct PrismHit {
 PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, const Vec3& V,
                      const Vec3& W, double u0, double u1, double v0, double v1, double w_min,
                      double w_max, double tol, double facing_cos = -2) {
-  // The object's own extent along W bounds the prism (w_min may be -∞-like).
+  // The object's own extent along W bounds the culling box (w_min may be -∞-like); with
+  // slack, since an object corner can lie exactly at that extent.
+  double w_box = w_min;
   {
     const auto& ob = obj.mesh.bounds();
     const Vec3 mid = 0.5 * (ob.min + ob.max) - o, half = 0.5 * (ob.max - ob.min);
-    w_min = std::max(w_min, mid.dot(W) - half.dot(W.cwiseAbs()));
-    if (w_min > w_max) return {};
+    w_box = std::max(w_min, mid.dot(W) - half.dot(W.cwiseAbs()) - 1e-6 * (1 + half.norm()));
+    if (w_box > w_max) return {};
   }
   geometry::Aabb box;
   for (int c = 0; c < 8; ++c)
     box.extend(o + ((c & 1) ? u1 : u0) * U + ((c & 2) ? v1 : v0) * V +
-               ((c & 4) ? w_max : w_min) * W);
+               ((c & 4) ? w_max : w_box) * W);
   const Vec3 Uabs = U.cwiseAbs(), Vabs = V.cwiseAbs(), Wabs = W.cwiseAbs();
   // Lower bound of w over a node; +inf for a node outside the prism's rectangle or below
   // w_min (never opened: the cutoff is finite).
@@ -404,13 +406,29 @@ struct JawCheck {
 // the patch tolerance of the first touch).
 JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& start,
                    const Vec3& approach, const Vec3& closing, double depth0, double max_retreat,
-                   double cone_cos, double patch_tol) {
+                   double cone_cos, double patch_tol, double max_width) {
   JawCheck r;
   const Vec3 Z = approach.normalized();
   const Vec3 Y = (closing - closing.dot(Z) * Z).normalized();
   const Vec3 X = Y.cross(Z);
   const double L = obj.mesh.bounds().diagonal() + 1.0;
   const double margin = 5e-4;
+  // (0) From the site (a ball centre) both ways along the closing axis: the two surface points
+  // must face each other within the friction cones (antipodal).
+  {
+    geometry::Ray ray;
+    ray.origin = start;
+    ray.tmin = 0;
+    ray.tmax = L;
+    ray.dir = Y;
+    const auto hp = obj.rays.intersect(ray);
+    ray.dir = -Y;
+    const auto hn = obj.rays.intersect(ray);
+    if (!hp.hit || !hn.hit || hp.normal.dot(Y) < cone_cos || hn.normal.dot(-Y) < cone_cos) {
+      r.fail = JawCheck::Fail::kCone;
+      return r;
+    }
+  }
   double d = depth0;
   for (const auto* boxes : {&hs.palm, &hs.fingers}) {
     for (const auto& b : *boxes) {
@@ -459,7 +477,9 @@ JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& st
     r.fail = JawCheck::Fail::kMiss;
     return r;
   }
-  if ((r.contact_pos - r.contact_neg).dot(Y) <= 1e-6) {
+  // Across the site's ball: the pads touch no further apart than max_width (a grasp across
+  // some other, wider extent of the part is not what this site proposes).
+  if ((r.contact_pos - r.contact_neg).dot(Y) <= 1e-6 || touch_y[0] - touch_y[1] > max_width) {
     r.fail = JawCheck::Fail::kWidth;
     return r;
   }
@@ -573,7 +593,9 @@ class MedialBase : public CandidateGenerator {
   double cone_fraction_ = 0.9;  // of the friction cone's half angle, for the pad contacts
   double max_retreat_ = 0.06;   // m: the driver's default (PlanSettings::max_retreat)
   double cone_cos_ = 1;
-  double patch_tolerance_ = 5e-4;  // m: the driver's default pad give (PlanSettings::eval)
+  double patch_tolerance_ = 5e-4;
+  double width_factor_ = 2.0;  // pads may touch up to this × the site's ball diameter apart  // m:
+                               // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
   Deadline deadline_;
   struct {
@@ -588,7 +610,8 @@ class MedialBase : public CandidateGenerator {
             {"min_diameter_m", min_diameter_},
             {"rounds", rounds_},
             {"prechecks", prechecks_},
-            {"cone_fraction", cone_fraction_}};
+            {"cone_fraction", cone_fraction_},
+            {"width_factor", width_factor_}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
@@ -693,6 +716,8 @@ class MedialBase : public CandidateGenerator {
         const Vec3 along_rim = s.axis.cross(s.inward);
         if (along_rim.norm() > 1e-9) c.start_point += rng_.uniform(-h, h) * along_rim.normalized();
       }
+      // A slide past the end of the feature leaves the object: stay at the site.
+      if (prechecks_ && !object_->bvh.inside(c.start_point)) c.start_point = s.center;
     }
     static constexpr const char* kTypes[] = {"precision_sphere", "power_cylindrical",
                                              "power_parallel", "precision_pinch"};
@@ -702,6 +727,10 @@ class MedialBase : public CandidateGenerator {
     c.approach = approach;
     c.roll = roll_for_closing(approach, closing);
   }
+
+  // The widest pad-to-pad distance a grasp at site s may close across: its ball's diameter
+  // with slack (faceting, a wedge-shaped part, a TCP deeper than the rim ball).
+  double width_limit(const Site& s) const { return width_factor_ * 2 * s.radius + 0.002; }
 
   // The pre-checks for one proposal; may move its depth (parallel jaws: to where the opened
   // hand is free, so the driver does not slide it off the site).
@@ -714,7 +743,7 @@ class MedialBase : public CandidateGenerator {
     }
     if (shape_.parallel) {
       auto j = jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth,
-                         max_retreat_, cone_cos_, patch_tolerance_);
+                         max_retreat_, cone_cos_, patch_tolerance_, width_limit(s));
       if (j.fail == JawCheck::Fail::kCone) {
         // Re-aim once: turn the closing axis (about the approach) toward the direction the two
         // touched surfaces face each other along, then check again.
@@ -724,7 +753,7 @@ class MedialBase : public CandidateGenerator {
           const double depth0 = c.depth;
           const Vec3 y_new = y.normalized();
           j = jaw_check(*object_, shape_, c.start_point, c.approach, y_new, depth0, max_retreat_,
-                        cone_cos_, patch_tolerance_);
+                        cone_cos_, patch_tolerance_, width_limit(s));
           if (j.ok) {
             c.roll = roll_for_closing(c.approach, y_new);
             ++stats_.realigned;
