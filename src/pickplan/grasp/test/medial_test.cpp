@@ -3,7 +3,6 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -21,7 +20,6 @@ const hand::HandModel& hand_named(const std::string& name) {
   return name == "franka_hand" ? franka : robotiq;
 }
 
-}
 // Up to n candidates straight from the generator (no driver).
 std::vector<GraspCandidate> candidates(const std::string& planner, const ObjectContext& obj,
                                        const hand::HandModel& h, int n, std::uint64_t seed) {
