@@ -406,7 +406,7 @@ struct JawCheck {
 // the patch tolerance of the first touch).
 JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& start,
                    const Vec3& approach, const Vec3& closing, double depth0, double max_retreat,
-                   double cone_cos, double patch_tol, double max_width) {
+                   double cone_cos, double centre_cone_cos, double patch_tol, double max_width) {
   JawCheck r;
   const Vec3 Z = approach.normalized();
   const Vec3 Y = (closing - closing.dot(Z) * Z).normalized();
@@ -424,8 +424,17 @@ JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& st
     const auto hp = obj.rays.intersect(ray);
     ray.dir = -Y;
     const auto hn = obj.rays.intersect(ray);
-    if (!hp.hit || !hn.hit || hp.normal.dot(Y) < cone_cos || hn.normal.dot(-Y) < cone_cos) {
-      r.fail = JawCheck::Fail::kCone;
+    // Across the site's ball: the chord through the site along the closing axis at most
+    // max_width (a closing across some other, wider extent of the part, e.g. along a plate,
+    // is not what this site proposes).
+    if (!hp.hit || !hn.hit || hp.t + hn.t > max_width) {
+      r.fail = JawCheck::Fail::kWidth;
+      return r;
+    }
+    if (hp.normal.dot(Y) < centre_cone_cos || hn.normal.dot(-Y) < centre_cone_cos) {
+      r.fail = JawCheck::Fail::kCone;  // the normals let the caller re-aim the closing axis
+      r.normal_pos = hp.normal;
+      r.normal_neg = hn.normal;
       return r;
     }
   }
@@ -477,9 +486,7 @@ JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& st
     r.fail = JawCheck::Fail::kMiss;
     return r;
   }
-  // Across the site's ball: the pads touch no further apart than max_width (a grasp across
-  // some other, wider extent of the part is not what this site proposes).
-  if ((r.contact_pos - r.contact_neg).dot(Y) <= 1e-6 || touch_y[0] - touch_y[1] > max_width) {
+  if ((r.contact_pos - r.contact_neg).dot(Y) <= 1e-6) {
     r.fail = JawCheck::Fail::kWidth;
     return r;
   }
@@ -568,6 +575,8 @@ struct Site {
 
 // Shared by both medial planners: settings, ball computation, and the candidate stream over
 // sites (first round exact directions, later rounds jittered).
+Vec3 spoke_axis(const MedialBall& b);  // below
+
 class MedialBase : public CandidateGenerator {
  protected:
   using CandidateGenerator::CandidateGenerator;
@@ -589,17 +598,20 @@ class MedialBase : public CandidateGenerator {
   double half_aperture_ = 0, clearance_ = 0;
   static constexpr int kApproachTries = 8;
   static constexpr int kDeadVisits = 2;
+  static constexpr int kBallTries = 2048;
+  int ball_fails_ = 0;
   bool prechecks_ = true;       // ray pre-checks (off: only the old free-approach test)
   double cone_fraction_ = 0.9;  // of the friction cone's half angle, for the pad contacts
   double max_retreat_ = 0.06;   // m: the driver's default (PlanSettings::max_retreat)
   double cone_cos_ = 1;
+  double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
   double patch_tolerance_ = 5e-4;
-  double width_factor_ = 2.0;  // pads may touch up to this × the site's ball diameter apart  // m:
+  double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
   Deadline deadline_;
   struct {
-    long checked = 0, emitted = 0, realigned = 0;
+    long checked = 0, emitted = 0, realigned = 0, from_balls = 0;
     long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
   } stats_;
 
@@ -641,8 +653,10 @@ class MedialBase : public CandidateGenerator {
     round_ = 0;
     shape_ = hand_shape(hand);
     cone_cos_ = std::cos(cone_fraction_ * std::atan(hand.friction));
+    centre_cone_cos_ = std::cos(std::atan(hand.friction));
     deadline_ = deadline;
     stats_ = {};
+    ball_fails_ = 0;
   }
 
   void shuffle_sites() {
@@ -728,8 +742,8 @@ class MedialBase : public CandidateGenerator {
     c.roll = roll_for_closing(approach, closing);
   }
 
-  // The widest pad-to-pad distance a grasp at site s may close across: its ball's diameter
-  // with slack (faceting, a wedge-shaped part, a TCP deeper than the rim ball).
+  // The longest chord through site s along the closing axis a grasp there may close across:
+  // its ball's diameter with slack (faceting, a tilted closing axis).
   double width_limit(const Site& s) const { return width_factor_ * 2 * s.radius + 0.002; }
 
   // The pre-checks for one proposal; may move its depth (parallel jaws: to where the opened
@@ -742,8 +756,9 @@ class MedialBase : public CandidateGenerator {
                                     clearance_);
     }
     if (shape_.parallel) {
-      auto j = jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth,
-                         max_retreat_, cone_cos_, patch_tolerance_, width_limit(s));
+      auto j =
+          jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth, max_retreat_,
+                    cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
       if (j.fail == JawCheck::Fail::kCone) {
         // Re-aim once: turn the closing axis (about the approach) toward the direction the two
         // touched surfaces face each other along, then check again.
@@ -753,7 +768,7 @@ class MedialBase : public CandidateGenerator {
           const double depth0 = c.depth;
           const Vec3 y_new = y.normalized();
           j = jaw_check(*object_, shape_, c.start_point, c.approach, y_new, depth0, max_retreat_,
-                        cone_cos_, patch_tolerance_, width_limit(s));
+                        cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
           if (j.ok) {
             c.roll = roll_for_closing(c.approach, y_new);
             ++stats_.realigned;
@@ -780,6 +795,7 @@ class MedialBase : public CandidateGenerator {
     // directions first, on its first visit) and emits the first that passes the pre-checks.
     // A site none of whose proposals passed on its last kDeadVisits visits (and never once)
     // is dropped. At the deadline the last proposal is emitted unchecked (the driver stops).
+    // When the sites are spent, the kept balls themselves are proposed (from_balls).
     std::size_t dry_visits = 0;
     while (!sites_.empty() && round_ < rounds_) {
       Site& s = sites_[cursor_];
@@ -789,7 +805,7 @@ class MedialBase : public CandidateGenerator {
         ++round_;
       }
       if (s.dead) {
-        if (++dry_visits > sites_.size()) return false;  // every site dropped
+        if (++dry_visits > sites_.size()) break;  // every site dropped
         continue;
       }
       Vec3 closing = Vec3::UnitY();
@@ -808,7 +824,33 @@ class MedialBase : public CandidateGenerator {
         }
       }
       if (s.passed == 0 && ++s.failed >= kDeadVisits) s.dead = true;
-      if (++dry_visits > 4 * sites_.size() + 64) return false;  // nothing passes any more
+      if (++dry_visits > 4 * sites_.size() + 64) break;  // nothing passes any more
+    }
+    return prechecks_ && from_balls(c);
+  }
+
+  // Fallback stream once the sites are spent: a random kept ball as a point site (closing
+  // along its spokes, approach any direction perpendicular to them), through the same
+  // pre-checks; ends after kBallTries proposals in a row fail.
+  bool from_balls(GraspCandidate& c) {
+    if (kept_.empty()) return false;
+    Vec3 closing = Vec3::UnitY();
+    while (ball_fails_ < kBallTries) {
+      const MedialBall& b = balls_.balls[kept_[rng_.uniform_int(kept_.size())]];
+      Site s;
+      s.kind = MedialClass::kPoint;
+      s.center = b.center;
+      s.radius = b.radius;
+      s.closing = spoke_axis(b);
+      fill(s, false, false, c, closing);
+      if (deadline_.expired()) return true;
+      if (check(s, c, closing)) {
+        ball_fails_ = 0;
+        ++stats_.emitted;
+        ++stats_.from_balls;
+        return true;
+      }
+      ++ball_fails_;
     }
     return false;
   }
@@ -829,6 +871,7 @@ class MedialBase : public CandidateGenerator {
                           {"proposals_checked", stats_.checked},
                           {"proposals_emitted", stats_.emitted},
                           {"proposals_realigned", stats_.realigned},
+                          {"proposals_from_balls", stats_.from_balls},
                           {"fail_approach", stats_.fail[0]},
                           {"fail_retreat", stats_.fail[1]},
                           {"fail_miss", stats_.fail[2]},
