@@ -813,7 +813,7 @@ class MedialBase : public CandidateGenerator {
         // Re-aim after half the tries failed; on revisits also half the time at random (the
         // pre-checks keep what holds, and the sites' wider neighbourhoods give new grasps).
         const bool wide =
-            prechecks_ && (k >= kApproachTries / 2 || (!first_visit && rng_.uniform() < 0.5));
+            prechecks_ && (k >= kApproachTries / 2 || (!first_visit && rng_.uniform() < 0.75));
         fill(s, first_visit && k == 0, wide, c, closing);
         if (deadline_.expired()) return true;
         if (check(s, c, closing)) {
