@@ -213,7 +213,8 @@ struct TcpBox {
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
 };
 struct HandShape {
-  bool parallel = false;  // every closing joint prismatic: the driver places, retreats, closes
+  bool parallel = false;     // every closing joint prismatic: the driver places, retreats, closes
+  bool virtual_jaw = false;  // articulated: fingers merged per side into two virtual pads
   std::vector<TcpBox> palm, fingers;
   int finger_pos = -1, finger_neg = -1;  // the fingers on the +y and -y side (parallel jaws)
 };
@@ -224,7 +225,7 @@ HandShape hand_shape(const HandModel& hand) {
   hs.parallel = !hand.closing.empty();
   for (const auto& cj : hand.closing)
     hs.parallel &= K.joints[K.q_joints[cj.q_index]].type == robot::JointType::kPrismatic;
-  if (!hs.parallel || hand.palm_link < 0) return hs;
+  if (hand.palm_link < 0) return hs;
   robot::RobotData data(K);
   const auto& q = hand.preshape("open");
   if (static_cast<int>(q.size()) != K.dof()) return hs;
@@ -274,6 +275,26 @@ HandShape hand_shape(const HandModel& hand) {
     if (slot < 0 || inner(static_cast<int>(i)) < inner(slot)) slot = static_cast<int>(i);
   }
   if (hs.finger_pos < 0 || hs.finger_neg < 0) hs.parallel = false;  // not a two-pad jaw
+  if (!hs.parallel && !hs.fingers.empty()) {
+    // Articulated hands as a virtual jaw: the fingers on each side of the closing axis merged
+    // into one box (their inner faces the pads); the approach to first contact ends where the
+    // opened hand is just free, as the retreat of a jaw does.
+    TcpBox side[2];
+    bool has[2] = {false, false};
+    for (const auto& f : hs.fingers) {
+      const int k = 0.5 * (f.lo.y() + f.hi.y()) > 0 ? 0 : 1;
+      if (!has[k]) side[k] = f;
+      side[k].lo = side[k].lo.cwiseMin(f.lo);
+      side[k].hi = side[k].hi.cwiseMax(f.hi);
+      has[k] = true;
+    }
+    if (has[0] && has[1] && side[0].lo.y() > 0 && side[1].hi.y() < 0) {
+      hs.fingers = {side[0], side[1]};
+      hs.finger_pos = 0;
+      hs.finger_neg = 1;
+      hs.virtual_jaw = true;
+    }
+  }
   return hs;
 }
 
@@ -606,6 +627,7 @@ class MedialBase : public CandidateGenerator {
   double cone_cos_ = 1;
   double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
   double patch_tolerance_ = 5e-4;
+  bool virtual_jaw_ = true;  // articulated hands: the virtual-jaw pre-check (else approach line)
   double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
@@ -755,10 +777,10 @@ class MedialBase : public CandidateGenerator {
       return detail::approach_clear(*object_, centre, c.approach, closing, half_aperture_,
                                     clearance_);
     }
-    if (shape_.parallel) {
-      auto j =
-          jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth, max_retreat_,
-                    cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
+    if (shape_.parallel || (shape_.virtual_jaw && virtual_jaw_)) {
+      const double max_retreat = shape_.parallel ? max_retreat_ : 1.0;  // approach: any depth
+      auto j = jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth, max_retreat,
+                         cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
       if (j.fail == JawCheck::Fail::kCone) {
         // Re-aim once: turn the closing axis (about the approach) toward the direction the two
         // touched surfaces face each other along, then check again.
@@ -767,7 +789,7 @@ class MedialBase : public CandidateGenerator {
         if (y.norm() > 1e-9) {
           const double depth0 = c.depth;
           const Vec3 y_new = y.normalized();
-          j = jaw_check(*object_, shape_, c.start_point, c.approach, y_new, depth0, max_retreat_,
+          j = jaw_check(*object_, shape_, c.start_point, c.approach, y_new, depth0, max_retreat,
                         cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
           if (j.ok) {
             c.roll = roll_for_closing(c.approach, y_new);
