@@ -8,6 +8,8 @@
 //   ./build/release/bench/bench_grasps --benchmark_filter=.   (also the Google Benchmark entry)
 //   PICKPLAN_BENCH_OBJECTS=Ycb,bunny PICKPLAN_BENCH_HANDS=franka_hand
 //   PICKPLAN_BENCH_PLANNERS=surface-normal,medial-grid ./build/release/bench/bench_grasps (subsets)
+//   PICKPLAN_BENCH_VERBOSE=1 (generator stats: the medial pre-checks' failure counts),
+//   PICKPLAN_BENCH_DIAG=1 (why candidates fail, per grasp type)
 // Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
 // parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an
 // 8 cm parallel jaw).

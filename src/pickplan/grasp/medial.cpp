@@ -288,7 +288,15 @@ HandShape hand_shape(const HandModel& hand) {
       side[k].hi = side[k].hi.cwiseMax(f.hi);
       has[k] = true;
     }
-    if (has[0] && has[1] && side[0].lo.y() > 0 && side[1].hi.y() < 0) {
+    // Only fingers that stand in front of the palm at the open preshape (longer along the
+    // approach than across) close like jaws; a flat open hand (fingers along y) does not.
+    double palm_front = -1e9;
+    for (const auto& b : hs.palm) palm_front = std::max(palm_front, b.hi.z());
+    auto standing = [&](const TcpBox& b) {
+      return b.hi.z() - std::max(b.lo.z(), palm_front) > b.hi.y() - b.lo.y();
+    };
+    if (has[0] && has[1] && side[0].lo.y() > 0 && side[1].hi.y() < 0 && standing(side[0]) &&
+        standing(side[1])) {
       hs.fingers = {side[0], side[1]};
       hs.finger_pos = 0;
       hs.finger_neg = 1;

@@ -114,5 +114,24 @@ INSTANTIATE_TEST_SUITE_P(MedialPlanners, MedialPrechecks,
                            return n;
                          });
 
+// Articulated hands (approach to contact, then close): the Barrett-like hand is checked as a
+// virtual jaw (its fingers stand in front of the palm), the five-finger hand (a flat open hand)
+// by its approach line; both planners keep proposing and find force-closure grasps on a box.
+TEST(MedialPrechecksArticulated, BothPlannersProposeAndHoldWithBothArticulatedHands) {
+  const ObjectContext box(geometry::make_box(Vec3(0.05, 0.07, 0.12), 2));
+  for (const char* hn : {"barrett_bh8", "armar_hand"}) {
+    const auto h = hand::load_hand_by_name(hn);
+    for (const char* planner : {"medial", "medial-grid"}) {
+      EXPECT_GE(candidates(planner, box, h, 40, 1).size(), 40u) << hn << " " << planner;
+      PlanSettings s;
+      s.n = 1000000;
+      s.max_candidates = 30;
+      s.preshape = std::string(hn) == "barrett_bh8" ? "power_cylindrical" : "power_spherical";
+      const auto r = plan_grasps(planner, box, h, s);
+      EXPECT_GT(r.force_closure, 0) << hn << " " << planner << " " << r.stats_json;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace pickplan::grasp
