@@ -606,6 +606,40 @@ struct Site {
 // sites (first round exact directions, later rounds jittered).
 Vec3 spoke_axis(const MedialBall& b);  // below
 
+// TCP poses already emitted, in a hash grid of min_translation cells: a proposal within
+// 1 cm / 15° of one of them (the driver's distinctness) would only repeat a grasp.
+class EmittedPoses {
+ public:
+  void clear() {
+    map_.clear();
+    poses_.clear();
+  }
+  bool seen(const Pose& p) const {
+    const auto c = geometry::detail::grid_cell(p.translation(), 1.0 / s_.min_translation);
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = map_.find(c.offset(dx, dy, dz));
+          if (it == map_.end()) continue;
+          for (std::size_t i : it->second)
+            if (!distinct(poses_[i], p, s_)) return true;
+        }
+    return false;
+  }
+  void insert(const Pose& p) {
+    map_[geometry::detail::grid_cell(p.translation(), 1.0 / s_.min_translation)].push_back(
+        poses_.size());
+    poses_.push_back(p);
+  }
+
+ private:
+  DistinctSettings s_;
+  std::unordered_map<geometry::detail::GridCell, std::vector<std::size_t>,
+                     geometry::detail::GridCellHash>
+      map_;
+  std::vector<Pose> poses_;
+};
+
 class MedialBase : public CandidateGenerator {
  protected:
   using CandidateGenerator::CandidateGenerator;
@@ -635,13 +669,15 @@ class MedialBase : public CandidateGenerator {
   double cone_cos_ = 1;
   double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
   double patch_tolerance_ = 5e-4;
-  bool virtual_jaw_ = true;  // articulated hands: the virtual-jaw pre-check (else approach line)
+  bool virtual_jaw_ = true;
+  bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
+  EmittedPoses emitted_;      // articulated hands: the virtual-jaw pre-check (else approach line)
   double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
   Deadline deadline_;
   struct {
-    long checked = 0, emitted = 0, realigned = 0, from_balls = 0;
+    long checked = 0, emitted = 0, realigned = 0, from_balls = 0, repeats = 0;
     long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
   } stats_;
 
@@ -653,7 +689,8 @@ class MedialBase : public CandidateGenerator {
             {"rounds", rounds_},
             {"prechecks", prechecks_},
             {"cone_fraction", cone_fraction_},
-            {"width_factor", width_factor_}};
+            {"width_factor", width_factor_},
+            {"skip_repeats", skip_repeats_}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
@@ -685,6 +722,7 @@ class MedialBase : public CandidateGenerator {
     cone_cos_ = std::cos(cone_fraction_ * std::atan(hand.friction));
     centre_cone_cos_ = std::cos(std::atan(hand.friction));
     deadline_ = deadline;
+    emitted_.clear();
     stats_ = {};
     ball_fails_ = 0;
   }
@@ -760,8 +798,12 @@ class MedialBase : public CandidateGenerator {
         const Vec3 along_rim = s.axis.cross(s.inward);
         if (along_rim.norm() > 1e-9) c.start_point += rng_.uniform(-h, h) * along_rim.normalized();
       }
-      // A slide past the end of the feature leaves the object: stay at the site.
-      if (prechecks_ && !object_->bvh.inside(c.start_point)) c.start_point = s.center;
+      // A slide past the end of the feature leaves the object: stay at the site. (Jaw
+      // pre-checks find that themselves: from outside, the rays along the closing axis enter
+      // the part instead of leaving it, and fail the cone test.)
+      if (prechecks_ && !(shape_.parallel || (shape_.virtual_jaw && virtual_jaw_)) &&
+          !object_->bvh.inside(c.start_point))
+        c.start_point = s.center;
     }
     static constexpr const char* kTypes[] = {"precision_sphere", "power_cylindrical",
                                              "power_parallel", "precision_pinch"};
@@ -779,6 +821,18 @@ class MedialBase : public CandidateGenerator {
   // The pre-checks for one proposal; may move its depth (parallel jaws: to where the opened
   // hand is free, so the driver does not slide it off the site).
   bool check(const Site& s, GraspCandidate& c, const Vec3& closing) {
+    if (!check_geometry(s, c, closing)) return false;
+    if (!skip_repeats_) return true;
+    const Pose p = candidate_tcp_pose(c, c.depth);
+    if (emitted_.seen(p)) {
+      ++stats_.repeats;
+      return false;
+    }
+    emitted_.insert(p);
+    return true;
+  }
+
+  bool check_geometry(const Site& s, GraspCandidate& c, const Vec3& closing) {
     ++stats_.checked;
     const Vec3 centre = c.start_point + c.depth * c.approach;
     if (!prechecks_) {
@@ -902,6 +956,7 @@ class MedialBase : public CandidateGenerator {
                           {"proposals_emitted", stats_.emitted},
                           {"proposals_realigned", stats_.realigned},
                           {"proposals_from_balls", stats_.from_balls},
+                          {"proposals_repeated", stats_.repeats},
                           {"fail_approach", stats_.fail[0]},
                           {"fail_retreat", stats_.fail[1]},
                           {"fail_miss", stats_.fail[2]},

@@ -155,16 +155,17 @@ TEST(PlanGrasps, DuplicatesAreCountedOnceWithTheSpatialHash) {
   // Force closure is counted per candidate, distinct grasps once per 1 cm / 15° cell.
   PlanSettings s;
   s.n = 1000000;
-  s.max_candidates = 400;
+  s.max_candidates = 1500;
   s.record_candidates = true;
-  const auto r = plan_grasps("medial-grid", ball_object(), franka(), s);
+  // surface-normal on the ball repeats poses (its samples are random; the medial planners skip
+  // poses they already proposed)
+  const auto r = plan_grasps("surface-normal", ball_object(), franka(), s);
   long fc = 0, dist = 0;
   for (const auto& rec : r.records) fc += rec.force_closure, dist += rec.distinct;
   EXPECT_EQ(fc, r.force_closure);
   EXPECT_EQ(dist, r.distinct_fc);
   EXPECT_LT(r.distinct_fc, r.force_closure)
-      << r.stats_json << " " << r.candidates << " " << r.missed << " "
-      << r.collision_rejected;  // later rounds revisit the same sites
+      << r.stats_json << " " << r.candidates << " " << r.missed << " " << r.collision_rejected;
   // Every FC candidate not kept is within 1 cm / 15° of a kept grasp.
   for (const auto& rec : r.records) {
     if (!rec.force_closure || rec.distinct) continue;
