@@ -315,6 +315,8 @@ struct PrismHit {
   double w = std::numeric_limits<double>::infinity();
   Vec3 normal = Vec3::Zero();
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // (u, v, w) range of the touching region (tol > 0)
+  // The same over every facet within tol (facing the sweep or not), and their mean normal.
+  Vec3 lo_all = Vec3::Zero(), hi_all = Vec3::Zero(), normal_all = Vec3::Zero();
 };
 PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, const Vec3& V,
                      const Vec3& W, double u0, double u1, double v0, double v1, double w_min,
@@ -393,12 +395,20 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
   const double cut = r.w + tol;
   r.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   r.hi = -r.lo;
+  r.lo_all = r.lo;
+  r.hi_all = r.hi;
   obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
     Vec3 poly[9];
     const int n = clip(f, poly);
     double w = std::numeric_limits<double>::infinity();
     for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
     if (!(w >= w_min && w <= cut)) return cut;
+    r.normal_all += obj.mesh.face_normal(f);
+    for (int i = 0; i < n; ++i) {
+      if (poly[i].z() > cut) continue;
+      r.lo_all = r.lo_all.cwiseMin(poly[i]);
+      r.hi_all = r.hi_all.cwiseMax(poly[i]);
+    }
     if (-obj.mesh.face_normal(f).dot(W) < facing_cos) return cut;  // not facing the sweep
     r.normal += obj.mesh.face_area(f) * obj.mesh.face_normal(f);
     for (int i = 0; i < n; ++i) {
@@ -408,6 +418,7 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
     }
     return cut;
   });
+  if (r.normal_all.norm() > 1e-300) r.normal_all.normalize();
   if (!(r.normal.norm() > 1e-300)) {
     r.found = facing_cos < -1;  // touched only by facets that face away (an edge or corner)
     r.normal = Vec3::Zero();
@@ -483,6 +494,7 @@ JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& st
   double palm_front = -1e9;
   for (const auto& b : hs.palm) palm_front = std::max(palm_front, b.hi.z());
   const Vec3 tcp = start + d * Z;
+  constexpr double min_line_ = 5e-3;  // m: the closing's min_line_length default
   // Pad of finger f on side `side` (+1: at +y, closing along -y): sweep its face toward y = 0.
   double patch_lo[2][2], patch_hi[2][2], touch_y[2];  // per side: (x, z) range, y of the touch
   bool edge_touch = false;  // a pad touches only facets outside its friction cone
@@ -494,6 +506,14 @@ JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& st
                                -y_in - margin, 1e-4, patch_tol, cone_cos);
     if (!h.found) {
       edge_touch |= std::isfinite(h.w);
+      return false;
+    }
+    // A touching region shorter than the closing's line length in both directions is one
+    // soft contact whose normal the closing averages over every facet there: that mean must
+    // face the pad too (a pad meeting a corner or a short edge).
+    const double extent = std::max(h.hi_all.x() - h.lo_all.x(), h.hi_all.y() - h.lo_all.y());
+    if (extent < min_line_ && h.normal_all.dot(-side * -Y) < cone_cos) {
+      edge_touch = true;
       return false;
     }
     const int k = side > 0 ? 0 : 1;
