@@ -6,6 +6,10 @@
 //   ./build/release/bench/bench_grasps                 (table only)
 //   PICKPLAN_BENCH_BUDGET=1 PICKPLAN_BENCH_N=100 ./build/release/bench/bench_grasps
 //   ./build/release/bench/bench_grasps --benchmark_filter=.   (also the Google Benchmark entry)
+//   PICKPLAN_BENCH_OBJECTS=Ycb,bunny PICKPLAN_BENCH_HANDS=franka_hand
+//   PICKPLAN_BENCH_PLANNERS=surface-normal,medial-grid ./build/release/bench/bench_grasps (subsets)
+//   PICKPLAN_BENCH_VERBOSE=1 (generator stats: the medial pre-checks' failure counts),
+//   PICKPLAN_BENCH_DIAG=1 (why candidates fail, per grasp type)
 // Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
 // parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an
 // 8 cm parallel jaw).
@@ -118,6 +122,36 @@ struct Row {
   double median_eps = 0;
 };
 
+// PICKPLAN_BENCH_DIAG: why candidates fail, per grasp type (the generators' site kinds):
+// collision-rejected, missed (fewer than two fingers touch), closed but not force closure, and
+// the mean retreat (how far the driver slid the hand back from the candidate's TCP).
+void print_diagnosis(const grasp::PlanResult& r) {
+  struct Count {
+    long n = 0, coll = 0, miss = 0, fc = 0;
+    double retreat = 0;
+  };
+  std::map<std::string, Count> by;
+  for (const auto& rec : r.records) {
+    auto& c = by[rec.candidate.grasp_type];
+    ++c.n;
+    const auto p0 = grasp::candidate_tcp_pose(rec.candidate, rec.candidate.depth);
+    c.retreat += (rec.pose.translation() - p0.translation()).dot(-rec.candidate.approach);
+    if (rec.collision_rejected)
+      ++c.coll;
+    else if (rec.force_closure)
+      ++c.fc;
+  }
+  long missed_total = r.missed;  // not split per type in the records: printed in total
+  for (const auto& [type, c] : by) {
+    const long closed = c.n - c.coll - c.fc;
+    std::printf(
+        "    %-18s n %5ld  coll %5.1f%%  FC %5.1f%%  placed-not-FC %5.1f%%  retreat %.1f mm\n",
+        type.c_str(), c.n, 100.0 * c.coll / c.n, 100.0 * c.fc / c.n, 100.0 * closed / c.n,
+        1000 * c.retreat / c.n);
+  }
+  std::printf("    missed (of placed-not-FC, all types): %ld\n", missed_total);
+}
+
 void print_table() {
   const int n = static_cast<int>(env_or("PICKPLAN_BENCH_N", 100));
   const double budget = env_or("PICKPLAN_BENCH_BUDGET", 1.0);
@@ -172,6 +206,8 @@ void print_table() {
         for (const auto& [name, pre] : hand_preshapes) {
           if (name == hn) s.preshape = pre;
         }
+        const bool diag = std::getenv("PICKPLAN_BENCH_DIAG") != nullptr;
+        s.record_candidates = diag;
         try {
           row.r = grasp::plan_grasps(p, *ctx, h, s);
           row.ok = true;
@@ -190,6 +226,7 @@ void print_table() {
                       std::string(to_string(row.r.status)).c_str());
           if (std::getenv("PICKPLAN_BENCH_VERBOSE") != nullptr)
             std::printf("    prepare %.3f s, %s\n", row.r.prepare_s, row.r.stats_json.c_str());
+          if (diag) print_diagnosis(row.r);
         } catch (const InputError& e) {
           row.error = e.what();
           std::printf("%-26s %-13s %-15s n/a: %.60s\n", o.name.c_str(), hn.c_str(), p.c_str(),

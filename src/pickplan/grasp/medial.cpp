@@ -16,6 +16,7 @@
 #include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/sampling.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/robot/robot_model.hpp"
 
 namespace pickplan::grasp {
 
@@ -204,6 +205,409 @@ Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
   return Eigen::AngleAxisd(angle, axis.normalized()) * v;
 }
 
+// ---- Geometric pre-checks (ray casts) before a candidate is emitted -------------------------
+//
+// The hand's collision boxes at the open preshape, as axis-aligned boxes in the TCP frame
+// (x = y × z, y = closing, z = approach). Fingers: links behind a movable joint.
+struct TcpBox {
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();
+};
+struct HandShape {
+  bool parallel = false;     // every closing joint prismatic: the driver places, retreats, closes
+  bool virtual_jaw = false;  // articulated: fingers merged per side into two virtual pads
+  std::vector<TcpBox> palm, fingers;
+  int finger_pos = -1, finger_neg = -1;  // the fingers on the +y and -y side (parallel jaws)
+};
+
+HandShape hand_shape(const HandModel& hand) {
+  HandShape hs;
+  const auto& K = hand.kinematics;
+  hs.parallel = !hand.closing.empty();
+  for (const auto& cj : hand.closing)
+    hs.parallel &= K.joints[K.q_joints[cj.q_index]].type == robot::JointType::kPrismatic;
+  if (hand.palm_link < 0) return hs;
+  robot::RobotData data(K);
+  const auto& q = hand.preshape("open");
+  if (static_cast<int>(q.size()) != K.dof()) return hs;
+  robot::forward_kinematics(K, data, q);
+  const Pose tcp_inv = (data.link_poses[hand.palm_link] * hand.tcp).inverse();
+  for (std::size_t l = 0; l < K.links.size(); ++l) {
+    bool moving = false;
+    for (int j = K.links[l].parent_joint; j >= 0; j = K.links[K.joints[j].parent_link].parent_joint)
+      moving |= K.joints[j].type != robot::JointType::kFixed;
+    for (const auto& g : K.links[l].collision) {
+      Vec3 half;
+      switch (g.kind) {
+        case robot::Geometry::Kind::kBox:
+          half = 0.5 * g.size;
+          break;
+        case robot::Geometry::Kind::kCylinder:
+          half = Vec3(g.radius, g.radius, 0.5 * g.length);
+          break;
+        case robot::Geometry::Kind::kSphere:
+          half = Vec3::Constant(g.radius);
+          break;
+        case robot::Geometry::Kind::kCapsule:
+          half = Vec3(g.radius, g.radius, 0.5 * g.length + g.radius);
+          break;
+        default:
+          continue;  // meshes: no extent known here (the driver's exact check still runs)
+      }
+      const Pose T = tcp_inv * data.link_poses[l] * g.origin;
+      TcpBox b;
+      b.lo = Vec3::Constant(1e9);
+      b.hi = Vec3::Constant(-1e9);
+      for (int c = 0; c < 8; ++c) {
+        const Vec3 corner((c & 1) ? half.x() : -half.x(), (c & 2) ? half.y() : -half.y(),
+                          (c & 4) ? half.z() : -half.z());
+        const Vec3 x = T * corner;
+        b.lo = b.lo.cwiseMin(x);
+        b.hi = b.hi.cwiseMax(x);
+      }
+      (moving ? hs.fingers : hs.palm).push_back(b);
+    }
+  }
+  for (std::size_t i = 0; i < hs.fingers.size(); ++i) {
+    const double cy = 0.5 * (hs.fingers[i].lo.y() + hs.fingers[i].hi.y());
+    int& slot = cy > 0 ? hs.finger_pos : hs.finger_neg;
+    // The finger whose inner face is nearest the closing axis holds the pad.
+    auto inner = [&](int k) { return cy > 0 ? hs.fingers[k].lo.y() : -hs.fingers[k].hi.y(); };
+    if (slot < 0 || inner(static_cast<int>(i)) < inner(slot)) slot = static_cast<int>(i);
+  }
+  if (hs.finger_pos < 0 || hs.finger_neg < 0) hs.parallel = false;  // not a two-pad jaw
+  if (!hs.parallel && !hs.fingers.empty()) {
+    // Articulated hands as a virtual jaw: the fingers on each side of the closing axis merged
+    // into one box (their inner faces the pads); the approach to first contact ends where the
+    // opened hand is just free, as the retreat of a jaw does.
+    TcpBox side[2];
+    bool has[2] = {false, false};
+    for (const auto& f : hs.fingers) {
+      const int k = 0.5 * (f.lo.y() + f.hi.y()) > 0 ? 0 : 1;
+      if (!has[k]) side[k] = f;
+      side[k].lo = side[k].lo.cwiseMin(f.lo);
+      side[k].hi = side[k].hi.cwiseMax(f.hi);
+      has[k] = true;
+    }
+    // Only fingers that stand in front of the palm at the open preshape (longer along the
+    // approach than across) close like jaws; a flat open hand (fingers along y) does not.
+    double palm_front = -1e9;
+    for (const auto& b : hs.palm) palm_front = std::max(palm_front, b.hi.z());
+    auto standing = [&](const TcpBox& b) {
+      return b.hi.z() - std::max(b.lo.z(), palm_front) > b.hi.y() - b.lo.y();
+    };
+    if (has[0] && has[1] && side[0].lo.y() > 0 && side[1].hi.y() < 0 && standing(side[0]) &&
+        standing(side[1])) {
+      hs.fingers = {side[0], side[1]};
+      hs.finger_pos = 0;
+      hs.finger_neg = 1;
+      hs.virtual_jaw = true;
+    }
+  }
+  return hs;
+}
+
+// Exact sweep of a rectangle through the object: in the frame (U, V, W) at `o`, the smallest
+// w of an object point inside the prism u0 ≤ u ≤ u1, v0 ≤ v ≤ v1, w ≤ w_max (each triangle
+// clipped to the rectangle), and the area-weighted mean outward normal of the triangles that
+// reach within `tol` of it. found = false when no object point lies in the prism.
+struct PrismHit {
+  bool found = false;
+  double w = std::numeric_limits<double>::infinity();
+  Vec3 normal = Vec3::Zero();
+  Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // (u, v, w) range of the touching region (tol > 0)
+  // The same over every facet within tol (facing the sweep or not), and their mean normal.
+  Vec3 lo_all = Vec3::Zero(), hi_all = Vec3::Zero(), normal_all = Vec3::Zero();
+};
+PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, const Vec3& V,
+                     const Vec3& W, double u0, double u1, double v0, double v1, double w_min,
+                     double w_max, double tol, double facing_cos = -2) {
+  // The object's own extent along W bounds the culling box (w_min may be -∞-like); with
+  // slack, since an object corner can lie exactly at that extent.
+  double w_box = w_min;
+  {
+    const auto& ob = obj.mesh.bounds();
+    const Vec3 mid = 0.5 * (ob.min + ob.max) - o, half = 0.5 * (ob.max - ob.min);
+    w_box = std::max(w_min, mid.dot(W) - half.dot(W.cwiseAbs()) - 1e-6 * (1 + half.norm()));
+    if (w_box > w_max) return {};
+  }
+  geometry::Aabb box;
+  for (int c = 0; c < 8; ++c)
+    box.extend(o + ((c & 1) ? u1 : u0) * U + ((c & 2) ? v1 : v0) * V +
+               ((c & 4) ? w_max : w_box) * W);
+  const Vec3 Uabs = U.cwiseAbs(), Vabs = V.cwiseAbs(), Wabs = W.cwiseAbs();
+  // Lower bound of w over a node; +inf for a node outside the prism's rectangle or below
+  // w_min (never opened: the cutoff is finite).
+  auto bound = [&](const Vec3& lo, const Vec3& hi) {
+    const Vec3 mid = 0.5 * (lo + hi) - o, half = 0.5 * (hi - lo);
+    const double cu = mid.dot(U), ru = half.dot(Uabs), cv = mid.dot(V), rv = half.dot(Vabs);
+    const double cw = mid.dot(W), rw = half.dot(Wabs);
+    if (cu + ru < u0 || cu - ru > u1 || cv + rv < v0 || cv - rv > v1 || cw + rw < w_min)
+      return std::numeric_limits<double>::infinity();
+    return cw - rw;
+  };
+  const auto& tris = obj.mesh.triangles();
+  // Triangle f clipped to the rectangle (u, v, w coordinates) into poly; returns the vertex
+  // count (0 when it misses the rectangle).
+  auto clip = [&](std::uint32_t f, Vec3* poly) {
+    Vec3 next[9];
+    int n = 3;
+    for (int k = 0; k < 3; ++k) {
+      const Vec3 d = obj.mesh.vertex(tris[f][k]) - o;
+      poly[k] = Vec3(d.dot(U), d.dot(V), d.dot(W));
+    }
+    // Keep a·p ≥ b for the four half planes (u ≥ u0, -u ≥ -u1, v ≥ v0, -v ≥ -v1).
+    const double sgn[4] = {1, -1, 1, -1}, lim[4] = {u0, -u1, v0, -v1};
+    for (int e = 0; e < 4 && n > 0; ++e) {
+      const int ax = e / 2;
+      int m = 0;
+      for (int i = 0; i < n; ++i) {
+        const Vec3& A = poly[i];
+        const Vec3& B = poly[(i + 1) % n];
+        const double da = sgn[e] * A[ax] - lim[e], db = sgn[e] * B[ax] - lim[e];
+        if (da >= 0) next[m++] = A;
+        if ((da >= 0) != (db >= 0)) next[m++] = A + (da / (da - db)) * (B - A);
+      }
+      n = m;
+      for (int i = 0; i < n; ++i) poly[i] = next[i];
+    }
+    return n;
+  };
+  auto clipped_min = [&](std::uint32_t f) {
+    Vec3 poly[9];
+    const int n = clip(f, poly);
+    double w = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
+    return w;
+  };
+  PrismHit r;
+  // The cutoff starts at w_max: subtrees entirely beyond it are never opened.
+  const double none = std::nextafter(w_max, std::numeric_limits<double>::infinity());
+  double best = none;
+  obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
+    const double w = clipped_min(f);
+    if (w >= w_min && w < best) best = w;
+    return best;
+  });
+  if (!(best < none)) return r;
+  r.found = true;
+  r.w = best;
+  if (!(tol > 0)) return r;
+  const double cut = r.w + tol;
+  r.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
+  r.hi = -r.lo;
+  r.lo_all = r.lo;
+  r.hi_all = r.hi;
+  obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
+    Vec3 poly[9];
+    const int n = clip(f, poly);
+    double w = std::numeric_limits<double>::infinity();
+    for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
+    if (!(w >= w_min && w <= cut)) return cut;
+    r.normal_all += obj.mesh.face_normal(f);
+    for (int i = 0; i < n; ++i) {
+      if (poly[i].z() > cut) continue;
+      r.lo_all = r.lo_all.cwiseMin(poly[i]);
+      r.hi_all = r.hi_all.cwiseMax(poly[i]);
+    }
+    if (-obj.mesh.face_normal(f).dot(W) < facing_cos) return cut;  // not facing the sweep
+    r.normal += obj.mesh.face_area(f) * obj.mesh.face_normal(f);
+    for (int i = 0; i < n; ++i) {
+      if (poly[i].z() > cut) continue;
+      r.lo = r.lo.cwiseMin(poly[i]);
+      r.hi = r.hi.cwiseMax(poly[i]);
+    }
+    return cut;
+  });
+  if (r.normal_all.norm() > 1e-300) r.normal_all.normalize();
+  if (!(r.normal.norm() > 1e-300)) {
+    r.found = facing_cos < -1;  // touched only by facets that face away (an edge or corner)
+    r.normal = Vec3::Zero();
+    return r;
+  }
+  r.normal.normalize();
+  return r;
+}
+
+// What a parallel-jaw pre-check found.
+struct JawCheck {
+  bool ok = false;
+  double depth = 0;  // TCP depth (along the approach) at which the opened hand is free
+  Vec3 contact_pos = Vec3::Zero(), contact_neg = Vec3::Zero();  // first pad contacts
+  Vec3 normal_pos = Vec3::Zero(), normal_neg = Vec3::Zero();    // their outward normals
+  enum class Fail { kNone, kRetreat, kMiss, kWidth, kCone } fail = Fail::kNone;
+};
+
+// Emulates the driver's placement of a parallel jaw: (1) how far back along the approach the
+// opened hand must sit so that no palm or finger box overlaps the object (each box's footprint
+// swept along the approach: the rearmost object point in it must lie in front of the box);
+// (2) where each pad first touches as it closes (the pad's face swept along its motion, up to
+// the closing axis); (3) whether the two touches can hold: both found, and the line joining
+// them inside both friction cones (cosine `cone_cos`; normals averaged over the facets within
+// the patch tolerance of the first touch).
+JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& start,
+                   const Vec3& approach, const Vec3& closing, double depth0, double max_retreat,
+                   double cone_cos, double centre_cone_cos, double patch_tol, double max_width) {
+  JawCheck r;
+  const Vec3 Z = approach.normalized();
+  const Vec3 Y = (closing - closing.dot(Z) * Z).normalized();
+  const Vec3 X = Y.cross(Z);
+  const double L = obj.mesh.bounds().diagonal() + 1.0;
+  const double margin = 5e-4;
+  // (0) From the site (a ball centre) both ways along the closing axis: the two surface points
+  // must face each other within the friction cones (antipodal).
+  {
+    geometry::Ray ray;
+    ray.origin = start;
+    ray.tmin = 0;
+    ray.tmax = L;
+    ray.dir = Y;
+    const auto hp = obj.rays.intersect(ray);
+    ray.dir = -Y;
+    const auto hn = obj.rays.intersect(ray);
+    // Across the site's ball: the chord through the site along the closing axis at most
+    // max_width (a closing across some other, wider extent of the part, e.g. along a plate,
+    // is not what this site proposes).
+    if (!hp.hit || !hn.hit || hp.t + hn.t > max_width) {
+      r.fail = JawCheck::Fail::kWidth;
+      return r;
+    }
+    if (hp.normal.dot(Y) < centre_cone_cos || hn.normal.dot(-Y) < centre_cone_cos) {
+      r.fail = JawCheck::Fail::kCone;  // the normals let the caller re-aim the closing axis
+      r.normal_pos = hp.normal;
+      r.normal_neg = hn.normal;
+      return r;
+    }
+  }
+  double d = depth0;
+  for (const auto* boxes : {&hs.palm, &hs.fingers}) {
+    for (const auto& b : *boxes) {
+      const auto h = prism_sweep(obj, start, X, Y, Z, b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), -L,
+                                 d + b.hi.z() + margin, 0);
+      if (h.found) d = std::min(d, h.w - b.hi.z() - margin);
+    }
+  }
+  if (depth0 - d > max_retreat) {
+    r.fail = JawCheck::Fail::kRetreat;
+    return r;
+  }
+  r.depth = d;
+  double palm_front = -1e9;
+  for (const auto& b : hs.palm) palm_front = std::max(palm_front, b.hi.z());
+  const Vec3 tcp = start + d * Z;
+  constexpr double min_line_ = 5e-3;  // m: the closing's min_line_length default
+  // Pad of finger f on side `side` (+1: at +y, closing along -y): sweep its face toward y = 0.
+  double patch_lo[2][2], patch_hi[2][2], touch_y[2];  // per side: (x, z) range, y of the touch
+  bool edge_touch = false;  // a pad touches only facets outside its friction cone
+  auto touch = [&](const TcpBox& f, double side, Vec3& point, Vec3& normal) {
+    const double y_in = side > 0 ? f.lo.y() : -f.hi.y();  // distance of the face from the axis
+    const double z_lo = std::max(f.lo.z(), palm_front);
+    // Frame (X, Z, -side·Y) at the TCP: w = -side·y, the face at w = -y_in moves toward w = 0.
+    const auto h = prism_sweep(obj, tcp, X, Z, -side * Y, f.lo.x(), f.hi.x(), z_lo, f.hi.z(),
+                               -y_in - margin, 1e-4, patch_tol, cone_cos);
+    if (!h.found) {
+      edge_touch |= std::isfinite(h.w);
+      return false;
+    }
+    // A touching region shorter than the closing's line length in both directions is one
+    // soft contact whose normal the closing averages over every facet there: that mean must
+    // face the pad too (a pad meeting a corner or a short edge).
+    const double extent = std::max(h.hi_all.x() - h.lo_all.x(), h.hi_all.y() - h.lo_all.y());
+    if (extent < min_line_ && h.normal_all.dot(-side * -Y) < cone_cos) {
+      edge_touch = true;
+      return false;
+    }
+    const int k = side > 0 ? 0 : 1;
+    patch_lo[k][0] = h.lo.x(), patch_hi[k][0] = h.hi.x();
+    patch_lo[k][1] = h.lo.y(), patch_hi[k][1] = h.hi.y();
+    touch_y[k] = -side * h.w;
+    point =
+        tcp + 0.5 * (h.lo.x() + h.hi.x()) * X + 0.5 * (h.lo.y() + h.hi.y()) * Z + touch_y[k] * Y;
+    normal = h.normal;
+    return true;
+  };
+  const bool tp = touch(hs.fingers[hs.finger_pos], 1, r.contact_pos, r.normal_pos);
+  const bool tn = touch(hs.fingers[hs.finger_neg], -1, r.contact_neg, r.normal_neg);
+  if (edge_touch) {
+    r.fail = JawCheck::Fail::kCone;
+    return r;
+  }
+  if (!tp || !tn) {
+    r.fail = JawCheck::Fail::kMiss;
+    return r;
+  }
+  if ((r.contact_pos - r.contact_neg).dot(Y) <= 1e-6) {
+    r.fail = JawCheck::Fail::kWidth;
+    return r;
+  }
+  // The pads push along ∓Y: each touch's normal must lie within the friction cone about the
+  // closing axis (pad patches hold along it; the contacts' offsets across the pad are taken
+  // by the patch, not by a point-contact line).
+  if (r.normal_pos.dot(Y) < cone_cos || r.normal_neg.dot(-Y) < cone_cos) {
+    r.fail = JawCheck::Fail::kCone;
+    return r;
+  }
+  // The squeeze: some line between the two touching regions must lie inside both friction
+  // cones (about the surfaces' normals). Each region is its (x, z) range on the pad at the
+  // touch's y; a 3 × 3 grid of points on each is tried pairwise.
+  auto region_point = [&](int k, int i, int j) {
+    const double x = patch_lo[k][0] + 0.5 * i * (patch_hi[k][0] - patch_lo[k][0]);
+    const double z = patch_lo[k][1] + 0.5 * j * (patch_hi[k][1] - patch_lo[k][1]);
+    return Vec3(tcp + x * X + z * Z + touch_y[k] * Y);
+  };
+  bool squeeze = false;
+  for (int p = 0; p < 9 && !squeeze; ++p) {
+    const Vec3 a = region_point(0, p / 3, p % 3);
+    for (int q = 0; q < 9 && !squeeze; ++q) {
+      const Vec3 u = a - region_point(1, q / 3, q % 3);
+      const double n = u.norm();
+      squeeze =
+          n > 1e-9 && r.normal_pos.dot(u) >= cone_cos * n && -r.normal_neg.dot(u) >= cone_cos * n;
+    }
+  }
+  if (!squeeze) {
+    r.fail = JawCheck::Fail::kCone;
+    return r;
+  }
+  r.ok = true;
+  return r;
+}
+
+// Articulated hands (approach to contact, then close): the approach line from the site's
+// centre backwards leaves the object once and then runs through free space, and no part of the
+// object within the hand's reach lies much further toward the hand than the site's own surface
+// (the palm would stop on a protrusion before the fingers reach the site).
+bool approach_check(const ObjectContext& obj, const Vec3& centre, const Vec3& approach,
+                    const Vec3& closing, double reach, double radius, double clearance) {
+  const Vec3 Z = approach.normalized();
+  const Vec3 Y = (closing - closing.dot(Z) * Z).normalized();
+  const Vec3 X = Y.cross(Z);
+  const double diag = std::max(1e-3, obj.mesh.bounds().diagonal());
+  geometry::Ray ray;
+  ray.origin = centre;
+  ray.dir = -Z;
+  ray.tmin = 0;
+  ray.tmax = clearance;
+  const auto exit = obj.rays.intersect(ray);
+  if (!exit.hit) return false;  // the centre is not inside the object
+  ray.origin = exit.point;
+  ray.tmin = 1e-6 * diag;
+  ray.tmax = clearance;
+  if (obj.rays.occluded(ray)) return false;
+  // Rearmost object point along lines around the centre over the hand's reach.
+  const double L = 2 * diag + 0.5;
+  const double allowed = exit.t + std::max(radius, 0.005);
+  ray.dir = Z;
+  ray.tmin = 0;
+  for (int k = 0; k < 8; ++k) {
+    const double a = k * M_PI / 4;
+    ray.origin = centre + reach * (std::cos(a) * X + std::sin(a) * Y) - L * Z;
+    ray.tmax = L;
+    const auto h = obj.rays.intersect(ray);
+    if (h.hit && L - h.t > allowed) return false;
+  }
+  return true;
+}
+
 // One grasp site a medial planner found: where, which kind, the directions that define the
 // approach family.
 struct Site {
@@ -214,10 +618,48 @@ struct Site {
   Vec3 closing = Vec3::UnitY();  // kPoint, kAxis: along the ball's spokes (across the part)
   Vec3 bend = Vec3::UnitX();     // kAxis: second principal direction of the centres (⟂ axis)
   double radius = 0;
+  int passed = 0, failed = 0;  // proposals that passed the pre-checks; dry visits in a row
+  bool dead = false;           // dropped: no proposal ever passed
 };
 
 // Shared by both medial planners: settings, ball computation, and the candidate stream over
 // sites (first round exact directions, later rounds jittered).
+Vec3 spoke_axis(const MedialBall& b);  // below
+
+// TCP poses already emitted, in a hash grid of min_translation cells: a proposal within
+// 1 cm / 15° of one of them (the driver's distinctness) would only repeat a grasp.
+class EmittedPoses {
+ public:
+  void clear() {
+    map_.clear();
+    poses_.clear();
+  }
+  bool seen(const Pose& p) const {
+    const auto c = geometry::detail::grid_cell(p.translation(), 1.0 / s_.min_translation);
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = map_.find(c.offset(dx, dy, dz));
+          if (it == map_.end()) continue;
+          for (std::size_t i : it->second)
+            if (!distinct(poses_[i], p, s_)) return true;
+        }
+    return false;
+  }
+  void insert(const Pose& p) {
+    map_[geometry::detail::grid_cell(p.translation(), 1.0 / s_.min_translation)].push_back(
+        poses_.size());
+    poses_.push_back(p);
+  }
+
+ private:
+  DistinctSettings s_;
+  std::unordered_map<geometry::detail::GridCell, std::vector<std::size_t>,
+                     geometry::detail::GridCellHash>
+      map_;
+  std::vector<Pose> poses_;
+};
+
 class MedialBase : public CandidateGenerator {
  protected:
   using CandidateGenerator::CandidateGenerator;
@@ -238,13 +680,37 @@ class MedialBase : public CandidateGenerator {
   const ObjectContext* object_ = nullptr;
   double half_aperture_ = 0, clearance_ = 0;
   static constexpr int kApproachTries = 8;
+  static constexpr int kDeadVisits = 2;
+  static constexpr int kBallTries = 2048;
+  int ball_fails_ = 0;
+  bool prechecks_ = true;       // ray pre-checks (off: only the old free-approach test)
+  double cone_fraction_ = 0.9;  // of the friction cone's half angle, for the pad contacts
+  double max_retreat_ = 0.06;   // m: the driver's default (PlanSettings::max_retreat)
+  double cone_cos_ = 1;
+  double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
+  double patch_tolerance_ = 5e-4;
+  bool virtual_jaw_ = true;
+  bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
+  EmittedPoses emitted_;      // articulated hands: the virtual-jaw pre-check (else approach line)
+  double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
+                               // the driver's default pad give (PlanSettings::eval)
+  HandShape shape_;
+  Deadline deadline_;
+  struct {
+    long checked = 0, emitted = 0, realigned = 0, from_balls = 0, repeats = 0;
+    long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
+  } stats_;
 
   nlohmann::json base_settings() const {
     return {{"samples", ball_settings_.samples},
             {"min_object_angle_deg", min_object_angle_ * 180.0 / M_PI},
             {"aperture_fraction", aperture_fraction_},
             {"min_diameter_m", min_diameter_},
-            {"rounds", rounds_}};
+            {"rounds", rounds_},
+            {"prechecks", prechecks_},
+            {"cone_fraction", cone_fraction_},
+            {"width_factor", width_factor_},
+            {"skip_repeats", skip_repeats_}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
@@ -272,6 +738,13 @@ class MedialBase : public CandidateGenerator {
     rng_.reseed(seed ^ 0x5bd1e995ULL);
     cursor_ = 0;
     round_ = 0;
+    shape_ = hand_shape(hand);
+    cone_cos_ = std::cos(cone_fraction_ * std::atan(hand.friction));
+    centre_cone_cos_ = std::cos(std::atan(hand.friction));
+    deadline_ = deadline;
+    emitted_.clear();
+    stats_ = {};
+    ball_fails_ = 0;
   }
 
   void shuffle_sites() {
@@ -282,7 +755,9 @@ class MedialBase : public CandidateGenerator {
 
   // Approach and closing directions for a site; `exact` = the site's own directions,
   // otherwise jittered about the site's axis.
-  void propose(const Site& s, bool exact, Vec3& approach, Vec3& closing) {
+  // `wide`: re-aiming after the site's own directions failed the pre-checks: axes turn the
+  // closing by up to ±90° about the axis, rims take any approach within the sheet.
+  void propose(const Site& s, bool exact, bool wide, Vec3& approach, Vec3& closing) {
     const double turn = exact ? 0.0 : rng_.uniform(-jitter_, jitter_);
     switch (s.kind) {
       case MedialClass::kPoint:
@@ -297,6 +772,8 @@ class MedialBase : public CandidateGenerator {
         // turned hand clears what lies beside them), approach perpendicular to both.
         if (exact) {
           closing = s.closing;
+        } else if (wide) {
+          closing = rotate_about(s.closing, s.axis, rng_.uniform(-M_PI / 2, M_PI / 2));
         } else {
           // A spoke, or the bend's normal or binormal (a curved handle holds best when closed
           // along the normal of the plane it bends in), turned by up to ±jitter/3.
@@ -312,7 +789,7 @@ class MedialBase : public CandidateGenerator {
       }
       case MedialClass::kPlaneRim:
         closing = s.axis;
-        approach = rotate_about(s.inward, s.axis, turn);
+        approach = rotate_about(s.inward, s.axis, wide ? rng_.uniform(-M_PI, M_PI) : turn);
         break;
       case MedialClass::kPlaneInside:
         approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
@@ -321,41 +798,165 @@ class MedialBase : public CandidateGenerator {
     }
   }
 
-  bool do_next(GraspCandidate& c) override {
-    if (sites_.empty() || round_ >= rounds_) return false;
-    const Site& s = sites_[cursor_];
+  // One proposal for site s into c (start point, depth, type, approach, roll); `exact` = the
+  // site's own directions.
+  void fill(const Site& s, bool exact, bool wide, GraspCandidate& c, Vec3& closing) {
     c.start_point = s.center;
     c.preshape = "open";
     // Rims: put the TCP a ball radius past the rim ball so the fingers overlap the part.
     c.depth = s.kind == MedialClass::kPlaneRim ? s.radius : 0.0;
-    if (round_ > 0) {
-      // Later rounds also move along the feature: along the axis or the rim (up to one sample
-      // spacing) and deeper from the rim (up to one ball radius), so revisits are new grasps.
-      const double h = balls_.sample_spacing;
+    if (!exact) {
+      // Later proposals also move along the feature: along the axis or the rim (up to one
+      // sample spacing) and deeper from the rim (up to one ball radius), so revisits are new
+      // grasps.
+      // Re-aimed (wide) proposals slide three times as far: the pre-checks decide where the
+      // pads still hold.
+      const double h = (wide ? 3 : 1) * balls_.sample_spacing;
       if (s.kind == MedialClass::kAxis) c.start_point += rng_.uniform(-h, h) * s.axis;
       if (s.kind == MedialClass::kPlaneRim) {
         c.depth += rng_.uniform(0, 1) * s.radius;
         const Vec3 along_rim = s.axis.cross(s.inward);
         if (along_rim.norm() > 1e-9) c.start_point += rng_.uniform(-h, h) * along_rim.normalized();
       }
+      // A slide past the end of the feature leaves the object: stay at the site. (Jaw
+      // pre-checks find that themselves: from outside, the rays along the closing axis enter
+      // the part instead of leaving it, and fail the cone test.)
+      if (prechecks_ && !(shape_.parallel || (shape_.virtual_jaw && virtual_jaw_)) &&
+          !object_->bvh.inside(c.start_point))
+        c.start_point = s.center;
     }
     static constexpr const char* kTypes[] = {"precision_sphere", "power_cylindrical",
                                              "power_parallel", "precision_pinch"};
     c.grasp_type = kTypes[static_cast<int>(s.kind)];
-    Vec3 approach, closing;
-    for (int k = 0; k < kApproachTries; ++k) {
-      propose(s, round_ == 0 && k == 0, approach, closing);
-      if (detail::approach_clear(*object_, s.center + c.depth * approach, approach, closing,
-                                 half_aperture_, clearance_))
-        break;
-    }
+    Vec3 approach = Vec3::UnitZ();
+    propose(s, exact, wide, approach, closing);
     c.approach = approach;
     c.roll = roll_for_closing(approach, closing);
-    if (++cursor_ >= sites_.size()) {
-      cursor_ = 0;
-      ++round_;
+  }
+
+  // The longest chord through site s along the closing axis a grasp there may close across:
+  // its ball's diameter with slack (faceting, a tilted closing axis).
+  double width_limit(const Site& s) const { return width_factor_ * 2 * s.radius + 0.002; }
+
+  // The pre-checks for one proposal; may move its depth (parallel jaws: to where the opened
+  // hand is free, so the driver does not slide it off the site).
+  bool check(const Site& s, GraspCandidate& c, const Vec3& closing) {
+    if (!check_geometry(s, c, closing)) return false;
+    if (!skip_repeats_) return true;
+    const Pose p = candidate_tcp_pose(c, c.depth);
+    if (emitted_.seen(p)) {
+      ++stats_.repeats;
+      return false;
+    }
+    emitted_.insert(p);
+    return true;
+  }
+
+  bool check_geometry(const Site& s, GraspCandidate& c, const Vec3& closing) {
+    ++stats_.checked;
+    const Vec3 centre = c.start_point + c.depth * c.approach;
+    if (!prechecks_) {
+      return detail::approach_clear(*object_, centre, c.approach, closing, half_aperture_,
+                                    clearance_);
+    }
+    if (shape_.parallel || (shape_.virtual_jaw && virtual_jaw_)) {
+      const double max_retreat = shape_.parallel ? max_retreat_ : 1.0;  // approach: any depth
+      auto j = jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth, max_retreat,
+                         cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
+      if (j.fail == JawCheck::Fail::kCone) {
+        // Re-aim once: turn the closing axis (about the approach) toward the direction the two
+        // touched surfaces face each other along, then check again.
+        Vec3 y = j.normal_pos - j.normal_neg;
+        y -= y.dot(c.approach) * c.approach;
+        if (y.norm() > 1e-9) {
+          const double depth0 = c.depth;
+          const Vec3 y_new = y.normalized();
+          j = jaw_check(*object_, shape_, c.start_point, c.approach, y_new, depth0, max_retreat,
+                        cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
+          if (j.ok) {
+            c.roll = roll_for_closing(c.approach, y_new);
+            ++stats_.realigned;
+          }
+        }
+      }
+      if (!j.ok) {
+        ++stats_.fail[static_cast<int>(j.fail)];
+        return false;
+      }
+      c.depth = j.depth;
+      return true;
+    }
+    if (!approach_check(*object_, centre, c.approach, closing, half_aperture_, s.radius,
+                        clearance_)) {
+      ++stats_.fail[0];
+      return false;
     }
     return true;
+  }
+
+  bool do_next(GraspCandidate& c) override {
+    // Visit sites in turn; each visit tries up to kApproachTries proposals (the site's exact
+    // directions first, on its first visit) and emits the first that passes the pre-checks.
+    // A site none of whose proposals passed on its last kDeadVisits visits (and never once)
+    // is dropped. At the deadline the last proposal is emitted unchecked (the driver stops).
+    // When the sites are spent, the kept balls themselves are proposed (from_balls).
+    std::size_t dry_visits = 0;
+    while (!sites_.empty() && round_ < rounds_) {
+      Site& s = sites_[cursor_];
+      const bool first_visit = round_ == 0;
+      if (++cursor_ >= sites_.size()) {
+        cursor_ = 0;
+        ++round_;
+      }
+      if (s.dead) {
+        if (++dry_visits > sites_.size()) break;  // every site dropped
+        continue;
+      }
+      Vec3 closing = Vec3::UnitY();
+      for (int k = 0; k < kApproachTries; ++k) {
+        // Re-aim after half the tries failed; on revisits also half the time at random (the
+        // pre-checks keep what holds, and the sites' wider neighbourhoods give new grasps).
+        const bool wide =
+            prechecks_ && (k >= kApproachTries / 2 || (!first_visit && rng_.uniform() < 0.75));
+        fill(s, first_visit && k == 0, wide, c, closing);
+        if (deadline_.expired()) return true;
+        if (check(s, c, closing)) {
+          ++s.passed;
+          s.failed = 0;
+          ++stats_.emitted;
+          return true;
+        }
+      }
+      if (s.passed == 0 && ++s.failed >= kDeadVisits) s.dead = true;
+      if (++dry_visits > 4 * sites_.size() + 64) break;  // nothing passes any more
+    }
+    return prechecks_ && from_balls(c);
+  }
+
+  // Fallback stream once the sites are spent: a random kept ball as a point site (closing
+  // along its spokes, approach any direction perpendicular to them), through the same
+  // pre-checks; ends after kBallTries proposals in a row fail.
+  bool from_balls(GraspCandidate& c) {
+    if (kept_.empty()) return false;
+    Vec3 closing = Vec3::UnitY();
+    while (ball_fails_ < kBallTries) {
+      const MedialBall& b = balls_.balls[kept_[rng_.uniform_int(kept_.size())]];
+      Site s;
+      s.kind = MedialClass::kPoint;
+      s.center = b.center;
+      s.radius = b.radius;
+      s.closing = spoke_axis(b);
+      fill(s, false, false, c, closing);
+      if (deadline_.expired()) return true;
+      if (check(s, c, closing)) {
+        ball_fails_ = 0;
+        ++stats_.emitted;
+        ++stats_.from_balls;
+        return true;
+      }
+      ++ball_fails_;
+    }
+    return false;
   }
 
   std::string stats_json() const override {
@@ -370,7 +971,17 @@ class MedialBase : public CandidateGenerator {
                           {"sites_point", counts[0]},
                           {"sites_axis", counts[1]},
                           {"sites_plane_rim", counts[2]},
-                          {"sites_plane_inside", counts[3]}}
+                          {"sites_plane_inside", counts[3]},
+                          {"proposals_checked", stats_.checked},
+                          {"proposals_emitted", stats_.emitted},
+                          {"proposals_realigned", stats_.realigned},
+                          {"proposals_from_balls", stats_.from_balls},
+                          {"proposals_repeated", stats_.repeats},
+                          {"fail_approach", stats_.fail[0]},
+                          {"fail_retreat", stats_.fail[1]},
+                          {"fail_miss", stats_.fail[2]},
+                          {"fail_width", stats_.fail[3]},
+                          {"fail_cone", stats_.fail[4]}}
         .dump();
   }
 };
