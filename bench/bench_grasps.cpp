@@ -255,7 +255,10 @@ void print_table() {
     const std::string best = mg >= me ? "medial-grid" : "medial";
     const auto bit = by.find(best);
     const bool best_ok = bit != by.end() && bit->second.ok;
-    const bool fc_ok = std::max(me, mg) >= 80 && std::max(me, mg) >= sn;
+    // The FC floor applies to the parallel jaws and the 3-finger hand (issue 4), not the
+    // five-finger hand.
+    const bool fc_floor = key.substr(bar + 1) != "armar_hand";
+    const bool fc_ok = !fc_floor || (std::max(me, mg) >= 80 && std::max(me, mg) >= sn);
     // fastest planner to n distinct FC grasps
     double t_best = 1e9;
     std::string fastest = "-";
@@ -282,7 +285,10 @@ void print_table() {
     std::printf("%-26s %-13s %s %s %s %s %s  %-10s %5.3f %-10s %s%s\n", key.substr(0, bar).c_str(),
                 key.substr(bar + 1).c_str(), cell(sn), cell(an), cell(pr), cell(me), cell(mg),
                 best_ok ? best.c_str() : "n/a", t_best < 1e9 ? t_best : -1.0, fastest.c_str(),
-                fc_ok ? "FC ok" : "FC FAIL", speed_ok ? ", time ok" : ", time FAIL");
+                !fc_floor ? "FC -"
+                : fc_ok   ? "FC ok"
+                          : "FC FAIL",
+                speed_ok ? ", time ok" : ", time FAIL");
   }
   std::printf("rows failing a floor: %d\n", floor_fail);
 }
