@@ -398,14 +398,21 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
       Vec3 n = Vec3::Zero();
       for (const auto& p : pts) n += p.normal;
       n = n.norm() > 1e-12 ? Vec3(n.normalized()) : first->c.normal;
-      std::size_t a = 0, b = 0;
-      double far = 0;
-      for (std::size_t i = 0; i < pts.size(); ++i) {
-        for (std::size_t j = i + 1; j < pts.size(); ++j) {
-          const double d = (pts[i].point - pts[j].point).squaredNorm();
-          if (d > far) far = d, a = i, b = j;
+      // Ends of the (thin) touching set: the point farthest from any point, then the point
+      // farthest from that one (exact for collinear points; linear time, dense meshes give
+      // thousands of touching points).
+      auto farthest = [&](std::size_t from, double& d2) {
+        std::size_t k = from;
+        d2 = 0;
+        for (std::size_t i = 0; i < pts.size(); ++i) {
+          const double d = (pts[i].point - pts[from].point).squaredNorm();
+          if (d > d2) d2 = d, k = i;
         }
-      }
+        return k;
+      };
+      double far = 0;
+      const std::size_t a = farthest(0, far);
+      const std::size_t b = farthest(a, far);
       if (std::sqrt(far) >= s.min_line_length) {
         for (std::size_t i : {a, b}) {
           HandContact c = pts[i];
