@@ -14,5 +14,6 @@ pickplan_module(geometry
     mesh_bvh.cpp
     raycaster.cpp
     primitive_fit.cpp
+    medial_axis.cpp
   PUBLIC_DEPS pickplan::core Eigen3::Eigen
   PRIVATE_DEPS assimp::assimp embree Qhull::qhull_r)

@@ -1,0 +1,138 @@
+// Inscribed (medial) balls of a solid by the shrinking-ball method; see medial_axis.hpp.
+#include "pickplan/geometry/medial_axis.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "pickplan/core/error.hpp"
+#include "pickplan/core/rng.hpp"
+#include "pickplan/geometry/sampling.hpp"
+
+namespace pickplan::geometry {
+
+MedialBalls compute_medial_balls(const TriangleMesh& mesh, const MeshBvh& bvh,
+                                 const RayCaster& rays, const MedialBallSettings& s,
+                                 std::uint64_t seed, const Deadline& deadline) {
+  if (s.samples < 1) throw InputError("medial balls: samples must be at least 1");
+  if (s.max_iterations < 1) throw InputError("medial balls: max_iterations must be at least 1");
+  MedialBalls out;
+  const auto samples = geometry::sample_surface(mesh, static_cast<std::size_t>(s.samples), seed);
+  out.sample_spacing = std::sqrt(mesh.total_area() / s.samples);
+  const double diag = std::max(mesh.bounds().diagonal(), 1e-9);
+  const double eps = 1e-9 * diag;
+  out.balls.reserve(samples.size());
+  // Smooth normals at the samples: per triangle corner, the area-weighted mean of the faces
+  // around that vertex within 30° of the sample's face (creases stay sharp), interpolated
+  // barycentrically. Faceting then no longer tilts the ball (the denoising angle rejects the
+  // shrink that the sample's own facet would cause).
+  const auto& tris = mesh.triangles();
+  std::vector<std::uint32_t> first(mesh.num_vertices() + 1, 0), faces(3 * tris.size());
+  for (const auto& t : tris)
+    for (int k = 0; k < 3; ++k) ++first[t[k] + 1];
+  for (std::size_t v = 0; v < mesh.num_vertices(); ++v) first[v + 1] += first[v];
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (std::uint32_t f = 0; f < tris.size(); ++f)
+      for (int k = 0; k < 3; ++k) faces[fill[tris[f][k]]++] = f;
+  }
+  const double crease = std::cos(30.0 * M_PI / 180.0);
+  auto smooth_normal = [&](const geometry::SurfaceSample& smp) {
+    const auto& t = tris[smp.triangle];
+    const Vec3 nf = mesh.face_normal(smp.triangle);
+    const auto bary = geometry::closest_point_on_triangle(smp.point, mesh.vertex(t[0]),
+                                                          mesh.vertex(t[1]), mesh.vertex(t[2]))
+                          .barycentric;
+    Vec3 n = Vec3::Zero();
+    for (int k = 0; k < 3; ++k) {
+      Vec3 nk = Vec3::Zero();
+      for (std::uint32_t j = first[t[k]]; j < first[t[k] + 1]; ++j) {
+        const Vec3& ng = mesh.face_normal(faces[j]);
+        if (ng.dot(nf) >= crease) nk += mesh.face_area(faces[j]) * ng;
+      }
+      if (nk.norm() > 0) n += bary[k] * nk.normalized();
+    }
+    return n.norm() > 1e-12 ? Vec3(n.normalized()) : nf;
+  };
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (deadline.expired()) {
+      out.complete = false;
+      break;
+    }
+    const Vec3 p = samples[i].point;
+    const Vec3 m = s.smooth_normals ? Vec3(-smooth_normal(samples[i])) : Vec3(-samples[i].normal);
+    geometry::Ray ray;
+    ray.origin = p;
+    ray.dir = m;
+    ray.tmin = 1e-5 * diag;
+    const auto hit = rays.intersect(ray);
+    // The far side along the inward normal bounds the diameter; a hit that is not an exit
+    // (the ray grazing a neighbour) gives no bound.
+    const bool exit = hit.hit && hit.normal.dot(m) > 0;
+    double r = exit ? 0.5 * hit.t : diag;
+    Vec3 q = exit ? hit.point : p;
+    bool ok = true;
+    for (int it = 0; it < s.max_iterations; ++it) {
+      if (it > 0 && deadline.expired()) {  // one query can be slow on round parts
+        ok = false;
+        out.complete = false;
+        break;
+      }
+      const Vec3 c = p + r * m;
+      // Only a point clearly inside the ball shrinks it (relative 1e-4: faceting round-off).
+      const auto cp = bvh.closest_point(c, r * (1 - 1e-4));
+      if (!cp.found || cp.distance >= r * (1 - 1e-4) - eps) break;
+      const Vec3 d = cp.point - p;
+      const double denom = 2 * m.dot(d);
+      if (!(denom > 0)) {
+        ok = false;
+        break;
+      }
+      const double r_new = d.squaredNorm() / denom;
+      if (!(r_new < r)) break;
+      // Denoising (Ma et al.): a shrink that would make the spokes nearly parallel is caused
+      // by surface noise or faceting next to p; keep the previous ball.
+      if (s.denoise_angle > 0 && (it > 0 || exit)) {
+        const Vec3 cn = p + r_new * m;
+        const Vec3 sa = (p - cn).normalized(), sb = (cp.point - cn).normalized();
+        if (std::acos(std::clamp(sa.dot(sb), -1.0, 1.0)) < s.denoise_angle) break;
+      }
+      r = r_new;
+      q = cp.point;
+      if (r < 1e-6 * diag) {
+        ok = false;
+        break;
+      }
+    }
+    if (!ok || !std::isfinite(r)) {
+      ++out.rejected;
+      continue;
+    }
+    MedialBall b;
+    b.center = p + r * m;
+    b.radius = r;
+    b.touch_a = p;
+    b.touch_b = q;
+    // Object angle: the widest angle at the centre between p and a touching point — the
+    // point that stopped the shrinking, or the surface straight across from p if it lies
+    // within touch_tolerance · r of the ball.
+    auto angle_to = [&](const Vec3& x) {
+      const Vec3 sa = p - b.center, sb = x - b.center;
+      const double na = sa.norm(), nb = sb.norm();
+      return (na > 0 && nb > 0) ? std::acos(std::clamp(sa.dot(sb) / (na * nb), -1.0, 1.0)) : 0.0;
+    };
+    b.object_angle = angle_to(q);
+    geometry::Ray across;
+    across.origin = b.center;
+    across.dir = m;  // away from p
+    across.tmax = (1 + s.touch_tolerance) * r;
+    const auto far = rays.intersect(across);
+    if (far.hit && angle_to(far.point) > b.object_angle) {
+      b.object_angle = angle_to(far.point);
+      b.touch_b = far.point;
+    }
+    out.balls.push_back(b);
+  }
+  return out;
+}
+
+}  // namespace pickplan::geometry
