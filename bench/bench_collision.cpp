@@ -231,6 +231,14 @@ class RatioReporter : public benchmark::ConsoleReporter {
 
 int main(int argc, char** argv) {
   benchmark::Initialize(&argc, argv);
+  if (!std::filesystem::exists(kData / "robots/panda/panda.urdf") ||
+      !std::filesystem::exists(kData / "motion/mbm/panda_problems.tar.bz2")) {
+    std::fprintf(stderr,
+                 "bench_collision: needs the shared data (robots/panda, motion/mbm) at %s; "
+                 "nothing measured\n",
+                 kData.c_str());
+    return 2;
+  }
   RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   for (int p = 0; p < 2; ++p) {
