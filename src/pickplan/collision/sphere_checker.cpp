@@ -98,25 +98,11 @@ struct SphereChecker::Impl {
     }
   }
 
-  // Sphere enclosing spheres [begin, end) of `s`.
-  static Sphere enclose(const std::vector<Sphere>& s, std::size_t begin, std::size_t end) {
-    geometry::Aabb box;
-    for (std::size_t i = begin; i < end; ++i) {
-      box.extend(s[i].center - Vec3::Constant(s[i].radius));
-      box.extend(s[i].center + Vec3::Constant(s[i].radius));
-    }
-    const Vec3 c = box.center();
-    double r = 0;
-    for (std::size_t i = begin; i < end; ++i)
-      r = std::max(r, (s[i].center - c).norm() + s[i].radius);
-    return {c, r};
-  }
-
   // Splits spheres [begin, end) into groups of at most kGroupSize neighbours.
   void make_groups(std::vector<Sphere>& s, std::size_t begin, std::size_t end) {
     constexpr std::size_t kGroupSize = 8;
     if (end - begin <= kGroupSize) {
-      const Sphere e = enclose(s, begin, end);
+      const Sphere e = enclosing_sphere(std::span<const Sphere>(s.data() + begin, end - begin));
       detail::KGroup g;
       g.begin = static_cast<int>(sr.size());
       for (std::size_t i = begin; i < end; ++i) {
@@ -163,7 +149,7 @@ struct SphereChecker::Impl {
                        std::to_string(s.size()) + " spheres in more than " +
                        std::to_string(detail::kMaxGroupsPerBody) +
                        " groups of 8: use a coarser cover (larger max_radius)");
-    const Sphere e = enclose(s, 0, s.size());
+    const Sphere e = enclosing_sphere(s);
     for (int k = 0; k < 3; ++k) b.bc[k] = static_cast<float>(e.center[k]);
     b.br = static_cast<float>(e.radius * (1 + 1e-6) + 2 * kFloatMargin);
     bodies.push_back(b);
@@ -293,20 +279,9 @@ struct SphereChecker::Impl {
     body_obstacles.clear();
     for (const detail::KBody& B : bodies) {
       double reach = Vec3(B.bc[0], B.bc[1], B.bc[2]).norm();
-      for (int l = B.link; model.links[l].parent_joint >= 0;) {
-        const robot::Joint& J = model.joints[model.links[l].parent_joint];
-        reach += J.origin.translation().norm();
-        if (J.type == robot::JointType::kPrismatic) {
-          const robot::Joint* S = &J;
-          double mul = 1;
-          while (S->mimic) mul *= S->mimic->multiplier, S = &model.joints[S->mimic->joint];
-          const double stroke = S->has_position_limits
-                                    ? std::max(std::abs(S->lower), std::abs(S->upper))
-                                    : std::numeric_limits<double>::infinity();
-          reach += std::abs(mul) * stroke + (J.mimic ? std::abs(J.mimic->offset) : 0.0);
-        }
-        l = J.parent_link;
-      }
+      for (int l = B.link; model.links[l].parent_joint >= 0;
+           l = model.joints[model.links[l].parent_joint].parent_link)
+        reach += joint_offset_bound(model, model.links[l].parent_joint);
       for (std::size_t o = 0; o < obstacles.size(); ++o) {
         const detail::KObstacle& O = obstacles[o];
         const double centre = Vec3(O.bc[0], O.bc[1], O.bc[2]).norm();

@@ -57,6 +57,33 @@ SphereModel load_sphere_model(const std::filesystem::path& spherized_urdf,
   return sphere_model_from_robot(robot::load_urdf(spherized_urdf, s), model);
 }
 
+double joint_offset_bound(const robot::RobotModel& model, int j) {
+  const robot::Joint& J = model.joints[j];
+  double r = J.origin.translation().norm();
+  if (J.type == robot::JointType::kPrismatic) {
+    const robot::Joint* S = &J;
+    double mul = 1;
+    while (S->mimic) mul *= S->mimic->multiplier, S = &model.joints[S->mimic->joint];
+    const double stroke = S->has_position_limits ? std::max(std::abs(S->lower), std::abs(S->upper))
+                                                 : std::numeric_limits<double>::infinity();
+    r += std::abs(mul) * stroke + (J.mimic ? std::abs(J.mimic->offset) : 0.0);
+  }
+  return r;
+}
+
+Sphere enclosing_sphere(std::span<const Sphere> spheres) {
+  if (spheres.empty()) return {};
+  geometry::Aabb box;
+  for (const Sphere& x : spheres) {
+    box.extend(x.center - Vec3::Constant(x.radius));
+    box.extend(x.center + Vec3::Constant(x.radius));
+  }
+  const Vec3 c = box.center();
+  double r = 0;
+  for (const Sphere& x : spheres) r = std::max(r, (x.center - c).norm() + x.radius);
+  return {c, r};
+}
+
 Sphere bounding_sphere(const std::vector<Vec3>& pts) {
   if (pts.empty()) return {};
   auto radius_at = [&](const Vec3& c) {
@@ -158,14 +185,16 @@ bool square_meets_disc(const Vec3& lo, const Vec3& hi, double R) {
   return x * x + y * y <= R * R;
 }
 
-// Inner covers of a mesh given in the target frame (see cover_shape), one per overshoot in
-// `eps` (the candidate centres are found once and serve every overshoot). Returns false (and
-// adds nothing) when the mesh encloses no volume, so the caller falls back to the cluster
-// cover.
-bool inner_covers(const std::vector<Vec3>& verts, const std::vector<geometry::Tri>& faces,
-                  double piece_edge, const std::vector<double>& eps,
+// Inner covers of a mesh shape (in the frame its pose is given in; see cover_shape), one per
+// overshoot in `eps` (the candidate centres are found once and serve every overshoot). Returns
+// false (and adds nothing) when the mesh encloses no volume, so the caller falls back to the
+// cluster cover.
+bool inner_covers(const Shape& shape, double piece_edge, const std::vector<double>& eps,
                   std::vector<std::vector<Sphere>>& out) {
-  const geometry::TriangleMesh mesh(verts, faces);
+  std::vector<Vec3> verts;
+  verts.reserve(shape.mesh->num_vertices());
+  for (const Vec3& v : shape.mesh->vertices()) verts.push_back(shape.pose * v);
+  const geometry::TriangleMesh mesh(std::move(verts), shape.mesh->triangles());
   if (mesh.num_triangles() < 4 || !(mesh.total_area() > 0) || eps.empty()) return false;
   const geometry::MeshBvh bvh(mesh);
   const double eps_min = *std::min_element(eps.begin(), eps.end());
@@ -336,12 +365,8 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
     case Shape::Kind::kMesh: {
       const auto& m = *shape.mesh;
       if (settings.max_overshoot > 0) {
-        std::vector<Vec3> verts;
-        verts.reserve(m.num_vertices());
-        for (const Vec3& v : m.vertices()) verts.push_back(P * v);
         std::vector<std::vector<Sphere>> covers;
-        if (inner_covers(verts, m.triangles(), settings.piece_edge, {settings.max_overshoot},
-                         covers)) {
+        if (inner_covers(shape, settings.piece_edge, {settings.max_overshoot}, covers)) {
           out.insert(out.end(), covers[0].begin(), covers[0].end());
           break;
         }
@@ -384,13 +409,7 @@ std::vector<int> joints_to_root(const robot::RobotModel& m, int link) {
 double chain_reach(const robot::RobotModel& m, const std::vector<int>& chain, std::size_t k,
                    double body_reach) {
   double r = body_reach;
-  for (std::size_t i = 0; i < k; ++i) {
-    const robot::Joint& J = m.joints[chain[i]];
-    r += J.origin.translation().norm();
-    if (J.type == robot::JointType::kPrismatic)
-      r += std::max(std::abs(J.lower), std::abs(J.upper)) *
-           (J.mimic ? std::abs(J.mimic->multiplier) + std::abs(J.mimic->offset) : 1.0);
-  }
+  for (std::size_t i = 0; i < k; ++i) r += joint_offset_bound(m, chain[i]);
   return r;
 }
 
@@ -421,19 +440,6 @@ int compare_covers(const std::vector<Sphere>& a, const Pose& Ta, const std::vect
     }
   }
   return verdict;
-}
-
-Sphere bound_of(const std::vector<Sphere>& s) {
-  if (s.empty()) return {};
-  geometry::Aabb box;
-  for (const Sphere& x : s) {
-    box.extend(x.center - Vec3::Constant(x.radius));
-    box.extend(x.center + Vec3::Constant(x.radius));
-  }
-  const Vec3 c = box.center();
-  double r = 0;
-  for (const Sphere& x : s) r = std::max(r, (x.center - c).norm() + x.radius);
-  return {c, r};
 }
 
 }  // namespace
@@ -531,8 +537,8 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
     robot::RobotData data(model);
     const bool coarse =
         !sm.link_coarse.empty() && !sm.link_coarse[la].empty() && !sm.link_coarse[lb].empty();
-    const Sphere bound_b = bound_of(sm.link_spheres[lb]);
-    const Sphere bound_b_coarse = coarse ? bound_of(sm.link_coarse[lb]) : Sphere{};
+    const Sphere bound_b = enclosing_sphere(sm.link_spheres[lb]);
+    const Sphere bound_b_coarse = coarse ? enclosing_sphere(sm.link_coarse[lb]) : Sphere{};
     std::unique_ptr<BodyPairDistance> distance;
     if (exact && dims <= st.exact_max_joints)
       distance = std::make_unique<BodyPairDistance>(*body_a, *body_b);
@@ -627,14 +633,10 @@ SphereModel generate_sphere_model(const robot::RobotModel& model, const RobotBod
     for (const Shape& s : b.shapes) {
       // Closed meshes: both inner covers from one search for candidate centres.
       std::vector<std::vector<Sphere>> covers;
-      if (s.kind == Shape::Kind::kMesh && settings.max_overshoot > 0 && two) {
-        std::vector<Vec3> verts;
-        verts.reserve(s.mesh->num_vertices());
-        for (const Vec3& v : s.mesh->vertices()) verts.push_back(s.pose * v);
-        if (!inner_covers(verts, s.mesh->triangles(), settings.piece_edge,
-                          {settings.max_overshoot, settings.coarse_overshoot}, covers))
-          covers.clear();
-      }
+      if (s.kind == Shape::Kind::kMesh && settings.max_overshoot > 0 && two &&
+          !inner_covers(s, settings.piece_edge, {settings.max_overshoot, settings.coarse_overshoot},
+                        covers))
+        covers.clear();
       if (covers.size() == 2) {
         append(sm.link_spheres[b.link], covers[0]);
         append(sm.link_coarse[b.link], covers[1]);

@@ -127,6 +127,14 @@ SphereModel generate_sphere_model(const robot::RobotModel& model, const RobotBod
 double max_cover_overshoot(const geometry::TriangleMesh& mesh, const std::vector<Sphere>& spheres,
                            int samples_per_sphere = 200);
 
+/// Upper bound of the distance joint `j` of `model` can put its child link's origin from its
+/// parent link's origin: the origin offset, plus a prismatic joint's largest displacement
+/// (mimics resolved: |multiplier| · stroke + |offset|; +inf without limits).
+double joint_offset_bound(const robot::RobotModel& model, int j);
+
+/// A sphere enclosing all of `spheres` (centred on their bounding box; {} when empty).
+Sphere enclosing_sphere(std::span<const Sphere> spheres);
+
 /// Smallest sphere (approximately; always enclosing) around points.
 Sphere bounding_sphere(const std::vector<Vec3>& points);
 
