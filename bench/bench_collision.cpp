@@ -5,7 +5,8 @@
 // Diagnostics (environment variables): PICKPLAN_BENCH_OVERSHOOT=fine,piece,coarse (m) sets the
 // generated cover; PICKPLAN_BENCH_NOTABLES skips the pair tables; PICKPLAN_BENCH_NOSELF /
 // PICKPLAN_BENCH_NOENV check only the environment / only self collision in the sphere
-// checkers; PICKPLAN_BENCH_NO5 allows the wrist pairs link5–{link7, hand, fingers}.
+// checkers; PICKPLAN_BENCH_NO5 allows the wrist pairs link5–{link7, hand, fingers};
+// PICKPLAN_BENCH_SERIAL=k sets SphereCheckerSettings::serial_lanes (0: lane-parallel only).
 #include <benchmark/benchmark.h>
 #include <tinyxml2.h>
 #include <unistd.h>
@@ -156,6 +157,7 @@ void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2, con
   set.use_avx2 = avx2;
   if (std::getenv("PICKPLAN_BENCH_NOSELF")) set.checks.self_collision = false;
   if (std::getenv("PICKPLAN_BENCH_NOENV")) set.checks.environment = false;
+  if (const char* e = std::getenv("PICKPLAN_BENCH_SERIAL")) set.serial_lanes = std::atoi(e);
   SphereChecker c(w.model, model, w.scenes[s], w.acm, set);
   std::vector<std::uint8_t> out(kPool);
   for (auto _ : st) {

@@ -40,6 +40,8 @@ struct SphereChecker::Impl {
   std::vector<detail::KGroup> groups;
   std::vector<float> sx, sy, sz, sr;
   std::vector<float> cx, cy, cz, cr;
+  std::vector<float> gx, gy, gz, gr;  // group bounds as structure of arrays
+  std::size_t num_fine = 0;           // spheres (sx.. hold kLanes padding floats after them)
   std::vector<int> pairs, pair_table;
   std::vector<detail::KTable> tables;
   std::vector<detail::KObstacle> obstacles;
@@ -141,6 +143,11 @@ struct SphereChecker::Impl {
       cr.push_back(static_cast<float>(c.radius + kFloatMargin));
     }
     b.cend = static_cast<int>(cr.size());
+    if (b.cend - b.cbegin > detail::kMaxGroupsPerBody)
+      throw InputError("SphereChecker: link '" + model.links[link].name + "' has " +
+                       std::to_string(coarse.size()) + " coarse spheres, more than " +
+                       std::to_string(detail::kMaxGroupsPerBody) +
+                       ": use a larger coarse_overshoot");
     b.begin = static_cast<int>(groups.size());
     make_groups(s, 0, s.size());
     b.end = static_cast<int>(groups.size());
@@ -291,6 +298,13 @@ struct SphereChecker::Impl {
       body_obstacle_begin.push_back(static_cast<int>(body_obstacles.size()));
     }
     constexpr int W = detail::kLanes;
+    // The kernel loads eight floats from any sphere, coarse sphere or group index: pad.
+    num_fine = sr.size();
+    gx.clear(), gy.clear(), gz.clear(), gr.clear();
+    for (const detail::KGroup& g : groups)
+      gx.push_back(g.bc[0]), gy.push_back(g.bc[1]), gz.push_back(g.bc[2]), gr.push_back(g.br);
+    for (auto* v : {&sx, &sy, &sz, &sr, &cx, &cy, &cz, &cr, &gx, &gy, &gz, &gr})
+      v->insert(v->end(), W, 0.0f);
     link_R.assign(model.links.size() * 9 * W, 0.f);
     link_t.assign(model.links.size() * 3 * W, 0.f);
     body_c.assign(bodies.size() * 3 * W, 0.f);
@@ -310,9 +324,9 @@ struct SphereChecker::Impl {
     data.groups = groups.data();
     data.num_groups = static_cast<int>(groups.size());
     data.sx = sx.data(), data.sy = sy.data(), data.sz = sz.data(), data.sr = sr.data();
-    data.num_spheres = static_cast<int>(sr.size());
+    data.num_spheres = static_cast<int>(num_fine);
     data.cx = cx.data(), data.cy = cy.data(), data.cz = cz.data(), data.cr = cr.data();
-    data.num_coarse = static_cast<int>(cr.size());
+    data.num_coarse = static_cast<int>(cr.size()) - W;
     data.pairs = pairs.data();
     data.num_pairs = static_cast<int>(pairs.size() / 2);
     data.pair_table = pair_table.data();
@@ -321,6 +335,9 @@ struct SphereChecker::Impl {
     data.num_obstacles = static_cast<int>(obstacles.size());
     data.body_obstacle_begin = body_obstacle_begin.data();
     data.body_obstacles = body_obstacles.data();
+    data.gx = gx.data(), data.gy = gy.data(), data.gz = gz.data(), data.gr = gr.data();
+    data.serial_max =
+        settings.serial_lanes < 0 ? kDefaultSerialLanes : std::min(settings.serial_lanes, W);
     scratch.link_R = link_R.data();
     scratch.link_t = link_t.data();
     scratch.body_c = body_c.data();
@@ -353,7 +370,7 @@ void SphereChecker::set_scene(const Scene& scene) { impl_->set_scene(scene); }
 
 std::string_view SphereChecker::kernel() const { return impl_->avx2 ? "avx2" : "generic"; }
 
-std::size_t SphereChecker::num_spheres() const { return impl_->sr.size(); }
+std::size_t SphereChecker::num_spheres() const { return impl_->num_fine; }
 
 bool SphereChecker::do_in_collision(std::span<const double> q) {
   std::uint8_t out = 0;

@@ -20,6 +20,11 @@ struct SphereCheckerSettings {
   CheckerSettings checks;
   SphereCoverSettings cover;  ///< for attached objects and scene meshes
   bool use_avx2 = true;       ///< false: always the portable kernel
+  /// A self pair or body–obstacle pair whose cheap bound tests leave it open in at most this
+  /// many of a batch's eight configurations goes on one configuration at a time, vectorised
+  /// over that link's spheres, instead of for all eight lanes at once (same verdicts).
+  /// -1: the default (kDefaultSerialLanes); 0: never; 8: always.
+  int serial_lanes = -1;
 };
 
 class SphereChecker final : public CollisionChecker {
@@ -27,6 +32,9 @@ class SphereChecker final : public CollisionChecker {
   /// Metres added to every robot sphere radius: bounds the float error of the kernel's
   /// forward kinematics (measured < 2 µm on the Panda, see the tests).
   static constexpr double kFloatMargin = 2e-5;
+  /// SphereCheckerSettings::serial_lanes = -1 means this (measured on the Panda in the MBM
+  /// scenes, docs/BENCHMARKS.md).
+  static constexpr int kDefaultSerialLanes = 6;
 
   SphereChecker(const robot::RobotModel& model, const SphereModel& spheres, const Scene& scene,
                 const AllowedCollisionMatrix& acm = {}, const SphereCheckerSettings& settings = {});

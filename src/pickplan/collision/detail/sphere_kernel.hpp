@@ -85,6 +85,16 @@ struct KernelData {
   /// body_obstacle_begin[b] .. body_obstacle_begin[b + 1])).
   const int* body_obstacle_begin = nullptr;
   const int* body_obstacles = nullptr;
+  /// Group bounding spheres (link frame) as structure of arrays, in group order.
+  const float* gx = nullptr;
+  const float* gy = nullptr;
+  const float* gz = nullptr;
+  const float* gr = nullptr;
+  /// A pair (self or body–obstacle) whose cheap bound tests leave at most this many lanes
+  /// open goes on one configuration at a time, vectorised over spheres (0: never; kLanes:
+  /// always). The sphere, coarse and group arrays above hold kLanes readable floats past
+  /// their end (padding), so eight can be loaded from any index.
+  int serial_max = 0;
 };
 
 struct KernelScratch {

@@ -36,6 +36,24 @@ inline vf vsqrt(vf a) {
   return a;
 }
 
+// Bit l set where lane l of m is set.
+inline unsigned bits(vi m) {
+#if defined(__AVX__)
+  typedef float v8sf __attribute__((vector_size(32)));
+  return static_cast<unsigned>(__builtin_ia32_movmskps256(reinterpret_cast<v8sf>(m)));
+#else
+  unsigned r = 0;
+  for (int l = 0; l < W; ++l) r |= (m[l] != 0 ? 1u : 0u) << l;
+  return r;
+#endif
+}
+// Lanes below n.
+inline vi below(int n) {
+  vi idx;
+  for (int l = 0; l < W; ++l) idx[l] = l;
+  return idx < n;
+}
+
 // sin and cos (|x| < 1e5) with Cephes-style minimax polynomials after reduction by π/2
 // (three-part Cody–Waite). Error about 1e-7, branch-free.
 inline void vsincos(vf x, vf& s, vf& c) {
@@ -166,11 +184,11 @@ void body_spheres(const KernelData& d, KernelScratch& w, int b) {
     group_spheres(d, w, d.bodies[b].link, g);
 }
 
-// Lanes where the sphere (centre at p: x, y, z vectors; radius r) meets obstacle o.
-inline vi sphere_vs_obstacle(const float* p, float r, const KObstacle& o) {
-  const vf dx = ld(p) - o.c[0], dy = ld(p + W) - o.c[1], dz = ld(p + 2 * W) - o.c[2];
+// Lanes where the sphere (centre px, py, pz; radius r) meets obstacle o.
+inline vi obstacle_hit(vf px, vf py, vf pz, vf r, const KObstacle& o) {
+  const vf dx = px - o.c[0], dy = py - o.c[1], dz = pz - o.c[2];
   if (o.kind == 3) {
-    const float rr = r + o.r;
+    const vf rr = r + o.r;
     return dx * dx + dy * dy + dz * dz <= rr * rr;
   }
   const vf x = o.Rt[0] * dx + o.Rt[1] * dy + o.Rt[2] * dz;
@@ -186,8 +204,13 @@ inline vi sphere_vs_obstacle(const float* p, float r, const KObstacle& o) {
     const vf er = vmax0(vsqrt(x * x + y * y) - o.h[0]);
     return er * er + ez * ez <= r * r;
   }
-  const float rr = r + o.h[0];
+  const vf rr = r + o.h[0];
   return x * x + y * y + ez * ez <= rr * rr;
+}
+
+// The same for one sphere (centre at p: x, y, z vectors over the lanes; radius r).
+inline vi sphere_vs_obstacle(const float* p, float r, const KObstacle& o) {
+  return obstacle_hit(ld(p), ld(p + W), ld(p + 2 * W), splat(r), o);
 }
 
 inline vi sphere_vs_sphere(const float* a, const float* b, float rr) {
@@ -208,6 +231,175 @@ inline bool table_free(const KTable& T, const double* q) {
   return (T.free[idx >> 6] >> (idx & 63)) & 1;
 }
 
+// ---- One configuration at a time, vectorised over spheres ----------------------------
+// For a pair that the cheap lane-parallel bound tests leave open in only a few lanes: each
+// of those lanes goes on by itself, with eight spheres (coarse spheres, groups, or a group's
+// spheres) of one link in the SIMD lanes. Same tests, same order of levels, same verdict as
+// the lane-parallel code.
+
+struct Frame {  // one lane's link pose
+  float R[9], t[3];
+};
+inline Frame lane_frame(const KernelScratch& w, int link, int l) {
+  Frame F;
+  for (int e = 0; e < 9; ++e) F.R[e] = w.link_R[(link * 9 + e) * W + l];
+  for (int r = 0; r < 3; ++r) F.t[r] = w.link_t[(link * 3 + r) * W + l];
+  return F;
+}
+struct P8 {  // eight world points
+  vf x, y, z;
+};
+// World positions of the eight link-frame points x[i..i+8), y[..], z[..].
+inline P8 xf8(const Frame& F, const float* x, const float* y, const float* z, int i) {
+  const vf X = ld(x + i), Y = ld(y + i), Z = ld(z + i);
+  return {F.R[0] * X + F.R[1] * Y + F.R[2] * Z + F.t[0],
+          F.R[3] * X + F.R[4] * Y + F.R[5] * Z + F.t[1],
+          F.R[6] * X + F.R[7] * Y + F.R[8] * Z + F.t[2]};
+}
+inline vi overlap(const P8& p, vf r, float qx, float qy, float qz, float qr) {
+  const vf dx = p.x - qx, dy = p.y - qy, dz = p.z - qz;
+  const vf rr = r + qr;
+  return dx * dx + dy * dy + dz * dz <= rr * rr;
+}
+
+// A compacted list of world spheres of one configuration (coarse spheres or groups).
+struct SList {
+  float x[kMaxGroupsPerBody + W], y[kMaxGroupsPerBody + W], z[kMaxGroupsPerBody + W],
+      r[kMaxGroupsPerBody + W];
+  int id[kMaxGroupsPerBody + W];
+  int n = 0;
+  void push(const P8& p, vf rad, int k, int ident) {
+    x[n] = p.x[k], y[n] = p.y[k], z[n] = p.z[k], r[n] = rad[k], id[n] = ident;
+    ++n;
+  }
+  P8 at(int i) const { return {ld(x + i), ld(y + i), ld(z + i)}; }
+};
+
+// Entries [begin, end) of the link-frame arrays (x, y, z, r) that reach the world sphere
+// (qx, qy, qz, qr), appended to S.
+inline void reaching(const Frame& F, const float* x, const float* y, const float* z, const float* r,
+                     int begin, int end, float qx, float qy, float qz, float qr, SList& S) {
+  for (int i = begin; i < end; i += W) {
+    const P8 p = xf8(F, x, y, z, i);
+    const vf rad = ld(r + i);
+    for (unsigned m = bits(overlap(p, rad, qx, qy, qz, qr) & below(end - i)); m; m &= m - 1)
+      S.push(p, rad, __builtin_ctz(m), i + __builtin_ctz(m));
+  }
+}
+
+// Groups [begin, end) that reach one of the spheres in C (world), appended to S.
+inline void groups_reaching(const KernelData& d, const Frame& F, int begin, int end, const SList& C,
+                            SList& S) {
+  for (int g = begin; g < end; g += W) {
+    const P8 p = xf8(F, d.gx, d.gy, d.gz, g);
+    const vf rad = ld(d.gr + g);
+    vi m = vi{};
+    for (int k = 0; k < C.n; ++k) m |= overlap(p, rad, C.x[k], C.y[k], C.z[k], C.r[k]);
+    for (unsigned u = bits(m & below(end - g)); u; u &= u - 1)
+      S.push(p, rad, __builtin_ctz(u), g + __builtin_ctz(u));
+  }
+}
+
+// Keeps the entries of S whose flag is set.
+inline void keep(SList& S, const unsigned char* flag) {
+  int n = 0;
+  for (int i = 0; i < S.n; ++i)
+    if (flag[i])
+      S.x[n] = S.x[i], S.y[n] = S.y[i], S.z[n] = S.z[i], S.r[n] = S.r[i], S.id[n++] = S.id[i];
+  S.n = n;
+}
+
+// Do groups ga (link pose FA) and gb (FB) have a pair of overlapping spheres?
+inline bool group_pair_lane(const KernelData& d, const Frame& FA, const Frame& FB, int ga, int gb) {
+  const KGroup& G = d.groups[ga];
+  const KGroup& H = d.groups[gb];
+  const P8 q = xf8(FB, d.sx, d.sy, d.sz, H.begin);
+  const vf rq = ld(d.sr + H.begin);
+  const vi valid = below(H.end - H.begin);
+  const P8 p = xf8(FA, d.sx, d.sy, d.sz, G.begin);
+  const vf rp = ld(d.sr + G.begin);
+  for (int i = 0; i < G.end - G.begin; ++i)
+    if (any(overlap(q, rq, p.x[i], p.y[i], p.z[i], rp[i]) & valid)) return true;
+  return false;
+}
+
+// Self pair (a, b) in lane l, whose bounding spheres overlap and no table certified apart.
+bool pair_lane(const KernelData& d, const KernelScratch& w, int a, int b, int l, SList* Ls) {
+  const KBody& A = d.bodies[a];
+  const KBody& B = d.bodies[b];
+  const Frame FA = lane_frame(w, A.link, l), FB = lane_frame(w, B.link, l);
+  const float* ca = w.body_c + a * 3 * W;
+  const float* cb = w.body_c + b * 3 * W;
+  SList &CA = Ls[0], &CB = Ls[1], &GA = Ls[2], &GB = Ls[3];
+  CA.n = CB.n = GA.n = GB.n = 0;
+  const bool coarse = A.cend > A.cbegin && B.cend > B.cbegin;
+  if (coarse) {
+    // Coarse spheres of each body reaching the other's bounding sphere, then those in an
+    // overlapping coarse pair.
+    reaching(FA, d.cx, d.cy, d.cz, d.cr, A.cbegin, A.cend, cb[l], cb[W + l], cb[2 * W + l], B.br,
+             CA);
+    if (CA.n == 0) return false;
+    reaching(FB, d.cx, d.cy, d.cz, d.cr, B.cbegin, B.cend, ca[l], ca[W + l], ca[2 * W + l], A.br,
+             CB);
+    if (CB.n == 0) return false;
+    unsigned char hit_a[kMaxGroupsPerBody + W] = {}, hit_b[kMaxGroupsPerBody + W];
+    bool some = false;
+    for (int y = 0; y < CB.n; ++y) {
+      unsigned any_y = 0;
+      for (int i = 0; i < CA.n; i += W) {
+        const unsigned m = bits(
+            overlap(CA.at(i), ld(CA.r + i), CB.x[y], CB.y[y], CB.z[y], CB.r[y]) & below(CA.n - i));
+        for (unsigned u = m; u; u &= u - 1) hit_a[i + __builtin_ctz(u)] = 1;
+        any_y |= m;
+      }
+      hit_b[y] = any_y != 0;
+      some |= any_y != 0;
+    }
+    if (!some) return false;
+    keep(CA, hit_a);
+    keep(CB, hit_b);
+    groups_reaching(d, FA, A.begin, A.end, CB, GA);
+    if (GA.n == 0) return false;
+    groups_reaching(d, FB, B.begin, B.end, CA, GB);
+  } else {
+    reaching(FA, d.gx, d.gy, d.gz, d.gr, A.begin, A.end, cb[l], cb[W + l], cb[2 * W + l], B.br, GA);
+    if (GA.n == 0) return false;
+    reaching(FB, d.gx, d.gy, d.gz, d.gr, B.begin, B.end, ca[l], ca[W + l], ca[2 * W + l], A.br, GB);
+  }
+  for (int x = 0; x < GA.n; ++x)
+    for (int y = 0; y < GB.n; y += W)
+      for (unsigned m = bits(overlap(GB.at(y), ld(GB.r + y), GA.x[x], GA.y[x], GA.z[x], GA.r[x]) &
+                             below(GB.n - y));
+           m; m &= m - 1)
+        if (group_pair_lane(d, FA, FB, GA.id[x], GB.id[y + __builtin_ctz(m)])) return true;
+  return false;
+}
+
+// Body b against obstacle O in lane l, whose bounding sphere meets O.
+bool obstacle_lane(const KernelData& d, const KernelScratch& w, int b, const KObstacle& O, int l) {
+  const KBody& B = d.bodies[b];
+  const Frame F = lane_frame(w, B.link, l);
+  if (B.cend > B.cbegin) {
+    bool hit = false;
+    for (int c = B.cbegin; c < B.cend && !hit; c += W) {
+      const P8 p = xf8(F, d.cx, d.cy, d.cz, c);
+      hit = any(obstacle_hit(p.x, p.y, p.z, ld(d.cr + c), O) & below(B.cend - c));
+    }
+    if (!hit) return false;
+  }
+  for (int g = B.begin; g < B.end; g += W) {
+    const P8 p = xf8(F, d.gx, d.gy, d.gz, g);
+    for (unsigned m = bits(obstacle_hit(p.x, p.y, p.z, ld(d.gr + g), O) & below(B.end - g)); m;
+         m &= m - 1) {
+      const KGroup& G = d.groups[g + __builtin_ctz(m)];
+      const P8 s = xf8(F, d.sx, d.sy, d.sz, G.begin);
+      if (any(obstacle_hit(s.x, s.y, s.z, ld(d.sr + G.begin), O) & below(G.end - G.begin)))
+        return true;
+    }
+  }
+  return false;
+}
+
 struct PairLists {
   int list_a[kMaxGroupsPerBody], list_b[kMaxGroupsPerBody];
   vi mask_a[kMaxGroupsPerBody], mask_b[kMaxGroupsPerBody];
@@ -219,6 +411,7 @@ struct PairLists {
 
 void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::uint8_t* out) {
   PairLists L;  // uninitialised: filled before use
+  SList Ls[4];
   forward_kinematics(d, w, qs, n);
   vi coll = vi{};
   vi active = vi{};  // lanes holding a real configuration
@@ -251,6 +444,12 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
         continue;
       }
       if (!any(mask)) continue;
+    }
+    if (__builtin_popcount(bits(mask)) <= d.serial_max) {
+      for (unsigned m = bits(mask); m; m &= m - 1)
+        if (pair_lane(d, w, a, b, __builtin_ctz(m), Ls)) coll[__builtin_ctz(m)] = -1;
+      if (!any(active & ~coll)) return finish();
+      continue;
     }
     bool coarse = false;
     if (A.cend > A.cbegin && B.cend > B.cbegin) {
@@ -373,6 +572,12 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
       }
       vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
       if (!any(mask)) continue;
+      if (__builtin_popcount(bits(mask)) <= d.serial_max) {
+        for (unsigned m = bits(mask); m; m &= m - 1)
+          if (obstacle_lane(d, w, b, O, __builtin_ctz(m))) coll[__builtin_ctz(m)] = -1;
+        if (!any(active & ~coll)) return finish();
+        continue;
+      }
       if (B.cend > B.cbegin) {
         body_coarse(d, w, b);
         vi cm = vi{};

@@ -4,6 +4,7 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <memory>
 
 #include "mbm_data.hpp"
 #include "pickplan/collision/fcl_checker.hpp"
@@ -304,6 +305,91 @@ TEST(SphereChecker, SpherizedUrdfLoads) {
   EXPECT_THROW(load_sphere_model(testing::panda_dir() / "panda.urdf", p.model), InputError);
   SphereModel wrong;
   EXPECT_THROW(SphereChecker(p.model, wrong, Scene{}), InputError);
+}
+
+// The kernel's two ways through a pair — all eight lanes at once, or one configuration at a
+// time vectorised over spheres (SphereCheckerSettings::serial_lanes) — give the same verdicts:
+// random and planner-style (neighbouring) batches, in one MBM scene of each kind and in a
+// scene with an attached object, a mesh, a capsule and a sphere (bodies without a coarse
+// cover), with the generated and the spherized (no coarse cover) models, both kernels.
+TEST(SphereChecker, SerialAndLaneParallelAgree) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto& p = panda();
+  const auto& all = testing::MbmData::panda_scenes();
+  ASSERT_EQ(all.size(), 700u);
+  std::vector<Scene> scenes;
+  for (std::size_t i = 0; i < all.size(); i += 100) scenes.push_back(all[i]);
+  Scene extra = all[0];
+  Pose P = Pose::Identity();
+  P.translation() = Vec3(0, 0, 0.1);
+  extra.attached.push_back(
+      {"part",
+       p.model.find_link("panda_hand"),
+       {Shape::box(Vec3(0.06, 0.06, 0.12), P)},
+       {p.model.find_link("panda_leftfinger"), p.model.find_link("panda_rightfinger")}});
+  P.translation() = Vec3(0.45, 0.25, 0.45);
+  extra.objects.push_back({"mesh",
+                           {Shape::triangle_mesh(std::make_shared<const geometry::TriangleMesh>(
+                                                     geometry::make_box(Vec3(0.1, 0.2, 0.1))),
+                                                 P)}});
+  P.translation() = Vec3(-0.3, 0.4, 0.6);
+  extra.objects.push_back({"capsule", {Shape::capsule(0.05, 0.3, P)}});
+  P.translation() = Vec3(0.2, -0.45, 0.3);
+  extra.objects.push_back({"ball", {Shape::sphere(0.08, P)}});
+  scenes.push_back(extra);
+  const auto spherized = load_sphere_model(testing::panda_dir() / "panda_spherized.urdf", p.model);
+  Rng rng(99);
+  std::vector<double> qs;
+  for (int k = 0; k < 512; ++k) {  // random configurations
+    const auto q = robot::random_configuration(p.model, rng);
+    qs.insert(qs.end(), q.begin(), q.end());
+  }
+  for (int m = 0; m < 64; ++m) {  // motions of 0.4 rad, 8 states each (neighbours in a batch)
+    const auto a = robot::random_configuration(p.model, rng);
+    std::vector<double> dir(7);
+    for (double& x : dir) x = rng.uniform(-0.4, 0.4) / std::sqrt(7.0);
+    for (int k = 0; k < 8; ++k)
+      for (int j = 0; j < 7; ++j) {
+        const auto& J = p.model.joints[p.model.q_joints[j]];
+        qs.push_back(std::clamp(a[j] + dir[j] * k / 7.0, J.lower, J.upper));
+      }
+  }
+  const std::size_t n = qs.size() / 7;
+  long mismatch = 0, hits = 0, checks = 0;
+  for (const SphereModel* model : {&p.generated, &spherized})
+    for (bool avx2 : {true, false}) {
+      std::vector<std::uint8_t> ref(n), out(n);
+      SphereCheckerSettings st;
+      st.use_avx2 = avx2;
+      st.serial_lanes = 0;
+      SphereChecker lanes(p.model, *model, Scene{}, p.acm, st);
+      std::vector<std::unique_ptr<SphereChecker>> others;
+      for (int k : {8, 1, -1}) {
+        st.serial_lanes = k;
+        others.push_back(std::make_unique<SphereChecker>(p.model, *model, Scene{}, p.acm, st));
+      }
+      for (const Scene& sc : scenes) {
+        lanes.set_scene(sc);
+        lanes.in_collision_batch(qs, ref);
+        for (auto& c : others) {
+          c->set_scene(sc);
+          c->in_collision_batch(qs, out);
+          for (std::size_t i = 0; i < n; ++i) mismatch += out[i] != ref[i];
+        }
+        for (std::size_t i = 0; i < n; i += 37)  // one configuration at a time
+          mismatch += others[0]->in_collision(std::span<const double>(qs.data() + 7 * i, 7)) !=
+                      (ref[i] != 0);
+        for (std::size_t i = 0; i < n; ++i) hits += ref[i];
+        checks += static_cast<long>(n);
+      }
+    }
+  EXPECT_EQ(mismatch, 0);
+  EXPECT_GT(hits, checks / 10);  // both verdicts occur often
+  EXPECT_LT(hits, checks * 9 / 10);
+  SphereCheckerSettings st;
+  st.serial_lanes = 8;
+  SphereChecker c(p.model, p.generated, extra, p.acm, st);
+  EXPECT_GT(c.num_spheres(), p.generated.num_spheres());  // the attached part's cover
 }
 
 // The acceptance cross-check: random Panda configurations in the MBM scenes; the
