@@ -35,7 +35,9 @@ struct SphereChecker::Impl {
   SphereCheckerSettings settings;
   bool avx2 = false;
 
-  std::vector<detail::KJoint> joints;
+  std::vector<detail::KJoint> joints;  // moving joints only (fold_fixed_joints)
+  std::vector<int> frame_of;           // per link: the link whose frame the kernel uses
+  std::vector<Pose> in_frame;          // per link: its pose in that frame
   std::vector<detail::KBody> bodies;
   std::vector<detail::KGroup> groups;
   std::vector<float> sx, sy, sz, sr;
@@ -98,6 +100,37 @@ struct SphereChecker::Impl {
       k.offset = off;
       joints.push_back(k);
     }
+    fold_fixed_joints();
+  }
+
+  // Fixed joints leave the kernel: every link is given by the nearest link up its chain
+  // whose parent joint moves (or the root), its frame link, and its constant pose in that
+  // frame; bodies are stored in their frame link's coordinates, and each moving joint's
+  // origin absorbs the fixed joints above it. (Panda: hand and fingers ride in link7's
+  // frame; 7 of 11 joints remain.)
+  void fold_fixed_joints() {
+    frame_of.assign(model.links.size(), -1);
+    in_frame.assign(model.links.size(), Pose::Identity());
+    frame_of[model.root_link] = model.root_link;
+    std::vector<detail::KJoint> moving;
+    for (std::size_t j = 0; j < joints.size(); ++j) {
+      detail::KJoint k = joints[j];
+      const robot::Joint& J = model.joints[j];
+      const int P = k.parent, C = k.child;
+      if (k.type == 0) {
+        frame_of[C] = frame_of[P];
+        in_frame[C] = in_frame[P] * J.origin;
+        continue;
+      }
+      const Pose origin = in_frame[P] * J.origin;
+      set_rotation(k.R, origin.linear());
+      for (int r = 0; r < 3; ++r) k.t[r] = static_cast<float>(origin.translation()[r]);
+      k.parent = frame_of[P];
+      frame_of[C] = C;
+      in_frame[C] = Pose::Identity();
+      moving.push_back(k);
+    }
+    joints = std::move(moving);
   }
 
   // Splits spheres [begin, end) into groups of at most kGroupSize neighbours.
@@ -131,10 +164,12 @@ struct SphereChecker::Impl {
     make_groups(s, mid, end);
   }
 
-  void add_body(int link, std::vector<Sphere> s, const std::vector<Sphere>& coarse = {}) {
+  void add_body(int link, std::vector<Sphere> s, std::vector<Sphere> coarse = {}) {
     if (s.empty()) return;
     detail::KBody b;
-    b.link = link;
+    b.link = frame_of[link];  // spheres in the frame link's coordinates
+    for (auto* list : {&s, &coarse})
+      for (Sphere& x : *list) x.center = in_frame[link] * x.center;
     b.cbegin = static_cast<int>(cr.size());
     for (const Sphere& c : coarse) {
       cx.push_back(static_cast<float>(c.center.x()));

@@ -46,8 +46,10 @@ class SphereChecker final : public CollisionChecker {
   /// "avx2" or "generic": the kernel in use.
   std::string_view kernel() const;
   struct WorldSphere {
-    int link = -1;  ///< link the sphere moves with
-    Vec3 local;     ///< centre in the link frame (as stored, float)
+    int link = -1;  ///< link whose frame holds the sphere: its own link, or for links
+                    ///< hanging on fixed joints the nearest link up the chain with a
+                    ///< moving parent joint (Panda: the hand's spheres are in link7's frame)
+    Vec3 local;     ///< centre in that link's frame (as stored, float)
     Sphere world;   ///< centre in the world frame as the kernel computes it
   };
   /// Spheres of all bodies at q, as the kernel computes them (radii without the margin);
