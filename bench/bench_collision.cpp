@@ -6,7 +6,8 @@
 // generated cover; PICKPLAN_BENCH_NOTABLES skips the pair tables; PICKPLAN_BENCH_NOSELF /
 // PICKPLAN_BENCH_NOENV check only the environment / only self collision in the sphere
 // checkers; PICKPLAN_BENCH_NO5 allows the wrist pairs link5–{link7, hand, fingers};
-// PICKPLAN_BENCH_SERIAL=k sets SphereCheckerSettings::serial_lanes (0: lane-parallel only).
+// PICKPLAN_BENCH_SERIAL=k sets SphereCheckerSettings::serial_lanes (0: lane-parallel only),
+// PICKPLAN_BENCH_GRID=h its grid_cell (0: no obstacle grid).
 #include <benchmark/benchmark.h>
 #include <tinyxml2.h>
 #include <unistd.h>
@@ -158,12 +159,19 @@ void sphere_batch(benchmark::State& st, const SphereModel& model, bool avx2, con
   if (std::getenv("PICKPLAN_BENCH_NOSELF")) set.checks.self_collision = false;
   if (std::getenv("PICKPLAN_BENCH_NOENV")) set.checks.environment = false;
   if (const char* e = std::getenv("PICKPLAN_BENCH_SERIAL")) set.serial_lanes = std::atoi(e);
+  if (const char* e = std::getenv("PICKPLAN_BENCH_GRID")) set.grid_cell = std::atof(e);
   SphereChecker c(w.model, model, w.scenes[s], w.acm, set);
   std::vector<std::uint8_t> out(kPool);
+  double fastest = 1e30;  // the fastest pass over the pool: robust to other load
   for (auto _ : st) {
+    const auto t0 = std::chrono::steady_clock::now();
     c.in_collision_batch(w.pools[p], out);
     benchmark::DoNotOptimize(out.data());
+    fastest = std::min(
+        fastest,
+        std::chrono::duration<double, std::nano>(std::chrono::steady_clock::now() - t0).count());
   }
+  st.counters["min_ns"] = fastest / kPool;  // per configuration, fastest pass
   st.SetItemsProcessed(static_cast<std::int64_t>(st.iterations()) * kPool);
   st.SetLabel(std::string(c.kernel()));
   long free = 0, flagged = 0, missed = 0;

@@ -48,6 +48,9 @@ struct SphereChecker::Impl {
   std::vector<detail::KTable> tables;
   std::vector<detail::KObstacle> obstacles;
   std::vector<int> body_obstacle_begin, body_obstacles;
+  std::vector<std::uint64_t> grid, body_reach;  // see build_grid
+  int grid_n = 0, grid_words = 0;
+  float grid_lo = 0, grid_inv = 0;
   std::vector<float> link_R, link_t, body_c, group_c, sphere_w, coarse_w;
   std::vector<int> body_ready, group_ready, coarse_ready;
   detail::KernelData data;
@@ -239,6 +242,90 @@ struct SphereChecker::Impl {
     obstacles.push_back(o);
   }
 
+  // Is p within r of obstacle O (as the kernel's tests see it)?
+  static bool within(const detail::KObstacle& O, const Vec3& p, double r) {
+    const Vec3 d = p - Vec3(O.c[0], O.c[1], O.c[2]);
+    if (O.kind == 3) return d.squaredNorm() <= (r + O.r) * (r + O.r);
+    Vec3 l;
+    for (int k = 0; k < 3; ++k)
+      l[k] = O.Rt[k * 3] * d[0] + O.Rt[k * 3 + 1] * d[1] + O.Rt[k * 3 + 2] * d[2];
+    if (O.kind == 0)
+      return (l.cwiseAbs() - Vec3(O.h[0], O.h[1], O.h[2])).cwiseMax(0.0).squaredNorm() <= r * r;
+    const double ez = std::max(0.0, std::abs(l.z()) - O.h[2]);
+    if (O.kind == 1) {
+      const double er = std::max(0.0, std::sqrt(l.x() * l.x() + l.y() * l.y()) - O.h[0]);
+      return er * er + ez * ez <= r * r;
+    }
+    return l.x() * l.x() + l.y() * l.y() + ez * ez <= (r + O.h[0]) * (r + O.h[0]);
+  }
+
+  // The obstacle grid (KernelData::grid) over the cube that every body's bounding centre
+  // stays in (reach: per body, the most its centre gets from the root's origin).
+  void build_grid(const std::vector<double>& reach) {
+    grid.clear();
+    body_reach.clear();
+    double h = settings.grid_cell;
+    if (!(h > 0) || obstacles.empty() || bodies.empty()) return;
+    const std::size_t words = (obstacles.size() + 63) / 64;
+    double L = 0, R = 0;
+    for (std::size_t b = 0; b < bodies.size(); ++b)
+      L = std::max(L, reach[b]), R = std::max(R, static_cast<double>(bodies[b].br));
+    if (!std::isfinite(L)) return;  // an unlimited prismatic joint: no grid
+    L += 1e-3;
+    int n = 0;
+    for (;; h *= 1.25) {  // at most 2^19 words (4 MiB)
+      n = static_cast<int>(std::ceil(2 * L / h)) + 2;
+      if (static_cast<double>(n) * n * n * static_cast<double>(words) <= (1 << 19)) break;
+    }
+    const double lo = -L - h;
+    grid.assign(static_cast<std::size_t>(n) * n * n * words, 0);
+    auto at = [&](int i, int j, int k) {
+      return grid.data() + ((static_cast<std::size_t>(k) * n + j) * n + i) * words;
+    };
+    std::vector<std::uint64_t> every(words, 0);
+    for (std::size_t o = 0; o < obstacles.size(); ++o) every[o / 64] |= 1ull << (o % 64);
+    for (int k = 0; k < n; ++k)
+      for (int j = 0; j < n; ++j) {
+        const bool side = j == 0 || k == 0 || j == n - 1 || k == n - 1;
+        for (int i = 0; i < n; i += (side || i == n - 1) ? 1 : n - 1)
+          std::copy(every.begin(), every.end(), at(i, j, k));
+      }
+    // A cell lists an obstacle when the obstacle comes within R (the largest body bounding
+    // radius) of some point of the cell: the distance from the cell's centre (distance to a
+    // convex set is 1-Lipschitz) within R + half the cell's diagonal, + 0.1 mm for the float
+    // rounding of the kernel's cell index and tests.
+    const double reach_cell = R + 0.5 * std::sqrt(3.0) * h + 1e-4;
+    for (std::size_t o = 0; o < obstacles.size(); ++o) {
+      const detail::KObstacle& O = obstacles[o];
+      const Vec3 c(O.c[0], O.c[1], O.c[2]);
+      Vec3 half = Vec3::Constant(O.br);  // world half extents of the obstacle
+      if (O.kind == 0)
+        for (int a = 0; a < 3; ++a)
+          half[a] = std::abs(O.Rt[a]) * O.h[0] + std::abs(O.Rt[3 + a]) * O.h[1] +
+                    std::abs(O.Rt[6 + a]) * O.h[2];
+      int from[3], to[3];
+      for (int a = 0; a < 3; ++a) {
+        const double r = half[a] + reach_cell;
+        from[a] = std::clamp(static_cast<int>(std::floor((c[a] - r - lo) / h)), 1, n - 2);
+        to[a] = std::clamp(static_cast<int>(std::floor((c[a] + r - lo) / h)), 1, n - 2);
+      }
+      for (int k = from[2]; k <= to[2]; ++k)
+        for (int j = from[1]; j <= to[1]; ++j)
+          for (int i = from[0]; i <= to[0]; ++i)
+            if (within(O, Vec3(lo + (i + 0.5) * h, lo + (j + 0.5) * h, lo + (k + 0.5) * h),
+                       reach_cell))
+              at(i, j, k)[o / 64] |= 1ull << (o % 64);
+    }
+    body_reach.assign(bodies.size() * words, 0);
+    for (std::size_t b = 0; b < bodies.size(); ++b)
+      for (int k = body_obstacle_begin[b]; k < body_obstacle_begin[b + 1]; ++k)
+        body_reach[b * words + body_obstacles[k] / 64] |= 1ull << (body_obstacles[k] % 64);
+    grid_n = n;
+    grid_words = static_cast<int>(words);
+    grid_lo = static_cast<float>(lo);
+    grid_inv = static_cast<float>(1 / h);
+  }
+
   void set_scene(const Scene& scene) {
     bodies.clear();
     groups.clear();
@@ -319,6 +406,7 @@ struct SphereChecker::Impl {
     // the chain, plus its offset in the link frame).
     body_obstacle_begin.assign(1, 0);
     body_obstacles.clear();
+    std::vector<double> body_reach_m;
     for (const detail::KBody& B : bodies) {
       double reach = Vec3(B.bc[0], B.bc[1], B.bc[2]).norm();
       for (int l = B.link; model.links[l].parent_joint >= 0;
@@ -331,7 +419,9 @@ struct SphereChecker::Impl {
           body_obstacles.push_back(static_cast<int>(o));
       }
       body_obstacle_begin.push_back(static_cast<int>(body_obstacles.size()));
+      body_reach_m.push_back(reach);
     }
+    build_grid(body_reach_m);
     constexpr int W = detail::kLanes;
     // The kernel loads eight floats from any sphere, coarse sphere or group index: pad.
     num_fine = sr.size();
@@ -370,6 +460,10 @@ struct SphereChecker::Impl {
     data.num_obstacles = static_cast<int>(obstacles.size());
     data.body_obstacle_begin = body_obstacle_begin.data();
     data.body_obstacles = body_obstacles.data();
+    data.grid = grid.empty() ? nullptr : grid.data();
+    data.body_reach = body_reach.data();
+    data.grid_n = grid_n, data.grid_words = grid_words;
+    data.grid_lo = grid_lo, data.grid_inv = grid_inv;
     data.gx = gx.data(), data.gy = gy.data(), data.gz = gz.data(), data.gr = gr.data();
     data.serial_max =
         settings.serial_lanes < 0 ? kDefaultSerialLanes : std::min(settings.serial_lanes, W);

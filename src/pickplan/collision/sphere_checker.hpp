@@ -25,6 +25,10 @@ struct SphereCheckerSettings {
   /// over that link's spheres, instead of for all eight lanes at once (same verdicts).
   /// -1: the default (kDefaultSerialLanes); 0: never; 8: always.
   int serial_lanes = -1;
+  /// Edge (m) of the uniform grid cells that list, per cell, the obstacles a link's bounding
+  /// sphere centred there may meet (made by set_scene; 0: no grid, every reachable obstacle
+  /// is tested). Grown when the grid would exceed 4 MiB.
+  double grid_cell = 0.1;
 };
 
 class SphereChecker final : public CollisionChecker {

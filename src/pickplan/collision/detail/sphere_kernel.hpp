@@ -95,6 +95,16 @@ struct KernelData {
   /// always). The sphere, coarse and group arrays above hold kLanes readable floats past
   /// their end (padding), so eight can be loaded from any index.
   int serial_max = 0;
+  /// A uniform grid of grid_n³ cubic cells (edge 1 / grid_inv, the first one's corner at
+  /// (grid_lo, grid_lo, grid_lo)): per cell grid_words 64-bit masks of the obstacles that a
+  /// body bounding sphere centred in the cell may meet; the outermost cells list every
+  /// obstacle (centres outside the grid are clamped into them). body_reach: per body,
+  /// grid_words masks of the obstacles it can reach at all. grid == nullptr: none (then the
+  /// body_obstacles lists are used).
+  const std::uint64_t* grid = nullptr;
+  const std::uint64_t* body_reach = nullptr;
+  int grid_n = 0, grid_words = 0;
+  float grid_lo = 0, grid_inv = 0;
 };
 
 struct KernelScratch {

@@ -558,48 +558,71 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
     }
     if (!any(active & ~coll)) return finish();
   }
-  // Then the environment: body bound → obstacle bound → obstacle → group → spheres.
+  // Then the environment: body bound → obstacle bound → obstacle → group → spheres. Returns
+  // true when every lane is settled.
+  auto obstacle = [&](int b, const KBody& B, const float* bc, const KObstacle& O) {
+    const vi open = active & ~coll;
+    {
+      const vf dx = ld(bc) - O.bc[0], dy = ld(bc + W) - O.bc[1], dz = ld(bc + 2 * W) - O.bc[2];
+      const float rr = B.br + O.br;
+      if (!any((dx * dx + dy * dy + dz * dz <= rr * rr) & open)) return false;
+    }
+    vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
+    if (!any(mask)) return false;
+    if (__builtin_popcount(bits(mask)) <= d.serial_max) {
+      for (unsigned m = bits(mask); m; m &= m - 1)
+        if (obstacle_lane(d, w, b, O, __builtin_ctz(m))) coll[__builtin_ctz(m)] = -1;
+      return !any(active & ~coll);
+    }
+    if (B.cend > B.cbegin) {
+      body_coarse(d, w, b);
+      vi cm = vi{};
+      for (int c = B.cbegin; c < B.cend && any(mask & ~cm); ++c)
+        cm |= sphere_vs_obstacle(w.coarse_w + c * 3 * W, d.cr[c], O);
+      mask &= cm;
+      if (!any(mask)) return false;
+    }
+    body_groups(d, w, b);
+    for (int g = B.begin; g < B.end; ++g) {
+      const KGroup& G = d.groups[g];
+      const vi gm = sphere_vs_obstacle(w.group_c + g * 3 * W, G.br, O) & mask & ~coll;
+      if (!any(gm)) continue;
+      group_spheres(d, w, B.link, g);
+      vi hit = vi{};
+      for (int s = G.begin; s < G.end; ++s) {
+        hit |= sphere_vs_obstacle(w.sphere_w + s * 3 * W, d.sr[s], O);
+        if (!any(gm & ~hit)) break;  // every open lane of this group already hit
+      }
+      coll |= hit & gm;
+    }
+    return !any(active & ~coll);
+  };
   for (int b = 0; b < d.num_bodies; ++b) {
     const KBody& B = d.bodies[b];
     const float* bc = w.body_c + b * 3 * W;
-    for (int k = d.body_obstacle_begin[b]; k < d.body_obstacle_begin[b + 1]; ++k) {
-      const KObstacle& O = d.obstacles[d.body_obstacles[k]];
-      const vi open = active & ~coll;
-      {
-        const vf dx = ld(bc) - O.bc[0], dy = ld(bc + W) - O.bc[1], dz = ld(bc + 2 * W) - O.bc[2];
-        const float rr = B.br + O.br;
-        if (!any((dx * dx + dy * dy + dz * dz <= rr * rr) & open)) continue;
-      }
-      vi mask = sphere_vs_obstacle(bc, B.br, O) & open;
-      if (!any(mask)) continue;
-      if (__builtin_popcount(bits(mask)) <= d.serial_max) {
-        for (unsigned m = bits(mask); m; m &= m - 1)
-          if (obstacle_lane(d, w, b, O, __builtin_ctz(m))) coll[__builtin_ctz(m)] = -1;
-        if (!any(active & ~coll)) return finish();
-        continue;
-      }
-      if (B.cend > B.cbegin) {
-        body_coarse(d, w, b);
-        vi cm = vi{};
-        for (int c = B.cbegin; c < B.cend && any(mask & ~cm); ++c)
-          cm |= sphere_vs_obstacle(w.coarse_w + c * 3 * W, d.cr[c], O);
-        mask &= cm;
-        if (!any(mask)) continue;
-      }
-      body_groups(d, w, b);
-      for (int g = B.begin; g < B.end; ++g) {
-        const KGroup& G = d.groups[g];
-        const vi gm = sphere_vs_obstacle(w.group_c + g * 3 * W, G.br, O) & mask & ~coll;
-        if (!any(gm)) continue;
-        group_spheres(d, w, B.link, g);
-        vi hit = vi{};
-        for (int s = G.begin; s < G.end; ++s) {
-          hit |= sphere_vs_obstacle(w.sphere_w + s * 3 * W, d.sr[s], O);
-          if (!any(gm & ~hit)) break;  // every open lane of this group already hit
-        }
-        coll |= hit & gm;
-      }
-      if (!any(active & ~coll)) return finish();
+    if (!d.grid) {
+      for (int k = d.body_obstacle_begin[b]; k < d.body_obstacle_begin[b + 1]; ++k)
+        if (obstacle(b, B, bc, d.obstacles[d.body_obstacles[k]])) return finish();
+      continue;
+    }
+    // Only obstacles listed in the grid cells holding an open lane's bounding centre (and
+    // reachable by this body at all), in index order.
+    const float top = static_cast<float>(d.grid_n - 1);
+    vi cell = vi{};
+    for (int k = 2; k >= 0; --k) {
+      vf u = (ld(bc + k * W) - d.grid_lo) * d.grid_inv;
+      u = u < 0.0f ? splat(0.0f) : u;
+      u = u > top ? splat(top) : u;
+      cell = cell * d.grid_n + __builtin_convertvector(u, vi);
+    }
+    const unsigned open = bits(active & ~coll);
+    for (int word = 0; word < d.grid_words; ++word) {
+      std::uint64_t cand = 0;
+      for (unsigned m = open; m; m &= m - 1)
+        cand |= d.grid[static_cast<long>(cell[__builtin_ctz(m)]) * d.grid_words + word];
+      cand &= d.body_reach[b * d.grid_words + word];
+      for (; cand; cand &= cand - 1)
+        if (obstacle(b, B, bc, d.obstacles[word * 64 + __builtin_ctzll(cand)])) return finish();
     }
   }
   finish();

@@ -308,7 +308,8 @@ TEST(SphereChecker, SpherizedUrdfLoads) {
 }
 
 // The kernel's two ways through a pair — all eight lanes at once, or one configuration at a
-// time vectorised over spheres (SphereCheckerSettings::serial_lanes) — give the same verdicts:
+// time vectorised over spheres (SphereCheckerSettings::serial_lanes) — give the same verdicts,
+// with and without the obstacle grid (grid_cell):
 // random and planner-style (neighbouring) batches, in one MBM scene of each kind and in a
 // scene with an attached object, a mesh, a capsule and a sphere (bodies without a coarse
 // cover), with the generated and the spherized (no coarse cover) models, both kernels.
@@ -362,12 +363,15 @@ TEST(SphereChecker, SerialAndLaneParallelAgree) {
       SphereCheckerSettings st;
       st.use_avx2 = avx2;
       st.serial_lanes = 0;
+      st.grid_cell = 0;  // the reference: lane-parallel, every reachable obstacle tested
       SphereChecker lanes(p.model, *model, Scene{}, p.acm, st);
       std::vector<std::unique_ptr<SphereChecker>> others;
-      for (int k : {8, 1, -1}) {
-        st.serial_lanes = k;
-        others.push_back(std::make_unique<SphereChecker>(p.model, *model, Scene{}, p.acm, st));
-      }
+      for (int k : {8, 1, -1})
+        for (double cell : {0.0, 0.1, 0.043}) {
+          st.serial_lanes = k;
+          st.grid_cell = cell;
+          others.push_back(std::make_unique<SphereChecker>(p.model, *model, Scene{}, p.acm, st));
+        }
       for (const Scene& sc : scenes) {
         lanes.set_scene(sc);
         lanes.in_collision_batch(qs, ref);
