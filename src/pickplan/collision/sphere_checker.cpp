@@ -53,6 +53,7 @@ struct SphereChecker::Impl {
   float grid_lo = 0, grid_inv = 0;
   std::vector<float> link_R, link_t, body_c, group_c, sphere_w, coarse_w;
   std::vector<int> body_ready, group_ready, coarse_ready;
+  std::vector<unsigned> pair_mask;
   detail::KernelData data;
   detail::KernelScratch scratch;
 
@@ -438,6 +439,7 @@ struct SphereChecker::Impl {
     coarse_w.assign(cr.size() * 3 * W, 0.f);
     coarse_ready.assign(bodies.size(), 0);
     body_ready.assign(bodies.size(), 0);
+    pair_mask.assign(pairs.size() / 2, 0);
     group_ready.assign(groups.size(), 0);
     data.joints = joints.data();
     data.num_joints = static_cast<int>(joints.size());
@@ -473,6 +475,7 @@ struct SphereChecker::Impl {
     scratch.group_c = group_c.data();
     scratch.sphere_w = sphere_w.data();
     scratch.body_ready = body_ready.data();
+    scratch.pair_mask = pair_mask.data();
     scratch.coarse_w = coarse_w.data();
     scratch.coarse_ready = coarse_ready.data();
     scratch.group_ready = group_ready.data();

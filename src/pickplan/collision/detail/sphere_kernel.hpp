@@ -108,15 +108,16 @@ struct KernelData {
 };
 
 struct KernelScratch {
-  float* link_R = nullptr;      ///< num_links·9·kLanes
-  float* link_t = nullptr;      ///< num_links·3·kLanes
-  float* body_c = nullptr;      ///< num_bodies·3·kLanes (bounding centres, world)
-  float* group_c = nullptr;     ///< num_groups·3·kLanes (world centres)
-  float* sphere_w = nullptr;    ///< num_spheres·3·kLanes (world centres)
-  float* coarse_w = nullptr;    ///< num_coarse·3·kLanes (world centres)
-  int* body_ready = nullptr;    ///< num_bodies: group centres computed
-  int* coarse_ready = nullptr;  ///< num_bodies: coarse sphere centres computed
-  int* group_ready = nullptr;   ///< num_groups: sphere centres computed
+  float* link_R = nullptr;        ///< num_links·9·kLanes
+  float* link_t = nullptr;        ///< num_links·3·kLanes
+  float* body_c = nullptr;        ///< num_bodies·3·kLanes (bounding centres, world)
+  float* group_c = nullptr;       ///< num_groups·3·kLanes (world centres)
+  float* sphere_w = nullptr;      ///< num_spheres·3·kLanes (world centres)
+  float* coarse_w = nullptr;      ///< num_coarse·3·kLanes (world centres)
+  unsigned* pair_mask = nullptr;  ///< num_pairs: lanes where the pair's bounds meet
+  int* body_ready = nullptr;      ///< num_bodies: group centres computed
+  int* coarse_ready = nullptr;    ///< num_bodies: coarse sphere centres computed
+  int* group_ready = nullptr;     ///< num_groups: sphere centres computed
 };
 
 /// Checks n ≤ kLanes configurations (qs: n·dof doubles); out[i] = 1 when i collides.

@@ -427,136 +427,154 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
   };
   // Self collision first (on random configurations it settles most lanes): pair bounds →
   // group pairs → sphere pairs.
-  for (int p = 0; p < d.num_pairs; ++p) {
-    const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
-    const KBody& A = d.bodies[a];
-    const KBody& B = d.bodies[b];
-    vi mask =
-        sphere_vs_sphere(w.body_c + a * 3 * W, w.body_c + b * 3 * W, A.br + B.br) & active & ~coll;
-    if (!any(mask)) continue;
-    if (d.pair_table[p] >= 0) {
-      const KTable& T = d.tables[d.pair_table[p]];
-      for (int l = 0; l < n; ++l)
-        if (mask[l] && table_free(T, qs + l * d.dof)) mask[l] = 0;
-      if (T.exact) {  // lanes the exact table does not certify may touch: colliding
-        coll |= mask;
+  // The bounding-sphere test of every pair first, without branches; then only the pairs
+  // whose bounds meet in some lane.
+  for (int p0 = 0; p0 < d.num_pairs; p0 += 64) {
+    const int p1 = p0 + 64 < d.num_pairs ? p0 + 64 : d.num_pairs;
+    std::uint64_t meet = 0;
+    for (int p = p0; p < p1; ++p) {
+      const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
+      const vi m = sphere_vs_sphere(w.body_c + a * 3 * W, w.body_c + b * 3 * W,
+                                    d.bodies[a].br + d.bodies[b].br) &
+                   active;
+      w.pair_mask[p] = bits(m);
+      meet |= static_cast<std::uint64_t>(w.pair_mask[p] != 0) << (p - p0);
+    }
+    for (; meet; meet &= meet - 1) {
+      const int p = p0 + __builtin_ctzll(meet);
+      const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
+      const KBody& A = d.bodies[a];
+      const KBody& B = d.bodies[b];
+      vi mask = vi{};
+      for (int l = 0; l < W; ++l) mask[l] = (w.pair_mask[p] >> l) & 1 ? -1 : 0;
+      mask &= ~coll;
+      if (!any(mask)) continue;
+      if (d.pair_table[p] >= 0) {
+        const KTable& T = d.tables[d.pair_table[p]];
+        for (int l = 0; l < n; ++l)
+          if (mask[l] && table_free(T, qs + l * d.dof)) mask[l] = 0;
+        if (T.exact) {  // lanes the exact table does not certify may touch: colliding
+          coll |= mask;
+          if (!any(active & ~coll)) return finish();
+          continue;
+        }
+        if (!any(mask)) continue;
+      }
+      if (__builtin_popcount(bits(mask)) <= d.serial_max) {
+        for (unsigned m = bits(mask); m; m &= m - 1)
+          if (pair_lane(d, w, a, b, __builtin_ctz(m), Ls)) coll[__builtin_ctz(m)] = -1;
         if (!any(active & ~coll)) return finish();
         continue;
       }
-      if (!any(mask)) continue;
-    }
-    if (__builtin_popcount(bits(mask)) <= d.serial_max) {
-      for (unsigned m = bits(mask); m; m &= m - 1)
-        if (pair_lane(d, w, a, b, __builtin_ctz(m), Ls)) coll[__builtin_ctz(m)] = -1;
-      if (!any(active & ~coll)) return finish();
-      continue;
-    }
-    bool coarse = false;
-    if (A.cend > A.cbegin && B.cend > B.cbegin) {
-      // Coarse covers: only lanes where some coarse pair meets go on to the fine spheres.
-      body_coarse(d, w, a);
-      body_coarse(d, w, b);
-      // Coarse spheres of each body that reach the other's bounding sphere, then their pairs.
+      bool coarse = false;
+      if (A.cend > A.cbegin && B.cend > B.cbegin) {
+        // Coarse covers: only lanes where some coarse pair meets go on to the fine spheres.
+        body_coarse(d, w, a);
+        body_coarse(d, w, b);
+        // Coarse spheres of each body that reach the other's bounding sphere, then their pairs.
+        int na = 0, nb = 0;
+        for (int i = A.cbegin; i < A.cend; ++i) {
+          const vi m =
+              sphere_vs_sphere(w.coarse_w + i * 3 * W, w.body_c + b * 3 * W, d.cr[i] + B.br) & mask;
+          if (any(m)) L.list_a[na] = i, L.mask_a[na++] = m;
+        }
+        if (na == 0) continue;
+        for (int k = B.cbegin; k < B.cend; ++k) {
+          const vi m =
+              sphere_vs_sphere(w.coarse_w + k * 3 * W, w.body_c + a * 3 * W, d.cr[k] + A.br) & mask;
+          if (any(m)) L.list_b[nb] = k, L.mask_b[nb++] = m;
+        }
+        vi cm = vi{};
+        vi mb[kMaxGroupsPerBody];
+        for (int y = 0; y < nb; ++y) mb[y] = vi{};
+        L.ncoarse_a = 0;
+        for (int x = 0; x < na; ++x) {
+          const int i = L.list_a[x];
+          vi ma = vi{};
+          for (int y = 0; y < nb; ++y) {
+            const int k = L.list_b[y];
+            const vi o = sphere_vs_sphere(w.coarse_w + i * 3 * W, w.coarse_w + k * 3 * W,
+                                          d.cr[i] + d.cr[k]) &
+                         L.mask_a[x] & L.mask_b[y];
+            ma |= o;
+            mb[y] |= o;
+          }
+          if (any(ma)) L.coarse_a[L.ncoarse_a] = i, L.cmask_a[L.ncoarse_a++] = ma;
+          cm |= ma;
+        }
+        mask &= cm;
+        if (!any(mask)) continue;
+        L.ncoarse_b = 0;
+        for (int y = 0; y < nb; ++y)
+          if (any(mb[y])) L.coarse_b[L.ncoarse_b] = L.list_b[y], L.cmask_b[L.ncoarse_b++] = mb[y];
+        coarse = true;
+      }
+      body_groups(d, w, a);
+      body_groups(d, w, b);
+      // Groups of each body that reach the other body: its bounding sphere, or (with coarse
+      // covers) one of its coarse spheres in an overlapping coarse pair — a point where the
+      // links touch lies in such a coarse sphere of each link and in a fine sphere of each, so
+      // the fine spheres' groups reach those coarse spheres. Then pairs of those groups.
       int na = 0, nb = 0;
-      for (int i = A.cbegin; i < A.cend; ++i) {
-        const vi m =
-            sphere_vs_sphere(w.coarse_w + i * 3 * W, w.body_c + b * 3 * W, d.cr[i] + B.br) & mask;
-        if (any(m)) L.list_a[na] = i, L.mask_a[na++] = m;
+      for (int ga = A.begin; ga < A.end; ++ga) {
+        vi m = vi{};
+        if (coarse) {
+          for (int y = 0; y < L.ncoarse_b; ++y) {
+            const int k = L.coarse_b[y];
+            m |= sphere_vs_sphere(w.group_c + ga * 3 * W, w.coarse_w + k * 3 * W,
+                                  d.groups[ga].br + d.cr[k]) &
+                 L.cmask_b[y];
+          }
+          m &= mask;
+        } else {
+          m = sphere_vs_sphere(w.group_c + ga * 3 * W, w.body_c + b * 3 * W,
+                               d.groups[ga].br + B.br) &
+              mask;
+        }
+        if (any(m)) L.list_a[na] = ga, L.mask_a[na++] = m;
       }
       if (na == 0) continue;
-      for (int k = B.cbegin; k < B.cend; ++k) {
-        const vi m =
-            sphere_vs_sphere(w.coarse_w + k * 3 * W, w.body_c + a * 3 * W, d.cr[k] + A.br) & mask;
-        if (any(m)) L.list_b[nb] = k, L.mask_b[nb++] = m;
+      for (int gb = B.begin; gb < B.end; ++gb) {
+        vi m = vi{};
+        if (coarse) {
+          for (int x = 0; x < L.ncoarse_a; ++x) {
+            const int i = L.coarse_a[x];
+            m |= sphere_vs_sphere(w.group_c + gb * 3 * W, w.coarse_w + i * 3 * W,
+                                  d.groups[gb].br + d.cr[i]) &
+                 L.cmask_a[x];
+          }
+          m &= mask;
+        } else {
+          m = sphere_vs_sphere(w.group_c + gb * 3 * W, w.body_c + a * 3 * W,
+                               d.groups[gb].br + A.br) &
+              mask;
+        }
+        if (any(m)) L.list_b[nb] = gb, L.mask_b[nb++] = m;
       }
-      vi cm = vi{};
-      vi mb[kMaxGroupsPerBody];
-      for (int y = 0; y < nb; ++y) mb[y] = vi{};
-      L.ncoarse_a = 0;
       for (int x = 0; x < na; ++x) {
-        const int i = L.list_a[x];
-        vi ma = vi{};
+        const int ga = L.list_a[x];
+        const KGroup& GA = d.groups[ga];
         for (int y = 0; y < nb; ++y) {
-          const int k = L.list_b[y];
-          const vi o =
-              sphere_vs_sphere(w.coarse_w + i * 3 * W, w.coarse_w + k * 3 * W, d.cr[i] + d.cr[k]) &
-              L.mask_a[x] & L.mask_b[y];
-          ma |= o;
-          mb[y] |= o;
+          const int gb = L.list_b[y];
+          const KGroup& GB = d.groups[gb];
+          const vi gm =
+              sphere_vs_sphere(w.group_c + ga * 3 * W, w.group_c + gb * 3 * W, GA.br + GB.br) &
+              L.mask_a[x] & L.mask_b[y] & ~coll;
+          if (!any(gm)) continue;
+          group_spheres(d, w, A.link, ga);
+          group_spheres(d, w, B.link, gb);
+          vi hit = vi{};
+          for (int i = GA.begin; i < GA.end; ++i) {
+            for (int k = GB.begin; k < GB.end; ++k)
+              hit |= sphere_vs_sphere(w.sphere_w + i * 3 * W, w.sphere_w + k * 3 * W,
+                                      d.sr[i] + d.sr[k]);
+            if (!any(gm & ~hit)) break;  // every open lane of this group pair already hit
+          }
+          coll |= hit & gm;
         }
-        if (any(ma)) L.coarse_a[L.ncoarse_a] = i, L.cmask_a[L.ncoarse_a++] = ma;
-        cm |= ma;
       }
-      mask &= cm;
-      if (!any(mask)) continue;
-      L.ncoarse_b = 0;
-      for (int y = 0; y < nb; ++y)
-        if (any(mb[y])) L.coarse_b[L.ncoarse_b] = L.list_b[y], L.cmask_b[L.ncoarse_b++] = mb[y];
-      coarse = true;
+      if (!any(active & ~coll)) return finish();
     }
-    body_groups(d, w, a);
-    body_groups(d, w, b);
-    // Groups of each body that reach the other body: its bounding sphere, or (with coarse
-    // covers) one of its coarse spheres in an overlapping coarse pair — a point where the
-    // links touch lies in such a coarse sphere of each link and in a fine sphere of each, so
-    // the fine spheres' groups reach those coarse spheres. Then pairs of those groups.
-    int na = 0, nb = 0;
-    for (int ga = A.begin; ga < A.end; ++ga) {
-      vi m = vi{};
-      if (coarse) {
-        for (int y = 0; y < L.ncoarse_b; ++y) {
-          const int k = L.coarse_b[y];
-          m |= sphere_vs_sphere(w.group_c + ga * 3 * W, w.coarse_w + k * 3 * W,
-                                d.groups[ga].br + d.cr[k]) &
-               L.cmask_b[y];
-        }
-        m &= mask;
-      } else {
-        m = sphere_vs_sphere(w.group_c + ga * 3 * W, w.body_c + b * 3 * W, d.groups[ga].br + B.br) &
-            mask;
-      }
-      if (any(m)) L.list_a[na] = ga, L.mask_a[na++] = m;
-    }
-    if (na == 0) continue;
-    for (int gb = B.begin; gb < B.end; ++gb) {
-      vi m = vi{};
-      if (coarse) {
-        for (int x = 0; x < L.ncoarse_a; ++x) {
-          const int i = L.coarse_a[x];
-          m |= sphere_vs_sphere(w.group_c + gb * 3 * W, w.coarse_w + i * 3 * W,
-                                d.groups[gb].br + d.cr[i]) &
-               L.cmask_a[x];
-        }
-        m &= mask;
-      } else {
-        m = sphere_vs_sphere(w.group_c + gb * 3 * W, w.body_c + a * 3 * W, d.groups[gb].br + A.br) &
-            mask;
-      }
-      if (any(m)) L.list_b[nb] = gb, L.mask_b[nb++] = m;
-    }
-    for (int x = 0; x < na; ++x) {
-      const int ga = L.list_a[x];
-      const KGroup& GA = d.groups[ga];
-      for (int y = 0; y < nb; ++y) {
-        const int gb = L.list_b[y];
-        const KGroup& GB = d.groups[gb];
-        const vi gm =
-            sphere_vs_sphere(w.group_c + ga * 3 * W, w.group_c + gb * 3 * W, GA.br + GB.br) &
-            L.mask_a[x] & L.mask_b[y] & ~coll;
-        if (!any(gm)) continue;
-        group_spheres(d, w, A.link, ga);
-        group_spheres(d, w, B.link, gb);
-        vi hit = vi{};
-        for (int i = GA.begin; i < GA.end; ++i) {
-          for (int k = GB.begin; k < GB.end; ++k)
-            hit |=
-                sphere_vs_sphere(w.sphere_w + i * 3 * W, w.sphere_w + k * 3 * W, d.sr[i] + d.sr[k]);
-          if (!any(gm & ~hit)) break;  // every open lane of this group pair already hit
-        }
-        coll |= hit & gm;
-      }
-    }
-    if (!any(active & ~coll)) return finish();
   }
   // Then the environment: body bound → obstacle bound → obstacle → group → spheres. Returns
   // true when every lane is settled.
