@@ -21,6 +21,22 @@ bool cpu_has_avx2() {
 #endif
 }
 
+bool cpu_has_avx512() {
+#if defined(__x86_64__) || defined(__i386__)
+  __builtin_cpu_init();
+  return cpu_has_avx2() && __builtin_cpu_supports("avx512f") &&
+         __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq");
+#else
+  return false;
+#endif
+}
+
+bool env_set(const char* name) {
+  const char* env = std::getenv(name);
+  return env && *env && std::string(env) != "0";
+}
+
 void set_rotation(float* dst, const Eigen::Matrix3d& R) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c) dst[r * 3 + c] = static_cast<float>(R(r, c));
@@ -33,7 +49,7 @@ struct SphereChecker::Impl {
   SphereModel spheres;
   AllowedCollisionMatrix acm;
   SphereCheckerSettings settings;
-  bool avx2 = false;
+  int isa = 0;  // kernel: 0 generic, 1 AVX2, 2 AVX-512
 
   std::vector<detail::KJoint> joints;  // moving joints only (fold_fixed_joints)
   std::vector<int> frame_of;           // per link: the link whose frame the kernel uses
@@ -74,8 +90,8 @@ struct SphereChecker::Impl {
         for (const auto& sp : ls)
           if (!sp.center.allFinite() || !std::isfinite(sp.radius) || sp.radius < 0)
             throw InputError("SphereChecker: sphere model has a NaN or negative sphere");
-    const char* env = std::getenv("PICKPLAN_NO_AVX2");
-    avx2 = settings.use_avx2 && cpu_has_avx2() && !(env && *env && std::string(env) != "0");
+    if (settings.use_avx2 && cpu_has_avx2() && !env_set("PICKPLAN_NO_AVX2"))
+      isa = settings.use_avx512 && cpu_has_avx512() && !env_set("PICKPLAN_NO_AVX512") ? 2 : 1;
     for (std::size_t j = 0; j < model.joints.size(); ++j) {
       const robot::Joint& J = model.joints[j];
       detail::KJoint k;
@@ -482,7 +498,9 @@ struct SphereChecker::Impl {
   }
 
   void run(const double* qs, int n, std::uint8_t* out) {
-    if (avx2)
+    if (isa == 2)
+      detail::batch_avx512(data, scratch, qs, n, out);
+    else if (isa == 1)
       detail::batch_avx2(data, scratch, qs, n, out);
     else
       detail::batch_generic(data, scratch, qs, n, out);
@@ -500,7 +518,9 @@ SphereChecker::~SphereChecker() = default;
 
 void SphereChecker::set_scene(const Scene& scene) { impl_->set_scene(scene); }
 
-std::string_view SphereChecker::kernel() const { return impl_->avx2 ? "avx2" : "generic"; }
+std::string_view SphereChecker::kernel() const {
+  return impl_->isa == 2 ? "avx512" : impl_->isa == 1 ? "avx2" : "generic";
+}
 
 std::size_t SphereChecker::num_spheres() const { return impl_->num_fine; }
 
@@ -523,7 +543,9 @@ std::vector<SphereChecker::WorldSphere> SphereChecker::world_spheres(std::span<c
   if (q.size() != static_cast<std::size_t>(dof()))
     throw InputError("world_spheres: wrong number of joint values");
   Impl& I = *impl_;
-  if (I.avx2)
+  if (I.isa == 2)
+    detail::fk_avx512(I.data, I.scratch, q.data(), 1);
+  else if (I.isa == 1)
     detail::fk_avx2(I.data, I.scratch, q.data(), 1);
   else
     detail::fk_generic(I.data, I.scratch, q.data(), 1);

@@ -1,7 +1,7 @@
 #pragma once
 // The fast checker: each robot link as a set of spheres, forward kinematics and
-// sphere-vs-primitive tests in float, eight configurations at a time in SIMD lanes (AVX2 +
-// FMA when the CPU has them, checked at run time; plain SSE2 code otherwise).
+// sphere-vs-primitive tests in float, eight configurations at a time in SIMD lanes (AVX-512
+// or AVX2 + FMA when the CPU has them, checked at run time; plain SSE2 code otherwise).
 //
 // Conservative with a conservative sphere model: every link sphere is grown by
 // kFloatMargin against float rounding, obstacles are tested exactly (boxes, cylinders,
@@ -20,6 +20,7 @@ struct SphereCheckerSettings {
   CheckerSettings checks;
   SphereCoverSettings cover;  ///< for attached objects and scene meshes
   bool use_avx2 = true;       ///< false: always the portable kernel
+  bool use_avx512 = true;     ///< false: at most the AVX2 kernel
   /// A self pair or body–obstacle pair whose cheap bound tests leave it open in at most this
   /// many of a batch's eight configurations goes on one configuration at a time, vectorised
   /// over that link's spheres, instead of for all eight lanes at once (same verdicts).
@@ -47,7 +48,7 @@ class SphereChecker final : public CollisionChecker {
   /// Replaces obstacles and attached objects.
   void set_scene(const Scene& scene);
 
-  /// "avx2" or "generic": the kernel in use.
+  /// "avx512", "avx2" or "generic": the kernel in use.
   std::string_view kernel() const;
   struct WorldSphere {
     int link = -1;  ///< link whose frame holds the sphere: its own link, or for links

@@ -1,6 +1,6 @@
 #pragma once
 // Plain data the sphere-checker kernels read (float, structure of arrays), and the kernels:
-// one build for any x86-64 (SSE2) and one for AVX2 + FMA, picked at run time.
+// one build for any x86-64 (SSE2), one for AVX2 + FMA and one for AVX-512, picked at run time.
 // Private to the collision module.
 #include <cstdint>
 
@@ -130,5 +130,7 @@ void batch_generic(const KernelData&, KernelScratch&, const double*, int, std::u
 void fk_generic(const KernelData&, KernelScratch&, const double*, int);
 void batch_avx2(const KernelData&, KernelScratch&, const double*, int, std::uint8_t*);
 void fk_avx2(const KernelData&, KernelScratch&, const double*, int);
+void batch_avx512(const KernelData&, KernelScratch&, const double*, int, std::uint8_t*);
+void fk_avx512(const KernelData&, KernelScratch&, const double*, int);
 
 }  // namespace pickplan::collision::detail

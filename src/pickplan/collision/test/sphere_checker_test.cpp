@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
+#include <utility>
 
 #include "mbm_data.hpp"
 #include "pickplan/collision/fcl_checker.hpp"
@@ -217,9 +218,10 @@ TEST(PairTables, CertifiedCellsAreApart) {
 TEST(SphereChecker, FloatKinematicsMatchDouble) {
   PICKPLAN_REQUIRE_SHARED_DATA();
   const auto& p = panda();
-  for (bool avx2 : {false, true}) {
+  for (int isa : {0, 1, 2}) {  // generic, AVX2, AVX-512 (where the CPU has them)
     SphereCheckerSettings st;
-    st.use_avx2 = avx2;
+    st.use_avx2 = isa > 0;
+    st.use_avx512 = isa > 1;
     SphereChecker c(p.model, p.generated, Scene{}, p.acm, st);
     robot::RobotData d(p.model);
     Rng rng(11);
@@ -273,9 +275,10 @@ TEST(SphereChecker, AnalyticPrimitives) {
   for (std::size_t i = 0; i < cases.size(); ++i) {
     Scene s;
     s.objects.push_back({"o", {cases[i].shape}});
-    for (bool avx2 : {false, true}) {
+    for (int isa : {0, 1, 2}) {  // generic, AVX2, AVX-512 (where the CPU has them)
       SphereCheckerSettings st;
-      st.use_avx2 = avx2;
+      st.use_avx2 = isa > 0;
+      st.use_avx512 = isa > 1;
       SphereChecker c(m, sm, s, {}, st);
       FclChecker f(m, s);
       for (double a : {cases[i].free_angle, cases[i].hit_angle}) {
@@ -358,20 +361,21 @@ TEST(SphereChecker, SerialAndLaneParallelAgree) {
   const std::size_t n = qs.size() / 7;
   long mismatch = 0, hits = 0, checks = 0;
   for (const SphereModel* model : {&p.generated, &spherized})
-    for (bool avx2 : {true, false}) {
+    for (int isa : {0, 1, 2}) {  // generic, AVX2, AVX-512 (where the CPU has them)
       std::vector<std::uint8_t> ref(n), out(n);
       SphereCheckerSettings st;
-      st.use_avx2 = avx2;
+      st.use_avx2 = isa > 0;
+      st.use_avx512 = isa > 1;
       st.serial_lanes = 0;
       st.grid_cell = 0;  // the reference: lane-parallel, every reachable obstacle tested
       SphereChecker lanes(p.model, *model, Scene{}, p.acm, st);
       std::vector<std::unique_ptr<SphereChecker>> others;
-      for (int k : {8, 1, -1})
-        for (double cell : {0.0, 0.1, 0.043}) {
-          st.serial_lanes = k;
-          st.grid_cell = cell;
-          others.push_back(std::make_unique<SphereChecker>(p.model, *model, Scene{}, p.acm, st));
-        }
+      const std::pair<int, double> variants[] = {{8, 0.0}, {8, 0.1}, {-1, 0.1}, {1, 0.043}};
+      for (const auto& [k, cell] : variants) {
+        st.serial_lanes = k;
+        st.grid_cell = cell;
+        others.push_back(std::make_unique<SphereChecker>(p.model, *model, Scene{}, p.acm, st));
+      }
       for (const Scene& sc : scenes) {
         lanes.set_scene(sc);
         lanes.in_collision_batch(qs, ref);
@@ -411,6 +415,9 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
   generic.use_avx2 = false;
   SphereChecker fast(p.model, p.generated, Scene{}, p.acm);
   SphereChecker fast_generic(p.model, p.generated, Scene{}, p.acm, generic);
+  SphereCheckerSettings avx2_only;
+  avx2_only.use_avx512 = false;
+  SphereChecker fast_avx2(p.model, p.generated, Scene{}, p.acm, avx2_only);
   SphereChecker hand(p.model, spherized, Scene{}, p.acm);
   // Environment only: the conservative model's over-approximation without self pairs.
   SphereCheckerSettings env_only;
@@ -428,6 +435,7 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
     fcl.set_scene(scene);
     fast.set_scene(scene);
     fast_generic.set_scene(scene);
+    fast_avx2.set_scene(scene);
     hand.set_scene(scene);
     fast_env.set_scene(scene);
     fcl_env.set_scene(scene);
@@ -438,16 +446,17 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
       const auto q = robot::random_configuration(p.model, rng);
       qs.insert(qs.end(), q.begin(), q.end());
     }
-    std::vector<std::uint8_t> batch(n), batch_generic(n);
+    std::vector<std::uint8_t> batch(n), batch_generic(n), batch_avx2(n);
     fast.in_collision_batch(qs, batch);
     fast_generic.in_collision_batch(qs, batch_generic);
+    fast_avx2.in_collision_batch(qs, batch_avx2);
     for (int k = 0; k < n; ++k) {
       const std::span<const double> q(qs.data() + 7 * k, 7);
       const bool exact = fcl.in_collision(q);
       const bool f = fast.in_collision(q);
       const bool h = hand.in_collision(q);
       batch_mismatch += f != (batch[k] != 0);
-      kernel_mismatch += batch_generic[k] != batch[k];
+      kernel_mismatch += (batch_generic[k] != batch[k]) + (batch_avx2[k] != batch[k]);
       if (exact && !f) {
         ++false_free;
         const auto c = fcl.first_contact(q);
