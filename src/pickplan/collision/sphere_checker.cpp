@@ -411,6 +411,21 @@ struct SphereChecker::Impl {
           }
         pair_table.push_back(table);
       }
+    {
+      // Pairs with an exact table first: their uncertified lanes collide at once and leave
+      // every later pair (same verdicts, any order).
+      std::vector<int> order(pair_table.size());
+      for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+      auto exact = [&](int p) {
+        return pair_table[p] >= 0 && spheres.pair_tables[pair_table[p]].exact;
+      };
+      std::stable_partition(order.begin(), order.end(), exact);
+      std::vector<int> p2, t2;
+      for (int i : order)
+        p2.push_back(pairs[2 * i]), p2.push_back(pairs[2 * i + 1]), t2.push_back(pair_table[i]);
+      pairs = std::move(p2);
+      pair_table = std::move(t2);
+    }
     if (settings.checks.environment)
       for (std::size_t o = 0; o < scene.objects.size(); ++o)
         for (std::size_t k = 0; k < scene.objects[o].shapes.size(); ++k) {
