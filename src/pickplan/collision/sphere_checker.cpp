@@ -70,6 +70,9 @@ struct SphereChecker::Impl {
   std::vector<float> link_R, link_t, body_c, group_c, sphere_w, coarse_w;
   std::vector<int> body_ready, group_ready, coarse_ready;
   std::vector<unsigned> pair_mask;
+  std::vector<std::uint64_t> merged_free;  // merge_exact_tables
+  detail::KTable merged;
+  int merged_pairs = 0;
   detail::KernelData data;
   detail::KernelScratch scratch;
 
@@ -343,6 +346,30 @@ struct SphereChecker::Impl {
     grid_inv = static_cast<float>(1 / h);
   }
 
+  // When the first `n` pairs' exact tables share one grid (Panda: link5 with link7, hand
+  // and fingers, over joints 6 and 7), one more table certifies all n pairs at once (the AND
+  // of their bits); the kernel looks it up first, once per configuration.
+  void merge_exact_tables(int n) {
+    merged_free.clear();
+    data.merged = nullptr;
+    data.merged_pairs = 0;
+    if (!settings.merge_tables || n < 2) return;
+    const PairTable& T0 = spheres.pair_tables[pair_table[0]];
+    merged_free = T0.free;
+    for (int p = 1; p < n; ++p) {
+      const PairTable& T = spheres.pair_tables[pair_table[p]];
+      if (T.q != T0.q || T.lo != T0.lo || T.hi != T0.hi || T.bits != T0.bits ||
+          T.free.size() != T0.free.size()) {
+        merged_free.clear();
+        return;
+      }
+      for (std::size_t k = 0; k < merged_free.size(); ++k) merged_free[k] &= T.free[k];
+    }
+    merged = tables[pair_table[0]];
+    merged.free = merged_free.data();
+    merged_pairs = n;
+  }
+
   void set_scene(const Scene& scene) {
     bodies.clear();
     groups.clear();
@@ -425,6 +452,7 @@ struct SphereChecker::Impl {
         p2.push_back(pairs[2 * i]), p2.push_back(pairs[2 * i + 1]), t2.push_back(pair_table[i]);
       pairs = std::move(p2);
       pair_table = std::move(t2);
+      merge_exact_tables(static_cast<int>(std::count_if(order.begin(), order.end(), exact)));
     }
     if (settings.checks.environment)
       for (std::size_t o = 0; o < scene.objects.size(); ++o)
@@ -497,6 +525,8 @@ struct SphereChecker::Impl {
     data.body_reach = body_reach.data();
     data.grid_n = grid_n, data.grid_words = grid_words;
     data.grid_lo = grid_lo, data.grid_inv = grid_inv;
+    data.merged = merged_free.empty() ? nullptr : &merged;
+    data.merged_pairs = merged_free.empty() ? 0 : merged_pairs;
     data.gx = gx.data(), data.gy = gy.data(), data.gz = gz.data(), data.gr = gr.data();
     data.serial_max =
         settings.serial_lanes < 0 ? kDefaultSerialLanes : std::min(settings.serial_lanes, W);

@@ -30,6 +30,9 @@ struct SphereCheckerSettings {
   /// sphere centred there may meet (made by set_scene; 0: no grid, every reachable obstacle
   /// is tested). Grown when the grid would exceed 4 MiB.
   double grid_cell = 0.1;
+  /// Exact pair tables over the same joints are also merged into one table (every pair
+  /// apart) that is looked up first, once per configuration (same verdicts; false: off).
+  bool merge_tables = true;
 };
 
 class SphereChecker final : public CollisionChecker {

@@ -95,6 +95,10 @@ struct KernelData {
   /// always). The sphere, coarse and group arrays above hold kLanes readable floats past
   /// their end (padding), so eight can be loaded from any index.
   int serial_max = 0;
+  /// Certifies self pairs [0, merged_pairs) apart at once (their exact tables' AND), looked up
+  /// before them; nullptr: none.
+  const KTable* merged = nullptr;
+  int merged_pairs = 0;
   /// A uniform grid of grid_n³ cubic cells (edge 1 / grid_inv, the first one's corner at
   /// (grid_lo, grid_lo, grid_lo)): per cell grid_words 64-bit masks of the obstacles that a
   /// body bounding sphere centred in the cell may meet; the outermost cells list every

@@ -429,6 +429,10 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
   // group pairs → sphere pairs.
   // The bounding-sphere test of every pair first, without branches; then only the pairs
   // whose bounds meet in some lane.
+  unsigned merged_free = 0;  // lanes where the merged table certifies its pairs apart
+  if (d.merged)
+    for (int l = 0; l < n; ++l)
+      if (table_free(*d.merged, qs + l * d.dof)) merged_free |= 1u << l;
   for (int p0 = 0; p0 < d.num_pairs; p0 += 64) {
     const int p1 = p0 + 64 < d.num_pairs ? p0 + 64 : d.num_pairs;
     std::uint64_t meet = 0;
@@ -437,7 +441,7 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
       const vi m = sphere_vs_sphere(w.body_c + a * 3 * W, w.body_c + b * 3 * W,
                                     d.bodies[a].br + d.bodies[b].br) &
                    active;
-      w.pair_mask[p] = bits(m);
+      w.pair_mask[p] = bits(m) & (p < d.merged_pairs ? ~merged_free : ~0u);
       meet |= static_cast<std::uint64_t>(w.pair_mask[p] != 0) << (p - p0);
     }
     for (; meet; meet &= meet - 1) {

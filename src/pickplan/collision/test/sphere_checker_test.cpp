@@ -312,7 +312,7 @@ TEST(SphereChecker, SpherizedUrdfLoads) {
 
 // The kernel's two ways through a pair — all eight lanes at once, or one configuration at a
 // time vectorised over spheres (SphereCheckerSettings::serial_lanes) — give the same verdicts,
-// with and without the obstacle grid (grid_cell):
+// with and without the obstacle grid (grid_cell) and the merged exact tables:
 // random and planner-style (neighbouring) batches, in one MBM scene of each kind and in a
 // scene with an attached object, a mesh, a capsule and a sphere (bodies without a coarse
 // cover), with the generated and the spherized (no coarse cover) models, both kernels.
@@ -367,8 +367,10 @@ TEST(SphereChecker, SerialAndLaneParallelAgree) {
       st.use_avx2 = isa > 0;
       st.use_avx512 = isa > 1;
       st.serial_lanes = 0;
-      st.grid_cell = 0;  // the reference: lane-parallel, every reachable obstacle tested
+      st.grid_cell = 0;         // the reference: lane-parallel, every reachable obstacle tested,
+      st.merge_tables = false;  // each pair table looked up on its own
       SphereChecker lanes(p.model, *model, Scene{}, p.acm, st);
+      st.merge_tables = true;
       std::vector<std::unique_ptr<SphereChecker>> others;
       const std::pair<int, double> variants[] = {{8, 0.0}, {8, 0.1}, {-1, 0.1}, {1, 0.043}};
       for (const auto& [k, cell] : variants) {
