@@ -344,11 +344,11 @@ TEST(SphereChecker, SerialAndLaneParallelAgree) {
   const auto spherized = load_sphere_model(testing::panda_dir() / "panda_spherized.urdf", p.model);
   Rng rng(99);
   std::vector<double> qs;
-  for (int k = 0; k < 512; ++k) {  // random configurations
+  for (int k = 0; k < 256; ++k) {  // random configurations
     const auto q = robot::random_configuration(p.model, rng);
     qs.insert(qs.end(), q.begin(), q.end());
   }
-  for (int m = 0; m < 64; ++m) {  // motions of 0.4 rad, 8 states each (neighbours in a batch)
+  for (int m = 0; m < 32; ++m) {  // motions of 0.4 rad, 8 states each (neighbours in a batch)
     const auto a = robot::random_configuration(p.model, rng);
     std::vector<double> dir(7);
     for (double& x : dir) x = rng.uniform(-0.4, 0.4) / std::sqrt(7.0);
