@@ -130,7 +130,7 @@ struct SphereChecker::Impl {
   // whose parent joint moves (or the root), its frame link, and its constant pose in that
   // frame; bodies are stored in their frame link's coordinates, and each moving joint's
   // origin absorbs the fixed joints above it. (Panda: hand and fingers ride in link7's
-  // frame; 7 of 11 joints remain.)
+  // frame; 7 of 12 joints remain.)
   void fold_fixed_joints() {
     frame_of.assign(model.links.size(), -1);
     in_frame.assign(model.links.size(), Pose::Identity());
