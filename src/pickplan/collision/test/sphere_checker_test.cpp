@@ -312,10 +312,11 @@ TEST(SphereChecker, SpherizedUrdfLoads) {
 
 // The kernel's two ways through a pair — all eight lanes at once, or one configuration at a
 // time vectorised over spheres (SphereCheckerSettings::serial_lanes) — give the same verdicts,
-// with and without the obstacle grid (grid_cell) and the merged exact tables:
-// random and planner-style (neighbouring) batches, in one MBM scene of each kind and in a
-// scene with an attached object, a mesh, a capsule and a sphere (bodies without a coarse
-// cover), with the generated and the spherized (no coarse cover) models, both kernels.
+// with and without the obstacle grid (grid_cell) and the merged exact tables: random and
+// planner-style (neighbouring) batches, in one MBM scene of each kind, in a scene with an
+// attached object, a mesh, a capsule and a sphere (bodies without a coarse cover) and in one
+// with 70 small obstacles (two words of grid bits per cell), with the generated and the
+// spherized (no coarse cover) models, all three kernels.
 TEST(SphereChecker, SerialAndLaneParallelAgree) {
   PICKPLAN_REQUIRE_SHARED_DATA();
   const auto& p = panda();
@@ -341,6 +342,20 @@ TEST(SphereChecker, SerialAndLaneParallelAgree) {
   P.translation() = Vec3(0.2, -0.45, 0.3);
   extra.objects.push_back({"ball", {Shape::sphere(0.08, P)}});
   scenes.push_back(extra);
+  Scene clutter;  // more than 64 obstacles: several words of grid bits per cell
+  Rng place(7);
+  for (int k = 0; k < 70; ++k) {
+    Pose Q = Pose::Identity();
+    Q.linear() = Eigen::AngleAxisd(place.uniform(-3, 3), Vec3::UnitZ()).toRotationMatrix();
+    Q.translation() =
+        Vec3(place.uniform(-0.9, 0.9), place.uniform(-0.9, 0.9), place.uniform(-0.2, 1.2));
+    const double r = place.uniform(0.01, 0.05);
+    clutter.objects.push_back({"o" + std::to_string(k),
+                               {k % 3 == 0   ? Shape::box(Vec3(2 * r, 3 * r, r), Q)
+                                : k % 3 == 1 ? Shape::cylinder(r, 4 * r, Q)
+                                             : Shape::sphere(r, Q)}});
+  }
+  scenes.push_back(clutter);
   const auto spherized = load_sphere_model(testing::panda_dir() / "panda_spherized.urdf", p.model);
   Rng rng(99);
   std::vector<double> qs;
