@@ -131,7 +131,8 @@ TEST(CliGraspsPlan, BadInputExitsTwo) {
   EXPECT_TRUE(json::parse(r.out).contains("error"));
   r = run_cli("grasps plan " + quote(kBracket) + " --planner antipodal");  // --hand missing
   EXPECT_EQ(r.exit_code, 2);
-  // An open surface (one square of a box): no volume, so no medial axis.
+  // An open surface (one square of a box): it encloses no volume (signed volume 0), so no
+  // medial axis, not even as an open mesh (docs/planners.md, "Open meshes").
   const auto open = d.path / "open.stl";
   std::ofstream(open) << "solid s\n"
                          "facet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0.03 0 0\n"

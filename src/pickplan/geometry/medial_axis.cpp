@@ -35,6 +35,35 @@ MedialBalls compute_medial_balls(const TriangleMesh& mesh, const MeshBvh& bvh,
     for (std::uint32_t f = 0; f < tris.size(); ++f)
       for (int k = 0; k < 3; ++k) faces[fill[tris[f][k]]++] = f;
   }
+  // Open surfaces: a ball whose last touch is a boundary edge or corner of the surface rests on
+  // the rim of a hole, its centre outside the intended solid (a shallow tray's bottom balls).
+  auto shares_edge = [&](std::uint32_t f, std::uint32_t a, std::uint32_t b) {
+    for (std::uint32_t j = first[a]; j < first[a + 1]; ++j) {
+      const auto g = faces[j];
+      if (g == f) continue;
+      const auto& t = tris[g];
+      if (t[0] == b || t[1] == b || t[2] == b) return true;
+    }
+    return false;
+  };
+  auto on_boundary = [&](const ClosestPoint& cp) {
+    const auto& t = tris[cp.triangle];
+    if (cp.feature == TriangleFeature::kEdge) {
+      const int k = cp.feature_index;
+      return !shares_edge(cp.triangle, t[k], t[(k + 1) % 3]);
+    }
+    if (cp.feature == TriangleFeature::kVertex) {
+      const auto v = t[cp.feature_index];
+      for (std::uint32_t j = first[v]; j < first[v + 1]; ++j) {
+        const auto g = faces[j];
+        for (int k = 0; k < 3; ++k)
+          if (tris[g][k] == v && (!shares_edge(g, v, tris[g][(k + 1) % 3]) ||
+                                  !shares_edge(g, v, tris[g][(k + 2) % 3])))
+            return true;
+      }
+    }
+    return false;
+  };
   const double crease = std::cos(30.0 * M_PI / 180.0);
   auto smooth_normal = [&](const geometry::SurfaceSample& smp) {
     const auto& t = tris[smp.triangle];
@@ -70,6 +99,9 @@ MedialBalls compute_medial_balls(const TriangleMesh& mesh, const MeshBvh& bvh,
     const bool exit = hit.hit && hit.normal.dot(m) > 0;
     double r = exit ? 0.5 * hit.t : diag;
     Vec3 q = exit ? hit.point : p;
+    // The face at q (open surfaces: the ball must lie on its inner side).
+    std::uint32_t q_tri = exit ? hit.triangle : ClosestPoint::kNoTriangle;
+    bool q_rim = false;
     bool ok = true;
     for (int it = 0; it < s.max_iterations; ++it) {
       if (it > 0 && deadline.expired()) {  // one query can be slow on round parts
@@ -98,10 +130,18 @@ MedialBalls compute_medial_balls(const TriangleMesh& mesh, const MeshBvh& bvh,
       }
       r = r_new;
       q = cp.point;
+      q_tri = cp.triangle;
+      q_rim = s.open_surface && on_boundary(cp);
       if (r < 1e-6 * diag) {
         ok = false;
         break;
       }
+    }
+    if (ok && s.open_surface) {
+      // Inner side at q: the outward face normal points away from the centre. A ball that
+      // never touched a second point (no exit, no shrink) is unbounded: dropped as well.
+      const Vec3 c = p + r * m;
+      ok = !q_rim && q_tri != ClosestPoint::kNoTriangle && mesh.face_normal(q_tri).dot(q - c) > 0;
     }
     if (!ok || !std::isfinite(r)) {
       ++out.rejected;

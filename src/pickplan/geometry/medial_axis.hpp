@@ -42,6 +42,12 @@ struct MedialBallSettings {
   /// A surface point within (1 + touch_tolerance)·r of the centre counts as touching the
   /// ball when the object angle is measured (faceted and noisy surfaces).
   double touch_tolerance = 0.1;
+  /// The mesh is an open but consistently outward-oriented surface (holes, missing faces):
+  /// a ball is kept only if the surface at its second touching point faces away from the
+  /// centre too (the ball lies on the inner side at both spokes) and that point is not on a
+  /// boundary edge or corner (a ball resting on the rim of a hole). Balls that grew out
+  /// through a hole are so dropped (counted in `rejected`).
+  bool open_surface = false;
 };
 
 struct MedialBalls {
@@ -51,7 +57,8 @@ struct MedialBalls {
   bool complete = true;       ///< false when the deadline cut the computation short
 };
 
-/// Inscribed balls of a closed, outward-oriented mesh (the caller checks that it is solid).
+/// Inscribed balls of a closed, outward-oriented mesh (the caller checks that it is solid),
+/// or of an open outward-oriented surface with `open_surface` set (see there).
 /// Seeded (the surface sample); stops early at `deadline` (complete = false).
 /// Throws InputError for samples < 1 or a mesh without area.
 MedialBalls compute_medial_balls(const TriangleMesh& mesh, const MeshBvh& bvh,

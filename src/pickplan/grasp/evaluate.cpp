@@ -6,9 +6,12 @@
 namespace pickplan::grasp {
 
 ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh) {
+  return object_frame_info(mesh, geometry::validate_mesh(mesh).solid);
+}
+
+ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh, bool solid) {
   ObjectFrameInfo info;
-  const auto report = geometry::validate_mesh(mesh);
-  if (report.solid) {
+  if (solid) {
     info.center_of_mass = geometry::compute_mass_properties(mesh).center_of_mass;
     info.com_exact = true;
   } else {

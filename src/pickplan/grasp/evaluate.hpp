@@ -18,6 +18,8 @@ struct ObjectFrameInfo {
   bool com_exact = false;  ///< false: bounding-box centre (open or broken mesh)
 };
 ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh);
+/// The same with the mesh's validation already done (`solid` = validate_mesh(mesh).solid).
+ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh, bool solid);
 
 struct GraspEvalSettings {
   hand::ClosingSettings closing;

@@ -53,8 +53,11 @@ ObjectContext::ObjectContext(geometry::TriangleMesh m)
     : mesh(checked_mesh(std::move(m))), bvh(), rays(mesh) {
   Stopwatch sw;
   bvh = geometry::MeshBvh(mesh);
-  info = object_frame_info(mesh);
-  solid = geometry::validate_mesh(mesh).solid;
+  const auto report = geometry::validate_mesh(mesh);
+  solid = report.solid;
+  info = object_frame_info(mesh, solid);
+  open_oriented = !solid && report.finite && report.consistently_oriented &&
+                  report.nonmanifold_edges == 0 && report.signed_volume > 0;
   build_s = sw.seconds();
 }
 

@@ -57,6 +57,10 @@ struct ObjectContext {
   geometry::RayCaster rays;
   ObjectFrameInfo info;
   bool solid = false;  ///< watertight, consistently oriented, positive volume
+  /// Not solid, but an open surface the medial planners can still use: finite, consistently
+  /// oriented, no non-manifold edges, positive signed volume (outward; the holes are small
+  /// against the whole). See docs/planners.md, "Open meshes".
+  bool open_oriented = false;
   double build_s = 0;  ///< time to build the BVH, ray caster and validation
 };
 

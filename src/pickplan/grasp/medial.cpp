@@ -590,14 +590,15 @@ class MedialBase : public CandidateGenerator {
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
                      const Deadline& deadline) {
-    if (!object.solid) {
+    if (!object.solid && !object.open_oriented) {
       throw InputError("planner '" + name() +
-                       "' needs a closed, consistently oriented mesh (it computes the medial "
-                       "axis of the solid); run `pickplan mesh repair` or use the "
-                       "surface-normal or antipodal planner");
+                       "' needs a closed or at least consistently outward-oriented mesh (it "
+                       "computes the medial axis of the solid); run `pickplan mesh repair` or "
+                       "use the surface-normal or antipodal planner");
     }
-    balls_ =
-        compute_medial_balls(object.mesh, object.bvh, object.rays, ball_settings_, seed, deadline);
+    auto settings = ball_settings_;
+    settings.open_surface = !object.solid;
+    balls_ = compute_medial_balls(object.mesh, object.bvh, object.rays, settings, seed, deadline);
     kept_.clear();
     const double max_d = aperture_fraction_ * hand.max_aperture;
     for (std::size_t i = 0; i < balls_.balls.size(); ++i) {

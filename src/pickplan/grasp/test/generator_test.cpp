@@ -209,6 +209,39 @@ TEST(MedialBalls, BoxBallsLieOnItsMedialAxis) {
   EXPECT_EQ(far_from_axis, 0) << "of " << mb.balls.size();
 }
 
+// A shallow open tray (a box without its top face): with open_surface every kept ball is a
+// ball of the closed box (centre inside, touching its nearest remaining face); none grew out
+// through the opening. Without it, balls from the bottom rest on the rim, centres above it.
+TEST(MedialBalls, OpenBoxBallsStayInside) {
+  const Vec3 h(0.04, 0.05, 0.01);
+  const auto box = geometry::make_box(2 * h, 2);
+  std::vector<geometry::Tri> kept;
+  for (std::size_t f = 0; f < box.triangles().size(); ++f)
+    if (box.face_normal(f).z() < 0.5) kept.push_back(box.triangles()[f]);  // drop the +z face
+  ASSERT_LT(kept.size(), box.triangles().size());
+  const ObjectContext obj(geometry::TriangleMesh(box.vertices(), kept));
+  ASSERT_TRUE(obj.open_oriented);
+  MedialBallSettings ms;
+  ms.open_surface = true;
+  const auto mb = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, ms, 5);
+  ASSERT_GT(mb.balls.size(), 200u) << "rejected " << mb.rejected;
+  const double tol = 0.02 * 2 * h.minCoeff();
+  for (const auto& b : mb.balls) {
+    double nearest = 1e9;  // distance to the five remaining faces
+    for (int k = 0; k < 3; ++k) {
+      nearest = std::min(nearest, h[k] + b.center[k]);
+      if (k < 2) nearest = std::min(nearest, h[k] - b.center[k]);
+    }
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(b.center[k]), h[k]) << b.center.transpose();
+    EXPECT_NEAR(b.radius, nearest, tol) << b.center.transpose();
+  }
+  ms.open_surface = false;
+  const auto loose = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, ms, 5);
+  int outside = 0;
+  for (const auto& b : loose.balls) outside += b.center.z() > h.z();
+  EXPECT_GT(outside, 0) << "the test box should let unfiltered balls escape";
+}
+
 TEST(MedialBalls, CylinderBallsLieOnItsMedialAxis) {
   const double R = 0.02, H = 0.1;
   const ObjectContext obj(geometry::make_cylinder(R, H, 128));
@@ -269,21 +302,30 @@ TEST(PlanGrasps, BadInput) {
   s.eval.closing.preshape = "wide";
   EXPECT_THROW(plan_grasps("antipodal", obj, franka(), s), InputError);
   s.eval.closing.preshape = "open";
-  // An open box (one face missing): no volume, so no medial axis; the sampling planners work.
+  // An open box (one face missing) is no solid, but consistently outward-oriented: the medial
+  // planners use it (open-surface balls, below); the same box turned inside out has negative
+  // signed volume and gets the clear error. The sampling planners work on both.
   const auto box = geometry::make_box(Vec3(0.04, 0.04, 0.06));
   std::vector<geometry::Tri> tris(box.triangles().begin() + 2, box.triangles().end());
   const ObjectContext open(geometry::TriangleMesh(box.vertices(), tris));
   EXPECT_FALSE(open.solid);
+  EXPECT_TRUE(open.open_oriented);
+  for (auto& t : tris) std::swap(t[1], t[2]);
+  const ObjectContext inverted(geometry::TriangleMesh(box.vertices(), tris));
+  EXPECT_FALSE(inverted.open_oriented);
   for (const char* p : {"medial", "medial-grid"}) {
+    EXPECT_NO_THROW(plan_grasps(p, open, franka(), s)) << p;
     try {
-      plan_grasps(p, open, franka(), s);
+      plan_grasps(p, inverted, franka(), s);
       FAIL() << p;
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find("mesh repair"), std::string::npos) << e.what();
     }
   }
-  EXPECT_NO_THROW(plan_grasps("surface-normal", open, franka(), s));
-  EXPECT_NO_THROW(plan_grasps("antipodal", open, franka(), s));
+  for (const auto* obj : {&open, &inverted}) {
+    EXPECT_NO_THROW(plan_grasps("surface-normal", *obj, franka(), s));
+    EXPECT_NO_THROW(plan_grasps("antipodal", *obj, franka(), s));
+  }
   EXPECT_THROW(ObjectContext(geometry::TriangleMesh()), InputError);
 }
 
