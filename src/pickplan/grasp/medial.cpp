@@ -493,6 +493,7 @@ struct Site {
   Vec3 closing = Vec3::UnitY();  // kPoint, kAxis: along the ball's spokes (across the part)
   Vec3 bend = Vec3::UnitX();     // kAxis: second principal direction of the centres (⟂ axis)
   double radius = 0;
+  bool revolution = false;     // kAxis from a circular slice (revolution_sites): no slide
   int passed = 0, failed = 0;  // proposals that passed the pre-checks; dry visits in a row
   bool dead = false;           // dropped: no proposal ever passed
 };
@@ -566,7 +567,9 @@ class MedialBase : public CandidateGenerator {
   double patch_tolerance_ = 5e-4;
   bool virtual_jaw_ = true;
   bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
-  EmittedPoses emitted_;      // articulated hands: the virtual-jaw pre-check (else approach line)
+  bool revolution_ = true;    // add circular slices about symmetry axes as axis sites
+  long stats_revolution_ = 0;
+  EmittedPoses emitted_;       // articulated hands: the virtual-jaw pre-check (else approach line)
   double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
@@ -585,7 +588,8 @@ class MedialBase : public CandidateGenerator {
             {"prechecks", prechecks_},
             {"cone_fraction", cone_fraction_},
             {"width_factor", width_factor_},
-            {"skip_repeats", skip_repeats_}};
+            {"skip_repeats", skip_repeats_},
+            {"revolution_slices", revolution_}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
@@ -620,8 +624,12 @@ class MedialBase : public CandidateGenerator {
     deadline_ = deadline;
     emitted_.clear();
     stats_ = {};
+    stats_revolution_ = 0;
     ball_fails_ = 0;
   }
+
+  // Adds revolution_sites (below) to the sites, then shuffles them.
+  void finish_sites(const Deadline& deadline);
 
   void shuffle_sites() {
     for (std::size_t i = sites_.size(); i > 1; --i) {
@@ -659,6 +667,15 @@ class MedialBase : public CandidateGenerator {
                                              : s.axis.cross(s.bend);
           closing = rotate_about(base, s.axis, turn / 3);
         }
+        if (s.revolution && !exact) {
+          // A circle about the axis: every turn about it is the same grasp of the part (new
+          // poses), and the hand may also come along the axis itself (a cap from above).
+          closing = rotate_about(s.closing, s.axis, rng_.uniform(-M_PI, M_PI));
+          if (rng_.uniform() < 1.0 / 3) {
+            approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
+            break;
+          }
+        }
         approach = s.axis.cross(closing).normalized();
         if (rng_.uniform() < 0.5) approach = -approach;
         break;
@@ -688,7 +705,8 @@ class MedialBase : public CandidateGenerator {
       // Re-aimed (wide) proposals slide three times as far: the pre-checks decide where the
       // pads still hold.
       const double h = (wide ? 3 : 1) * balls_.sample_spacing;
-      if (s.kind == MedialClass::kAxis) c.start_point += rng_.uniform(-h, h) * s.axis;
+      if (s.kind == MedialClass::kAxis && !s.revolution)
+        c.start_point += rng_.uniform(-h, h) * s.axis;
       if (s.kind == MedialClass::kPlaneRim) {
         c.depth += rng_.uniform(0, 1) * s.radius;
         const Vec3 along_rim = s.axis.cross(s.inward);
@@ -706,6 +724,17 @@ class MedialBase : public CandidateGenerator {
     c.grasp_type = kTypes[static_cast<int>(s.kind)];
     Vec3 approach = Vec3::UnitZ();
     propose(s, exact, wide, approach, closing);
+    // A circle approached from its side also holds along chords off its centre (the rim's
+    // normals tilt by asin(offset / r) from the closing axis; the pad pre-check keeps those
+    // within the cone): the TCP moves up to 0.6 r along the approach (from the side) or across
+    // the closing (along the axis).
+    if (s.revolution && !exact) {
+      const double off = rng_.uniform(-0.6, 0.6) * s.radius;
+      if (std::abs(approach.dot(s.axis)) < 0.5)
+        c.depth += off;
+      else  // along the axis: the chord moves sideways, across the closing
+        c.start_point += off * s.axis.cross(closing).normalized();
+    }
     c.approach = approach;
     c.roll = roll_for_closing(approach, closing);
   }
@@ -857,7 +886,8 @@ class MedialBase : public CandidateGenerator {
                           {"fail_retreat", stats_.fail[1]},
                           {"fail_miss", stats_.fail[2]},
                           {"fail_width", stats_.fail[3]},
-                          {"fail_cone", stats_.fail[4]}}
+                          {"fail_cone", stats_.fail[4]},
+                          {"sites_revolution", stats_revolution_}}
         .dump();
   }
 };
@@ -920,6 +950,120 @@ Vec3 spoke_normal(const std::vector<MedialBall>& balls, const std::vector<std::s
 /// with normal = the ball's spoke, rim when the neighbours' centroid is offset in the sheet by
 /// more than rim_offset · the neighbourhood radius (approach from the rim inward, closing along
 /// the sheet normal), else inside (approach along the normal; only when plane_inside is on).
+// Circles about symmetry axes (Przybylski et al.'s "circles from several directions"): a
+// part of revolution — a cap, a flange, a bottle's shoulder — is often wider than any
+// inscribed ball of its own and yet fits the hand across its circular slice. Candidate axis
+// lines: the axis sites' own lines (merged within 15° and 2 sample spacings) and the three
+// principal axes of the mesh vertices through their mean. Along each line, every two sample
+// spacings (at least 48 points over the part's span) a point is tried: kRays rays perpendicular to
+// the line must all leave the part (exits, so the point is inside) at distances within 8 % + half a
+// spacing of their mean (the slice is a circle about the line) no wider than `max_diameter`, with
+// the surface normals there within the friction cone of radial (`cone_cos`). Each such slice
+// becomes an axis site with the slice's radius (closing across the line; approach perpendicular to
+// it or, on revisits, along it; never slid along the line) unless an axis site lies within one
+// spacing of it, in six copies (the closing turned by 30° each). Returns the new sites; at
+// most about `max_sites`.
+std::vector<Site> revolution_sites(const ObjectContext& obj, const std::vector<Site>& sites,
+                                   double spacing, double max_diameter, double cone_cos,
+                                   std::size_t max_sites, const Deadline& deadline) {
+  struct Line {
+    Vec3 point, dir;
+  };
+  std::vector<Line> lines;
+  auto add_line = [&](const Vec3& p, const Vec3& d) {
+    const Vec3 u = d.normalized();
+    for (const auto& l : lines) {
+      const Vec3 off = p - l.point;
+      if (std::abs(l.dir.dot(u)) > std::cos(15.0 * M_PI / 180.0) &&
+          (off - off.dot(l.dir) * l.dir).norm() < 2 * spacing)
+        return;
+    }
+    lines.push_back({p, u});
+  };
+  for (const auto& s : sites)
+    if (s.kind == MedialClass::kAxis) add_line(s.center, s.axis);
+  {
+    const auto& vs = obj.mesh.vertices();
+    const Pca p = pca(vs.size(), [&](std::size_t i) { return Vec3(vs[i]); });
+    for (int k = 0; k < 3; ++k) add_line(p.mean, p.vectors.col(k));
+  }
+  constexpr int kRays = 12;
+  const auto& box = obj.mesh.bounds();
+  const double diag = std::max(1e-6, box.diagonal());
+  std::vector<Site> out;
+  for (const auto& l : lines) {
+    if (deadline.expired() || out.size() >= max_sites) break;
+    // The line's span over the part's bounding box (its corners projected).
+    double t0 = 1e300, t1 = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner((c & 1) ? box.max.x() : box.min.x(), (c & 2) ? box.max.y() : box.min.y(),
+                        (c & 4) ? box.max.z() : box.min.z());
+      const double t = (corner - l.point).dot(l.dir);
+      t0 = std::min(t0, t), t1 = std::max(t1, t);
+    }
+    const Vec3 e1 = reference_closing(l.dir), e2 = l.dir.cross(e1);
+    const double step = std::min(2 * spacing, (t1 - t0) / 48);
+    const int steps = std::min(256, static_cast<int>((t1 - t0) / step));
+    for (int i = 1; i < steps && out.size() < max_sites; ++i) {
+      const Vec3 x = l.point + (t0 + i * step) * l.dir;
+      double r[kRays], mean = 0;
+      bool ok = true;
+      Vec3 first_dir = e1;
+      for (int k = 0; k < kRays && ok; ++k) {
+        const double a = 2 * M_PI * k / kRays;
+        geometry::Ray ray;
+        ray.origin = x;
+        ray.dir = std::cos(a) * e1 + std::sin(a) * e2;
+        ray.tmin = 0;
+        ray.tmax = diag;
+        const auto h = obj.rays.intersect(ray);
+        ok = h.hit && h.normal.dot(ray.dir) >= cone_cos;
+        r[k] = h.t;
+        mean += h.t;
+        if (k == 0) first_dir = ray.dir;
+      }
+      if (!ok) continue;
+      mean /= kRays;
+      if (2 * mean > max_diameter) continue;
+      for (int k = 0; k < kRays && ok; ++k)
+        ok = std::abs(r[k] - mean) <= 0.08 * mean + 0.5 * spacing;
+      if (!ok) continue;
+      bool near = false;
+      for (const auto& s : sites)
+        near |= s.kind == MedialClass::kAxis && (s.center - x).norm() < spacing;
+      for (const auto& s : out) near |= (s.center - x).norm() < spacing;  // copies: same centre
+      if (near) continue;
+      Site s;
+      s.kind = MedialClass::kAxis;
+      s.center = x;
+      s.axis = l.dir;
+      s.closing = first_dir;
+      s.bend = l.dir.cross(first_dir);
+      s.radius = mean;
+      s.revolution = true;
+      // Six copies, closing turned by 30° each: a circle holds from every side, and each
+      // copy is one visit per round of the site stream.
+      for (int c = 0; c < 6; ++c) {
+        out.push_back(s);
+        s.closing = rotate_about(s.closing, l.dir, M_PI / 6);
+        s.bend = l.dir.cross(s.closing);
+      }
+    }
+  }
+  return out;
+}
+
+void MedialBase::finish_sites(const Deadline& deadline) {
+  if (revolution_ && object_ != nullptr) {
+    auto extra =
+        revolution_sites(*object_, sites_, balls_.sample_spacing,
+                         aperture_fraction_ * 2 * half_aperture_, centre_cone_cos_, 256, deadline);
+    stats_revolution_ = static_cast<long>(extra.size());
+    sites_.insert(sites_.end(), extra.begin(), extra.end());
+  }
+  shuffle_sites();
+}
+
 class MedialGrid final : public MedialBase {
  public:
   MedialGrid() : MedialBase("medial-grid") {}
@@ -980,7 +1124,7 @@ class MedialGrid final : public MedialBase {
       }
       sites_.push_back(s);
     }
-    shuffle_sites();
+    finish_sites(deadline);
   }
 
  private:
@@ -1054,7 +1198,7 @@ class Medial final : public MedialBase {
         }
       }
     }
-    shuffle_sites();
+    finish_sites(deadline);
   }
 
  private:

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/primitives.hpp"
@@ -256,6 +257,65 @@ TEST(MedialBalls, CylinderBallsLieOnItsMedialAxis) {
     off_axis += !(rho < tol || std::abs(side - cap) < tol);
   }
   EXPECT_EQ(off_axis, 0) << "of " << mb.balls.size();
+}
+
+// A closed surface of revolution about z from a profile of (radius, z) points, bottom to top
+// (first and last radius 0: the poles).
+geometry::TriangleMesh make_lathe(const std::vector<Eigen::Vector2d>& profile, int segments) {
+  std::vector<Vec3> v;
+  std::vector<geometry::Tri> t;
+  const auto n = static_cast<std::uint32_t>(segments);
+  v.emplace_back(0, 0, profile.front().y());
+  for (std::size_t i = 1; i + 1 < profile.size(); ++i)
+    for (std::uint32_t k = 0; k < n; ++k) {
+      const double a = 2 * M_PI * k / n;
+      v.emplace_back(profile[i].x() * std::cos(a), profile[i].x() * std::sin(a), profile[i].y());
+    }
+  v.emplace_back(0, 0, profile.back().y());
+  const auto rings = static_cast<std::uint32_t>(profile.size() - 2);
+  auto at = [&](std::uint32_t ring, std::uint32_t k) { return 1 + ring * n + k % n; };
+  for (std::uint32_t k = 0; k < n; ++k) t.push_back({0, at(0, k + 1), at(0, k)});
+  for (std::uint32_t r = 0; r + 1 < rings; ++r)
+    for (std::uint32_t k = 0; k < n; ++k) {
+      t.push_back({at(r, k), at(r, k + 1), at(r + 1, k + 1)});
+      t.push_back({at(r, k), at(r + 1, k + 1), at(r + 1, k)});
+    }
+  const auto top = static_cast<std::uint32_t>(v.size() - 1);
+  for (std::uint32_t k = 0; k < n; ++k) t.push_back({top, at(rings - 1, k), at(rings - 1, k + 1)});
+  return geometry::TriangleMesh(v, t);
+}
+
+// A mushroom's cap: a disc 6 cm across and 1.2 cm thick with a rounded rim. No inscribed ball
+// is wider than 1.2 cm (its sites pinch the thickness), yet the parallel jaw (8 cm) also fits
+// across the disc's circle: only the revolution slices about its axis propose that (without
+// them no grasp touches the rim's equator; measured: 0 of 60 for both planners), so some grasps
+// hold the cap at its equator with both pads.
+TEST(MedialPlanners, GraspACapAcrossItsCircleAboutTheSymmetryAxis) {
+  std::vector<Eigen::Vector2d> profile = {{0, 0.02}, {0.012, 0.02}, {0.024, 0.02}};
+  for (int k = 0; k <= 12; ++k) {  // the rim: a half ellipse, semi-axes 6 mm (r) × 6 mm (z)
+    const double a = -M_PI / 2 + M_PI * k / 12;
+    profile.emplace_back(0.024 + 0.006 * std::cos(a), 0.026 + 0.006 * std::sin(a));
+  }
+  profile.emplace_back(0, 0.032);
+  const ObjectContext part(make_lathe(profile, 96));
+  ASSERT_TRUE(part.solid);
+  PlanSettings s;
+  s.n = 60;
+  s.budget_s = 20;
+  s.seed = 3;
+  for (const char* planner : {"medial", "medial-grid"}) {
+    const auto r = plan_grasps(planner, part, franka(), s);
+    EXPECT_GT(nlohmann::json::parse(r.stats_json)["sites_revolution"].get<long>(), 0) << planner;
+    int equator = 0;
+    for (const auto& g : r.grasps) {
+      int touching = 0;
+      for (const auto& c : g.contacts)
+        touching +=
+            std::hypot(c.point.x(), c.point.y()) > 0.0285 && std::abs(c.point.z() - 0.026) < 0.003;
+      equator += touching >= 2;
+    }
+    EXPECT_GE(equator, 5) << planner << ": " << r.distinct_fc << " grasps, " << r.stats_json;
+  }
 }
 
 TEST(MedialGrid, FindsHandleGraspsOnAMugWhoseBodyIsTooWide) {
