@@ -161,7 +161,9 @@ void print_table() {
       {"franka_hand", ""},
       {"robotiq_2f85", ""},
       {"barrett_bh8", "power_cylindrical"},
-      {"armar_hand", "power_spherical"}};
+      // power_cylindrical: on the medial planners 12 of 18 objects reach a higher FC % with
+      // it than with power_spherical (docs/BENCHMARKS.md, "Articulated hands").
+      {"armar_hand", "power_cylindrical"}};
   std::vector<std::string> hands;
   for (const auto& [hn, pre] : hand_preshapes) {
     const char* only = std::getenv("PICKPLAN_BENCH_HANDS");  // e.g. "barrett_bh8,armar_hand"
@@ -206,6 +208,10 @@ void print_table() {
         for (const auto& [name, pre] : hand_preshapes) {
           if (name == hn) s.preshape = pre;
         }
+        // Articulated hands: this preshape instead (e.g. power_spherical, precision_pinch).
+        if (const char* ps = std::getenv("PICKPLAN_BENCH_PRESHAPE");
+            ps != nullptr && !s.preshape.empty())
+          s.preshape = ps;
         const bool diag = std::getenv("PICKPLAN_BENCH_DIAG") != nullptr;
         s.record_candidates = diag;
         try {
