@@ -226,10 +226,19 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
   auto clip = [&](std::uint32_t f, Vec3* poly) {
     Vec3 next[9];
     int n = 3;
+    int inside = 0b1111, outside = 0b1111;  // half planes all corners keep / all drop
     for (int k = 0; k < 3; ++k) {
       const Vec3 d = obj.mesh.vertex(tris[f][k]) - o;
       poly[k] = Vec3(d.dot(U), d.dot(V), d.dot(W));
+      const int keep = (poly[k].x() >= u0) | (poly[k].x() <= u1) << 1 | (poly[k].y() >= v0) << 2 |
+                       (poly[k].y() <= v1) << 3;
+      inside &= keep;
+      outside &= ~keep;
     }
+    // Fast paths (most triangles of a dense mesh): wholly inside the rectangle, or wholly
+    // outside one of its sides. Exactly what the clipping below would return.
+    if (inside == 0b1111) return 3;
+    if (outside != 0) return 0;
     // Keep a·p ≥ b for the four half planes (u ≥ u0, -u ≥ -u1, v ≥ v0, -v ≥ -v1).
     const double sgn[4] = {1, -1, 1, -1}, lim[4] = {u0, -u1, v0, -v1};
     for (int e = 0; e < 4 && n > 0; ++e) {
