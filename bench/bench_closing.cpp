@@ -23,11 +23,15 @@ struct Setup {
   std::vector<hand::Pose> poses;
 };
 
-const Setup* setup() {
-  static std::unique_ptr<Setup> s;
+// The YCB mustard bottle (15,728 triangles), or with `dense` 3DBenchy (225,154 triangles in
+// a 6 cm boat: thousands of triangles under a pad).
+const Setup* setup(bool dense = false) {
+  static std::unique_ptr<Setup> cache[2];
+  auto& s = cache[dense ? 1 : 0];
   if (!s) {
     const auto file = std::filesystem::path(PICKPLAN_SHARED_DATA) /
-                      "objects/ycb/YcbMustardBottle/textured_simple_reoriented.obj";
+                      (dense ? "objects/benchy/3DBenchy.3mf"
+                             : "objects/ycb/YcbMustardBottle/textured_simple_reoriented.obj");
     if (!std::filesystem::exists(file)) return nullptr;
     s = std::make_unique<Setup>();
     s->mesh = geometry::load_mesh(file).mesh;
@@ -43,8 +47,8 @@ const Setup* setup() {
   return s.get();
 }
 
-void BM_CloseParallelJaw(benchmark::State& st, const char* name) {
-  const Setup* s = setup();
+void BM_CloseParallelJaw(benchmark::State& st, const char* name, bool dense = false) {
+  const Setup* s = setup(dense);
   if (s == nullptr) {
     st.SkipWithError("shared data missing");
     return;
@@ -108,6 +112,8 @@ void BM_ApproachAndClose(benchmark::State& st, const char* name, const char* pre
 
 BENCHMARK_CAPTURE(BM_CloseParallelJaw, franka_hand, "franka_hand")->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_CloseParallelJaw, soft_gripper, "soft_gripper")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_CloseParallelJaw, franka_hand_3DBenchy, "franka_hand", true)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_ApproachAndClose, franka_hand, "franka_hand", "open")
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_ApproachAndClose, barrett_power_cylindrical, "barrett_bh8",

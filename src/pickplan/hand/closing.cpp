@@ -293,22 +293,28 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
           lo = std::min({x0, x1, x2});
           hi = std::max({x0, x1, x2});
         };
-        double lo, hi;
-        range(e1, lo, hi);
-        if (lo > h1 || hi < -h1) return best + s.patch_tolerance;
-        range(e2, lo, hi);
-        if (lo > h2 || hi < -h2) return best + s.patch_tolerance;
+        double lo1, hi1, lo2, hi2, lo, hi;
+        range(e1, lo1, hi1);
+        if (lo1 > h1 || hi1 < -h1) return best + s.patch_tolerance;
+        range(e2, lo2, hi2);
+        if (lo2 > h2 || hi2 < -h2) return best + s.patch_tolerance;
         range(u, lo, hi);
         if (lo > s_max + s.patch_tolerance || hi < -2 * b.h[k] || lo > best + s.patch_tolerance) {
           return best + s.patch_tolerance;
         }
         Poly p;
         for (int c = 0; c < 3; ++c) p.v[p.n++] = object.corner(f, c);
-        clip(p, e1, e1.dot(face_c) + h1);
-        if (p.n) clip(p, -e1, -e1.dot(face_c) + h1);
-        if (p.n) clip(p, e2, e2.dot(face_c) + h2);
-        if (p.n) clip(p, -e2, -e2.dot(face_c) + h2);
-        if (p.n) clip(p, -u, -u.dot(face_c) + 2 * b.h[k]);  // not behind the pad's back face
+        // A triangle wholly inside the swept prism (1 nm clear of its sides; most triangles
+        // under a pad on a dense mesh) is what the clipping would return: skip it.
+        constexpr double m = 1e-9;
+        if (!(lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
+              lo > -2 * b.h[k] + m)) {
+          clip(p, e1, e1.dot(face_c) + h1);
+          if (p.n) clip(p, -e1, -e1.dot(face_c) + h1);
+          if (p.n) clip(p, e2, e2.dot(face_c) + h2);
+          if (p.n) clip(p, -e2, -e2.dot(face_c) + h2);
+          if (p.n) clip(p, -u, -u.dot(face_c) + 2 * b.h[k]);  // not behind the pad's back face
+        }
         for (int i = 0; i < p.n; ++i) {
           const double sv = (p.v[i] - face_c).dot(u);
           best = std::min(best, sv);
