@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <nlohmann/json.hpp>
 #include <numeric>
@@ -503,6 +504,8 @@ struct Site {
   Vec3 bend = Vec3::UnitX();     // kAxis: second principal direction of the centres (⟂ axis)
   double radius = 0;
   bool revolution = false;     // kAxis from a circular slice (revolution_sites): no slide
+  bool tip = false;            // kAxis at a spike's tip (tree_sites): approach along -axis
+  bool branch = false;         // kPoint at a branching vertex (tree_sites): approach ±axis
   int passed = 0, failed = 0;  // proposals that passed the pre-checks; dry visits in a row
   bool dead = false;           // dropped: no proposal ever passed
 };
@@ -578,6 +581,7 @@ class MedialBase : public CandidateGenerator {
   bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
   bool revolution_ = true;    // add circular slices about symmetry axes as axis sites
   long stats_revolution_ = 0;
+  long stats_spikes_ = 0, stats_branches_ = 0;  // medial: tree_sites
   EmittedPoses emitted_;       // articulated hands: the virtual-jaw pre-check (else approach line)
   double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
@@ -634,6 +638,7 @@ class MedialBase : public CandidateGenerator {
     emitted_.clear();
     stats_ = {};
     stats_revolution_ = 0;
+    stats_spikes_ = stats_branches_ = 0;
     ball_fails_ = 0;
   }
 
@@ -654,12 +659,26 @@ class MedialBase : public CandidateGenerator {
     const double turn = exact ? 0.0 : rng_.uniform(-jitter_, jitter_);
     switch (s.kind) {
       case MedialClass::kPoint:
+        if (s.branch) {
+          // A junction: approach along the normal of its branches' plane, closing across the
+          // vertex ball (turned about the approach on later proposals).
+          approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
+          closing = exact ? s.closing : rotate_about(s.closing, s.axis, rng_.uniform(-M_PI, M_PI));
+          break;
+        }
         // Close along the spokes (tilted by up to the jitter angle), approach around them.
         closing = exact ? s.closing
                         : rotate_about(s.closing, random_perpendicular(s.closing, rng_), turn);
         approach = random_perpendicular(closing, rng_);
         break;
       case MedialClass::kAxis: {
+        if (s.tip) {
+          // A spike's tip: the hand comes from beyond the tip along the spike (axis points
+          // outward), closing across it, turned about the spike on later proposals.
+          closing = exact ? s.closing : rotate_about(s.closing, s.axis, rng_.uniform(-M_PI, M_PI));
+          approach = -s.axis;
+          break;
+        }
         // Close across the axis (along the ball's spokes first; later rounds turn the hand
         // about the axis by up to ±90°: round bars and handles hold from every side, and a
         // turned hand clears what lies beside them), approach perpendicular to both.
@@ -714,7 +733,7 @@ class MedialBase : public CandidateGenerator {
       // Re-aimed (wide) proposals slide three times as far: the pre-checks decide where the
       // pads still hold.
       const double h = (wide ? 3 : 1) * balls_.sample_spacing;
-      if (s.kind == MedialClass::kAxis && !s.revolution)
+      if (s.kind == MedialClass::kAxis && !s.revolution && !s.tip)
         c.start_point += rng_.uniform(-h, h) * s.axis;
       if (s.kind == MedialClass::kPlaneRim) {
         c.depth += rng_.uniform(0, 1) * s.radius;
@@ -896,7 +915,9 @@ class MedialBase : public CandidateGenerator {
                           {"fail_miss", stats_.fail[2]},
                           {"fail_width", stats_.fail[3]},
                           {"fail_cone", stats_.fail[4]},
-                          {"sites_revolution", stats_revolution_}}
+                          {"sites_revolution", stats_revolution_},
+                          {"sites_spike_tips", stats_spikes_},
+                          {"sites_branches", stats_branches_}}
         .dump();
   }
 };
@@ -959,6 +980,108 @@ Vec3 spoke_normal(const std::vector<MedialBall>& balls, const std::vector<std::s
 /// with normal = the ball's spoke, rim when the neighbours' centroid is offset in the sheet by
 /// more than rim_offset · the neighbourhood radius (approach from the rim inward, closing along
 /// the sheet normal), else inside (approach along the normal; only when plane_inside is on).
+// The medial axis as a graph (Przybylski et al.'s minimum spanning tree over the balls): the
+// Euclidean MST of the kept centres over neighbours within `link` (Kruskal; a forest when the
+// axis has gaps). Spikes: chains from a leaf (degree 1) to the first vertex of another degree,
+// at least `min_chain` balls and longer than twice the tip ball's radius; each tip becomes an
+// axis site approached along the spike from beyond its tip (a pen or a handle taken from its
+// end), the spike direction from the chain's 4th ball to the tip. Branching vertices (degree
+// ≥ 3, junctions such as a T or a star's centre) become point sites approached along the normal
+// of the plane their branches span (the direction a star is taken from), closing across the
+// vertex ball's spokes. Counts go to `spikes` / `branches`.
+std::vector<Site> tree_sites(const std::vector<MedialBall>& balls,
+                             const std::vector<std::size_t>& kept, double link, int min_chain,
+                             long& spikes, long& branches) {
+  std::vector<Site> out;
+  spikes = branches = 0;
+  const std::size_t n = kept.size();
+  if (n < 3) return out;
+  std::vector<Vec3> pts(n);
+  for (std::size_t i = 0; i < n; ++i) pts[i] = balls[kept[i]].center;
+  const PointGrid grid(pts, std::max(link, 1e-9));
+  struct Edge {
+    double d2;
+    std::uint32_t a, b;
+  };
+  std::vector<Edge> edges;
+  std::vector<std::size_t> nb;
+  for (std::size_t i = 0; i < n; ++i) {
+    grid.within(pts[i], link, nb);
+    for (std::size_t j : nb)
+      if (j > i)
+        edges.push_back({(pts[i] - pts[j]).squaredNorm(), static_cast<std::uint32_t>(i),
+                         static_cast<std::uint32_t>(j)});
+  }
+  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
+    return x.d2 != y.d2 ? x.d2 < y.d2 : (x.a != y.a ? x.a < y.a : x.b < y.b);
+  });
+  std::vector<std::uint32_t> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
+  auto root = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::vector<std::vector<std::uint32_t>> adj(n);
+  for (const auto& e : edges) {
+    const auto ra = root(e.a), rb = root(e.b);
+    if (ra == rb) continue;
+    parent[ra] = rb;
+    adj[e.a].push_back(e.b);
+    adj[e.b].push_back(e.a);
+  }
+  for (std::size_t leaf = 0; leaf < n; ++leaf) {
+    if (adj[leaf].size() != 1) continue;
+    std::vector<std::uint32_t> chain{static_cast<std::uint32_t>(leaf)};
+    std::uint32_t prev = static_cast<std::uint32_t>(leaf), cur = adj[leaf][0];
+    while (adj[cur].size() == 2 && chain.size() < 64) {
+      chain.push_back(cur);
+      const auto next = adj[cur][0] == prev ? adj[cur][1] : adj[cur][0];
+      prev = cur;
+      cur = next;
+    }
+    chain.push_back(cur);
+    const MedialBall& tip = balls[kept[leaf]];
+    const Vec3 base = pts[chain[std::min<std::size_t>(3, chain.size() - 1)]];
+    const double length = (pts[leaf] - pts[chain.back()]).norm();
+    if (static_cast<int>(chain.size()) < min_chain || length < 2 * tip.radius) continue;
+    const Vec3 d = pts[leaf] - base;
+    if (d.norm() < 1e-12) continue;
+    Site site;
+    site.kind = MedialClass::kAxis;
+    site.tip = true;
+    site.center = tip.center;
+    site.axis = d.normalized();
+    site.closing = perpendicular_part(spoke_axis(tip), site.axis);
+    site.bend = site.axis.cross(site.closing);
+    site.radius = tip.radius;
+    out.push_back(site);
+    ++spikes;
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    if (adj[v].size() < 3) continue;
+    // Branch directions: to the neighbours; the plane they span has the smallest spread
+    // along its normal.
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (auto w : adj[v]) {
+      const Vec3 u = (pts[w] - pts[v]).normalized();
+      scatter += u * u.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter);
+    const Vec3 normal = es.eigenvectors().col(0);  // smallest: normal of the branches' plane
+    const MedialBall& b = balls[kept[v]];
+    Site site;
+    site.kind = MedialClass::kPoint;
+    site.branch = true;
+    site.center = b.center;
+    site.radius = b.radius;
+    site.axis = normal;
+    site.closing = perpendicular_part(spoke_axis(b), normal);
+    out.push_back(site);
+    ++branches;
+  }
+  return out;
+}
+
 // Circles about symmetry axes (Przybylski et al.'s "circles from several directions"): a
 // part of revolution — a cap, a flange, a bottle's shoulder — is often wider than any
 // inscribed ball of its own and yet fits the hand across its circular slice. Candidate axis
@@ -1158,6 +1281,9 @@ class Medial final : public MedialBase {
     j["slice_spacings"] = slice_spacings_;
     j["link_spacings"] = link_spacings_;
     j["compact_spread"] = compact_spread_;
+    j["tree_sites"] = tree_;
+    j["tree_min_chain"] = tree_min_chain_;
+    j["tree_branches"] = tree_branches_;
     return j.dump();
   }
 
@@ -1206,6 +1332,11 @@ class Medial final : public MedialBase {
           add_cluster_sites(balls, members, ax);
         }
       }
+    }
+    if (tree_ && !deadline.expired()) {
+      auto extra = tree_sites(balls, kept_, link, tree_min_chain_, stats_spikes_, stats_branches_);
+      for (const auto& e : extra)
+        if (e.tip || tree_branches_) sites_.push_back(e);
     }
     finish_sites(deadline);
   }
@@ -1275,6 +1406,12 @@ class Medial final : public MedialBase {
   double slice_spacings_ = 2.0;
   double link_spacings_ = 2.5;
   double compact_spread_ = 0.5;
+  bool tree_ = true;  // spike tips of the centres' spanning tree
+  // Branching vertices too (off: measured on the 18 benchmark objects, they halved the
+  // five-finger hand's FC % on the cracker box and the mustard bottle and gained nothing
+  // elsewhere; spike tips alone raised the drill, anchor, banana and bunny).
+  bool tree_branches_ = false;
+  int tree_min_chain_ = 4;
 };
 
 }  // namespace

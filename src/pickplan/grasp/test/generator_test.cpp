@@ -318,6 +318,33 @@ TEST(MedialPlanners, GraspACapAcrossItsCircleAboutTheSymmetryAxis) {
   }
 }
 
+// A plus-shaped bar (two 1.6 cm square bars 12 cm long crossing at their middles): the
+// medial centres' spanning tree has its four spikes along the arms, and the medial planner
+// takes arms from beyond their tips (approach along the arm, toward the centre).
+TEST(MedialPlanners, ApproachSpikesFromTheirTips) {
+  const double a = 0.06, w = 0.008;
+  const std::vector<Eigen::Vector2d> plus = {{a, -w},  {a, w},   {w, w},  {w, a},
+                                             {-w, a},  {-w, w},  {-a, w}, {-a, -w},
+                                             {-w, -w}, {-w, -a}, {w, -a}, {w, -w}};
+  const ObjectContext part(geometry::make_prism(plus, 2 * w));
+  ASSERT_TRUE(part.solid);
+  PlanSettings s;
+  s.n = 60;
+  s.budget_s = 20;
+  s.seed = 5;
+  const auto r = plan_grasps("medial", part, franka(), s);
+  const auto stats = nlohmann::json::parse(r.stats_json);
+  EXPECT_GE(stats["sites_spike_tips"].get<long>(), 4) << r.stats_json;
+  int from_tip = 0;
+  for (const auto& g : r.grasps) {
+    const Vec3 z = g.pose.linear().col(2), p = g.pose.translation();
+    // Along an arm (x or y), toward the centre, the TCP out on that arm.
+    from_tip += (std::abs(z.x()) > 0.97 && z.x() * p.x() < 0 && std::abs(p.x()) > 0.03) ||
+                (std::abs(z.y()) > 0.97 && z.y() * p.y() < 0 && std::abs(p.y()) > 0.03);
+  }
+  EXPECT_GE(from_tip, 6) << r.distinct_fc << " grasps";  // measured: 9 (3 without the tips)
+}
+
 TEST(MedialGrid, FindsHandleGraspsOnAMugWhoseBodyIsTooWide) {
   const ObjectContext mug(make_mug());
   ASSERT_TRUE(mug.solid);
