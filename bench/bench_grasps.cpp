@@ -208,10 +208,11 @@ void print_table() {
         for (const auto& [name, pre] : hand_preshapes) {
           if (name == hn) s.preshape = pre;
         }
-        // Articulated hands: this preshape instead (e.g. power_spherical, precision_pinch).
+        // Articulated hands: this preshape instead (e.g. power_spherical, precision_pinch), or
+        // `own`: each candidate's own (the primitives planner's per-primitive choice).
         if (const char* ps = std::getenv("PICKPLAN_BENCH_PRESHAPE");
             ps != nullptr && !s.preshape.empty())
-          s.preshape = ps;
+          s.preshape = std::string(ps) == "own" ? "" : ps;
         const bool diag = std::getenv("PICKPLAN_BENCH_DIAG") != nullptr;
         s.record_candidates = diag;
         try {
