@@ -179,6 +179,18 @@ void grid_cover(const Vec3& h, double max_radius, const Pose& pose, Keep keep,
       }
 }
 
+// A cylinder of radius R along z, z in [-L/2, L/2], covered by balls on its axis: n equal
+// slabs of height s = L / n, each inside the ball at its centre of radius sqrt(R² + s²/4), with
+// n the smallest count for which that radius is at most R + eps (the lateral overshoot); the
+// balls reach at most sqrt(R² + s²/4) - s/2 past the end faces.
+void axis_chain(double R, double L, double eps, const Pose& pose, std::vector<Sphere>& out) {
+  const double half_slab = std::sqrt(std::max(0.0, (R + eps) * (R + eps) - R * R));
+  const int n = std::max(1, static_cast<int>(std::ceil(L / (2 * half_slab))));
+  const double step = L / n;
+  const double r = std::sqrt(R * R + 0.25 * step * step) * (1 + 1e-12) + 1e-9;
+  for (int i = 0; i < n; ++i) out.push_back({pose * Vec3(0, 0, -0.5 * L + (i + 0.5) * step), r});
+}
+
 // Does the square [lo, hi] (x, y) meet the disc of radius R at the origin?
 bool square_meets_disc(const Vec3& lo, const Vec3& hi, double R) {
   const double x = std::clamp(0.0, lo.x(), hi.x()), y = std::clamp(0.0, lo.y(), hi.y());
@@ -348,6 +360,10 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
       break;
     case Shape::Kind::kCylinder: {
       const double R = shape.radius;
+      if (settings.max_overshoot > 0) {
+        axis_chain(R, shape.length, settings.max_overshoot, P, out);
+        break;
+      }
       grid_cover(
           Vec3(R, R, 0.5 * shape.length), settings.max_radius, P,
           [R](const Vec3& lo, const Vec3& hi) { return square_meets_disc(lo, hi, R); }, out);
@@ -355,6 +371,12 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
     }
     case Shape::Kind::kCapsule: {
       const double R = shape.radius;
+      if (settings.max_overshoot > 0) {
+        axis_chain(R, shape.length, settings.max_overshoot, P, out);
+        out.push_back({P * Vec3(0, 0, 0.5 * shape.length), R});
+        out.push_back({P * Vec3(0, 0, -0.5 * shape.length), R});
+        break;
+      }
       grid_cover(
           Vec3(R, R, 0.5 * shape.length), settings.max_radius, P,
           [R](const Vec3& lo, const Vec3& hi) { return square_meets_disc(lo, hi, R); }, out);

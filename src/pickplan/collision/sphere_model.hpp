@@ -86,8 +86,11 @@ struct SphereCoverSettings {
 ///    the inner cover (max_overshoot): candidate balls centred inside the solid at several
 ///    depths under the surface, radius = distance to the surface + max_overshoot, chosen by
 ///    greedy set cover of the surface pieces, then shrunk to the pieces each one holds;
-///  - box, cylinder, capsule: every point of the solid lies inside a sphere (grid cells
-///    meeting the solid, each covered by its circumscribed sphere); sphere: itself.
+///  - cylinder, capsule (max_overshoot > 0): balls on the axis, each holding a slab of the
+///    cylinder, as few as keep the lateral overshoot ≤ max_overshoot (capsules add their two
+///    end balls); box, and cylinder/capsule with max_overshoot = 0: every point of the solid
+///    lies inside a sphere (grid cells meeting the solid, each covered by its circumscribed
+///    sphere); sphere: itself.
 /// Radii are rounded up by 1e-9 m against floating-point error in the construction.
 std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& settings = {});
 

@@ -97,6 +97,14 @@ TEST(SphereCover, PrimitiveSolidsAreCovered) {
       outside += !in;
     }
     EXPECT_EQ(outside, 0) << to_string(s.kind);
+    // Cylinders and capsules: axis balls, reaching at most max_overshoot past the side.
+    if (s.kind == Shape::Kind::kCylinder || s.kind == Shape::Kind::kCapsule) {
+      for (const auto& sp : cover) {
+        const Vec3 c = P.inverse() * sp.center;
+        EXPECT_LT(c.head<2>().norm(), 1e-9);
+        EXPECT_LE(sp.radius, s.radius + 0.008 + 1e-6) << to_string(s.kind);
+      }
+    }
   }
   EXPECT_THROW(cover_shape(Shape::sphere(1), {0, 0.1}), InputError);
 }
