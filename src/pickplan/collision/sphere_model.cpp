@@ -191,6 +191,28 @@ void axis_chain(double R, double L, double eps, const Pose& pose, std::vector<Sp
   for (int i = 0; i < n; ++i) out.push_back({pose * Vec3(0, 0, -0.5 * L + (i + 0.5) * step), r});
 }
 
+// A box of half sizes h covered by one layer of cells across its thinnest size 2c: the two
+// larger sizes cut into n_i equal parts, each cell inside its circumscribed ball, n_i the
+// fewest for which the ball reaches at most eps past the two large faces (radius ≤ c + eps;
+// past the narrow side faces it reaches radius − the cell's half size there).
+void box_layer(const Vec3& h, double eps, const Pose& pose, std::vector<Sphere>& out) {
+  int thin = 0;
+  h.minCoeff(&thin);
+  const double c = h[thin];
+  const double lim = std::sqrt(std::max(0.0, ((c + eps) * (c + eps) - c * c) / 2));
+  std::array<int, 3> n{1, 1, 1};
+  for (int k = 0; k < 3; ++k)
+    if (k != thin) n[k] = std::max(1, static_cast<int>(std::ceil(h[k] / std::max(lim, 1e-12))));
+  const Vec3 step(2 * h.x() / n[0], 2 * h.y() / n[1], 2 * h.z() / n[2]);
+  const double r = 0.5 * step.norm() * (1 + 1e-12) + 1e-9;
+  for (int i = 0; i < n[0]; ++i)
+    for (int j = 0; j < n[1]; ++j)
+      for (int k = 0; k < n[2]; ++k)
+        out.push_back({pose * Vec3(-h + Vec3((i + 0.5) * step.x(), (j + 0.5) * step.y(),
+                                             (k + 0.5) * step.z())),
+                       r});
+}
+
 // Does the square [lo, hi] (x, y) meet the disc of radius R at the origin?
 bool square_meets_disc(const Vec3& lo, const Vec3& hi, double R) {
   const double x = std::clamp(0.0, lo.x(), hi.x()), y = std::clamp(0.0, lo.y(), hi.y());
@@ -354,6 +376,10 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
       out.push_back({P.translation(), shape.radius});
       break;
     case Shape::Kind::kBox:
+      if (settings.max_overshoot > 0) {
+        box_layer(0.5 * shape.size, settings.max_overshoot, P, out);
+        break;
+      }
       grid_cover(
           0.5 * shape.size, settings.max_radius, P, [](const Vec3&, const Vec3&) { return true; },
           out);

@@ -88,9 +88,11 @@ struct SphereCoverSettings {
 ///    greedy set cover of the surface pieces, then shrunk to the pieces each one holds;
 ///  - cylinder, capsule (max_overshoot > 0): balls on the axis, each holding a slab of the
 ///    cylinder, as few as keep the lateral overshoot ≤ max_overshoot (capsules add their two
-///    end balls); box, and cylinder/capsule with max_overshoot = 0: every point of the solid
-///    lies inside a sphere (grid cells meeting the solid, each covered by its circumscribed
-///    sphere); sphere: itself.
+///    end balls); box (max_overshoot > 0): one layer of cells across its thinnest size, as
+///    many as keep the overshoot past its two large faces ≤ max_overshoot, each inside its
+///    circumscribed ball; with max_overshoot = 0: every point of the solid lies inside a
+///    sphere (grid cells meeting the solid, each covered by its circumscribed sphere); sphere:
+///    itself.
 /// Radii are rounded up by 1e-9 m against floating-point error in the construction.
 std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& settings = {});
 

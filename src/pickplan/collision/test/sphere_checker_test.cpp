@@ -105,6 +105,14 @@ TEST(SphereCover, PrimitiveSolidsAreCovered) {
         EXPECT_LE(sp.radius, s.radius + 0.008 + 1e-6) << to_string(s.kind);
       }
     }
+    // Boxes: one layer across the thinnest size (5 cm here), reaching ≤ 8 mm past the big faces.
+    if (s.kind == Shape::Kind::kBox) {
+      for (const auto& sp : cover) {
+        const Vec3 c = P.inverse() * sp.center;
+        EXPECT_LT(std::abs(c.z()), 1e-9);
+        EXPECT_LE(sp.radius, 0.5 * s.size.z() + 0.008 + 1e-6);
+      }
+    }
   }
   EXPECT_THROW(cover_shape(Shape::sphere(1), {0, 0.1}), InputError);
 }
@@ -409,13 +417,17 @@ TEST(SphereChecker, ConservativeAgainstFclOnMbm) {
 namespace pickplan::collision {
 namespace {
 
-// The shipped UR5 (primitive collision geometry: grid covers) in random cluttered scenes:
-// the generated model is conservative against FCL there too.
-TEST(SphereChecker, ConservativeAgainstFclOnShippedUr5) {
-  const auto dir = std::filesystem::path(PICKPLAN_SOURCE_DIR) / "data/robots/ur5";
-  const auto model = robot::load_urdf(dir / "ur5.urdf");
+// The shipped robots (primitive collision geometry: axis covers of cylinders, layer covers
+// of boxes) in random cluttered scenes: the generated model is conservative against FCL there
+// too.
+class ShippedRobot : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(ShippedRobot, SphereModelIsConservativeAgainstFcl) {
+  const std::string name = GetParam();
+  const auto dir = std::filesystem::path(PICKPLAN_SOURCE_DIR) / "data/robots" / name;
+  const auto model = robot::load_urdf(dir / (name + ".urdf"));
   std::vector<std::pair<std::string, std::string>> pairs =
-      testing::srdf_disabled_pairs(dir / "ur5.srdf");
+      testing::srdf_disabled_pairs(dir / (name + ".srdf"));
   ASSERT_FALSE(pairs.empty());
   const auto acm = AllowedCollisionMatrix::from_names(model, pairs);
   const auto links = make_robot_bodies(model, acm);
@@ -467,11 +479,15 @@ TEST(SphereChecker, ConservativeAgainstFclOnShippedUr5) {
     }
   }
   std::printf(
-      "UR5: %ld configurations, FCL collides %ld, spheres %ld (%zu spheres), false free %ld\n",
-      total, exact_hits, fast_hits, spheres.num_spheres(), false_free);
+      "%s: %ld configurations, FCL collides %ld, spheres %ld (%zu spheres), false free %ld\n",
+      name.c_str(), total, exact_hits, fast_hits, spheres.num_spheres(), false_free);
   EXPECT_EQ(false_free, 0);
   EXPECT_GT(exact_hits, total / 20);  // the scenes do collide sometimes
 }
+
+// (The shipped Panda is left out: its primitive wrist self-collides in most random states —
+// link5–link7 — so nearly every state collides and the check says little.)
+INSTANTIATE_TEST_SUITE_P(Robots, ShippedRobot, ::testing::Values("ur5", "youbot"));
 
 }  // namespace
 }  // namespace pickplan::collision
