@@ -23,13 +23,15 @@
     <collision><origin xyz="-0.04 0.06 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.075" length="0.26"/></geometry></collision>
   </link>
   <link name="panda_link5">
-    <collision><origin xyz="0 0.03 -0.14"/><geometry><cylinder radius="0.07" length="0.34"/></geometry></collision>
+    <collision><origin xyz="0 0.0365 -0.13" rpy="-0.3074 0 0"/><geometry><cylinder radius="0.06" length="0.28"/></geometry></collision>
+    <collision><origin xyz="0 0.073 0.02"/><geometry><box size="0.102 0.114 0.064"/></geometry></collision>
   </link>
   <link name="panda_link6">
     <collision><origin xyz="0.045 0 0" rpy="0 1.5707963267948966 0"/><geometry><cylinder radius="0.065" length="0.19"/></geometry></collision>
   </link>
   <link name="panda_link7">
-    <collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.06" length="0.12"/></geometry></collision>
+    <collision><origin xyz="0 0 0.0795"/><geometry><cylinder radius="0.05" length="0.055"/></geometry></collision>
+    <collision><origin xyz="0.058 0.058 0.09"/><geometry><box size="0.046 0.046 0.04"/></geometry></collision>
   </link>
   <link name="panda_link8"/>
   <link name="panda_hand">
