@@ -485,9 +485,7 @@ TEST_P(ShippedRobot, SphereModelIsConservativeAgainstFcl) {
   EXPECT_GT(exact_hits, total / 20);  // the scenes do collide sometimes
 }
 
-// (The shipped Panda is left out: its primitive wrist self-collides in most random states —
-// link5–link7 — so nearly every state collides and the check says little.)
-INSTANTIATE_TEST_SUITE_P(Robots, ShippedRobot, ::testing::Values("ur5", "youbot"));
+INSTANTIATE_TEST_SUITE_P(Robots, ShippedRobot, ::testing::Values("ur5", "youbot", "panda"));
 
 }  // namespace
 }  // namespace pickplan::collision
