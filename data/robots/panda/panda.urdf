@@ -14,13 +14,17 @@
     <collision><origin xyz="0 0 -0.09"/><geometry><cylinder radius="0.075" length="0.26"/></geometry></collision>
   </link>
   <link name="panda_link2">
-    <collision><origin xyz="0 -0.07 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.075" length="0.29"/></geometry></collision>
+    <collision><origin xyz="0 -0.155 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.056" length="0.11"/></geometry></collision>
+    <collision><origin xyz="0 -0.07 0.035" rpy="-0.8520 0 0"/><geometry><cylinder radius="0.056" length="0.106"/></geometry></collision>
+    <collision><origin xyz="0 0.012 0.065"/><geometry><cylinder radius="0.056" length="0.13"/></geometry></collision>
   </link>
   <link name="panda_link3">
     <collision><origin xyz="0.04 0 -0.07"/><geometry><cylinder radius="0.075" length="0.24"/></geometry></collision>
   </link>
   <link name="panda_link4">
-    <collision><origin xyz="-0.04 0.06 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.075" length="0.26"/></geometry></collision>
+    <collision><origin xyz="0.006 -0.01 0.055"/><geometry><cylinder radius="0.056" length="0.112"/></geometry></collision>
+    <collision><origin xyz="-0.083 0.075 0" rpy="1.5707963267948966 0 0"/><geometry><cylinder radius="0.056" length="0.11"/></geometry></collision>
+    <collision><origin xyz="-0.03 0.02 0.015"/><geometry><box size="0.1 0.06 0.13"/></geometry></collision>
   </link>
   <link name="panda_link5">
     <collision><origin xyz="0 0.0365 -0.13" rpy="-0.3074 0 0"/><geometry><cylinder radius="0.06" length="0.28"/></geometry></collision>
