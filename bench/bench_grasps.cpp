@@ -9,7 +9,8 @@
 //   PICKPLAN_BENCH_OBJECTS=Ycb,bunny PICKPLAN_BENCH_HANDS=franka_hand
 //   PICKPLAN_BENCH_PLANNERS=surface-normal,medial-grid ./build/release/bench/bench_grasps (subsets)
 //   PICKPLAN_BENCH_VERBOSE=1 (generator stats: the medial pre-checks' failure counts),
-//   PICKPLAN_BENCH_DIAG=1 (why candidates fail, per grasp type)
+//   PICKPLAN_BENCH_DIAG=1 (why candidates fail, per grasp type), with PICKPLAN_BENCH_CONTACTS=N
+//   also the contacts of the first N failed candidates per run and why they are not FC
 // Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
 // parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an
 // 8 cm parallel jaw).
@@ -26,7 +27,9 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/grasp/evaluate.hpp"
 #include "pickplan/grasp/generator.hpp"
+#include "pickplan/hand/closing.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
 namespace {
@@ -152,6 +155,63 @@ void print_diagnosis(const grasp::PlanResult& r) {
   std::printf("    missed (of placed-not-FC, all types): %ld\n", missed_total);
 }
 
+// PICKPLAN_BENCH_CONTACTS=N: for the first N candidates of a run that were placed but did not
+// close to force closure, the closing again (approach_and_close from where the driver started
+// it; deterministic, so the same contacts) and its contacts: link, point and inward normal in
+// the TCP frame (x, y = closing, z = approach), and why the set is not force closure: fewer
+// than two fingers touching ("missed"), or still not FC with μ = 1 and 10 ("friction" when μ = 1
+// or 10 suffices: the normals oppose too little; "geometry" when not even μ = 10 holds: the
+// contacts lie on one side or on a line).
+void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContext& obj,
+                           const hand::HandModel& h, const grasp::PlanSettings& s, long limit) {
+  long shown = 0;
+  quality::QualityWorkspace ws;
+  for (std::size_t i = 0; i < r.records.size() && shown < limit; ++i) {
+    const auto& rec = r.records[i];
+    if (rec.collision_rejected || rec.force_closure) continue;
+    grasp::GraspEvalSettings es = s.eval;
+    es.closing.preshape = rec.candidate.preshape;
+    hand::ClosingResult cl;
+    for (int k = 1; k <= 2; ++k) {
+      cl = hand::approach_and_close(
+          h, obj.mesh, obj.bvh,
+          grasp::candidate_tcp_pose(rec.candidate, rec.candidate.depth - k * s.approach_standoff),
+          es.closing, es.approach_settings);
+      if (!cl.collision) break;
+    }
+    ++shown;
+    const auto& c = rec.candidate;
+    const hand::Pose inv = cl.tcp.inverse();
+    std::string why;
+    if (cl.status != Status::kOk) {
+      why = "missed (fewer than two fingers touch)";
+    } else {
+      auto fc_with = [&](double mu) {
+        grasp::GraspEvalSettings e2 = es;
+        e2.friction = mu;
+        return grasp::score_closing(h, obj.info, cl, e2, ws, false).quality.force_closure;
+      };
+      why = fc_with(h.friction) ? "force closure now (?)"
+            : fc_with(1.0)      ? "friction: FC with mu = 1"
+            : fc_with(10.0)     ? "friction: FC only with mu = 10"
+                                : "geometry: not FC even with mu = 10";
+    }
+    std::printf(
+        "    failed #%ld %s site (%.1f %.1f %.1f) mm, approach (%.2f %.2f %.2f), roll %.0f deg, "
+        "depth %.1f mm, approach travel %.1f mm, retries %d: %s\n",
+        static_cast<long>(i), c.grasp_type.c_str(), 1000 * c.start_point.x(),
+        1000 * c.start_point.y(), 1000 * c.start_point.z(), c.approach.x(), c.approach.y(),
+        c.approach.z(), c.roll * 180 / M_PI, 1000 * c.depth, 1000 * cl.approach_travel, cl.retries,
+        why.c_str());
+    for (const auto& ct : cl.contacts) {
+      const hand::Vec3 p = inv * ct.point, n = inv.linear() * ct.normal;
+      std::printf("      %-12s p (%6.1f %6.1f %6.1f) mm  n (%5.2f %5.2f %5.2f)%s\n",
+                  ct.link >= 0 ? h.kinematics.links[ct.link].name.c_str() : "?", 1000 * p.x(),
+                  1000 * p.y(), 1000 * p.z(), n.x(), n.y(), n.z(), ct.soft ? " soft" : "");
+    }
+  }
+}
+
 void print_table() {
   const int n = static_cast<int>(env_or("PICKPLAN_BENCH_N", 100));
   const double budget = env_or("PICKPLAN_BENCH_BUDGET", 1.0);
@@ -227,6 +287,9 @@ void print_table() {
           if (std::getenv("PICKPLAN_BENCH_VERBOSE") != nullptr)
             std::printf("    prepare %.3f s, %s\n", row.r.prepare_s, row.r.stats_json.c_str());
           if (diag) print_diagnosis(row.r);
+          if (diag && env_or("PICKPLAN_BENCH_CONTACTS", 0) > 0)
+            print_failed_contacts(row.r, *ctx, h, s,
+                                  static_cast<long>(env_or("PICKPLAN_BENCH_CONTACTS", 0)));
         } catch (const InputError& e) {
           row.error = e.what();
           std::printf("%-26s %-13s %-15s n/a: %.60s\n", o.name.c_str(), hn.c_str(), p.c_str(),

@@ -163,6 +163,7 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
                   robot::JointType::kPrismatic;
     }
   }
+  gen.set_closing_preshape(s.preshape);
   gen.prepare(object, hand, s.seed, deadline);
   r.prepare_s = deadline.elapsed_s();
   r.settings_json = gen.settings_json();

@@ -76,6 +76,11 @@ class CandidateGenerator {
   virtual std::string settings_json() const = 0;
   /// Statistics of the preparation step (e.g. "balls": 812) as JSON text.
   virtual std::string stats_json() const { return "{}"; }
+  /// The preshape every candidate will be closed from when the caller forces one
+  /// (PlanSettings::preshape, set by plan_grasps before prepare); empty: the candidates' own.
+  /// Generators that predict the closing (the medial pre-checks) use it.
+  void set_closing_preshape(std::string preshape) { closing_preshape_ = std::move(preshape); }
+  const std::string& closing_preshape() const { return closing_preshape_; }
 
  protected:
   explicit CandidateGenerator(std::string name) : name_(std::move(name)) {}
@@ -85,6 +90,7 @@ class CandidateGenerator {
 
  private:
   std::string name_;
+  std::string closing_preshape_;
   std::uint64_t seed_ = 0;
   bool prepared_ = false;
 };

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <numeric>
 #include <unordered_map>
@@ -16,6 +17,7 @@
 #include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/sampling.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/quality/epsilon.hpp"
 #include "pickplan/robot/robot_model.hpp"
 
 namespace pickplan::grasp {
@@ -94,7 +96,7 @@ struct HandShape {
   int finger_pos = -1, finger_neg = -1;  // the fingers on the +y and -y side (parallel jaws)
 };
 
-HandShape hand_shape(const HandModel& hand) {
+HandShape hand_shape(const HandModel& hand, const std::string& preshape = "open") {
   HandShape hs;
   const auto& K = hand.kinematics;
   hs.parallel = !hand.closing.empty();
@@ -102,7 +104,7 @@ HandShape hand_shape(const HandModel& hand) {
     hs.parallel &= K.joints[K.q_joints[cj.q_index]].type == robot::JointType::kPrismatic;
   if (hand.palm_link < 0) return hs;
   robot::RobotData data(K);
-  const auto& q = hand.preshape("open");
+  const auto& q = hand.preshape(preshape);
   if (static_cast<int>(q.size()) != K.dof()) return hs;
   robot::forward_kinematics(K, data, q);
   const Pose tcp_inv = (data.link_poses[hand.palm_link] * hand.tcp).inverse();
@@ -192,6 +194,10 @@ struct PrismHit {
   Vec3 lo = Vec3::Zero(), hi = Vec3::Zero();  // (u, v, w) range of the touching region (tol > 0)
   // The same over every facet within tol (facing the sweep or not), and their mean normal.
   Vec3 lo_all = Vec3::Zero(), hi_all = Vec3::Zero(), normal_all = Vec3::Zero();
+  // Distinct outward normals of the facing facets within tol (at most kMaxFacets).
+  static constexpr int kMaxFacets = 6;
+  Vec3 facets[kMaxFacets];
+  int n_facets = 0;
 };
 PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, const Vec3& V,
                      const Vec3& W, double u0, double u1, double v0, double v1, double w_min,
@@ -286,6 +292,12 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
     }
     if (-obj.mesh.face_normal(f).dot(W) < facing_cos) return cut;  // not facing the sweep
     r.normal += obj.mesh.face_area(f) * obj.mesh.face_normal(f);
+    {
+      const Vec3 fn = obj.mesh.face_normal(f);
+      bool dup = false;
+      for (int i = 0; i < r.n_facets; ++i) dup |= r.facets[i].dot(fn) > 0.999;
+      if (!dup && r.n_facets < PrismHit::kMaxFacets) r.facets[r.n_facets++] = fn;
+    }
     for (int i = 0; i < n; ++i) {
       if (poly[i].z() > cut) continue;
       r.lo = r.lo.cwiseMin(poly[i]);
@@ -483,6 +495,407 @@ bool approach_check(const ObjectContext& obj, const Vec3& centre, const Vec3& ap
   return true;
 }
 
+// ---- Articulated hands: the driver's approach and closing predicted with rays ---------------
+//
+// The driver (approach_and_close) moves the opened hand along the approach until a link
+// touches, then closes every closing joint at its rate; a link that touches stops the joints
+// that move it, the others go on. A virtual jaw (fingers merged per side) predicts neither
+// where the approach stops nor where the fingers land: on a small part fingers 1 and 2 (beside
+// the closing line) slide past its sides, the palm touches first at another depth, the capsules
+// meet the part low on the proximal links. ClosingModel predicts both and lets the real force
+// closure test decide: (1) the approach: the palm's boxes and each finger capsule (two boxes per
+// capsule, its halves' bounds) swept along the approach (exact prism sweeps) give the depth of
+// the first touch, and the palm's touching region (a patch of four point contacts, or one soft
+// contact) when the palm stops first; (2) the closing: the joints advance in steps of at most
+// `kStepLength` of link motion (forward kinematics of the real chain); per step each moving
+// capsule casts a ray along its leading line (its axis moved one radius toward its motion, on to
+// the tip's cap) and one along its tip's path since the last step; the first hit is that link's
+// contact (point, face normal: a soft contact as the driver makes), and its joints stop;
+// (3) at least two fingers must touch, and the predicted contacts (μ × fc_friction_fraction)
+// must be force closure (quality::is_force_closure, torque radius of the object).
+// One joint of a finger link's chain (palm → link): fixed origin, then the joint's motion.
+struct ChainStep {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // origin rotation
+  Vec3 t = Vec3::Zero();                            // origin translation
+  Vec3 axis = Vec3::UnitX();
+  int type = 0;  // 0 fixed, 1 revolute, 2 prismatic
+  int q = -1;    // q index driving it (mimic: the lead's), -1 fixed
+  double gain = 1, offset = 0;
+};
+struct ClosingLink {
+  std::vector<ChainStep> chain;
+  std::vector<int> qs;                          // closing q indices that move it
+  std::vector<std::pair<Vec3, Vec3>> segments;  // capsule axes (base end, tip end), link frame
+  std::vector<double> radii;
+};
+struct ClosingFinger {
+  std::vector<ClosingLink> links;  // palm outward
+  std::vector<int> qs;             // its closing q indices
+  double step = 0;                 // closing time per step
+  int max_steps = 0;               // steps until its closing joints are at their limits
+};
+struct ClosingModel {
+  bool ok = false;
+  std::vector<double> q0, rate, lo, hi;
+  std::vector<ClosingFinger> fingers;
+  std::vector<TcpBox> palm_boxes, finger_boxes;  // TCP frame at the preshape
+};
+constexpr double kStepLength = 0.008;  // m: largest motion of a capsule point per closing step
+constexpr int kBisections = 2;         // refinements of a touch found between two steps
+
+// Pose of a finger link in the palm frame at q.
+void chain_pose(const ClosingLink& cl, const std::vector<double>& q, Eigen::Matrix3d& R, Vec3& t) {
+  R.setIdentity();
+  t.setZero();
+  for (const auto& c : cl.chain) {
+    t += R * c.t;
+    R = R * c.R;
+    if (c.type == 0 || c.q < 0) continue;
+    const double v = c.gain * q[c.q] + c.offset;
+    if (c.type == 1) {
+      R = R * Eigen::AngleAxisd(v, c.axis).toRotationMatrix();
+    } else {
+      t += R * (v * c.axis);
+    }
+  }
+}
+
+ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
+  ClosingModel m;
+  const auto& K = hand.kinematics;
+  if (hand.palm_link < 0 || hand.closing.empty()) return m;
+  m.q0 = hand.preshape(preshape);
+  if (static_cast<int>(m.q0.size()) != K.dof()) return m;
+  const int nq = K.dof();
+  m.rate.assign(nq, 0.0);
+  std::vector<int> entries;
+  const auto sem = hand.preshape_semantics.find(preshape);
+  if (sem != hand.preshape_semantics.end()) entries = sem->second.close;
+  if (entries.empty())
+    for (std::size_t e = 0; e < hand.closing.size(); ++e) entries.push_back(static_cast<int>(e));
+  for (int e : entries) {
+    const auto& cj = hand.closing[e];
+    m.rate[cj.q_index] = cj.direction * cj.ratio;
+    // Only revolute fingers are predicted (parallel jaws have their exact sweeps).
+    if (K.joints[K.q_joints[cj.q_index]].type == robot::JointType::kPrismatic) return m;
+  }
+  m.lo.assign(nq, -1e9);
+  m.hi.assign(nq, 1e9);
+  for (int i = 0; i < nq; ++i) {
+    const auto& J = K.joints[K.q_joints[i]];
+    if (J.has_position_limits) m.lo[i] = J.lower, m.hi[i] = J.upper;
+  }
+  std::vector<int> finger_of_root(K.links.size(), -1);
+  for (std::size_t l = 0; l < K.links.size(); ++l) {
+    ClosingLink cl;
+    int root = -1;
+    bool from_palm = false;
+    for (int j = K.links[l].parent_joint; j >= 0;
+         j = K.links[K.joints[j].parent_link].parent_joint) {
+      const auto& J = K.joints[j];
+      ChainStep c;
+      c.R = J.origin.linear();
+      c.t = J.origin.translation();
+      c.axis = J.axis;
+      if (J.type == robot::JointType::kRevolute || J.type == robot::JointType::kContinuous)
+        c.type = 1;
+      else if (J.type == robot::JointType::kPrismatic)
+        c.type = 2;
+      if (c.type != 0) {
+        c.q = K.joints[J.mimic ? J.mimic->joint : j].q_index;
+        if (J.mimic) c.gain = J.mimic->multiplier, c.offset = J.mimic->offset;
+        if (c.q >= 0 && m.rate[c.q] != 0) cl.qs.push_back(c.q);
+      }
+      cl.chain.push_back(c);
+      if (J.parent_link == hand.palm_link) {
+        root = J.child_link;
+        from_palm = true;
+        break;
+      }
+    }
+    if (!from_palm || cl.qs.empty() || K.links[l].collision.empty()) continue;
+    std::reverse(cl.chain.begin(), cl.chain.end());
+    for (const auto& g : K.links[l].collision) {
+      if (g.kind != robot::Geometry::Kind::kCapsule && g.kind != robot::Geometry::Kind::kSphere)
+        return m;  // the driver needs round fingers (it throws); nothing to predict
+      const double half = g.kind == robot::Geometry::Kind::kCapsule ? 0.5 * g.length : 0.0;
+      Vec3 a = g.origin * Vec3(0, 0, -half), b = g.origin * Vec3(0, 0, half);
+      if (a.norm() > b.norm()) std::swap(a, b);  // base end nearer the link's joint
+      cl.segments.emplace_back(a, b);
+      cl.radii.push_back(g.radius);
+    }
+    if (finger_of_root[root] < 0) {
+      finger_of_root[root] = static_cast<int>(m.fingers.size());
+      m.fingers.emplace_back();
+    }
+    auto& f = m.fingers[finger_of_root[root]];
+    for (int q : cl.qs)
+      if (std::find(f.qs.begin(), f.qs.end(), q) == f.qs.end()) f.qs.push_back(q);
+    f.links.push_back(std::move(cl));
+  }
+  if (m.fingers.size() < 2) return m;
+  const Pose tcp_inv = hand.tcp.inverse();  // palm frame → TCP frame
+  m.palm_boxes = hand_shape(hand, preshape).palm;
+  for (auto& f : m.fingers) {
+    // Sweep boxes of the capsules: each half of a capsule's axis bounded, grown by its radius.
+    Eigen::Matrix3d R;
+    Vec3 t;
+    double tau_max = 0;
+    for (int q : f.qs)
+      tau_max = std::max(
+          tau_max, (m.rate[q] > 0 ? m.hi[q] - m.q0[q] : m.q0[q] - m.lo[q]) / std::abs(m.rate[q]));
+    std::vector<double> q1 = m.q0;
+    const double dt = 1e-4;
+    for (int q : f.qs) q1[q] += m.rate[q] * dt;
+    double speed = 0;
+    for (const auto& cl : f.links) {
+      chain_pose(cl, m.q0, R, t);
+      Eigen::Matrix3d R1;
+      Vec3 t1;
+      chain_pose(cl, q1, R1, t1);
+      for (std::size_t g = 0; g < cl.segments.size(); ++g) {
+        const Vec3 a = tcp_inv * (R * cl.segments[g].first + t);
+        const Vec3 b = tcp_inv * (R * cl.segments[g].second + t);
+        for (int half = 0; half < 2; ++half) {
+          const Vec3 u = half == 0 ? a : Vec3(0.5 * (a + b));
+          const Vec3 v = half == 0 ? Vec3(0.5 * (a + b)) : b;
+          TcpBox box;
+          box.lo = u.cwiseMin(v) - Vec3::Constant(cl.radii[g]);
+          box.hi = u.cwiseMax(v) + Vec3::Constant(cl.radii[g]);
+          m.finger_boxes.push_back(box);
+        }
+        // The leading line lies a radius off the axis: 1.5 × the ends' speed bounds it for
+        // links longer than two radii.
+        for (const Vec3* e : {&cl.segments[g].first, &cl.segments[g].second})
+          speed = std::max(speed, 1.5 * ((R1 * *e + t1) - (R * *e + t)).norm() / dt);
+      }
+    }
+    if (!(speed > 0) || !(tau_max > 0) || !std::isfinite(tau_max)) return m;
+    f.step = kStepLength / speed;
+    f.max_steps = static_cast<int>(std::ceil(tau_max / f.step)) + 1;
+    if (f.max_steps > 100000) return m;
+  }
+  m.ok = true;
+  return m;
+}
+
+// Scratch state of a closing prediction (allocation-free once warm).
+struct ClosingPrediction {
+  std::vector<double> q, q_prev, q_mid;
+  std::vector<char> active, touched;
+  std::vector<quality::Contact> contacts;
+  quality::QualityWorkspace ws;
+};
+
+enum class PredictFail { kNone, kApproach, kFingers, kNotFc };
+
+// First hit of a capsule (axis a → b, radius r, moving along `motion`) with the object along
+// its leading lines: the axis moved one radius toward the motion, and that line moved ±0.7
+// radius sideways (across the motion); each on through the tip's cap.
+geometry::RayHit leading_hit(const ObjectContext& obj, const Vec3& a, const Vec3& b, double r,
+                             const Vec3& motion) {
+  geometry::RayHit hit;
+  Vec3 axis = b - a;
+  const double len = axis.norm();
+  if (len < 1e-12) return hit;
+  axis /= len;
+  Vec3 mv = motion - motion.dot(axis) * axis;
+  if (mv.norm() < 1e-12) return hit;
+  mv.normalize();
+  const Vec3 side = axis.cross(mv);
+  geometry::Ray ray;
+  ray.dir = axis;
+  ray.tmin = 0;
+  ray.tmax = len + r;
+  for (const double s : {0.0, 0.7, -0.7}) {
+    ray.origin = a + r * (std::sqrt(1 - s * s) * mv + s * side);
+    const auto h = obj.rays.intersect(ray);
+    if (h.hit && (!hit.hit || h.t < hit.t)) hit = h;
+  }
+  return hit;
+}
+
+// Predicts approach_and_close for the TCP frame (X, Y, Z) whose approach line passes `start`,
+// and tests the predicted contacts for force closure. `depth` gets the TCP depth where the
+// approach stops.
+PredictFail predict_closing(const ObjectContext& obj, const HandModel& hand, const ClosingModel& m,
+                            ClosingPrediction& w, const Vec3& start, const Vec3& X, const Vec3& Y,
+                            const Vec3& Z, double friction, double& depth) {
+  const double L = obj.mesh.bounds().diagonal() + 1.0;
+  double d = std::numeric_limits<double>::infinity();
+  const TcpBox* first = nullptr;
+  bool palm_first = false;
+  for (const auto* boxes : {&m.palm_boxes, &m.finger_boxes}) {
+    for (const auto& b : *boxes) {
+      const auto h =
+          prism_sweep(obj, start, X, Y, Z, b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), -L, L, 0);
+      if (h.found && h.w - b.hi.z() < d) {
+        d = h.w - b.hi.z();
+        first = &b;
+        palm_first = boxes == &m.palm_boxes;
+      }
+    }
+  }
+  if (first == nullptr) return PredictFail::kApproach;
+  depth = d;
+  w.contacts.clear();
+  const double gamma = hand.contact == hand::ContactKind::kSoftFinger ? hand.torsional_friction : 0;
+  auto add = [&](const Vec3& p, const Vec3& inward, bool soft) {
+    quality::Contact c;
+    c.point = p;
+    c.normal = inward;
+    c.friction = friction;
+    if (soft && gamma > 0) {
+      c.model = quality::ContactModel::kSoftFinger;
+      c.torsional_friction = gamma;
+    }
+    w.contacts.push_back(c);
+  };
+  // The palm resting on the part: a patch (four point contacts at the corners of the touching
+  // region) when the facets within 10 µm span an area; else one soft contact whose normal the
+  // driver takes from one of the facets meeting there, so every one of them is tried below.
+  PrismHit palm_hit;
+  int palm_contact = -1;
+  if (palm_first) {
+    const TcpBox& b = *first;
+    palm_hit =
+        prism_sweep(obj, start, X, Y, Z, b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), -L, L, 1e-5, 1e-9);
+    const auto& h = palm_hit;
+    if (h.found && h.n_facets > 0) {
+      const double ex = h.hi.x() - h.lo.x(), ey = h.hi.y() - h.lo.y();
+      if (ex > 1e-3 && ey > 1e-3) {
+        for (int c = 0; c < 4; ++c)
+          add(start + ((c & 1) ? h.hi.x() : h.lo.x()) * X + ((c & 2) ? h.hi.y() : h.lo.y()) * Y +
+                  h.w * Z,
+              -h.normal, false);
+      } else {
+        palm_contact = static_cast<int>(w.contacts.size());
+        add(start + 0.5 * (h.lo.x() + h.hi.x()) * X + 0.5 * (h.lo.y() + h.hi.y()) * Y + h.w * Z,
+            -h.facets[0], true);
+      }
+    }
+  }
+  // The closing, finger by finger (their chains are independent).
+  Pose tcp = Pose::Identity();
+  tcp.linear().col(0) = X;
+  tcp.linear().col(1) = Y;
+  tcp.linear().col(2) = Z;
+  tcp.translation() = start + d * Z;
+  const Pose palm = tcp * hand.tcp.inverse();
+  const Eigen::Matrix3d PR = palm.linear();
+  const Vec3 Pt = palm.translation();
+  const int nq = static_cast<int>(m.q0.size());
+  w.q = m.q0;
+  w.active.assign(nq, 0);
+  int fingers_touched = 0;
+  const int nf = static_cast<int>(m.fingers.size());
+  for (int fi = 0; fi < nf; ++fi) {
+    if (fingers_touched + (nf - fi) < 2) break;  // too few fingers left to touch
+    const auto& f = m.fingers[fi];
+    for (int q : f.qs) w.active[q] = 1;
+    w.touched.assign(f.links.size(), 0);
+    bool finger_touched = false;
+    Eigen::Matrix3d R;
+    Vec3 t;
+    for (int step = 0; step < f.max_steps; ++step) {
+      w.q_prev = w.q;
+      bool moved = false;
+      for (int q : f.qs) {
+        if (!w.active[q]) continue;
+        const double qn = w.q[q] + m.rate[q] * f.step;
+        w.q[q] = std::clamp(qn, m.lo[q], m.hi[q]);
+        if (w.q[q] != qn) w.active[q] = 0;  // at its limit
+        moved = true;
+      }
+      if (!moved) break;
+      bool stop = false;
+      for (std::size_t li = 0; li < f.links.size(); ++li) {
+        if (w.touched[li]) continue;
+        const auto& cl = f.links[li];
+        bool moving = false;
+        for (int q : cl.qs) moving |= w.q[q] != w.q_prev[q];
+        if (!moving) continue;
+        for (std::size_t g = 0; g < cl.segments.size() && !w.touched[li]; ++g) {
+          // Segment and its motion since the last step, object frame, at q (or between).
+          auto seg = [&](const std::vector<double>& q, Vec3& a, Vec3& b) {
+            chain_pose(cl, q, R, t);
+            a = PR * (R * cl.segments[g].first + t) + Pt;
+            b = PR * (R * cl.segments[g].second + t) + Pt;
+          };
+          Vec3 a0, b0, a1, b1;
+          seg(w.q_prev, a0, b0);
+          seg(w.q, a1, b1);
+          const double r = cl.radii[g];
+          auto probe = [&](const Vec3& a, const Vec3& b, const Vec3& pa, const Vec3& pb) {
+            geometry::RayHit h = leading_hit(obj, a, b, r, 0.5 * (a + b) - 0.5 * (pa + pb));
+            if (!h.hit) {
+              const Vec3 path = b - pb;
+              if (path.norm() > 1e-12) {
+                geometry::Ray ray;
+                ray.origin = pb;
+                ray.dir = path.normalized();
+                ray.tmin = 0;
+                ray.tmax = path.norm() + r;
+                h = obj.rays.intersect(ray);
+              }
+            }
+            return h;
+          };
+          geometry::RayHit hit = probe(a1, b1, a0, b0);
+          if (!hit.hit) continue;
+          // Bisect between the two steps for where the touch begins.
+          double lo_f = 0, hi_f = 1;
+          for (int k = 0; k < kBisections; ++k) {
+            const double mid = 0.5 * (lo_f + hi_f);
+            w.q_mid = w.q_prev;
+            for (int q : f.qs) w.q_mid[q] = w.q_prev[q] + mid * (w.q[q] - w.q_prev[q]);
+            Vec3 am, bm;
+            seg(w.q_mid, am, bm);
+            const auto h = probe(am, bm, a0, b0);
+            if (h.hit) {
+              hit = h;
+              hi_f = mid;
+            } else {
+              lo_f = mid;
+            }
+          }
+          // The driver's contact normal: from the capsule's axis to the touching point (the
+          // face normal only where a face touches squarely; edges and corners push radially).
+          Vec3 am, bm;
+          {
+            w.q_mid = w.q_prev;
+            for (int q : f.qs) w.q_mid[q] = w.q_prev[q] + hi_f * (w.q[q] - w.q_prev[q]);
+            seg(w.q_mid, am, bm);
+          }
+          const Vec3 ab = bm - am;
+          const double s_ax =
+              std::clamp((hit.point - am).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+          Vec3 nrm = hit.point - (am + s_ax * ab);
+          nrm = nrm.norm() > 1e-9 ? Vec3(nrm.normalized()) : Vec3(-hit.normal);
+          add(hit.point, nrm, true);
+          w.touched[li] = 1;
+          finger_touched = true;
+          for (int q : cl.qs) w.active[q] = 0;
+          stop = true;
+        }
+      }
+      (void)stop;
+    }
+    for (int q : f.qs) w.active[q] = 0;
+    fingers_touched += finger_touched;
+  }
+  if (fingers_touched < 2) return PredictFail::kFingers;
+  quality::QualitySettings qs;
+  qs.wrench.torque_center = obj.info.center_of_mass;
+  qs.wrench.torque_radius = std::max(obj.info.max_radius, 1e-6);
+  const int tries = palm_contact >= 0 ? palm_hit.n_facets : 1;
+  for (int k = 0; k < tries; ++k) {
+    if (palm_contact >= 0) w.contacts[palm_contact].normal = -palm_hit.facets[k];
+    if (!quality::is_force_closure(w.contacts, qs, w.ws)) return PredictFail::kNotFc;
+  }
+  return PredictFail::kNone;
+}
+
 // One grasp site a medial planner found: where, which kind, the directions that define the
 // approach family.
 struct Site {
@@ -570,10 +983,19 @@ class MedialBase : public CandidateGenerator {
   double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
+  // Articulated hands: the closing predicted with rays (ClosingModel); off: the virtual jaw or
+  // approach line alone decides.
+  bool predict_closing_ = true;
+  double fc_friction_fraction_ = 1.0;  // μ of the predicted contacts, × the hand's
+  ClosingModel closing_;
+  std::unique_ptr<ClosingPrediction> prediction_;
+  const HandModel* hand_ = nullptr;
   Deadline deadline_;
   struct {
     long checked = 0, emitted = 0, realigned = 0, from_balls = 0, repeats = 0;
     long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
+    long predicted = 0, flipped = 0;
+    long predict_fail[4] = {0, 0, 0, 0};  // -, approach, fingers, not FC
   } stats_;
 
   nlohmann::json base_settings() const {
@@ -585,7 +1007,9 @@ class MedialBase : public CandidateGenerator {
             {"prechecks", prechecks_},
             {"cone_fraction", cone_fraction_},
             {"width_factor", width_factor_},
-            {"skip_repeats", skip_repeats_}};
+            {"skip_repeats", skip_repeats_},
+            {"predict_closing", predict_closing_ && closing_.ok},
+            {"fc_friction_fraction", fc_friction_fraction_}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
@@ -614,6 +1038,13 @@ class MedialBase : public CandidateGenerator {
     cursor_ = 0;
     round_ = 0;
     shape_ = hand_shape(hand);
+    hand_ = &hand;
+    closing_ = {};
+    prediction_.reset();
+    if (predict_closing_ && !shape_.parallel) {
+      closing_ = closing_model(hand, closing_preshape().empty() ? "open" : closing_preshape());
+      if (closing_.ok) prediction_ = std::make_unique<ClosingPrediction>();
+    }
     cone_cos_ = std::cos(cone_fraction_ * std::atan(hand.friction));
     centre_cone_cos_ = std::cos(std::atan(hand.friction));
     deadline_ = deadline;
@@ -696,7 +1127,8 @@ class MedialBase : public CandidateGenerator {
       // A slide past the end of the feature leaves the object: stay at the site. (Jaw
       // pre-checks find that themselves: from outside, the rays along the closing axis enter
       // the part instead of leaving it, and fail the cone test.)
-      if (prechecks_ && !(shape_.parallel || (shape_.virtual_jaw && virtual_jaw_)) &&
+      if (prechecks_ &&
+          !(shape_.parallel || (shape_.virtual_jaw && virtual_jaw_ && !prediction_)) &&
           !object_->bvh.inside(c.start_point))
         c.start_point = s.center;
     }
@@ -734,7 +1166,7 @@ class MedialBase : public CandidateGenerator {
       return detail::approach_clear(*object_, centre, c.approach, closing, half_aperture_,
                                     clearance_);
     }
-    if (shape_.parallel || (shape_.virtual_jaw && virtual_jaw_)) {
+    if (shape_.parallel || (shape_.virtual_jaw && virtual_jaw_ && !prediction_)) {
       const double max_retreat = shape_.parallel ? max_retreat_ : 1.0;  // approach: any depth
       auto j = jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth, max_retreat,
                          cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
@@ -759,14 +1191,41 @@ class MedialBase : public CandidateGenerator {
         return false;
       }
       c.depth = j.depth;
-      return true;
+      return shape_.parallel || check_prediction(c);
     }
     if (!approach_check(*object_, centre, c.approach, closing, half_aperture_, s.radius,
                         clearance_)) {
       ++stats_.fail[0];
       return false;
     }
-    return true;
+    return check_prediction(c);
+  }
+
+  // Articulated hands: the predicted approach and closing must give force closure, with the
+  // candidate's roll or (finger 3 on the other side) turned by 180°. Sets the depth to where
+  // the approach is predicted to stop (the driver starts its standoff behind it).
+  bool check_prediction(GraspCandidate& c) {
+    if (!prediction_) return true;
+    PredictFail fail = PredictFail::kNone;
+    for (int flip = 0; flip < 2; ++flip) {
+      const double roll = c.roll + flip * M_PI;
+      GraspCandidate t = c;
+      t.roll = roll;
+      const Pose P = candidate_tcp_pose(t, 0);
+      double depth = 0;
+      ++stats_.predicted;
+      fail = predict_closing(*object_, *hand_, closing_, *prediction_, c.start_point,
+                             P.linear().col(0), P.linear().col(1), P.linear().col(2),
+                             fc_friction_fraction_ * hand_->friction, depth);
+      if (fail == PredictFail::kNone) {
+        c.roll = std::remainder(roll, 2 * M_PI);
+        c.depth = depth;
+        stats_.flipped += flip;
+        return true;
+      }
+    }
+    ++stats_.predict_fail[static_cast<int>(fail)];
+    return false;
   }
 
   bool do_next(GraspCandidate& c) override {
@@ -856,7 +1315,12 @@ class MedialBase : public CandidateGenerator {
                           {"fail_retreat", stats_.fail[1]},
                           {"fail_miss", stats_.fail[2]},
                           {"fail_width", stats_.fail[3]},
-                          {"fail_cone", stats_.fail[4]}}
+                          {"fail_cone", stats_.fail[4]},
+                          {"predictions", stats_.predicted},
+                          {"predicted_flipped", stats_.flipped},
+                          {"predict_fail_approach", stats_.predict_fail[1]},
+                          {"predict_fail_fingers", stats_.predict_fail[2]},
+                          {"predict_fail_not_fc", stats_.predict_fail[3]}}
         .dump();
   }
 };

@@ -133,5 +133,57 @@ TEST(MedialPrechecksArticulated, BothPlannersProposeAndHoldWithBothArticulatedHa
   }
 }
 
+// Articulated hands with revolute capsule fingers (the Barrett-like hand) are pre-checked by
+// predicting the driver's approach and closing with rays (medial.cpp, ClosingModel): the
+// predicted first touch of the approach is where the driver's approach stops (the candidate's
+// depth), and the predicted contacts are force closure, so the closed hand almost always is.
+class MedialBarrett : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(MedialBarrett, PredictedApproachStopsWhereTheDriverStopsAndClosesToForceClosure) {
+  static const hand::HandModel barrett = hand::load_hand_by_name("barrett_bh8");
+  const std::vector<geometry::TriangleMesh> meshes = {
+      geometry::make_box(Vec3(0.05, 0.07, 0.12), 2), geometry::make_cylinder(0.03, 0.1, 48),
+      geometry::make_box(Vec3(0.03, 0.04, 0.05), 2)};
+  for (std::size_t m = 0; m < meshes.size(); ++m) {
+    const ObjectContext obj(meshes[m]);
+    PlanSettings s;
+    s.n = 1000000;
+    s.max_candidates = 40;
+    s.seed = 3;
+    s.preshape = "power_cylindrical";
+    s.record_candidates = true;
+    const auto r = plan_grasps(GetParam(), obj, barrett, s);
+    ASSERT_GE(r.candidates, 20) << "mesh " << m << " " << r.stats_json;
+    EXPECT_NE(r.settings_json.find("\"predict_closing\":true"), std::string::npos);
+    long stopped_at_prediction = 0;
+    for (const auto& rec : r.records) {
+      ASSERT_FALSE(rec.collision_rejected) << "mesh " << m;
+      const Pose predicted = candidate_tcp_pose(rec.candidate, rec.candidate.depth);
+      stopped_at_prediction += (rec.pose.translation() - predicted.translation()).norm() < 2e-3;
+    }
+    // The prediction sweeps boxes around the capsules (conservative: a tilted capsule's box
+    // can stop the approach a little early), so a few approaches run on past it.
+    EXPECT_GE(stopped_at_prediction, 0.9 * r.candidates) << "mesh " << m;
+    EXPECT_GE(r.fc_ratio, 0.95) << "mesh " << m << " " << r.stats_json;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(MedialPlanners, MedialBarrett, ::testing::Values("medial", "medial-grid"),
+                         [](const auto& info) {
+                           std::string n = info.param;
+                           for (auto& ch : n)
+                             if (ch == '-') ch = '_';
+                           return n;
+                         });
+
+// Parallel jaws keep their exact sweeps: no closing prediction.
+TEST(MedialBarrett, ParallelJawsAreNotPredicted) {
+  const ObjectContext box(geometry::make_box(Vec3(0.04, 0.06, 0.12), 2));
+  PlanSettings s;
+  s.max_candidates = 5;
+  const auto r = plan_grasps("medial-grid", box, hand_named("franka_hand"), s);
+  EXPECT_NE(r.settings_json.find("\"predict_closing\":false"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace pickplan::grasp
