@@ -17,6 +17,7 @@
 #include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/sampling.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/hand/detail/distance.hpp"
 #include "pickplan/quality/epsilon.hpp"
 #include "pickplan/robot/robot_model.hpp"
 
@@ -538,7 +539,14 @@ struct ClosingModel {
   bool ok = false;
   std::vector<double> q0, rate, lo, hi;
   std::vector<ClosingFinger> fingers;
-  std::vector<TcpBox> palm_boxes, finger_boxes;  // TCP frame at the preshape
+  std::vector<TcpBox> palm_boxes;     // TCP frame at the preshape
+  std::vector<Vec3> approach_points;  // fronts of the finger capsules, TCP frame
+  std::vector<TcpBox> capsule_boxes;  // boxes around the capsules' halves, TCP frame
+  struct Capsule {
+    Vec3 a, b;
+    double r;
+  };
+  std::vector<Capsule> capsules;  // the finger capsules at the preshape, TCP frame
 };
 constexpr double kStepLength = 0.008;  // m: largest motion of a capsule point per closing step
 constexpr int kBisections = 2;         // refinements of a touch found between two steps
@@ -656,13 +664,39 @@ ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
       for (std::size_t g = 0; g < cl.segments.size(); ++g) {
         const Vec3 a = tcp_inv * (R * cl.segments[g].first + t);
         const Vec3 b = tcp_inv * (R * cl.segments[g].second + t);
-        for (int half = 0; half < 2; ++half) {
+        // Points of the capsule's front (toward the approach) over its footprint (the
+        // stadium it covers across the approach): along the axis at most half a radius apart
+        // across the approach, the axis itself and twelve directions 1.035 radius off it (so
+        // that a wall within a radius of the axis, at any angle, lies under one of them); each
+        // at the capsule's front height there (the highest of its spheres over that point,
+        // 256 along the axis; the equator's height just outside the footprint). Thin features
+        // between them are missed (predict_closing also checks the boxes' early estimate).
+        const double r = cl.radii[g];
+        m.capsules.push_back({a, b, r});
+        for (int half = 0; half < 2; ++half) {  // each half's bounds, grown by the radius
           const Vec3 u = half == 0 ? a : Vec3(0.5 * (a + b));
           const Vec3 v = half == 0 ? Vec3(0.5 * (a + b)) : b;
-          TcpBox box;
-          box.lo = u.cwiseMin(v) - Vec3::Constant(cl.radii[g]);
-          box.hi = u.cwiseMax(v) + Vec3::Constant(cl.radii[g]);
-          m.finger_boxes.push_back(box);
+          m.capsule_boxes.push_back(
+              {u.cwiseMin(v) - Vec3::Constant(r), u.cwiseMax(v) + Vec3::Constant(r)});
+        }
+        const double proj = std::hypot(b.x() - a.x(), b.y() - a.y());
+        const int n_axis = static_cast<int>(std::ceil(proj / (0.5 * r))) + 1;
+        auto front = [&](double x, double y) {
+          double h = -std::numeric_limits<double>::infinity();
+          for (int k = 0; k <= 256; ++k) {
+            const Vec3 c = a + (k / 256.0) * (b - a);
+            const double q = r * r - (x - c.x()) * (x - c.x()) - (y - c.y()) * (y - c.y());
+            if (q >= 0) h = std::max(h, c.z() + std::sqrt(q));
+          }
+          return h;
+        };
+        for (int k = 0; k < n_axis; ++k) {
+          const Vec3 c = a + (n_axis > 1 ? k / (n_axis - 1.0) : 0.0) * (b - a);
+          for (int j = -1; j < 12; ++j) {
+            const double ang = j * M_PI / 6, off = j < 0 ? 0.0 : 0.95 * r;
+            const double x = c.x() + off * std::cos(ang), y = c.y() + off * std::sin(ang);
+            m.approach_points.emplace_back(x, y, front(x, y));
+          }
         }
         // The leading line lies a radius off the axis: 1.5 × the ends' speed bounds it for
         // links longer than two radii.
@@ -682,7 +716,12 @@ ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
 // Scratch state of a closing prediction (allocation-free once warm).
 struct ClosingPrediction {
   std::vector<double> q, q_prev, q_mid;
-  std::vector<char> active, touched;
+  std::vector<char> stopped, touched;
+  std::vector<geometry::RayHit> hit;
+  std::vector<int> hit_link;  // link × 4 + capsule
+  std::vector<Vec3> prev_a, prev_b;
+  std::vector<geometry::Ray> rays;
+  std::vector<geometry::RayHit> ray_hits;
   std::vector<quality::Contact> contacts;
   quality::QualityWorkspace ws;
 };
@@ -690,8 +729,8 @@ struct ClosingPrediction {
 enum class PredictFail { kNone, kApproach, kFingers, kNotFc };
 
 // First hit of a capsule (axis a → b, radius r, moving along `motion`) with the object along
-// its leading lines: the axis moved one radius toward the motion, and that line moved ±0.7
-// radius sideways (across the motion); each on through the tip's cap.
+// its leading lines: on the front half of its surface (the axis moved one radius toward the
+// motion, and at ±45° and ±90° from it); each on through the tip's cap.
 geometry::RayHit leading_hit(const ObjectContext& obj, const Vec3& a, const Vec3& b, double r,
                              const Vec3& motion) {
   geometry::RayHit hit;
@@ -707,37 +746,23 @@ geometry::RayHit leading_hit(const ObjectContext& obj, const Vec3& a, const Vec3
   ray.dir = axis;
   ray.tmin = 0;
   ray.tmax = len + r;
-  for (const double s : {0.0, 0.7, -0.7}) {
-    ray.origin = a + r * (std::sqrt(1 - s * s) * mv + s * side);
+  // The front half of the capsule's surface: lines at 0°, ±45° and ±90° from the motion.
+  for (const double s : {0.0, M_SQRT1_2, -M_SQRT1_2, 1.0, -1.0}) {
+    ray.origin = a + r * (std::sqrt(std::max(0.0, 1 - s * s)) * mv + s * side);
     const auto h = obj.rays.intersect(ray);
     if (h.hit && (!hit.hit || h.t < hit.t)) hit = h;
   }
   return hit;
 }
 
-// Predicts approach_and_close for the TCP frame (X, Y, Z) whose approach line passes `start`,
-// and tests the predicted contacts for force closure. `depth` gets the TCP depth where the
-// approach stops.
-PredictFail predict_closing(const ObjectContext& obj, const HandModel& hand, const ClosingModel& m,
-                            ClosingPrediction& w, const Vec3& start, const Vec3& X, const Vec3& Y,
-                            const Vec3& Z, double friction, double& depth) {
+// The closing from TCP depth d on the approach line through `start` (frame X, Y, Z), with the
+// palm resting on the part (its box `palm_box`) or not (nullptr); then the force closure test.
+PredictFail predict_at(const ObjectContext& obj, const HandModel& hand, const ClosingModel& m,
+                       ClosingPrediction& w, const Vec3& start, const Vec3& X, const Vec3& Y,
+                       const Vec3& Z, double friction, double d, const TcpBox* palm_box) {
   const double L = obj.mesh.bounds().diagonal() + 1.0;
-  double d = std::numeric_limits<double>::infinity();
-  const TcpBox* first = nullptr;
-  bool palm_first = false;
-  for (const auto* boxes : {&m.palm_boxes, &m.finger_boxes}) {
-    for (const auto& b : *boxes) {
-      const auto h =
-          prism_sweep(obj, start, X, Y, Z, b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), -L, L, 0);
-      if (h.found && h.w - b.hi.z() < d) {
-        d = h.w - b.hi.z();
-        first = &b;
-        palm_first = boxes == &m.palm_boxes;
-      }
-    }
-  }
-  if (first == nullptr) return PredictFail::kApproach;
-  depth = d;
+  const bool palm_first = palm_box != nullptr;
+  const TcpBox* first = palm_box;
   w.contacts.clear();
   const double gamma = hand.contact == hand::ContactKind::kSoftFinger ? hand.torsional_friction : 0;
   auto add = [&](const Vec3& p, const Vec3& inward, bool soft) {
@@ -756,7 +781,7 @@ PredictFail predict_closing(const ObjectContext& obj, const HandModel& hand, con
   // driver takes from one of the facets meeting there, so every one of them is tried below.
   PrismHit palm_hit;
   int palm_contact = -1;
-  if (palm_first) {
+  if (palm_first && first != nullptr) {
     const TcpBox& b = *first;
     palm_hit =
         prism_sweep(obj, start, X, Y, Z, b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), -L, L, 1e-5, 1e-9);
@@ -786,102 +811,130 @@ PredictFail predict_closing(const ObjectContext& obj, const HandModel& hand, con
   const Vec3 Pt = palm.translation();
   const int nq = static_cast<int>(m.q0.size());
   w.q = m.q0;
-  w.active.assign(nq, 0);
+  w.stopped.assign(nq, 0);
   int fingers_touched = 0;
   const int nf = static_cast<int>(m.fingers.size());
+  Eigen::Matrix3d R;
+  Vec3 t;
+  // Capsule g of link cl at q, object frame.
+  auto seg = [&](const ClosingLink& cl, std::size_t g, const std::vector<double>& q, Vec3& a,
+                 Vec3& b) {
+    chain_pose(cl, q, R, t);
+    a = PR * (R * cl.segments[g].first + t) + Pt;
+    b = PR * (R * cl.segments[g].second + t) + Pt;
+  };
+  // Does the capsule (now a → b, before pa → pb) touch the object: its leading lines, then its
+  // tip's path (on through the cap).
+  auto probe = [&](const Vec3& a, const Vec3& b, const Vec3& pa, const Vec3& pb, double r) {
+    geometry::RayHit h = leading_hit(obj, a, b, r, 0.5 * (a + b) - 0.5 * (pa + pb));
+    if (!h.hit) {
+      const Vec3 path = b - pb;
+      if (path.norm() > 1e-12) {
+        geometry::Ray ray;
+        ray.origin = pb;
+        ray.dir = path.normalized();
+        ray.tmin = 0;
+        ray.tmax = path.norm() + r;
+        h = obj.rays.intersect(ray);
+      }
+    }
+    return h;
+  };
+  auto at = [&](const ClosingFinger& f, double frac) {  // q between the last two steps
+    w.q_mid = w.q_prev;
+    for (int q : f.qs) w.q_mid[q] = w.q_prev[q] + frac * (w.q[q] - w.q_prev[q]);
+  };
   for (int fi = 0; fi < nf; ++fi) {
     if (fingers_touched + (nf - fi) < 2) break;  // too few fingers left to touch
     const auto& f = m.fingers[fi];
-    for (int q : f.qs) w.active[q] = 1;
-    w.touched.assign(f.links.size(), 0);
+    const std::size_t nl = f.links.size();
+    w.touched.assign(nl, 0);
+    w.hit.resize(nl);
+    w.hit_link.resize(nl);
+    w.prev_a.resize(nl * 4);
+    w.prev_b.resize(nl * 4);
     bool finger_touched = false;
-    Eigen::Matrix3d R;
-    Vec3 t;
     for (int step = 0; step < f.max_steps; ++step) {
       w.q_prev = w.q;
       bool moved = false;
       for (int q : f.qs) {
-        if (!w.active[q]) continue;
-        const double qn = w.q[q] + m.rate[q] * f.step;
-        w.q[q] = std::clamp(qn, m.lo[q], m.hi[q]);
-        if (w.q[q] != qn) w.active[q] = 0;  // at its limit
-        moved = true;
+        if (w.stopped[q]) continue;
+        const double qn = std::clamp(w.q[q] + m.rate[q] * f.step, m.lo[q], m.hi[q]);
+        moved |= qn != w.q[q];
+        w.q[q] = qn;
       }
-      if (!moved) break;
-      bool stop = false;
-      for (std::size_t li = 0; li < f.links.size(); ++li) {
+      if (!moved) break;  // every joint stopped by a touch or at its limit
+      // The links (capsules) that touch by the end of this step.
+      int n_hit = 0;
+      for (std::size_t li = 0; li < nl; ++li) {
         if (w.touched[li]) continue;
         const auto& cl = f.links[li];
         bool moving = false;
         for (int q : cl.qs) moving |= w.q[q] != w.q_prev[q];
         if (!moving) continue;
-        for (std::size_t g = 0; g < cl.segments.size() && !w.touched[li]; ++g) {
-          // Segment and its motion since the last step, object frame, at q (or between).
-          auto seg = [&](const std::vector<double>& q, Vec3& a, Vec3& b) {
-            chain_pose(cl, q, R, t);
-            a = PR * (R * cl.segments[g].first + t) + Pt;
-            b = PR * (R * cl.segments[g].second + t) + Pt;
-          };
+        for (std::size_t g = 0; g < cl.segments.size() && g < 4; ++g) {
           Vec3 a0, b0, a1, b1;
-          seg(w.q_prev, a0, b0);
-          seg(w.q, a1, b1);
-          const double r = cl.radii[g];
-          auto probe = [&](const Vec3& a, const Vec3& b, const Vec3& pa, const Vec3& pb) {
-            geometry::RayHit h = leading_hit(obj, a, b, r, 0.5 * (a + b) - 0.5 * (pa + pb));
-            if (!h.hit) {
-              const Vec3 path = b - pb;
-              if (path.norm() > 1e-12) {
-                geometry::Ray ray;
-                ray.origin = pb;
-                ray.dir = path.normalized();
-                ray.tmin = 0;
-                ray.tmax = path.norm() + r;
-                h = obj.rays.intersect(ray);
-              }
-            }
-            return h;
-          };
-          geometry::RayHit hit = probe(a1, b1, a0, b0);
-          if (!hit.hit) continue;
-          // Bisect between the two steps for where the touch begins.
-          double lo_f = 0, hi_f = 1;
-          for (int k = 0; k < kBisections; ++k) {
-            const double mid = 0.5 * (lo_f + hi_f);
-            w.q_mid = w.q_prev;
-            for (int q : f.qs) w.q_mid[q] = w.q_prev[q] + mid * (w.q[q] - w.q_prev[q]);
-            Vec3 am, bm;
-            seg(w.q_mid, am, bm);
-            const auto h = probe(am, bm, a0, b0);
-            if (h.hit) {
-              hit = h;
-              hi_f = mid;
-            } else {
-              lo_f = mid;
-            }
+          seg(cl, g, w.q_prev, a0, b0);
+          seg(cl, g, w.q, a1, b1);
+          w.prev_a[li * 4 + g] = a0;
+          w.prev_b[li * 4 + g] = b0;
+          const auto h = probe(a1, b1, a0, b0, cl.radii[g]);
+          if (h.hit) {
+            w.hit[n_hit] = h;
+            w.hit_link[n_hit++] = static_cast<int>(li * 4 + g);
+            break;
           }
-          // The driver's contact normal: from the capsule's axis to the touching point (the
-          // face normal only where a face touches squarely; edges and corners push radially).
-          Vec3 am, bm;
-          {
-            w.q_mid = w.q_prev;
-            for (int q : f.qs) w.q_mid[q] = w.q_prev[q] + hi_f * (w.q[q] - w.q_prev[q]);
-            seg(w.q_mid, am, bm);
-          }
-          const Vec3 ab = bm - am;
-          const double s_ax =
-              std::clamp((hit.point - am).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
-          Vec3 nrm = hit.point - (am + s_ax * ab);
-          nrm = nrm.norm() > 1e-9 ? Vec3(nrm.normalized()) : Vec3(-hit.normal);
-          add(hit.point, nrm, true);
-          w.touched[li] = 1;
-          finger_touched = true;
-          for (int q : cl.qs) w.active[q] = 0;
-          stop = true;
         }
       }
-      (void)stop;
+      if (n_hit == 0) continue;
+      // Bisect for the first touch among them.
+      double lo_f = 0, hi_f = 1;
+      for (int k = 0; k < kBisections; ++k) {
+        const double mid = 0.5 * (lo_f + hi_f);
+        at(f, mid);
+        int n_mid = 0;
+        for (int i = 0; i < n_hit; ++i) {
+          const int li = w.hit_link[i] / 4, g = w.hit_link[i] % 4;
+          Vec3 am, bm;
+          seg(f.links[li], g, w.q_mid, am, bm);
+          const auto h =
+              probe(am, bm, w.prev_a[w.hit_link[i]], w.prev_b[w.hit_link[i]], f.links[li].radii[g]);
+          if (h.hit) {
+            w.hit[n_mid] = h;
+            w.hit_link[n_mid++] = w.hit_link[i];
+          }
+        }
+        if (n_mid > 0) {
+          hi_f = mid;
+          n_hit = n_mid;
+        } else {
+          lo_f = mid;
+        }
+      }
+      // The touching link that stops the most joints (a distal link stops its whole finger).
+      int pick = 0;
+      for (int i = 1; i < n_hit; ++i)
+        if (f.links[w.hit_link[i] / 4].qs.size() > f.links[w.hit_link[pick] / 4].qs.size())
+          pick = i;
+      const int li = w.hit_link[pick] / 4, g = w.hit_link[pick] % 4;
+      const auto& cl = f.links[li];
+      at(f, hi_f);
+      for (int q : f.qs) w.q[q] = w.q_mid[q];  // the joints stand where the touch began
+      // The driver's contact normal: from the capsule's axis to the touching point (the face
+      // normal only where a face touches squarely; edges and corners push radially).
+      Vec3 am, bm;
+      seg(cl, g, w.q, am, bm);
+      const geometry::RayHit& hit = w.hit[pick];
+      const Vec3 ab = bm - am;
+      const double s_ax =
+          std::clamp((hit.point - am).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+      Vec3 nrm = hit.point - (am + s_ax * ab);
+      nrm = nrm.norm() > 1e-9 ? Vec3(nrm.normalized()) : Vec3(-hit.normal);
+      add(hit.point, nrm, true);
+      w.touched[li] = 1;
+      finger_touched = true;
+      for (int q : cl.qs) w.stopped[q] = 1;
     }
-    for (int q : f.qs) w.active[q] = 0;
     fingers_touched += finger_touched;
   }
   if (fingers_touched < 2) return PredictFail::kFingers;
@@ -894,6 +947,77 @@ PredictFail predict_closing(const ObjectContext& obj, const HandModel& hand, con
     if (!quality::is_force_closure(w.contacts, qs, w.ws)) return PredictFail::kNotFc;
   }
   return PredictFail::kNone;
+}
+
+// Predicts approach_and_close for the TCP frame (X, Y, Z) whose approach line passes `start`,
+// and tests the predicted contacts for force closure. `depth` gets the TCP depth where the
+// approach is predicted to stop. The approach ends at the first touch of the palm (its boxes'
+// exact sweeps) or of a finger capsule, which lies between two estimates: rays along the
+// approach through points of the capsules' fronts (late: a steep wall that the capsule's side
+// meets between the points is missed) and the sweeps of boxes around the capsules (early).
+// When they differ by more than kDepthSlack the closing must hold from both depths.
+constexpr double kDepthSlack = 0.001;        // m
+constexpr double kApproachTolerance = 5e-5;  // m: the driver's contact tolerance
+constexpr int kApproachSteps = 64;
+PredictFail predict_closing(const ObjectContext& obj, const HandModel& hand, const ClosingModel& m,
+                            ClosingPrediction& w, const Vec3& start, const Vec3& X, const Vec3& Y,
+                            const Vec3& Z, double friction, double& depth) {
+  const double L = obj.mesh.bounds().diagonal() + 1.0;
+  const double inf = std::numeric_limits<double>::infinity();
+  double d_palm = inf, d_rays = inf, d_boxes = inf;
+  const TcpBox* palm_box = nullptr;
+  auto sweep = [&](const std::vector<TcpBox>& boxes, double& dmin, const TcpBox** which) {
+    for (const auto& b : boxes) {
+      const auto h =
+          prism_sweep(obj, start, X, Y, Z, b.lo.x(), b.hi.x(), b.lo.y(), b.hi.y(), -L, L, 0);
+      if (h.found && h.w - b.hi.z() < dmin) {
+        dmin = h.w - b.hi.z();
+        if (which != nullptr) *which = &b;
+      }
+    }
+  };
+  sweep(m.palm_boxes, d_palm, &palm_box);
+  // The finger capsules' fronts: rays along the approach (one packet).
+  w.rays.resize(m.approach_points.size());
+  w.ray_hits.resize(m.approach_points.size());
+  for (std::size_t i = 0; i < m.approach_points.size(); ++i) {
+    const Vec3& p = m.approach_points[i];
+    w.rays[i].origin = start + p.x() * X + p.y() * Y - L * Z;
+    w.rays[i].dir = Z;
+    w.rays[i].tmin = 0;
+    w.rays[i].tmax = 2 * L;
+  }
+  obj.rays.intersect(w.rays, w.ray_hits);
+  for (std::size_t i = 0; i < m.approach_points.size(); ++i) {
+    if (w.ray_hits[i].hit)
+      d_rays = std::min(d_rays, w.ray_hits[i].t - L - m.approach_points[i].z());
+  }
+  const double d_late = std::min(d_palm, d_rays);
+  if (!std::isfinite(d_late)) return PredictFail::kApproach;
+  sweep(m.capsule_boxes, d_boxes, nullptr);
+  const double d_early = std::min(d_palm, d_boxes);
+  // Between the two: conservative advancement of the capsules (exact capsule–mesh distances,
+  // as the driver's approach), from the early estimate where every capsule is still free.
+  double d = d_late;
+  if (d_late - d_early > kDepthSlack) {
+    double at = d_early;
+    for (int it = 0; it < kApproachSteps && at < d_late; ++it) {
+      double gap = d_late - at;
+      for (const auto& c : m.capsules) {
+        const Vec3 p0 = start + c.a.x() * X + c.a.y() * Y + (c.a.z() + at) * Z;
+        const Vec3 p1 = start + c.b.x() * X + c.b.y() * Y + (c.b.z() + at) * Z;
+        const auto dist =
+            hand::detail::capsule_mesh_distance(p0, p1, c.r, obj.mesh, obj.bvh, gap + 1e-3, 2e-3);
+        gap = std::min(gap, dist.distance);
+      }
+      if (gap < kApproachTolerance) break;
+      at += gap - 0.5 * kApproachTolerance;
+    }
+    d = std::min(at, d_late);
+  }
+  depth = d;
+  return predict_at(obj, hand, m, w, start, X, Y, Z, friction, d,
+                    d_palm <= d + kApproachTolerance ? palm_box : nullptr);
 }
 
 // One grasp site a medial planner found: where, which kind, the directions that define the
@@ -1590,6 +1714,23 @@ class Medial final : public MedialBase {
 }  // namespace
 
 namespace detail {
+PredictedClosing predict_articulated_closing(const ObjectContext& object,
+                                             const hand::HandModel& hand,
+                                             const std::string& preshape,
+                                             const GraspCandidate& candidate) {
+  PredictedClosing r;
+  const ClosingModel m = closing_model(hand, preshape);
+  if (!m.ok) return r;
+  r.modelled = true;
+  ClosingPrediction w;
+  const Pose P = candidate_tcp_pose(candidate, 0);
+  r.fail = static_cast<PredictedClosing::Fail>(
+      predict_closing(object, hand, m, w, candidate.start_point, P.linear().col(0),
+                      P.linear().col(1), P.linear().col(2), hand.friction, r.depth));
+  r.contacts = w.contacts;
+  return r;
+}
+
 std::unique_ptr<CandidateGenerator> make_medial() { return std::make_unique<Medial>(); }
 std::unique_ptr<CandidateGenerator> make_medial_grid() { return std::make_unique<MedialGrid>(); }
 }  // namespace detail

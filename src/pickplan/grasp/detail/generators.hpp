@@ -1,8 +1,11 @@
 #pragma once
 // Factories of the registered generators (generator.cpp's registry uses them).
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "pickplan/grasp/generator.hpp"
+#include "pickplan/quality/contact.hpp"
 
 namespace pickplan::grasp::detail {
 
@@ -12,6 +15,21 @@ namespace pickplan::grasp::detail {
 /// `clearance`. True when none hits: the palm and fingers likely do not start in collision.
 bool approach_clear(const ObjectContext& object, const Vec3& centre, const Vec3& approach,
                     const Vec3& closing, double half_width, double clearance);
+
+/// What the medial planners' pre-check for articulated hands (medial.cpp, ClosingModel)
+/// predicts for one candidate closed from `preshape`: where the approach from behind stops (TCP
+/// depth along the approach from the start point) and the contacts of the closed hand (inward
+/// normals, the hand's μ). For diagnostics and tests; the generators use the same code.
+struct PredictedClosing {
+  bool modelled = false;  ///< the hand has revolute capsule fingers (else nothing is predicted)
+  enum class Fail { kNone, kApproach, kFingers, kNotFc } fail = Fail::kNone;
+  double depth = 0;
+  std::vector<quality::Contact> contacts;
+};
+PredictedClosing predict_articulated_closing(const ObjectContext& object,
+                                             const hand::HandModel& hand,
+                                             const std::string& preshape,
+                                             const GraspCandidate& candidate);
 
 std::unique_ptr<CandidateGenerator> make_surface_normal();
 std::unique_ptr<CandidateGenerator> make_antipodal();
