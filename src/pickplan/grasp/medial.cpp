@@ -549,7 +549,7 @@ struct ClosingModel {
   std::vector<Capsule> capsules;  // the finger capsules at the preshape, TCP frame
 };
 constexpr double kStepLength = 0.008;  // m: largest motion of a capsule point per closing step
-constexpr int kBisections = 2;         // refinements of a touch found between two steps
+constexpr int kBisections = 4;         // refinements of a touch found between two steps
 
 // Pose of a finger link in the palm frame at q.
 void chain_pose(const ClosingLink& cl, const std::vector<double>& q, Eigen::Matrix3d& R, Vec3& t) {
@@ -924,13 +924,24 @@ PredictFail predict_at(const ObjectContext& obj, const HandModel& hand, const Cl
       // normal only where a face touches squarely; edges and corners push radially).
       Vec3 am, bm;
       seg(cl, g, w.q, am, bm);
+      // Where the touch lies: the closest point of the mesh to the capsule's axis (exact), its
+      // normal the direction from the axis (as the driver's); the ray hit if that fails.
       const geometry::RayHit& hit = w.hit[pick];
-      const Vec3 ab = bm - am;
-      const double s_ax =
-          std::clamp((hit.point - am).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
-      Vec3 nrm = hit.point - (am + s_ax * ab);
-      nrm = nrm.norm() > 1e-9 ? Vec3(nrm.normalized()) : Vec3(-hit.normal);
-      add(hit.point, nrm, true);
+      Vec3 point = hit.point, nrm = Vec3::Zero();
+      const auto cd = hand::detail::capsule_mesh_distance(am, bm, cl.radii[g], obj.mesh, obj.bvh,
+                                                          cl.radii[g] + 0.01, 1.0);
+      if (cd.triangle != geometry::ClosestPoint::kNoTriangle &&
+          (cd.on_mesh - cd.on_axis).norm() > 1e-9 && cd.distance < kStepLength) {
+        point = cd.on_mesh;
+        nrm = (cd.on_mesh - cd.on_axis).normalized();
+      } else {
+        const Vec3 ab = bm - am;
+        const double s_ax =
+            std::clamp((hit.point - am).dot(ab) / std::max(ab.squaredNorm(), 1e-300), 0.0, 1.0);
+        nrm = hit.point - (am + s_ax * ab);
+        nrm = nrm.norm() > 1e-9 ? Vec3(nrm.normalized()) : Vec3(-hit.normal);
+      }
+      add(point, nrm, true);
       w.touched[li] = 1;
       finger_touched = true;
       for (int q : cl.qs) w.stopped[q] = 1;
