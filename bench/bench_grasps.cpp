@@ -27,6 +27,7 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/grasp/detail/generators.hpp"
 #include "pickplan/grasp/evaluate.hpp"
 #include "pickplan/grasp/generator.hpp"
 #include "pickplan/hand/closing.hpp"
@@ -208,6 +209,21 @@ void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContex
       std::printf("      %-12s p (%6.1f %6.1f %6.1f) mm  n (%5.2f %5.2f %5.2f)%s\n",
                   ct.link >= 0 ? h.kinematics.links[ct.link].name.c_str() : "?", 1000 * p.x(),
                   1000 * p.y(), 1000 * p.z(), n.x(), n.y(), n.z(), ct.soft ? " soft" : "");
+    }
+    // The medial planners' prediction for the same candidate (articulated hands), in the frame
+    // of the predicted TCP.
+    const auto pr = grasp::detail::predict_articulated_closing(obj, h, c.preshape, c);
+    if (pr.modelled && r.planner.rfind("medial", 0) == 0) {
+      static const char* kFail[] = {"FC", "approach misses", "< 2 fingers", "not FC"};
+      const hand::Pose pinv = grasp::candidate_tcp_pose(c, pr.depth).inverse();
+      std::printf("      predicted: depth %.1f mm, %s\n", 1000 * pr.depth,
+                  kFail[static_cast<int>(pr.fail)]);
+      for (const auto& ct : pr.contacts) {
+        const hand::Vec3 p = pinv * ct.point, n = pinv.linear() * ct.normal;
+        std::printf("      %-12s p (%6.1f %6.1f %6.1f) mm  n (%5.2f %5.2f %5.2f)%s\n", "(pred)",
+                    1000 * p.x(), 1000 * p.y(), 1000 * p.z(), n.x(), n.y(), n.z(),
+                    ct.model == quality::ContactModel::kSoftFinger ? " soft" : "");
+      }
     }
   }
 }

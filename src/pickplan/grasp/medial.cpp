@@ -729,8 +729,8 @@ struct ClosingPrediction {
 enum class PredictFail { kNone, kApproach, kFingers, kNotFc };
 
 // First hit of a capsule (axis a → b, radius r, moving along `motion`) with the object along
-// its leading lines: on the front half of its surface (the axis moved one radius toward the
-// motion, and at ±45° and ±90° from it); each on through the tip's cap.
+// its leading lines: on the front half of its cylinder (the axis moved one radius toward the
+// motion, and at ±45° and ±90° from it), then from the tip out through its cap.
 geometry::RayHit leading_hit(const ObjectContext& obj, const Vec3& a, const Vec3& b, double r,
                              const Vec3& motion) {
   geometry::RayHit hit;
@@ -745,10 +745,19 @@ geometry::RayHit leading_hit(const ObjectContext& obj, const Vec3& a, const Vec3
   geometry::Ray ray;
   ray.dir = axis;
   ray.tmin = 0;
-  ray.tmax = len + r;
-  // The front half of the capsule's surface: lines at 0°, ±45° and ±90° from the motion.
+  ray.tmax = len;
+  // The front half of the capsule's cylinder: lines at 0°, ±45° and ±90° from the motion.
   for (const double s : {0.0, M_SQRT1_2, -M_SQRT1_2, 1.0, -1.0}) {
     ray.origin = a + r * (std::sqrt(std::max(0.0, 1 - s * s)) * mv + s * side);
+    const auto h = obj.rays.intersect(ray);
+    if (h.hit && (!hit.hit || h.t < hit.t)) hit = h;
+  }
+  if (hit.hit) return hit;
+  // The tip's cap: from the end of the axis out to the cap's apex and 45° toward the motion.
+  ray.origin = b;
+  ray.tmax = r;
+  for (const Vec3& d : {axis, Vec3((axis + mv).normalized())}) {
+    ray.dir = d;
     const auto h = obj.rays.intersect(ray);
     if (h.hit && (!hit.hit || h.t < hit.t)) hit = h;
   }
@@ -1105,6 +1114,8 @@ class MedialBase : public CandidateGenerator {
   static constexpr int kApproachTries = 8;
   static constexpr int kDeadVisits = 2;
   static constexpr int kBallTries = 2048;
+  static constexpr long kPredictionTrial = 256;
+  static constexpr double kPredictionMinPass = 0.02;
   int ball_fails_ = 0;
   bool prechecks_ = true;       // ray pre-checks (off: only the old free-approach test)
   double cone_fraction_ = 0.9;  // of the friction cone's half angle, for the pad contacts
@@ -1129,7 +1140,8 @@ class MedialBase : public CandidateGenerator {
   struct {
     long checked = 0, emitted = 0, realigned = 0, from_balls = 0, repeats = 0;
     long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
-    long predicted = 0, flipped = 0;
+    long predicted = 0, flipped = 0, predict_passed = 0;
+    bool prediction_off = false;
     long predict_fail[4] = {0, 0, 0, 0};  // -, approach, fingers, not FC
   } stats_;
 
@@ -1341,6 +1353,14 @@ class MedialBase : public CandidateGenerator {
   // the approach is predicted to stop (the driver starts its standoff behind it).
   bool check_prediction(GraspCandidate& c) {
     if (!prediction_) return true;
+    // A hand whose preshape the prediction almost never finds holding here (a flat open hand
+    // closing from far): after kPredictionTrial proposals with under kPredictionMinPass of
+    // them passing, the geometric checks alone decide (the predictions would only burn time).
+    if (stats_.predicted >= kPredictionTrial &&
+        stats_.predict_passed < kPredictionMinPass * stats_.predicted) {
+      stats_.prediction_off = true;
+      return true;
+    }
     PredictFail fail = PredictFail::kNone;
     for (int flip = 0; flip < 2; ++flip) {
       const double roll = c.roll + flip * M_PI;
@@ -1353,6 +1373,7 @@ class MedialBase : public CandidateGenerator {
                              P.linear().col(0), P.linear().col(1), P.linear().col(2),
                              fc_friction_fraction_ * hand_->friction, depth);
       if (fail == PredictFail::kNone) {
+        ++stats_.predict_passed;
         c.roll = std::remainder(roll, 2 * M_PI);
         c.depth = depth;
         stats_.flipped += flip;
@@ -1453,6 +1474,8 @@ class MedialBase : public CandidateGenerator {
                           {"fail_cone", stats_.fail[4]},
                           {"predictions", stats_.predicted},
                           {"predicted_flipped", stats_.flipped},
+                          {"predictions_passed", stats_.predict_passed},
+                          {"predictions_given_up", stats_.prediction_off},
                           {"predict_fail_approach", stats_.predict_fail[1]},
                           {"predict_fail_fingers", stats_.predict_fail[2]},
                           {"predict_fail_not_fc", stats_.predict_fail[3]}}

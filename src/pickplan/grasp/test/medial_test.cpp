@@ -134,9 +134,10 @@ TEST(MedialPrechecksArticulated, BothPlannersProposeAndHoldWithBothArticulatedHa
 }
 
 // Articulated hands with revolute capsule fingers (the Barrett-like hand) are pre-checked by
-// predicting the driver's approach and closing with rays (medial.cpp, ClosingModel): the
-// predicted first touch of the approach is where the driver's approach stops (the candidate's
-// depth), and the predicted contacts are force closure, so the closed hand almost always is.
+// predicting the driver's approach and closing (medial.cpp, ClosingModel): the predicted first
+// touch of the approach is where the driver's approach stops (the candidate's depth), and the
+// predicted contacts are force closure, so the closed hand almost always is (a box, a cylinder
+// and a part smaller than the hand's spread, on which fingers 1 and 2 straddle the part).
 class MedialBarrett : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(MedialBarrett, PredictedApproachStopsWhereTheDriverStopsAndClosesToForceClosure) {
@@ -161,9 +162,9 @@ TEST_P(MedialBarrett, PredictedApproachStopsWhereTheDriverStopsAndClosesToForceC
       const Pose predicted = candidate_tcp_pose(rec.candidate, rec.candidate.depth);
       stopped_at_prediction += (rec.pose.translation() - predicted.translation()).norm() < 2e-3;
     }
-    // The prediction sweeps boxes around the capsules (conservative: a tilted capsule's box
-    // can stop the approach a little early), so a few approaches run on past it.
-    EXPECT_GE(stopped_at_prediction, 0.9 * r.candidates) << "mesh " << m;
+    // The approach stops where predicted (the capsules' conservative advancement is exact up
+    // to the driver's tolerance).
+    EXPECT_EQ(stopped_at_prediction, r.candidates) << "mesh " << m;
     EXPECT_GE(r.fc_ratio, 0.95) << "mesh " << m << " " << r.stats_json;
   }
 }
