@@ -534,6 +534,7 @@ struct ClosingFinger {
   std::vector<int> qs;             // its closing q indices
   double step = 0;                 // closing time per step
   int max_steps = 0;               // steps until its closing joints are at their limits
+  std::vector<double> q_speed;     // per entry of qs: bound on capsule speed from that joint
 };
 struct ClosingModel {
   bool ok = false;
@@ -548,8 +549,8 @@ struct ClosingModel {
   };
   std::vector<Capsule> capsules;  // the finger capsules at the preshape, TCP frame
 };
-constexpr double kStepLength = 0.008;  // m: largest motion of a capsule point per closing step
-constexpr int kBisections = 4;         // refinements of a touch found between two steps
+constexpr double kStepLength = 0.016;  // m: largest motion of a capsule point per closing step
+constexpr int kBisections = 5;         // refinements of a touch found between two steps
 
 // Pose of a finger link in the palm frame at q.
 void chain_pose(const ClosingLink& cl, const std::vector<double>& q, Eigen::Matrix3d& R, Vec3& t) {
@@ -666,11 +667,10 @@ ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
         const Vec3 b = tcp_inv * (R * cl.segments[g].second + t);
         // Points of the capsule's front (toward the approach) over its footprint (the
         // stadium it covers across the approach): along the axis at most half a radius apart
-        // across the approach, the axis itself and twelve directions 1.035 radius off it (so
-        // that a wall within a radius of the axis, at any angle, lies under one of them); each
-        // at the capsule's front height there (the highest of its spheres over that point,
-        // 256 along the axis; the equator's height just outside the footprint). Thin features
-        // between them are missed (predict_closing also checks the boxes' early estimate).
+        // across the approach, the axis itself and twelve directions 0.95 radius off it; each
+        // at the capsule's front height there (the highest of its spheres over that point, 256
+        // along the axis). A wall met between them is found by predict_closing's conservative
+        // advancement (from the boxes' early estimate).
         const double r = cl.radii[g];
         m.capsules.push_back({a, b, r});
         for (int half = 0; half < 2; ++half) {  // each half's bounds, grown by the radius
@@ -708,6 +708,23 @@ ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
     f.step = kStepLength / speed;
     f.max_steps = static_cast<int>(std::ceil(tau_max / f.step)) + 1;
     if (f.max_steps > 100000) return m;
+    // Each joint's share of that speed: once some joints stop (a proximal link touched), the
+    // others' steps grow to the same bound on capsule motion.
+    for (int q : f.qs) {
+      std::vector<double> qq = m.q0;
+      qq[q] += m.rate[q] * dt;
+      double v = 0;
+      for (const auto& cl : f.links) {
+        chain_pose(cl, m.q0, R, t);
+        Eigen::Matrix3d R1;
+        Vec3 t1;
+        chain_pose(cl, qq, R1, t1);
+        for (std::size_t g = 0; g < cl.segments.size(); ++g)
+          for (const Vec3* e : {&cl.segments[g].first, &cl.segments[g].second})
+            v = std::max(v, 1.5 * ((R1 * *e + t1) - (R * *e + t)).norm() / dt);
+      }
+      f.q_speed.push_back(v);
+    }
   }
   m.ok = true;
   return m;
@@ -720,49 +737,13 @@ struct ClosingPrediction {
   std::vector<geometry::RayHit> hit;
   std::vector<int> hit_link;  // link × 4 + capsule
   std::vector<Vec3> prev_a, prev_b;
-  std::vector<geometry::Ray> rays;
-  std::vector<geometry::RayHit> ray_hits;
+  std::vector<geometry::Ray> rays, probe_rays;
+  std::vector<geometry::RayHit> ray_hits, probe_hits;
   std::vector<quality::Contact> contacts;
   quality::QualityWorkspace ws;
 };
 
 enum class PredictFail { kNone, kApproach, kFingers, kNotFc };
-
-// First hit of a capsule (axis a → b, radius r, moving along `motion`) with the object along
-// its leading lines: on the front half of its cylinder (the axis moved one radius toward the
-// motion, and at ±45° and ±90° from it), then from the tip out through its cap.
-geometry::RayHit leading_hit(const ObjectContext& obj, const Vec3& a, const Vec3& b, double r,
-                             const Vec3& motion) {
-  geometry::RayHit hit;
-  Vec3 axis = b - a;
-  const double len = axis.norm();
-  if (len < 1e-12) return hit;
-  axis /= len;
-  Vec3 mv = motion - motion.dot(axis) * axis;
-  if (mv.norm() < 1e-12) return hit;
-  mv.normalize();
-  const Vec3 side = axis.cross(mv);
-  geometry::Ray ray;
-  ray.dir = axis;
-  ray.tmin = 0;
-  ray.tmax = len;
-  // The front half of the capsule's cylinder: lines at 0°, ±45° and ±90° from the motion.
-  for (const double s : {0.0, M_SQRT1_2, -M_SQRT1_2, 1.0, -1.0}) {
-    ray.origin = a + r * (std::sqrt(std::max(0.0, 1 - s * s)) * mv + s * side);
-    const auto h = obj.rays.intersect(ray);
-    if (h.hit && (!hit.hit || h.t < hit.t)) hit = h;
-  }
-  if (hit.hit) return hit;
-  // The tip's cap: from the end of the axis out to the cap's apex and 45° toward the motion.
-  ray.origin = b;
-  ray.tmax = r;
-  for (const Vec3& d : {axis, Vec3((axis + mv).normalized())}) {
-    ray.dir = d;
-    const auto h = obj.rays.intersect(ray);
-    if (h.hit && (!hit.hit || h.t < hit.t)) hit = h;
-  }
-  return hit;
-}
 
 // The closing from TCP depth d on the approach line through `start` (frame X, Y, Z), with the
 // palm resting on the part (its box `palm_box`) or not (nullptr); then the force closure test.
@@ -832,22 +813,51 @@ PredictFail predict_at(const ObjectContext& obj, const HandModel& hand, const Cl
     a = PR * (R * cl.segments[g].first + t) + Pt;
     b = PR * (R * cl.segments[g].second + t) + Pt;
   };
-  // Does the capsule (now a → b, before pa → pb) touch the object: its leading lines, then its
-  // tip's path (on through the cap).
+  // Does the capsule (now a → b, radius r; before pa → pb) touch the object: one packet of
+  // rays along five lines of the front half of its cylinder (0°, ±45°, ±90° from its motion),
+  // from its tip out through its cap (apex and 45° toward the motion), and along the paths of
+  // four points of its axis since the last step (a quarter, half, three quarters, the tip; on
+  // by a radius), which catch thin parts the capsule passed over within the step.
   auto probe = [&](const Vec3& a, const Vec3& b, const Vec3& pa, const Vec3& pb, double r) {
-    geometry::RayHit h = leading_hit(obj, a, b, r, 0.5 * (a + b) - 0.5 * (pa + pb));
-    if (!h.hit) {
-      const Vec3 path = b - pb;
-      if (path.norm() > 1e-12) {
-        geometry::Ray ray;
-        ray.origin = pb;
-        ray.dir = path.normalized();
-        ray.tmin = 0;
-        ray.tmax = path.norm() + r;
-        h = obj.rays.intersect(ray);
-      }
+    geometry::RayHit none;
+    Vec3 axis = b - a;
+    const double len = axis.norm();
+    if (len < 1e-12) return none;
+    axis /= len;
+    const Vec3 motion = 0.5 * (a + b) - 0.5 * (pa + pb);
+    Vec3 mv = motion - motion.dot(axis) * axis;
+    if (mv.norm() < 1e-12) return none;
+    mv.normalize();
+    const Vec3 side = axis.cross(mv);
+    auto& rays = w.probe_rays;
+    rays.clear();
+    geometry::Ray ray;
+    ray.tmin = 0;
+    ray.dir = axis;
+    ray.tmax = len;
+    for (const double sd : {0.0, M_SQRT1_2, -M_SQRT1_2, 1.0, -1.0}) {
+      ray.origin = a + r * (std::sqrt(std::max(0.0, 1 - sd * sd)) * mv + sd * side);
+      rays.push_back(ray);
     }
-    return h;
+    ray.origin = b;
+    ray.tmax = r;
+    rays.push_back(ray);
+    ray.dir = (axis + mv).normalized();
+    rays.push_back(ray);
+    for (const double f : {0.25, 0.5, 0.75, 1.0}) {
+      const Vec3 from = pa + f * (pb - pa), to = a + f * (b - a);
+      const Vec3 path = to - from;
+      if (path.norm() < 1e-12) continue;
+      ray.origin = from;
+      ray.dir = path.normalized();
+      ray.tmax = path.norm() + r;
+      rays.push_back(ray);
+    }
+    w.probe_hits.resize(rays.size());
+    obj.rays.intersect(rays, w.probe_hits);
+    for (const auto& h : w.probe_hits)
+      if (h.hit) return h;
+    return none;
   };
   auto at = [&](const ClosingFinger& f, double frac) {  // q between the last two steps
     w.q_mid = w.q_prev;
@@ -863,12 +873,18 @@ PredictFail predict_at(const ObjectContext& obj, const HandModel& hand, const Cl
     w.prev_a.resize(nl * 4);
     w.prev_b.resize(nl * 4);
     bool finger_touched = false;
-    for (int step = 0; step < f.max_steps; ++step) {
+    for (int step = 0; step < 4 * f.max_steps; ++step) {
       w.q_prev = w.q;
       bool moved = false;
+      double speed = 0;  // of the joints still moving
+      for (std::size_t k = 0; k < f.qs.size(); ++k) {
+        const int q = f.qs[k];
+        if (!w.stopped[q] && w.q[q] > m.lo[q] && w.q[q] < m.hi[q]) speed += f.q_speed[k];
+      }
+      const double dtau = speed > 0 ? kStepLength / speed : f.step;
       for (int q : f.qs) {
         if (w.stopped[q]) continue;
-        const double qn = std::clamp(w.q[q] + m.rate[q] * f.step, m.lo[q], m.hi[q]);
+        const double qn = std::clamp(w.q[q] + m.rate[q] * dtau, m.lo[q], m.hi[q]);
         moved |= qn != w.q[q];
         w.q[q] = qn;
       }
@@ -937,8 +953,8 @@ PredictFail predict_at(const ObjectContext& obj, const HandModel& hand, const Cl
       // normal the direction from the axis (as the driver's); the ray hit if that fails.
       const geometry::RayHit& hit = w.hit[pick];
       Vec3 point = hit.point, nrm = Vec3::Zero();
-      const auto cd = hand::detail::capsule_mesh_distance(am, bm, cl.radii[g], obj.mesh, obj.bvh,
-                                                          cl.radii[g] + 0.01, 1.0);
+      const auto cd =
+          hand::detail::capsule_mesh_distance(am, bm, cl.radii[g], obj.mesh, obj.bvh, 3e-3, 3e-3);
       if (cd.triangle != geometry::ClosestPoint::kNoTriangle &&
           (cd.on_mesh - cd.on_axis).norm() > 1e-9 && cd.distance < kStepLength) {
         point = cd.on_mesh;
@@ -1141,6 +1157,7 @@ class MedialBase : public CandidateGenerator {
     long checked = 0, emitted = 0, realigned = 0, from_balls = 0, repeats = 0;
     long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
     long predicted = 0, flipped = 0, predict_passed = 0;
+    double predict_s = 0;
     bool prediction_off = false;
     long predict_fail[4] = {0, 0, 0, 0};  // -, approach, fingers, not FC
   } stats_;
@@ -1362,6 +1379,12 @@ class MedialBase : public CandidateGenerator {
       return true;
     }
     PredictFail fail = PredictFail::kNone;
+    const Stopwatch clock;
+    struct Add {
+      const Stopwatch& c;
+      double& total;
+      ~Add() { total += c.seconds(); }
+    } add_time{clock, stats_.predict_s};
     for (int flip = 0; flip < 2; ++flip) {
       const double roll = c.roll + flip * M_PI;
       GraspCandidate t = c;
@@ -1475,6 +1498,7 @@ class MedialBase : public CandidateGenerator {
                           {"predictions", stats_.predicted},
                           {"predicted_flipped", stats_.flipped},
                           {"predictions_passed", stats_.predict_passed},
+                          {"predictions_s", stats_.predict_s},
                           {"predictions_given_up", stats_.prediction_off},
                           {"predict_fail_approach", stats_.predict_fail[1]},
                           {"predict_fail_fingers", stats_.predict_fail[2]},
