@@ -496,24 +496,27 @@ bool approach_check(const ObjectContext& obj, const Vec3& centre, const Vec3& ap
   return true;
 }
 
-// ---- Articulated hands: the driver's approach and closing predicted with rays ---------------
+// ---- Articulated hands: the driver's approach and closing predicted --------------------------
 //
 // The driver (approach_and_close) moves the opened hand along the approach until a link
 // touches, then closes every closing joint at its rate; a link that touches stops the joints
 // that move it, the others go on. A virtual jaw (fingers merged per side) predicts neither
 // where the approach stops nor where the fingers land: on a small part fingers 1 and 2 (beside
 // the closing line) slide past its sides, the palm touches first at another depth, the capsules
-// meet the part low on the proximal links. ClosingModel predicts both and lets the real force
-// closure test decide: (1) the approach: the palm's boxes and each finger capsule (two boxes per
-// capsule, its halves' bounds) swept along the approach (exact prism sweeps) give the depth of
-// the first touch, and the palm's touching region (a patch of four point contacts, or one soft
-// contact) when the palm stops first; (2) the closing: the joints advance in steps of at most
-// `kStepLength` of link motion (forward kinematics of the real chain); per step each moving
-// capsule casts a ray along its leading line (its axis moved one radius toward its motion, on to
-// the tip's cap) and one along its tip's path since the last step; the first hit is that link's
-// contact (point, face normal: a soft contact as the driver makes), and its joints stop;
-// (3) at least two fingers must touch, and the predicted contacts (μ × fc_friction_fraction)
-// must be force closure (quality::is_force_closure, torque radius of the object).
+// meet the part low on the proximal links, and the contact normals come from the capsules'
+// axes. ClosingModel predicts both and lets the real force closure test decide:
+// (1) the approach (predict_closing): the palm's boxes swept along it (exact prism sweeps), the
+//     capsules' fronts by a packet of rays along it, and, where that late estimate lies beyond
+//     the early one of boxes around the capsules, conservative advancement of the capsules
+//     (exact capsule–mesh distances) from the early one; the palm's touching region gives a
+//     patch of four point contacts, or one soft contact with each facet's normal in turn;
+// (2) the closing (predict_at), finger by finger: the joints advance in steps of at most
+//     kStepLength of capsule motion (forward kinematics of the real chains); per step each
+//     moving capsule casts one packet of rays (probe); a touch is bisected to where it begins,
+//     lies at the exact closest point of the mesh (normal from the capsule's axis, a soft
+//     contact as the driver's), and stops the joints that move that link;
+// (3) at least two fingers touch, and the predicted contacts (μ × fc_friction_fraction) are
+//     force closure (quality::is_force_closure, torque radius of the object).
 // One joint of a finger link's chain (palm → link): fixed origin, then the joint's motion.
 struct ChainStep {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();  // origin rotation
