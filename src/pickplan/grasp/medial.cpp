@@ -1144,7 +1144,9 @@ class MedialBase : public CandidateGenerator {
   double patch_tolerance_ = 5e-4;
   bool virtual_jaw_ = true;
   bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
-  EmittedPoses emitted_;      // articulated hands: the virtual-jaw pre-check (else approach line)
+  EmittedPoses emitted_;
+  EmittedPoses proposed_;  // articulated: proposals (before the prediction) that passed it      //
+                           // articulated hands: the virtual-jaw pre-check (else approach line)
   double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
@@ -1216,6 +1218,7 @@ class MedialBase : public CandidateGenerator {
     centre_cone_cos_ = std::cos(std::atan(hand.friction));
     deadline_ = deadline;
     emitted_.clear();
+    proposed_.clear();
     stats_ = {};
     ball_fails_ = 0;
   }
@@ -1381,6 +1384,14 @@ class MedialBase : public CandidateGenerator {
       stats_.prediction_off = true;
       return true;
     }
+    // A proposal within 1 cm / 15° of one whose prediction passed runs down (nearly) the same
+    // approach line with the same roll: its prediction would stop at the same depth and give
+    // a repeat, so it is skipped before predicting.
+    const Pose proposal = candidate_tcp_pose(c, c.depth);
+    if (skip_repeats_ && proposed_.seen(proposal)) {
+      ++stats_.repeats;
+      return false;
+    }
     PredictFail fail = PredictFail::kNone;
     const Stopwatch clock;
     struct Add {
@@ -1400,6 +1411,7 @@ class MedialBase : public CandidateGenerator {
                              fc_friction_fraction_ * hand_->friction, depth);
       if (fail == PredictFail::kNone) {
         ++stats_.predict_passed;
+        proposed_.insert(proposal);
         c.roll = std::remainder(roll, 2 * M_PI);
         c.depth = depth;
         stats_.flipped += flip;
