@@ -1133,8 +1133,8 @@ class MedialBase : public CandidateGenerator {
   static constexpr int kApproachTries = 8;
   static constexpr int kDeadVisits = 2;
   static constexpr int kBallTries = 2048;
-  static constexpr long kPredictionTrial = 256;
-  static constexpr double kPredictionMinPass = 0.02;
+  static constexpr long kPredictionTrial = 512;
+  static constexpr double kPredictionMinPass = 0.005;
   int ball_fails_ = 0;
   bool prechecks_ = true;       // ray pre-checks (off: only the old free-approach test)
   double cone_fraction_ = 0.9;  // of the friction cone's half angle, for the pad contacts

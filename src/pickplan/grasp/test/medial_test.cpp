@@ -177,6 +177,22 @@ INSTANTIATE_TEST_SUITE_P(MedialPlanners, MedialBarrett, ::testing::Values("media
                            return n;
                          });
 
+// The five-finger hand opened flat (`open`) rarely holds from a proposal: the predictions are
+// given up after a trial (the geometric checks alone decide), so the generator keeps proposing
+// quickly instead of predicting in vain.
+TEST(MedialBarrett, PredictionsThatAlmostNeverPassAreGivenUp) {
+  const ObjectContext box(geometry::make_box(Vec3(0.05, 0.07, 0.12), 2));
+  const auto h = hand::load_hand_by_name("armar_hand");
+  auto gen = make_generator("medial-grid");
+  gen->prepare(box, h, 1, Deadline(30));
+  GraspCandidate c;
+  int n = 0;
+  while (n < 40 && gen->next(c)) ++n;
+  EXPECT_EQ(n, 40);
+  EXPECT_NE(gen->stats_json().find("\"predictions_given_up\":true"), std::string::npos)
+      << gen->stats_json();
+}
+
 // Parallel jaws keep their exact sweeps: no closing prediction.
 TEST(MedialBarrett, ParallelJawsAreNotPredicted) {
   const ObjectContext box(geometry::make_box(Vec3(0.04, 0.06, 0.12), 2));
