@@ -237,7 +237,9 @@ void print_table() {
       {"franka_hand", ""},
       {"robotiq_2f85", ""},
       {"barrett_bh8", "power_cylindrical"},
-      {"armar_hand", "power_spherical"}};
+      // power_cylindrical: on the medial planners 12 of 18 objects reach a higher FC % with
+      // it than with power_spherical (docs/BENCHMARKS.md, "Articulated hands").
+      {"armar_hand", "power_cylindrical"}};
   std::vector<std::string> hands;
   for (const auto& [hn, pre] : hand_preshapes) {
     const char* only = std::getenv("PICKPLAN_BENCH_HANDS");  // e.g. "barrett_bh8,armar_hand"
@@ -282,6 +284,11 @@ void print_table() {
         for (const auto& [name, pre] : hand_preshapes) {
           if (name == hn) s.preshape = pre;
         }
+        // Articulated hands: this preshape instead (e.g. power_spherical, precision_pinch), or
+        // `own`: each candidate's own (the primitives planner's per-primitive choice).
+        if (const char* ps = std::getenv("PICKPLAN_BENCH_PRESHAPE");
+            ps != nullptr && !s.preshape.empty())
+          s.preshape = std::string(ps) == "own" ? "" : ps;
         const bool diag = std::getenv("PICKPLAN_BENCH_DIAG") != nullptr;
         s.record_candidates = diag;
         try {

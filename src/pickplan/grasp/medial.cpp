@@ -233,10 +233,19 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
   auto clip = [&](std::uint32_t f, Vec3* poly) {
     Vec3 next[9];
     int n = 3;
+    int inside = 0b1111, outside = 0b1111;  // half planes all corners keep / all drop
     for (int k = 0; k < 3; ++k) {
       const Vec3 d = obj.mesh.vertex(tris[f][k]) - o;
       poly[k] = Vec3(d.dot(U), d.dot(V), d.dot(W));
+      const int keep = (poly[k].x() >= u0) | (poly[k].x() <= u1) << 1 | (poly[k].y() >= v0) << 2 |
+                       (poly[k].y() <= v1) << 3;
+      inside &= keep;
+      outside &= ~keep;
     }
+    // Fast paths (most triangles of a dense mesh): wholly inside the rectangle, or wholly
+    // outside one of its sides. Exactly what the clipping below would return.
+    if (inside == 0b1111) return 3;
+    if (outside != 0) return 0;
     // Keep a·p ≥ b for the four half planes (u ≥ u0, -u ≥ -u1, v ≥ v0, -v ≥ -v1).
     const double sgn[4] = {1, -1, 1, -1}, lim[4] = {u0, -u1, v0, -v1};
     for (int e = 0; e < 4 && n > 0; ++e) {
@@ -1069,6 +1078,9 @@ struct Site {
   Vec3 closing = Vec3::UnitY();  // kPoint, kAxis: along the ball's spokes (across the part)
   Vec3 bend = Vec3::UnitX();     // kAxis: second principal direction of the centres (⟂ axis)
   double radius = 0;
+  bool revolution = false;     // kAxis from a circular slice (revolution_sites): no slide
+  bool tip = false;            // kAxis at a spike's tip (tree_sites): approach along -axis
+  bool branch = false;         // kPoint at a branching vertex (tree_sites): approach ±axis
   int passed = 0, failed = 0;  // proposals that passed the pre-checks; dry visits in a row
   bool dead = false;           // dropped: no proposal ever passed
 };
@@ -1144,9 +1156,11 @@ class MedialBase : public CandidateGenerator {
   double patch_tolerance_ = 5e-4;
   bool virtual_jaw_ = true;
   bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
+  bool revolution_ = true;    // add circular slices about symmetry axes as axis sites
+  long stats_revolution_ = 0;
+  long stats_spikes_ = 0, stats_branches_ = 0;  // medial: tree_sites
   EmittedPoses emitted_;
-  EmittedPoses proposed_;  // articulated: proposals (before the prediction) that passed it      //
-                           // articulated hands: the virtual-jaw pre-check (else approach line)
+  EmittedPoses proposed_;      // articulated: proposals (before the prediction) that passed it
   double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
                                // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
@@ -1177,20 +1191,22 @@ class MedialBase : public CandidateGenerator {
             {"cone_fraction", cone_fraction_},
             {"width_factor", width_factor_},
             {"skip_repeats", skip_repeats_},
+            {"revolution_slices", revolution_},
             {"predict_closing", predict_closing_ && closing_.ok},
             {"fc_friction_fraction", fc_friction_fraction_}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
                      const Deadline& deadline) {
-    if (!object.solid) {
+    if (!object.solid && !object.open_oriented) {
       throw InputError("planner '" + name() +
-                       "' needs a closed, consistently oriented mesh (it computes the medial "
-                       "axis of the solid); run `pickplan mesh repair` or use the "
-                       "surface-normal or antipodal planner");
+                       "' needs a closed or at least consistently outward-oriented mesh (it "
+                       "computes the medial axis of the solid); run `pickplan mesh repair` or "
+                       "use the surface-normal or antipodal planner");
     }
-    balls_ =
-        compute_medial_balls(object.mesh, object.bvh, object.rays, ball_settings_, seed, deadline);
+    auto settings = ball_settings_;
+    settings.open_surface = !object.solid;
+    balls_ = compute_medial_balls(object.mesh, object.bvh, object.rays, settings, seed, deadline);
     kept_.clear();
     const double max_d = aperture_fraction_ * hand.max_aperture;
     for (std::size_t i = 0; i < balls_.balls.size(); ++i) {
@@ -1220,8 +1236,13 @@ class MedialBase : public CandidateGenerator {
     emitted_.clear();
     proposed_.clear();
     stats_ = {};
+    stats_revolution_ = 0;
+    stats_spikes_ = stats_branches_ = 0;
     ball_fails_ = 0;
   }
+
+  // Adds revolution_sites (below) to the sites, then shuffles them.
+  void finish_sites(const Deadline& deadline);
 
   void shuffle_sites() {
     for (std::size_t i = sites_.size(); i > 1; --i) {
@@ -1237,12 +1258,26 @@ class MedialBase : public CandidateGenerator {
     const double turn = exact ? 0.0 : rng_.uniform(-jitter_, jitter_);
     switch (s.kind) {
       case MedialClass::kPoint:
+        if (s.branch) {
+          // A junction: approach along the normal of its branches' plane, closing across the
+          // vertex ball (turned about the approach on later proposals).
+          approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
+          closing = exact ? s.closing : rotate_about(s.closing, s.axis, rng_.uniform(-M_PI, M_PI));
+          break;
+        }
         // Close along the spokes (tilted by up to the jitter angle), approach around them.
         closing = exact ? s.closing
                         : rotate_about(s.closing, random_perpendicular(s.closing, rng_), turn);
         approach = random_perpendicular(closing, rng_);
         break;
       case MedialClass::kAxis: {
+        if (s.tip) {
+          // A spike's tip: the hand comes from beyond the tip along the spike (axis points
+          // outward), closing across it, turned about the spike on later proposals.
+          closing = exact ? s.closing : rotate_about(s.closing, s.axis, rng_.uniform(-M_PI, M_PI));
+          approach = -s.axis;
+          break;
+        }
         // Close across the axis (along the ball's spokes first; later rounds turn the hand
         // about the axis by up to ±90°: round bars and handles hold from every side, and a
         // turned hand clears what lies beside them), approach perpendicular to both.
@@ -1258,6 +1293,15 @@ class MedialBase : public CandidateGenerator {
                             : pick < 2.0 / 3 ? s.bend
                                              : s.axis.cross(s.bend);
           closing = rotate_about(base, s.axis, turn / 3);
+        }
+        if (s.revolution && !exact) {
+          // A circle about the axis: every turn about it is the same grasp of the part (new
+          // poses), and the hand may also come along the axis itself (a cap from above).
+          closing = rotate_about(s.closing, s.axis, rng_.uniform(-M_PI, M_PI));
+          if (rng_.uniform() < 1.0 / 3) {
+            approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
+            break;
+          }
         }
         approach = s.axis.cross(closing).normalized();
         if (rng_.uniform() < 0.5) approach = -approach;
@@ -1288,7 +1332,8 @@ class MedialBase : public CandidateGenerator {
       // Re-aimed (wide) proposals slide three times as far: the pre-checks decide where the
       // pads still hold.
       const double h = (wide ? 3 : 1) * balls_.sample_spacing;
-      if (s.kind == MedialClass::kAxis) c.start_point += rng_.uniform(-h, h) * s.axis;
+      if (s.kind == MedialClass::kAxis && !s.revolution && !s.tip)
+        c.start_point += rng_.uniform(-h, h) * s.axis;
       if (s.kind == MedialClass::kPlaneRim) {
         c.depth += rng_.uniform(0, 1) * s.radius;
         const Vec3 along_rim = s.axis.cross(s.inward);
@@ -1307,6 +1352,17 @@ class MedialBase : public CandidateGenerator {
     c.grasp_type = kTypes[static_cast<int>(s.kind)];
     Vec3 approach = Vec3::UnitZ();
     propose(s, exact, wide, approach, closing);
+    // A circle approached from its side also holds along chords off its centre (the rim's
+    // normals tilt by asin(offset / r) from the closing axis; the pad pre-check keeps those
+    // within the cone): the TCP moves up to 0.6 r along the approach (from the side) or across
+    // the closing (along the axis).
+    if (s.revolution && !exact) {
+      const double off = rng_.uniform(-0.6, 0.6) * s.radius;
+      if (std::abs(approach.dot(s.axis)) < 0.5)
+        c.depth += off;
+      else  // along the axis: the chord moves sideways, across the closing
+        c.start_point += off * s.axis.cross(closing).normalized();
+    }
     c.approach = approach;
     c.roll = roll_for_closing(approach, closing);
   }
@@ -1510,6 +1566,9 @@ class MedialBase : public CandidateGenerator {
                           {"fail_miss", stats_.fail[2]},
                           {"fail_width", stats_.fail[3]},
                           {"fail_cone", stats_.fail[4]},
+                          {"sites_revolution", stats_revolution_},
+                          {"sites_spike_tips", stats_spikes_},
+                          {"sites_branches", stats_branches_},
                           {"predictions", stats_.predicted},
                           {"predicted_flipped", stats_.flipped},
                           {"predictions_passed", stats_.predict_passed},
@@ -1580,6 +1639,222 @@ Vec3 spoke_normal(const std::vector<MedialBall>& balls, const std::vector<std::s
 /// with normal = the ball's spoke, rim when the neighbours' centroid is offset in the sheet by
 /// more than rim_offset · the neighbourhood radius (approach from the rim inward, closing along
 /// the sheet normal), else inside (approach along the normal; only when plane_inside is on).
+// The medial axis as a graph (Przybylski et al.'s minimum spanning tree over the balls): the
+// Euclidean MST of the kept centres over neighbours within `link` (Kruskal; a forest when the
+// axis has gaps). Spikes: chains from a leaf (degree 1) to the first vertex of another degree,
+// at least `min_chain` balls and longer than twice the tip ball's radius; each tip becomes an
+// axis site approached along the spike from beyond its tip (a pen or a handle taken from its
+// end), the spike direction from the chain's 4th ball to the tip. Branching vertices (degree
+// ≥ 3, junctions such as a T or a star's centre) become point sites approached along the normal
+// of the plane their branches span (the direction a star is taken from), closing across the
+// vertex ball's spokes. Counts go to `spikes` / `branches`.
+std::vector<Site> tree_sites(const std::vector<MedialBall>& balls,
+                             const std::vector<std::size_t>& kept, double link, int min_chain,
+                             long& spikes, long& branches) {
+  std::vector<Site> out;
+  spikes = branches = 0;
+  const std::size_t n = kept.size();
+  if (n < 3) return out;
+  std::vector<Vec3> pts(n);
+  for (std::size_t i = 0; i < n; ++i) pts[i] = balls[kept[i]].center;
+  const PointGrid grid(pts, std::max(link, 1e-9));
+  struct Edge {
+    double d2;
+    std::uint32_t a, b;
+  };
+  std::vector<Edge> edges;
+  std::vector<std::size_t> nb;
+  for (std::size_t i = 0; i < n; ++i) {
+    grid.within(pts[i], link, nb);
+    for (std::size_t j : nb)
+      if (j > i)
+        edges.push_back({(pts[i] - pts[j]).squaredNorm(), static_cast<std::uint32_t>(i),
+                         static_cast<std::uint32_t>(j)});
+  }
+  std::sort(edges.begin(), edges.end(), [](const Edge& x, const Edge& y) {
+    return x.d2 != y.d2 ? x.d2 < y.d2 : (x.a != y.a ? x.a < y.a : x.b < y.b);
+  });
+  std::vector<std::uint32_t> parent(n);
+  for (std::size_t i = 0; i < n; ++i) parent[i] = static_cast<std::uint32_t>(i);
+  auto root = [&](std::uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::vector<std::vector<std::uint32_t>> adj(n);
+  for (const auto& e : edges) {
+    const auto ra = root(e.a), rb = root(e.b);
+    if (ra == rb) continue;
+    parent[ra] = rb;
+    adj[e.a].push_back(e.b);
+    adj[e.b].push_back(e.a);
+  }
+  for (std::size_t leaf = 0; leaf < n; ++leaf) {
+    if (adj[leaf].size() != 1) continue;
+    std::vector<std::uint32_t> chain{static_cast<std::uint32_t>(leaf)};
+    std::uint32_t prev = static_cast<std::uint32_t>(leaf), cur = adj[leaf][0];
+    while (adj[cur].size() == 2 && chain.size() < 64) {
+      chain.push_back(cur);
+      const auto next = adj[cur][0] == prev ? adj[cur][1] : adj[cur][0];
+      prev = cur;
+      cur = next;
+    }
+    chain.push_back(cur);
+    const MedialBall& tip = balls[kept[leaf]];
+    const Vec3 base = pts[chain[std::min<std::size_t>(3, chain.size() - 1)]];
+    const double length = (pts[leaf] - pts[chain.back()]).norm();
+    if (static_cast<int>(chain.size()) < min_chain || length < 2 * tip.radius) continue;
+    const Vec3 d = pts[leaf] - base;
+    if (d.norm() < 1e-12) continue;
+    Site site;
+    site.kind = MedialClass::kAxis;
+    site.tip = true;
+    site.center = tip.center;
+    site.axis = d.normalized();
+    site.closing = perpendicular_part(spoke_axis(tip), site.axis);
+    site.bend = site.axis.cross(site.closing);
+    site.radius = tip.radius;
+    out.push_back(site);
+    ++spikes;
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    if (adj[v].size() < 3) continue;
+    // Branch directions: to the neighbours; the plane they span has the smallest spread
+    // along its normal.
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (auto w : adj[v]) {
+      const Vec3 u = (pts[w] - pts[v]).normalized();
+      scatter += u * u.transpose();
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(scatter);
+    const Vec3 normal = es.eigenvectors().col(0);  // smallest: normal of the branches' plane
+    const MedialBall& b = balls[kept[v]];
+    Site site;
+    site.kind = MedialClass::kPoint;
+    site.branch = true;
+    site.center = b.center;
+    site.radius = b.radius;
+    site.axis = normal;
+    site.closing = perpendicular_part(spoke_axis(b), normal);
+    out.push_back(site);
+    ++branches;
+  }
+  return out;
+}
+
+// Circles about symmetry axes (Przybylski et al.'s "circles from several directions"): a
+// part of revolution — a cap, a flange, a bottle's shoulder — is often wider than any
+// inscribed ball of its own and yet fits the hand across its circular slice. Candidate axis
+// lines: the axis sites' own lines (merged within 15° and 2 sample spacings) and the three
+// principal axes of the mesh vertices through their mean. Along each line, every two sample
+// spacings (at least 48 points over the part's span) a point is tried: kRays rays perpendicular to
+// the line must all leave the part (exits, so the point is inside) at distances within 8 % + half a
+// spacing of their mean (the slice is a circle about the line) no wider than `max_diameter`, with
+// the surface normals there within the friction cone of radial (`cone_cos`). Each such slice
+// becomes an axis site with the slice's radius (closing across the line; approach perpendicular to
+// it or, on revisits, along it; never slid along the line) unless an axis site lies within one
+// spacing of it, in six copies (the closing turned by 30° each). Returns the new sites; at
+// most about `max_sites`.
+std::vector<Site> revolution_sites(const ObjectContext& obj, const std::vector<Site>& sites,
+                                   double spacing, double max_diameter, double cone_cos,
+                                   std::size_t max_sites, const Deadline& deadline) {
+  struct Line {
+    Vec3 point, dir;
+  };
+  std::vector<Line> lines;
+  auto add_line = [&](const Vec3& p, const Vec3& d) {
+    const Vec3 u = d.normalized();
+    for (const auto& l : lines) {
+      const Vec3 off = p - l.point;
+      if (std::abs(l.dir.dot(u)) > std::cos(15.0 * M_PI / 180.0) &&
+          (off - off.dot(l.dir) * l.dir).norm() < 2 * spacing)
+        return;
+    }
+    lines.push_back({p, u});
+  };
+  for (const auto& s : sites)
+    if (s.kind == MedialClass::kAxis) add_line(s.center, s.axis);
+  {
+    const auto& vs = obj.mesh.vertices();
+    const Pca p = pca(vs.size(), [&](std::size_t i) { return Vec3(vs[i]); });
+    for (int k = 0; k < 3; ++k) add_line(p.mean, p.vectors.col(k));
+  }
+  constexpr int kRays = 12;
+  const auto& box = obj.mesh.bounds();
+  const double diag = std::max(1e-6, box.diagonal());
+  std::vector<Site> out;
+  for (const auto& l : lines) {
+    if (deadline.expired() || out.size() >= max_sites) break;
+    // The line's span over the part's bounding box (its corners projected).
+    double t0 = 1e300, t1 = -1e300;
+    for (int c = 0; c < 8; ++c) {
+      const Vec3 corner((c & 1) ? box.max.x() : box.min.x(), (c & 2) ? box.max.y() : box.min.y(),
+                        (c & 4) ? box.max.z() : box.min.z());
+      const double t = (corner - l.point).dot(l.dir);
+      t0 = std::min(t0, t), t1 = std::max(t1, t);
+    }
+    const Vec3 e1 = reference_closing(l.dir), e2 = l.dir.cross(e1);
+    const double step = std::min(2 * spacing, (t1 - t0) / 48);
+    const int steps = std::min(256, static_cast<int>((t1 - t0) / step));
+    for (int i = 1; i < steps && out.size() < max_sites; ++i) {
+      const Vec3 x = l.point + (t0 + i * step) * l.dir;
+      double r[kRays], mean = 0;
+      bool ok = true;
+      Vec3 first_dir = e1;
+      for (int k = 0; k < kRays && ok; ++k) {
+        const double a = 2 * M_PI * k / kRays;
+        geometry::Ray ray;
+        ray.origin = x;
+        ray.dir = std::cos(a) * e1 + std::sin(a) * e2;
+        ray.tmin = 0;
+        ray.tmax = diag;
+        const auto h = obj.rays.intersect(ray);
+        ok = h.hit && h.normal.dot(ray.dir) >= cone_cos;
+        r[k] = h.t;
+        mean += h.t;
+        if (k == 0) first_dir = ray.dir;
+      }
+      if (!ok) continue;
+      mean /= kRays;
+      if (2 * mean > max_diameter) continue;
+      for (int k = 0; k < kRays && ok; ++k)
+        ok = std::abs(r[k] - mean) <= 0.08 * mean + 0.5 * spacing;
+      if (!ok) continue;
+      bool near = false;
+      for (const auto& s : sites)
+        near |= s.kind == MedialClass::kAxis && (s.center - x).norm() < spacing;
+      for (const auto& s : out) near |= (s.center - x).norm() < spacing;  // copies: same centre
+      if (near) continue;
+      Site s;
+      s.kind = MedialClass::kAxis;
+      s.center = x;
+      s.axis = l.dir;
+      s.closing = first_dir;
+      s.bend = l.dir.cross(first_dir);
+      s.radius = mean;
+      s.revolution = true;
+      // Six copies, closing turned by 30° each: a circle holds from every side, and each
+      // copy is one visit per round of the site stream.
+      for (int c = 0; c < 6; ++c) {
+        out.push_back(s);
+        s.closing = rotate_about(s.closing, l.dir, M_PI / 6);
+        s.bend = l.dir.cross(s.closing);
+      }
+    }
+  }
+  return out;
+}
+
+void MedialBase::finish_sites(const Deadline& deadline) {
+  if (revolution_ && object_ != nullptr) {
+    auto extra =
+        revolution_sites(*object_, sites_, balls_.sample_spacing,
+                         aperture_fraction_ * 2 * half_aperture_, centre_cone_cos_, 256, deadline);
+    stats_revolution_ = static_cast<long>(extra.size());
+    sites_.insert(sites_.end(), extra.begin(), extra.end());
+  }
+  shuffle_sites();
+}
+
 class MedialGrid final : public MedialBase {
  public:
   MedialGrid() : MedialBase("medial-grid") {}
@@ -1640,7 +1915,7 @@ class MedialGrid final : public MedialBase {
       }
       sites_.push_back(s);
     }
-    shuffle_sites();
+    finish_sites(deadline);
   }
 
  private:
@@ -1665,6 +1940,9 @@ class Medial final : public MedialBase {
     j["slice_spacings"] = slice_spacings_;
     j["link_spacings"] = link_spacings_;
     j["compact_spread"] = compact_spread_;
+    j["tree_sites"] = tree_;
+    j["tree_min_chain"] = tree_min_chain_;
+    j["tree_branches"] = tree_branches_;
     return j.dump();
   }
 
@@ -1714,7 +1992,12 @@ class Medial final : public MedialBase {
         }
       }
     }
-    shuffle_sites();
+    if (tree_ && !deadline.expired()) {
+      auto extra = tree_sites(balls, kept_, link, tree_min_chain_, stats_spikes_, stats_branches_);
+      for (const auto& e : extra)
+        if (e.tip || tree_branches_) sites_.push_back(e);
+    }
+    finish_sites(deadline);
   }
 
  private:
@@ -1782,6 +2065,12 @@ class Medial final : public MedialBase {
   double slice_spacings_ = 2.0;
   double link_spacings_ = 2.5;
   double compact_spread_ = 0.5;
+  bool tree_ = true;  // spike tips of the centres' spanning tree
+  // Branching vertices too (off: measured on the 18 benchmark objects, they halved the
+  // five-finger hand's FC % on the cracker box and the mustard bottle and gained nothing
+  // elsewhere; spike tips alone raised the drill, anchor, banana and bunny).
+  bool tree_branches_ = false;
+  int tree_min_chain_ = 4;
 };
 
 }  // namespace
