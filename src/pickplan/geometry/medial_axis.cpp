@@ -142,6 +142,20 @@ MedialBalls compute_medial_balls(const TriangleMesh& mesh, const MeshBvh& bvh,
       // never touched a second point (no exit, no shrink) is unbounded: dropped as well.
       const Vec3 c = p + r * m;
       ok = !q_rim && q_tri != ClosestPoint::kNoTriangle && mesh.face_normal(q_tri).dot(q - c) > 0;
+      // And the centre inside the surface's closure: the parity of the crossings along the six
+      // axis directions, by majority (through a hole a ray crosses nothing). A ball that fell
+      // below a missing bottom touches the inner side twice yet sits outside.
+      if (ok) {
+        int odd = 0;
+        for (int k = 0; k < 6; ++k) {
+          geometry::Ray ray;
+          ray.origin = c;
+          ray.dir = Vec3::Zero();
+          ray.dir[k / 2] = (k & 1) ? -1.0 : 1.0;
+          odd += rays.count_crossings(ray) & 1;
+        }
+        ok = odd >= 4;
+      }
     }
     if (!ok || !std::isfinite(r)) {
       ++out.rejected;

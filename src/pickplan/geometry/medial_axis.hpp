@@ -45,8 +45,10 @@ struct MedialBallSettings {
   /// The mesh is an open but consistently outward-oriented surface (holes, missing faces):
   /// a ball is kept only if the surface at its second touching point faces away from the
   /// centre too (the ball lies on the inner side at both spokes) and that point is not on a
-  /// boundary edge or corner (a ball resting on the rim of a hole). Balls that grew out
-  /// through a hole are so dropped (counted in `rejected`).
+  /// boundary edge or corner (a ball resting on the rim of a hole), and its centre lies inside
+  /// the surface's closure by majority of the crossing parities along the six axis directions
+  /// (a ball below a missing bottom touches the inner side twice yet sits outside). Balls that
+  /// grew out through a hole are so dropped (counted in `rejected`).
   bool open_surface = false;
 };
 
