@@ -179,6 +179,40 @@ void grid_cover(const Vec3& h, double max_radius, const Pose& pose, Keep keep,
       }
 }
 
+// A cylinder of radius R along z, z in [-L/2, L/2], covered by balls on its axis: n equal
+// slabs of height s = L / n, each inside the ball at its centre of radius sqrt(R² + s²/4), with
+// n the smallest count for which that radius is at most R + eps (the lateral overshoot); the
+// balls reach at most sqrt(R² + s²/4) - s/2 past the end faces.
+void axis_chain(double R, double L, double eps, const Pose& pose, std::vector<Sphere>& out) {
+  const double half_slab = std::sqrt(std::max(0.0, (R + eps) * (R + eps) - R * R));
+  const int n = std::max(1, static_cast<int>(std::ceil(L / (2 * half_slab))));
+  const double step = L / n;
+  const double r = std::sqrt(R * R + 0.25 * step * step) * (1 + 1e-12) + 1e-9;
+  for (int i = 0; i < n; ++i) out.push_back({pose * Vec3(0, 0, -0.5 * L + (i + 0.5) * step), r});
+}
+
+// A box of half sizes h covered by one layer of cells across its thinnest size 2c: the two
+// larger sizes cut into n_i equal parts, each cell inside its circumscribed ball, n_i the
+// fewest for which the ball reaches at most eps past the two large faces (radius ≤ c + eps;
+// past the narrow side faces it reaches radius − the cell's half size there).
+void box_layer(const Vec3& h, double eps, const Pose& pose, std::vector<Sphere>& out) {
+  int thin = 0;
+  h.minCoeff(&thin);
+  const double c = h[thin];
+  const double lim = std::sqrt(std::max(0.0, ((c + eps) * (c + eps) - c * c) / 2));
+  std::array<int, 3> n{1, 1, 1};
+  for (int k = 0; k < 3; ++k)
+    if (k != thin) n[k] = std::max(1, static_cast<int>(std::ceil(h[k] / std::max(lim, 1e-12))));
+  const Vec3 step(2 * h.x() / n[0], 2 * h.y() / n[1], 2 * h.z() / n[2]);
+  const double r = 0.5 * step.norm() * (1 + 1e-12) + 1e-9;
+  for (int i = 0; i < n[0]; ++i)
+    for (int j = 0; j < n[1]; ++j)
+      for (int k = 0; k < n[2]; ++k)
+        out.push_back({pose * Vec3(-h + Vec3((i + 0.5) * step.x(), (j + 0.5) * step.y(),
+                                             (k + 0.5) * step.z())),
+                       r});
+}
+
 // Does the square [lo, hi] (x, y) meet the disc of radius R at the origin?
 bool square_meets_disc(const Vec3& lo, const Vec3& hi, double R) {
   const double x = std::clamp(0.0, lo.x(), hi.x()), y = std::clamp(0.0, lo.y(), hi.y());
@@ -342,12 +376,20 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
       out.push_back({P.translation(), shape.radius});
       break;
     case Shape::Kind::kBox:
+      if (settings.max_overshoot > 0) {
+        box_layer(0.5 * shape.size, settings.max_overshoot, P, out);
+        break;
+      }
       grid_cover(
           0.5 * shape.size, settings.max_radius, P, [](const Vec3&, const Vec3&) { return true; },
           out);
       break;
     case Shape::Kind::kCylinder: {
       const double R = shape.radius;
+      if (settings.max_overshoot > 0) {
+        axis_chain(R, shape.length, settings.max_overshoot, P, out);
+        break;
+      }
       grid_cover(
           Vec3(R, R, 0.5 * shape.length), settings.max_radius, P,
           [R](const Vec3& lo, const Vec3& hi) { return square_meets_disc(lo, hi, R); }, out);
@@ -355,6 +397,12 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
     }
     case Shape::Kind::kCapsule: {
       const double R = shape.radius;
+      if (settings.max_overshoot > 0) {
+        axis_chain(R, shape.length, settings.max_overshoot, P, out);
+        out.push_back({P * Vec3(0, 0, 0.5 * shape.length), R});
+        out.push_back({P * Vec3(0, 0, -0.5 * shape.length), R});
+        break;
+      }
       grid_cover(
           Vec3(R, R, 0.5 * shape.length), settings.max_radius, P,
           [R](const Vec3& lo, const Vec3& hi) { return square_meets_disc(lo, hi, R); }, out);

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 #include <cstdlib>
+#include <nlohmann/json.hpp>
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/primitives.hpp"
@@ -209,6 +210,39 @@ TEST(MedialBalls, BoxBallsLieOnItsMedialAxis) {
   EXPECT_EQ(far_from_axis, 0) << "of " << mb.balls.size();
 }
 
+// A shallow open tray (a box without its top face): with open_surface every kept ball is a
+// ball of the closed box (centre inside, touching its nearest remaining face); none grew out
+// through the opening. Without it, balls from the bottom rest on the rim, centres above it.
+TEST(MedialBalls, OpenBoxBallsStayInside) {
+  const Vec3 h(0.04, 0.05, 0.01);
+  const auto box = geometry::make_box(2 * h, 2);
+  std::vector<geometry::Tri> kept;
+  for (std::size_t f = 0; f < box.triangles().size(); ++f)
+    if (box.face_normal(f).z() < 0.5) kept.push_back(box.triangles()[f]);  // drop the +z face
+  ASSERT_LT(kept.size(), box.triangles().size());
+  const ObjectContext obj(geometry::TriangleMesh(box.vertices(), kept));
+  ASSERT_TRUE(obj.open_oriented);
+  MedialBallSettings ms;
+  ms.open_surface = true;
+  const auto mb = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, ms, 5);
+  ASSERT_GT(mb.balls.size(), 200u) << "rejected " << mb.rejected;
+  const double tol = 0.02 * 2 * h.minCoeff();
+  for (const auto& b : mb.balls) {
+    double nearest = 1e9;  // distance to the five remaining faces
+    for (int k = 0; k < 3; ++k) {
+      nearest = std::min(nearest, h[k] + b.center[k]);
+      if (k < 2) nearest = std::min(nearest, h[k] - b.center[k]);
+    }
+    for (int k = 0; k < 3; ++k) EXPECT_LT(std::abs(b.center[k]), h[k]) << b.center.transpose();
+    EXPECT_NEAR(b.radius, nearest, tol) << b.center.transpose();
+  }
+  ms.open_surface = false;
+  const auto loose = compute_medial_balls(obj.mesh, obj.bvh, obj.rays, ms, 5);
+  int outside = 0;
+  for (const auto& b : loose.balls) outside += b.center.z() > h.z();
+  EXPECT_GT(outside, 0) << "the test box should let unfiltered balls escape";
+}
+
 TEST(MedialBalls, CylinderBallsLieOnItsMedialAxis) {
   const double R = 0.02, H = 0.1;
   const ObjectContext obj(geometry::make_cylinder(R, H, 128));
@@ -223,6 +257,92 @@ TEST(MedialBalls, CylinderBallsLieOnItsMedialAxis) {
     off_axis += !(rho < tol || std::abs(side - cap) < tol);
   }
   EXPECT_EQ(off_axis, 0) << "of " << mb.balls.size();
+}
+
+// A closed surface of revolution about z from a profile of (radius, z) points, bottom to top
+// (first and last radius 0: the poles).
+geometry::TriangleMesh make_lathe(const std::vector<Eigen::Vector2d>& profile, int segments) {
+  std::vector<Vec3> v;
+  std::vector<geometry::Tri> t;
+  const auto n = static_cast<std::uint32_t>(segments);
+  v.emplace_back(0, 0, profile.front().y());
+  for (std::size_t i = 1; i + 1 < profile.size(); ++i)
+    for (std::uint32_t k = 0; k < n; ++k) {
+      const double a = 2 * M_PI * k / n;
+      v.emplace_back(profile[i].x() * std::cos(a), profile[i].x() * std::sin(a), profile[i].y());
+    }
+  v.emplace_back(0, 0, profile.back().y());
+  const auto rings = static_cast<std::uint32_t>(profile.size() - 2);
+  auto at = [&](std::uint32_t ring, std::uint32_t k) { return 1 + ring * n + k % n; };
+  for (std::uint32_t k = 0; k < n; ++k) t.push_back({0, at(0, k + 1), at(0, k)});
+  for (std::uint32_t r = 0; r + 1 < rings; ++r)
+    for (std::uint32_t k = 0; k < n; ++k) {
+      t.push_back({at(r, k), at(r, k + 1), at(r + 1, k + 1)});
+      t.push_back({at(r, k), at(r + 1, k + 1), at(r + 1, k)});
+    }
+  const auto top = static_cast<std::uint32_t>(v.size() - 1);
+  for (std::uint32_t k = 0; k < n; ++k) t.push_back({top, at(rings - 1, k), at(rings - 1, k + 1)});
+  return geometry::TriangleMesh(v, t);
+}
+
+// A mushroom's cap: a disc 6 cm across and 1.2 cm thick with a rounded rim. No inscribed ball
+// is wider than 1.2 cm (its sites pinch the thickness), yet the parallel jaw (8 cm) also fits
+// across the disc's circle: only the revolution slices about its axis propose that (without
+// them no grasp touches the rim's equator; measured: 0 of 60 for both planners), so some grasps
+// hold the cap at its equator with both pads.
+TEST(MedialPlanners, GraspACapAcrossItsCircleAboutTheSymmetryAxis) {
+  std::vector<Eigen::Vector2d> profile = {{0, 0.02}, {0.012, 0.02}, {0.024, 0.02}};
+  for (int k = 0; k <= 12; ++k) {  // the rim: a half ellipse, semi-axes 6 mm (r) × 6 mm (z)
+    const double a = -M_PI / 2 + M_PI * k / 12;
+    profile.emplace_back(0.024 + 0.006 * std::cos(a), 0.026 + 0.006 * std::sin(a));
+  }
+  profile.emplace_back(0, 0.032);
+  const ObjectContext part(make_lathe(profile, 96));
+  ASSERT_TRUE(part.solid);
+  PlanSettings s;
+  s.n = 60;
+  s.budget_s = 20;
+  s.seed = 3;
+  for (const char* planner : {"medial", "medial-grid"}) {
+    const auto r = plan_grasps(planner, part, franka(), s);
+    EXPECT_GT(nlohmann::json::parse(r.stats_json)["sites_revolution"].get<long>(), 0) << planner;
+    int equator = 0;
+    for (const auto& g : r.grasps) {
+      int touching = 0;
+      for (const auto& c : g.contacts)
+        touching +=
+            std::hypot(c.point.x(), c.point.y()) > 0.0285 && std::abs(c.point.z() - 0.026) < 0.003;
+      equator += touching >= 2;
+    }
+    EXPECT_GE(equator, 5) << planner << ": " << r.distinct_fc << " grasps, " << r.stats_json;
+  }
+}
+
+// A plus-shaped bar (two 1.6 cm square bars 12 cm long crossing at their middles): the
+// medial centres' spanning tree has its four spikes along the arms, and the medial planner
+// takes arms from beyond their tips (approach along the arm, toward the centre).
+TEST(MedialPlanners, ApproachSpikesFromTheirTips) {
+  const double a = 0.06, w = 0.008;
+  const std::vector<Eigen::Vector2d> plus = {{a, -w},  {a, w},   {w, w},  {w, a},
+                                             {-w, a},  {-w, w},  {-a, w}, {-a, -w},
+                                             {-w, -w}, {-w, -a}, {w, -a}, {w, -w}};
+  const ObjectContext part(geometry::make_prism(plus, 2 * w));
+  ASSERT_TRUE(part.solid);
+  PlanSettings s;
+  s.n = 60;
+  s.budget_s = 20;
+  s.seed = 5;
+  const auto r = plan_grasps("medial", part, franka(), s);
+  const auto stats = nlohmann::json::parse(r.stats_json);
+  EXPECT_GE(stats["sites_spike_tips"].get<long>(), 4) << r.stats_json;
+  int from_tip = 0;
+  for (const auto& g : r.grasps) {
+    const Vec3 z = g.pose.linear().col(2), p = g.pose.translation();
+    // Along an arm (x or y), toward the centre, the TCP out on that arm.
+    from_tip += (std::abs(z.x()) > 0.97 && z.x() * p.x() < 0 && std::abs(p.x()) > 0.03) ||
+                (std::abs(z.y()) > 0.97 && z.y() * p.y() < 0 && std::abs(p.y()) > 0.03);
+  }
+  EXPECT_GE(from_tip, 6) << r.distinct_fc << " grasps";  // measured: 9 (3 without the tips)
 }
 
 TEST(MedialGrid, FindsHandleGraspsOnAMugWhoseBodyIsTooWide) {
@@ -269,21 +389,30 @@ TEST(PlanGrasps, BadInput) {
   s.eval.closing.preshape = "wide";
   EXPECT_THROW(plan_grasps("antipodal", obj, franka(), s), InputError);
   s.eval.closing.preshape = "open";
-  // An open box (one face missing): no volume, so no medial axis; the sampling planners work.
+  // An open box (one face missing) is no solid, but consistently outward-oriented: the medial
+  // planners use it (open-surface balls, below); the same box turned inside out has negative
+  // signed volume and gets the clear error. The sampling planners work on both.
   const auto box = geometry::make_box(Vec3(0.04, 0.04, 0.06));
   std::vector<geometry::Tri> tris(box.triangles().begin() + 2, box.triangles().end());
   const ObjectContext open(geometry::TriangleMesh(box.vertices(), tris));
   EXPECT_FALSE(open.solid);
+  EXPECT_TRUE(open.open_oriented);
+  for (auto& t : tris) std::swap(t[1], t[2]);
+  const ObjectContext inverted(geometry::TriangleMesh(box.vertices(), tris));
+  EXPECT_FALSE(inverted.open_oriented);
   for (const char* p : {"medial", "medial-grid"}) {
+    EXPECT_NO_THROW(plan_grasps(p, open, franka(), s)) << p;
     try {
-      plan_grasps(p, open, franka(), s);
+      plan_grasps(p, inverted, franka(), s);
       FAIL() << p;
     } catch (const InputError& e) {
       EXPECT_NE(std::string(e.what()).find("mesh repair"), std::string::npos) << e.what();
     }
   }
-  EXPECT_NO_THROW(plan_grasps("surface-normal", open, franka(), s));
-  EXPECT_NO_THROW(plan_grasps("antipodal", open, franka(), s));
+  for (const auto* obj : {&open, &inverted}) {
+    EXPECT_NO_THROW(plan_grasps("surface-normal", *obj, franka(), s));
+    EXPECT_NO_THROW(plan_grasps("antipodal", *obj, franka(), s));
+  }
   EXPECT_THROW(ObjectContext(geometry::TriangleMesh()), InputError);
 }
 
