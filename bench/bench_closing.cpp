@@ -84,8 +84,9 @@ void BM_EvaluateParallelJaw(benchmark::State& st) {
 
 // Approach from 25 cm out toward the object's centre along a random direction, then close
 // (approach_and_close, what the planners run per candidate).
-void BM_ApproachAndClose(benchmark::State& st, const char* name, const char* preshape) {
-  const Setup* s = setup();
+void BM_ApproachAndClose(benchmark::State& st, const char* name, const char* preshape,
+                         bool dense = false) {
+  const Setup* s = setup(dense);
   if (s == nullptr) {
     st.SkipWithError("shared data missing");
     return;
@@ -118,6 +119,9 @@ BENCHMARK_CAPTURE(BM_ApproachAndClose, franka_hand, "franka_hand", "open")
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_ApproachAndClose, barrett_power_cylindrical, "barrett_bh8",
                   "power_cylindrical")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(BM_ApproachAndClose, barrett_power_cylindrical_3DBenchy, "barrett_bh8",
+                  "power_cylindrical", true)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(BM_ApproachAndClose, barrett_precision_tripod, "barrett_bh8", "precision_tripod")
     ->Unit(benchmark::kMicrosecond);

@@ -2,6 +2,7 @@
 // Sphere models of robot links: read from a "spherized" URDF (every collision geometry a
 // <sphere>), or generated from the link's collision geometry with a guaranteed
 // conservative cover (see cover_shape).
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <span>
@@ -100,10 +101,15 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
 bool pair_table_free(const PairTable& table, std::span<const double> q);
 
 struct PairTableSettings {
-  int max_joints = 3;        ///< pairs whose relative pose depends on more joints get no table
-  int bits_2d = 9;           ///< cells per axis 2^bits for tables over 1 or 2 joints
-  int bits_3d = 5;           ///< and over 3 joints
-  double max_seconds = 2.0;  ///< build budget per table; cells left open stay uncertified
+  int max_joints = 3;  ///< pairs whose relative pose depends on more joints get no table
+  int bits_2d = 9;     ///< cells per axis 2^bits for tables over 1 or 2 joints
+  int bits_3d = 5;     ///< and over 3 joints
+  /// Build budget per table, in distance evaluations (deterministic: the same model on every
+  /// machine); cells left open stay uncertified. The Panda's tables take 9k–51k.
+  std::size_t max_evaluations = std::size_t{1} << 19;
+  /// Wall-clock safety net per table (seconds); the evaluation budget normally ends first
+  /// (a table that hits this one depends on the machine's speed).
+  double max_seconds = 60.0;
   /// Exact tables: a block whose centre configuration touches is not refined below blocks of
   /// 2^stop_levels cells per axis (it is left uncertified: colliding).
   int stop_levels = 2;

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
+#include <tuple>
 
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/hand/detail/closing_impl.hpp"
@@ -524,12 +526,34 @@ bool closing_fingers_contain(const HandModel& hand, int link, const ClosingResul
 void add_box_contacts(int link, const std::vector<Touch>& touches, const ClosingSettings& s,
                       ClosingResult& r) {
   if (touches.empty()) return;
-  std::vector<Touch> pts;
-  for (const auto& t : touches) {
-    bool dup = false;
-    for (const auto& p : pts) dup |= (p.point - t.point).norm() < 1e-6;
-    if (!dup) pts.push_back(t);
+  // The distinct points, in the order reported: touches that round to the same point of a
+  // 1 µm grid are one (a palm resting on a dense mesh reports thousands of touches, most of
+  // them copies of a vertex shared by neighbouring triangles). Sorting the rounded points
+  // keeps this O(n log n).
+  struct Key {
+    std::int64_t x, y, z;
+    std::uint32_t i;
+  };
+  std::vector<Key> keys(touches.size());
+  for (std::size_t i = 0; i < touches.size(); ++i) {
+    const Vec3& p = touches[i].point;
+    keys[i] = {std::llround(p.x() * 1e6), std::llround(p.y() * 1e6), std::llround(p.z() * 1e6),
+               static_cast<std::uint32_t>(i)};
   }
+  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
+    return std::tie(a.x, a.y, a.z, a.i) < std::tie(b.x, b.y, b.z, b.i);
+  });
+  std::vector<std::uint32_t> first;  // the first touch of each distinct point
+  for (std::size_t k = 0; k < keys.size(); ++k) {
+    if (k == 0 || keys[k].x != keys[k - 1].x || keys[k].y != keys[k - 1].y ||
+        keys[k].z != keys[k - 1].z) {
+      first.push_back(keys[k].i);
+    }
+  }
+  std::sort(first.begin(), first.end());
+  std::vector<Touch> pts;
+  pts.reserve(first.size());
+  for (std::uint32_t i : first) pts.push_back(touches[i]);
   double span = 0;
   for (const auto& p : pts) span = std::max(span, (p.point - pts[0].point).norm());
   if (pts.size() >= 3 && span * span > s.min_patch_area) {
