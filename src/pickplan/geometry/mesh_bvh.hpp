@@ -99,52 +99,21 @@ class MeshBvh {
   /// Like for_each_overlap, but nearest-first along a direction: bound(lo, hi) gives a lower
   /// bound of the caller's key over a box, f(triangle) processes a triangle and returns the
   /// current cutoff; subtrees (children visited smaller bound first) whose bound exceeds the
-  /// cutoff are skipped. Used for first-contact searches. Allocation-free.
+  /// cutoff are skipped, and so are those whose bound is +inf (a box that holds nothing of
+  /// interest, e.g. outside a swept prism). Used for first-contact searches. Allocation-free.
   template <class Bound, class F>
   void for_each_overlap_ordered(const Aabb& box, Bound&& bound, F&& f) const {
-    if (nodes_.empty()) return;
-    std::uint32_t stack[2 * kMaxDepth + 2];
-    double keys[2 * kMaxDepth + 2];
-    int top = 0;
-    double cutoff = std::numeric_limits<double>::infinity();
-    auto overlaps = [&box](const Node& n) { return node_overlaps(n, box); };
-    auto node_bound = [&](const Node& n) {
-      return bound(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2]));
-    };
-    if (!overlaps(nodes_[0])) return;
-    stack[top] = 0;
-    keys[top++] = node_bound(nodes_[0]);
-    while (top > 0) {
-      --top;
-      const std::uint32_t ni = stack[top];
-      if (keys[top] > cutoff) continue;
-      const Node& n = nodes_[ni];
-      if (n.count > 0) {
-        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
-          if (triangle_overlaps(s, box)) {
-            cutoff = f(tri_ids_[s]);
-          }
-        }
-        continue;
-      }
-      const std::uint32_t a = ni + 1, b = n.first;
-      const bool oa = overlaps(nodes_[a]), ob = overlaps(nodes_[b]);
-      const double ka = oa ? node_bound(nodes_[a]) : 0, kb = ob ? node_bound(nodes_[b]) : 0;
-      // Push the farther child first so the nearer one is processed next.
-      if (oa && ob) {
-        if (ka <= kb) {
-          stack[top] = b, keys[top++] = kb;
-          stack[top] = a, keys[top++] = ka;
-        } else {
-          stack[top] = a, keys[top++] = ka;
-          stack[top] = b, keys[top++] = kb;
-        }
-      } else if (oa) {
-        stack[top] = a, keys[top++] = ka;
-      } else if (ob) {
-        stack[top] = b, keys[top++] = kb;
-      }
-    }
+    ordered(box, bound, [&](std::uint32_t s) { return f(tri_ids_[s]); });
+  }
+
+  /// for_each_overlap_ordered with f(triangle, corners, normal): the triangle's three corners
+  /// (as in the mesh, corner order kept) and unit normal come from the tree's own copies, which
+  /// lie in traversal order (no indirect lookups into the mesh). Same visits, same order.
+  template <class Bound, class F>
+  void for_each_overlap_ordered_corners(const Aabb& box, Bound&& bound, F&& f) const {
+    ordered(box, bound, [&](std::uint32_t s) {
+      return f(tri_ids_[s], static_cast<const Vec3*>(corners_[s].p), face_normals_[s]);
+    });
   }
 
   bool empty() const { return nodes_.empty(); }
@@ -174,6 +143,54 @@ class MeshBvh {
     const Vec3 hi = c.p[0].cwiseMax(c.p[1]).cwiseMax(c.p[2]);
     return (lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all();
   }
+  // Nearest-first traversal (see for_each_overlap_ordered); f(slot) returns the cutoff.
+  template <class Bound, class F>
+  void ordered(const Aabb& box, Bound&& bound, F&& f) const {
+    if (nodes_.empty()) return;
+    std::uint32_t stack[2 * kMaxDepth + 2];
+    double keys[2 * kMaxDepth + 2];
+    int top = 0;
+    double cutoff = std::numeric_limits<double>::infinity();
+    auto overlaps = [&box](const Node& n) { return node_overlaps(n, box); };
+    auto node_bound = [&](const Node& n) {
+      return bound(Vec3(n.lo[0], n.lo[1], n.lo[2]), Vec3(n.hi[0], n.hi[1], n.hi[2]));
+    };
+    if (!overlaps(nodes_[0])) return;
+    stack[top] = 0;
+    keys[top++] = node_bound(nodes_[0]);
+    while (top > 0) {
+      --top;
+      const std::uint32_t ni = stack[top];
+      if (keys[top] > cutoff || keys[top] == std::numeric_limits<double>::infinity()) continue;
+      const Node& n = nodes_[ni];
+      if (n.count > 0) {
+        for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
+          if (triangle_overlaps(s, box)) {
+            cutoff = f(s);
+          }
+        }
+        continue;
+      }
+      const std::uint32_t a = ni + 1, b = n.first;
+      const bool oa = overlaps(nodes_[a]), ob = overlaps(nodes_[b]);
+      const double ka = oa ? node_bound(nodes_[a]) : 0, kb = ob ? node_bound(nodes_[b]) : 0;
+      // Push the farther child first so the nearer one is processed next.
+      if (oa && ob) {
+        if (ka <= kb) {
+          stack[top] = b, keys[top++] = kb;
+          stack[top] = a, keys[top++] = ka;
+        } else {
+          stack[top] = a, keys[top++] = ka;
+          stack[top] = b, keys[top++] = kb;
+        }
+      } else if (oa) {
+        stack[top] = a, keys[top++] = ka;
+      } else if (ob) {
+        stack[top] = b, keys[top++] = kb;
+      }
+    }
+  }
+
   // f(triangle) → continue? (void callbacks always continue)
   template <class F>
   static bool call(F& f, std::uint32_t tri) {

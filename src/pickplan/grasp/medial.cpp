@@ -227,15 +227,14 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
       return std::numeric_limits<double>::infinity();
     return cw - rw;
   };
-  const auto& tris = obj.mesh.triangles();
-  // Triangle f clipped to the rectangle (u, v, w coordinates) into poly; returns the vertex
-  // count (0 when it misses the rectangle).
-  auto clip = [&](std::uint32_t f, Vec3* poly) {
+  // The triangle with corners P clipped to the rectangle (u, v, w coordinates) into poly;
+  // returns the vertex count (0 when it misses the rectangle).
+  auto clip = [&](const Vec3* P, Vec3* poly) {
     Vec3 next[9];
     int n = 3;
     int inside = 0b1111, outside = 0b1111;  // half planes all corners keep / all drop
     for (int k = 0; k < 3; ++k) {
-      const Vec3 d = obj.mesh.vertex(tris[f][k]) - o;
+      const Vec3 d = P[k] - o;
       poly[k] = Vec3(d.dot(U), d.dot(V), d.dot(W));
       const int keep = (poly[k].x() >= u0) | (poly[k].x() <= u1) << 1 | (poly[k].y() >= v0) << 2 |
                        (poly[k].y() <= v1) << 3;
@@ -263,44 +262,60 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
     }
     return n;
   };
-  auto clipped_min = [&](std::uint32_t f) {
-    Vec3 poly[9];
-    const int n = clip(f, poly);
-    double w = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
-    return w;
-  };
   PrismHit r;
   // The cutoff starts at w_max: subtrees entirely beyond it are never opened.
   const double none = std::nextafter(w_max, std::numeric_limits<double>::infinity());
   double best = none;
-  obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
-    const double w = clipped_min(f);
-    if (w >= w_min && w < best) best = w;
-    return best;
-  });
+  // With a tolerance, one pass also keeps the triangles (and their clipped polygons) that reach
+  // within tol of the lowest w so far: the cutoff best + tol never falls below the final
+  // w + tol, so every triangle a second pass to that final cut would process is visited, in
+  // the same order; the final cut filters them below.
+  struct Candidate {
+    std::uint32_t f;
+    std::uint32_t first;  // its clipped polygon: points[first, first + n)
+    int n;
+    double w;
+  };
+  thread_local std::vector<Candidate> candidates;
+  thread_local std::vector<Vec3> points;
+  candidates.clear();
+  points.clear();
+  const bool collect = tol > 0;
+  obj.bvh.for_each_overlap_ordered_corners(
+      box, bound, [&](std::uint32_t f, const Vec3* P, const Vec3&) -> double {
+        Vec3 poly[9];
+        const int n = clip(P, poly);
+        double w = std::numeric_limits<double>::infinity();
+        for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
+        if (w >= w_min && w < best) best = w;
+        if (!collect) return best;
+        if (w >= w_min && w <= best + tol) {
+          candidates.push_back({f, static_cast<std::uint32_t>(points.size()), n, w});
+          points.insert(points.end(), poly, poly + n);
+        }
+        return best + tol;
+      });
   if (!(best < none)) return r;
   r.found = true;
   r.w = best;
-  if (!(tol > 0)) return r;
+  if (!collect) return r;
   const double cut = r.w + tol;
   r.lo = Vec3::Constant(std::numeric_limits<double>::infinity());
   r.hi = -r.lo;
   r.lo_all = r.lo;
   r.hi_all = r.hi;
-  obj.bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
-    Vec3 poly[9];
-    const int n = clip(f, poly);
-    double w = std::numeric_limits<double>::infinity();
-    for (int i = 0; i < n; ++i) w = std::min(w, poly[i].z());
-    if (!(w >= w_min && w <= cut)) return cut;
+  for (const Candidate& cand : candidates) {
+    if (!(cand.w <= cut)) continue;
+    const std::uint32_t f = cand.f;
+    const Vec3* poly = points.data() + cand.first;
+    const int n = cand.n;
     r.normal_all += obj.mesh.face_normal(f);
     for (int i = 0; i < n; ++i) {
       if (poly[i].z() > cut) continue;
       r.lo_all = r.lo_all.cwiseMin(poly[i]);
       r.hi_all = r.hi_all.cwiseMax(poly[i]);
     }
-    if (-obj.mesh.face_normal(f).dot(W) < facing_cos) return cut;  // not facing the sweep
+    if (-obj.mesh.face_normal(f).dot(W) < facing_cos) continue;  // not facing the sweep
     r.normal += obj.mesh.face_area(f) * obj.mesh.face_normal(f);
     {
       const Vec3 fn = obj.mesh.face_normal(f);
@@ -313,8 +328,7 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
       r.lo = r.lo.cwiseMin(poly[i]);
       r.hi = r.hi.cwiseMax(poly[i]);
     }
-    return cut;
-  });
+  }
   if (r.normal_all.norm() > 1e-300) r.normal_all.normalize();
   if (!(r.normal.norm() > 1e-300)) {
     r.found = facing_cos < -1;  // touched only by facets that face away (an edge or corner)

@@ -237,9 +237,9 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
   return best <= s_max ? best : std::numeric_limits<double>::infinity();
 }
 
-// Parallel-jaw closing (see closing.hpp); r.q holds the preshape.
-void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
-                    const geometry::MeshBvh& bvh, const Pose& base_in_object,
+// Parallel-jaw closing (see closing.hpp); r.q holds the preshape. The triangles come from the
+// BVH's own copies (those of the object mesh it was built from).
+void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const Pose& base_in_object,
                     const robot::RobotData& data, const std::vector<Finger>& fingers,
                     const ClosingSettings& settings, ClosingResult& r) {
   const auto& K = hand.kinematics;
@@ -262,12 +262,16 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
     const double q_room = F.dir < 0 ? qv - lead.lower : lead.upper - qv;
     const double s_max = std::max(0.0, q_room) * speed;
     double best = std::numeric_limits<double>::infinity();
+    // Clipped-polygon vertices within the tolerance of the first touch so far: candidate
+    // contact points (reused buffers: thousands of points under a pad on dense meshes).
     struct Touch {
-      HandContact c;
+      Vec3 p;
       double s;
-      bool facing;  // the triangle faces the pad
+      const Vec3* normal;  // outward face normal (the BVH's copy)
+      bool facing;         // the triangle faces the pad
     };
-    std::vector<Touch> touch;  // clipped-polygon vertices: candidate contact points
+    thread_local std::vector<Touch> touch;
+    touch.clear();
     for (const auto& g : K.links[F.link].collision) {
       const Box b = world_box(base_in_object * data.link_poses[F.link], g);
       // Leading face: the box axis most aligned with u must be the motion direction.
@@ -279,55 +283,67 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
       const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
       const double h1 = lf.h1, h2 = lf.h2;
       const Aabb& sweep = lf.sweep;
-      // Lower bound of the travel s over a box: nearest-first search, pruned by `best`.
+      // Lower bound of the travel s over a box: nearest-first search, pruned by `best`; +inf
+      // for a box wholly outside the pad's rectangle or behind its back face (by more than
+      // 1 nm, far above rounding: its triangles all fail the slab tests below).
+      const Vec3 e1a = e1.cwiseAbs(), e2a = e2.cwiseAbs(), ua = u.cwiseAbs();
+      const double back = -2 * b.h[k];
       auto bound = [&](const Vec3& lo, const Vec3& hi) {
-        const Vec3 c = 0.5 * (lo + hi), e = 0.5 * (hi - lo);
-        return (c - face_c).dot(u) - e.dot(u.cwiseAbs());
+        constexpr double slack = 1e-9;
+        const Vec3 c = 0.5 * (lo + hi) - face_c, e = 0.5 * (hi - lo);
+        const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
+        const double pu = c.dot(u), ru = e.dot(ua);
+        if (std::abs(p1) > h1 + r1 + slack || std::abs(p2) > h2 + r2 + slack ||
+            pu + ru < back - slack)
+          return std::numeric_limits<double>::infinity();
+        return pu - ru;
       };
-      bvh.for_each_overlap_ordered(sweep, bound, [&](std::uint32_t f) -> double {
-        // Cheap rejection against the swept prism's slabs before clipping.
-        const Vec3 &A = object.corner(f, 0), &B = object.corner(f, 1), &C = object.corner(f, 2);
-        auto range = [&](const Vec3& axis, double& lo, double& hi) {
-          const double c0 = axis.dot(face_c);
-          const double x0 = axis.dot(A) - c0, x1 = axis.dot(B) - c0, x2 = axis.dot(C) - c0;
-          lo = std::min({x0, x1, x2});
-          hi = std::max({x0, x1, x2});
-        };
-        double lo1, hi1, lo2, hi2, lo, hi;
-        range(e1, lo1, hi1);
-        if (lo1 > h1 || hi1 < -h1) return best + s.patch_tolerance;
-        range(e2, lo2, hi2);
-        if (lo2 > h2 || hi2 < -h2) return best + s.patch_tolerance;
-        range(u, lo, hi);
-        if (lo > s_max + s.patch_tolerance || hi < -2 * b.h[k] || lo > best + s.patch_tolerance) {
-          return best + s.patch_tolerance;
-        }
-        Poly p;
-        for (int c = 0; c < 3; ++c) p.v[p.n++] = object.corner(f, c);
-        // A triangle wholly inside the swept prism (1 nm clear of its sides; most triangles
-        // under a pad on a dense mesh) is what the clipping would return: skip it.
-        constexpr double m = 1e-9;
-        if (!(lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
-              lo > -2 * b.h[k] + m)) {
-          clip(p, e1, e1.dot(face_c) + h1);
-          if (p.n) clip(p, -e1, -e1.dot(face_c) + h1);
-          if (p.n) clip(p, e2, e2.dot(face_c) + h2);
-          if (p.n) clip(p, -e2, -e2.dot(face_c) + h2);
-          if (p.n) clip(p, -u, -u.dot(face_c) + 2 * b.h[k]);  // not behind the pad's back face
-        }
-        for (int i = 0; i < p.n; ++i) {
-          const double sv = (p.v[i] - face_c).dot(u);
-          best = std::min(best, sv);
-          // Only faces turned toward the pad can be touched first (edge points shared with a
-          // side face also belong to a facing triangle), and their normal is the contact's.
-          if (sv <= s_max + s.patch_tolerance && sv <= best + s.patch_tolerance) {
-            touch.push_back({{p.v[i], -object.face_normal(f), F.link, static_cast<int>(fi), false},
-                             sv,
-                             object.face_normal(f).dot(u) < -1e-9});
-          }
-        }
-        return best + s.patch_tolerance;
-      });
+      const double c1 = e1.dot(face_c), c2 = e2.dot(face_c), cu = u.dot(face_c);
+      bvh.for_each_overlap_ordered_corners(
+          sweep, bound, [&](std::uint32_t, const Vec3* P, const Vec3& fn) -> double {
+            // Cheap rejection against the swept prism's slabs before clipping.
+            auto range = [&](const Vec3& axis, double c0, double& lo, double& hi) {
+              const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0,
+                           x2 = axis.dot(P[2]) - c0;
+              lo = std::min({x0, x1, x2});
+              hi = std::max({x0, x1, x2});
+            };
+            double lo1, hi1, lo2, hi2, lo, hi;
+            range(e1, c1, lo1, hi1);
+            if (lo1 > h1 || hi1 < -h1) return best + s.patch_tolerance;
+            range(e2, c2, lo2, hi2);
+            if (lo2 > h2 || hi2 < -h2) return best + s.patch_tolerance;
+            range(u, cu, lo, hi);
+            if (lo > s_max + s.patch_tolerance || hi < -2 * b.h[k] ||
+                lo > best + s.patch_tolerance) {
+              return best + s.patch_tolerance;
+            }
+            Poly p;
+            for (int c = 0; c < 3; ++c) p.v[p.n++] = P[c];
+            // A triangle wholly inside the swept prism (1 nm clear of its sides; most triangles
+            // under a pad on a dense mesh) is what the clipping would return: skip it.
+            constexpr double m = 1e-9;
+            if (!(lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
+                  lo > -2 * b.h[k] + m)) {
+              clip(p, e1, c1 + h1);
+              if (p.n) clip(p, -e1, -c1 + h1);
+              if (p.n) clip(p, e2, c2 + h2);
+              if (p.n) clip(p, -e2, -c2 + h2);
+              if (p.n) clip(p, -u, -cu + 2 * b.h[k]);  // not behind the pad's back face
+            }
+            const bool facing = fn.dot(u) < -1e-9;
+            for (int i = 0; i < p.n; ++i) {
+              const double sv = (p.v[i] - face_c).dot(u);
+              best = std::min(best, sv);
+              // Only faces turned toward the pad can be touched first (edge points shared with
+              // a side face also belong to a facing triangle), and their normal is the
+              // contact's.
+              if (sv <= s_max + s.patch_tolerance && sv <= best + s.patch_tolerance) {
+                touch.push_back({p.v[i], sv, &fn, facing});
+              }
+            }
+            return best + s.patch_tolerance;
+          });
     }
     const bool touched = std::isfinite(best) && best <= s_max;
     const double travel = touched ? std::max(0.0, best) : s_max;
@@ -340,29 +356,33 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
     travel_per_q[F.q_index] = std::min(travel_per_q[F.q_index], travel / speed);
     if (!touched) continue;
     // Touching points: within tolerance of the first contact; their position moves with the
-    // pad only along u, so the patch is their 2-D hull in the plane ⟂ u (monotone chain).
-    std::vector<HandContact> pts;
+    // pad only along u, so the patch is their 2-D hull in the plane ⟂ u.
+    thread_local std::vector<const Touch*> pts;
+    pts.clear();
     const Touch* first = nullptr;
     for (int pass = 0; pass < 2 && pts.empty(); ++pass) {  // facing triangles first
       for (const auto& t : touch) {
         if (t.s <= best + s.patch_tolerance && (t.facing || pass == 1)) {
-          pts.push_back(t.c);
+          pts.push_back(&t);
           if (first == nullptr || t.s < first->s) first = &t;
         }
       }
     }
-    // Exact 2-D hull on a 1 nm integer grid in the plane ⟂ u (monotone chain): rounding
-    // merges the copies of a point that neighbouring triangles produce and makes collinear
-    // points exactly collinear.
+    auto contact = [&](const Touch& t) {
+      return HandContact{t.p, -*t.normal, F.link, static_cast<int>(fi), false};
+    };
+    // Exact 2-D hull on a 1 nm integer grid in the plane ⟂ u: rounding merges the copies of a
+    // point that neighbouring triangles produce and makes collinear points exactly collinear.
     const Vec3 t1 = u.unitOrthogonal(), t2 = u.cross(t1);
     struct P2 {
       std::int64_t x, y;
       std::size_t i;
     };
-    std::vector<P2> grid;
+    thread_local std::vector<P2> grid, chain;
+    grid.clear();
     for (std::size_t i = 0; i < pts.size(); ++i) {
       grid.push_back(
-          {std::llround(pts[i].point.dot(t1) * 1e9), std::llround(pts[i].point.dot(t2) * 1e9), i});
+          {std::llround(pts[i]->p.dot(t1) * 1e9), std::llround(pts[i]->p.dot(t2) * 1e9), i});
     }
     std::sort(grid.begin(), grid.end(),
               [](const P2& a, const P2& b) { return a.x != b.x ? a.x < b.x : a.y < b.y; });
@@ -372,7 +392,7 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
     auto cross = [](const P2& o, const P2& a, const P2& b) {
       return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
     };
-    std::vector<P2> chain;
+    chain.clear();
     if (grid.size() >= 3) {
       for (int pass = 0; pass < 2; ++pass) {
         const std::size_t start = chain.size();
@@ -388,7 +408,7 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
       }
     }
     std::vector<HandContact> hull;
-    for (const auto& c : chain) hull.push_back(pts[c.i]);
+    for (const auto& c : chain) hull.push_back(contact(*pts[c.i]));
     double area2 = 0;  // twice the hull's area, m²
     for (std::size_t i = 1; i + 1 < chain.size(); ++i) {
       area2 += static_cast<double>(cross(chain[0], chain[i], chain[i + 1])) * 1e-18;
@@ -402,8 +422,8 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
       // of the touching segment when it is at least `min_line_length` long, else one at the
       // first touch; normals averaged over the touching facets.
       Vec3 n = Vec3::Zero();
-      for (const auto& p : pts) n += p.normal;
-      n = n.norm() > 1e-12 ? Vec3(n.normalized()) : first->c.normal;
+      for (const Touch* p : pts) n -= *p->normal;
+      n = n.norm() > 1e-12 ? Vec3(n.normalized()) : Vec3(-*first->normal);
       // Ends of the (thin) touching set: the point farthest from any point, then the point
       // farthest from that one (exact for collinear points; linear time, dense meshes give
       // thousands of touching points).
@@ -411,7 +431,7 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
         std::size_t k = from;
         d2 = 0;
         for (std::size_t i = 0; i < pts.size(); ++i) {
-          const double d = (pts[i].point - pts[from].point).squaredNorm();
+          const double d = (pts[i]->p - pts[from]->p).squaredNorm();
           if (d > d2) d2 = d, k = i;
         }
         return k;
@@ -421,13 +441,13 @@ void close_parallel(const HandModel& hand, const geometry::TriangleMesh& object,
       const std::size_t b = farthest(a, far);
       if (std::sqrt(far) >= s.min_line_length) {
         for (std::size_t i : {a, b}) {
-          HandContact c = pts[i];
+          HandContact c = contact(*pts[i]);
           c.normal = n;
           c.soft = true;
           r.contacts.push_back(c);
         }
       } else {
-        HandContact one = first->c;
+        HandContact one = contact(*first);
         one.normal = n;
         one.soft = true;
         r.contacts.push_back(one);
@@ -498,7 +518,7 @@ ClosingResult close_placed(const HandModel& hand, const geometry::TriangleMesh& 
     r.collision_link = hand.kinematics.links[collision_link].name;
   }
   if (is_parallel_jaw(hand, fingers)) {
-    close_parallel(hand, object, bvh, p.base_in_object, p.data, fingers, s, r);
+    close_parallel(hand, bvh, p.base_in_object, p.data, fingers, s, r);
   } else {
     detail::close_articulated(hand, object, bvh, p.base_in_object, entries, s, r);
   }

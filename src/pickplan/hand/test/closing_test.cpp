@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 
+#include "pickplan/core/rng.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/geometry/primitives.hpp"
 #include "test_support.hpp"
@@ -100,6 +101,70 @@ TEST(Closing, YcbMustardBottle) {
     }
   }
   EXPECT_GE(ok, 4);  // the cap fits between the jaws in most orientations
+}
+
+// A finely tessellated box (43,200 triangles: thousands under each pad, most of the tree
+// pruned by the pad's prism) closes like the 12-triangle box from random poses: the same
+// touches and travels (the exact first touch); with the pads square to a face, the same
+// patches (the pad's overlap with the face, every hull corner compared). (Tilted pads touch a
+// band within the tolerance whose sampled vertices depend on the tessellation.)
+TEST(Closing, DenseBoxClosesLikeCoarseBox) {
+  const HandModel h = load_hand(shipped_hands().at("franka_hand"));
+  const Vec3 size(0.03, 0.04, 0.05);
+  const TriangleMesh coarse = geometry::make_box(size, 1), dense = geometry::make_box(size, 60);
+  const MeshBvh bc(coarse), bd(dense);
+  ClosingSettings s;
+  s.max_patch_points = 100000;  // every hull corner
+  Rng rng(5);
+  int patches = 0, touched = 0;
+  for (int t = 0; t < 400; ++t) {
+    const Vec3 at(rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02), rng.uniform(-0.02, 0.02));
+    const bool square = t % 2 == 0;
+    Pose p = top_down(at);
+    if (square) {  // closing along x or y, the pad turned about the closing axis
+      p.linear() = p.linear() * Eigen::AngleAxisd((t % 4) * M_PI / 4, Vec3::UnitZ());
+      p.linear() = p.linear() * Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Vec3::UnitY());
+    } else {
+      const Eigen::Quaterniond q(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1),
+                                 rng.uniform(-1, 1));
+      p.linear() = q.normalized().toRotationMatrix();
+    }
+    const auto rc = close_hand(h, coarse, bc, p, s);
+    const auto rd = close_hand(h, dense, bd, p, s);
+    ASSERT_EQ(rc.status, rd.status) << t;
+    ASSERT_EQ(rc.collision, rd.collision) << t;
+    ASSERT_EQ(rc.finger_touched, rd.finger_touched) << t;
+    ASSERT_EQ(rc.finger_travel.size(), rd.finger_travel.size());
+    for (std::size_t f = 0; f < rc.finger_travel.size(); ++f) {
+      EXPECT_NEAR(rc.finger_travel[f], rd.finger_travel[f], 1e-12) << t;
+      touched += rc.finger_touched[f];
+    }
+    if (!square) continue;
+    for (int f = 0; f < static_cast<int>(rc.finger_touched.size()); ++f) {
+      Vec3 lo[2], hi[2];
+      int patch[2] = {0, 0};
+      for (int m = 0; m < 2; ++m) {
+        lo[m] = Vec3::Constant(1e9), hi[m] = Vec3::Constant(-1e9);
+        for (const auto& c : (m == 0 ? rc : rd).contacts) {
+          if (c.finger != f) continue;
+          lo[m] = lo[m].cwiseMin(c.point), hi[m] = hi[m].cwiseMax(c.point);
+          patch[m] += !c.soft;
+        }
+      }
+      ASSERT_EQ(patch[0] > 0, patch[1] > 0) << t;
+      if (patch[0] == 0) continue;
+      ++patches;
+      EXPECT_LT((lo[0] - lo[1]).cwiseAbs().maxCoeff(), 3e-9) << t;
+      EXPECT_LT((hi[0] - hi[1]).cwiseAbs().maxCoeff(), 3e-9) << t;
+      for (const auto& c : rd.contacts) {
+        if (c.finger == f) {
+          EXPECT_NEAR(c.normal.cwiseAbs().maxCoeff(), 1.0, 1e-12) << t;
+        }
+      }
+    }
+  }
+  EXPECT_GE(touched, 300);
+  EXPECT_GE(patches, 100);  // flat patches were compared, not only points
 }
 
 }  // namespace
