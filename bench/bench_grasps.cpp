@@ -179,6 +179,7 @@ void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContex
           grasp::candidate_tcp_pose(rec.candidate, rec.candidate.depth - k * s.approach_standoff),
           es.closing, es.approach_settings);
       if (!cl.collision) break;
+      std::printf("    (start %d stands in collision: link %s)\n", k, cl.collision_link.c_str());
     }
     ++shown;
     const auto& c = rec.candidate;

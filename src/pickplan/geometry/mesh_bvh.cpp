@@ -430,7 +430,17 @@ double MeshBvh::signed_distance(const Vec3& p) const {
   return side < 0 ? -c.distance : c.distance;
 }
 
-bool MeshBvh::inside(const Vec3& p) const { return signed_distance(p) < 0; }
+bool MeshBvh::inside(const Vec3& p) const {
+  check_point(p, "inside");
+  // Outside the mesh's bounding box no point is inside (and an open mesh's pseudo-normal sign
+  // is arbitrary far from it: its closest feature may be a boundary edge of an inward face).
+  if (nodes_.empty()) return false;
+  const Node& root = nodes_[0];
+  for (int k = 0; k < 3; ++k) {
+    if (p[k] < root.lo[k] || p[k] > root.hi[k]) return false;
+  }
+  return signed_distance(p) < 0;
+}
 
 double MeshBvh::winding_number(const Vec3& p) const {
   check_point(p, "winding_number");

@@ -66,7 +66,8 @@ class MeshBvh {
   /// outward-oriented meshes (it comes from the pseudo-normal of the closest feature).
   /// Returns +inf for an empty mesh. Throws InputError for a non-finite p.
   double signed_distance(const Vec3& p) const;
-  /// signed_distance(p) < 0, for closed, consistently oriented meshes.
+  /// signed_distance(p) < 0, for closed, consistently oriented meshes; false outside the
+  /// mesh's bounding box (for any mesh: an open one's sign is arbitrary far from it).
   bool inside(const Vec3& p) const;
 
   /// Generalized winding number (sum of signed solid angles / 4π, Van Oosterom–Strackee):

@@ -553,6 +553,29 @@ TEST(MeshBvhTest, EmptyMeshAndInvalidInput) {
   EXPECT_THROW(bvh.winding_number(Vec3(0, 0, kNaN)), InputError);
 }
 
+// An open box (no top face, outward normals): far above its opening the closest feature is a
+// boundary edge of a wall, whose pseudo-normal (the wall's own normal) points away, so the sign
+// alone says "inside"; inside() is false outside the mesh's bounds, whatever the sign.
+TEST(MeshBvhTest, OpenMeshIsNeverInsideOutsideItsBounds) {
+  const TriangleMesh box = make_box(Vec3(0.1, 0.1, 0.05));
+  std::vector<Tri> tris;
+  for (std::size_t f = 0; f < box.triangles().size(); ++f) {
+    if (box.face_normal(f).z() < 0.9) tris.push_back(box.triangles()[f]);
+  }
+  ASSERT_EQ(tris.size() + 2, box.triangles().size());
+  const TriangleMesh cup(box.vertices(), tris);
+  const MeshBvh bvh(cup);
+  for (const Vec3& p : {Vec3(0, 0, 0.2), Vec3(0.01, -0.02, 1.0), Vec3(0, 0.03, 0.026)}) {
+    EXPECT_LT(bvh.signed_distance(p), 0) << p.transpose();  // the sign artefact
+    EXPECT_FALSE(bvh.inside(p)) << p.transpose();
+  }
+  // Within the bounds the pseudo-normal still decides (below the rim, between the walls).
+  EXPECT_TRUE(bvh.inside(Vec3(0, 0, 0)));
+  EXPECT_TRUE(bvh.inside(Vec3(0.04, 0.03, 0.02)));
+  EXPECT_FALSE(bvh.inside(Vec3(0.06, 0, 0)));
+  EXPECT_THROW(bvh.inside(Vec3(kNaN, 0, 0)), InputError);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Inside tests: pseudo-normal sign vs. winding number vs. ray parity.
 

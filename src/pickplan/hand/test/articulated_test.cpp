@@ -151,6 +151,28 @@ TEST(ArticulatedClosing, BarrettInFreeSpaceClosesToLimitsKeepingTheCoupling) {
   }
 }
 
+// An open mesh (a 10 cm cup without its top face): the hand held 20 cm above the opening is
+// free (capsule ends there are outside the cup's bounds, though the pseudo-normal sign of the
+// rim's boundary edges says "inside"), and the approach goes down to the cup.
+TEST(ArticulatedClosing, BarrettAboveAnOpenCupIsNotInCollision) {
+  const HandModel h = load_hand(shipped_hands().at("barrett_bh8"));
+  const TriangleMesh box = geometry::make_box(Vec3(0.1, 0.1, 0.05));
+  std::vector<geometry::Tri> tris;
+  for (std::size_t f = 0; f < box.triangles().size(); ++f) {
+    if (box.face_normal(f).z() < 0.9) tris.push_back(box.triangles()[f]);
+  }
+  const TriangleMesh cup(box.vertices(), tris);
+  const MeshBvh bvh(cup);
+  ClosingSettings s;
+  s.preshape = "power_cylindrical";
+  const Pose start = looking_down_from(Vec3(0, 0, 0.2));
+  const auto placed = close_hand(h, cup, bvh, start, s);
+  EXPECT_FALSE(placed.collision) << placed.collision_link;
+  const auto r = approach_and_close(h, cup, bvh, start, s);
+  EXPECT_FALSE(r.collision) << r.collision_link;
+  EXPECT_GT(r.approach_travel, 0.05);
+}
+
 TEST(ArticulatedClosing, BarrettWrapsACylinder) {
   const HandModel h = load_hand(shipped_hands().at("barrett_bh8"));
   // A 60 mm cylinder lying along x, approached from above; fingers close along ±y.
