@@ -10,13 +10,17 @@
 //   PICKPLAN_BENCH_PLANNERS=surface-normal,medial-grid ./build/release/bench/bench_grasps (subsets)
 //   PICKPLAN_BENCH_VERBOSE=1 (generator stats: the medial pre-checks' failure counts),
 //   PICKPLAN_BENCH_DIAG=1 (why candidates fail, per grasp type), with PICKPLAN_BENCH_CONTACTS=N
-//   also the contacts of the first N failed candidates per run and why they are not FC
+//   also the contacts of the first N failed candidates per run and why they are not FC; with a
+//   medial planner and an articulated hand also how its closing prediction agrees with the
+//   driver per grasp type, and PICKPLAN_BENCH_MISPREDICTED=N: the driver's and the predicted
+//   contacts of the first N candidates that closed to FC against a failing prediction
 // Object scale: YCB in metres as shipped; 3DBenchy in millimetres (its 3MF unit); the CGAL
 // parts (about unit size) and the bunny scaled so that their largest extent is 6 cm (a part for an
 // 8 cm parallel jaw).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -229,6 +233,62 @@ void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContex
   }
 }
 
+// PICKPLAN_BENCH_DIAG with a medial planner and an articulated hand: how the prediction for
+// each candidate (grasp::detail::predict_articulated_closing, the candidate's own roll) agrees
+// with the driver's outcome: predicted FC / not, closed to FC / not (collision-rejected ones
+// count as not FC), per grasp type.
+void print_prediction_agreement(const grasp::PlanResult& r, const grasp::ObjectContext& obj,
+                                const hand::HandModel& h, const grasp::PlanSettings& s) {
+  if (r.planner.rfind("medial", 0) != 0) return;
+  const std::string& preshape = s.preshape;
+  const long show = static_cast<long>(env_or("PICKPLAN_BENCH_MISPREDICTED", 0));
+  long shown = 0;
+  std::map<std::string, std::array<long, 4>>
+      by;  // pred FC & FC, pred FC & not, not & FC, not & not
+  for (const auto& rec : r.records) {
+    const auto pr = grasp::detail::predict_articulated_closing(
+        obj, h, preshape.empty() ? rec.candidate.preshape : preshape, rec.candidate);
+    if (!pr.modelled) return;
+    const bool p = pr.fail == grasp::detail::PredictedClosing::Fail::kNone;
+    ++by[rec.candidate.grasp_type][(p ? 0 : 2) + (rec.force_closure ? 0 : 1)];
+    if (!p && rec.force_closure && shown++ < show) {
+      grasp::GraspEvalSettings es = s.eval;
+      es.closing.preshape = preshape.empty() ? rec.candidate.preshape : preshape;
+      hand::ClosingResult cl;
+      for (int k = 1; k <= 2; ++k) {
+        cl = hand::approach_and_close(
+            h, obj.mesh, obj.bvh,
+            grasp::candidate_tcp_pose(rec.candidate, rec.candidate.depth - k * s.approach_standoff),
+            es.closing, es.approach_settings);
+        if (!cl.collision) break;
+      }
+      const hand::Pose inv = cl.tcp.inverse();
+      std::printf("    mispredicted (FC, predicted %d) %s travel %.1f mm\n",
+                  static_cast<int>(pr.fail), rec.candidate.grasp_type.c_str(),
+                  1000 * cl.approach_travel);
+      for (const auto& ct : cl.contacts) {
+        const hand::Vec3 q = inv * ct.point, n = inv.linear() * ct.normal;
+        std::printf("      %-12s p (%6.1f %6.1f %6.1f) mm  n (%5.2f %5.2f %5.2f)%s\n",
+                    ct.link >= 0 ? h.kinematics.links[ct.link].name.c_str() : "?", 1000 * q.x(),
+                    1000 * q.y(), 1000 * q.z(), n.x(), n.y(), n.z(), ct.soft ? " soft" : "");
+      }
+      const hand::Pose pinv = grasp::candidate_tcp_pose(rec.candidate, pr.depth).inverse();
+      std::printf("      predicted depth %.1f mm\n", 1000 * pr.depth);
+      for (const auto& ct : pr.contacts) {
+        const hand::Vec3 q = pinv * ct.point, n = pinv.linear() * ct.normal;
+        std::printf("      %-12s p (%6.1f %6.1f %6.1f) mm  n (%5.2f %5.2f %5.2f)%s\n", "(pred)",
+                    1000 * q.x(), 1000 * q.y(), 1000 * q.z(), n.x(), n.y(), n.z(),
+                    ct.model == quality::ContactModel::kSoftFinger ? " soft" : "");
+      }
+    }
+  }
+  for (const auto& [type, c] : by) {
+    std::printf(
+        "    prediction %-18s predicted FC: %ld FC / %ld not;  predicted not: %ld FC / %ld not\n",
+        type.c_str(), c[0], c[1], c[2], c[3]);
+  }
+}
+
 void print_table() {
   const int n = static_cast<int>(env_or("PICKPLAN_BENCH_N", 100));
   const double budget = env_or("PICKPLAN_BENCH_BUDGET", 1.0);
@@ -311,6 +371,7 @@ void print_table() {
           if (std::getenv("PICKPLAN_BENCH_VERBOSE") != nullptr)
             std::printf("    prepare %.3f s, %s\n", row.r.prepare_s, row.r.stats_json.c_str());
           if (diag) print_diagnosis(row.r);
+          if (diag) print_prediction_agreement(row.r, *ctx, h, s);
           if (diag && env_or("PICKPLAN_BENCH_CONTACTS", 0) > 0)
             print_failed_contacts(row.r, *ctx, h, s,
                                   static_cast<long>(env_or("PICKPLAN_BENCH_CONTACTS", 0)));
