@@ -4,8 +4,10 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "pickplan/core/deadline.hpp"
+#include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/hand/detail/closing_impl.hpp"
 #include "pickplan/hand/detail/distance.hpp"
 
@@ -524,11 +526,28 @@ bool closing_fingers_contain(const HandModel& hand, int link, const ClosingResul
 void add_box_contacts(int link, const std::vector<Touch>& touches, const ClosingSettings& s,
                       ClosingResult& r) {
   if (touches.empty()) return;
+  // Distinct points (each touch unless a kept one lies within 1 µm), in order; a palm lying on
+  // a dense mesh touches thousands of vertices, so kept points are found in a hash grid of
+  // 1 µm cells (a point within 1 µm lies in one of the 27 cells around).
+  constexpr double kSame = 1e-6;
   std::vector<Touch> pts;
+  std::unordered_map<geometry::detail::GridCell, std::uint32_t, geometry::detail::GridCellHash>
+      head;                         // cell → last kept point in it
+  std::vector<std::uint32_t> next;  // kept point → previous kept point in its cell
+  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
   for (const auto& t : touches) {
+    const auto c = geometry::detail::grid_cell(t.point, 1.0 / kSame);
     bool dup = false;
-    for (const auto& p : pts) dup |= (p.point - t.point).norm() < 1e-6;
-    if (!dup) pts.push_back(t);
+    for (int d = 0; d < 27 && !dup; ++d) {
+      const auto it = head.find(c.offset(d % 3 - 1, d / 3 % 3 - 1, d / 9 - 1));
+      for (std::uint32_t i = it == head.end() ? kNone : it->second; i != kNone && !dup; i = next[i])
+        dup = (pts[i].point - t.point).norm() < kSame;
+    }
+    if (dup) continue;
+    auto [it, fresh] = head.try_emplace(c, static_cast<std::uint32_t>(pts.size()));
+    next.push_back(fresh ? kNone : it->second);
+    if (!fresh) it->second = static_cast<std::uint32_t>(pts.size());
+    pts.push_back(t);
   }
   double span = 0;
   for (const auto& p : pts) span = std::max(span, (p.point - pts[0].point).norm());
