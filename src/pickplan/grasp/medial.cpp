@@ -1308,6 +1308,15 @@ class MedialBase : public CandidateGenerator {
         break;
       }
       case MedialClass::kPlaneRim:
+        // Articulated hands (their closing predicted): half the re-aimed proposals come across
+        // the sheet (the palm on its face, the fingers closing over the rim), since along it
+        // the palm stops on the rim's edge (a thin sheet's edge, whose contacts the driver
+        // picks arbitrarily among its touching points) and the fingers meet the edge.
+        if (wide && prediction_ && rng_.uniform() < 0.5) {
+          approach = rng_.uniform() < 0.5 ? s.axis : Vec3(-s.axis);
+          closing = rotate_about(s.inward, s.axis, turn);
+          break;
+        }
         closing = s.axis;
         approach = rotate_about(s.inward, s.axis, wide ? rng_.uniform(-M_PI, M_PI) : turn);
         break;
