@@ -203,6 +203,51 @@ TEST(ArticulatedClosing, BarrettWrapsACylinder) {
   }
 }
 
+// The palm resting on a finely triangulated face touches thousands of vertices (each shared
+// by several triangles): its contacts are distinct points on the face, as on a coarse box.
+TEST(ArticulatedClosing, PalmOnADenseFaceGivesDistinctContactsLikeACoarseOne) {
+  const HandModel h = load_hand(shipped_hands().at("barrett_bh8"));
+  const Vec3 size(0.06, 0.06, 0.04);
+  const TriangleMesh coarse = geometry::make_box(size, 1), dense = geometry::make_box(size, 80);
+  ASSERT_GT(dense.num_triangles(), 30000u);
+  const MeshBvh bc(coarse), bd(dense);
+  ClosingSettings s;
+  s.preshape = "power_cylindrical";
+  const Pose start = looking_down_from(Vec3(0.003, -0.002, 0.25), 0.3);
+  const auto rc = approach_and_close(h, coarse, bc, start, s);
+  const auto rd = approach_and_close(h, dense, bd, start, s);
+  ASSERT_EQ(rc.status, Status::kOk);
+  ASSERT_EQ(rd.status, Status::kOk);
+  EXPECT_NEAR(rd.approach_travel, rc.approach_travel, 1e-9);
+  auto palm = [](const ClosingResult& r) {
+    std::vector<HandContact> p;
+    for (const auto& c : r.contacts)
+      if (c.finger < 0) p.push_back(c);
+    return p;
+  };
+  const auto pc = palm(rc), pd = palm(rd);
+  ASSERT_GE(pc.size(), 3u);
+  ASSERT_GE(pd.size(), 3u);
+  EXPECT_LE(pd.size(), static_cast<std::size_t>(s.max_patch_points));
+  for (const auto* p : {&pc, &pd}) {  // no point twice (shared corners are one)
+    for (std::size_t i = 0; i < p->size(); ++i)
+      for (std::size_t j = 0; j < i; ++j)
+        EXPECT_GT(((*p)[i].point - (*p)[j].point).norm(), 1e-6) << (p == &pc ? "coarse" : "dense");
+  }
+  for (std::size_t i = 0; i < pd.size(); ++i) {
+    EXPECT_FALSE(pd[i].soft);
+    EXPECT_NEAR(pd[i].point.z(), 0.5 * size.z(), 1e-9);  // on the top face
+    EXPECT_GT(pd[i].normal.dot(-Vec3::UnitZ()), 1 - 1e-9);
+  }
+  // The dense face's points lie in the coarse face's touching region (its corners' bounds).
+  Vec3 lo = pc[0].point, hi = pc[0].point;
+  for (const auto& c : pc) lo = lo.cwiseMin(c.point), hi = hi.cwiseMax(c.point);
+  for (const auto& c : pd) {
+    EXPECT_TRUE((c.point.array() >= lo.array() - 1e-9).all() &&
+                (c.point.array() <= hi.array() + 1e-9).all());
+  }
+}
+
 TEST(ArticulatedClosing, FiveFingerPinchTouchesOnlyWithThumbAndIndex) {
   const HandModel h = load_hand(shipped_hands().at("armar_hand"));
   // A 16 mm ball where the thumb and index tips meet (palm frame (0.026, 0.0175, 0.048)).
