@@ -167,6 +167,23 @@ void print_diagnosis(const grasp::PlanResult& r) {
 // than two fingers touching ("missed"), or still not FC with μ = 1 and 10 ("friction" when μ = 1
 // or 10 suffices: the normals oppose too little; "geometry" when not even μ = 10 holds: the
 // contacts lie on one side or on a line).
+// The driver's approach and closing of candidate c again, as the planner ran it: from one
+// standoff behind the candidate, or from two when the first start stands in collision.
+hand::ClosingResult reclose(const grasp::ObjectContext& obj, const hand::HandModel& h,
+                            const grasp::PlanSettings& s, const grasp::GraspEvalSettings& es,
+                            const grasp::GraspCandidate& c, bool report) {
+  hand::ClosingResult cl;
+  for (int k = 1; k <= 2; ++k) {
+    cl = hand::approach_and_close(h, obj.mesh, obj.bvh,
+                                  grasp::candidate_tcp_pose(c, c.depth - k * s.approach_standoff),
+                                  es.closing, es.approach_settings);
+    if (!cl.collision) break;
+    if (report)
+      std::printf("    (start %d stands in collision: link %s)\n", k, cl.collision_link.c_str());
+  }
+  return cl;
+}
+
 void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContext& obj,
                            const hand::HandModel& h, const grasp::PlanSettings& s, long limit) {
   long shown = 0;
@@ -176,15 +193,7 @@ void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContex
     if (rec.collision_rejected || rec.force_closure) continue;
     grasp::GraspEvalSettings es = s.eval;
     es.closing.preshape = rec.candidate.preshape;
-    hand::ClosingResult cl;
-    for (int k = 1; k <= 2; ++k) {
-      cl = hand::approach_and_close(
-          h, obj.mesh, obj.bvh,
-          grasp::candidate_tcp_pose(rec.candidate, rec.candidate.depth - k * s.approach_standoff),
-          es.closing, es.approach_settings);
-      if (!cl.collision) break;
-      std::printf("    (start %d stands in collision: link %s)\n", k, cl.collision_link.c_str());
-    }
+    const hand::ClosingResult cl = reclose(obj, h, s, es, rec.candidate, true);
     ++shown;
     const auto& c = rec.candidate;
     const hand::Pose inv = cl.tcp.inverse();
@@ -254,14 +263,7 @@ void print_prediction_agreement(const grasp::PlanResult& r, const grasp::ObjectC
     if (!p && rec.force_closure && shown++ < show) {
       grasp::GraspEvalSettings es = s.eval;
       es.closing.preshape = preshape.empty() ? rec.candidate.preshape : preshape;
-      hand::ClosingResult cl;
-      for (int k = 1; k <= 2; ++k) {
-        cl = hand::approach_and_close(
-            h, obj.mesh, obj.bvh,
-            grasp::candidate_tcp_pose(rec.candidate, rec.candidate.depth - k * s.approach_standoff),
-            es.closing, es.approach_settings);
-        if (!cl.collision) break;
-      }
+      const hand::ClosingResult cl = reclose(obj, h, s, es, rec.candidate, false);
       const hand::Pose inv = cl.tcp.inverse();
       std::printf("    mispredicted (FC, predicted %d) %s travel %.1f mm\n",
                   static_cast<int>(pr.fail), rec.candidate.grasp_type.c_str(),

@@ -12,16 +12,22 @@
 namespace pickplan::geometry {
 namespace {
 
+// A random query box about the torus: centre in ±(0.15, 0.15, 0.05), half sizes up to h_max.
+Aabb random_box(Rng& rng, const Vec3& h_max) {
+  Aabb q;
+  const Vec3 c(rng.uniform(-0.15, 0.15), rng.uniform(-0.15, 0.15), rng.uniform(-0.05, 0.05));
+  const Vec3 h(rng.uniform(0, h_max.x()), rng.uniform(0, h_max.y()), rng.uniform(0, h_max.z()));
+  q.extend(c - h);
+  q.extend(c + h);
+  return q;
+}
+
 TEST(MeshBvhOverlap, MatchesBruteForceOnRandomBoxes) {
   const TriangleMesh m = make_torus(0.1, 0.03, 64, 32);
   const MeshBvh bvh(m);
   Rng rng(3);
   for (int t = 0; t < 300; ++t) {
-    Aabb q;
-    const Vec3 c(rng.uniform(-0.15, 0.15), rng.uniform(-0.15, 0.15), rng.uniform(-0.05, 0.05));
-    const Vec3 h(rng.uniform(0, 0.05), rng.uniform(0, 0.05), rng.uniform(0, 0.05));
-    q.extend(c - h);
-    q.extend(c + h);
+    const Aabb q = random_box(rng, Vec3(0.05, 0.05, 0.05));
     std::multiset<std::uint32_t> got;
     bvh.for_each_overlap(q, [&](std::uint32_t f) { got.insert(f); });
     std::multiset<std::uint32_t> want;
@@ -45,11 +51,7 @@ TEST(MeshBvhOrdered, CornersAndInfiniteBoundsSkipOnlyMarkedSubtrees) {
   const MeshBvh bvh(m);
   Rng rng(7);
   for (int t = 0; t < 200; ++t) {
-    Aabb q;
-    const Vec3 c(rng.uniform(-0.15, 0.15), rng.uniform(-0.15, 0.15), rng.uniform(-0.05, 0.05));
-    const Vec3 h(rng.uniform(0, 0.08), rng.uniform(0, 0.08), rng.uniform(0, 0.05));
-    q.extend(c - h);
-    q.extend(c + h);
+    const Aabb q = random_box(rng, Vec3(0.08, 0.08, 0.05));
     // Slab |y - y0| <= w: the triangles of interest; key: lowest x (nearest-first along +x).
     const double y0 = rng.uniform(-0.12, 0.12), w = rng.uniform(0.001, 0.03);
     const double reach = rng.uniform(0, 0.05);  // keep triangles within this of the first x
