@@ -434,11 +434,9 @@ bool MeshBvh::inside(const Vec3& p) const {
   check_point(p, "inside");
   // Outside the mesh's bounding box no point is inside (and an open mesh's pseudo-normal sign
   // is arbitrary far from it: its closest feature may be a boundary edge of an inward face).
-  if (nodes_.empty()) return false;
-  const Node& root = nodes_[0];
-  for (int k = 0; k < 3; ++k) {
-    if (p[k] < root.lo[k] || p[k] > root.hi[k]) return false;
-  }
+  if (nodes_.empty() || (p.array() < bounds_.min.array()).any() ||
+      (p.array() > bounds_.max.array()).any())
+    return false;
   return signed_distance(p) < 0;
 }
 
