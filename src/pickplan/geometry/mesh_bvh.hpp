@@ -116,6 +116,18 @@ class MeshBvh {
       return f(tri_ids_[s], static_cast<const Vec3*>(corners_[s].p), face_normals_[s]);
     });
   }
+  /// for_each_overlap_ordered_corners with f(triangle, corners, normal, vertex_ids): also the
+  /// mesh vertex index of each corner (< num_mesh_vertices()), e.g. to take a vertex shared
+  /// by several visited triangles once. Same visits, same order.
+  template <class Bound, class F>
+  void for_each_overlap_ordered_vertices(const Aabb& box, Bound&& bound, F&& f) const {
+    ordered(box, bound, [&](std::uint32_t s) {
+      return f(tri_ids_[s], static_cast<const Vec3*>(corners_[s].p), face_normals_[s],
+               vertex_ids_[s].data());
+    });
+  }
+  /// Vertices of the mesh the tree was built from (the range of vertex indices).
+  std::size_t num_mesh_vertices() const { return vertex_normals_.size(); }
 
   bool empty() const { return nodes_.empty(); }
   std::size_t num_triangles() const { return tri_ids_.size(); }  ///< triangles in the tree
@@ -165,8 +177,12 @@ class MeshBvh {
       if (keys[top] > cutoff || keys[top] == std::numeric_limits<double>::infinity()) continue;
       const Node& n = nodes_[ni];
       if (n.count > 0) {
+        // A leaf inside the box holds only triangles whose boxes lie inside it too.
+        const bool inside = n.lo[0] >= box.min.x() && n.hi[0] <= box.max.x() &&
+                            n.lo[1] >= box.min.y() && n.hi[1] <= box.max.y() &&
+                            n.lo[2] >= box.min.z() && n.hi[2] <= box.max.z();
         for (std::uint32_t s = n.first; s < n.first + n.count; ++s) {
-          if (triangle_overlaps(s, box)) {
+          if (inside || triangle_overlaps(s, box)) {
             cutoff = f(s);
           }
         }

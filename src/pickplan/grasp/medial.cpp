@@ -1167,7 +1167,10 @@ class MedialBase : public CandidateGenerator {
   double max_retreat_ = 0.06;   // m: the driver's default (PlanSettings::max_retreat)
   double cone_cos_ = 1;
   double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
-  double patch_tolerance_ = 5e-4;
+  // m: facets within this of a pad's first touch make its predicted patch (0.2 mm: on the
+  // 18 objects a higher mean FC % than 0.5 mm with franka and robotiq, and on a 0.3 mm sheet
+  // only the touched side).
+  double patch_tolerance_ = 2e-4;
   bool virtual_jaw_ = true;
   bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
   bool revolution_ = true;    // add circular slices about symmetry axes as axis sites
@@ -1397,6 +1400,14 @@ class MedialBase : public CandidateGenerator {
   // The pre-checks for one proposal; may move its depth (parallel jaws: to where the opened
   // hand is free, so the driver does not slide it off the site).
   bool check(const Site& s, GraspCandidate& c, const Vec3& closing) {
+    // Parallel jaws: a proposal that already lies within 1 cm / 15° of an emitted grasp is
+    // taken as a repeat before its pre-checks (they only move the hand back along the approach
+    // or re-aim the closing) and skipped without sweeping the pads: on a dense sheet part (the
+    // blade) three in four proposals, from neighbouring rim sites.
+    if (skip_repeats_ && shape_.parallel && emitted_.seen(candidate_tcp_pose(c, c.depth))) {
+      ++stats_.repeats;
+      return false;
+    }
     if (!check_geometry(s, c, closing)) return false;
     if (!skip_repeats_) return true;
     const Pose p = candidate_tcp_pose(c, c.depth);

@@ -10,6 +10,7 @@
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/hand/detail/closing_impl.hpp"
 #include "pickplan/hand/detail/distance.hpp"
+#include "pickplan/hand/detail/hull2d.hpp"
 
 namespace pickplan::hand {
 namespace {
@@ -266,15 +267,31 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
     double best = std::numeric_limits<double>::infinity();
     // Clipped-polygon vertices within the tolerance of the first touch so far: candidate
     // contact points (reused buffers: thousands of points under a pad on dense meshes).
+    // A mesh vertex shared by several touching triangles is one entry (dense meshes put
+    // thousands of triangles under a pad: each vertex would come six times), with the sums of
+    // its triangles' outward normals (those facing the pad, and all).
     struct Touch {
       Vec3 p;
       double s;
-      const Vec3* normal;  // outward face normal (the BVH's copy)
-      bool facing;         // the triangle faces the pad
+      const Vec3* normal;  // outward face normal of its first triangle (the BVH's copy)
+      bool facing;         // some triangle it comes from faces the pad
+      Vec3 n_facing = Vec3::Zero(), n_all = Vec3::Zero();  // sums of those triangles' normals
     };
     thread_local std::vector<Touch> touch;
     touch.clear();
+    // Per mesh vertex: the sweep that last took it (stamp) and its entry in `touch`.
+    thread_local std::vector<std::uint32_t> vertex_stamp, vertex_entry;
+    thread_local std::uint32_t stamp = 0;
+    if (vertex_stamp.size() < bvh.num_mesh_vertices()) {
+      vertex_stamp.assign(bvh.num_mesh_vertices(), 0);
+      vertex_entry.resize(bvh.num_mesh_vertices());
+    }
+
     for (const auto& g : K.links[F.link].collision) {
+      if (++stamp == 0) {  // wrapped: no stale stamp may match
+        std::fill(vertex_stamp.begin(), vertex_stamp.end(), 0);
+        stamp = 1;
+      }
       const Box b = world_box(base_in_object * data.link_poses[F.link], g);
       // Leading face: the box axis most aligned with u must be the motion direction.
       const LeadingFace lf =
@@ -301,8 +318,9 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
         return pu - ru;
       };
       const double c1 = e1.dot(face_c), c2 = e2.dot(face_c), cu = u.dot(face_c);
-      bvh.for_each_overlap_ordered_corners(
-          sweep, bound, [&](std::uint32_t, const Vec3* P, const Vec3& fn) -> double {
+      bvh.for_each_overlap_ordered_vertices(
+          sweep, bound,
+          [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t* vid) -> double {
             // Cheap rejection against the swept prism's slabs before clipping.
             auto range = [&](const Vec3& axis, double c0, double& lo, double& hi) {
               const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0,
@@ -325,8 +343,9 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
             // A triangle wholly inside the swept prism (1 nm clear of its sides; most triangles
             // under a pad on a dense mesh) is what the clipping would return: skip it.
             constexpr double m = 1e-9;
-            if (!(lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
-                  lo > -2 * b.h[k] + m)) {
+            const bool whole = lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
+                               lo > -2 * b.h[k] + m;
+            if (!whole) {
               clip(p, e1, c1 + h1);
               if (p.n) clip(p, -e1, -c1 + h1);
               if (p.n) clip(p, e2, c2 + h2);
@@ -341,7 +360,20 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
               // a side face also belong to a facing triangle), and their normal is the
               // contact's.
               if (sv <= s_max + s.patch_tolerance && sv <= best + s.patch_tolerance) {
-                touch.push_back({p.v[i], sv, &fn, facing});
+                // An unclipped corner is mesh vertex vid[i]: one entry per vertex (its copies
+                // have the same position, hence the same travel).
+                if (whole && vertex_stamp[vid[i]] == stamp) {
+                  Touch& t = touch[vertex_entry[vid[i]]];
+                  t.facing |= facing;
+                  if (facing) t.n_facing += fn;
+                  t.n_all += fn;
+                  continue;
+                }
+                if (whole) {
+                  vertex_stamp[vid[i]] = stamp;
+                  vertex_entry[vid[i]] = static_cast<std::uint32_t>(touch.size());
+                }
+                touch.push_back({p.v[i], sv, &fn, facing, facing ? fn : Vec3(Vec3::Zero()), fn});
               }
             }
             return best + s.patch_tolerance;
@@ -362,7 +394,9 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
     thread_local std::vector<const Touch*> pts;
     pts.clear();
     const Touch* first = nullptr;
+    bool facing_only = true;  // pts are the facing triangles' (their normals alone count)
     for (int pass = 0; pass < 2 && pts.empty(); ++pass) {  // facing triangles first
+      facing_only = pass == 0;
       for (const auto& t : touch) {
         if (t.s <= best + s.patch_tolerance && (t.facing || pass == 1)) {
           pts.push_back(&t);
@@ -370,50 +404,36 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
         }
       }
     }
+    // Sum of the outward normals of the triangles a touching point comes from.
+    auto normal_sum = [&](const Touch& t) { return facing_only ? t.n_facing : t.n_all; };
     auto contact = [&](const Touch& t) {
       return HandContact{t.p, -*t.normal, F.link, static_cast<int>(fi), false};
     };
     // Exact 2-D hull on a 1 nm integer grid in the plane ⟂ u: rounding merges the copies of a
     // point that neighbouring triangles produce and makes collinear points exactly collinear.
     const Vec3 t1 = u.unitOrthogonal(), t2 = u.cross(t1);
-    struct P2 {
-      std::int64_t x, y;
-      std::size_t i;
-    };
-    thread_local std::vector<P2> grid, chain;
+    thread_local std::vector<detail::GridPoint> grid;
+    thread_local std::vector<detail::HullVertex> chain;
     grid.clear();
     for (std::size_t i = 0; i < pts.size(); ++i) {
-      grid.push_back(
-          {std::llround(pts[i]->p.dot(t1) * 1e9), std::llround(pts[i]->p.dot(t2) * 1e9), i});
+      grid.push_back({std::llround(pts[i]->p.dot(t1) * 1e9), std::llround(pts[i]->p.dot(t2) * 1e9),
+                      static_cast<std::uint32_t>(i)});
     }
-    std::sort(grid.begin(), grid.end(),
-              [](const P2& a, const P2& b) { return a.x != b.x ? a.x < b.x : a.y < b.y; });
-    grid.erase(std::unique(grid.begin(), grid.end(),
-                           [](const P2& a, const P2& b) { return a.x == b.x && a.y == b.y; }),
-               grid.end());
-    auto cross = [](const P2& o, const P2& a, const P2& b) {
-      return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
-    };
-    chain.clear();
-    if (grid.size() >= 3) {
-      for (int pass = 0; pass < 2; ++pass) {
-        const std::size_t start = chain.size();
-        for (std::size_t i = 0; i < grid.size(); ++i) {
-          const P2& c = pass == 0 ? grid[i] : grid[grid.size() - 1 - i];
-          while (chain.size() >= start + 2 &&
-                 cross(chain[chain.size() - 2], chain.back(), c) <= 0) {
-            chain.pop_back();
-          }
-          chain.push_back(c);
-        }
-        chain.pop_back();
-      }
-    }
+    detail::convex_hull_2d(grid, chain);
+    // A hull vertex stands for its copies (the first touched, lowest index, gives the point),
+    // with the mean of the inward normals of the triangles they come from: the vertex normal
+    // over the touching facets.
     std::vector<HandContact> hull;
-    for (const auto& c : chain) hull.push_back(contact(*pts[c.i]));
+    for (const auto& c : chain) {
+      Vec3 n = Vec3::Zero();
+      for (std::uint32_t k = c.first; k < c.last; ++k) n -= normal_sum(*pts[grid[k].id]);
+      hull.push_back(contact(*pts[c.id]));
+      if (n.norm() > 1e-12) hull.back().normal = n.normalized();
+    }
     double area2 = 0;  // twice the hull's area, m²
     for (std::size_t i = 1; i + 1 < chain.size(); ++i) {
-      area2 += static_cast<double>(cross(chain[0], chain[i], chain[i + 1])) * 1e-18;
+      const auto &o = chain[0], &a = chain[i], &b = chain[i + 1];
+      area2 += static_cast<double>((a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)) * 1e-18;
     }
     if (hull.size() >= 3 && area2 > 2 * s.min_patch_area) {
       const std::size_t keep = std::min<std::size_t>(
@@ -424,7 +444,7 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
       // of the touching segment when it is at least `min_line_length` long, else one at the
       // first touch; normals averaged over the touching facets.
       Vec3 n = Vec3::Zero();
-      for (const Touch* p : pts) n -= *p->normal;
+      for (const Touch* p : pts) n -= normal_sum(*p);
       n = n.norm() > 1e-12 ? Vec3(n.normalized()) : Vec3(-*first->normal);
       // Ends of the (thin) touching set: the point farthest from any point, then the point
       // farthest from that one (exact for collinear points; linear time, dense meshes give
