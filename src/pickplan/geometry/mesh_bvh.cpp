@@ -179,8 +179,59 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
     build_seconds_ = watch.seconds();
     return;
   }
+  // Planar components: triangles joined across shared edges when they lie in one plane with
+  // one normal (union-find); a component of at least kMinPatchTriangles triangles is built
+  // into subtrees of its own (see build), which become planar patches.
+  Aabb all;
+  for (std::uint32_t f : order) all.extend(boxes[f]);
+  const double scale = std::max(1e-300, (all.max - all.min).norm());
+  const std::vector<Vec3> own = centroids;  // each triangle's own
+  std::vector<std::uint32_t> component(mesh.num_triangles(), kNoPatch);
+  {
+    std::vector<std::uint32_t> parent(mesh.num_triangles());
+    for (std::uint32_t f = 0; f < parent.size(); ++f) parent[f] = f;
+    auto root = [&](std::uint32_t f) {
+      while (parent[f] != f) f = parent[f] = parent[parent[f]];
+      return f;
+    };
+    std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> by_edge;
+    by_edge.reserve(3 * order.size());
+    for (std::uint32_t f : order) {
+      const Tri& t = mesh.triangle(f);
+      for (int k = 0; k < 3; ++k) {
+        const std::uint32_t i = t[k], j = t[(k + 1) % 3];
+        by_edge.emplace_back(std::min(i, j), std::max(i, j), f);
+      }
+    }
+    std::sort(by_edge.begin(), by_edge.end());
+    const double cos_max = std::cos(1e-6), max_offset = 1e-9 * scale;
+    auto coplanar = [&](std::uint32_t f, std::uint32_t g) {
+      const Vec3 nf = mesh.face_normal(f), ng = mesh.face_normal(g);
+      if (nf.squaredNorm() == 0 || ng.squaredNorm() == 0 || nf.dot(ng) < cos_max) return false;
+      for (int k = 0; k < 3; ++k)
+        if (std::abs((mesh.corner(g, k) - mesh.corner(f, 0)).dot(nf)) > max_offset) return false;
+      return true;
+    };
+    for (std::size_t e = 0; e + 1 < by_edge.size(); ++e) {
+      const auto& [a0, b0, f] = by_edge[e];
+      const auto& [a1, b1, g] = by_edge[e + 1];
+      if (a0 == a1 && b0 == b1 && f != g && coplanar(f, g)) parent[root(f)] = root(g);
+    }
+    std::vector<std::uint32_t> size(parent.size(), 0);
+    for (std::uint32_t f : order) ++size[root(f)];
+    std::vector<Vec3> centre(parent.size(), Vec3::Zero());
+    for (std::uint32_t f : order) {
+      const std::uint32_t r = root(f);
+      if (size[r] < kMinPatchTriangles) continue;
+      component[f] = r;
+      centre[r] += centroids[f] / size[r];
+    }
+    for (std::uint32_t f : order)
+      if (component[f] != kNoPatch) centroids[f] = centre[component[f]];
+  }
   nodes_.reserve(order.size());
-  depth_ = build(order, boxes, centroids, 0, static_cast<std::uint32_t>(order.size()), 0);
+  depth_ = build(order, boxes, centroids, own, component, 0,
+                 static_cast<std::uint32_t>(order.size()), 0);
   bounds_.min = Vec3(nodes_[0].lo[0], nodes_[0].lo[1], nodes_[0].lo[2]);
   bounds_.max = Vec3(nodes_[0].hi[0], nodes_[0].hi[1], nodes_[0].hi[2]);
 
@@ -243,14 +294,175 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
     }
     g = h;
   }
+  build_planar_patches();
   build_seconds_ = watch.seconds();
 }
 
+namespace {
+// A subtree while the planar patches are built: whether its triangles are coplanar, and if so
+// its plane, sums and the convex hull of its vertices.
+struct PlanarSub {
+  bool planar = false;
+  Vec3 n = Vec3::Zero(), p0 = Vec3::Zero();  // representative normal and a point on the plane
+  double angle = 0;   // bound of the angle between n and any triangle's normal
+  double offset = 0;  // bound of any vertex's distance from the plane (p0, n)
+  Vec3 normal_sum = Vec3::Zero(), area_normal = Vec3::Zero();
+  std::uint32_t triangles = 0;
+  std::vector<Vec3> pts;
+  std::vector<std::uint32_t> ids;
+  std::vector<std::uint32_t> mult;  // per point: how many of the triangles have it as a corner
+};
+
+// Strict convex hull of sub.pts (counter-clockwise about sub.n), in place.
+void planar_hull(PlanarSub& sub) {
+  const Vec3 t1 = sub.n.unitOrthogonal(), t2 = sub.n.cross(t1);
+  struct Q {
+    double x, y;
+    std::uint32_t k;
+  };
+  std::vector<Q> q(sub.pts.size());
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    const Vec3 d = sub.pts[i] - sub.p0;
+    q[i] = {d.dot(t1), d.dot(t2), static_cast<std::uint32_t>(i)};
+  }
+  std::sort(q.begin(), q.end(), [](const Q& a, const Q& b) {
+    return a.x != b.x ? a.x < b.x : a.y != b.y ? a.y < b.y : a.k < b.k;
+  });
+  // Copies of a vertex (the corners of neighbouring triangles) merge, their counts summed.
+  {
+    std::size_t w = 0;
+    for (std::size_t i = 0; i < q.size(); ++i) {
+      if (w > 0 && q[i].x == q[w - 1].x && q[i].y == q[w - 1].y &&
+          sub.ids[q[i].k] == sub.ids[q[w - 1].k]) {
+        sub.mult[q[w - 1].k] += sub.mult[q[i].k];
+        continue;
+      }
+      q[w++] = q[i];
+    }
+    q.resize(w);
+  }
+  std::vector<Q> h;
+  h.reserve(q.size() + 1);
+  auto cross = [](const Q& o, const Q& a, const Q& b) {
+    return (a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x);
+  };
+  if (q.size() >= 3) {
+    for (int pass = 0; pass < 2; ++pass) {
+      const std::size_t start = h.size();
+      for (std::size_t i = 0; i < q.size(); ++i) {
+        const Q& c = pass == 0 ? q[i] : q[q.size() - 1 - i];
+        while (h.size() >= start + 2 && cross(h[h.size() - 2], h.back(), c) <= 0) h.pop_back();
+        h.push_back(c);
+      }
+      h.pop_back();
+    }
+  } else {
+    h = q;
+  }
+  std::vector<Vec3> pts;
+  std::vector<std::uint32_t> ids, mult;
+  for (const Q& c : h) {
+    pts.push_back(sub.pts[c.k]);
+    ids.push_back(sub.ids[c.k]);
+    mult.push_back(sub.mult[c.k]);
+  }
+  sub.pts = std::move(pts);
+  sub.ids = std::move(ids);
+  sub.mult = std::move(mult);
+}
+}  // namespace
+
+void MeshBvh::build_planar_patches() {
+  patch_of_node_.clear();
+  patches_.clear();
+  patch_hull_.clear();
+  patch_hull_ids_.clear();
+  patch_hull_corners_.clear();
+  if (nodes_.empty()) return;
+  const double scale = std::max(1e-300, (bounds_.max - bounds_.min).norm());
+  const double max_offset = 1e-9 * scale, max_angle = 1e-6;
+  patch_of_node_.assign(nodes_.size(), kNoPatch);
+  auto angle_between = [](const Vec3& a, const Vec3& b) {
+    return std::atan2(a.cross(b).norm(), a.dot(b));
+  };
+  // Post-order over the tree (depth <= kMaxDepth): children first, then the node.
+  auto visit = [&](auto&& self, std::uint32_t ni) -> PlanarSub {
+    const Node& nd = nodes_[ni];
+    PlanarSub r;
+    if (nd.count > 0) {
+      r.n = face_normals_[nd.first];
+      r.p0 = corners_[nd.first].p[0];
+      if (r.n.squaredNorm() == 0) return {};
+      for (std::uint32_t s = nd.first; s < nd.first + nd.count; ++s) {
+        const Vec3& fn = face_normals_[s];
+        if (fn.squaredNorm() == 0) return {};
+        r.angle = std::max(r.angle, angle_between(r.n, fn));
+        const Corners& c = corners_[s];
+        for (int k = 0; k < 3; ++k) {
+          r.offset = std::max(r.offset, std::abs((c.p[k] - r.p0).dot(r.n)));
+          r.pts.push_back(c.p[k]);
+          r.ids.push_back(vertex_ids_[s][k]);
+          r.mult.push_back(1);
+        }
+        const double area = 0.5 * (c.p[1] - c.p[0]).cross(c.p[2] - c.p[0]).norm();
+        r.normal_sum += fn;
+        r.area_normal += area * fn;
+      }
+      r.triangles = nd.count;
+      if (r.angle > max_angle || r.offset > max_offset) return {};
+    } else {
+      PlanarSub a = self(self, ni + 1);
+      PlanarSub b = self(self, nd.first);
+      if (!a.planar || !b.planar) return {};
+      const double turn = angle_between(a.n, b.n);
+      double off = 0;
+      for (const Vec3& p : b.pts) off = std::max(off, std::abs((p - a.p0).dot(a.n)));
+      r.n = a.n;
+      r.p0 = a.p0;
+      r.angle = std::max(a.angle, turn + b.angle);
+      r.offset = std::max(a.offset, off + b.offset);
+      if (r.angle > max_angle || r.offset > max_offset) return {};
+      r.normal_sum = a.normal_sum + b.normal_sum;
+      r.area_normal = a.area_normal + b.area_normal;
+      r.triangles = a.triangles + b.triangles;
+      r.pts = std::move(a.pts);
+      r.ids = std::move(a.ids);
+      r.pts.insert(r.pts.end(), b.pts.begin(), b.pts.end());
+      r.ids.insert(r.ids.end(), b.ids.begin(), b.ids.end());
+      r.mult = std::move(a.mult);
+      r.mult.insert(r.mult.end(), b.mult.begin(), b.mult.end());
+    }
+    r.planar = true;
+    planar_hull(r);
+    if (r.triangles >= kMinPatchTriangles && r.area_normal.norm() > 0) {
+      patch_of_node_[ni] = static_cast<std::uint32_t>(patches_.size());
+      patches_.push_back({r.area_normal.normalized(), r.normal_sum, r.area_normal, r.triangles,
+                          static_cast<std::uint32_t>(patch_hull_.size()),
+                          static_cast<std::uint32_t>(r.pts.size())});
+      patch_hull_.insert(patch_hull_.end(), r.pts.begin(), r.pts.end());
+      patch_hull_ids_.insert(patch_hull_ids_.end(), r.ids.begin(), r.ids.end());
+      patch_hull_corners_.insert(patch_hull_corners_.end(), r.mult.begin(), r.mult.end());
+    }
+    return r;
+  };
+  visit(visit, 0);
+  if (patches_.empty()) patch_of_node_.clear();
+}
+
 int MeshBvh::build(std::vector<std::uint32_t>& order, std::vector<Aabb>& boxes,
-                   std::vector<Vec3>& centroids, std::uint32_t begin, std::uint32_t end,
-                   int depth) {
+                   std::vector<Vec3>& centroids, const std::vector<Vec3>& own,
+                   const std::vector<std::uint32_t>& component, std::uint32_t begin,
+                   std::uint32_t end, int depth) {
   const auto node = static_cast<std::uint32_t>(nodes_.size());
   nodes_.emplace_back();
+  // A range that is one planar component alone splits by its triangles' own centroids.
+  if (const std::uint32_t c = component[order[begin]]; c != kNoPatch) {
+    bool alone = true;
+    for (std::uint32_t i = begin; i < end && alone; ++i) alone = component[order[i]] == c;
+    if (alone && centroids[order[begin]] != own[order[begin]]) {
+      for (std::uint32_t i = begin; i < end; ++i) centroids[order[i]] = own[order[i]];
+    }
+  }
   Aabb bb;
   Aabb cb;
   for (std::uint32_t i = begin; i < end; ++i) {
@@ -330,11 +542,11 @@ int MeshBvh::build(std::vector<std::uint32_t>& order, std::vector<Aabb>& boxes,
       if (m > begin && m < end) mid = m;
     }
   }
-  const int dl = build(order, boxes, centroids, begin, mid, depth + 1);
+  const int dl = build(order, boxes, centroids, own, component, begin, mid, depth + 1);
   const auto right = static_cast<std::uint32_t>(nodes_.size());
   nodes_[node].first = right;
   nodes_[node].count = 0;
-  const int dr = build(order, boxes, centroids, mid, end, depth + 1);
+  const int dr = build(order, boxes, centroids, own, component, mid, end, depth + 1);
   return std::max(dl, dr);
 }
 

@@ -129,6 +129,59 @@ class MeshBvh {
   /// Vertices of the mesh the tree was built from (the range of vertex indices).
   std::size_t num_mesh_vertices() const { return vertex_normals_.size(); }
 
+  /// A subtree of at least kMinPatchTriangles triangles that all lie in one plane with one
+  /// outward normal (within 1e-6 rad and 1e-9 of the mesh's size): a flat face of a CAD part.
+  /// Its vertices' convex hull stands for all of them in queries that need only extremes of
+  /// linear functions (the first touch of a plane swept along a direction, the touching
+  /// region's extent and hull).
+  struct PlanarPatch {
+    Vec3 normal;                          ///< unit: the triangles' (area-weighted) mean normal
+    const Vec3* stable_normal = nullptr;  ///< the tree's copy of `normal` (lives with it)
+    Vec3 normal_sum;                      ///< sum of the triangles' unit normals
+    Vec3 area_normal;                     ///< sum of area × unit normal over the triangles
+    Vec3 lo, hi;                          ///< the subtree's box
+    std::uint32_t triangles = 0;
+    const Vec3* hull = nullptr;  ///< convex hull of the vertices, counter-clockwise about normal
+    const std::uint32_t* hull_ids = nullptr;  ///< their mesh vertex indices
+    /// per hull vertex: how many of the patch's triangles have it as a corner
+    const std::uint32_t* hull_corners = nullptr;
+    std::uint32_t hull_size = 0;
+  };
+  static constexpr std::uint32_t kMinPatchTriangles = 16;
+  std::size_t num_planar_patches() const { return patches_.size(); }
+
+  /// for_each_overlap_ordered_vertices, where a subtree that is a planar patch is first
+  /// offered whole: patch(const PlanarPatch&, double& cutoff) returns true when it took the
+  /// patch (and may lower or raise the cutoff), false to visit its triangles as usual.
+  template <class Bound, class Patch, class F>
+  void for_each_overlap_ordered_planar(const Aabb& box, Bound&& bound, Patch&& patch, F&& f) const {
+    ordered(
+        box, bound,
+        [&](std::uint32_t s) {
+          return f(tri_ids_[s], static_cast<const Vec3*>(corners_[s].p), face_normals_[s],
+                   vertex_ids_[s].data());
+        },
+        [&](std::uint32_t node, double& cutoff) {
+          const std::uint32_t k = patch_of_node_.empty() ? kNoPatch : patch_of_node_[node];
+          if (k == kNoPatch) return false;
+          const PatchData& d = patches_[k];
+          const Node& n = nodes_[node];
+          PlanarPatch view;
+          view.normal = d.normal;
+          view.stable_normal = &d.normal;
+          view.normal_sum = d.normal_sum;
+          view.area_normal = d.area_normal;
+          view.lo = Vec3(n.lo[0], n.lo[1], n.lo[2]);
+          view.hi = Vec3(n.hi[0], n.hi[1], n.hi[2]);
+          view.triangles = d.triangles;
+          view.hull = patch_hull_.data() + d.hull_first;
+          view.hull_ids = patch_hull_ids_.data() + d.hull_first;
+          view.hull_corners = patch_hull_corners_.data() + d.hull_first;
+          view.hull_size = d.hull_size;
+          return static_cast<bool>(patch(static_cast<const PlanarPatch&>(view), cutoff));
+        });
+  }
+
   bool empty() const { return nodes_.empty(); }
   std::size_t num_triangles() const { return tri_ids_.size(); }  ///< triangles in the tree
   std::size_t num_nodes() const { return nodes_.size(); }
@@ -156,9 +209,13 @@ class MeshBvh {
     const Vec3 hi = c.p[0].cwiseMax(c.p[1]).cwiseMax(c.p[2]);
     return (lo.array() <= box.max.array()).all() && (hi.array() >= box.min.array()).all();
   }
-  // Nearest-first traversal (see for_each_overlap_ordered); f(slot) returns the cutoff.
-  template <class Bound, class F>
-  void ordered(const Aabb& box, Bound&& bound, F&& f) const {
+  // Nearest-first traversal (see for_each_overlap_ordered); f(slot) returns the cutoff;
+  // take(node, cutoff) may take a whole subtree instead of visiting it.
+  struct NoTake {
+    bool operator()(std::uint32_t, double&) const { return false; }
+  };
+  template <class Bound, class F, class Take = NoTake>
+  void ordered(const Aabb& box, Bound&& bound, F&& f, Take&& take = Take{}) const {
     if (nodes_.empty()) return;
     std::uint32_t stack[2 * kMaxDepth + 2];
     double keys[2 * kMaxDepth + 2];
@@ -176,6 +233,9 @@ class MeshBvh {
       const std::uint32_t ni = stack[top];
       if (keys[top] > cutoff || keys[top] == std::numeric_limits<double>::infinity()) continue;
       const Node& n = nodes_[ni];
+      if constexpr (!std::is_same_v<std::decay_t<Take>, NoTake>) {
+        if (take(ni, cutoff)) continue;
+      }
       if (n.count > 0) {
         // A leaf inside the box holds only triangles whose boxes lie inside it too.
         const bool inside = n.lo[0] >= box.min.x() && n.hi[0] <= box.max.x() &&
@@ -244,8 +304,13 @@ class MeshBvh {
              n.hi[1] < box.min.y() || n.lo[2] > box.max.z() || n.hi[2] < box.min.z());
   }
 
+  // centroids: the split keys (a planar component's triangles share its centroid, so that
+  // the component stays together until a range holds it alone; then `own`, each triangle's
+  // centroid, takes over); component: per triangle, its planar component or kNoPatch.
   int build(std::vector<std::uint32_t>& order, std::vector<Aabb>& boxes,
-            std::vector<Vec3>& centroids, std::uint32_t begin, std::uint32_t end, int depth);
+            std::vector<Vec3>& centroids, const std::vector<Vec3>& own,
+            const std::vector<std::uint32_t>& component, std::uint32_t begin, std::uint32_t end,
+            int depth);
   // Closest point within squared distance max_d2; returns the slot or kNoSlot.
   std::uint32_t closest(const Vec3& p, double max_d2, ClosestPoint& out) const;
   Vec3 pseudo_normal(std::uint32_t slot, const ClosestPoint& c) const;
@@ -258,6 +323,18 @@ class MeshBvh {
   std::vector<std::array<Vec3, 3>> edge_normals_;         // per slot: pseudo-normal of edge k
   std::vector<std::array<std::uint32_t, 3>> vertex_ids_;  // per slot: mesh vertex indices
   std::vector<Vec3> vertex_normals_;  // per mesh vertex: angle-weighted pseudo-normal
+  // Planar patches (subtrees of >= kMinPatchTriangles coplanar triangles).
+  void build_planar_patches();
+  struct PatchData {
+    Vec3 normal, normal_sum, area_normal;
+    std::uint32_t triangles, hull_first, hull_size;
+  };
+  static constexpr std::uint32_t kNoPatch = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> patch_of_node_;  // per node: index into patches_ or kNoPatch
+  std::vector<PatchData> patches_;
+  std::vector<Vec3> patch_hull_;
+  std::vector<std::uint32_t> patch_hull_ids_;
+  std::vector<std::uint32_t> patch_hull_corners_;
   Aabb bounds_;
   int depth_ = 0;
   double build_seconds_ = 0;

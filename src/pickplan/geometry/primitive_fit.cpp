@@ -38,13 +38,18 @@ constexpr double kMaxOneSided = 0.75;
 // A split child whose mean normal component along the cut axis exceeds this is a peel.
 constexpr double kMaxPeel = 0.5;
 
-// Distance from (x, y) to the segment (ax, ay)-(bx, by) in 2-d.
-double segment_distance(double x, double y, double ax, double ay, double bx, double by) {
+// Squared distance from (x, y) to the segment (ax, ay)-(bx, by) in 2-d (std::hypot is slow:
+// the fits call this for every sample of every trial).
+double segment_distance2(double x, double y, double ax, double ay, double bx, double by) {
   const double dx = bx - ax, dy = by - ay;
   const double len2 = dx * dx + dy * dy;
   double t = len2 > 0 ? ((x - ax) * dx + (y - ay) * dy) / len2 : 0.0;
   t = std::clamp(t, 0.0, 1.0);
-  return std::hypot(x - (ax + t * dx), y - (ay + t * dy));
+  const double ex = x - (ax + t * dx), ey = y - (ay + t * dy);
+  return ex * ex + ey * ey;
+}
+double segment_distance(double x, double y, double ax, double ay, double bx, double by) {
+  return std::sqrt(segment_distance2(x, y, ax, ay, bx, by));
 }
 
 // Right-handed orthonormal frame from a matrix whose first two columns are (nearly) unit and
@@ -357,7 +362,7 @@ void fill_cover(FittedPrimitive& p, std::span<const SurfaceSample> s, double are
           if (d <= best) best = d, face = 2 * k + side;
         }
     } else if (p.kind == PrimitiveKind::kCylinder || p.kind == PrimitiveKind::kCone) {
-      const double rho = std::hypot(q.x(), q.y()), h = 0.5 * p.size.z();
+      const double rho = std::sqrt(q.x() * q.x() + q.y() * q.y()), h = 0.5 * p.size.z();
       const double r0 = p.size.x(), r1 = p.kind == PrimitiveKind::kCone ? p.size.y() : r0;
       const double side = segment_distance(rho, q.z(), r0, -h, r1, h);
       const double top = std::abs(q.z() - h), bottom = std::abs(q.z() + h);
@@ -399,11 +404,11 @@ double FittedPrimitive::distance(const Vec3& p) const {
       return std::abs(q.norm() - size.x());
     case PrimitiveKind::kCylinder:
     case PrimitiveKind::kCone: {
-      const double rho = std::hypot(q.x(), q.y()), z = q.z(), h = 0.5 * size.z();
+      const double rho = std::sqrt(q.x() * q.x() + q.y() * q.y()), z = q.z(), h = 0.5 * size.z();
       const double r0 = size.x(), r1 = kind == PrimitiveKind::kCone ? size.y() : size.x();
-      return std::min({segment_distance(rho, z, 0, -h, r0, -h),
-                       segment_distance(rho, z, r0, -h, r1, h),
-                       segment_distance(rho, z, r1, h, 0, h)});
+      return std::sqrt(std::min({segment_distance2(rho, z, 0, -h, r0, -h),
+                                 segment_distance2(rho, z, r0, -h, r1, h),
+                                 segment_distance2(rho, z, r1, h, 0, h)}));
     }
   }
   return kInf;

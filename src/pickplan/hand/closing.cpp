@@ -287,98 +287,167 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
       vertex_entry.resize(bvh.num_mesh_vertices());
     }
 
-    for (const auto& g : K.links[F.link].collision) {
-      if (++stamp == 0) {  // wrapped: no stale stamp may match
-        std::fill(vertex_stamp.begin(), vertex_stamp.end(), 0);
-        stamp = 1;
-      }
-      const Box b = world_box(base_in_object * data.link_poses[F.link], g);
-      // Leading face: the box axis most aligned with u must be the motion direction.
-      const LeadingFace lf =
-          leading_face(b, u, s_max,
-                       "hand '" + hand.name + "': finger '" + K.links[F.link].name +
-                           "' does not move along a face normal of its box");
-      const int k = lf.k;
-      const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
-      const double h1 = lf.h1, h2 = lf.h2;
-      const Aabb& sweep = lf.sweep;
-      // Lower bound of the travel s over a box: nearest-first search, pruned by `best`; +inf
-      // for a box wholly outside the pad's rectangle or behind its back face (by more than
-      // 1 nm, far above rounding: its triangles all fail the slab tests below).
-      const Vec3 e1a = e1.cwiseAbs(), e2a = e2.cwiseAbs(), ua = u.cwiseAbs();
-      const double back = -2 * b.h[k];
-      auto bound = [&](const Vec3& lo, const Vec3& hi) {
-        constexpr double slack = 1e-9;
-        const Vec3 c = 0.5 * (lo + hi) - face_c, e = 0.5 * (hi - lo);
-        const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
-        const double pu = c.dot(u), ru = e.dot(ua);
-        if (std::abs(p1) > h1 + r1 + slack || std::abs(p2) > h2 + r2 + slack ||
-            pu + ru < back - slack)
-          return std::numeric_limits<double>::infinity();
-        return pu - ru;
-      };
-      const double c1 = e1.dot(face_c), c2 = e2.dot(face_c), cu = u.dot(face_c);
-      bvh.for_each_overlap_ordered_vertices(
-          sweep, bound,
-          [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t* vid) -> double {
-            // Cheap rejection against the swept prism's slabs before clipping.
-            auto range = [&](const Vec3& axis, double c0, double& lo, double& hi) {
-              const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0,
-                           x2 = axis.dot(P[2]) - c0;
-              lo = std::min({x0, x1, x2});
-              hi = std::max({x0, x1, x2});
-            };
-            double lo1, hi1, lo2, hi2, lo, hi;
-            range(e1, c1, lo1, hi1);
-            if (lo1 > h1 || hi1 < -h1) return best + s.patch_tolerance;
-            range(e2, c2, lo2, hi2);
-            if (lo2 > h2 || hi2 < -h2) return best + s.patch_tolerance;
-            range(u, cu, lo, hi);
-            if (lo > s_max + s.patch_tolerance || hi < -2 * b.h[k] ||
-                lo > best + s.patch_tolerance) {
-              return best + s.patch_tolerance;
+    // Planar patches (flat faces of CAD parts, BVH subtrees of coplanar triangles) that lie
+    // wholly under the pad and wholly within the tolerance are taken whole: their hull's
+    // vertices stand for all their vertices (the first touch, the extent and the hull of the
+    // touching region are extremes of linear functions over them). A patch taken while the
+    // first touch was still further away than the final one may end beyond the final
+    // tolerance: then the sweep runs again triangle by triangle.
+    double patch_max_s = -std::numeric_limits<double>::infinity();
+    // The normals at the corners of the patches' triangles that are not hull vertices (for
+    // the mean normal of a line or point touch), facing the pad and all.
+    Vec3 inner_facing = Vec3::Zero(), inner_all = Vec3::Zero();
+    auto sweep_finger = [&](bool use_patches) {
+      best = std::numeric_limits<double>::infinity();
+      touch.clear();
+      patch_max_s = -std::numeric_limits<double>::infinity();
+      inner_facing = inner_all = Vec3::Zero();
+      for (const auto& g : K.links[F.link].collision) {
+        if (++stamp == 0) {  // wrapped: no stale stamp may match
+          std::fill(vertex_stamp.begin(), vertex_stamp.end(), 0);
+          stamp = 1;
+        }
+        const Box b = world_box(base_in_object * data.link_poses[F.link], g);
+        // Leading face: the box axis most aligned with u must be the motion direction.
+        const LeadingFace lf =
+            leading_face(b, u, s_max,
+                         "hand '" + hand.name + "': finger '" + K.links[F.link].name +
+                             "' does not move along a face normal of its box");
+        const int k = lf.k;
+        const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
+        const double h1 = lf.h1, h2 = lf.h2;
+        const Aabb& sweep = lf.sweep;
+        // Lower bound of the travel s over a box: nearest-first search, pruned by `best`; +inf
+        // for a box wholly outside the pad's rectangle or behind its back face (by more than
+        // 1 nm, far above rounding: its triangles all fail the slab tests below).
+        const Vec3 e1a = e1.cwiseAbs(), e2a = e2.cwiseAbs(), ua = u.cwiseAbs();
+        const double back = -2 * b.h[k];
+        auto bound = [&](const Vec3& lo, const Vec3& hi) {
+          constexpr double slack = 1e-9;
+          const Vec3 c = 0.5 * (lo + hi) - face_c, e = 0.5 * (hi - lo);
+          const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
+          const double pu = c.dot(u), ru = e.dot(ua);
+          if (std::abs(p1) > h1 + r1 + slack || std::abs(p2) > h2 + r2 + slack ||
+              pu + ru < back - slack)
+            return std::numeric_limits<double>::infinity();
+          return pu - ru;
+        };
+        const double c1 = e1.dot(face_c), c2 = e2.dot(face_c), cu = u.dot(face_c);
+        constexpr double m = 1e-9;
+        auto take_patch = [&](const geometry::MeshBvh::PlanarPatch& pp, double& cutoff) {
+          // Facing the pad (every triangle's normal lies within 1e-6 rad of the patch's), its
+          // box wholly inside the swept prism (as a triangle on the fast path below).
+          const double nu = pp.normal.dot(u);
+          if (!use_patches || !(std::abs(nu) > 1e-5)) return false;
+          const bool facing = nu < 0;
+          const Vec3 c = 0.5 * (pp.lo + pp.hi) - face_c, e = 0.5 * (pp.hi - pp.lo);
+          const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
+          const double pu = c.dot(u), ru = e.dot(ua);
+          if (!(p1 - r1 > -h1 + m && p1 + r1 < h1 - m && p2 - r2 > -h2 + m && p2 + r2 < h2 - m &&
+                pu - ru > back + m))
+            return false;
+          double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+          for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+            const double sv = (pp.hull[i] - face_c).dot(u);
+            lo = std::min(lo, sv);
+            hi = std::max(hi, sv);
+          }
+          const double tol = s.patch_tolerance;
+          if (lo > s_max + tol || lo > best + tol) {  // every triangle would be rejected
+            cutoff = best + tol;
+            return true;
+          }
+          if (hi > s_max + tol || hi > std::min(best, lo) + tol) return false;  // straddles
+          best = std::min(best, lo);
+          patch_max_s = std::max(patch_max_s, hi);
+          std::uint32_t on_hull = 0;
+          for (std::uint32_t i = 0; i < pp.hull_size; ++i) on_hull += pp.hull_corners[i];
+          const Vec3 inner = static_cast<double>(3 * pp.triangles - on_hull) * pp.normal;
+          if (facing) inner_facing += inner;
+          inner_all += inner;
+          for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+            const std::uint32_t v = pp.hull_ids[i];
+            const double sv = (pp.hull[i] - face_c).dot(u);
+            // The normals of the patch's triangles at this corner (as triangle by triangle).
+            const Vec3 n = static_cast<double>(pp.hull_corners[i]) * pp.normal;
+            if (vertex_stamp[v] == stamp) {
+              Touch& t = touch[vertex_entry[v]];
+              t.facing |= facing;
+              if (facing) t.n_facing += n;
+              t.n_all += n;
+              continue;
             }
-            Poly p;
-            for (int c = 0; c < 3; ++c) p.v[p.n++] = P[c];
-            // A triangle wholly inside the swept prism (1 nm clear of its sides; most triangles
-            // under a pad on a dense mesh) is what the clipping would return: skip it.
-            constexpr double m = 1e-9;
-            const bool whole = lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
-                               lo > -2 * b.h[k] + m;
-            if (!whole) {
-              clip(p, e1, c1 + h1);
-              if (p.n) clip(p, -e1, -c1 + h1);
-              if (p.n) clip(p, e2, c2 + h2);
-              if (p.n) clip(p, -e2, -c2 + h2);
-              if (p.n) clip(p, -u, -cu + 2 * b.h[k]);  // not behind the pad's back face
-            }
-            const bool facing = fn.dot(u) < -1e-9;
-            for (int i = 0; i < p.n; ++i) {
-              const double sv = (p.v[i] - face_c).dot(u);
-              best = std::min(best, sv);
-              // Only faces turned toward the pad can be touched first (edge points shared with
-              // a side face also belong to a facing triangle), and their normal is the
-              // contact's.
-              if (sv <= s_max + s.patch_tolerance && sv <= best + s.patch_tolerance) {
-                // An unclipped corner is mesh vertex vid[i]: one entry per vertex (its copies
-                // have the same position, hence the same travel).
-                if (whole && vertex_stamp[vid[i]] == stamp) {
-                  Touch& t = touch[vertex_entry[vid[i]]];
-                  t.facing |= facing;
-                  if (facing) t.n_facing += fn;
-                  t.n_all += fn;
-                  continue;
-                }
-                if (whole) {
-                  vertex_stamp[vid[i]] = stamp;
-                  vertex_entry[vid[i]] = static_cast<std::uint32_t>(touch.size());
-                }
-                touch.push_back({p.v[i], sv, &fn, facing, facing ? fn : Vec3(Vec3::Zero()), fn});
+            vertex_stamp[v] = stamp;
+            vertex_entry[v] = static_cast<std::uint32_t>(touch.size());
+            touch.push_back(
+                {pp.hull[i], sv, pp.stable_normal, facing, facing ? n : Vec3(Vec3::Zero()), n});
+          }
+          cutoff = best + tol;
+          return true;
+        };
+        bvh.for_each_overlap_ordered_planar(
+            sweep, bound, take_patch,
+            [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t* vid) -> double {
+              // Cheap rejection against the swept prism's slabs before clipping.
+              auto range = [&](const Vec3& axis, double c0, double& lo, double& hi) {
+                const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0,
+                             x2 = axis.dot(P[2]) - c0;
+                lo = std::min({x0, x1, x2});
+                hi = std::max({x0, x1, x2});
+              };
+              double lo1, hi1, lo2, hi2, lo, hi;
+              range(e1, c1, lo1, hi1);
+              if (lo1 > h1 || hi1 < -h1) return best + s.patch_tolerance;
+              range(e2, c2, lo2, hi2);
+              if (lo2 > h2 || hi2 < -h2) return best + s.patch_tolerance;
+              range(u, cu, lo, hi);
+              if (lo > s_max + s.patch_tolerance || hi < -2 * b.h[k] ||
+                  lo > best + s.patch_tolerance) {
+                return best + s.patch_tolerance;
               }
-            }
-            return best + s.patch_tolerance;
-          });
-    }
+              Poly p;
+              for (int c = 0; c < 3; ++c) p.v[p.n++] = P[c];
+              // A triangle wholly inside the swept prism (1 nm clear of its sides; most triangles
+              // under a pad on a dense mesh) is what the clipping would return: skip it.
+              const bool whole = lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
+                                 lo > -2 * b.h[k] + m;
+              if (!whole) {
+                clip(p, e1, c1 + h1);
+                if (p.n) clip(p, -e1, -c1 + h1);
+                if (p.n) clip(p, e2, c2 + h2);
+                if (p.n) clip(p, -e2, -c2 + h2);
+                if (p.n) clip(p, -u, -cu + 2 * b.h[k]);  // not behind the pad's back face
+              }
+              const bool facing = fn.dot(u) < -1e-9;
+              for (int i = 0; i < p.n; ++i) {
+                const double sv = (p.v[i] - face_c).dot(u);
+                best = std::min(best, sv);
+                // Only faces turned toward the pad can be touched first (edge points shared with
+                // a side face also belong to a facing triangle), and their normal is the
+                // contact's.
+                if (sv <= s_max + s.patch_tolerance && sv <= best + s.patch_tolerance) {
+                  // An unclipped corner is mesh vertex vid[i]: one entry per vertex (its copies
+                  // have the same position, hence the same travel).
+                  if (whole && vertex_stamp[vid[i]] == stamp) {
+                    Touch& t = touch[vertex_entry[vid[i]]];
+                    t.facing |= facing;
+                    if (facing) t.n_facing += fn;
+                    t.n_all += fn;
+                    continue;
+                  }
+                  if (whole) {
+                    vertex_stamp[vid[i]] = stamp;
+                    vertex_entry[vid[i]] = static_cast<std::uint32_t>(touch.size());
+                  }
+                  touch.push_back({p.v[i], sv, &fn, facing, facing ? fn : Vec3(Vec3::Zero()), fn});
+                }
+              }
+              return best + s.patch_tolerance;
+            });
+      }
+    };
+    sweep_finger(s.use_planar_patches);
+    if (patch_max_s > best + s.patch_tolerance) sweep_finger(false);
     const bool touched = std::isfinite(best) && best <= s_max;
     const double travel = touched ? std::max(0.0, best) : s_max;
     r.finger_travel.push_back(travel);
@@ -419,7 +488,10 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
       grid.push_back({std::llround(pts[i]->p.dot(t1) * 1e9), std::llround(pts[i]->p.dot(t2) * 1e9),
                       static_cast<std::uint32_t>(i)});
     }
-    detail::convex_hull_2d(grid, chain);
+    // 2 nm: points collinear on the surface (an edge of a facet) stay off the hull after
+    // rounding to the grid, whichever of them the sweep saw (a flat face taken whole gives
+    // only its hull's corners).
+    detail::convex_hull_2d(grid, chain, 2.0);
     // A hull vertex stands for its copies (the first touched, lowest index, gives the point),
     // with the mean of the inward normals of the triangles they come from: the vertex normal
     // over the touching facets.
@@ -430,37 +502,45 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
       hull.push_back(contact(*pts[c.id]));
       if (n.norm() > 1e-12) hull.back().normal = n.normalized();
     }
-    double area2 = 0;  // twice the hull's area, m²
-    for (std::size_t i = 1; i + 1 < chain.size(); ++i) {
-      const auto &o = chain[0], &a = chain[i], &b = chain[i + 1];
-      area2 += static_cast<double>((a.x - o.x) * (b.y - o.y) - (a.y - o.y) * (b.x - o.x)) * 1e-18;
-    }
+    const double area2 = detail::hull_area2(chain) * 1e-18;  // twice the hull's area, m²
     if (hull.size() >= 3 && area2 > 2 * s.min_patch_area) {
-      const std::size_t keep = std::min<std::size_t>(
-          hull.size(), static_cast<std::size_t>(std::max(3, s.max_patch_points)));
-      for (std::size_t i = 0; i < keep; ++i) r.contacts.push_back(hull[i * hull.size() / keep]);
+      // At most max_patch_points corners, those that shape the patch.
+      thread_local std::vector<std::size_t> alive;
+      detail::simplify_hull(chain, static_cast<std::size_t>(std::max(3, s.max_patch_points)),
+                            alive);
+      for (std::size_t i : alive) r.contacts.push_back(hull[i]);
     } else {
       // A single touch or a line (a pad along a cylinder): soft-finger contacts at the two ends
       // of the touching segment when it is at least `min_line_length` long, else one at the
       // first touch; normals averaged over the touching facets.
-      Vec3 n = Vec3::Zero();
+      Vec3 n = facing_only ? Vec3(-inner_facing) : Vec3(-inner_all);
       for (const Touch* p : pts) n -= normal_sum(*p);
       n = n.norm() > 1e-12 ? Vec3(n.normalized()) : Vec3(-*first->normal);
-      // Ends of the (thin) touching set: the point farthest from any point, then the point
-      // farthest from that one (exact for collinear points; linear time, dense meshes give
-      // thousands of touching points).
-      auto farthest = [&](std::size_t from, double& d2) {
-        std::size_t k = from;
-        d2 = 0;
-        for (std::size_t i = 0; i < pts.size(); ++i) {
-          const double d = (pts[i]->p - pts[from]->p).squaredNorm();
-          if (d > d2) d2 = d, k = i;
-        }
-        return k;
-      };
+      // Ends of the (thin) touching set: the farthest pair of its hull's vertices (the
+      // diameter), or for collinear points (no hull) the point farthest from any point, then
+      // the point farthest from that one (exact; linear time, dense meshes give thousands of
+      // touching points).
       double far = 0;
-      const std::size_t a = farthest(0, far);
-      const std::size_t b = farthest(a, far);
+      std::size_t a = 0, b = 0;
+      if (chain.size() >= 3) {
+        for (std::size_t i = 0; i < chain.size(); ++i)
+          for (std::size_t j = i + 1; j < chain.size(); ++j) {
+            const double d = (pts[chain[i].id]->p - pts[chain[j].id]->p).squaredNorm();
+            if (d > far) far = d, a = chain[i].id, b = chain[j].id;
+          }
+      } else {
+        auto farthest = [&](std::size_t from, double& d2) {
+          std::size_t k = from;
+          d2 = 0;
+          for (std::size_t i = 0; i < pts.size(); ++i) {
+            const double d = (pts[i]->p - pts[from]->p).squaredNorm();
+            if (d > d2) d2 = d, k = i;
+          }
+          return k;
+        };
+        a = farthest(0, far);
+        b = farthest(a, far);
+      }
       if (std::sqrt(far) >= s.min_line_length) {
         for (std::size_t i : {a, b}) {
           HandContact c = contact(*pts[i]);
@@ -561,49 +641,72 @@ bool closing_fingers_contain(const HandModel& hand, int link, const ClosingResul
   return false;
 }
 
-// Contacts of a box resting on the object (all in the box face's plane): a subsample of its
-// distinct touching points when they span an area, else one soft contact.
+// Contacts of a box resting on the object (all in the box face's plane): when the touching
+// points span an area, the corners of their hull (at most max_patch_points, those that shape
+// it; each with the mean normal of the touches there), else soft contacts at the two ends of
+// a line at least min_line_length long, or one. Independent of the order the touches came in
+// (a palm on a dense mesh reports thousands, most of them copies of a vertex shared by
+// neighbouring triangles).
 void add_box_contacts(int link, const std::vector<Touch>& touches, const ClosingSettings& s,
                       ClosingResult& r) {
   if (touches.empty()) return;
-  // The distinct points, in the order reported: touches that round to the same point of a
-  // 1 µm grid are one (a palm resting on a dense mesh reports thousands of touches, most of
-  // them copies of a vertex shared by neighbouring triangles). Sorting the rounded points
-  // keeps this O(n log n).
-  struct Key {
-    std::int64_t x, y, z;
-    std::uint32_t i;
-  };
-  std::vector<Key> keys(touches.size());
+  Vec3 u = Vec3::Zero();
+  for (const auto& t : touches) u += t.normal;
+  u = u.norm() > 1e-12 ? Vec3(u.normalized()) : touches[0].normal.normalized();
+  const Vec3 t1 = u.unitOrthogonal(), t2 = u.cross(t1);
+  thread_local std::vector<detail::GridPoint> grid;
+  thread_local std::vector<detail::HullVertex> chain;
+  grid.clear();
   for (std::size_t i = 0; i < touches.size(); ++i) {
     const Vec3& p = touches[i].point;
-    keys[i] = {std::llround(p.x() * 1e6), std::llround(p.y() * 1e6), std::llround(p.z() * 1e6),
-               static_cast<std::uint32_t>(i)};
+    grid.push_back({std::llround(p.dot(t1) * 1e9), std::llround(p.dot(t2) * 1e9),
+                    static_cast<std::uint32_t>(i)});
   }
-  std::sort(keys.begin(), keys.end(), [](const Key& a, const Key& b) {
-    return std::tie(a.x, a.y, a.z, a.i) < std::tie(b.x, b.y, b.z, b.i);
-  });
-  std::vector<std::uint32_t> first;  // the first touch of each distinct point
-  for (std::size_t k = 0; k < keys.size(); ++k) {
-    if (k == 0 || keys[k].x != keys[k - 1].x || keys[k].y != keys[k - 1].y ||
-        keys[k].z != keys[k - 1].z) {
-      first.push_back(keys[k].i);
+  detail::convex_hull_2d(grid, chain, 2.0);
+  const double area2 = detail::hull_area2(chain) * 1e-18;
+  if (chain.size() >= 3 && area2 > 2 * s.min_patch_area) {
+    thread_local std::vector<std::size_t> kept;
+    detail::simplify_hull(chain, static_cast<std::size_t>(std::max(3, s.max_patch_points)), kept);
+    for (std::size_t i : kept) {
+      const auto& c = chain[i];
+      Vec3 n = Vec3::Zero();
+      for (std::uint32_t k = c.first; k < c.last; ++k) n += touches[grid[k].id].normal;
+      n = n.norm() > 1e-12 ? Vec3(n.normalized()) : touches[c.id].normal;
+      r.contacts.push_back({touches[c.id].point, n, link, -1, false});
     }
+    return;
   }
-  std::sort(first.begin(), first.end());
-  std::vector<Touch> pts;
-  pts.reserve(first.size());
-  for (std::uint32_t i : first) pts.push_back(touches[i]);
-  double span = 0;
-  for (const auto& p : pts) span = std::max(span, (p.point - pts[0].point).norm());
-  if (pts.size() >= 3 && span * span > s.min_patch_area) {
-    const std::size_t keep = std::min<std::size_t>(pts.size(), std::max(3, s.max_patch_points));
-    for (std::size_t i = 0; i < keep; ++i) {
-      const auto& p = pts[i * pts.size() / keep];
-      r.contacts.push_back({p.point, p.normal, link, -1, false});
-    }
+  Vec3 n = Vec3::Zero();
+  for (const auto& t : touches) n += t.normal;
+  n = n.norm() > 1e-12 ? Vec3(n.normalized()) : touches[0].normal;
+  // Ends of the touching set: the farthest pair of hull vertices, or for collinear points the
+  // point farthest from the first, then the one farthest from that.
+  std::size_t a = 0, b = 0;
+  double far = 0;
+  if (chain.size() >= 3) {
+    for (std::size_t i = 0; i < chain.size(); ++i)
+      for (std::size_t j = i + 1; j < chain.size(); ++j) {
+        const double d = (touches[chain[i].id].point - touches[chain[j].id].point).squaredNorm();
+        if (d > far) far = d, a = chain[i].id, b = chain[j].id;
+      }
   } else {
-    r.contacts.push_back({pts[0].point, pts[0].normal, link, -1, true});
+    auto farthest = [&](std::size_t from) {
+      std::size_t k = from;
+      far = 0;
+      for (std::size_t i = 0; i < touches.size(); ++i) {
+        const double d = (touches[i].point - touches[from].point).squaredNorm();
+        if (d > far) far = d, k = i;
+      }
+      return k;
+    };
+    a = farthest(0);
+    b = farthest(a);
+  }
+  if (std::sqrt(far) >= s.min_line_length) {
+    r.contacts.push_back({touches[a].point, n, link, -1, true});
+    r.contacts.push_back({touches[b].point, n, link, -1, true});
+  } else {
+    r.contacts.push_back({touches[0].point, n, link, -1, true});
   }
 }
 

@@ -45,6 +45,9 @@ struct ClosingSettings {
   /// m: articulated links stop when this close to the surface (never closer than half of it).
   double contact_tolerance = 5e-5;
   int max_steps = 2000;  ///< bound on conservative-advancement steps per closing
+  /// Parallel jaws: take flat faces (the BVH's planar patches) under a pad whole instead of
+  /// triangle by triangle. The same touches, travels and patch hulls; off only to cross-check.
+  bool use_planar_patches = true;
 };
 
 struct ApproachSettings {

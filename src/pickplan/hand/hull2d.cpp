@@ -1,6 +1,8 @@
 #include "pickplan/hand/detail/hull2d.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace pickplan::hand::detail {
 namespace {
@@ -59,7 +61,8 @@ void octagon_prefilter(std::vector<GridPoint>& pts) {
 
 }  // namespace
 
-void convex_hull_2d(std::vector<GridPoint>& points, std::vector<HullVertex>& hull) {
+void convex_hull_2d(std::vector<GridPoint>& points, std::vector<HullVertex>& hull,
+                    double tolerance) {
   hull.clear();
   octagon_prefilter(points);
   std::sort(points.begin(), points.end(), [](const GridPoint& a, const GridPoint& b) {
@@ -79,14 +82,19 @@ void convex_hull_2d(std::vector<GridPoint>& points, std::vector<HullVertex>& hul
   if (distinct.size() < 3) return;
   // Monotone chain (Andrew): lower hull left to right, upper hull right to left; a turn that
   // is not strictly counter-clockwise drops the middle point.
-  auto turn = [](const HullVertex& o, const HullVertex& a, const HullVertex& b) {
-    return cross(o.x, o.y, a.x, a.y, b.x, b.y);
+  // Keeps a (between o and b) only when it lies more than `tolerance` left of o → b.
+  auto drop = [tolerance](const HullVertex& o, const HullVertex& a, const HullVertex& b) {
+    const std::int64_t c = cross(o.x, o.y, a.x, a.y, b.x, b.y);
+    if (c <= 0) return true;
+    if (tolerance <= 0) return false;
+    const double dx = static_cast<double>(b.x - o.x), dy = static_cast<double>(b.y - o.y);
+    return static_cast<double>(c) <= tolerance * std::sqrt(dx * dx + dy * dy);
   };
   for (int pass = 0; pass < 2; ++pass) {
     const std::size_t start = hull.size();
     for (std::size_t i = 0; i < distinct.size(); ++i) {
       const HullVertex& c = pass == 0 ? distinct[i] : distinct[distinct.size() - 1 - i];
-      while (hull.size() >= start + 2 && turn(hull[hull.size() - 2], hull.back(), c) <= 0) {
+      while (hull.size() >= start + 2 && drop(hull[hull.size() - 2], hull.back(), c)) {
         hull.pop_back();
       }
       hull.push_back(c);
@@ -94,6 +102,34 @@ void convex_hull_2d(std::vector<GridPoint>& points, std::vector<HullVertex>& hul
     hull.pop_back();
   }
   if (hull.size() < 3) hull.clear();  // all on one line
+}
+
+double hull_area2(const std::vector<HullVertex>& hull) {
+  double area2 = 0;
+  for (std::size_t i = 1; i + 1 < hull.size(); ++i) {
+    const auto &o = hull[0], &a = hull[i], &b = hull[i + 1];
+    area2 += static_cast<double>(cross(o.x, o.y, a.x, a.y, b.x, b.y));
+  }
+  return area2;
+}
+
+void simplify_hull(const std::vector<HullVertex>& hull, std::size_t keep,
+                   std::vector<std::size_t>& kept) {
+  kept.resize(hull.size());
+  for (std::size_t i = 0; i < hull.size(); ++i) kept[i] = i;
+  keep = std::max<std::size_t>(keep, 3);
+  while (kept.size() > keep) {
+    std::size_t worst = 0;
+    double least = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      const auto& o = hull[kept[(i + kept.size() - 1) % kept.size()]];
+      const auto& a = hull[kept[i]];
+      const auto& b = hull[kept[(i + 1) % kept.size()]];
+      const auto area = static_cast<double>(cross(o.x, o.y, a.x, a.y, b.x, b.y));
+      if (area < least) least = area, worst = i;
+    }
+    kept.erase(kept.begin() + static_cast<std::ptrdiff_t>(worst));
+  }
 }
 
 }  // namespace pickplan::hand::detail

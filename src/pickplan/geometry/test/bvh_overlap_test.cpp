@@ -98,5 +98,64 @@ TEST(MeshBvhOrdered, CornersAndInfiniteBoundsSkipOnlyMarkedSubtrees) {
   }
 }
 
+// A finely tessellated box (6 faces of 40 x 40 x 2 triangles): its tree holds planar patches
+// (subtrees of one face); taking every patch offered whole, the patches and the triangles
+// visited one by one cover every triangle once; each patch's hull lies on its face, inside
+// it, counter-clockwise about the normal, with an area at least the patch's, and its corner
+// counts sum to at most three per triangle. A sphere (no two triangles coplanar) has none.
+TEST(MeshBvhPlanar, PatchesOfADenseBoxLieOnItsFaces) {
+  const Vec3 size(0.03, 0.04, 0.05);
+  const TriangleMesh box = make_box(size, 40);
+  const MeshBvh bvh(box);
+  ASSERT_GT(bvh.num_planar_patches(), 6u);
+  Aabb all;
+  all.extend(Vec3::Constant(-1));
+  all.extend(Vec3::Constant(1));
+  std::size_t by_patch = 0, one_by_one = 0, taken = 0;
+  bvh.for_each_overlap_ordered_planar(
+      all, [](const Vec3&, const Vec3&) { return 0.0; },
+      [&](const MeshBvh::PlanarPatch& p, double& cutoff) {
+        cutoff = 1;
+        ++taken;
+        by_patch += p.triangles;
+        EXPECT_GE(p.triangles, MeshBvh::kMinPatchTriangles);
+        EXPECT_NEAR(p.normal.cwiseAbs().maxCoeff(), 1.0, 1e-12);
+        int axis = 0;
+        p.normal.cwiseAbs().maxCoeff(&axis);
+        const double face = 0.5 * size[axis] * (p.normal[axis] > 0 ? 1 : -1);
+        EXPECT_NEAR(p.area_normal.norm(), p.area_normal.dot(p.normal), 1e-15);
+        EXPECT_NEAR(p.normal_sum.norm(), p.triangles, 1e-9);
+        EXPECT_GE(p.hull_size, 3u);
+        double area2 = 0;
+        std::uint32_t corners = 0;
+        for (std::uint32_t i = 0; i < p.hull_size; ++i) {
+          const Vec3& a = p.hull[i];
+          EXPECT_NEAR(a[axis], face, 1e-12);
+          EXPECT_TRUE(((a.cwiseAbs() - 0.5 * size).array() <= 1e-12).all());
+          EXPECT_TRUE(a.x() <= p.hi.x() && a.x() >= p.lo.x() && a.y() <= p.hi.y() &&
+                      a.y() >= p.lo.y() && a.z() <= p.hi.z() && a.z() >= p.lo.z());
+          const Vec3& b = p.hull[(i + 1) % p.hull_size];
+          const Vec3& c = p.hull[(i + 2) % p.hull_size];
+          EXPECT_GT((b - a).cross(c - b).dot(p.normal), 0) << "not counter-clockwise";
+          area2 += (a - p.hull[0]).cross(b - p.hull[0]).dot(p.normal);
+          EXPECT_EQ(box.vertices()[p.hull_ids[i]], a);
+          EXPECT_GE(p.hull_corners[i], 1u);
+          corners += p.hull_corners[i];
+        }
+        EXPECT_GE(0.5 * area2, p.area_normal.norm() * (1 - 1e-9));
+        EXPECT_LE(corners, 3 * p.triangles);
+        return true;
+      },
+      [&](std::uint32_t, const Vec3*, const Vec3&, const std::uint32_t*) {
+        ++one_by_one;
+        return 1.0;
+      });
+  EXPECT_GT(taken, 0u);
+  EXPECT_EQ(by_patch + one_by_one, box.num_triangles());
+  EXPECT_GT(by_patch, box.num_triangles() / 2);
+  const MeshBvh sphere(make_icosphere(0.05, 3));
+  EXPECT_EQ(sphere.num_planar_patches(), 0u);
+}
+
 }  // namespace
 }  // namespace pickplan::geometry

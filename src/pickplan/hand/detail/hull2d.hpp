@@ -1,6 +1,7 @@
 #pragma once
 // Exact 2-D convex hull of integer points (the contact patch of a pad: touching points on a
 // 1 nm grid in the plane of the pad), for thousands of points with many copies.
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 
@@ -25,7 +26,18 @@ struct HullVertex {
 /// removed: those strictly inside the octagon of the extreme points in eight directions are
 /// dropped before the sort, Akl–Toussaint). Coordinates must stay within ±2^30 of each other
 /// (cross products in 64 bits). `hull` is cleared first; no allocation once the buffers have
-/// grown.
-void convex_hull_2d(std::vector<GridPoint>& points, std::vector<HullVertex>& hull);
+/// grown. With a tolerance t > 0 (grid units), a vertex within t of the chord of its
+/// neighbours is dropped too (rounding to the grid makes collinear points turn by a unit).
+void convex_hull_2d(std::vector<GridPoint>& points, std::vector<HullVertex>& hull,
+                    double tolerance = 0);
+
+/// Twice the hull's area (grid units²).
+double hull_area2(const std::vector<HullVertex>& hull);
+
+/// The indices of at most `keep` (>= 3) of the hull's vertices, in order: the vertex whose
+/// removal loses the least area goes first, repeatedly (Visvalingam–Whyatt), so the corners
+/// that shape the region stay whatever the tessellation added along its edges.
+void simplify_hull(const std::vector<HullVertex>& hull, std::size_t keep,
+                   std::vector<std::size_t>& kept);
 
 }  // namespace pickplan::hand::detail

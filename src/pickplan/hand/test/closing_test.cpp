@@ -169,3 +169,61 @@ TEST(Closing, DenseBoxClosesLikeCoarseBox) {
 
 }  // namespace
 }  // namespace pickplan::hand
+
+namespace pickplan::hand {
+namespace {
+
+// The CGAL blade (16k triangles in ~100 flat facets, a 0.3 mm sheet at 6 cm): closing with its
+// planar patches taken whole gives what the triangle-by-triangle sweep gives, from random poses
+// around the part: the same touches and travels, the same patch contacts.
+TEST(Closing, PlanarPatchesCloseLikeTriangleByTriangleOnTheBlade) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  auto mesh = geometry::load_mesh(pickplan::testing::shared_data() / "objects/cgal/blade.off").mesh;
+  const Vec3 ext = mesh.bounds().max - mesh.bounds().min;
+  mesh = mesh.scaled(0.06 / ext.maxCoeff());
+  const MeshBvh bvh(mesh);
+  ASSERT_GT(bvh.num_planar_patches(), 100u);
+  const HandModel h = load_hand(shipped_hands().at("franka_hand"));
+  ClosingSettings on, off;
+  off.use_planar_patches = false;
+  on.max_patch_points = off.max_patch_points = 100000;
+  Rng rng(3);
+  int touched = 0, compared = 0;
+  int patches = 0;
+  for (int t = 0; t < 600; ++t) {
+    Pose p = Pose::Identity();
+    const Eigen::Quaterniond q(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1),
+                               rng.uniform(-1, 1));
+    p.linear() = q.normalized().toRotationMatrix();
+    if (t % 2 == 0) {  // closing across the sheet (object z), pads square to its faces
+      p.linear() = Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Vec3::UnitZ()).toRotationMatrix() *
+                   Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()).toRotationMatrix();
+    }
+    // The TCP at a random vertex of the part (the pads close over its rim and faces).
+    p.translation() = mesh.vertices()[rng.uniform_int(mesh.num_vertices())] +
+                      Vec3(rng.uniform(-2e-3, 2e-3), rng.uniform(-2e-3, 2e-3), 0);
+    const auto a = close_hand(h, mesh, bvh, p, on);
+    const auto b = close_hand(h, mesh, bvh, p, off);
+    ASSERT_EQ(a.status, b.status) << t;
+    ASSERT_EQ(a.finger_touched, b.finger_touched) << t;
+    ASSERT_EQ(a.collision, b.collision) << t;
+    for (std::size_t f = 0; f < a.finger_travel.size(); ++f) {
+      ASSERT_NEAR(a.finger_travel[f], b.finger_travel[f], 1e-12) << t;
+      touched += a.finger_touched[f];
+    }
+    ASSERT_EQ(a.contacts.size(), b.contacts.size()) << t;
+    for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+      EXPECT_LT((a.contacts[k].point - b.contacts[k].point).norm(), 1e-9) << t << " " << k;
+      EXPECT_GT(a.contacts[k].normal.dot(b.contacts[k].normal), 1 - 1e-9) << t << " " << k;
+      EXPECT_EQ(a.contacts[k].soft, b.contacts[k].soft) << t;
+      patches += !a.contacts[k].soft;
+    }
+    compared += !a.contacts.empty();
+  }
+  EXPECT_GE(touched, 800);
+  EXPECT_GE(compared, 500);
+  EXPECT_GE(patches, 1000);  // flat patches (taken whole) were compared, not only points
+}
+
+}  // namespace
+}  // namespace pickplan::hand
