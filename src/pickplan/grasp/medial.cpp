@@ -202,7 +202,7 @@ struct PrismHit {
 };
 PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, const Vec3& V,
                      const Vec3& W, double u0, double u1, double v0, double v1, double w_min,
-                     double w_max, double tol, double facing_cos = -2) {
+                     double w_max, double tol, double facing_cos = -2, bool use_patches = true) {
   // The object's own extent along W bounds the culling box (w_min may be -∞-like); with
   // slack, since an object corner can lie exactly at that extent.
   double w_box = w_min;
@@ -281,8 +281,55 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
   candidates.clear();
   points.clear();
   const bool collect = tol > 0;
-  obj.bvh.for_each_overlap_ordered_corners(
-      box, bound, [&](std::uint32_t f, const Vec3* P, const Vec3&) -> double {
+  // Flat faces (the BVH's planar patches) wholly inside the rectangle and in front of w_min
+  // are taken whole: w is linear over them, so its extremes and the touching region's ranges
+  // are those over their hull's corners, their sums of normals precomputed. A patch taken
+  // while the first touch was further away may end beyond the final tolerance: then the
+  // sweep runs again triangle by triangle.
+  struct PatchCandidate {
+    geometry::MeshBvh::PlanarPatch patch;
+    std::uint32_t first;  // its hull corners in (u, v, w): points[first, first + hull_size)
+    double w_hi;
+  };
+  thread_local std::vector<PatchCandidate> patch_candidates;
+  patch_candidates.clear();
+  double patch_w_hi = -std::numeric_limits<double>::infinity();
+  auto take = [&](const geometry::MeshBvh::PlanarPatch& pp, double& cutoff) {
+    if (!use_patches) return false;
+    const Vec3 mid = 0.5 * (pp.lo + pp.hi) - o, half = 0.5 * (pp.hi - pp.lo);
+    const double cu = mid.dot(U), ru = half.dot(Uabs), cv = mid.dot(V), rv = half.dot(Vabs);
+    const double cw = mid.dot(W), rw = half.dot(Wabs);
+    if (!(cu - ru > u0 && cu + ru < u1 && cv - rv > v0 && cv + rv < v1 && cw - rw > w_min))
+      return false;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+      const double w = (pp.hull[i] - o).dot(W);
+      lo = std::min(lo, w);
+      hi = std::max(hi, w);
+    }
+    if (!collect) {
+      if (lo < best) best = lo;
+      cutoff = best;
+      return true;
+    }
+    if (lo > best + tol) {  // no triangle of it is within the tolerance
+      cutoff = best + tol;
+      return true;
+    }
+    if (hi > std::min(best, lo) + tol) return false;  // straddles: triangle by triangle
+    if (lo < best) best = lo;
+    patch_w_hi = std::max(patch_w_hi, hi);
+    patch_candidates.push_back({pp, static_cast<std::uint32_t>(points.size()), hi});
+    for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+      const Vec3 d = pp.hull[i] - o;
+      points.emplace_back(d.dot(U), d.dot(V), d.dot(W));
+    }
+    cutoff = best + tol;
+    return true;
+  };
+  obj.bvh.for_each_overlap_ordered_planar(
+      box, bound, take,
+      [&](std::uint32_t f, const Vec3* P, const Vec3&, const std::uint32_t*) -> double {
         Vec3 poly[9];
         const int n = clip(P, poly);
         double w = std::numeric_limits<double>::infinity();
@@ -296,6 +343,9 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
         return best + tol;
       });
   if (!(best < none)) return r;
+  if (collect && patch_w_hi > best + tol) {
+    return prism_sweep(obj, o, U, V, W, u0, u1, v0, v1, w_min, w_max, tol, facing_cos, false);
+  }
   r.found = true;
   r.w = best;
   if (!collect) return r;
@@ -325,6 +375,24 @@ PrismHit prism_sweep(const ObjectContext& obj, const Vec3& o, const Vec3& U, con
     }
     for (int i = 0; i < n; ++i) {
       if (poly[i].z() > cut) continue;
+      r.lo = r.lo.cwiseMin(poly[i]);
+      r.hi = r.hi.cwiseMax(poly[i]);
+    }
+  }
+  for (const PatchCandidate& pc : patch_candidates) {
+    const auto& pp = pc.patch;
+    const Vec3* poly = points.data() + pc.first;
+    r.normal_all += pp.normal_sum;
+    for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+      r.lo_all = r.lo_all.cwiseMin(poly[i]);
+      r.hi_all = r.hi_all.cwiseMax(poly[i]);
+    }
+    if (-pp.normal.dot(W) < facing_cos) continue;  // not facing the sweep
+    r.normal += pp.area_normal;
+    bool dup = false;
+    for (int i = 0; i < r.n_facets; ++i) dup |= r.facets[i].dot(pp.normal) > 0.999;
+    if (!dup && r.n_facets < PrismHit::kMaxFacets) r.facets[r.n_facets++] = pp.normal;
+    for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
       r.lo = r.lo.cwiseMin(poly[i]);
       r.hi = r.hi.cwiseMax(poly[i]);
     }
