@@ -94,8 +94,11 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
     const double around = (c - (p0 + t * d)).norm() - 0.5 * (hi - lo).norm();
     return std::max(gap.norm(), around) - r;
   };
-  bvh.for_each_overlap_ordered(box, bound, [&](std::uint32_t f) -> double {
-    const Vec3 &a = mesh.corner(f, 0), &b = mesh.corner(f, 1), &c = mesh.corner(f, 2);
+  // The tree's own corner copies (in traversal order): the same triangles as the mesh's.
+  (void)mesh;
+  bvh.for_each_overlap_ordered_corners(box, bound, [&](std::uint32_t f, const Vec3* P,
+                                                       const Vec3&) -> double {
+    const Vec3 &a = P[0], &b = P[1], &c = P[2];
     // Cheap lower bound first: the segment's distance to the triangle's bounding sphere.
     const Vec3 m = (a + b + c) / 3.0;
     const double rho =
