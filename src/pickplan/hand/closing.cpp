@@ -190,7 +190,8 @@ struct Touch {
   double travel;
 };
 double box_sweep_travel(const HandModel& hand, const std::string& link, const Box& b, const Vec3& u,
-                        double s_max, const geometry::TriangleMesh& object,
+                        double s_max,
+                        const geometry::TriangleMesh& /*object: the BVH holds its triangles*/,
                         const geometry::MeshBvh& bvh, double tol = 0,
                         std::vector<Touch>* touches = nullptr) {
   const LeadingFace lf =
@@ -202,38 +203,101 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
   const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
   const double h1 = lf.h1, h2 = lf.h2;
   const Aabb& sweep = lf.sweep;
-  double best = std::numeric_limits<double>::infinity();
+  // Lower bound of the travel over a box; +inf for one wholly outside the face's rectangle or
+  // behind its back face (by more than 1 nm: its triangles all fail the slab tests below).
+  const Vec3 e1a = e1.cwiseAbs(), e2a = e2.cwiseAbs(), ua = u.cwiseAbs();
+  const double back = -2 * b.h[k];
+  constexpr double m = 1e-9;
   auto bound = [&](const Vec3& lo, const Vec3& hi) {
-    const Vec3 c = 0.5 * (lo + hi), e = 0.5 * (hi - lo);
-    return (c - face_c).dot(u) - e.dot(u.cwiseAbs());
+    const Vec3 c = 0.5 * (lo + hi) - face_c, e = 0.5 * (hi - lo);
+    const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
+    const double pu = c.dot(u), ru = e.dot(ua);
+    if (std::abs(p1) > h1 + r1 + m || std::abs(p2) > h2 + r2 + m || pu + ru < back - m)
+      return std::numeric_limits<double>::infinity();
+    return pu - ru;
   };
-  bvh.for_each_overlap_ordered(sweep, bound, [&](std::uint32_t f) -> double {
-    // Cheap rejection against the swept prism's slabs before clipping.
-    const Vec3 &A = object.corner(f, 0), &B = object.corner(f, 1), &C = object.corner(f, 2);
-    auto outside = [&](const Vec3& axis, double lo_lim, double hi_lim) {
-      const double c0 = axis.dot(face_c);
-      const double x0 = axis.dot(A) - c0, x1 = axis.dot(B) - c0, x2 = axis.dot(C) - c0;
-      return std::min({x0, x1, x2}) > hi_lim || std::max({x0, x1, x2}) < lo_lim;
+  const double c1 = e1.dot(face_c), c2 = e2.dot(face_c), cu = u.dot(face_c);
+  // Flat faces (the BVH's planar patches) facing the box, wholly under its face and within
+  // the tolerance are taken whole (as in the jaws' closing): their hull's corners, each as
+  // many times as the patch's triangles have it (the contacts average over copies). A patch
+  // taken while the first touch was further away may end beyond the final tolerance: then
+  // the sweep runs again triangle by triangle.
+  double best = std::numeric_limits<double>::infinity();
+  double patch_max = -std::numeric_limits<double>::infinity();
+  const std::size_t touches_before = touches ? touches->size() : 0;
+  auto sweep_once = [&](bool use_patches) {
+    best = std::numeric_limits<double>::infinity();
+    patch_max = -std::numeric_limits<double>::infinity();
+    if (touches) touches->resize(touches_before);
+    auto take = [&](const geometry::MeshBvh::PlanarPatch& pp, double& cutoff) {
+      if (!use_patches || !(pp.normal.dot(u) < -1e-5)) return false;
+      const Vec3 c = 0.5 * (pp.lo + pp.hi) - face_c, e = 0.5 * (pp.hi - pp.lo);
+      const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
+      const double pu = c.dot(u), ru = e.dot(ua);
+      if (!(p1 - r1 > -h1 + m && p1 + r1 < h1 - m && p2 - r2 > -h2 + m && p2 + r2 < h2 - m &&
+            pu - ru > back + m))
+        return false;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+        const double t = (pp.hull[i] - face_c).dot(u);
+        lo = std::min(lo, t);
+        hi = std::max(hi, t);
+      }
+      if (lo > std::min(s_max, best) + tol) {  // every triangle would be rejected
+        cutoff = best + tol;
+        return true;
+      }
+      if (hi > std::min(best, lo) + tol) return false;  // straddles: triangle by triangle
+      best = std::min(best, lo);
+      patch_max = std::max(patch_max, hi);
+      if (touches) {
+        for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+          const double t = (pp.hull[i] - face_c).dot(u);
+          for (std::uint32_t k2 = 0; k2 < pp.hull_corners[i]; ++k2)
+            touches->push_back({pp.hull[i], -pp.normal, t});
+        }
+      }
+      cutoff = best + tol;
+      return true;
     };
-    if (outside(e1, -h1, h1) || outside(e2, -h2, h2) ||
-        outside(u, -2 * b.h[k], std::min(s_max, best) + tol)) {
-      return best + tol;
-    }
-    Poly p;
-    for (int c = 0; c < 3; ++c) p.v[p.n++] = object.corner(f, c);
-    clip(p, e1, e1.dot(face_c) + h1);
-    if (p.n) clip(p, -e1, -e1.dot(face_c) + h1);
-    if (p.n) clip(p, e2, e2.dot(face_c) + h2);
-    if (p.n) clip(p, -e2, -e2.dot(face_c) + h2);
-    if (p.n) clip(p, -u, -u.dot(face_c) + 2 * b.h[k]);
-    for (int i = 0; i < p.n; ++i) {
-      const double t = (p.v[i] - face_c).dot(u);
-      best = std::min(best, t);
-      if (touches && t <= best + tol && object.face_normal(f).dot(u) < -1e-9)
-        touches->push_back({p.v[i], -object.face_normal(f), t});
-    }
-    return best + tol;
-  });
+    bvh.for_each_overlap_ordered_planar(
+        sweep, bound, take,
+        [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t*) -> double {
+          // Cheap rejection against the swept prism's slabs before clipping.
+          auto range = [&](const Vec3& axis, double c0, double& lo, double& hi) {
+            const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0,
+                         x2 = axis.dot(P[2]) - c0;
+            lo = std::min({x0, x1, x2});
+            hi = std::max({x0, x1, x2});
+          };
+          double lo1, hi1, lo2, hi2, lo, hi;
+          range(e1, c1, lo1, hi1);
+          if (lo1 > h1 || hi1 < -h1) return best + tol;
+          range(e2, c2, lo2, hi2);
+          if (lo2 > h2 || hi2 < -h2) return best + tol;
+          range(u, cu, lo, hi);
+          if (lo > std::min(s_max, best) + tol || hi < back) return best + tol;
+          Poly p;
+          for (int c = 0; c < 3; ++c) p.v[p.n++] = P[c];
+          // Wholly inside the swept prism (1 nm clear of its sides): what clipping returns.
+          if (!(lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m && lo > back + m)) {
+            clip(p, e1, c1 + h1);
+            if (p.n) clip(p, -e1, -c1 + h1);
+            if (p.n) clip(p, e2, c2 + h2);
+            if (p.n) clip(p, -e2, -c2 + h2);
+            if (p.n) clip(p, -u, -cu - back);
+          }
+          for (int i = 0; i < p.n; ++i) {
+            const double t = (p.v[i] - face_c).dot(u);
+            best = std::min(best, t);
+            if (touches && t <= best + tol && fn.dot(u) < -1e-9)
+              touches->push_back({p.v[i], -fn, t});
+          }
+          return best + tol;
+        });
+  };
+  sweep_once(true);
+  if (patch_max > best + tol) sweep_once(false);
   if (touches) {
     std::erase_if(*touches, [&](const Touch& t) { return t.travel > best + tol; });
   }

@@ -96,30 +96,30 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
   };
   // The tree's own corner copies (in traversal order): the same triangles as the mesh's.
   (void)mesh;
-  bvh.for_each_overlap_ordered_corners(box, bound, [&](std::uint32_t f, const Vec3* P,
-                                                       const Vec3&) -> double {
-    const Vec3 &a = P[0], &b = P[1], &c = P[2];
-    // Cheap lower bound first: the segment's distance to the triangle's bounding sphere.
-    const Vec3 m = (a + b + c) / 3.0;
-    const double rho =
-        std::sqrt(std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}));
-    const double t = dd > 0 ? std::clamp((m - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-    const double lower = (m - (p0 + t * d)).norm() - rho - r;
-    if (lower >= out.distance) return out.distance;
-    if (lower >= exact_below) {  // far: the bound stands in for the distance (see header)
-      out.distance = lower;
-      out.triangle = geometry::ClosestPoint::kNoTriangle;
-      return out.distance;
-    }
-    const auto st = segment_triangle(p0, p1, a, b, c);
-    if (st.distance - r < out.distance) {
-      out.distance = st.distance - r;
-      out.on_axis = st.on_segment;
-      out.on_mesh = st.on_triangle;
-      out.triangle = f;
-    }
-    return out.distance;
-  });
+  bvh.for_each_overlap_ordered_corners(
+      box, bound, [&](std::uint32_t f, const Vec3* P, const Vec3&) -> double {
+        const Vec3 &a = P[0], &b = P[1], &c = P[2];
+        // Cheap lower bound first: the segment's distance to the triangle's bounding sphere.
+        const Vec3 m = (a + b + c) / 3.0;
+        const double rho = std::sqrt(
+            std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}));
+        const double t = dd > 0 ? std::clamp((m - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
+        const double lower = (m - (p0 + t * d)).norm() - rho - r;
+        if (lower >= out.distance) return out.distance;
+        if (lower >= exact_below) {  // far: the bound stands in for the distance (see header)
+          out.distance = lower;
+          out.triangle = geometry::ClosestPoint::kNoTriangle;
+          return out.distance;
+        }
+        const auto st = segment_triangle(p0, p1, a, b, c);
+        if (st.distance - r < out.distance) {
+          out.distance = st.distance - r;
+          out.on_axis = st.on_segment;
+          out.on_mesh = st.on_triangle;
+          out.triangle = f;
+        }
+        return out.distance;
+      });
   return out;
 }
 
