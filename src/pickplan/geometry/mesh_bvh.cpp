@@ -240,6 +240,7 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
   corners_.resize(n);
   tri_ids_ = order;
   face_normals_.resize(n);
+  spheres_.resize(n);
   vertex_ids_.resize(n);
   edge_normals_.resize(n);
   vertex_normals_.assign(verts.size(), Vec3::Zero());
@@ -249,6 +250,11 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
     for (int k = 0; k < 3; ++k) corners_[s].p[k] = verts[t[k]];
     vertex_ids_[s] = t;
     face_normals_[s] = mesh.face_normal(f);
+    const Vec3 &a = corners_[s].p[0], &b = corners_[s].p[1], &c = corners_[s].p[2];
+    const Vec3 m = (a + b + c) / 3.0;
+    spheres_[s] = {
+        m,
+        std::sqrt(std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}))};
   }
 
   // Angle-weighted vertex pseudo-normals.

@@ -126,6 +126,20 @@ class MeshBvh {
                vertex_ids_[s].data());
     });
   }
+  /// A triangle's bounding sphere about its centroid: centre (a + b + c) / 3, radius the
+  /// largest corner distance from it (a cheap lower bound of distances to the triangle).
+  struct CentroidSphere {
+    Vec3 centre;
+    double radius;
+  };
+  /// for_each_overlap_ordered_corners with f(triangle, corners, normal, sphere). Same visits.
+  template <class Bound, class F>
+  void for_each_overlap_ordered_spheres(const Aabb& box, Bound&& bound, F&& f) const {
+    ordered(box, bound, [&](std::uint32_t s) {
+      return f(tri_ids_[s], static_cast<const Vec3*>(corners_[s].p), face_normals_[s], spheres_[s]);
+    });
+  }
+
   /// Vertices of the mesh the tree was built from (the range of vertex indices).
   std::size_t num_mesh_vertices() const { return vertex_normals_.size(); }
 
@@ -320,6 +334,7 @@ class MeshBvh {
   std::vector<Corners> corners_;                          // per slot, in tree order
   std::vector<std::uint32_t> tri_ids_;                    // per slot: mesh triangle index
   std::vector<Vec3> face_normals_;                        // per slot
+  std::vector<CentroidSphere> spheres_;                   // per slot
   std::vector<std::array<Vec3, 3>> edge_normals_;         // per slot: pseudo-normal of edge k
   std::vector<std::array<std::uint32_t, 3>> vertex_ids_;  // per slot: mesh vertex indices
   std::vector<Vec3> vertex_normals_;  // per mesh vertex: angle-weighted pseudo-normal

@@ -96,13 +96,15 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
   };
   // The tree's own corner copies (in traversal order): the same triangles as the mesh's.
   (void)mesh;
-  bvh.for_each_overlap_ordered_corners(
-      box, bound, [&](std::uint32_t f, const Vec3* P, const Vec3&) -> double {
+  bvh.for_each_overlap_ordered_spheres(
+      box, bound,
+      [&](std::uint32_t f, const Vec3* P, const Vec3&,
+          const geometry::MeshBvh::CentroidSphere& sphere) -> double {
         const Vec3 &a = P[0], &b = P[1], &c = P[2];
-        // Cheap lower bound first: the segment's distance to the triangle's bounding sphere.
-        const Vec3 m = (a + b + c) / 3.0;
-        const double rho = std::sqrt(
-            std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}));
+        // Cheap lower bound first: the segment's distance to the triangle's bounding sphere
+        // (about its centroid, kept with the tree).
+        const Vec3& m = sphere.centre;
+        const double rho = sphere.radius;
         const double t = dd > 0 ? std::clamp((m - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
         const double lower = (m - (p0 + t * d)).norm() - rho - r;
         if (lower >= out.distance) return out.distance;
