@@ -159,6 +159,20 @@ struct LeadingFace {
   Vec3 c, e1, e2;         // face centre and in-face axes
   double h1 = 0, h2 = 0;  // half sizes along e1, e2
   Aabb sweep;
+  Vec3 u, e1a, e2a, ua;  // the motion direction; |e1|, |e2|, |u| componentwise
+  double back = 0;       // travel of the box's back face (-2 × its half size along u)
+  // Lower bound of the travel over a box (nearest-first search); +inf for one wholly outside
+  // the face's rectangle or behind the back face (by more than 1 nm, far above rounding: its
+  // triangles all fail the slab tests of the sweeps).
+  double bound(const Vec3& lo, const Vec3& hi) const {
+    constexpr double slack = 1e-9;
+    const Vec3 m = 0.5 * (lo + hi) - c, e = 0.5 * (hi - lo);
+    const double p1 = m.dot(e1), r1 = e.dot(e1a), p2 = m.dot(e2), r2 = e.dot(e2a);
+    const double pu = m.dot(u), ru = e.dot(ua);
+    if (std::abs(p1) > h1 + r1 + slack || std::abs(p2) > h2 + r2 + slack || pu + ru < back - slack)
+      return std::numeric_limits<double>::infinity();
+    return pu - ru;
+  }
 };
 LeadingFace leading_face(const Box& b, const Vec3& u, double s_max, const std::string& error) {
   LeadingFace f;
@@ -174,6 +188,11 @@ LeadingFace leading_face(const Box& b, const Vec3& u, double s_max, const std::s
   f.e2 = b.R.col(a2);
   f.h1 = b.h[a1];
   f.h2 = b.h[a2];
+  f.u = u;
+  f.e1a = f.e1.cwiseAbs();
+  f.e2a = f.e2.cwiseAbs();
+  f.ua = u.cwiseAbs();
+  f.back = -2 * b.h[f.k];
   for (int c1 : {-1, 1}) {
     for (int c2 : {-1, 1}) {
       const Vec3 corner = f.c + c1 * f.h1 * f.e1 + c2 * f.h2 * f.e2;
@@ -182,6 +201,36 @@ LeadingFace leading_face(const Box& b, const Vec3& u, double s_max, const std::s
     }
   }
   return f;
+}
+
+// Range of (corner · axis − c0) over a triangle's corners.
+void triangle_range(const Vec3* P, const Vec3& axis, double c0, double& lo, double& hi) {
+  const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0, x2 = axis.dot(P[2]) - c0;
+  lo = std::min({x0, x1, x2});
+  hi = std::max({x0, x1, x2});
+}
+
+// A planar patch wholly under the leading face (its box inside the face's swept prism, 1 nm
+// clear of its sides and of the back face at `back`): true, with the travel range [lo, hi]
+// of its hull's corners (the travel is linear over its plane).
+bool patch_under_face(const geometry::MeshBvh::PlanarPatch& pp, const LeadingFace& lf,
+                      const Vec3& u, double back, double& lo, double& hi) {
+  constexpr double m = 1e-9;
+  const Vec3 c = 0.5 * (pp.lo + pp.hi) - lf.c, e = 0.5 * (pp.hi - pp.lo);
+  const double p1 = c.dot(lf.e1), r1 = e.dot(lf.e1.cwiseAbs());
+  const double p2 = c.dot(lf.e2), r2 = e.dot(lf.e2.cwiseAbs());
+  const double pu = c.dot(u), ru = e.dot(u.cwiseAbs());
+  if (!(p1 - r1 > -lf.h1 + m && p1 + r1 < lf.h1 - m && p2 - r2 > -lf.h2 + m &&
+        p2 + r2 < lf.h2 - m && pu - ru > back + m))
+    return false;
+  lo = std::numeric_limits<double>::infinity();
+  hi = -lo;
+  for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
+    const double t = (pp.hull[i] - lf.c).dot(u);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  return true;
 }
 
 struct Touch {
@@ -199,23 +248,12 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
                    "hand '" + hand.name + "': link '" + link +
                        "' has a box that does not face the approach axis (TCP z); align one of "
                        "its faces with it or use capsule geometry");
-  const int k = lf.k;
   const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
   const double h1 = lf.h1, h2 = lf.h2;
   const Aabb& sweep = lf.sweep;
-  // Lower bound of the travel over a box; +inf for one wholly outside the face's rectangle or
-  // behind its back face (by more than 1 nm: its triangles all fail the slab tests below).
-  const Vec3 e1a = e1.cwiseAbs(), e2a = e2.cwiseAbs(), ua = u.cwiseAbs();
-  const double back = -2 * b.h[k];
+  const double back = lf.back;
   constexpr double m = 1e-9;
-  auto bound = [&](const Vec3& lo, const Vec3& hi) {
-    const Vec3 c = 0.5 * (lo + hi) - face_c, e = 0.5 * (hi - lo);
-    const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
-    const double pu = c.dot(u), ru = e.dot(ua);
-    if (std::abs(p1) > h1 + r1 + m || std::abs(p2) > h2 + r2 + m || pu + ru < back - m)
-      return std::numeric_limits<double>::infinity();
-    return pu - ru;
-  };
+  auto bound = [&lf](const Vec3& lo, const Vec3& hi) { return lf.bound(lo, hi); };
   const double c1 = e1.dot(face_c), c2 = e2.dot(face_c), cu = u.dot(face_c);
   // Flat faces (the BVH's planar patches) facing the box, wholly under its face and within
   // the tolerance are taken whole (as in the jaws' closing): their hull's corners, each as
@@ -230,19 +268,9 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
     patch_max = -std::numeric_limits<double>::infinity();
     if (touches) touches->resize(touches_before);
     auto take = [&](const geometry::MeshBvh::PlanarPatch& pp, double& cutoff) {
-      if (!use_patches || !(pp.normal.dot(u) < -1e-5)) return false;
-      const Vec3 c = 0.5 * (pp.lo + pp.hi) - face_c, e = 0.5 * (pp.hi - pp.lo);
-      const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
-      const double pu = c.dot(u), ru = e.dot(ua);
-      if (!(p1 - r1 > -h1 + m && p1 + r1 < h1 - m && p2 - r2 > -h2 + m && p2 + r2 < h2 - m &&
-            pu - ru > back + m))
+      double lo, hi;
+      if (!use_patches || !(pp.normal.dot(u) < -1e-5) || !patch_under_face(pp, lf, u, back, lo, hi))
         return false;
-      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-      for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
-        const double t = (pp.hull[i] - face_c).dot(u);
-        lo = std::min(lo, t);
-        hi = std::max(hi, t);
-      }
       if (lo > std::min(s_max, best) + tol) {  // every triangle would be rejected
         cutoff = best + tol;
         return true;
@@ -264,11 +292,8 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
         sweep, bound, take,
         [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t*) -> double {
           // Cheap rejection against the swept prism's slabs before clipping.
-          auto range = [&](const Vec3& axis, double c0, double& lo, double& hi) {
-            const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0,
-                         x2 = axis.dot(P[2]) - c0;
-            lo = std::min({x0, x1, x2});
-            hi = std::max({x0, x1, x2});
+          auto range = [P](const Vec3& axis, double c0, double& lo, double& hi) {
+            triangle_range(P, axis, c0, lo, hi);
           };
           double lo1, hi1, lo2, hi2, lo, hi;
           range(e1, c1, lo1, hi1);
@@ -381,41 +406,18 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
         const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
         const double h1 = lf.h1, h2 = lf.h2;
         const Aabb& sweep = lf.sweep;
-        // Lower bound of the travel s over a box: nearest-first search, pruned by `best`; +inf
-        // for a box wholly outside the pad's rectangle or behind its back face (by more than
-        // 1 nm, far above rounding: its triangles all fail the slab tests below).
-        const Vec3 e1a = e1.cwiseAbs(), e2a = e2.cwiseAbs(), ua = u.cwiseAbs();
-        const double back = -2 * b.h[k];
-        auto bound = [&](const Vec3& lo, const Vec3& hi) {
-          constexpr double slack = 1e-9;
-          const Vec3 c = 0.5 * (lo + hi) - face_c, e = 0.5 * (hi - lo);
-          const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
-          const double pu = c.dot(u), ru = e.dot(ua);
-          if (std::abs(p1) > h1 + r1 + slack || std::abs(p2) > h2 + r2 + slack ||
-              pu + ru < back - slack)
-            return std::numeric_limits<double>::infinity();
-          return pu - ru;
-        };
+        const double back = lf.back;
+        auto bound = [&lf](const Vec3& lo, const Vec3& hi) { return lf.bound(lo, hi); };
         const double c1 = e1.dot(face_c), c2 = e2.dot(face_c), cu = u.dot(face_c);
         constexpr double m = 1e-9;
         auto take_patch = [&](const geometry::MeshBvh::PlanarPatch& pp, double& cutoff) {
           // Facing the pad (every triangle's normal lies within 1e-6 rad of the patch's), its
           // box wholly inside the swept prism (as a triangle on the fast path below).
           const double nu = pp.normal.dot(u);
-          if (!use_patches || !(std::abs(nu) > 1e-5)) return false;
           const bool facing = nu < 0;
-          const Vec3 c = 0.5 * (pp.lo + pp.hi) - face_c, e = 0.5 * (pp.hi - pp.lo);
-          const double p1 = c.dot(e1), r1 = e.dot(e1a), p2 = c.dot(e2), r2 = e.dot(e2a);
-          const double pu = c.dot(u), ru = e.dot(ua);
-          if (!(p1 - r1 > -h1 + m && p1 + r1 < h1 - m && p2 - r2 > -h2 + m && p2 + r2 < h2 - m &&
-                pu - ru > back + m))
+          double lo, hi;
+          if (!use_patches || !(std::abs(nu) > 1e-5) || !patch_under_face(pp, lf, u, back, lo, hi))
             return false;
-          double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-          for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
-            const double sv = (pp.hull[i] - face_c).dot(u);
-            lo = std::min(lo, sv);
-            hi = std::max(hi, sv);
-          }
           const double tol = s.patch_tolerance;
           if (lo > s_max + tol || lo > best + tol) {  // every triangle would be rejected
             cutoff = best + tol;
@@ -453,11 +455,8 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
             sweep, bound, take_patch,
             [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t* vid) -> double {
               // Cheap rejection against the swept prism's slabs before clipping.
-              auto range = [&](const Vec3& axis, double c0, double& lo, double& hi) {
-                const double x0 = axis.dot(P[0]) - c0, x1 = axis.dot(P[1]) - c0,
-                             x2 = axis.dot(P[2]) - c0;
-                lo = std::min({x0, x1, x2});
-                hi = std::max({x0, x1, x2});
+              auto range = [P](const Vec3& axis, double c0, double& lo, double& hi) {
+                triangle_range(P, axis, c0, lo, hi);
               };
               double lo1, hi1, lo2, hi2, lo, hi;
               range(e1, c1, lo1, hi1);
