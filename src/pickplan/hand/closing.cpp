@@ -210,23 +210,72 @@ void triangle_range(const Vec3* P, const Vec3& axis, double c0, double& lo, doub
   hi = std::max({x0, x1, x2});
 }
 
+// Hull of touching points in the plane ⟂ u, exact on a 1 nm integer grid (rounding merges the
+// copies of a point that neighbouring triangles produce and makes collinear points exactly
+// collinear; the 2 nm tolerance keeps points collinear on the surface, along a facet edge, off
+// the hull whichever of them a sweep saw): grid holds point i with id i. Returns twice the
+// hull's area, m².
+template <class PointAt>
+double touching_hull(std::size_t n, PointAt&& point_at, const Vec3& u,
+                     std::vector<detail::GridPoint>& grid, std::vector<detail::HullVertex>& chain) {
+  const Vec3 t1 = u.unitOrthogonal(), t2 = u.cross(t1);
+  grid.clear();
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3& p = point_at(i);
+    grid.push_back({std::llround(p.dot(t1) * 1e9), std::llround(p.dot(t2) * 1e9),
+                    static_cast<std::uint32_t>(i)});
+  }
+  detail::convex_hull_2d(grid, chain, 2.0);
+  return detail::hull_area2(chain) * 1e-18;
+}
+
+// Ends a and b of a thin touching set of n points: the farthest pair of its hull's vertices
+// (the diameter), or for collinear points (no hull) the point farthest from the first, then the
+// point farthest from that one (exact; linear time, dense meshes give thousands of points).
+// Returns their squared distance.
+template <class PointAt>
+double touching_ends(std::size_t n, PointAt&& point_at,
+                     const std::vector<detail::HullVertex>& chain, std::size_t& a, std::size_t& b) {
+  double far = 0;
+  a = b = 0;
+  if (chain.size() >= 3) {
+    for (std::size_t i = 0; i < chain.size(); ++i)
+      for (std::size_t j = i + 1; j < chain.size(); ++j) {
+        const double d = (point_at(chain[i].id) - point_at(chain[j].id)).squaredNorm();
+        if (d > far) far = d, a = chain[i].id, b = chain[j].id;
+      }
+    return far;
+  }
+  auto farthest = [&](std::size_t from) {
+    std::size_t k = from;
+    far = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double d = (point_at(i) - point_at(from)).squaredNorm();
+      if (d > far) far = d, k = i;
+    }
+    return k;
+  };
+  a = farthest(0);
+  b = farthest(a);
+  return far;
+}
+
 // A planar patch wholly under the leading face (its box inside the face's swept prism, 1 nm
-// clear of its sides and of the back face at `back`): true, with the travel range [lo, hi]
-// of its hull's corners (the travel is linear over its plane).
-bool patch_under_face(const geometry::MeshBvh::PlanarPatch& pp, const LeadingFace& lf,
-                      const Vec3& u, double back, double& lo, double& hi) {
+// clear of its sides and of the back face): true, with the travel range [lo, hi] of its
+// hull's corners (the travel is linear over its plane).
+bool patch_under_face(const geometry::MeshBvh::PlanarPatch& pp, const LeadingFace& lf, double& lo,
+                      double& hi) {
   constexpr double m = 1e-9;
   const Vec3 c = 0.5 * (pp.lo + pp.hi) - lf.c, e = 0.5 * (pp.hi - pp.lo);
-  const double p1 = c.dot(lf.e1), r1 = e.dot(lf.e1.cwiseAbs());
-  const double p2 = c.dot(lf.e2), r2 = e.dot(lf.e2.cwiseAbs());
-  const double pu = c.dot(u), ru = e.dot(u.cwiseAbs());
+  const double p1 = c.dot(lf.e1), r1 = e.dot(lf.e1a), p2 = c.dot(lf.e2), r2 = e.dot(lf.e2a);
+  const double pu = c.dot(lf.u), ru = e.dot(lf.ua);
   if (!(p1 - r1 > -lf.h1 + m && p1 + r1 < lf.h1 - m && p2 - r2 > -lf.h2 + m &&
-        p2 + r2 < lf.h2 - m && pu - ru > back + m))
+        p2 + r2 < lf.h2 - m && pu - ru > lf.back + m))
     return false;
   lo = std::numeric_limits<double>::infinity();
   hi = -lo;
   for (std::uint32_t i = 0; i < pp.hull_size; ++i) {
-    const double t = (pp.hull[i] - lf.c).dot(u);
+    const double t = (pp.hull[i] - lf.c).dot(lf.u);
     lo = std::min(lo, t);
     hi = std::max(hi, t);
   }
@@ -239,9 +288,7 @@ struct Touch {
   double travel;
 };
 double box_sweep_travel(const HandModel& hand, const std::string& link, const Box& b, const Vec3& u,
-                        double s_max,
-                        const geometry::TriangleMesh& /*object: the BVH holds its triangles*/,
-                        const geometry::MeshBvh& bvh, double tol = 0,
+                        double s_max, const geometry::MeshBvh& bvh, double tol = 0,
                         std::vector<Touch>* touches = nullptr) {
   const LeadingFace lf =
       leading_face(b, u, s_max,
@@ -269,7 +316,7 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
     if (touches) touches->resize(touches_before);
     auto take = [&](const geometry::MeshBvh::PlanarPatch& pp, double& cutoff) {
       double lo, hi;
-      if (!use_patches || !(pp.normal.dot(u) < -1e-5) || !patch_under_face(pp, lf, u, back, lo, hi))
+      if (!use_patches || !(pp.normal.dot(u) < -1e-5) || !patch_under_face(pp, lf, lo, hi))
         return false;
       if (lo > std::min(s_max, best) + tol) {  // every triangle would be rejected
         cutoff = best + tol;
@@ -292,15 +339,12 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
         sweep, bound, take,
         [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t*) -> double {
           // Cheap rejection against the swept prism's slabs before clipping.
-          auto range = [P](const Vec3& axis, double c0, double& lo, double& hi) {
-            triangle_range(P, axis, c0, lo, hi);
-          };
           double lo1, hi1, lo2, hi2, lo, hi;
-          range(e1, c1, lo1, hi1);
+          triangle_range(P, e1, c1, lo1, hi1);
           if (lo1 > h1 || hi1 < -h1) return best + tol;
-          range(e2, c2, lo2, hi2);
+          triangle_range(P, e2, c2, lo2, hi2);
           if (lo2 > h2 || hi2 < -h2) return best + tol;
-          range(u, cu, lo, hi);
+          triangle_range(P, u, cu, lo, hi);
           if (lo > std::min(s_max, best) + tol || hi < back) return best + tol;
           Poly p;
           for (int c = 0; c < 3; ++c) p.v[p.n++] = P[c];
@@ -402,7 +446,6 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
             leading_face(b, u, s_max,
                          "hand '" + hand.name + "': finger '" + K.links[F.link].name +
                              "' does not move along a face normal of its box");
-        const int k = lf.k;
         const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
         const double h1 = lf.h1, h2 = lf.h2;
         const Aabb& sweep = lf.sweep;
@@ -416,7 +459,7 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
           const double nu = pp.normal.dot(u);
           const bool facing = nu < 0;
           double lo, hi;
-          if (!use_patches || !(std::abs(nu) > 1e-5) || !patch_under_face(pp, lf, u, back, lo, hi))
+          if (!use_patches || !(std::abs(nu) > 1e-5) || !patch_under_face(pp, lf, lo, hi))
             return false;
           const double tol = s.patch_tolerance;
           if (lo > s_max + tol || lo > best + tol) {  // every triangle would be rejected
@@ -455,31 +498,27 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
             sweep, bound, take_patch,
             [&](std::uint32_t, const Vec3* P, const Vec3& fn, const std::uint32_t* vid) -> double {
               // Cheap rejection against the swept prism's slabs before clipping.
-              auto range = [P](const Vec3& axis, double c0, double& lo, double& hi) {
-                triangle_range(P, axis, c0, lo, hi);
-              };
               double lo1, hi1, lo2, hi2, lo, hi;
-              range(e1, c1, lo1, hi1);
+              triangle_range(P, e1, c1, lo1, hi1);
               if (lo1 > h1 || hi1 < -h1) return best + s.patch_tolerance;
-              range(e2, c2, lo2, hi2);
+              triangle_range(P, e2, c2, lo2, hi2);
               if (lo2 > h2 || hi2 < -h2) return best + s.patch_tolerance;
-              range(u, cu, lo, hi);
-              if (lo > s_max + s.patch_tolerance || hi < -2 * b.h[k] ||
-                  lo > best + s.patch_tolerance) {
+              triangle_range(P, u, cu, lo, hi);
+              if (lo > s_max + s.patch_tolerance || hi < back || lo > best + s.patch_tolerance) {
                 return best + s.patch_tolerance;
               }
               Poly p;
               for (int c = 0; c < 3; ++c) p.v[p.n++] = P[c];
               // A triangle wholly inside the swept prism (1 nm clear of its sides; most triangles
               // under a pad on a dense mesh) is what the clipping would return: skip it.
-              const bool whole = lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m &&
-                                 lo > -2 * b.h[k] + m;
+              const bool whole =
+                  lo1 > -h1 + m && hi1 < h1 - m && lo2 > -h2 + m && hi2 < h2 - m && lo > back + m;
               if (!whole) {
                 clip(p, e1, c1 + h1);
                 if (p.n) clip(p, -e1, -c1 + h1);
                 if (p.n) clip(p, e2, c2 + h2);
                 if (p.n) clip(p, -e2, -c2 + h2);
-                if (p.n) clip(p, -u, -cu + 2 * b.h[k]);  // not behind the pad's back face
+                if (p.n) clip(p, -u, -cu - back);  // not behind the pad's back face
               }
               const bool facing = fn.dot(u) < -1e-9;
               for (int i = 0; i < p.n; ++i) {
@@ -541,37 +580,24 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
     auto contact = [&](const Touch& t) {
       return HandContact{t.p, -*t.normal, F.link, static_cast<int>(fi), false};
     };
-    // Exact 2-D hull on a 1 nm integer grid in the plane ⟂ u: rounding merges the copies of a
-    // point that neighbouring triangles produce and makes collinear points exactly collinear.
-    const Vec3 t1 = u.unitOrthogonal(), t2 = u.cross(t1);
     thread_local std::vector<detail::GridPoint> grid;
     thread_local std::vector<detail::HullVertex> chain;
-    grid.clear();
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-      grid.push_back({std::llround(pts[i]->p.dot(t1) * 1e9), std::llround(pts[i]->p.dot(t2) * 1e9),
-                      static_cast<std::uint32_t>(i)});
-    }
-    // 2 nm: points collinear on the surface (an edge of a facet) stay off the hull after
-    // rounding to the grid, whichever of them the sweep saw (a flat face taken whole gives
-    // only its hull's corners).
-    detail::convex_hull_2d(grid, chain, 2.0);
-    // A hull vertex stands for its copies (the first touched, lowest index, gives the point),
-    // with the mean of the inward normals of the triangles they come from: the vertex normal
-    // over the touching facets.
-    std::vector<HandContact> hull;
-    for (const auto& c : chain) {
-      Vec3 n = Vec3::Zero();
-      for (std::uint32_t k = c.first; k < c.last; ++k) n -= normal_sum(*pts[grid[k].id]);
-      hull.push_back(contact(*pts[c.id]));
-      if (n.norm() > 1e-12) hull.back().normal = n.normalized();
-    }
-    const double area2 = detail::hull_area2(chain) * 1e-18;  // twice the hull's area, m²
-    if (hull.size() >= 3 && area2 > 2 * s.min_patch_area) {
-      // At most max_patch_points corners, those that shape the patch.
+    auto point_at = [&](std::size_t i) -> const Vec3& { return pts[i]->p; };
+    const double area2 = touching_hull(pts.size(), point_at, u, grid, chain);
+    if (chain.size() >= 3 && area2 > 2 * s.min_patch_area) {
+      // At most max_patch_points corners, those that shape the patch. A corner stands for its
+      // copies (the first touched, lowest index, gives the point), with the mean of the inward
+      // normals of the triangles they come from: the vertex normal over the touching facets.
       thread_local std::vector<std::size_t> alive;
       detail::simplify_hull(chain, static_cast<std::size_t>(std::max(3, s.max_patch_points)),
                             alive);
-      for (std::size_t i : alive) r.contacts.push_back(hull[i]);
+      for (std::size_t i : alive) {
+        const auto& c = chain[i];
+        Vec3 n = Vec3::Zero();
+        for (std::uint32_t k = c.first; k < c.last; ++k) n -= normal_sum(*pts[grid[k].id]);
+        r.contacts.push_back(contact(*pts[c.id]));
+        if (n.norm() > 1e-12) r.contacts.back().normal = n.normalized();
+      }
     } else {
       // A single touch or a line (a pad along a cylinder): soft-finger contacts at the two ends
       // of the touching segment when it is at least `min_line_length` long, else one at the
@@ -579,31 +605,8 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
       Vec3 n = facing_only ? Vec3(-inner_facing) : Vec3(-inner_all);
       for (const Touch* p : pts) n -= normal_sum(*p);
       n = n.norm() > 1e-12 ? Vec3(n.normalized()) : Vec3(-*first->normal);
-      // Ends of the (thin) touching set: the farthest pair of its hull's vertices (the
-      // diameter), or for collinear points (no hull) the point farthest from any point, then
-      // the point farthest from that one (exact; linear time, dense meshes give thousands of
-      // touching points).
-      double far = 0;
-      std::size_t a = 0, b = 0;
-      if (chain.size() >= 3) {
-        for (std::size_t i = 0; i < chain.size(); ++i)
-          for (std::size_t j = i + 1; j < chain.size(); ++j) {
-            const double d = (pts[chain[i].id]->p - pts[chain[j].id]->p).squaredNorm();
-            if (d > far) far = d, a = chain[i].id, b = chain[j].id;
-          }
-      } else {
-        auto farthest = [&](std::size_t from, double& d2) {
-          std::size_t k = from;
-          d2 = 0;
-          for (std::size_t i = 0; i < pts.size(); ++i) {
-            const double d = (pts[i]->p - pts[from]->p).squaredNorm();
-            if (d > d2) d2 = d, k = i;
-          }
-          return k;
-        };
-        a = farthest(0, far);
-        b = farthest(a, far);
-      }
+      std::size_t a, b;
+      const double far = touching_ends(pts.size(), point_at, chain, a, b);
       if (std::sqrt(far) >= s.min_line_length) {
         for (std::size_t i : {a, b}) {
           HandContact c = contact(*pts[i]);
@@ -713,58 +716,28 @@ bool closing_fingers_contain(const HandModel& hand, int link, const ClosingResul
 void add_box_contacts(int link, const std::vector<Touch>& touches, const ClosingSettings& s,
                       ClosingResult& r) {
   if (touches.empty()) return;
-  Vec3 u = Vec3::Zero();
-  for (const auto& t : touches) u += t.normal;
-  u = u.norm() > 1e-12 ? Vec3(u.normalized()) : touches[0].normal.normalized();
-  const Vec3 t1 = u.unitOrthogonal(), t2 = u.cross(t1);
+  // The mean normal: the plane of the hull, and the normal of a line or point touch.
+  Vec3 n = Vec3::Zero();
+  for (const auto& t : touches) n += t.normal;
+  n = n.norm() > 1e-12 ? Vec3(n.normalized()) : touches[0].normal;
   thread_local std::vector<detail::GridPoint> grid;
   thread_local std::vector<detail::HullVertex> chain;
-  grid.clear();
-  for (std::size_t i = 0; i < touches.size(); ++i) {
-    const Vec3& p = touches[i].point;
-    grid.push_back({std::llround(p.dot(t1) * 1e9), std::llround(p.dot(t2) * 1e9),
-                    static_cast<std::uint32_t>(i)});
-  }
-  detail::convex_hull_2d(grid, chain, 2.0);
-  const double area2 = detail::hull_area2(chain) * 1e-18;
+  auto point_at = [&](std::size_t i) -> const Vec3& { return touches[i].point; };
+  const double area2 = touching_hull(touches.size(), point_at, n.normalized(), grid, chain);
   if (chain.size() >= 3 && area2 > 2 * s.min_patch_area) {
     thread_local std::vector<std::size_t> kept;
     detail::simplify_hull(chain, static_cast<std::size_t>(std::max(3, s.max_patch_points)), kept);
     for (std::size_t i : kept) {
       const auto& c = chain[i];
-      Vec3 n = Vec3::Zero();
-      for (std::uint32_t k = c.first; k < c.last; ++k) n += touches[grid[k].id].normal;
-      n = n.norm() > 1e-12 ? Vec3(n.normalized()) : touches[c.id].normal;
-      r.contacts.push_back({touches[c.id].point, n, link, -1, false});
+      Vec3 nc = Vec3::Zero();
+      for (std::uint32_t k = c.first; k < c.last; ++k) nc += touches[grid[k].id].normal;
+      nc = nc.norm() > 1e-12 ? Vec3(nc.normalized()) : touches[c.id].normal;
+      r.contacts.push_back({touches[c.id].point, nc, link, -1, false});
     }
     return;
   }
-  Vec3 n = Vec3::Zero();
-  for (const auto& t : touches) n += t.normal;
-  n = n.norm() > 1e-12 ? Vec3(n.normalized()) : touches[0].normal;
-  // Ends of the touching set: the farthest pair of hull vertices, or for collinear points the
-  // point farthest from the first, then the one farthest from that.
-  std::size_t a = 0, b = 0;
-  double far = 0;
-  if (chain.size() >= 3) {
-    for (std::size_t i = 0; i < chain.size(); ++i)
-      for (std::size_t j = i + 1; j < chain.size(); ++j) {
-        const double d = (touches[chain[i].id].point - touches[chain[j].id].point).squaredNorm();
-        if (d > far) far = d, a = chain[i].id, b = chain[j].id;
-      }
-  } else {
-    auto farthest = [&](std::size_t from) {
-      std::size_t k = from;
-      far = 0;
-      for (std::size_t i = 0; i < touches.size(); ++i) {
-        const double d = (touches[i].point - touches[from].point).squaredNorm();
-        if (d > far) far = d, k = i;
-      }
-      return k;
-    };
-    a = farthest(0);
-    b = farthest(a);
-  }
+  std::size_t a, b;
+  const double far = touching_ends(touches.size(), point_at, chain, a, b);
   if (std::sqrt(far) >= s.min_line_length) {
     r.contacts.push_back({touches[a].point, n, link, -1, true});
     r.contacts.push_back({touches[b].point, n, link, -1, true});
@@ -815,7 +788,7 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
       if (g.kind == robot::Geometry::Kind::kBox) {
         std::vector<Touch> t;
         const double bt = box_sweep_travel(hand, K.links[l].name, world_box(P, g), u,
-                                           a.max_distance, object, bvh, s.patch_tolerance, &t);
+                                           a.max_distance, bvh, s.patch_tolerance, &t);
         if (bt < travel - s.patch_tolerance) box_touch.clear();
         if (bt <= travel + s.patch_tolerance) box_touch.emplace_back(static_cast<int>(l), t);
         travel = std::min(travel, bt);
