@@ -136,7 +136,7 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   const double tol = s.contact_tolerance;
   const double cap = 0.05;  // m: distances beyond this are not needed at all
   // m: beyond this a lower bound serves (exact near contact, where it matters)
-  const double kExactBelow = std::max(2e-3, 20 * tol);
+  const double kExactBelow = std::max(2e-4, 4 * tol);
   double tau = 0;
   int steps = 0;
   std::vector<double> speed(links.size());

@@ -72,6 +72,10 @@ SegmentTriangle segment_triangle(const Vec3& p0, const Vec3& p1, const Vec3& a, 
   return best;
 }
 
+namespace {
+constexpr double kBoundSlack = 0.25;  // a bound stands in when its error is within this share
+}  // namespace
+
 CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
                                       const geometry::TriangleMesh& mesh,
                                       const geometry::MeshBvh& bvh, double cap,
@@ -82,20 +86,35 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
   geometry::Aabb box;
   box.extend(smin - Vec3::Constant(r + cap));
   box.extend(smax + Vec3::Constant(r + cap));
-  // Lower bound of the surface distance over a node: gap between the boxes minus r.
-  // Lower bound of the surface distance over a node: the larger of the gap between the boxes
-  // and the node centre's distance to the segment less the node's half diagonal, minus r.
+  // Lower bounds use that the distance to the segment, f, is convex with a unit gradient u
+  // (from the closest point on the segment): f(x) >= f(c) + u . (x - c) for any point c.
+  // Over a node: the larger of the gap between the boxes and f at the node centre less the
+  // box's half extent along u, minus r.
   const Vec3 d = p1 - p0;
   const double dd = d.squaredNorm();
   auto bound = [&](const Vec3& lo, const Vec3& hi) {
     const Vec3 gap = (lo - smax).cwiseMax(smin - hi).cwiseMax(Vec3::Zero());
     const Vec3 c = 0.5 * (lo + hi);
     const double t = dd > 0 ? std::clamp((c - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-    const double around = (c - (p0 + t * d)).norm() - 0.5 * (hi - lo).norm();
+    const Vec3 w = c - (p0 + t * d);
+    const double f = w.norm();
+    const Vec3 h = 0.5 * (hi - lo);
+    const double around = f > 0 ? f - (w.cwiseAbs().dot(h)) / f : -h.norm();
     return std::max(gap.norm(), around) - r;
   };
   // The tree's own corner copies (in traversal order): the same triangles as the mesh's.
   (void)mesh;
+  // Pruning level: the running distance while it is below exact_below (exact there) or
+  // nothing has been found within cap; otherwise, where only a bound is wanted, nodes and
+  // triangles within kBoundSlack of it are skipped too, and the distance returned is lowered
+  // to the lowest level so used (see the end).
+  double relaxed = std::numeric_limits<double>::infinity();
+  auto prune = [&] {
+    if (out.distance <= exact_below || out.distance >= cap) return out.distance;
+    const double level = std::max(exact_below, (1 - kBoundSlack) * out.distance);
+    relaxed = std::min(relaxed, level);
+    return level;
+  };
   bvh.for_each_overlap_ordered_spheres(
       box, bound,
       [&](std::uint32_t f, const Vec3* P, const Vec3&,
@@ -106,12 +125,43 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
         const Vec3& m = sphere.centre;
         const double rho = sphere.radius;
         const double t = dd > 0 ? std::clamp((m - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-        const double lower = (m - (p0 + t * d)).norm() - rho - r;
-        if (lower >= out.distance) return out.distance;
-        if (lower >= exact_below) {  // far: the bound stands in for the distance (see header)
+        const Vec3 w = m - (p0 + t * d);
+        const double fm = w.norm();
+        // Segment-to-triangle lower bound: the linear (gradient) bound at the centroid, at
+        // least the bounding sphere's f - rho.
+        const double axis_lower =
+            fm > 0 ? fm + std::min({w.dot(a - m), w.dot(b - m), w.dot(c - m)}) / fm : -rho;
+        double lower = axis_lower - r;
+        if (lower >= prune()) return prune();
+        // A bound stands in for the distance when it is at least exact_below and within a
+        // quarter of itself of the truth (error at most f - axis_lower: the centroid lies on the
+        // triangle).
+        double error = fm - axis_lower;
+        if (lower < exact_below || error > kBoundSlack * lower) {
+          if (axis_lower > 0) {
+            // Tighter near the surface: the distance to the segment is convex with a gradient
+            // that is (1 / axis_lower)-Lipschitz over the triangle, so over the triangle it is
+            // at least its smallest vertex value less rho^2 / (2 axis_lower) (the quadratic
+            // upper bound at each vertex, weighted by the barycentric coordinates; the
+            // weighted squared vertex distances are at most rho^2 about the centroid).
+            auto point_segment = [&](const Vec3& v) {
+              const double s = dd > 0 ? std::clamp((v - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
+              return (v - (p0 + s * d)).squaredNorm();
+            };
+            const double dv =
+                std::sqrt(std::min(point_segment(a), std::min(point_segment(b), point_segment(c))));
+            const double sag = rho * rho / (2 * axis_lower);
+            if (dv - sag - r > lower) {
+              lower = dv - sag - r;
+              error = sag;
+              if (lower >= prune()) return prune();
+            }
+          }
+        }
+        if (lower >= exact_below && error <= kBoundSlack * lower) {
           out.distance = lower;
           out.triangle = geometry::ClosestPoint::kNoTriangle;
-          return out.distance;
+          return prune();
         }
         const auto st = segment_triangle(p0, p1, a, b, c);
         if (st.distance - r < out.distance) {
@@ -120,8 +170,12 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
           out.on_mesh = st.on_triangle;
           out.triangle = f;
         }
-        return out.distance;
+        return prune();
       });
+  if (relaxed < out.distance) {
+    out.distance = relaxed;
+    out.triangle = geometry::ClosestPoint::kNoTriangle;
+  }
   return out;
 }
 

@@ -87,6 +87,51 @@ TEST(CapsuleDistance, MeshQueryMatchesBruteForce) {
   }
 }
 
+// With a finite exact_below (what conservative advancement asks for): exact below it, a lower
+// bound at least exact_below (and at least half the distance) above it, on a mesh of tiny
+// triangles (icosphere) and one of long slivers (a 64-sided cylinder's sides and cap fans).
+TEST(CapsuleDistance, BoundedQueryIsExactNearAndATightLowerBoundFar) {
+  const std::vector<TriangleMesh> meshes = {geometry::make_icosphere(0.05, 5),
+                                            geometry::make_cylinder(0.04, 0.12, 64)};
+  for (std::size_t k = 0; k < meshes.size(); ++k) {
+    const TriangleMesh& m = meshes[k];
+    const MeshBvh bvh(m);
+    Rng rng(23 + k);
+    int exact = 0, bounded = 0;
+    for (int trial = 0; trial < 400; ++trial) {
+      // Capsules from touching to 3 cm off the surface, any direction.
+      const Vec3 dir = random_point(rng, 1).normalized();
+      const double r = rng.uniform(0.004, 0.012);
+      const Vec3 centre = dir * (0.06 + r + rng.uniform(-0.015, 0.03));
+      const Vec3 axis = random_point(rng, 1).normalized() * rng.uniform(0.0, 0.07);
+      const Vec3 p0 = centre - 0.5 * axis, p1 = centre + 0.5 * axis;
+      double ref = std::numeric_limits<double>::infinity();
+      for (std::size_t f = 0; f < m.triangles().size(); ++f) {
+        ref = std::min(ref, detail::segment_triangle(p0, p1, m.corner(f, 0), m.corner(f, 1),
+                                                     m.corner(f, 2))
+                                    .distance -
+                                r);
+      }
+      for (const double exact_below : {2e-4, 2e-3}) {
+        const double cap = 0.05;
+        const auto d = detail::capsule_mesh_distance(p0, p1, r, m, bvh, cap, exact_below);
+        EXPECT_LE(d.distance, ref + 1e-12) << "mesh " << k << " trial " << trial;
+        if (ref < exact_below || d.distance < exact_below) {
+          ASSERT_NE(d.triangle, geometry::ClosestPoint::kNoTriangle) << k << " " << trial;
+          EXPECT_NEAR(d.distance, ref, 1e-12) << "mesh " << k << " trial " << trial;
+          ++exact;
+        } else {
+          EXPECT_GE(d.distance, exact_below - 1e-15) << "mesh " << k << " trial " << trial;
+          EXPECT_GE(d.distance, 0.5 * std::min(ref, cap)) << "mesh " << k << " trial " << trial;
+          ++bounded;
+        }
+      }
+    }
+    EXPECT_GT(exact, 50) << k;
+    EXPECT_GT(bounded, 200) << k;
+  }
+}
+
 // Every capsule of the closed hand stays out of the object (distance ≥ 0) and every contact
 // lies on the surface within 0.1 mm.
 void expect_touching_not_inside(const HandModel& h, const TriangleMesh& m, const MeshBvh& bvh,
