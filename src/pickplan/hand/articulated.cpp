@@ -1,4 +1,5 @@
 // Articulated closing by conservative advancement (see closing.hpp).
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -132,7 +133,21 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   r.finger_travel.assign(r.finger_names.size(), 0.0);
   const std::vector<double> q0 = q;
 
-  robot::RobotData data(K);
+  // Pose of a moving link in the object frame, from its own chain only (a step refreshes one
+  // or two links: the whole hand's forward kinematics was a sixth of the closing's time).
+  auto link_pose = [&](const MovingLink& m) {
+    Pose T = base_in_object;
+    for (const auto& c : m.chain) {
+      const auto& J = K.joints[c.joint];
+      T = T * J.origin;
+      if (J.type == robot::JointType::kRevolute || J.type == robot::JointType::kContinuous) {
+        T.linear() = T.linear() * Eigen::AngleAxisd(K.joint_value(c.joint, q), J.axis).toRotationMatrix();
+      } else if (J.type == robot::JointType::kPrismatic) {
+        T.translation() += T.linear() * (K.joint_value(c.joint, q) * J.axis);
+      }
+    }
+    return T;
+  };
   const double tol = s.contact_tolerance;
   const double cap = 0.05;  // m: distances beyond this are not needed at all
   // m: beyond this a lower bound serves (exact near contact, where it matters)
@@ -152,16 +167,12 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
     }
     if (!any) break;
     // Refresh the links whose certified-free interval ended.
-    bool fk = false, stopped = false;
+    bool stopped = false;
     for (std::size_t i = 0; i < links.size(); ++i) {
       auto& m = links[i];
       if (speed[i] == 0 || m.safe_until > tau) continue;
-      if (!fk) {
-        robot::forward_kinematics(K, data, q);
-        fk = true;
-      }
       ++steps;
-      const Pose P = base_in_object * data.link_poses[m.link];
+      const Pose P = link_pose(m);
       CapsuleDistance best;
       best.distance = cap;
       for (const auto& g : K.links[m.link].collision) {

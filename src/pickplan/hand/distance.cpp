@@ -99,7 +99,19 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
     const Vec3 w = c - (p0 + t * d);
     const double f = w.norm();
     const Vec3 h = 0.5 * (hi - lo);
-    const double around = f > 0 ? f - (w.cwiseAbs().dot(h)) / f : -h.norm();
+    double around = f > 0 ? f - (w.cwiseAbs().dot(h)) / f : -h.norm();
+    // The same bound at the box point nearest the segment point nearest the centre: on the
+    // box's face toward the segment, tight for flat boxes (a sheet's leaves).
+    const Vec3 e = (p0 + t * d).cwiseMax(lo).cwiseMin(hi);
+    const double te = dd > 0 ? std::clamp((e - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
+    const Vec3 we = e - (p0 + te * d);
+    const double fe = we.norm();
+    if (fe > 0) {
+      const Vec3 lo_off = lo - e, hi_off = hi - e;
+      double drop = 0;
+      for (int i = 0; i < 3; ++i) drop += std::min(we[i] * lo_off[i], we[i] * hi_off[i]);
+      around = std::max(around, fe + drop / fe);
+    }
     return std::max(gap.norm(), around) - r;
   };
   // The tree's own corner copies (in traversal order): the same triangles as the mesh's.
