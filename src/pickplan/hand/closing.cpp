@@ -289,7 +289,7 @@ struct Touch {
 };
 double box_sweep_travel(const HandModel& hand, const std::string& link, const Box& b, const Vec3& u,
                         double s_max, const geometry::MeshBvh& bvh, double tol = 0,
-                        std::vector<Touch>* touches = nullptr) {
+                        std::vector<Touch>* touches = nullptr, bool use_patches = true) {
   const LeadingFace lf =
       leading_face(b, u, s_max,
                    "hand '" + hand.name + "': link '" + link +
@@ -316,8 +316,16 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
     if (touches) touches->resize(touches_before);
     auto take = [&](const geometry::MeshBvh::PlanarPatch& pp, double& cutoff) {
       double lo, hi;
-      if (!use_patches || !(pp.normal.dot(u) < -1e-5) || !patch_under_face(pp, lf, lo, hi))
-        return false;
+      if (!use_patches) return false;
+      const double facing = pp.normal.dot(u);
+      if (facing >= 1e-5) {
+        // Facing away (the far side of a sheet): no touches, only its first point counts.
+        if (!patch_under_face(pp, lf, lo, hi)) return false;
+        if (lo <= std::min(s_max, best) + tol) best = std::min(best, lo);
+        cutoff = best + tol;
+        return true;
+      }
+      if (!(facing < -1e-5) || !patch_under_face(pp, lf, lo, hi)) return false;
       if (lo > std::min(s_max, best) + tol) {  // every triangle would be rejected
         cutoff = best + tol;
         return true;
@@ -365,7 +373,7 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
           return best + tol;
         });
   };
-  sweep_once(true);
+  sweep_once(use_patches);
   if (patch_max > best + tol) sweep_once(false);
   if (touches) {
     std::erase_if(*touches, [&](const Touch& t) { return t.travel > best + tol; });
@@ -707,23 +715,27 @@ bool closing_fingers_contain(const HandModel& hand, int link, const ClosingResul
   return false;
 }
 
-// Contacts of a box resting on the object (all in the box face's plane): when the touching
+// Contacts of a box resting on the object (all in the plane of its leading face, normal u):
+// when the touching
 // points span an area, the corners of their hull (at most max_patch_points, those that shape
 // it; each with the mean normal of the touches there), else soft contacts at the two ends of
 // a line at least min_line_length long, or one. Independent of the order the touches came in
 // (a palm on a dense mesh reports thousands, most of them copies of a vertex shared by
 // neighbouring triangles).
-void add_box_contacts(int link, const std::vector<Touch>& touches, const ClosingSettings& s,
-                      ClosingResult& r) {
+void add_box_contacts(int link, const std::vector<Touch>& touches, const Vec3& u,
+                      const ClosingSettings& s, ClosingResult& r) {
   if (touches.empty()) return;
-  // The mean normal: the plane of the hull, and the normal of a line or point touch.
+  // The hull lies in the plane of the box's leading face (normal u, the approach): the region
+  // the face rests on, whatever the tessellation (a mean of the touches' normals would weigh
+  // a flat face's vertices by how its triangles are cut). The mean normal is the normal of a
+  // line or point touch.
   Vec3 n = Vec3::Zero();
   for (const auto& t : touches) n += t.normal;
   n = n.norm() > 1e-12 ? Vec3(n.normalized()) : touches[0].normal;
   thread_local std::vector<detail::GridPoint> grid;
   thread_local std::vector<detail::HullVertex> chain;
   auto point_at = [&](std::size_t i) -> const Vec3& { return touches[i].point; };
-  const double area2 = touching_hull(touches.size(), point_at, n.normalized(), grid, chain);
+  const double area2 = touching_hull(touches.size(), point_at, u, grid, chain);
   if (chain.size() >= 3 && area2 > 2 * s.min_patch_area) {
     thread_local std::vector<std::size_t> kept;
     detail::simplify_hull(chain, static_cast<std::size_t>(std::max(3, s.max_patch_points)), kept);
@@ -788,7 +800,8 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
       if (g.kind == robot::Geometry::Kind::kBox) {
         std::vector<Touch> t;
         const double bt = box_sweep_travel(hand, K.links[l].name, world_box(P, g), u,
-                                           a.max_distance, bvh, s.patch_tolerance, &t);
+                                           a.max_distance, bvh, s.patch_tolerance, &t,
+                                           s.use_planar_patches);
         if (bt < travel - s.patch_tolerance) box_touch.clear();
         if (bt <= travel + s.patch_tolerance) box_touch.emplace_back(static_cast<int>(l), t);
         travel = std::min(travel, bt);
@@ -846,7 +859,7 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
       // The hand rests on a box (a palm): its touching region joins the contacts, as a patch
       // of point contacts or, for a single touch, one soft contact. Moving fingers have their own.
       for (const auto& [link, touches] : box_touch) {
-        if (!closing_fingers_contain(hand, link, r)) add_box_contacts(link, touches, s, r);
+        if (!closing_fingers_contain(hand, link, r)) add_box_contacts(link, touches, u, s, r);
       }
     }
     r.approach_travel = d;

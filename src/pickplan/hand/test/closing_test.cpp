@@ -225,5 +225,82 @@ TEST(Closing, PlanarPatchesCloseLikeTriangleByTriangleOnTheBlade) {
   EXPECT_GE(patches, 1000);  // flat patches (taken whole) were compared, not only points
 }
 
+// The Barrett hand approaching the blade (its real size: 13 cm, the palm covers it) mostly
+// face-on, from both sides: the palm's sweep with patches taken whole (facing ones with their
+// touches, facing-away ones for their first point only) stops where the triangle-by-triangle
+// sweep stops and gives the same contacts, with the planner's 0.5 mm patch tolerance.
+TEST(Closing, PlanarPatchesApproachLikeTriangleByTriangleOnTheBlade) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  auto mesh = geometry::load_mesh(pickplan::testing::shared_data() / "objects/cgal/blade.off").mesh;
+  ASSERT_NEAR(mesh.bounds().max.y() - mesh.bounds().min.y(), 0.129, 1e-3);  // read in mm
+  const MeshBvh bvh(mesh);
+  const HandModel h = load_hand(shipped_hands().at("barrett_bh8"));
+  ClosingSettings on, off;
+  on.preshape = off.preshape = "power_cylindrical";
+  on.patch_tolerance = off.patch_tolerance = 5e-4;
+  off.use_planar_patches = false;
+  const ApproachSettings as;
+  Rng rng(8);
+  int palm = 0, compared = 0;
+  for (int t = 0; t < 200; ++t) {
+    // Approach axis within 10 degrees of the sheet's normal, either side; random roll.
+    const Vec3 tilt(rng.uniform(-0.17, 0.17), rng.uniform(-0.17, 0.17), t % 2 ? 1.0 : -1.0);
+    const Vec3 z = tilt.normalized();
+    const Vec3 x = z.unitOrthogonal();
+    Pose p = Pose::Identity();
+    p.linear().col(0) = x;
+    p.linear().col(1) = z.cross(x);
+    p.linear().col(2) = z;
+    p.linear() = p.linear() * Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Vec3::UnitZ());
+    const Vec3 at = mesh.vertices()[rng.uniform_int(mesh.num_vertices())];
+    p.translation() = at - 0.15 * z;
+    const auto a = approach_and_close(h, mesh, bvh, p, on, as);
+    const auto b = approach_and_close(h, mesh, bvh, p, off, as);
+    ASSERT_EQ(a.status, b.status) << t;
+    ASSERT_NEAR(a.approach_travel, b.approach_travel, 1e-12) << t;
+    ASSERT_EQ(a.finger_touched, b.finger_touched) << t;
+    ASSERT_EQ(a.contacts.size(), b.contacts.size()) << t;
+    for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+      EXPECT_LT((a.contacts[k].point - b.contacts[k].point).norm(), 1e-9) << t << " " << k;
+      EXPECT_GT(a.contacts[k].normal.dot(b.contacts[k].normal), 1 - 1e-9) << t << " " << k;
+      palm += a.contacts[k].finger < 0;
+    }
+    compared += !a.contacts.empty();
+  }
+  EXPECT_GE(compared, 150);
+  EXPECT_GE(palm, 300);  // the palm's patch contacts were compared
+
+  // An open sheet (a box's subdivided top face), approached from either side: from below
+  // every patch faces away from the palm, and the first point of a facing-away patch stops the
+  // palm where the triangles' corners do.
+  const TriangleMesh box = geometry::make_box(Vec3(0.03, 0.04, 0.02), 6);
+  std::vector<geometry::Tri> top;
+  for (std::size_t f = 0; f < box.num_triangles(); ++f) {
+    if (box.face_normal(f).z() > 0.5) top.push_back(box.triangles()[f]);
+  }
+  const TriangleMesh sheet(box.vertices(), top);
+  const MeshBvh sbvh(sheet);
+  ASSERT_GE(sbvh.num_planar_patches(), 1u);
+  int stopped = 0;
+  for (int t = 0; t < 100; ++t) {
+    const Vec3 z =
+        Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), t % 2 ? 1.0 : -1.0).normalized();
+    const Vec3 x = z.unitOrthogonal();
+    Pose p = Pose::Identity();
+    p.linear().col(0) = x;
+    p.linear().col(1) = z.cross(x);
+    p.linear().col(2) = z;
+    p.linear() = p.linear() * Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Vec3::UnitZ());
+    p.translation() = Vec3(rng.uniform(-0.005, 0.005), rng.uniform(-0.005, 0.005), 0.01) - 0.2 * z;
+    const auto a = approach_and_close(h, sheet, sbvh, p, on, as);
+    const auto b = approach_and_close(h, sheet, sbvh, p, off, as);
+    ASSERT_EQ(a.status, b.status) << t;
+    ASSERT_NEAR(a.approach_travel, b.approach_travel, 1e-12) << t;
+    ASSERT_EQ(a.contacts.size(), b.contacts.size()) << t;
+    stopped += a.approach_travel > 0.2 && a.approach_travel < 0.3;
+  }
+  EXPECT_GE(stopped, 80);
+}
+
 }  // namespace
 }  // namespace pickplan::hand
