@@ -861,6 +861,13 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
       for (const auto& [link, touches] : box_touch) {
         if (!closing_fingers_contain(hand, link, r)) add_box_contacts(link, touches, u, s, r);
       }
+      // A hand resting on its palm holds with one finger against it (a thumb pinning a plate
+      // to the palm): the palm counts as the second touching link.
+      if (r.status != Status::kOk && !box_touch.empty()) {
+        int touched = 0;
+        for (bool t : r.finger_touched) touched += t;
+        if (touched >= 1) r.status = Status::kOk;
+      }
     }
     r.approach_travel = d;
     r.retries = attempt;

@@ -67,7 +67,9 @@ struct HandContact {
 };
 
 struct ClosingResult {
-  Status status = Status::kOk;  ///< kNoResult: fewer than two fingers touched
+  /// kNoResult: fewer than two fingers touched (approach_and_close: one finger suffices when
+  /// the hand rests on its palm)
+  Status status = Status::kOk;
   std::vector<HandContact> contacts;
   std::vector<double> q;              ///< final joint values (the smallest travel among fingers
                                       ///< driven by one joint sets it; see finger_travel)
@@ -92,7 +94,7 @@ ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& ob
 /// Opens the hand to the preshape at `start_tcp` (object frame), moves it along the TCP's z
 /// axis until the first link touches the object (or `max_distance`), then closes it: power
 /// preshapes at contact, precision preshapes `precision_standoff` before it. With fewer than two
-/// fingers touching, power grasps back off by `retreat_step` and precision grasps step forward
+/// fingers touching (or, resting on the palm, none), power grasps back off by `retreat_step` and precision grasps step forward
 /// by `precision_step` (at most `max_retries` times). A hand that starts in collision is
 /// returned with collision = true and not moved; one that touches nothing within max_distance
 /// returns status kNoResult.

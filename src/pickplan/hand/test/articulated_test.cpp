@@ -321,6 +321,38 @@ TEST(ArticulatedClosing, FiveFingerPinchTouchesOnlyWithThumbAndIndex) {
     EXPECT_EQ(r.q[qi(h, j)], q0[qi(h, j)]) << j;
 }
 
+// A 0.65 mm plate 10 mm wide (the CGAL blade's section) under the palm's centre, across the
+// fingers: they curl past it, the thumb pins it to the palm from the far side. The palm counts
+// as the second touching link, so the grasp stands (before session 7 it was a miss and the
+// hand backed off, losing the palm).
+TEST(ArticulatedClosing, FiveFingerThumbPinsAPlateToThePalm) {
+  const HandModel h = load_hand(shipped_hands().at("armar_hand"));
+  const double t = 0.00065;
+  const TriangleMesh plate = geometry::make_box(Vec3(0.13, 0.01, t), 2);
+  const MeshBvh bvh(plate);
+  ClosingSettings s;
+  s.preshape = "power_cylindrical";
+  const auto r = approach_and_close(h, plate, bvh, looking_down_from(Vec3(0, 0, 0.25)), s);
+  ASSERT_EQ(r.status, Status::kOk);
+  EXPECT_EQ(r.retries, 0);
+  int fingers = 0, palm = 0, far_side = 0;
+  for (bool f : r.finger_touched) fingers += f;
+  for (const auto& c : r.contacts) {
+    if (c.finger < 0) {
+      ++palm;
+      EXPECT_NEAR(c.point.z(), 0.5 * t, 1e-9);  // the palm on the top face
+    } else if (c.point.z() < 0 && c.normal.z() > 0.5) {
+      ++far_side;  // a finger pressing the bottom (edge) up, toward the palm
+      EXPECT_EQ(h.kinematics.links[c.link].name.rfind("thumb_", 0), 0u)
+          << h.kinematics.links[c.link].name;
+    }
+  }
+  EXPECT_EQ(fingers, 1);
+  EXPECT_GE(palm, 3);
+  EXPECT_GE(far_side, 1);
+  expect_touching_not_inside(h, plate, bvh, r);
+}
+
 TEST(ArticulatedClosing, FiveFingerPowerGraspsWrapASphere) {
   const HandModel h = load_hand(shipped_hands().at("armar_hand"));
   const TriangleMesh sphere = geometry::make_icosphere(0.03, 3);
