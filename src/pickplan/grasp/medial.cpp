@@ -1067,7 +1067,9 @@ PredictFail predict_at(const ObjectContext& obj, const HandModel& hand, const Cl
     }
     fingers_touched += finger_touched;
   }
-  if (fingers_touched < 2) return PredictFail::kFingers;
+  // As the driver: a hand resting on its palm holds with one finger (the palm is the second).
+  const bool on_palm = palm_hit.found && palm_hit.n_facets > 0;
+  if (fingers_touched < (on_palm ? 1 : 2)) return PredictFail::kFingers;
   quality::QualitySettings qs;
   qs.wrench.torque_center = obj.info.center_of_mass;
   qs.wrench.torque_radius = std::max(obj.info.max_radius, 1e-6);
