@@ -141,7 +141,8 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
       const auto& J = K.joints[c.joint];
       T = T * J.origin;
       if (J.type == robot::JointType::kRevolute || J.type == robot::JointType::kContinuous) {
-        T.linear() = T.linear() * Eigen::AngleAxisd(K.joint_value(c.joint, q), J.axis).toRotationMatrix();
+        T.linear() =
+            T.linear() * Eigen::AngleAxisd(K.joint_value(c.joint, q), J.axis).toRotationMatrix();
       } else if (J.type == robot::JointType::kPrismatic) {
         T.translation() += T.linear() * (K.joint_value(c.joint, q) * J.axis);
       }

@@ -799,9 +799,9 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
     for (const auto& g : K.links[l].collision) {
       if (g.kind == robot::Geometry::Kind::kBox) {
         std::vector<Touch> t;
-        const double bt = box_sweep_travel(hand, K.links[l].name, world_box(P, g), u,
-                                           a.max_distance, bvh, s.patch_tolerance, &t,
-                                           s.use_planar_patches);
+        const double bt =
+            box_sweep_travel(hand, K.links[l].name, world_box(P, g), u, a.max_distance, bvh,
+                             s.patch_tolerance, &t, s.use_planar_patches);
         if (bt < travel - s.patch_tolerance) box_touch.clear();
         if (bt <= travel + s.patch_tolerance) box_touch.emplace_back(static_cast<int>(l), t);
         travel = std::min(travel, bt);

@@ -94,10 +94,10 @@ ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& ob
 /// Opens the hand to the preshape at `start_tcp` (object frame), moves it along the TCP's z
 /// axis until the first link touches the object (or `max_distance`), then closes it: power
 /// preshapes at contact, precision preshapes `precision_standoff` before it. With fewer than two
-/// fingers touching (or, resting on the palm, none), power grasps back off by `retreat_step` and precision grasps step forward
-/// by `precision_step` (at most `max_retries` times). A hand that starts in collision is
-/// returned with collision = true and not moved; one that touches nothing within max_distance
-/// returns status kNoResult.
+/// fingers touching (or, resting on the palm, none), power grasps back off by `retreat_step` and
+/// precision grasps step forward by `precision_step` (at most `max_retries` times). A hand that
+/// starts in collision is returned with collision = true and not moved; one that touches nothing
+/// within max_distance returns status kNoResult.
 ClosingResult approach_and_close(const HandModel& hand, const geometry::TriangleMesh& object,
                                  const geometry::MeshBvh& bvh, const Pose& start_tcp,
                                  const ClosingSettings& settings = {},

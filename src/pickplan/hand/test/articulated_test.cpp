@@ -107,10 +107,10 @@ TEST(CapsuleDistance, BoundedQueryIsExactNearAndATightLowerBoundFar) {
       const Vec3 p0 = centre - 0.5 * axis, p1 = centre + 0.5 * axis;
       double ref = std::numeric_limits<double>::infinity();
       for (std::size_t f = 0; f < m.triangles().size(); ++f) {
-        ref = std::min(ref, detail::segment_triangle(p0, p1, m.corner(f, 0), m.corner(f, 1),
-                                                     m.corner(f, 2))
-                                    .distance -
-                                r);
+        ref = std::min(
+            ref, detail::segment_triangle(p0, p1, m.corner(f, 0), m.corner(f, 1), m.corner(f, 2))
+                         .distance -
+                     r);
       }
       for (const double exact_below : {2e-4, 2e-3}) {
         const double cap = 0.05;

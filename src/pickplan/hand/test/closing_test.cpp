@@ -225,6 +225,18 @@ TEST(Closing, PlanarPatchesCloseLikeTriangleByTriangleOnTheBlade) {
   EXPECT_GE(patches, 1000);  // flat patches (taken whole) were compared, not only points
 }
 
+// A rotation whose z axis (the approach) is (±tilt, ±tilt, side) normalized, random roll.
+Pose tilted_pose(Rng& rng, double tilt, double side) {
+  const Vec3 z = Vec3(rng.uniform(-tilt, tilt), rng.uniform(-tilt, tilt), side).normalized();
+  const Vec3 x = z.unitOrthogonal();
+  Pose p = Pose::Identity();
+  p.linear().col(0) = x;
+  p.linear().col(1) = z.cross(x);
+  p.linear().col(2) = z;
+  p.linear() = p.linear() * Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Vec3::UnitZ());
+  return p;
+}
+
 // The Barrett hand approaching the blade (its real size: 13 cm, the palm covers it) mostly
 // face-on, from both sides: the palm's sweep with patches taken whole (facing ones with their
 // touches, facing-away ones for their first point only) stops where the triangle-by-triangle
@@ -244,14 +256,8 @@ TEST(Closing, PlanarPatchesApproachLikeTriangleByTriangleOnTheBlade) {
   int palm = 0, compared = 0;
   for (int t = 0; t < 200; ++t) {
     // Approach axis within 10 degrees of the sheet's normal, either side; random roll.
-    const Vec3 tilt(rng.uniform(-0.17, 0.17), rng.uniform(-0.17, 0.17), t % 2 ? 1.0 : -1.0);
-    const Vec3 z = tilt.normalized();
-    const Vec3 x = z.unitOrthogonal();
-    Pose p = Pose::Identity();
-    p.linear().col(0) = x;
-    p.linear().col(1) = z.cross(x);
-    p.linear().col(2) = z;
-    p.linear() = p.linear() * Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Vec3::UnitZ());
+    Pose p = tilted_pose(rng, 0.17, t % 2 ? 1.0 : -1.0);
+    const Vec3 z = p.linear().col(2);
     const Vec3 at = mesh.vertices()[rng.uniform_int(mesh.num_vertices())];
     p.translation() = at - 0.15 * z;
     const auto a = approach_and_close(h, mesh, bvh, p, on, as);
@@ -283,14 +289,8 @@ TEST(Closing, PlanarPatchesApproachLikeTriangleByTriangleOnTheBlade) {
   ASSERT_GE(sbvh.num_planar_patches(), 1u);
   int stopped = 0;
   for (int t = 0; t < 100; ++t) {
-    const Vec3 z =
-        Vec3(rng.uniform(-0.1, 0.1), rng.uniform(-0.1, 0.1), t % 2 ? 1.0 : -1.0).normalized();
-    const Vec3 x = z.unitOrthogonal();
-    Pose p = Pose::Identity();
-    p.linear().col(0) = x;
-    p.linear().col(1) = z.cross(x);
-    p.linear().col(2) = z;
-    p.linear() = p.linear() * Eigen::AngleAxisd(rng.uniform(-M_PI, M_PI), Vec3::UnitZ());
+    Pose p = tilted_pose(rng, 0.1, t % 2 ? 1.0 : -1.0);
+    const Vec3 z = p.linear().col(2);
     p.translation() = Vec3(rng.uniform(-0.005, 0.005), rng.uniform(-0.005, 0.005), 0.01) - 0.2 * z;
     const auto a = approach_and_close(h, sheet, sbvh, p, on, as);
     const auto b = approach_and_close(h, sheet, sbvh, p, off, as);
