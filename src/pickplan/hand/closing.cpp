@@ -174,13 +174,16 @@ struct LeadingFace {
     return pu - ru;
   }
 };
-LeadingFace leading_face(const Box& b, const Vec3& u, double s_max, const std::string& error) {
+// `error()` gives the message for a box with no face along u (built only then: the sweeps run
+// per closing and stay allocation-free).
+template <class ErrorMessage>
+LeadingFace leading_face(const Box& b, const Vec3& u, double s_max, ErrorMessage&& error) {
   LeadingFace f;
   for (int i = 1; i < 3; ++i) {
     if (std::abs(b.R.col(i).dot(u)) > std::abs(b.R.col(f.k).dot(u))) f.k = i;
   }
   const double align = b.R.col(f.k).dot(u);
-  if (std::abs(std::abs(align) - 1.0) > 1e-9) throw InputError(error);
+  if (std::abs(std::abs(align) - 1.0) > 1e-9) throw InputError(error());
   const Vec3 n = align > 0 ? Vec3(b.R.col(f.k)) : Vec3(-b.R.col(f.k));
   f.c = b.c + b.h[f.k] * n;
   const int a1 = (f.k + 1) % 3, a2 = (f.k + 2) % 3;
@@ -290,11 +293,11 @@ struct Touch {
 double box_sweep_travel(const HandModel& hand, const std::string& link, const Box& b, const Vec3& u,
                         double s_max, const geometry::MeshBvh& bvh, double tol = 0,
                         std::vector<Touch>* touches = nullptr, bool use_patches = true) {
-  const LeadingFace lf =
-      leading_face(b, u, s_max,
-                   "hand '" + hand.name + "': link '" + link +
-                       "' has a box that does not face the approach axis (TCP z); align one of "
-                       "its faces with it or use capsule geometry");
+  const LeadingFace lf = leading_face(b, u, s_max, [&] {
+    return "hand '" + hand.name + "': link '" + link +
+           "' has a box that does not face the approach axis (TCP z); align one of its faces "
+           "with it or use capsule geometry";
+  });
   const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
   const double h1 = lf.h1, h2 = lf.h2;
   const Aabb& sweep = lf.sweep;
@@ -450,10 +453,10 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
         }
         const Box b = world_box(base_in_object * data.link_poses[F.link], g);
         // Leading face: the box axis most aligned with u must be the motion direction.
-        const LeadingFace lf =
-            leading_face(b, u, s_max,
-                         "hand '" + hand.name + "': finger '" + K.links[F.link].name +
-                             "' does not move along a face normal of its box");
+        const LeadingFace lf = leading_face(b, u, s_max, [&] {
+          return "hand '" + hand.name + "': finger '" + K.links[F.link].name +
+                 "' does not move along a face normal of its box";
+        });
         const Vec3 &face_c = lf.c, &e1 = lf.e1, &e2 = lf.e2;
         const double h1 = lf.h1, h2 = lf.h2;
         const Aabb& sweep = lf.sweep;
