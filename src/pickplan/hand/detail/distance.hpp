@@ -32,12 +32,13 @@ struct CapsuleDistance {
 };
 /// Distance from the capsule (segment [p0, p1], radius r) to the mesh surface. Exact when it
 /// is below `exact_below` (then `triangle` is the closest triangle); otherwise a lower bound
-/// ≥ exact_below (triangle = kNoTriangle, or the closest one where exact), at most `cap`,
-/// within about a quarter of the distance: triangles whose convexity bound (the distance at the
-/// centroid less the triangle's extent along its gradient, or the nearest corner's distance less
-/// the sag rho² / 2h) is at least exact_below and within a quarter of itself of the truth
-/// contribute that bound instead of an exact distance, and the search skips what lies within a
-/// quarter of the running bound — all conservative advancement needs away from contact.
+/// ≥ exact_below (triangle = kNoTriangle, or the closest one where exact), at most `cap`, and
+/// at least 0.6 × min(distance, cap) (0.8 from the bounds, 0.75 from the skipping): triangles
+/// whose convexity bound (the distance at the centroid less the triangle's extent along its
+/// gradient, or the nearest corner's distance less the sag rho² / 2h) is at least exact_below
+/// and within a quarter of itself of the truth contribute that bound instead of an exact
+/// distance, and the search skips what lies within a quarter of the running bound — all
+/// conservative advancement needs away from contact.
 CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
                                       const geometry::TriangleMesh& mesh,
                                       const geometry::MeshBvh& bvh, double cap,
