@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <span>
+#include <string>
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/hand/detail/closing_impl.hpp"
@@ -58,7 +60,11 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   const auto& K = hand.kinematics;
   const int nq = K.dof();
   std::vector<double>& q = r.q;
-  std::vector<double> rate(nq, 0.0);
+  // Per-closing buffers, reused across calls (the closing runs once per candidate).
+  thread_local std::vector<double> rate, q0, speed;
+  thread_local std::vector<char> active;
+  thread_local std::vector<MovingLink> pool;  // its first n_links entries are this closing's
+  rate.assign(nq, 0.0);
   for (int e : entries)
     rate[hand.closing[e].q_index] = hand.closing[e].direction * hand.closing[e].ratio;
   auto lower = [&](int i) {
@@ -74,13 +80,17 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
     const double left = rate[i] > 0 ? upper(i) - q[i] : q[i] - lower(i);
     return std::max(0.0, left) / std::abs(rate[i]);
   };
-  std::vector<char> active(nq, 0);
+  active.assign(nq, 0);
   for (int i = 0; i < nq; ++i) active[i] = rate[i] != 0 && room(i) > 0;
 
   // Links moved by a closing joint, with their chains and speed bounds.
-  std::vector<MovingLink> links;
+  std::size_t n_links = 0;
   for (std::size_t l = 0; l < K.links.size(); ++l) {
-    MovingLink m;
+    if (n_links == pool.size()) pool.emplace_back();
+    MovingLink& m = pool[n_links];
+    m.chain.clear();
+    m.safe_until = 0;
+    m.touched = false;
     m.link = static_cast<int>(l);
     for (int j = K.links[l].parent_joint; j >= 0;
          j = K.links[K.joints[j].parent_link].parent_joint) {
@@ -120,18 +130,20 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
     }
     m.finger = -1;
     const int root = finger_root(K, hand.palm_link, m.link);
+    const std::string& finger_name = root >= 0 ? K.links[root].name : K.links[l].name;
     for (std::size_t f = 0; f < r.finger_names.size(); ++f) {
-      if (r.finger_names[f] == K.links[root].name) m.finger = static_cast<int>(f);
+      if (r.finger_names[f] == finger_name) m.finger = static_cast<int>(f);
     }
     if (m.finger < 0) {
       m.finger = static_cast<int>(r.finger_names.size());
-      r.finger_names.push_back(root >= 0 ? K.links[root].name : K.links[l].name);
+      r.finger_names.push_back(finger_name);
     }
-    links.push_back(std::move(m));
+    ++n_links;
   }
+  const std::span<MovingLink> links(pool.data(), n_links);
   r.finger_touched.assign(r.finger_names.size(), false);
   r.finger_travel.assign(r.finger_names.size(), 0.0);
-  const std::vector<double> q0 = q;
+  q0.assign(q.begin(), q.end());
 
   // Pose of a moving link in the object frame, from its own chain only (a step refreshes one
   // or two links: the whole hand's forward kinematics was a sixth of the closing's time).
@@ -155,7 +167,7 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   const double kExactBelow = std::max(2e-4, 4 * tol);
   double tau = 0;
   int steps = 0;
-  std::vector<double> speed(links.size());
+  speed.assign(links.size(), 0.0);
   while (steps < s.max_steps) {
     bool any = false;
     for (std::size_t i = 0; i < links.size(); ++i) {
