@@ -63,6 +63,19 @@ TEST(CapsuleDistance, SegmentTriangleMatchesDenseSampling) {
   }
 }
 
+// Reference: the capsule's distance to the mesh over every triangle.
+double brute_force_capsule_distance(const TriangleMesh& m, const Vec3& p0, const Vec3& p1,
+                                    double r) {
+  double ref = std::numeric_limits<double>::infinity();
+  for (std::size_t f = 0; f < m.triangles().size(); ++f) {
+    ref = std::min(
+        ref,
+        detail::segment_triangle(p0, p1, m.corner(f, 0), m.corner(f, 1), m.corner(f, 2)).distance -
+            r);
+  }
+  return ref;
+}
+
 TEST(CapsuleDistance, MeshQueryMatchesBruteForce) {
   const TriangleMesh m = geometry::make_icosphere(0.05, 3);
   const MeshBvh bvh(m);
@@ -70,13 +83,7 @@ TEST(CapsuleDistance, MeshQueryMatchesBruteForce) {
   for (int trial = 0; trial < 300; ++trial) {
     const Vec3 p0 = random_point(rng, 0.09), p1 = p0 + random_point(rng, 0.04);
     const double r = rng.uniform(0.001, 0.01);
-    double ref = std::numeric_limits<double>::infinity();
-    for (std::size_t f = 0; f < m.triangles().size(); ++f) {
-      ref = std::min(
-          ref, detail::segment_triangle(p0, p1, m.corner(f, 0), m.corner(f, 1), m.corner(f, 2))
-                       .distance -
-                   r);
-    }
+    const double ref = brute_force_capsule_distance(m, p0, p1, r);
     const auto d = detail::capsule_mesh_distance(p0, p1, r, m, bvh, 0.05);
     if (ref < 0.05) {
       ASSERT_NE(d.triangle, geometry::ClosestPoint::kNoTriangle);
@@ -105,13 +112,7 @@ TEST(CapsuleDistance, BoundedQueryIsExactNearAndATightLowerBoundFar) {
       const Vec3 centre = dir * (0.06 + r + rng.uniform(-0.015, 0.03));
       const Vec3 axis = random_point(rng, 1).normalized() * rng.uniform(0.0, 0.07);
       const Vec3 p0 = centre - 0.5 * axis, p1 = centre + 0.5 * axis;
-      double ref = std::numeric_limits<double>::infinity();
-      for (std::size_t f = 0; f < m.triangles().size(); ++f) {
-        ref = std::min(
-            ref, detail::segment_triangle(p0, p1, m.corner(f, 0), m.corner(f, 1), m.corner(f, 2))
-                         .distance -
-                     r);
-      }
+      const double ref = brute_force_capsule_distance(m, p0, p1, r);
       for (const double exact_below : {2e-4, 2e-3}) {
         const double cap = 0.05;
         const auto d = detail::capsule_mesh_distance(p0, p1, r, m, bvh, cap, exact_below);
