@@ -646,6 +646,13 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
 
 namespace {
 
+// Fingers with a touch.
+int touching_fingers(const ClosingResult& r) {
+  int n = 0;
+  for (bool t : r.finger_touched) n += t;
+  return n;
+}
+
 std::vector<int> closing_entries(const HandModel& hand, const std::string& preshape) {
   auto it = hand.preshape_semantics.find(preshape);
   if (it != hand.preshape_semantics.end() && !it->second.close.empty()) return it->second.close;
@@ -701,9 +708,7 @@ ClosingResult close_placed(const HandModel& hand, const geometry::TriangleMesh& 
   } else {
     detail::close_articulated(hand, object, bvh, p.base_in_object, entries, s, r);
   }
-  int touched = 0;
-  for (bool t : r.finger_touched) touched += t;
-  r.status = touched >= 2 ? Status::kOk : Status::kNoResult;
+  r.status = touching_fingers(r) >= 2 ? Status::kOk : Status::kNoResult;
   return r;
 }
 
@@ -719,12 +724,11 @@ bool closing_fingers_contain(const HandModel& hand, int link, const ClosingResul
 }
 
 // Contacts of a box resting on the object (all in the plane of its leading face, normal u):
-// when the touching
-// points span an area, the corners of their hull (at most max_patch_points, those that shape
-// it; each with the mean normal of the touches there), else soft contacts at the two ends of
-// a line at least min_line_length long, or one. Independent of the order the touches came in
-// (a palm on a dense mesh reports thousands, most of them copies of a vertex shared by
-// neighbouring triangles).
+// when the touching points span an area, the corners of their hull (at most max_patch_points,
+// those that shape it; each with the mean normal of the touches there), else soft contacts at
+// the two ends of a line at least min_line_length long, or one. Independent of the order the
+// touches came in (a palm on a dense mesh reports thousands, most of them copies of a vertex
+// shared by neighbouring triangles).
 void add_box_contacts(int link, const std::vector<Touch>& touches, const Vec3& u,
                       const ClosingSettings& s, ClosingResult& r) {
   if (touches.empty()) return;
@@ -861,16 +865,16 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
     if (d >= travel && !capsule_touch) {
       // The hand rests on a box (a palm): its touching region joins the contacts, as a patch
       // of point contacts or, for a single touch, one soft contact. Moving fingers have their own.
+      bool on_palm = false;
       for (const auto& [link, touches] : box_touch) {
-        if (!closing_fingers_contain(hand, link, r)) add_box_contacts(link, touches, u, s, r);
+        if (closing_fingers_contain(hand, link, r)) continue;
+        add_box_contacts(link, touches, u, s, r);
+        on_palm = true;
       }
       // A hand resting on its palm holds with one finger against it (a thumb pinning a plate
-      // to the palm): the palm counts as the second touching link.
-      if (r.status != Status::kOk && !box_touch.empty()) {
-        int touched = 0;
-        for (bool t : r.finger_touched) touched += t;
-        if (touched >= 1) r.status = Status::kOk;
-      }
+      // to the palm): the palm counts as the second touching link. (A jaw's pad box that
+      // stopped the approach is a finger, not a palm.)
+      if (on_palm && r.status != Status::kOk && touching_fingers(r) >= 1) r.status = Status::kOk;
     }
     r.approach_travel = d;
     r.retries = attempt;

@@ -92,19 +92,22 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
   // box's half extent along u, minus r.
   const Vec3 d = p1 - p0;
   const double dd = d.squaredNorm();
+  // x less its nearest point on the segment.
+  auto off_segment = [&](const Vec3& x) -> Vec3 {
+    const double t = dd > 0 ? std::clamp((x - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
+    return x - (p0 + t * d);
+  };
   auto bound = [&](const Vec3& lo, const Vec3& hi) {
     const Vec3 gap = (lo - smax).cwiseMax(smin - hi).cwiseMax(Vec3::Zero());
     const Vec3 c = 0.5 * (lo + hi);
-    const double t = dd > 0 ? std::clamp((c - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-    const Vec3 w = c - (p0 + t * d);
+    const Vec3 w = off_segment(c);
     const double f = w.norm();
     const Vec3 h = 0.5 * (hi - lo);
     double around = f > 0 ? f - (w.cwiseAbs().dot(h)) / f : -h.norm();
     // The same bound at the box point nearest the segment point nearest the centre: on the
     // box's face toward the segment, tight for flat boxes (a sheet's leaves).
-    const Vec3 e = (p0 + t * d).cwiseMax(lo).cwiseMin(hi);
-    const double te = dd > 0 ? std::clamp((e - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-    const Vec3 we = e - (p0 + te * d);
+    const Vec3 e = (c - w).cwiseMax(lo).cwiseMin(hi);
+    const Vec3 we = off_segment(e);
     const double fe = we.norm();
     if (fe > 0) {
       const Vec3 lo_off = lo - e, hi_off = hi - e;
@@ -132,12 +135,10 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
       [&](std::uint32_t f, const Vec3* P, const Vec3&,
           const geometry::MeshBvh::CentroidSphere& sphere) -> double {
         const Vec3 &a = P[0], &b = P[1], &c = P[2];
-        // Cheap lower bound first: the segment's distance to the triangle's bounding sphere
-        // (about its centroid, kept with the tree).
+        // Cheap lower bound first, at the triangle's centroid (its sphere is kept with the tree).
         const Vec3& m = sphere.centre;
         const double rho = sphere.radius;
-        const double t = dd > 0 ? std::clamp((m - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-        const Vec3 w = m - (p0 + t * d);
+        const Vec3 w = off_segment(m);
         const double fm = w.norm();
         // Segment-to-triangle lower bound: the linear (gradient) bound at the centroid, at
         // least the bounding sphere's f - rho.
@@ -156,12 +157,9 @@ CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
             // at least its smallest vertex value less rho^2 / (2 axis_lower) (the quadratic
             // upper bound at each vertex, weighted by the barycentric coordinates; the
             // weighted squared vertex distances are at most rho^2 about the centroid).
-            auto point_segment = [&](const Vec3& v) {
-              const double s = dd > 0 ? std::clamp((v - p0).dot(d) / dd, 0.0, 1.0) : 0.0;
-              return (v - (p0 + s * d)).squaredNorm();
-            };
             const double dv =
-                std::sqrt(std::min(point_segment(a), std::min(point_segment(b), point_segment(c))));
+                std::sqrt(std::min({off_segment(a).squaredNorm(), off_segment(b).squaredNorm(),
+                                    off_segment(c).squaredNorm()}));
             const double sag = rho * rho / (2 * axis_lower);
             if (dv - sag - r > lower) {
               lower = dv - sag - r;
