@@ -26,6 +26,9 @@ std::string default_db_path(const std::string& flag);
 /// `pickplan grasps plan` (grasps_plan_command.cpp), with --db into the grasp database.
 void add_grasps_plan_command(CLI::App& grasps, Globals& g);
 
+/// `pickplan plan` and `pickplan bench motion` (motion_commands.cpp).
+void add_motion_commands(CLI::App& app, Globals& g);
+
 /// Runs `body`, mapping pickplan::InputError to exit code 2 with a one-line message
 /// (and {"error": ...} on stdout when --json).
 int guarded(const Globals& g, const std::function<int()>& body);

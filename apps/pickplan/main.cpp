@@ -40,6 +40,7 @@ int main(int argc, char** argv) {
       "  pickplan hand info franka_hand --json\n"
       "  pickplan grasps list --db grasps.db --fc\n"
       "  pickplan grasps plan part.stl --hand franka_hand --planner medial-grid --json\n"
+      "  pickplan plan --robot panda.urdf --srdf panda.srdf --scene s.yaml --request r.yaml\n"
       "Run `pickplan COMMAND --help` for a command's options.\n"
       "Exit codes: 0 ok, 1 no result, 2 bad input or usage.");
   cli::Globals g;
@@ -51,6 +52,7 @@ int main(int argc, char** argv) {
   cli::add_grasp_commands(app, g);
   cli::add_grasps_commands(app, g);
   cli::add_grasps_plan_command(*cli::grasps_group(app), g);
+  cli::add_motion_commands(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -40,7 +40,8 @@ void CollisionChecker::in_collision_batch(std::span<const double> qs, std::span<
 }
 
 bool CollisionChecker::motion_in_collision(std::span<const double> a, std::span<const double> b,
-                                           double max_step, int* states_checked) {
+                                           double max_step, int* states_checked,
+                                           StepNorm norm) {
   if (a.size() != static_cast<std::size_t>(dof_) || b.size() != static_cast<std::size_t>(dof_))
     throw InputError("motion_in_collision: got " + std::to_string(a.size()) + " and " +
                      std::to_string(b.size()) + " joint values, the robot has " +
@@ -50,7 +51,12 @@ bool CollisionChecker::motion_in_collision(std::span<const double> a, std::span<
   if (!(max_step > 0) || !std::isfinite(max_step))
     throw InputError("motion_in_collision: max_step must be a positive number (rad or m)");
   double span = 0;
-  for (int j = 0; j < dof_; ++j) span = std::max(span, std::abs(b[j] - a[j]));
+  if (norm == StepNorm::kMaxJoint) {
+    for (int j = 0; j < dof_; ++j) span = std::max(span, std::abs(b[j] - a[j]));
+  } else {
+    for (int j = 0; j < dof_; ++j) span += (b[j] - a[j]) * (b[j] - a[j]);
+    span = std::sqrt(span);
+  }
   const double segments = std::ceil(span / max_step);
   if (segments > 1e7)
     throw InputError("motion_in_collision: more than 10 million states; use a larger max_step");

@@ -59,15 +59,19 @@ class CollisionChecker {
   /// the other (size n·dof()); out[i] = 1 when configuration i collides, else 0.
   void in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out);
 
+  /// How far apart consecutive states of motion_in_collision may be: max_step in every joint,
+  /// or max_step in the Euclidean joint-space norm (what OMPL's resolution means).
+  enum class StepNorm { kMaxJoint, kEuclidean };
+
   /// The straight joint-space motion from a to b, checked at evenly spaced states no more
-  /// than max_step apart in any joint (rad or m), both ends included: true when one of them
+  /// than max_step apart (rad or m, in `norm`), both ends included: true when one of them
   /// collides. States go to in_collision_batch eight at a time, coarse to fine (the ends, the
   /// middle, the quarters, ...), and the check stops at the first batch with a collision, so
   /// colliding motions are usually rejected after a few states. `states_checked` (optional)
   /// receives how many were checked. Throws InputError for wrong sizes, non-finite values or
   /// max_step not > 0. Like every sampled check, it can miss a collision between states.
   bool motion_in_collision(std::span<const double> a, std::span<const double> b, double max_step,
-                           int* states_checked = nullptr);
+                           int* states_checked = nullptr, StepNorm norm = StepNorm::kMaxJoint);
 
  protected:
   explicit CollisionChecker(int dof) : dof_(dof) {}

@@ -1,0 +1,301 @@
+// `pickplan plan` (one motion query from MoveIt YAML) and `pickplan bench motion` (every
+// problem of a MotionBenchMaker folder, optionally beside OMPL).
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+
+#include "commands.hpp"
+#include "pickplan/collision/fcl_checker.hpp"
+#include "pickplan/collision/mbm.hpp"
+#include "pickplan/collision/sphere_checker.hpp"
+#include "pickplan/core/deadline.hpp"
+#include "pickplan/core/error.hpp"
+#include "pickplan/motion/benchmark.hpp"
+#include "pickplan/motion/ompl_log.hpp"
+#include "pickplan/motion/planning_robot.hpp"
+#include "pickplan/motion/simplify.hpp"
+#include "pickplan/motion/time_parameterize.hpp"
+
+namespace pickplan::cli {
+namespace {
+
+using nlohmann::json;
+
+struct PlanOptions {
+  std::string urdf, srdf, scene, request, planner = "rrtc", trajectory_out;
+  double budget = 0;
+  std::uint64_t seed = 0;
+  double resolution = 1.0 / 32;
+  bool no_simplify = false;
+};
+
+json path_json(const std::vector<std::vector<double>>& path) {
+  json j = json::array();
+  for (const auto& q : path) j.push_back(q);
+  return j;
+}
+
+int exit_code(motion::PlanStatus s) {
+  switch (s) {
+    case motion::PlanStatus::kSolved:
+      return 0;
+    case motion::PlanStatus::kTimeout:
+    case motion::PlanStatus::kNoIk:
+      return 1;
+    default:
+      return 2;
+  }
+}
+
+int run_plan(const Globals& g, const PlanOptions& o) {
+  const Stopwatch watch;
+  if (o.budget < 0) throw InputError("--budget " + std::to_string(o.budget) + ": give seconds > 0");
+  auto planner = motion::make_planner(o.planner);  // unknown names fail before any loading
+  const auto robot = motion::load_planning_robot(o.urdf, o.srdf);
+  const auto req = collision::load_motion_plan_request(o.request, robot.model);
+  const collision::Scene scene = o.scene.empty() ? collision::Scene{}
+                                                 : collision::load_planning_scene(o.scene);
+  const double budget = o.budget > 0                       ? o.budget
+                        : req.allowed_planning_time > 0 ? req.allowed_planning_time
+                                                         : 5.0;
+  const double load_s = watch.seconds();
+  const Stopwatch setup;
+  collision::SphereChecker sphere(robot.model, robot.spheres, scene, robot.acm);
+  collision::FclChecker fcl(robot.model, robot.links, scene);
+  const bool ompl = o.planner.starts_with("ompl:");
+  motion::PlanningContext ctx{&robot.model, ompl ? static_cast<collision::CollisionChecker*>(&fcl)
+                                                 : &sphere,
+                              ompl ? nullptr : &fcl};
+  const double setup_s = setup.seconds();
+  motion::MotionRequest mr;
+  mr.start = req.start;
+  mr.goals = {req.goal};
+  mr.active_joints = motion::group_active_joints(robot, robot.srdf ? req.group_name : "");
+  motion::PlannerSettings ps;
+  ps.seed = o.seed;
+  ps.resolution = o.resolution;
+  ps.budget_s = budget - watch.seconds();
+  json out;
+  out["planner"] = std::string(planner->name());
+  out["seed"] = o.seed;
+  out["budget_s"] = budget;
+  motion::MotionResult r;
+  if (ps.budget_s <= 0) {
+    r.status = motion::PlanStatus::kTimeout;
+    r.message = "loading the robot and scene took " + std::to_string(load_s) + " s of the " +
+                std::to_string(budget) + " s budget";
+  } else {
+    r = planner->plan(ctx, mr, ps);
+  }
+  out["status"] = std::string(motion::to_string(r.status));
+  if (!r.message.empty()) out["message"] = r.message;
+  json timing = {{"load_s", load_s}, {"setup_s", setup_s}, {"plan_s", r.stats.total_s}};
+  if (r.status == motion::PlanStatus::kSolved) {
+    out["path"] = path_json(r.path);
+    out["path_length"] = motion::path_length(robot.model, r.path, mr.active_joints);
+    std::vector<std::vector<double>> final_path = r.path;
+    if (!o.no_simplify) {
+      motion::SimplifySettings ss;
+      ss.seed = o.seed;
+      ss.resolution = o.resolution;
+      ss.budget_s = std::max(0.001, std::min(0.25, budget - watch.seconds()));
+      const auto sr = planner->simplify(ctx, mr.active_joints, r.path, ss);
+      final_path = sr.path;
+      out["simplified_path"] = path_json(sr.path);
+      out["simplified_length"] = sr.length_after;
+      timing["simplify_s"] = sr.time_s;
+    }
+    motion::TimeParameterizeSettings ts;
+    ts.resolution = o.resolution;
+    const auto tr = motion::time_parameterize(ctx, mr.active_joints, final_path, ts);
+    timing["time_parameterize_s"] = tr.time_s;
+    out["trajectory"] = json::parse(robot::to_json(tr.trajectory));
+    out["duration_s"] = tr.trajectory.duration();
+    if (!o.trajectory_out.empty()) {
+      std::ofstream f(o.trajectory_out);
+      f << robot::to_json(tr.trajectory, 2) << "\n";
+      if (!f) throw InputError(o.trajectory_out + ": cannot write the trajectory");
+    }
+  }
+  timing["total_s"] = watch.seconds();
+  out["timing"] = timing;
+  out["stats"] = {{"nodes", r.stats.nodes},
+                  {"iterations", r.stats.iterations},
+                  {"edges_checked", r.stats.edges_checked},
+                  {"states_checked", r.stats.states_checked},
+                  {"exact_rechecks", r.stats.exact_rechecks}};
+  if (g.json) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("status: %s%s%s\n", out["status"].get<std::string>().c_str(),
+                r.message.empty() ? "" : " — ", r.message.c_str());
+    if (r.status == motion::PlanStatus::kSolved)
+      std::printf("path: %zu waypoints, length %.3f rad; trajectory %.3f s\n", r.path.size(),
+                  out["path_length"].get<double>(), out["duration_s"].get<double>());
+    std::printf("time: load %.3f s, plan %.6f s, total %.3f s (planner %s, seed %llu)\n", load_s,
+                r.stats.total_s, watch.seconds(), out["planner"].get<std::string>().c_str(),
+                static_cast<unsigned long long>(o.seed));
+  }
+  if (r.status != motion::PlanStatus::kSolved) std::cerr << "plan: " << r.message << "\n";
+  return exit_code(r.status);
+}
+
+struct BenchOptions {
+  std::string urdf, srdf, problems, planner = "rrtc", baseline, log;
+  double budget = 10;
+  std::uint64_t seed = 0;
+  std::size_t max_problems = 0;
+  double verify = 0;
+  double resolution = 1.0 / 32;
+};
+
+json summary_json(const motion::BenchSummary& s) {
+  return {{"problems", s.problems},
+          {"solved", s.solved},
+          {"success_rate", s.success_rate},
+          {"median_planning_time_s", s.median_planning_time_s},
+          {"p95_planning_time_s", s.p95_planning_time_s},
+          {"max_planning_time_s", s.max_planning_time_s},
+          {"median_setup_time_s", s.median_setup_time_s},
+          {"median_simplify_time_s", s.median_simplify_time_s},
+          {"median_total_time_s", s.median_total_time_s},
+          {"median_path_length_before", s.median_path_length_before},
+          {"median_path_length_after", s.median_path_length_after},
+          {"verify_failures", s.verify_failures}};
+}
+
+json run_json(const motion::BenchRun& r) {
+  json j = summary_json(r.overall);
+  j["planner"] = r.planner;
+  json scenes = json::object();
+  for (const auto& [name, s] : r.scenes) scenes[name] = summary_json(s);
+  return {{"planner", r.planner}, {"overall", summary_json(r.overall)}, {"scenes", scenes}};
+}
+
+void print_run(const char* title, const motion::BenchRun& r) {
+  std::printf("%s: %s\n", title, r.planner.c_str());
+  std::printf("  %-18s %8s %8s %12s %12s %12s %10s %10s\n", "scene", "solved", "of", "median ms",
+              "p95 ms", "simplify ms", "len before", "len after");
+  auto row = [](const std::string& name, const motion::BenchSummary& s) {
+    std::printf("  %-18s %8zu %8zu %12.4f %12.4f %12.4f %10.3f %10.3f\n", name.c_str(), s.solved,
+                s.problems, 1e3 * s.median_planning_time_s, 1e3 * s.p95_planning_time_s,
+                1e3 * s.median_simplify_time_s, s.median_path_length_before,
+                s.median_path_length_after);
+  };
+  for (const auto& [name, s] : r.scenes) row(name, s);
+  row("overall", r.overall);
+}
+
+int run_bench(const Globals& g, const BenchOptions& o) {
+  if (!(o.budget > 0)) throw InputError("--budget must be > 0 s per problem");
+  motion::make_planner(o.planner);
+  std::string baseline = o.baseline;
+  if (baseline == "ompl") baseline = "ompl:RRTConnect";
+  if (!baseline.empty()) motion::make_planner(baseline);
+  const auto robot = motion::load_planning_robot(o.urdf, o.srdf);
+  const auto problems = motion::find_bench_problems(o.problems, robot.model.name);
+  motion::BenchSettings s;
+  s.planner = o.planner;
+  s.baseline = baseline;
+  s.plan.budget_s = o.budget;
+  s.plan.seed = o.seed;
+  s.plan.resolution = o.resolution;
+  s.max_problems = o.max_problems;
+  s.verify_resolution = o.verify;
+  if (::isatty(STDERR_FILENO))
+    s.progress = [](std::size_t done, std::size_t total) {
+      std::fprintf(stderr, "\r\033[K%zu/%zu problems", done, total);
+      if (done == total) std::fprintf(stderr, "\r\033[K");
+    };
+  const auto rep = motion::run_motion_benchmark(robot, problems, s);
+  if (!o.log.empty()) motion::write_ompl_benchmark_log(o.log, rep, s);
+  json out = run_json(rep.main);
+  out["robot"] = rep.robot;
+  out["spheres"] = robot.spheres.num_spheres();
+  out["model_setup_s"] = robot.load_s + robot.spheres_s;
+  out["resolution"] = o.resolution;
+  out["budget_s"] = o.budget;
+  out["seed"] = o.seed;
+  if (!baseline.empty()) {
+    out["baseline"] = run_json(rep.baseline);
+    const double b = rep.baseline.overall.median_planning_time_s;
+    const double m = rep.main.overall.median_planning_time_s;
+    out["speedup_median"] = m > 0 ? b / m : 0.0;
+  }
+  if (g.json) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("robot %s: %zu spheres (model set up in %.2f s), resolution %.5f rad\n",
+                rep.robot.c_str(), robot.spheres.num_spheres(), robot.load_s + robot.spheres_s,
+                o.resolution);
+    print_run("planner", rep.main);
+    if (!baseline.empty()) {
+      print_run("baseline", rep.baseline);
+      std::printf("speedup (median planning time): %.1fx\n", out["speedup_median"].get<double>());
+    }
+  }
+  return rep.main.overall.solved == rep.main.overall.problems ? 0 : 1;
+}
+
+}  // namespace
+
+void add_motion_commands(CLI::App& app, Globals& g) {
+  auto po = std::make_shared<PlanOptions>();
+  auto* plan = app.add_subcommand("plan", "plan a collision-free arm motion (MoveIt YAML in)");
+  plan->add_option("--robot", po->urdf, "robot description (.urdf)")->required();
+  plan->add_option("--srdf", po->srdf, "semantic description: groups, disabled collision pairs");
+  plan->add_option("--scene", po->scene, "MoveIt PlanningScene YAML (obstacles)");
+  plan->add_option("--request", po->request, "MoveIt MotionPlanRequest YAML (start, goal)")
+      ->required();
+  plan->add_option("--planner", po->planner,
+                   "rrtc (default) or ompl:NAME (RRTConnect, RRTstar, BITstar, PRMstar, ...)");
+  plan->add_option("--budget", po->budget,
+                   "wall-clock budget of the whole command, s (default: the request's "
+                   "allowed_planning_time, else 5)");
+  plan->add_option("--seed", po->seed, "random seed (default 0); same seed, same path");
+  plan->add_option("--resolution", po->resolution, "edge check step, rad (default 1/32)");
+  plan->add_option("--trajectory-out", po->trajectory_out,
+                   "write the time-parameterized trajectory (JointTrajectory JSON) here");
+  plan->add_flag("--no-simplify", po->no_simplify, "keep the planner's raw path");
+  plan->add_flag("--json", g.json, "machine-readable output");
+  plan->footer(
+      "Example:\n  pickplan plan --robot panda.urdf --srdf panda.srdf --scene scene0001.yaml "
+      "--request request0001.yaml --json\n"
+      "Exit codes: 0 solved, 1 no path within the budget, 2 bad input (unreadable files, start "
+      "or goal in collision or outside the limits, unknown joints or planner).");
+  plan->callback([&g, po] { g.exit_code = guarded(g, [&] { return run_plan(g, *po); }); });
+
+  auto* bench = app.add_subcommand("bench", "benchmarks");
+  bench->require_subcommand(1);
+  auto bo = std::make_shared<BenchOptions>();
+  auto* motion = bench->add_subcommand("motion", "plan every problem of a MotionBenchMaker folder");
+  motion->add_option("--robot", bo->urdf, "robot description (.urdf)")->required();
+  motion->add_option("--srdf", bo->srdf, "semantic description (disabled collision pairs)");
+  motion->add_option("--problems", bo->problems,
+                     "folder with sceneNNNN.yaml + requestNNNN.yaml (an extracted MBM tarball)")
+      ->required();
+  motion->add_option("--planner", bo->planner, "planner to measure (default rrtc)");
+  motion->add_option("--baseline", bo->baseline,
+                     "also run this planner on the exact FCL checker: ompl (= ompl:RRTConnect) "
+                     "or ompl:NAME");
+  motion->add_option("--budget", bo->budget, "per-problem planning budget, s (default 10)");
+  motion->add_option("--seed", bo->seed, "random seed (default 0)");
+  motion->add_option("--resolution", bo->resolution, "edge check step, rad (default 1/32)");
+  motion->add_option("--max-problems", bo->max_problems,
+                     "an even sample of this many problems (default: all)");
+  motion->add_option("--verify", bo->verify,
+                     "re-check every path with the exact checker at this step, rad (0: off)");
+  motion->add_option("--log", bo->log, "write OMPL's benchmark log format here (Planner Arena)");
+  motion->add_flag("--json", g.json, "machine-readable output");
+  motion->footer(
+      "Example:\n  tar -xjf panda_problems.tar.bz2 && pickplan bench motion --robot panda.urdf "
+      "--srdf panda.srdf --problems problems --baseline ompl --json\n"
+      "Planning time: the checkers' scene setup plus the planner call, per problem.\n"
+      "Exit codes: 0 every problem solved, 1 some not, 2 bad input.");
+  motion->callback([&g, bo] { g.exit_code = guarded(g, [&] { return run_bench(g, *bo); }); });
+}
+
+}  // namespace pickplan::cli

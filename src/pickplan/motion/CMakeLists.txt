@@ -1,0 +1,11 @@
+# OMPL (Debian libompl-dev): only libompl itself is linked; it brings its Boost libraries.
+find_package(ompl REQUIRED)
+find_library(PICKPLAN_OMPL_LIBRARY NAMES ompl PATHS /usr/lib/x86_64-linux-gnu REQUIRED)
+pickplan_module(motion
+  SOURCES planner.cpp rrt_connect.cpp simplify.cpp time_parameterize.cpp ompl_planner.cpp
+          benchmark.cpp planning_robot.cpp ompl_log.cpp
+  PUBLIC_DEPS pickplan::collision pickplan::robot
+  PRIVATE_DEPS ${PICKPLAN_OMPL_LIBRARY})
+# OMPL's headers (and Boost's) stay private to ompl_planner.cpp.
+set_source_files_properties(ompl_planner.cpp PROPERTIES INCLUDE_DIRECTORIES "${OMPL_INCLUDE_DIRS}")
+target_compile_definitions(pickplan_motion PRIVATE PICKPLAN_MOTION_VERSION="${PROJECT_VERSION}")

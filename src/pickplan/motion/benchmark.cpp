@@ -1,0 +1,196 @@
+#include "pickplan/motion/benchmark.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <regex>
+
+#include "pickplan/collision/fcl_checker.hpp"
+#include "pickplan/collision/mbm.hpp"
+#include "pickplan/collision/sphere_checker.hpp"
+#include "pickplan/core/deadline.hpp"
+#include "pickplan/core/error.hpp"
+#include "pickplan/motion/simplify.hpp"
+#include "pickplan/motion/time_parameterize.hpp"
+
+namespace pickplan::motion {
+
+namespace fs = std::filesystem;
+
+std::vector<BenchProblem> find_bench_problems(const fs::path& dir, const std::string& robot_name) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw InputError(dir.string() + ": not a folder (give the folder the MBM problems were "
+                                    "extracted to, e.g. tar -xjf panda_problems.tar.bz2)");
+  static const std::regex kScene(R"(scene(\d+)\.yaml)");
+  std::vector<BenchProblem> out;
+  fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end;
+  for (; it != end; it.increment(ec)) {
+    if (ec) break;
+    if (it.depth() > 2) {
+      it.disable_recursion_pending();
+      continue;
+    }
+    std::smatch m;
+    const std::string fname = it->path().filename().string();
+    if (!it->is_regular_file(ec) || !std::regex_match(fname, m, kScene)) continue;
+    const fs::path req = it->path().parent_path() / ("request" + m[1].str() + ".yaml");
+    if (!fs::is_regular_file(req, ec)) continue;
+    BenchProblem p;
+    p.scene = it->path().parent_path().filename().string();
+    const std::string suffix = "_" + robot_name;
+    if (p.scene.size() > suffix.size() && p.scene.ends_with(suffix)) {
+      p.scene.resize(p.scene.size() - suffix.size());
+      p.for_robot = true;
+    }
+    p.id = m[1].str();
+    p.scene_file = it->path();
+    p.request_file = req;
+    out.push_back(std::move(p));
+  }
+  // Folders named for this robot (MBM: box_panda, box_ur5, ...) when there are any.
+  if (std::any_of(out.begin(), out.end(), [](const BenchProblem& p) { return p.for_robot; }))
+    std::erase_if(out, [](const BenchProblem& p) { return !p.for_robot; });
+  if (out.empty())
+    throw InputError(dir.string() + ": no problems found (sceneNNNN.yaml with requestNNNN.yaml "
+                                    "beside it, up to two folder levels down)");
+  std::sort(out.begin(), out.end(), [](const BenchProblem& a, const BenchProblem& b) {
+    return std::tie(a.scene, a.id) < std::tie(b.scene, b.id);
+  });
+  return out;
+}
+
+namespace {
+
+double quantile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  const double pos = q * static_cast<double>(v.size() - 1);
+  const auto lo = static_cast<std::size_t>(std::floor(pos));
+  const auto hi = std::min(v.size() - 1, lo + 1);
+  return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+}
+
+struct Checkers {
+  collision::SphereChecker sphere;
+  collision::FclChecker fcl;
+};
+
+ProblemRecord run_one(const robot::RobotModel& model, Checkers& c, MotionPlanner& planner,
+                      bool baseline, const BenchProblem& p, const BenchSettings& s) {
+  ProblemRecord rec;
+  rec.scene = p.scene;
+  rec.id = p.id;
+  const collision::Scene scene = collision::load_planning_scene(p.scene_file);
+  const auto req = collision::load_motion_plan_request(p.request_file, model);
+  const Stopwatch watch;
+  if (!baseline) c.sphere.set_scene(scene);
+  c.fcl.set_scene(scene);
+  rec.setup_s = watch.seconds();
+  PlanningContext ctx{&model, baseline ? static_cast<collision::CollisionChecker*>(&c.fcl)
+                                       : static_cast<collision::CollisionChecker*>(&c.sphere),
+                      baseline ? nullptr : &c.fcl};
+  MotionRequest mr;
+  mr.start = req.start;
+  mr.goals = {req.goal};
+  mr.active_joints = s.active_joints;
+  PlannerSettings ps = s.plan;
+  ps.budget_s = std::max(1e-6, s.plan.budget_s - rec.setup_s);
+  const MotionResult r = planner.plan(ctx, mr, ps);
+  rec.plan_s = watch.seconds();
+  rec.status = r.status;
+  rec.message = r.message;
+  rec.stats = r.stats;
+  if (r.status != PlanStatus::kSolved) return rec;
+  SimplifySettings ss;
+  ss.budget_s = s.simplify_budget_s;
+  ss.seed = s.plan.seed;
+  ss.resolution = s.plan.resolution;
+  const SimplifyResult sr = planner.simplify(ctx, mr.active_joints, r.path, ss);
+  rec.simplify_s = sr.time_s;
+  rec.length_before = sr.length_before;
+  rec.length_after = sr.length_after;
+  if (s.time_parameterize) {
+    TimeParameterizeSettings ts;
+    ts.resolution = s.plan.resolution;
+    const auto tr = time_parameterize(ctx, mr.active_joints, sr.path, ts);
+    rec.time_param_s = tr.time_s;
+    rec.duration_s = tr.trajectory.duration();
+  }
+  if (s.verify_resolution > 0)
+    rec.verified = path_is_free(c.fcl, r.path, s.verify_resolution) &&
+                   path_is_free(c.fcl, sr.path, s.verify_resolution);
+  return rec;
+}
+
+BenchRun run_planner(const robot::RobotModel& model, Checkers& c, const std::string& name,
+                     bool baseline, const std::vector<const BenchProblem*>& problems,
+                     const BenchSettings& s, std::size_t done_before, std::size_t total) {
+  BenchRun run;
+  auto planner = make_planner(name);
+  run.planner = std::string(planner->name());
+  for (const BenchProblem* p : problems) {
+    run.records.push_back(run_one(model, c, *planner, baseline, *p, s));
+    if (s.progress) s.progress(done_before + run.records.size(), total);
+  }
+  std::vector<const ProblemRecord*> all;
+  std::map<std::string, std::vector<const ProblemRecord*>> by_scene;
+  for (const auto& r : run.records) {
+    all.push_back(&r);
+    by_scene[r.scene].push_back(&r);
+  }
+  run.overall = summarize(all);
+  for (const auto& [scene, recs] : by_scene) run.scenes[scene] = summarize(recs);
+  return run;
+}
+
+}  // namespace
+
+BenchSummary summarize(const std::vector<const ProblemRecord*>& records) {
+  BenchSummary s;
+  s.problems = records.size();
+  std::vector<double> plan, simp, total, before, after, setup;
+  for (const ProblemRecord* r : records) {
+    plan.push_back(r->status == PlanStatus::kSolved ? r->plan_s
+                                                    : std::numeric_limits<double>::infinity());
+    setup.push_back(r->setup_s);
+    if (r->status != PlanStatus::kSolved) continue;
+    ++s.solved;
+    s.verify_failures += !r->verified;
+    s.max_planning_time_s = std::max(s.max_planning_time_s, r->plan_s);
+    simp.push_back(r->simplify_s);
+    total.push_back(r->plan_s + r->simplify_s + r->time_param_s);
+    before.push_back(r->length_before);
+    after.push_back(r->length_after);
+  }
+  s.success_rate = s.problems ? static_cast<double>(s.solved) / s.problems : 0;
+  s.median_planning_time_s = quantile(plan, 0.5);
+  s.p95_planning_time_s = quantile(plan, 0.95);
+  s.median_simplify_time_s = quantile(simp, 0.5);
+  s.median_setup_time_s = quantile(setup, 0.5);
+  s.median_total_time_s = quantile(total, 0.5);
+  s.median_path_length_before = quantile(before, 0.5);
+  s.median_path_length_after = quantile(after, 0.5);
+  return s;
+}
+
+BenchReport run_motion_benchmark(const PlanningRobot& robot,
+                                 const std::vector<BenchProblem>& problems,
+                                 const BenchSettings& s) {
+  const robot::RobotModel& model = robot.model;
+  BenchReport rep;
+  rep.robot = model.name;
+  std::vector<const BenchProblem*> chosen;
+  const std::size_t n = problems.size();
+  const std::size_t k = s.max_problems == 0 ? n : std::min(n, s.max_problems);
+  for (std::size_t i = 0; i < k; ++i) chosen.push_back(&problems[i * n / k]);
+  Checkers c{collision::SphereChecker(model, robot.spheres, collision::Scene{}, robot.acm),
+             collision::FclChecker(model, robot.links, collision::Scene{})};
+  const std::size_t total = chosen.size() * (s.baseline.empty() ? 1 : 2);
+  rep.main = run_planner(model, c, s.planner, false, chosen, s, 0, total);
+  if (!s.baseline.empty())
+    rep.baseline = run_planner(model, c, s.baseline, true, chosen, s, chosen.size(), total);
+  return rep;
+}
+
+}  // namespace pickplan::motion

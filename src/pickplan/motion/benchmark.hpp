@@ -1,0 +1,94 @@
+#pragma once
+// Motion benchmarks over MotionBenchMaker-style problem folders: every problem planned,
+// simplified and time-parameterized, per-scene statistics, optionally beside a baseline
+// planner run on the same problems in the same process.
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pickplan/collision/scene.hpp"
+#include "pickplan/motion/planner.hpp"
+#include "pickplan/motion/planning_robot.hpp"
+#include "pickplan/robot/robot_model.hpp"
+
+namespace pickplan::motion {
+
+struct BenchProblem {
+  std::string scene;                 ///< scene type (folder name without the robot suffix)
+  std::string id;                    ///< "NNNN"
+  std::filesystem::path scene_file;  ///< MoveIt PlanningScene YAML
+  std::filesystem::path request_file;  ///< MoveIt MotionPlanRequest YAML
+  bool for_robot = false;  ///< its folder is named `<scene>_<robot name>`
+};
+
+/// Problems under `dir`: every `sceneNNNN.yaml` with a `requestNNNN.yaml` beside it, in
+/// `dir` itself or one or two folder levels below (the MBM tarballs' `problems/<scene>_<robot>/`
+/// layout). The scene type is the folder name with a trailing `_<robot name>` removed; when
+/// some folders carry that suffix, only those are taken (a folder holding several robots'
+/// problems).
+/// Sorted by scene, then id. Throws InputError when `dir` is not a folder or holds none.
+std::vector<BenchProblem> find_bench_problems(const std::filesystem::path& dir,
+                                              const std::string& robot_name);
+
+struct BenchSettings {
+  std::string planner = "rrtc";
+  std::string baseline;  ///< e.g. "ompl:RRTConnect" (exact FCL checker); empty: none
+  PlannerSettings plan;  ///< budget_s is per problem
+  std::vector<int> active_joints;  ///< q indices that move (empty: all)
+  double simplify_budget_s = 1.0;
+  bool time_parameterize = true;
+  /// Re-check every returned path with the exact checker at this Euclidean step (rad);
+  /// 0: no re-check.
+  double verify_resolution = 0;
+  std::size_t max_problems = 0;  ///< 0: all; else an even sample across the list
+  std::function<void(std::size_t done, std::size_t total)> progress;
+};
+
+struct ProblemRecord {
+  std::string scene, id;
+  PlanStatus status = PlanStatus::kInvalidRequest;
+  std::string message;
+  double setup_s = 0;     ///< the checkers' scene setup
+  double plan_s = 0;      ///< setup + the planner call: the planning time
+  double simplify_s = 0;
+  double time_param_s = 0;
+  double length_before = 0, length_after = 0;
+  double duration_s = 0;  ///< trajectory duration
+  bool verified = true;   ///< the exact fine re-check found the path free (or none was run)
+  PlanStats stats;
+};
+
+struct BenchSummary {
+  std::size_t problems = 0, solved = 0, verify_failures = 0;
+  double success_rate = 0;
+  double median_planning_time_s = 0, p95_planning_time_s = 0, max_planning_time_s = 0;
+  double median_setup_time_s = 0;  ///< the checkers' scene setup, part of the planning time
+  double median_simplify_time_s = 0, median_total_time_s = 0;  ///< total: plan+simplify+TP
+  double median_path_length_before = 0, median_path_length_after = 0;
+};
+
+struct BenchRun {
+  std::string planner;
+  std::vector<ProblemRecord> records;
+  BenchSummary overall;
+  std::map<std::string, BenchSummary> scenes;
+};
+
+struct BenchReport {
+  BenchRun main, baseline;  ///< baseline.records empty when none was asked for
+  std::string robot;
+};
+
+/// Runs the benchmark: per problem the sphere and exact checkers set to the scene (timed as
+/// part of planning), the planner, its simplifier, time parameterization.
+BenchReport run_motion_benchmark(const PlanningRobot& robot,
+                                 const std::vector<BenchProblem>& problems,
+                                 const BenchSettings& settings);
+
+/// Summary statistics of a set of records.
+BenchSummary summarize(const std::vector<const ProblemRecord*>& records);
+
+}  // namespace pickplan::motion

@@ -1,0 +1,218 @@
+#include "pickplan/motion/planner.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+
+#include "pickplan/core/deadline.hpp"
+#include "pickplan/core/error.hpp"
+#include "pickplan/motion/detail/joint_space.hpp"
+#include "pickplan/motion/detail/planners.hpp"
+#include "pickplan/motion/simplify.hpp"
+
+namespace pickplan::motion {
+
+std::string_view to_string(PlanStatus s) {
+  switch (s) {
+    case PlanStatus::kSolved:
+      return "solved";
+    case PlanStatus::kTimeout:
+      return "timeout";
+    case PlanStatus::kInvalidStart:
+      return "invalid_start";
+    case PlanStatus::kInvalidGoal:
+      return "invalid_goal";
+    case PlanStatus::kNoIk:
+      return "no_ik";
+    case PlanStatus::kInvalidRequest:
+      return "invalid_request";
+  }
+  return "?";
+}
+
+namespace detail {
+
+JointSpace::JointSpace(const robot::RobotModel& model, std::span<const int> active_joints)
+    : dof(model.dof()) {
+  if (active_joints.empty())
+    for (int j = 0; j < dof; ++j) active.push_back(j);
+  else
+    active.assign(active_joints.begin(), active_joints.end());
+  for (int qi : active) {
+    const robot::Joint& J = model.joints[model.q_joints[qi]];
+    const bool limited = J.has_position_limits && J.type != robot::JointType::kContinuous;
+    lo.push_back(limited ? J.lower : -std::numbers::pi);
+    hi.push_back(limited ? J.upper : std::numbers::pi);
+    wraps.push_back(limited ? 0 : 1);
+    any_wraps |= !limited;
+  }
+}
+
+}  // namespace detail
+
+namespace {
+
+constexpr double kLimitTolerance = 1e-9;
+
+std::string joint_name(const robot::RobotModel& m, int qi) {
+  return m.joints[m.q_joints[qi]].name;
+}
+
+/// Empty when q is a finite configuration of the right size within the limits; else why not.
+std::string configuration_problem(const robot::RobotModel& m, std::span<const double> q,
+                                  std::string_view what) {
+  std::ostringstream os;
+  if (q.size() != static_cast<std::size_t>(m.dof())) {
+    os << what << " has " << q.size() << " joint values, robot '" << m.name << "' has "
+       << m.dof();
+    return os.str();
+  }
+  for (int i = 0; i < m.dof(); ++i) {
+    const robot::Joint& J = m.joints[m.q_joints[i]];
+    if (!std::isfinite(q[i])) {
+      os << what << ": joint " << J.name << " is NaN or infinite";
+      return os.str();
+    }
+    if (J.has_position_limits && J.type != robot::JointType::kContinuous &&
+        (q[i] < J.lower - kLimitTolerance || q[i] > J.upper + kLimitTolerance)) {
+      os << what << ": joint " << J.name << " = " << q[i] << " is outside its limits [" << J.lower
+         << ", " << J.upper << "]";
+      return os.str();
+    }
+  }
+  return {};
+}
+
+bool state_collides(const PlanningContext& ctx, std::span<const double> q) {
+  if (!ctx.checker->in_collision(q)) return false;
+  return ctx.exact ? ctx.exact->in_collision(q) : true;
+}
+
+std::string request_problem(const PlanningContext& ctx, const MotionRequest& req,
+                            const PlannerSettings& s) {
+  const robot::RobotModel& m = *ctx.model;
+  if (!(s.budget_s > 0) || std::isnan(s.budget_s))
+    return "budget must be > 0 s (got " + std::to_string(s.budget_s) + ")";
+  if (!(s.resolution > 0) || !std::isfinite(s.resolution))
+    return "resolution must be a positive number of radians";
+  if (!(s.range >= 0) || !std::isfinite(s.range)) return "range must be >= 0 (0: default)";
+  if (s.max_nodes < 2) return "max_nodes must be at least 2";
+  std::vector<char> seen(m.dof(), 0);
+  for (int qi : req.active_joints) {
+    if (qi < 0 || qi >= m.dof())
+      return "active joint index " + std::to_string(qi) + " is not a joint of robot '" + m.name +
+             "' (0.." + std::to_string(m.dof() - 1) + ")";
+    if (seen[qi]) return "joint " + joint_name(m, qi) + " is listed twice among the active joints";
+    seen[qi] = 1;
+  }
+  if (req.goals.empty()) return "the request has no goal";
+  if (auto p = configuration_problem(m, req.start, "start"); !p.empty()) return p;
+  for (std::size_t g = 0; g < req.goals.size(); ++g) {
+    if (req.goals[g].size() != req.start.size())
+      return "goal " + std::to_string(g) + " has " + std::to_string(req.goals[g].size()) +
+             " joint values, robot '" + m.name + "' has " + std::to_string(m.dof());
+    if (!req.active_joints.empty())
+      for (int i = 0; i < m.dof(); ++i)
+        if (!seen[i] && std::abs(req.goals[g][i] - req.start[i]) > kLimitTolerance)
+          return "goal " + std::to_string(g) + " moves joint " + joint_name(m, i) +
+                 ", which is not among the active joints (the group)";
+  }
+  return {};
+}
+
+}  // namespace
+
+MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest& req,
+                                 const PlannerSettings& settings) {
+  const Stopwatch watch;
+  MotionResult r;
+  r.seed = settings.seed;
+  auto finish = [&](PlanStatus st, std::string msg) {
+    r.status = st;
+    r.message = std::move(msg);
+    r.stats.total_s = watch.seconds();
+    return r;
+  };
+  if (!ctx.model || !ctx.checker)
+    return finish(PlanStatus::kInvalidRequest, "planning context without a robot or a checker");
+  if (ctx.checker->dof() != ctx.model->dof() || (ctx.exact && ctx.exact->dof() != ctx.model->dof()))
+    return finish(PlanStatus::kInvalidRequest, "checker and robot disagree on the joint count");
+  if (auto p = request_problem(ctx, req, settings); !p.empty())
+    return finish(PlanStatus::kInvalidRequest, p);
+  for (std::size_t g = 0; g < req.goals.size(); ++g)
+    if (auto p = configuration_problem(*ctx.model, req.goals[g], "goal " + std::to_string(g));
+        !p.empty())
+      return finish(PlanStatus::kInvalidGoal, p);
+  if (state_collides(ctx, req.start))
+    return finish(PlanStatus::kInvalidStart, "the start configuration is in collision");
+  MotionRequest valid;
+  valid.start = req.start;
+  valid.active_joints = req.active_joints;
+  std::vector<int> goal_map;
+  for (std::size_t g = 0; g < req.goals.size(); ++g)
+    if (!state_collides(ctx, req.goals[g])) {
+      valid.goals.push_back(req.goals[g]);
+      goal_map.push_back(static_cast<int>(g));
+    }
+  if (valid.goals.empty())
+    return finish(PlanStatus::kInvalidGoal, req.goals.size() == 1
+                                                ? "the goal configuration is in collision"
+                                                : "every goal configuration is in collision");
+  PlannerSettings s = settings;
+  s.budget_s = std::max(1e-9, settings.budget_s - watch.seconds());
+  do_plan(ctx, valid, s, r);
+  if (r.goal_index >= 0) r.goal_index = goal_map[r.goal_index];
+  r.seed = settings.seed;
+  r.stats.total_s = watch.seconds();
+  return r;
+}
+
+SimplifyResult MotionPlanner::simplify(const PlanningContext& ctx,
+                                       std::span<const int> active_joints,
+                                       const std::vector<std::vector<double>>& path,
+                                       const SimplifySettings& settings) {
+  return simplify_path(ctx, active_joints, path, settings);
+}
+
+std::unique_ptr<MotionPlanner> make_planner(std::string_view name) {
+  if (name == "rrtc" || name == "rrt-connect") return detail::make_rrt_connect();
+  if (name.starts_with("ompl:")) return detail::make_ompl_planner(name.substr(5));
+  std::string names;
+  for (const auto& n : planner_names()) names += (names.empty() ? "" : ", ") + n;
+  throw InputError("unknown motion planner '" + std::string(name) + "'; valid: " + names);
+}
+
+std::vector<std::string> planner_names() {
+  std::vector<std::string> v = {"rrtc"};
+  for (const auto& n : detail::ompl_planner_names()) v.push_back("ompl:" + n);
+  return v;
+}
+
+double path_length(const robot::RobotModel& model, const std::vector<std::vector<double>>& path,
+                   std::span<const int> active_joints) {
+  double len = 0;
+  const int n = model.dof();
+  for (std::size_t i = 1; i < path.size(); ++i) {
+    double d = 0;
+    if (active_joints.empty())
+      for (int j = 0; j < n; ++j) d += (path[i][j] - path[i - 1][j]) * (path[i][j] - path[i - 1][j]);
+    else
+      for (int j : active_joints) d += (path[i][j] - path[i - 1][j]) * (path[i][j] - path[i - 1][j]);
+    len += std::sqrt(d);
+  }
+  return len;
+}
+
+bool path_is_free(collision::CollisionChecker& checker,
+                  const std::vector<std::vector<double>>& path, double resolution) {
+  if (path.empty()) return false;
+  if (path.size() == 1) return !checker.in_collision(path[0]);
+  for (std::size_t i = 1; i < path.size(); ++i)
+    if (checker.motion_in_collision(path[i - 1], path[i], resolution, nullptr,
+                                    collision::CollisionChecker::StepNorm::kEuclidean))
+      return false;
+  return true;
+}
+
+}  // namespace pickplan::motion

@@ -1,0 +1,119 @@
+#pragma once
+// Motion planning: one planner interface (a problem and settings in, a result out) with
+// RRT-Connect as the default implementation. Paths are joint-space polylines whose every
+// edge has been collision-checked at the stated resolution; continuous joints are unwrapped
+// along a path (consecutive values differ by at most π), so the straight line between two
+// consecutive states is the motion that was checked.
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pickplan/collision/checker.hpp"
+#include "pickplan/robot/robot_model.hpp"
+
+namespace pickplan::motion {
+
+enum class PlanStatus {
+  kSolved,          ///< a path from the start to a goal
+  kTimeout,         ///< the budget ran out before a path was found
+  kInvalidStart,    ///< the start collides or lies outside the joint limits
+  kInvalidGoal,     ///< every goal collides or lies outside the joint limits
+  kNoIk,            ///< a pose or grasp goal without an inverse-kinematics solution
+  kInvalidRequest,  ///< sizes, joint names, budget or settings that make no request
+};
+std::string_view to_string(PlanStatus s);
+
+/// One planning query. Configurations are full robot configurations (size model.dof(), the
+/// model's q order); only `active_joints` move, the others stay at their start values.
+struct MotionRequest {
+  std::vector<double> start;
+  /// Joint-space goals: the planner reaches any one of them.
+  std::vector<std::vector<double>> goals;
+  /// q indices that may move (a MoveIt group's joints); empty: every joint.
+  std::vector<int> active_joints;
+};
+
+struct PlannerSettings {
+  double budget_s = 1.0;         ///< wall-clock budget of the whole call (s), > 0
+  std::uint64_t seed = 0;        ///< the planner's random numbers come from Rng(seed)
+  double resolution = 1.0 / 32;  ///< largest Euclidean joint-space step between checked states
+  /// Largest joint-space length (Euclidean) of one tree extension; 0: 0.2 × the diagonal
+  /// of the active joints' box (OMPL's default for RRT-Connect).
+  double range = 0;
+  /// States the (conservative) primary checker calls colliding within this Euclidean joint
+  /// distance of the start or a goal are checked again by the exact checker, when there is
+  /// one: a start or goal close to an obstacle stays reachable.
+  double exact_recheck_radius = 0.3;
+  std::size_t max_nodes = 200000;  ///< both trees together; reaching it ends the search
+};
+
+/// Where a call's time went and how much work it did.
+struct PlanStats {
+  double total_s = 0;  ///< whole call, validation included
+  std::size_t nodes = 0;
+  std::size_t iterations = 0;
+  std::size_t edges_checked = 0;
+  std::size_t states_checked = 0;  ///< primary-checker states, endpoints' checks included
+  std::size_t exact_rechecks = 0;  ///< states the exact checker decided
+};
+
+struct MotionResult {
+  PlanStatus status = PlanStatus::kInvalidRequest;
+  std::string message;  ///< why, for every status but kSolved
+  std::vector<std::vector<double>> path;  ///< start ... goal, each full size dof()
+  int goal_index = -1;                    ///< which request goal the path reaches
+  std::uint64_t seed = 0;
+  PlanStats stats;
+};
+
+/// What a planner plans against: the robot, the primary (fast, conservative) checker and an
+/// optional exact checker for states near the start and goals. Both checkers must be set up
+/// for the same scene. Not owned.
+struct PlanningContext {
+  const robot::RobotModel* model = nullptr;
+  collision::CollisionChecker* checker = nullptr;
+  collision::CollisionChecker* exact = nullptr;  ///< may be null
+};
+
+struct SimplifySettings;
+struct SimplifyResult;
+
+class MotionPlanner {
+ public:
+  virtual ~MotionPlanner() = default;
+  /// Checks the request (sizes, finite values, limits, active joints, budget), the start and
+  /// goal states, then plans. Never throws for a bad request: the status says why.
+  MotionResult plan(const PlanningContext& ctx, const MotionRequest& req,
+                    const PlannerSettings& settings);
+  virtual std::string_view name() const = 0;
+  /// Post-processes a path of this planner: pickplan's simplify_path by default; the OMPL
+  /// adapter uses OMPL's PathSimplifier (for a like-for-like baseline).
+  virtual SimplifyResult simplify(const PlanningContext& ctx, std::span<const int> active_joints,
+                                  const std::vector<std::vector<double>>& path,
+                                  const SimplifySettings& settings);
+
+ protected:
+  /// Plans between a valid start and valid goals (`req.goals` holds only those; plan() maps
+  /// goal_index back to the caller's request). Fills path, status, message, stats.
+  virtual void do_plan(const PlanningContext& ctx, const MotionRequest& req,
+                       const PlannerSettings& settings, MotionResult& result) = 0;
+};
+
+/// "rrtc" (RRT-Connect); "ompl:NAME" for OMPL's planners (RRTConnect, RRTstar, BITstar,
+/// PRMstar, ...). Throws InputError naming the valid names for anything else.
+std::unique_ptr<MotionPlanner> make_planner(std::string_view name);
+/// Names make_planner accepts (OMPL ones with their prefix).
+std::vector<std::string> planner_names();
+
+/// Euclidean joint-space length of a path over the active joints (every joint when empty).
+double path_length(const robot::RobotModel& model, const std::vector<std::vector<double>>& path,
+                   std::span<const int> active_joints = {});
+
+/// Whether every edge of `path` is free at `resolution` (Euclidean step) for `checker`.
+bool path_is_free(collision::CollisionChecker& checker, const std::vector<std::vector<double>>& path,
+                  double resolution);
+
+}  // namespace pickplan::motion

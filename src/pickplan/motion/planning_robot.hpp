@@ -1,0 +1,37 @@
+#pragma once
+// A robot made ready for planning: its model, SRDF (groups, disabled collision pairs), link
+// bodies and the conservative sphere model the fast checker uses, built once and shared by
+// every query on that robot.
+#include <filesystem>
+#include <optional>
+#include <string_view>
+#include <vector>
+
+#include "pickplan/collision/checker.hpp"
+#include "pickplan/collision/sphere_model.hpp"
+#include "pickplan/robot/robot_model.hpp"
+#include "pickplan/robot/srdf.hpp"
+
+namespace pickplan::motion {
+
+struct PlanningRobot {
+  robot::RobotModel model;
+  std::optional<robot::Srdf> srdf;
+  collision::AllowedCollisionMatrix acm;  ///< the SRDF's disabled pairs
+  collision::RobotBodies links;           ///< collision meshes loaded, self pairs
+  collision::SphereModel spheres;         ///< generated from the collision geometry
+  double load_s = 0;                      ///< URDF, SRDF and meshes
+  double spheres_s = 0;                   ///< sphere model generation
+};
+
+/// Loads `urdf` (and `srdf` when not empty: its disabled collision pairs enter the ACM) and
+/// generates the sphere model from the collision geometry (nothing tuned per robot).
+/// Throws InputError on bad files.
+PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
+                                  const std::filesystem::path& srdf = {});
+
+/// q indices of a planning group's joints (SRDF groups); every joint for an empty name.
+/// Throws InputError for a group the SRDF lacks, or a named group without an SRDF.
+std::vector<int> group_active_joints(const PlanningRobot& robot, std::string_view group);
+
+}  // namespace pickplan::motion

@@ -1,0 +1,37 @@
+#pragma once
+// Path post-processing that keeps a path collision-free: vertex reduction, random
+// shortcuts, corner smoothing (every new edge checked at the resolution, with the same
+// exact re-check near the ends as the planner).
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "pickplan/motion/planner.hpp"
+
+namespace pickplan::motion {
+
+struct SimplifySettings {
+  double budget_s = 0.05;        ///< wall-clock budget (s); the path so far is returned then
+  std::uint64_t seed = 0;        ///< shortcut positions come from Rng(seed)
+  double resolution = 1.0 / 32;  ///< Euclidean joint-space step between checked states
+  int shortcut_failures = 60;    ///< stop shortcutting after this many misses in a row
+  int smooth_rounds = 4;         ///< corner-rounding passes (0: none)
+  double exact_recheck_radius = 0.3;  ///< as PlannerSettings::exact_recheck_radius
+};
+
+struct SimplifyResult {
+  std::vector<std::vector<double>> path;
+  double length_before = 0, length_after = 0;  ///< Euclidean, active joints
+  double time_s = 0;
+  std::size_t edges_checked = 0;
+  bool timed_out = false;  ///< the budget ended it early (the path is still valid)
+};
+
+/// A shorter, smoother path with the same ends; every edge free at `resolution` for the
+/// context's checker (re-checked exactly near the ends). Throws InputError for a path with
+/// fewer than 2 states or states of the wrong size.
+SimplifyResult simplify_path(const PlanningContext& ctx, std::span<const int> active_joints,
+                             const std::vector<std::vector<double>>& path,
+                             const SimplifySettings& settings = {});
+
+}  // namespace pickplan::motion
