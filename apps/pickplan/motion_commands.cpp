@@ -150,6 +150,10 @@ struct BenchOptions {
   std::size_t max_problems = 0;
   double verify = 0;
   double resolution = 1.0 / 32;
+  double range = 0;
+  int lazy_states = 8;
+  bool per_problem = false;
+  bool exact_checker = false;
 };
 
 json summary_json(const motion::BenchSummary& s) {
@@ -167,12 +171,32 @@ json summary_json(const motion::BenchSummary& s) {
           {"verify_failures", s.verify_failures}};
 }
 
-json run_json(const motion::BenchRun& r) {
-  json j = summary_json(r.overall);
-  j["planner"] = r.planner;
+json run_json(const motion::BenchRun& r, bool per_problem) {
   json scenes = json::object();
   for (const auto& [name, s] : r.scenes) scenes[name] = summary_json(s);
-  return {{"planner", r.planner}, {"overall", summary_json(r.overall)}, {"scenes", scenes}};
+  json j = {{"planner", r.planner}, {"overall", summary_json(r.overall)}, {"scenes", scenes}};
+  if (per_problem) {
+    json list = json::array();
+    for (const auto& p : r.records)
+      list.push_back({{"scene", p.scene},
+                      {"id", p.id},
+                      {"status", std::string(motion::to_string(p.status))},
+                      {"setup_s", p.setup_s},
+                      {"planning_time_s", p.plan_s},
+                      {"simplify_time_s", p.simplify_s},
+                      {"simplify_states_checked", p.simplify_states},
+                      {"time_parameterize_s", p.time_param_s},
+                      {"path_length_before", p.length_before},
+                      {"path_length_after", p.length_after},
+                      {"nodes", p.stats.nodes},
+                      {"iterations", p.stats.iterations},
+                      {"edges_checked", p.stats.edges_checked},
+                      {"states_checked", p.stats.states_checked},
+                      {"exact_rechecks", p.stats.exact_rechecks},
+                      {"verified", p.verified}});
+    j["problems"] = list;
+  }
+  return j;
 }
 
 void print_run(const char* title, const motion::BenchRun& r) {
@@ -203,6 +227,9 @@ int run_bench(const Globals& g, const BenchOptions& o) {
   s.plan.budget_s = o.budget;
   s.plan.seed = o.seed;
   s.plan.resolution = o.resolution;
+  s.plan.range = o.range;
+  s.plan.lazy_states = o.lazy_states;
+  s.exact_checker = o.exact_checker;
   s.max_problems = o.max_problems;
   s.verify_resolution = o.verify;
   if (::isatty(STDERR_FILENO))
@@ -212,7 +239,7 @@ int run_bench(const Globals& g, const BenchOptions& o) {
     };
   const auto rep = motion::run_motion_benchmark(robot, problems, s);
   if (!o.log.empty()) motion::write_ompl_benchmark_log(o.log, rep, s);
-  json out = run_json(rep.main);
+  json out = run_json(rep.main, o.per_problem);
   out["robot"] = rep.robot;
   out["spheres"] = robot.spheres.num_spheres();
   out["model_setup_s"] = robot.load_s + robot.spheres_s;
@@ -220,7 +247,7 @@ int run_bench(const Globals& g, const BenchOptions& o) {
   out["budget_s"] = o.budget;
   out["seed"] = o.seed;
   if (!baseline.empty()) {
-    out["baseline"] = run_json(rep.baseline);
+    out["baseline"] = run_json(rep.baseline, o.per_problem);
     const double b = rep.baseline.overall.median_planning_time_s;
     const double m = rep.main.overall.median_planning_time_s;
     out["speedup_median"] = m > 0 ? b / m : 0.0;
@@ -284,12 +311,19 @@ void add_motion_commands(CLI::App& app, Globals& g) {
   motion->add_option("--budget", bo->budget, "per-problem planning budget, s (default 10)");
   motion->add_option("--seed", bo->seed, "random seed (default 0)");
   motion->add_option("--resolution", bo->resolution, "edge check step, rad (default 1/32)");
+  motion->add_option("--range", bo->range,
+                     "longest tree extension, rad (default 0: 0.2 x the joint box diagonal)");
+  motion->add_option("--lazy-states", bo->lazy_states,
+                     "states an edge is checked at while the trees grow (default 8; 0: all)");
   motion->add_option("--max-problems", bo->max_problems,
                      "an even sample of this many problems (default: all)");
   motion->add_option("--verify", bo->verify,
                      "re-check every path with the exact checker at this step, rad (0: off)");
   motion->add_option("--log", bo->log, "write OMPL's benchmark log format here (Planner Arena)");
   motion->add_flag("--json", g.json, "machine-readable output");
+  motion->add_flag("--per-problem", bo->per_problem, "JSON: also every problem's record");
+  motion->add_flag("--exact-checker", bo->exact_checker,
+                   "plan on the exact FCL checker instead of the sphere checker");
   motion->footer(
       "Example:\n  tar -xjf panda_problems.tar.bz2 && pickplan bench motion --robot panda.urdf "
       "--srdf panda.srdf --problems problems --baseline ompl --json\n"

@@ -42,16 +42,49 @@ void CollisionChecker::in_collision_batch(std::span<const double> qs, std::span<
 bool CollisionChecker::motion_in_collision(std::span<const double> a, std::span<const double> b,
                                            double max_step, int* states_checked,
                                            StepNorm norm) {
+  const MotionCheckResult r = check_motion(a, b, {max_step, norm, 0});
+  if (states_checked) *states_checked = r.states_checked;
+  return r.collides;
+}
+
+const std::vector<int>& CollisionChecker::motion_order(int n) {
+  constexpr int kCached = 4096;  // longer motions get their order computed each time
+  std::vector<int>* order = &motion_order_long_;
+  if (n < kCached) {
+    if (motion_orders_.size() <= static_cast<std::size_t>(n)) motion_orders_.resize(n + 1);
+    order = &motion_orders_[n];
+    if (!order->empty()) return *order;
+  }
+  // Coarse-to-fine order: both ends, then the midpoints of ever finer halvings (fractions
+  // k / 2L, k odd), then any state the rounding skipped.
+  order->clear();
+  std::vector<char> seen(n, 0);
+  auto visit = [&](int i) {
+    if (!seen[i]) seen[i] = 1, order->push_back(i);
+  };
+  visit(0);
+  visit(n - 1);
+  for (long L = 1; L < n; L *= 2)
+    for (long k = 1; k < 2 * L; k += 2)
+      visit(static_cast<int>(std::lround(static_cast<double>(k) * (n - 1) / (2.0 * L))));
+  for (int i = 0; i < n; ++i) visit(i);
+  return *order;
+}
+
+CollisionChecker::MotionCheckResult CollisionChecker::check_motion(std::span<const double> a,
+                                                                   std::span<const double> b,
+                                                                   const MotionCheck& check) {
   if (a.size() != static_cast<std::size_t>(dof_) || b.size() != static_cast<std::size_t>(dof_))
     throw InputError("motion_in_collision: got " + std::to_string(a.size()) + " and " +
                      std::to_string(b.size()) + " joint values, the robot has " +
                      std::to_string(dof_));
   check_q(a, dof_, "motion_in_collision (start)");
   check_q(b, dof_, "motion_in_collision (goal)");
+  const double max_step = check.max_step;
   if (!(max_step > 0) || !std::isfinite(max_step))
     throw InputError("motion_in_collision: max_step must be a positive number (rad or m)");
   double span = 0;
-  if (norm == StepNorm::kMaxJoint) {
+  if (check.norm == StepNorm::kMaxJoint) {
     for (int j = 0; j < dof_; ++j) span = std::max(span, std::abs(b[j] - a[j]));
   } else {
     for (int j = 0; j < dof_; ++j) span += (b[j] - a[j]) * (b[j] - a[j]);
@@ -60,41 +93,32 @@ bool CollisionChecker::motion_in_collision(std::span<const double> a, std::span<
   const double segments = std::ceil(span / max_step);
   if (segments > 1e7)
     throw InputError("motion_in_collision: more than 10 million states; use a larger max_step");
+  MotionCheckResult r;
   const int n = static_cast<int>(segments) + 1;  // states, both ends included
-  // Coarse-to-fine order: both ends, then the midpoints of ever finer halvings (fractions
-  // k / 2L, k odd), then any state the rounding skipped.
-  motion_order_.clear();
-  motion_seen_.assign(n, 0);
-  auto visit = [&](int i) {
-    if (!motion_seen_[i]) motion_seen_[i] = 1, motion_order_.push_back(i);
-  };
-  visit(0);
-  visit(n - 1);
-  for (long L = 1; L < n; L *= 2)
-    for (long k = 1; k < 2 * L; k += 2)
-      visit(static_cast<int>(std::lround(static_cast<double>(k) * (n - 1) / (2.0 * L))));
-  for (int i = 0; i < n; ++i) visit(i);
-  int checked = 0;
-  bool hit = false;
+  r.states = n;
+  const std::vector<int>& order = motion_order(n);
+  const std::size_t limit =
+      check.max_states > 0 ? std::min<std::size_t>(order.size(), check.max_states) : order.size();
   constexpr int kBatch = 8;
   motion_qs_.resize(static_cast<std::size_t>(kBatch) * dof_);
   std::uint8_t out[kBatch];
-  for (std::size_t k = 0; k < motion_order_.size() && !hit; k += kBatch) {
-    const int m = static_cast<int>(std::min<std::size_t>(kBatch, motion_order_.size() - k));
+  for (std::size_t k = 0; k < limit && !r.collides; k += kBatch) {
+    const int m = static_cast<int>(std::min<std::size_t>(kBatch, limit - k));
     for (int i = 0; i < m; ++i) {
-      const double t = n > 1 ? static_cast<double>(motion_order_[k + i]) / (n - 1) : 0.0;
+      const double t = n > 1 ? static_cast<double>(order[k + i]) / (n - 1) : 0.0;
       for (int j = 0; j < dof_; ++j)
         motion_qs_[static_cast<std::size_t>(i) * dof_ + j] = a[j] + t * (b[j] - a[j]);
     }
     do_in_collision_batch(
         std::span<const double>(motion_qs_.data(), static_cast<std::size_t>(m) * dof_),
         std::span<std::uint8_t>(out, m));
-    checked += m;
-    for (int i = 0; i < m; ++i) hit |= out[i] != 0;
+    r.states_checked += m;
+    for (int i = 0; i < m; ++i) r.collides |= out[i] != 0;
   }
-  if (states_checked) *states_checked = checked;
-  return hit;
+  return r;
 }
+
+std::string CollisionChecker::describe_collision(std::span<const double>) { return {}; }
 
 void CollisionChecker::do_in_collision_batch(std::span<const double> qs,
                                              std::span<std::uint8_t> out) {

@@ -73,6 +73,27 @@ class CollisionChecker {
   bool motion_in_collision(std::span<const double> a, std::span<const double> b, double max_step,
                            int* states_checked = nullptr, StepNorm norm = StepNorm::kMaxJoint);
 
+  /// What collides at q, for messages ("panda_hand touches table/0"); empty when nothing
+  /// does, or when this checker cannot name it (the default).
+  virtual std::string describe_collision(std::span<const double> q);
+
+  struct MotionCheck {
+    double max_step = 1.0 / 32;  ///< rad or m, in `norm`
+    StepNorm norm = StepNorm::kMaxJoint;
+    /// Check at most this many states, the first ones of the coarse-to-fine order (0: all):
+    /// a cheap first look for lazy planners, which check the rest later.
+    int max_states = 0;
+  };
+  struct MotionCheckResult {
+    bool collides = false;  ///< a checked state collides
+    int states_checked = 0;
+    int states = 0;  ///< states of the motion at max_step, both ends included
+    bool complete() const { return collides || states_checked == states; }
+  };
+  /// motion_in_collision with the settings in a struct and the counts returned.
+  MotionCheckResult check_motion(std::span<const double> a, std::span<const double> b,
+                                 const MotionCheck& check);
+
  protected:
   explicit CollisionChecker(int dof) : dof_(dof) {}
   virtual bool do_in_collision(std::span<const double> q) = 0;
@@ -81,9 +102,11 @@ class CollisionChecker {
 
  private:
   int dof_;
-  std::vector<double> motion_qs_;  // motion_in_collision scratch, reused
-  std::vector<char> motion_seen_;
-  std::vector<int> motion_order_;
+  /// The coarse-to-fine visiting order of a motion of n states (cached per n).
+  const std::vector<int>& motion_order(int n);
+  std::vector<double> motion_qs_;  // check_motion scratch, reused
+  std::vector<std::vector<int>> motion_orders_;  // index: number of states
+  std::vector<int> motion_order_long_;
 };
 
 }  // namespace pickplan::collision

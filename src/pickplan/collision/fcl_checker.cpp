@@ -13,6 +13,7 @@
 
 #include <limits>
 #include <map>
+#include <optional>
 
 #include "pickplan/core/error.hpp"
 
@@ -121,14 +122,33 @@ struct FclChecker::Impl {
     set_scene(scene);
   }
 
+  // Scenes are checked at once and built on the first query that needs them: a planner
+  // whose fast checker decides everything never pays for the FCL objects.
   void set_scene(const Scene& scene) {
-    rb = add_attached_bodies(links, model, scene);
-    body_objects.clear();
-    for (const Body& b : rb.bodies) {
-      auto& objs = body_objects.emplace_back();
-      for (const Shape& sh : b.shapes)
-        objs.push_back(std::make_unique<fcl::CollisionObjectd>(make_geometry(sh, cache)));
+    for (std::size_t o = 0; o < scene.objects.size(); ++o)
+      for (std::size_t k = 0; k < scene.objects[o].shapes.size(); ++k)
+        validate(scene.objects[o].shapes[k],
+                 "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
+    RobotBodies next = add_attached_bodies(links, model, scene);  // throws on bad attachments
+    const bool robot_changes = !built || attached_before || !scene.attached.empty();
+    if (robot_changes) rb = std::move(next);
+    pending = scene;
+    rebuild_bodies = rebuild_bodies || robot_changes;
+    attached_before = !scene.attached.empty();
+    built = true;
+  }
+  void ensure() {
+    if (!pending) return;
+    if (rebuild_bodies) {
+      body_objects.clear();
+      for (const Body& b : rb.bodies) {
+        auto& objs = body_objects.emplace_back();
+        for (const Shape& sh : b.shapes)
+          objs.push_back(std::make_unique<fcl::CollisionObjectd>(make_geometry(sh, cache)));
+      }
+      rebuild_bodies = false;
     }
+    const Scene& scene = *pending;
     env.clear();
     env_objects.clear();
     env_names.clear();
@@ -137,7 +157,6 @@ struct FclChecker::Impl {
     for (std::size_t o = 0; o < scene.objects.size(); ++o)
       for (std::size_t k = 0; k < scene.objects[o].shapes.size(); ++k) {
         const Shape& sh = scene.objects[o].shapes[k];
-        validate(sh, "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
         auto obj = std::make_unique<fcl::CollisionObjectd>(make_geometry(sh, cache),
                                                            fcl::Transform3d(sh.pose.matrix()));
         obj->computeAABB();
@@ -148,9 +167,13 @@ struct FclChecker::Impl {
       }
     if (!raw.empty()) env.registerObjects(raw);
     env.setup();
+    pending.reset();
   }
+  std::optional<Scene> pending;
+  bool built = false, attached_before = false, rebuild_bodies = false;
 
   void update(std::span<const double> q) {
+    ensure();
     robot::forward_kinematics(model, data, q);
     for (std::size_t b = 0; b < rb.bodies.size(); ++b) {
       const Pose& T = data.link_poses[rb.bodies[b].link];
@@ -244,6 +267,11 @@ std::pair<std::string, std::string> FclChecker::first_contact(std::span<const do
     throw InputError("first_contact: wrong number of joint values");
   impl_->update(q);
   return impl_->first_contact();
+}
+
+std::string FclChecker::describe_collision(std::span<const double> q) {
+  const auto [a, b] = first_contact(q);
+  return a.empty() ? std::string() : a + " touches " + b;
 }
 
 DistanceResult FclChecker::distance(std::span<const double> q) {

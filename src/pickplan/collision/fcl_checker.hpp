@@ -46,6 +46,9 @@ class FclChecker final : public CollisionChecker {
   /// (each as enabled in the settings); 0 when something touches.
   DistanceResult distance(std::span<const double> q);
 
+  /// "body touches other" for the first colliding pair at q, or empty.
+  std::string describe_collision(std::span<const double> q) override;
+
   /// The first colliding pair at q as (body, other) names like distance(), or empty strings.
   std::pair<std::string, std::string> first_contact(std::span<const double> q);
 

@@ -300,10 +300,16 @@ MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_v
     const int qi = q_index(jn, f + ".joint_name", jn.Scalar());
     if (qi >= 0) r.goal[qi] = v;
   }
-  for (int i = 0; i < model.dof(); ++i)
+  // MoveIt's joint constraints bind the joints they name; the others keep their start values.
+  for (int i = 0; i < model.dof(); ++i) {
     if (std::isnan(r.goal[i]))
-      c.fail(jc, "goal_constraints[0].joint_constraints",
-             "joint '" + model.joints[model.q_joints[i]].name + "' has no goal position");
+      r.goal[i] = r.start[i];
+    else
+      r.goal_joints.push_back(i);
+  }
+  if (r.goal_joints.empty())
+    c.fail(jc, "goal_constraints[0].joint_constraints",
+           "names no moving joint of robot '" + model.name + "'");
   return r;
 }
 

@@ -27,13 +27,16 @@ struct MotionPlanRequest {
   double allowed_planning_time = 0;  ///< s, 0 when absent
   std::vector<double> start;         ///< size model.dof(), in q order
   std::vector<double> goal;          ///< size model.dof(), in q order
+  std::vector<int> goal_joints;      ///< q indices the goal constraints name (sorted)
 };
 
 /// Reads a MoveIt MotionPlanRequest YAML file for `model`: `start_state.joint_state`
 /// (name/position lists) and `goal_constraints[0].joint_constraints` (joint_name/position).
-/// Joints of the model that are not moving (fixed in this URDF) are ignored; a name the model
-/// does not know, a moving joint missing from the start or the goal, mismatched list lengths
-/// and NaN are InputErrors naming the file, line and field.
+/// Joints of the model that are not moving (fixed in this URDF) are ignored; moving joints the
+/// goal does not name keep their start values (MoveIt's constraints bind only the joints they
+/// name). A name the model does not know, a moving joint missing from the start, a goal naming
+/// no moving joint, mismatched list lengths and NaN are InputErrors naming the file, line and
+/// field.
 MotionPlanRequest load_motion_plan_request(const std::filesystem::path& path,
                                            const robot::RobotModel& model);
 MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_view name,

@@ -329,12 +329,29 @@ struct SphereChecker::Impl {
         from[a] = std::clamp(static_cast<int>(std::floor((c[a] - r - lo) / h)), 1, n - 2);
         to[a] = std::clamp(static_cast<int>(std::floor((c[a] + r - lo) / h)), 1, n - 2);
       }
-      for (int k = from[2]; k <= to[2]; ++k)
-        for (int j = from[1]; j <= to[1]; ++j)
-          for (int i = from[0]; i <= to[0]; ++i)
-            if (within(O, Vec3(lo + (i + 0.5) * h, lo + (j + 0.5) * h, lo + (k + 0.5) * h),
-                       reach_cell))
-              at(i, j, k)[o / 64] |= 1ull << (o % 64);
+      // Blocks of kBlock³ cells first: the distance to a convex obstacle is 1-Lipschitz, so a
+      // block whose centre is within reach_cell − delta lists the obstacle in every cell, one
+      // farther than reach_cell + delta in none (delta: the block's half diagonal less a
+      // cell's, grown a little against rounding); only the blocks between test each cell.
+      constexpr int kBlock = 4;
+      const double delta = 0.5 * std::sqrt(3.0) * h * (kBlock - 1) * (1 + 1e-9) + 1e-9;
+      const auto centre = [&](double i, double j, double k) {
+        return Vec3(lo + (i + 0.5) * h, lo + (j + 0.5) * h, lo + (k + 0.5) * h);
+      };
+      for (int k0 = from[2]; k0 <= to[2]; k0 += kBlock)
+        for (int j0 = from[1]; j0 <= to[1]; j0 += kBlock)
+          for (int i0 = from[0]; i0 <= to[0]; i0 += kBlock) {
+            const int k1 = std::min(to[2], k0 + kBlock - 1), j1 = std::min(to[1], j0 + kBlock - 1),
+                      i1 = std::min(to[0], i0 + kBlock - 1);
+            const Vec3 bc = centre(0.5 * (i0 + i1), 0.5 * (j0 + j1), 0.5 * (k0 + k1));
+            if (!within(O, bc, reach_cell + delta)) continue;
+            const bool all = reach_cell > delta && within(O, bc, reach_cell - delta);
+            for (int k = k0; k <= k1; ++k)
+              for (int j = j0; j <= j1; ++j)
+                for (int i = i0; i <= i1; ++i)
+                  if (all || within(O, centre(i, j, k), reach_cell))
+                    at(i, j, k)[o / 64] |= 1ull << (o % 64);
+          }
     }
     body_reach.assign(bodies.size() * words, 0);
     for (std::size_t b = 0; b < bodies.size(); ++b)
@@ -370,7 +387,8 @@ struct SphereChecker::Impl {
     merged_pairs = n;
   }
 
-  void set_scene(const Scene& scene) {
+  // The robot side: bodies (links and attached objects), spheres, self pairs and tables.
+  void set_robot(const Scene& scene) {
     bodies.clear();
     groups.clear();
     sx.clear(), sy.clear(), sz.clear(), sr.clear();
@@ -378,7 +396,6 @@ struct SphereChecker::Impl {
     pairs.clear();
     pair_table.clear();
     tables.clear();
-    obstacles.clear();
     for (const PairTable& t : spheres.pair_tables) {
       detail::KTable k;
       k.dims = static_cast<int>(t.q.size());
@@ -454,34 +471,6 @@ struct SphereChecker::Impl {
       pair_table = std::move(t2);
       merge_exact_tables(static_cast<int>(std::count_if(order.begin(), order.end(), exact)));
     }
-    if (settings.checks.environment)
-      for (std::size_t o = 0; o < scene.objects.size(); ++o)
-        for (std::size_t k = 0; k < scene.objects[o].shapes.size(); ++k) {
-          const Shape& sh = scene.objects[o].shapes[k];
-          validate(sh, "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
-          add_obstacle(sh);
-        }
-    // Per body, the obstacles its bounding sphere can reach in some configuration: its centre
-    // stays within `reach` of the root frame's origin (joint offsets and prismatic strokes up
-    // the chain, plus its offset in the link frame).
-    body_obstacle_begin.assign(1, 0);
-    body_obstacles.clear();
-    std::vector<double> body_reach_m;
-    for (const detail::KBody& B : bodies) {
-      double reach = Vec3(B.bc[0], B.bc[1], B.bc[2]).norm();
-      for (int l = B.link; model.links[l].parent_joint >= 0;
-           l = model.joints[model.links[l].parent_joint].parent_link)
-        reach += joint_offset_bound(model, model.links[l].parent_joint);
-      for (std::size_t o = 0; o < obstacles.size(); ++o) {
-        const detail::KObstacle& O = obstacles[o];
-        const double centre = Vec3(O.bc[0], O.bc[1], O.bc[2]).norm();
-        if (centre - O.br - B.br <= reach * (1 + 1e-6) + 1e-6)
-          body_obstacles.push_back(static_cast<int>(o));
-      }
-      body_obstacle_begin.push_back(static_cast<int>(body_obstacles.size()));
-      body_reach_m.push_back(reach);
-    }
-    build_grid(body_reach_m);
     constexpr int W = detail::kLanes;
     // The kernel loads eight floats from any sphere, coarse sphere or group index: pad.
     num_fine = sr.size();
@@ -517,14 +506,6 @@ struct SphereChecker::Impl {
     data.num_pairs = static_cast<int>(pairs.size() / 2);
     data.pair_table = pair_table.data();
     data.tables = tables.data();
-    data.obstacles = obstacles.data();
-    data.num_obstacles = static_cast<int>(obstacles.size());
-    data.body_obstacle_begin = body_obstacle_begin.data();
-    data.body_obstacles = body_obstacles.data();
-    data.grid = grid.empty() ? nullptr : grid.data();
-    data.body_reach = body_reach.data();
-    data.grid_n = grid_n, data.grid_words = grid_words;
-    data.grid_lo = grid_lo, data.grid_inv = grid_inv;
     data.merged = merged_free.empty() ? nullptr : &merged;
     data.merged_pairs = merged_free.empty() ? 0 : merged_pairs;
     data.gx = gx.data(), data.gy = gy.data(), data.gz = gz.data(), data.gr = gr.data();
@@ -541,6 +522,57 @@ struct SphereChecker::Impl {
     scratch.coarse_ready = coarse_ready.data();
     scratch.group_ready = group_ready.data();
   }
+
+  // The scene side: obstacles, which bodies can reach which, and the obstacle grid.
+  void set_obstacles(const Scene& scene) {
+    for (std::size_t o = 0; o < scene.objects.size(); ++o)  // all checked before any change
+      for (std::size_t k = 0; k < scene.objects[o].shapes.size(); ++k)
+        validate(scene.objects[o].shapes[k],
+                 "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
+    obstacles.clear();
+    if (settings.checks.environment)
+      for (const SceneObject& obj : scene.objects)
+        for (const Shape& sh : obj.shapes) add_obstacle(sh);
+    // Per body, the obstacles its bounding sphere can reach in some configuration: its centre
+    // stays within `reach` of the root frame's origin (joint offsets and prismatic strokes up
+    // the chain, plus its offset in the link frame).
+    body_obstacle_begin.assign(1, 0);
+    body_obstacles.clear();
+    std::vector<double> body_reach_m;
+    for (const detail::KBody& B : bodies) {
+      double reach = Vec3(B.bc[0], B.bc[1], B.bc[2]).norm();
+      for (int l = B.link; model.links[l].parent_joint >= 0;
+           l = model.joints[model.links[l].parent_joint].parent_link)
+        reach += joint_offset_bound(model, model.links[l].parent_joint);
+      for (std::size_t o = 0; o < obstacles.size(); ++o) {
+        const detail::KObstacle& O = obstacles[o];
+        const double centre = Vec3(O.bc[0], O.bc[1], O.bc[2]).norm();
+        if (centre - O.br - B.br <= reach * (1 + 1e-6) + 1e-6)
+          body_obstacles.push_back(static_cast<int>(o));
+      }
+      body_obstacle_begin.push_back(static_cast<int>(body_obstacles.size()));
+      body_reach_m.push_back(reach);
+    }
+    build_grid(body_reach_m);
+    data.obstacles = obstacles.data();
+    data.num_obstacles = static_cast<int>(obstacles.size());
+    data.body_obstacle_begin = body_obstacle_begin.data();
+    data.body_obstacles = body_obstacles.data();
+    data.grid = grid.empty() ? nullptr : grid.data();
+    data.body_reach = body_reach.data();
+    data.grid_n = grid_n, data.grid_words = grid_words;
+    data.grid_lo = grid_lo, data.grid_inv = grid_inv;
+  }
+
+  // Robot-side data depends on the scene only through attached objects: rebuilt when the
+  // new or the previous scene has some, else only the obstacles are replaced.
+  void set_scene(const Scene& scene) {
+    if (!robot_built || attached_before || !scene.attached.empty()) set_robot(scene);
+    robot_built = true;
+    attached_before = !scene.attached.empty();
+    set_obstacles(scene);
+  }
+  bool robot_built = false, attached_before = false;
 
   void run(const double* qs, int n, std::uint8_t* out) {
     if (isa == 2)

@@ -38,9 +38,11 @@ std::vector<BenchProblem> find_bench_problems(const fs::path& dir, const std::st
     if (!fs::is_regular_file(req, ec)) continue;
     BenchProblem p;
     p.scene = it->path().parent_path().filename().string();
-    const std::string suffix = "_" + robot_name;
-    if (p.scene.size() > suffix.size() && p.scene.ends_with(suffix)) {
-      p.scene.resize(p.scene.size() - suffix.size());
+    // MBM folders are <scene>_<robot tag>: "box_panda", "box_ur5" (robot "ur5_robotiq85").
+    const auto us = p.scene.rfind('_');
+    if (us != std::string::npos && us + 1 < p.scene.size() &&
+        robot_name.starts_with(p.scene.substr(us + 1))) {
+      p.scene.resize(us);
       p.for_robot = true;
     }
     p.id = m[1].str();
@@ -108,6 +110,7 @@ ProblemRecord run_one(const robot::RobotModel& model, Checkers& c, MotionPlanner
   ss.resolution = s.plan.resolution;
   const SimplifyResult sr = planner.simplify(ctx, mr.active_joints, r.path, ss);
   rec.simplify_s = sr.time_s;
+  rec.simplify_states = sr.states_checked;
   rec.length_before = sr.length_before;
   rec.length_after = sr.length_after;
   if (s.time_parameterize) {
@@ -130,7 +133,7 @@ BenchRun run_planner(const robot::RobotModel& model, Checkers& c, const std::str
   auto planner = make_planner(name);
   run.planner = std::string(planner->name());
   for (const BenchProblem* p : problems) {
-    run.records.push_back(run_one(model, c, *planner, baseline, *p, s));
+    run.records.push_back(run_one(model, c, *planner, baseline || s.exact_checker, *p, s));
     if (s.progress) s.progress(done_before + run.records.size(), total);
   }
   std::vector<const ProblemRecord*> all;
@@ -184,7 +187,10 @@ BenchReport run_motion_benchmark(const PlanningRobot& robot,
   const std::size_t n = problems.size();
   const std::size_t k = s.max_problems == 0 ? n : std::min(n, s.max_problems);
   for (std::size_t i = 0; i < k; ++i) chosen.push_back(&problems[i * n / k]);
-  Checkers c{collision::SphereChecker(model, robot.spheres, collision::Scene{}, robot.acm),
+  collision::SphereCheckerSettings sphere_settings;
+  sphere_settings.grid_cell = s.sphere_grid_cell;
+  Checkers c{collision::SphereChecker(model, robot.spheres, collision::Scene{}, robot.acm,
+                                      sphere_settings),
              collision::FclChecker(model, robot.links, collision::Scene{})};
   const std::size_t total = chosen.size() * (s.baseline.empty() ? 1 : 2);
   rep.main = run_planner(model, c, s.planner, false, chosen, s, 0, total);

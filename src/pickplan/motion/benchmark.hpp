@@ -21,14 +21,14 @@ struct BenchProblem {
   std::string id;                    ///< "NNNN"
   std::filesystem::path scene_file;  ///< MoveIt PlanningScene YAML
   std::filesystem::path request_file;  ///< MoveIt MotionPlanRequest YAML
-  bool for_robot = false;  ///< its folder is named `<scene>_<robot name>`
+  bool for_robot = false;  ///< its folder is named `<scene>_<tag>`, robot_name starting with tag
 };
 
 /// Problems under `dir`: every `sceneNNNN.yaml` with a `requestNNNN.yaml` beside it, in
 /// `dir` itself or one or two folder levels below (the MBM tarballs' `problems/<scene>_<robot>/`
-/// layout). The scene type is the folder name with a trailing `_<robot name>` removed; when
-/// some folders carry that suffix, only those are taken (a folder holding several robots'
-/// problems).
+/// layout). A folder named `<scene>_<tag>` whose tag begins `robot_name` ("box_ur5" for
+/// "ur5_robotiq85") is for this robot and its scene type is `<scene>`; when some folders are
+/// for this robot, only those are taken (a folder holding several robots' problems).
 /// Sorted by scene, then id. Throws InputError when `dir` is not a folder or holds none.
 std::vector<BenchProblem> find_bench_problems(const std::filesystem::path& dir,
                                               const std::string& robot_name);
@@ -39,6 +39,11 @@ struct BenchSettings {
   PlannerSettings plan;  ///< budget_s is per problem
   std::vector<int> active_joints;  ///< q indices that move (empty: all)
   double simplify_budget_s = 1.0;
+  /// The sphere checker's obstacle grid cell (SphereCheckerSettings::grid_cell); 0: no grid
+  /// (its build, per scene, costs more than it saves in one query).
+  double sphere_grid_cell = 0;
+  /// The planner on the exact FCL checker instead of the sphere checker (as the baseline).
+  bool exact_checker = false;
   bool time_parameterize = true;
   /// Re-check every returned path with the exact checker at this Euclidean step (rad);
   /// 0: no re-check.
@@ -58,6 +63,7 @@ struct ProblemRecord {
   double length_before = 0, length_after = 0;
   double duration_s = 0;  ///< trajectory duration
   bool verified = true;   ///< the exact fine re-check found the path free (or none was run)
+  std::size_t simplify_states = 0;  ///< states the simplifier checked
   PlanStats stats;
 };
 

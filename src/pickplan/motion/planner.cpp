@@ -89,6 +89,13 @@ bool state_collides(const PlanningContext& ctx, std::span<const double> q) {
   return ctx.exact ? ctx.exact->in_collision(q) : true;
 }
 
+/// " (what touches what)" when a checker can say, else "".
+std::string collision_detail(const PlanningContext& ctx, std::span<const double> q) {
+  std::string d = ctx.exact ? ctx.exact->describe_collision(q) : std::string();
+  if (d.empty()) d = ctx.checker->describe_collision(q);
+  return d.empty() ? d : " (" + d + ")";
+}
+
 std::string request_problem(const PlanningContext& ctx, const MotionRequest& req,
                             const PlannerSettings& s) {
   const robot::RobotModel& m = *ctx.model;
@@ -98,6 +105,7 @@ std::string request_problem(const PlanningContext& ctx, const MotionRequest& req
     return "resolution must be a positive number of radians";
   if (!(s.range >= 0) || !std::isfinite(s.range)) return "range must be >= 0 (0: default)";
   if (s.max_nodes < 2) return "max_nodes must be at least 2";
+  if (s.lazy_states < 0) return "lazy_states must be >= 0 (0: no lazy edge checks)";
   std::vector<char> seen(m.dof(), 0);
   for (int qi : req.active_joints) {
     if (qi < 0 || qi >= m.dof())
@@ -145,7 +153,8 @@ MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest
         !p.empty())
       return finish(PlanStatus::kInvalidGoal, p);
   if (state_collides(ctx, req.start))
-    return finish(PlanStatus::kInvalidStart, "the start configuration is in collision");
+    return finish(PlanStatus::kInvalidStart,
+                  "the start configuration is in collision" + collision_detail(ctx, req.start));
   MotionRequest valid;
   valid.start = req.start;
   valid.active_joints = req.active_joints;
@@ -156,9 +165,10 @@ MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest
       goal_map.push_back(static_cast<int>(g));
     }
   if (valid.goals.empty())
-    return finish(PlanStatus::kInvalidGoal, req.goals.size() == 1
-                                                ? "the goal configuration is in collision"
-                                                : "every goal configuration is in collision");
+    return finish(PlanStatus::kInvalidGoal,
+                  req.goals.size() == 1
+                      ? "the goal configuration is in collision" + collision_detail(ctx, req.goals[0])
+                      : "every goal configuration is in collision");
   PlannerSettings s = settings;
   s.budget_s = std::max(1e-9, settings.budget_s - watch.seconds());
   do_plan(ctx, valid, s, r);

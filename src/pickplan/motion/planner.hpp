@@ -40,14 +40,20 @@ struct PlannerSettings {
   double budget_s = 1.0;         ///< wall-clock budget of the whole call (s), > 0
   std::uint64_t seed = 0;        ///< the planner's random numbers come from Rng(seed)
   double resolution = 1.0 / 32;  ///< largest Euclidean joint-space step between checked states
-  /// Largest joint-space length (Euclidean) of one tree extension; 0: 0.2 × the diagonal
-  /// of the active joints' box (OMPL's default for RRT-Connect).
+  /// Largest joint-space length (Euclidean) of one tree extension; 0: 1 rad, or 0.2 × the
+  /// diagonal of the active joints' box when that is shorter (OMPL's default). On the MBM
+  /// Panda problems 1 rad halves the median and cuts the 95th percentile 6× against
+  /// OMPL's 2.6 rad (docs/BENCHMARKS.md).
   double range = 0;
   /// States the (conservative) primary checker calls colliding within this Euclidean joint
   /// distance of the start or a goal are checked again by the exact checker, when there is
   /// one: a start or goal close to an obstacle stays reachable.
   double exact_recheck_radius = 0.3;
   std::size_t max_nodes = 200000;  ///< both trees together; reaching it ends the search
+  /// Lazy edge checks while the trees grow: an edge is checked at its first lazy_states
+  /// coarse-to-fine states, and in full only once it lies on a path between the trees
+  /// (0: every edge in full at once). Returned paths are always checked in full.
+  int lazy_states = 8;
 };
 
 /// Where a call's time went and how much work it did.
@@ -58,6 +64,7 @@ struct PlanStats {
   std::size_t edges_checked = 0;
   std::size_t states_checked = 0;  ///< primary-checker states, endpoints' checks included
   std::size_t exact_rechecks = 0;  ///< states the exact checker decided
+  std::size_t lazy_removed = 0;    ///< tree nodes removed when their lazy edge failed in full
 };
 
 struct MotionResult {

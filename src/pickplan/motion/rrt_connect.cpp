@@ -2,6 +2,9 @@
 // toward random samples in turn, the other tree greedily connecting to each new state.
 // Trees are flat arrays reused across calls (no allocation once they have grown to a
 // problem's size); edges are checked coarse to fine, eight states per checker batch.
+// Lazy edges (PlannerSettings::lazy_states): while the trees grow, an edge is checked at its
+// first coarse-to-fine states only; when the trees meet, every edge of the path is checked
+// in full, and a node whose edge fails is removed with its subtree before the search goes on.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,6 +13,7 @@
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/rng.hpp"
 #include "pickplan/motion/detail/joint_space.hpp"
+#include "pickplan/motion/detail/kd_tree.hpp"
 #include "pickplan/motion/detail/planners.hpp"
 #include "pickplan/motion/detail/recheck_checker.hpp"
 
@@ -17,30 +21,54 @@ namespace pickplan::motion::detail {
 namespace {
 
 using StepNorm = collision::CollisionChecker::StepNorm;
+constexpr double kDefaultRange = 1.0;  // rad; see PlannerSettings::range
 
 struct Tree {
   int dof = 0;
   std::vector<double> q;    // node i at q[i * dof]
   std::vector<int> parent;  // -1 for a root
   std::vector<int> root;    // index of the root (goal) a node descends from
-  void clear(int n) {
+  std::vector<char> verified;  // the edge from the parent was checked in full
+  std::vector<char> dead;      // removed (its edge, or an ancestor's, collides)
+  KdTree kd;                   // over the active joints, when none is continuous
+  std::vector<double> active;  // scratch: a state's active coordinates
+  void clear(int n, const JointSpace& sp) {
     dof = n;
+    kd.clear(static_cast<int>(sp.active.size()));
+    active.resize(sp.active.size());
     q.clear();
     parent.clear();
     root.clear();
+    verified.clear();
+    dead.clear();
   }
   int size() const { return static_cast<int>(parent.size()); }
   const double* at(int i) const { return q.data() + static_cast<std::size_t>(i) * dof; }
-  int add(const double* x, int par) {
+  int add(const JointSpace& sp, const double* x, int par, bool full) {
+    if (!sp.any_wraps) kd.insert(project(sp, x));
     q.insert(q.end(), x, x + dof);
     parent.push_back(par);
     root.push_back(par < 0 ? size() - 1 : root[par]);
+    verified.push_back(full || par < 0);
+    dead.push_back(0);
     return size() - 1;
   }
-  int nearest(const JointSpace& sp, const double* x) const {
-    int best = 0;
+  /// Removes node i and its subtree (children come after their parents).
+  void kill(int i) {
+    dead[i] = 1;
+    for (int k = i + 1; k < size(); ++k)
+      if (parent[k] >= 0 && dead[parent[k]]) dead[k] = 1;
+  }
+  const double* project(const JointSpace& sp, const double* x) {
+    for (std::size_t k = 0; k < sp.active.size(); ++k) active[k] = x[sp.active[k]];
+    return active.data();
+  }
+  int nearest(const JointSpace& sp, const double* x) {
+    if (!sp.any_wraps) return kd.nearest(project(sp, x), [this](int i) { return dead[i] != 0; });
+    int best = -1;
     double bd = std::numeric_limits<double>::infinity();
     for (int i = 0; i < size(); ++i) {
+      if (dead[i]) continue;
       const double d = sp.distance(at(i), x);
       if (d < bd) bd = d, best = i;
     }
@@ -63,18 +91,18 @@ class RrtConnect final : public MotionPlanner {
     checker.add_anchor(req.start);
     for (const auto& g : req.goals) checker.add_anchor(g);
     const int n = space.dof;
-    const double range = s.range > 0 ? s.range : 0.2 * space.extent();
-    Run run{space, checker, s.resolution, range, r.stats};
-    trees_[0].clear(n);
-    trees_[1].clear(n);
-    trees_[0].add(req.start.data(), -1);
-    for (const auto& g : req.goals) trees_[1].add(g.data(), -1);
+    const double range = s.range > 0 ? s.range : std::min(kDefaultRange, 0.2 * space.extent());
+    Run run{space, checker, s.resolution, range, s.lazy_states, r.stats};
+    trees_[0].clear(n, space);
+    trees_[1].clear(n, space);
+    trees_[0].add(space, req.start.data(), -1, true);
+    for (const auto& g : req.goals) trees_[1].add(space, g.data(), -1, true);
     sample_.resize(n);
     step_.resize(n);
 
     // A straight line to a goal first: free problems need no tree.
     for (int g = 0; g < trees_[1].size(); ++g)
-      if (run.edge_free(trees_[0].at(0), trees_[1].at(g))) {
+      if (run.edge_free(trees_[0].at(0), trees_[1].at(g), true)) {
         finish(space, 0, g, r);
         checker_stats(checker, r);
         return;
@@ -93,17 +121,21 @@ class RrtConnect final : public MotionPlanner {
       Tree& a = trees_[cur];
       Tree& b = trees_[1 - cur];
       const int na = a.nearest(space, sample_.data());
-      if (extend(run, a, na, sample_.data()) != Extend::kTrapped) {
+      if (na >= 0 && extend(run, a, na, sample_.data()) != Extend::kTrapped) {
         const int added = a.size() - 1;
         const double* target = a.at(added);
         int from = b.nearest(space, target);
-        Extend e;
-        while ((e = extend(run, b, from, target)) == Extend::kAdvanced) from = b.size() - 1;
+        Extend e = Extend::kTrapped;
+        while (from >= 0 && (e = extend(run, b, from, target)) == Extend::kAdvanced)
+          from = b.size() - 1;
         if (e == Extend::kReached) {
           const int nb = b.size() - 1;
-          finish(space, cur == 0 ? added : nb, cur == 0 ? nb : added, r);
-          checker_stats(checker, r);
-          return;
+          const int ia = cur == 0 ? added : nb, ib = cur == 0 ? nb : added;
+          if (verify(run, ia, ib)) {
+            finish(space, ia, ib, r);
+            checker_stats(checker, r);
+            return;
+          }
         }
       }
       cur = 1 - cur;
@@ -118,15 +150,18 @@ class RrtConnect final : public MotionPlanner {
     const JointSpace& space;
     RecheckChecker& checker;
     double resolution, range;
+    int lazy_states;
     PlanStats& stats;
-    bool edge_free(const double* a, const double* b) {
-      int states = 0;
+    bool complete = false;  // the last edge_free checked every state
+    /// Whether the motion a → b is free: in full, or (lazy) at its first lazy_states states.
+    bool edge_free(const double* a, const double* b, bool full) {
       const int n = space.dof;
       ++stats.edges_checked;
-      const bool hit = checker.motion_in_collision(std::span<const double>(a, n),
-                                                   std::span<const double>(b, n), resolution,
-                                                   &states, StepNorm::kEuclidean);
-      return !hit;
+      const auto r = checker.check_motion(
+          std::span<const double>(a, n), std::span<const double>(b, n),
+          {resolution, StepNorm::kEuclidean, full ? 0 : lazy_states});
+      complete = r.complete();
+      return !r.collides;
     }
   };
 
@@ -136,10 +171,29 @@ class RrtConnect final : public MotionPlanner {
     const double d = run.space.distance(q, target);
     const bool reach = d <= run.range;
     run.space.interpolate(q, target, reach ? 1.0 : run.range / d, step_.data());
-    if (!run.edge_free(q, step_.data())) return Extend::kTrapped;
+    if (!run.edge_free(q, step_.data(), run.lazy_states <= 0)) return Extend::kTrapped;
     run.space.normalize(step_.data());
-    t.add(step_.data(), from);
+    t.add(run.space, step_.data(), from, run.complete);
     return reach ? Extend::kReached : Extend::kAdvanced;
+  }
+
+  /// Checks every lazily checked edge from start-tree node ia and goal-tree node ib to their
+  /// roots in full; removes the node below the first edge that collides (false).
+  bool verify(Run& run, int ia, int ib) {
+    for (int t = 0; t < 2; ++t) {
+      Tree& tree = trees_[t];
+      for (int i = t == 0 ? ia : ib; tree.parent[i] >= 0; i = tree.parent[i]) {
+        if (tree.verified[i]) continue;
+        std::copy(tree.at(i), tree.at(i) + run.space.dof, step_.begin());
+        run.space.unwrap_towards(tree.at(tree.parent[i]), step_.data());
+        if (!run.edge_free(tree.at(tree.parent[i]), step_.data(), true)) {
+          tree.kill(i);
+          return false;
+        }
+        tree.verified[i] = 1;
+      }
+    }
+    return true;
   }
 
   /// Path from the start-tree node `ia` to the goal-tree node `ib`.
@@ -161,6 +215,9 @@ class RrtConnect final : public MotionPlanner {
     r.status = PlanStatus::kSolved;
     r.message.clear();
     r.stats.nodes = static_cast<std::size_t>(trees_[0].size() + trees_[1].size());
+    r.stats.lazy_removed = 0;
+    for (const Tree& t : trees_)
+      for (char d : t.dead) r.stats.lazy_removed += d != 0;
   }
 
   static void checker_stats(const RecheckChecker& c, MotionResult& r) {

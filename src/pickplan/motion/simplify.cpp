@@ -129,6 +129,11 @@ SimplifyResult simplify_path(const PlanningContext& ctx, std::span<const int> ac
       throw InputError("simplify_path: a state has " + std::to_string(q.size()) +
                        " joint values, the robot has " + std::to_string(ctx.model->dof()));
   const detail::JointSpace space(*ctx.model, active_joints);
+  for (const auto* end : {&path.front(), &path.back()})
+    if (ctx.checker->in_collision(*end) && (!ctx.exact || ctx.exact->in_collision(*end)))
+      throw InputError("simplify_path: the path's " +
+                       std::string(end == &path.front() ? "first" : "last") +
+                       " state is in collision");
   detail::RecheckChecker checker(*ctx.checker, ctx.exact, space, settings.exact_recheck_radius);
   checker.add_anchor(path.front());
   checker.add_anchor(path.back());
@@ -148,6 +153,8 @@ SimplifyResult simplify_path(const PlanningContext& ctx, std::span<const int> ac
     r.length_after = r.length_before;
   }
   r.path = std::move(p);
+  r.states_checked = checker.primary_states();
+  r.exact_rechecks = checker.exact_states();
   r.time_s = watch.seconds();
   return r;
 }

@@ -14,8 +14,10 @@ struct SimplifySettings {
   double budget_s = 0.05;        ///< wall-clock budget (s); the path so far is returned then
   std::uint64_t seed = 0;        ///< shortcut positions come from Rng(seed)
   double resolution = 1.0 / 32;  ///< Euclidean joint-space step between checked states
-  int shortcut_failures = 60;    ///< stop shortcutting after this many misses in a row
-  int smooth_rounds = 4;         ///< corner-rounding passes (0: none)
+  int shortcut_failures = 5;     ///< stop shortcutting after this many misses in a row
+  /// Corner-rounding passes (0: none; time parameterization rounds the corners anyway,
+  /// with collision-checked blends).
+  int smooth_rounds = 0;
   double exact_recheck_radius = 0.3;  ///< as PlannerSettings::exact_recheck_radius
 };
 
@@ -24,6 +26,8 @@ struct SimplifyResult {
   double length_before = 0, length_after = 0;  ///< Euclidean, active joints
   double time_s = 0;
   std::size_t edges_checked = 0;
+  std::size_t states_checked = 0;  ///< by the primary checker
+  std::size_t exact_rechecks = 0;
   bool timed_out = false;  ///< the budget ended it early (the path is still valid)
 };
 

@@ -173,94 +173,121 @@ class Parameterizer {
     }
     return x;
   }
-  /// Interval of path accelerations s̈ allowed at (dq, ddq, x).
-  static void u_bounds(const Vec& dq, const Vec& ddq, const Vec& amax, double x, double& lo,
-                       double& hi) {
-    lo = -kInf;
-    hi = kInf;
-    for (int j = 0; j < dq.size(); ++j) {
-      if (std::abs(dq[j]) <= 1e-9) continue;
-      const double a = amax[j] / std::abs(dq[j]), b = -ddq[j] / dq[j] * x;
-      lo = std::max(lo, -a + b);
-      hi = std::min(hi, a + b);
-    }
+  /// The arc-length grid: per point s, q, q', q'' and the largest ṡ² it allows (0 at the
+  /// ends and where the arm stops at a corner). Flat arrays, m values per point.
+  struct Grid {
+    int m = 0;
+    std::vector<double> s, xmax, q, dq, ddq;
+    std::size_t size() const { return s.size(); }
+    const double* dq_at(std::size_t k) const { return dq.data() + k * m; }
+    const double* ddq_at(std::size_t k) const { return ddq.data() + k * m; }
+  };
+
+  void add_point(Grid& g, const Piece& p, double at, double s, bool stop, const Vec& vmax,
+                 const Vec& amax) {
+    p.eval(at, q_, dq_, ddq_);
+    g.s.push_back(s);
+    g.q.insert(g.q.end(), q_.data(), q_.data() + g.m);
+    g.dq.insert(g.dq.end(), dq_.data(), dq_.data() + g.m);
+    g.ddq.insert(g.ddq.end(), ddq_.data(), ddq_.data() + g.m);
+    g.xmax.push_back(stop ? 0.0 : std::max(0.0, x_limit(dq_, ddq_, vmax, amax)));
   }
 
-  void grid_and_profile(const Vec& vmax, const Vec& amax, TimeParameterizeResult& r) {
-    struct G {
-      Vec q, dq, ddq;
-      double s = 0, xmax = 0;
-    };
-    std::vector<G> g;
-    const int m = static_cast<int>(space_.active.size());
+  Grid make_grid(const Vec& vmax, const Vec& amax) {
+    Grid g;
+    g.m = static_cast<int>(space_.active.size());
+    q_.resize(g.m), dq_.resize(g.m), ddq_.resize(g.m);
     double s0 = 0;
     bool zero_next = false;  // a corner without a blend: speed 0 at the next piece's start
     for (const Piece& p : pieces_) {
       const int n = std::max(1, static_cast<int>(std::ceil(p.length / s_.step)));
-      for (int i = 0; i < n; ++i) {
-        G pt{Vec(m), Vec(m), Vec(m)};
-        pt.s = s0 + p.length * i / n;
-        p.eval(p.length * i / n, pt.q, pt.dq, pt.ddq);
-        pt.xmax = (i == 0 && zero_next) ? 0.0 : x_limit(pt.dq, pt.ddq, vmax, amax);
-        g.push_back(std::move(pt));
-      }
+      for (int i = 0; i < n; ++i)
+        add_point(g, p, p.length * i / n, s0 + p.length * i / n, i == 0 && zero_next, vmax, amax);
       s0 += p.length;
       zero_next = p.stop_after;
     }
-    {
-      G end{pts_.back(), Vec::Zero(m), Vec::Zero(m)};
-      if (!pieces_.empty()) {
-        Vec q(m), dq(m), ddq(m);
-        pieces_.back().eval(pieces_.back().length, q, dq, ddq);
-        end.dq = dq;
-      }
-      end.s = s0;
-      end.xmax = 0;
-      if (g.empty() || g.back().s < s0 - 1e-12) g.push_back(std::move(end));
-      else g.back().xmax = 0;
+    if (!pieces_.empty()) {
+      add_point(g, pieces_.back(), pieces_.back().length, s0, true, vmax, amax);
+      std::fill(g.ddq.end() - g.m, g.ddq.end(), 0.0);
+      g.xmax.front() = 0;
     }
-    g.front().xmax = 0;
+    return g;
+  }
+
+  /// ṡ² per grid point: the backward pass (largest x_k from which braking as hard as allowed
+  /// reaches x_{k+1}), then the forward pass (accelerating as hard as allowed, never above
+  /// it); u[k] is the path acceleration on [s_k, s_k+1].
+  static void profile(const Grid& g, const Vec& amax, std::vector<double>& x,
+                      std::vector<double>& u) {
     const std::size_t N = g.size();
-    std::vector<double> x(N), u(N, 0.0);
-    for (std::size_t k = 0; k < N; ++k) x[k] = std::max(0.0, g[k].xmax);
-    // Backward: the largest x_k from which braking as hard as allowed reaches x_{k+1}.
+    const int m = g.m;
+    x = g.xmax;
+    u.assign(N, 0.0);
+    // Where the curvature term forces braking (the largest allowed s̈ is negative), the
+    // speed must be low enough that braking that hard over one step keeps ṡ² >= 0.
+    for (std::size_t k = 0; k + 1 < N; ++k) {
+      const double d2 = 2 * (g.s[k + 1] - g.s[k]);
+      const double *dq = g.dq_at(k), *ddq = g.ddq_at(k);
+      for (int j = 0; j < m; ++j) {
+        if (std::abs(dq[j]) <= 1e-9) continue;
+        const double slope = 1 - d2 * ddq[j] / dq[j];
+        if (slope < 0) x[k] = std::min(x[k], d2 * amax[j] / std::abs(dq[j]) / -slope);
+      }
+    }
     for (std::size_t k = N - 1; k-- > 0;) {
-      const double d2 = 2 * (g[k + 1].s - g[k].s);
+      const double d2 = 2 * (g.s[k + 1] - g.s[k]);
+      const double *dq = g.dq_at(k), *ddq = g.ddq_at(k);
       double bound = x[k];
       for (int j = 0; j < m; ++j) {
-        if (std::abs(g[k].dq[j]) <= 1e-9) continue;
-        const double alpha = -amax[j] / std::abs(g[k].dq[j]), beta = -g[k].ddq[j] / g[k].dq[j];
+        if (std::abs(dq[j]) <= 1e-9) continue;
+        const double alpha = -amax[j] / std::abs(dq[j]), beta = -ddq[j] / dq[j];
         const double slope = 1 + d2 * beta;
         if (slope > 0) bound = std::min(bound, (x[k + 1] - d2 * alpha) / slope);
       }
       x[k] = std::max(0.0, bound);
     }
-    // Forward: accelerate as hard as allowed, never above the backward profile.
     for (std::size_t k = 0; k + 1 < N; ++k) {
-      const double d2 = 2 * (g[k + 1].s - g[k].s);
-      double lo, hi;
-      u_bounds(g[k].dq, g[k].ddq, amax, x[k], lo, hi);
+      const double d2 = 2 * (g.s[k + 1] - g.s[k]);
+      double hi = kInf;
+      const double *dq = g.dq_at(k), *ddq = g.ddq_at(k);
+      for (int j = 0; j < m; ++j)
+        if (std::abs(dq[j]) > 1e-9)
+          hi = std::min(hi, amax[j] / std::abs(dq[j]) - ddq[j] / dq[j] * x[k]);
       x[k + 1] = std::clamp(x[k] + d2 * hi, 0.0, x[k + 1]);
       u[k] = d2 > 0 ? (x[k + 1] - x[k]) / d2 : 0.0;
     }
     if (N >= 2) u[N - 1] = u[N - 2];
+  }
+
+  /// Trajectory points at grid points at least output_step apart (and wherever the arm
+  /// stops), with times from the profile.
+  void emit(const Grid& g, const std::vector<double>& x, const std::vector<double>& u,
+            TimeParameterizeResult& r) const {
     robot::JointTrajectory& t = r.trajectory;
     for (int qi = 0; qi < space_.dof; ++qi)
       t.joint_names.push_back(ctx_.model->joints[ctx_.model->q_joints[qi]].name);
-    double time = 0;
+    const std::size_t N = g.size();
+    const int m = g.m;
+    double time = 0, last_s = -kInf;
     for (std::size_t k = 0; k < N; ++k) {
       if (k > 0) {
-        const double ds = g[k].s - g[k - 1].s, sum = std::sqrt(x[k - 1]) + std::sqrt(x[k]);
+        const double ds = g.s[k] - g.s[k - 1], sum = std::sqrt(x[k - 1]) + std::sqrt(x[k]);
         time += sum > 1e-12 ? 2 * ds / sum : 2 * std::sqrt(ds / std::max(u[k - 1], 1e-12));
       }
+      const bool keep = k + 1 == N || g.xmax[k] == 0 || g.s[k] - last_s >= s_.output_step - 1e-12;
+      if (!keep) continue;
+      last_s = g.s[k];
       robot::TrajectoryPoint p;
-      p.positions = full(g[k].q);
+      p.positions = base_;
       p.velocities.assign(space_.dof, 0.0);
       p.accelerations.assign(space_.dof, 0.0);
       const double sd = std::sqrt(x[k]);
+      const double *q = g.q.data() + k * m, *dq = g.dq_at(k), *ddq = g.ddq_at(k);
       for (int j = 0; j < m; ++j) {
-        p.velocities[space_.active[j]] = g[k].dq[j] * sd;
-        p.accelerations[space_.active[j]] = g[k].dq[j] * u[k] + g[k].ddq[j] * x[k];
+        const int qi = space_.active[j];
+        p.positions[qi] = q[j];
+        p.velocities[qi] = dq[j] * sd;
+        p.accelerations[qi] = dq[j] * u[k] + ddq[j] * x[k];
       }
       p.time_from_start = time;
       t.points.push_back(std::move(p));
@@ -274,6 +301,13 @@ class Parameterizer {
     }
   }
 
+  void grid_and_profile(const Vec& vmax, const Vec& amax, TimeParameterizeResult& r) {
+    const Grid g = make_grid(vmax, amax);
+    std::vector<double> x, u;
+    if (g.size() > 0) profile(g, amax, x, u);
+    emit(g, x, u, r);
+  }
+
   const PlanningContext& ctx_;
   const detail::JointSpace& space_;
   const TimeParameterizeSettings& s_;
@@ -281,6 +315,7 @@ class Parameterizer {
   std::vector<Vec> pts_;
   std::vector<Piece> pieces_;
   collision::CollisionChecker* checker_ = nullptr;
+  Vec q_, dq_, ddq_;  // make_grid scratch
 };
 
 Vec limits(const std::vector<double>& given, const std::vector<double>& fallback, double scale,
@@ -315,7 +350,7 @@ TimeParameterizeResult time_parameterize(const PlanningContext& ctx,
   const auto in_unit = [](double v) { return v > 0 && v <= 1; };
   if (!in_unit(s.velocity_scaling) || !in_unit(s.acceleration_scaling))
     throw InputError("time_parameterize: velocity and acceleration scaling must lie in (0, 1]");
-  if (!(s.step > 0) || !(s.max_deviation >= 0) || !(s.resolution > 0))
+  if (!(s.step > 0) || !(s.max_deviation >= 0) || !(s.resolution > 0) || !(s.output_step >= 0))
     throw InputError("time_parameterize: step and resolution must be > 0, deviation >= 0");
   const detail::JointSpace space(*ctx.model, active_joints);
   std::vector<double> urdf_v, accel(space.active.size(), s.default_acceleration);

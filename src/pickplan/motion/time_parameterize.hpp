@@ -26,6 +26,9 @@ struct TimeParameterizeSettings {
   double acceleration_scaling = 1.0;  ///< in (0, 1]: multiplies every acceleration limit
   double max_deviation = 0.05;        ///< largest distance (rad) a blend keeps from its corner
   double step = 0.01;                 ///< arc-length grid step (rad)
+  /// Trajectory points are grid points at least this far apart along the path (rad), plus
+  /// the ends and every stop; each satisfies the limits.
+  double output_step = 0.05;
   double resolution = 1.0 / 32;       ///< blend collision-check step (rad)
   double exact_recheck_radius = 0.3;  ///< as PlannerSettings::exact_recheck_radius
 };

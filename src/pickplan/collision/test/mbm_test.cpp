@@ -219,8 +219,15 @@ TEST(MbmRequest, BadRequests) {
   std::string bad_goal = goal;
   bad_goal.replace(bad_goal.find("panda_joint7"), 12, "elbow_joint");
   EXPECT_NE(err(start + bad_goal).find("'elbow_joint' is not in robot"), std::string::npos);
+  // A goal that leaves a joint out keeps it at the start value.
   std::string short_goal = goal.substr(0, goal.rfind("      - "));
-  EXPECT_NE(err(start + short_goal).find("'panda_joint7' has no goal position"), std::string::npos);
+  EXPECT_EQ(err(start + short_goal), "");
+  const auto partial = parse_motion_plan_request(start + short_goal, "r.yaml", m);
+  EXPECT_EQ(partial.goal[6], 0.0);
+  EXPECT_EQ(partial.goal[5], 0.1);
+  EXPECT_EQ(partial.goal_joints, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_NE(err(start + "goal_constraints:\n  - joint_constraints: []\n").find("no moving joint"),
+            std::string::npos);
   std::string nan_start = start;
   nan_start.replace(nan_start.find("[0, 0, 0, 0"), 4, "[0, .nan");
   EXPECT_NE(err(nan_start + goal).find("position[1]"), std::string::npos);

@@ -1,9 +1,13 @@
 #pragma once
 // A checker that asks the fast, conservative one first and the exact one again for states it
-// calls colliding near given anchor configurations (the start and goals): the conservative
-// model's margin (up to ~8 mm) otherwise walls in a start or goal that sits close to an
-// obstacle. Verdicts stay conservative: a state is free only when the exact checker says so.
+// calls colliding near anchor configurations (a start or goal) that lie inside the
+// conservative model's margin (up to ~8 mm) though exactly free: such an anchor would
+// otherwise be walled in. Anchors the fast checker calls free get no exact re-checks (the
+// planner can leave them through space the fast checker calls free). Verdicts stay
+// conservative: a state is free only when one of the checkers proves it.
+#include <algorithm>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "pickplan/collision/checker.hpp"
@@ -21,7 +25,13 @@ class RecheckChecker final : public collision::CollisionChecker {
         space_(space),
         radius_(radius) {}
 
-  void add_anchor(std::span<const double> q) { anchors_.insert(anchors_.end(), q.begin(), q.end()); }
+  /// A configuration known to be free (checked exactly by the caller): free without a check
+  /// from then on; when the fast checker calls it colliding, states within the radius are
+  /// re-checked exactly.
+  void add_anchor(std::span<const double> q) {
+    anchors_.insert(anchors_.end(), q.begin(), q.end());
+    margin_.push_back(exact_ && primary_.in_collision(q) ? 1 : 0);
+  }
   std::size_t primary_states() const { return primary_states_; }
   std::size_t exact_states() const { return exact_states_; }
 
@@ -34,21 +44,29 @@ class RecheckChecker final : public collision::CollisionChecker {
   void do_in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out) override {
     primary_.in_collision_batch(qs, out);
     primary_states_ += out.size();
-    if (!exact_) return;
     const std::size_t n = static_cast<std::size_t>(dof());
-    for (std::size_t i = 0; i < out.size(); ++i)
-      if (out[i] && near_anchor(qs.data() + i * n)) {
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      if (!out[i]) continue;
+      const double d = anchor_distance(qs.data() + i * n);
+      if (d == 0) {
+        out[i] = 0;  // an anchor itself: known free
+      } else if (d <= radius_) {
         ++exact_states_;
         out[i] = exact_->in_collision(qs.subspan(i * n, n)) ? 1 : 0;
       }
+    }
   }
 
  private:
-  bool near_anchor(const double* q) const {
+  /// 0 for an anchor itself; else the distance to the nearest anchor in the margin.
+  double anchor_distance(const double* q) const {
     const std::size_t n = static_cast<std::size_t>(dof());
-    for (std::size_t a = 0; a + n <= anchors_.size(); a += n)
-      if (space_.distance(q, anchors_.data() + a) <= radius_) return true;
-    return false;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t a = 0, k = 0; a + n <= anchors_.size(); a += n, ++k) {
+      if (std::equal(q, q + n, anchors_.data() + a)) return 0;
+      if (margin_[k]) best = std::min(best, space_.distance(q, anchors_.data() + a));
+    }
+    return best > 0 ? best : std::numeric_limits<double>::min();
   }
 
   collision::CollisionChecker& primary_;
@@ -56,6 +74,7 @@ class RecheckChecker final : public collision::CollisionChecker {
   const JointSpace& space_;
   double radius_;
   std::vector<double> anchors_;
+  std::vector<char> margin_;  // per anchor: the fast checker calls it colliding
   std::size_t primary_states_ = 0, exact_states_ = 0;
 };
 

@@ -41,6 +41,7 @@ TEST(RrtConnect, SolvesAroundAPostAndThePathIsFreeAtAFineResolution) {
   auto planner = make_planner("rrtc");
   PlannerSettings s;
   s.seed = 3;
+  s.resolution = 1.0 / 200;  // the posts are thin: 1/200 rad moves the arm's tip 5.5 mm
   const auto r = planner->plan(w.ctx, req, s);
   ASSERT_EQ(r.status, PlanStatus::kSolved) << r.message;
   ASSERT_GE(r.path.size(), 3u);
@@ -205,6 +206,7 @@ TEST(OmplAdapter, RrtConnectSolvesAroundThePostOnTheSameChecker) {
   auto planner = make_planner("ompl:RRTConnect");
   PlannerSettings s;
   s.budget_s = 2;
+  s.resolution = 1.0 / 200;
   const auto r = planner->plan(w.ctx, around_the_post(), s);
   ASSERT_EQ(r.status, PlanStatus::kSolved) << r.message;
   EXPECT_EQ(r.path.front(), around_the_post().start);
