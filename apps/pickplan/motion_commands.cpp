@@ -80,6 +80,9 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   ps.budget_s = budget - watch.seconds();
   json out;
   out["planner"] = std::string(planner->name());
+  out["sphere_model"] = {{"spheres", robot.spheres.num_spheres()},
+                         {"from_cache", robot.spheres_from_cache},
+                         {"seconds", robot.spheres_s}};
   out["seed"] = o.seed;
   out["budget_s"] = budget;
   motion::MotionResult r;
@@ -241,7 +244,9 @@ int run_bench(const Globals& g, const BenchOptions& o) {
   if (!o.log.empty()) motion::write_ompl_benchmark_log(o.log, rep, s);
   json out = run_json(rep.main, o.per_problem);
   out["robot"] = rep.robot;
-  out["spheres"] = robot.spheres.num_spheres();
+  out["sphere_model"] = {{"spheres", robot.spheres.num_spheres()},
+                         {"from_cache", robot.spheres_from_cache},
+                         {"seconds", robot.spheres_s}};
   out["model_setup_s"] = robot.load_s + robot.spheres_s;
   out["resolution"] = o.resolution;
   out["budget_s"] = o.budget;

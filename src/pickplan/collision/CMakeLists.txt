@@ -1,7 +1,7 @@
 find_package(fcl 0.7 REQUIRED)
 pickplan_module(collision
   SOURCES scene.cpp mbm.cpp checker.cpp fcl_checker.cpp sphere_model.cpp sphere_checker.cpp
-          sphere_kernel_generic.cpp sphere_kernel_avx2.cpp sphere_kernel_avx512.cpp acm.cpp
+          sphere_kernel_generic.cpp sphere_kernel_avx2.cpp sphere_kernel_avx512.cpp acm.cpp sphere_cache.cpp
   PUBLIC_DEPS pickplan::robot pickplan::geometry Eigen3::Eigen
   PRIVATE_DEPS yaml-cpp fcl)
 # The kernels: optimised for vectorisation in any build; the AVX2 and AVX-512 copies are only

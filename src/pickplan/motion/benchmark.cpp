@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <regex>
+#include <string_view>
 
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/mbm.hpp"
@@ -17,12 +17,26 @@ namespace pickplan::motion {
 
 namespace fs = std::filesystem;
 
+namespace {
+
+/// "NNNN" of a file named sceneNNNN.yaml (digits only), else empty.
+std::string scene_file_id(const std::string& name) {
+  constexpr std::string_view kPre = "scene", kSuf = ".yaml";
+  if (name.size() <= kPre.size() + kSuf.size() || !name.starts_with(kPre) || !name.ends_with(kSuf))
+    return {};
+  const std::string id = name.substr(kPre.size(), name.size() - kPre.size() - kSuf.size());
+  for (char c : id)
+    if (c < '0' || c > '9') return {};
+  return id;
+}
+
+}  // namespace
+
 std::vector<BenchProblem> find_bench_problems(const fs::path& dir, const std::string& robot_name) {
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
     throw InputError(dir.string() + ": not a folder (give the folder the MBM problems were "
                                     "extracted to, e.g. tar -xjf panda_problems.tar.bz2)");
-  static const std::regex kScene(R"(scene(\d+)\.yaml)");
   std::vector<BenchProblem> out;
   fs::recursive_directory_iterator it(dir, fs::directory_options::skip_permission_denied, ec), end;
   for (; it != end; it.increment(ec)) {
@@ -31,10 +45,9 @@ std::vector<BenchProblem> find_bench_problems(const fs::path& dir, const std::st
       it.disable_recursion_pending();
       continue;
     }
-    std::smatch m;
-    const std::string fname = it->path().filename().string();
-    if (!it->is_regular_file(ec) || !std::regex_match(fname, m, kScene)) continue;
-    const fs::path req = it->path().parent_path() / ("request" + m[1].str() + ".yaml");
+    const std::string id = scene_file_id(it->path().filename().string());
+    if (id.empty() || !it->is_regular_file(ec)) continue;
+    const fs::path req = it->path().parent_path() / ("request" + id + ".yaml");
     if (!fs::is_regular_file(req, ec)) continue;
     BenchProblem p;
     p.scene = it->path().parent_path().filename().string();
@@ -45,7 +58,7 @@ std::vector<BenchProblem> find_bench_problems(const fs::path& dir, const std::st
       p.scene.resize(us);
       p.for_robot = true;
     }
-    p.id = m[1].str();
+    p.id = id;
     p.scene_file = it->path();
     p.request_file = req;
     out.push_back(std::move(p));

@@ -3,12 +3,14 @@
 #include <algorithm>
 
 #include "pickplan/core/deadline.hpp"
+#include "pickplan/collision/sphere_cache.hpp"
 #include "pickplan/core/error.hpp"
 
 namespace pickplan::motion {
 
 PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
-                                  const std::filesystem::path& srdf) {
+                                  const std::filesystem::path& srdf,
+                                  const PlanningRobotSettings& settings) {
   const Stopwatch watch;
   PlanningRobot r;
   r.model = robot::load_urdf(urdf);
@@ -21,7 +23,27 @@ PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
   r.links = collision::make_robot_bodies(r.model, r.acm);
   r.load_s = watch.seconds();
   const Stopwatch gen;
-  r.spheres = collision::generate_sphere_model(r.model, r.links);
+  const collision::SphereCoverSettings cover;
+  std::filesystem::path cached;
+  if (settings.use_cache && !collision::sphere_cache_dir().empty())
+    cached = collision::sphere_cache_dir() /
+             ("spheres-" + collision::sphere_model_key(r.model, r.links, cover, settings.pair_tables) +
+              ".bin");
+  if (!cached.empty()) {
+    if (auto m = collision::read_sphere_model(cached, r.model.links.size())) {
+      r.spheres = std::move(*m);
+      r.spheres_from_cache = true;
+    }
+  }
+  if (!r.spheres_from_cache) {
+    r.spheres = collision::generate_sphere_model(r.model, r.links, cover, false);
+    std::vector<std::pair<int, int>> pairs;
+    for (const auto& [i, j] : r.links.self_pairs)
+      pairs.emplace_back(r.links.bodies[i].link, r.links.bodies[j].link);
+    collision::add_pair_tables(r.spheres, r.model, pairs, settings.pair_tables, &r.links);
+    if (!cached.empty()) collision::save_sphere_model(r.spheres, cached);
+  }
+  r.sphere_cache = cached;
   r.spheres_s = gen.seconds();
   return r;
 }

@@ -21,14 +21,29 @@ struct PlanningRobot {
   collision::RobotBodies links;           ///< collision meshes loaded, self pairs
   collision::SphereModel spheres;         ///< generated from the collision geometry
   double load_s = 0;                      ///< URDF, SRDF and meshes
-  double spheres_s = 0;                   ///< sphere model generation
+  double spheres_s = 0;                   ///< sphere model generation, or reading it back
+  bool spheres_from_cache = false;        ///< read from the sphere model cache
+  std::filesystem::path sphere_cache;     ///< its cache file (empty: no cache)
+};
+
+struct PlanningRobotSettings {
+  /// Self-collision pair tables of the sphere model, each built to a fixed budget of
+  /// distance evaluations (deterministic); a table its budget cuts short sends its
+  /// uncertified cells to the sphere test. With the defaults the Panda's model takes ~3 s
+  /// and the UR5 + Robotiq's ~60 s to generate, once per machine with the cache.
+  collision::PairTableSettings pair_tables;
+  /// Keep generated sphere models in the cache folder (collision::sphere_cache_dir) and read
+  /// them back when every input matches.
+  bool use_cache = true;
 };
 
 /// Loads `urdf` (and `srdf` when not empty: its disabled collision pairs enter the ACM) and
-/// generates the sphere model from the collision geometry (nothing tuned per robot).
+/// generates the sphere model from the collision geometry (nothing tuned per robot), or
+/// reads the one generated before from the cache.
 /// Throws InputError on bad files.
 PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
-                                  const std::filesystem::path& srdf = {});
+                                  const std::filesystem::path& srdf = {},
+                                  const PlanningRobotSettings& settings = {});
 
 /// q indices of a planning group's joints (SRDF groups); every joint for an empty name.
 /// Throws InputError for a group the SRDF lacks, or a named group without an SRDF.

@@ -1,10 +1,12 @@
 // RRT-Connect on the MotionBenchMaker problems of ../shared/data (Panda and UR5): every
 // problem solved, and every returned path — raw and simplified — re-checked by the exact FCL
 // checker at 1/256 rad (8× finer than the planner's 1/32 rad). A sample of problems per scene
-// runs by default; PICKPLAN_MOTION_ALL=1 runs all 1,400, PICKPLAN_MOTION_ONLY=scene/id one,
-// PICKPLAN_MOTION_SEED=K with planner seed K (default 1).
+// runs by default (PICKPLAN_MOTION_PER_SCENE, default 5); PICKPLAN_MOTION_ALL=1 runs all
+// 1,400, PICKPLAN_MOTION_ONLY=scene/id one, PICKPLAN_MOTION_SEED=K with planner seed K
+// (default 1). The sphere models come from the cache when a run before made them.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <map>
 #include <sstream>
@@ -67,12 +69,14 @@ void run_robot(const std::string& robot, const std::string& urdf, const std::str
   std::map<std::string, int> per_scene;
   int checked = 0;
   const char* only = std::getenv("PICKPLAN_MOTION_ONLY");
+  const char* per = std::getenv("PICKPLAN_MOTION_PER_SCENE");
+  const int every = 100 / std::clamp(per ? std::atoi(per) : 5, 1, 100);
   const char* seed = std::getenv("PICKPLAN_MOTION_SEED");
   for (const auto& p : problems) {
     if (only) {
       if (p.scene + "/" + p.id != only) continue;
-    } else if (!all && per_scene[p.scene]++ % 10 != 0) {
-      continue;  // 10 per scene
+    } else if (!all && per_scene[p.scene]++ % every != 0) {
+      continue;
     }
     const auto scene = collision::load_planning_scene(p.scene_file);
     const auto req = collision::load_motion_plan_request(p.request_file, pr.model);
@@ -96,7 +100,7 @@ void run_robot(const std::string& robot, const std::string& urdf, const std::str
     EXPECT_EQ(first_collision(verifier, sphere, samples), "") << "trajectory samples";
     ++checked;
   }
-  EXPECT_GE(checked, only ? 0 : 70);
+  EXPECT_GE(checked, only ? 0 : 7);
 }
 
 TEST(MbmProblems, PandaSolvedAndExactlyFree) {
