@@ -335,3 +335,26 @@ TEST(CliGrasps, RealObjectHashIsStable) {
 
 }  // namespace
 }  // namespace pickplan::testing
+
+namespace pickplan::testing {
+namespace {
+
+// Exporting onto the database itself (or a link to it) is refused; the database is untouched.
+TEST(CliGrasps, ExportRefusesToWriteOverTheDatabase) {
+  ScopedTempDir d;
+  const auto db = d.path / "g.db";
+  populate(db);
+  const auto before = slurp(db);
+  auto r = run_cli("grasps export --db " + quote(db) + " --format json --out " + quote(db));
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.err.find("is the database being exported"), std::string::npos) << r.err;
+  fs::create_symlink(db, d.path / "link.json");
+  r = run_cli("grasps export --db " + quote(db) + " --format json --out " +
+              quote(d.path / "link.json"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(slurp(db), before);
+  EXPECT_EQ(run_cli("grasps list --db " + quote(db)).exit_code, 0);
+}
+
+}  // namespace
+}  // namespace pickplan::testing

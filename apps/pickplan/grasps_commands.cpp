@@ -274,6 +274,14 @@ int run_export(const Globals& g, const ExportOptions& o) {
     throw InputError(
         "--approach-distance / --min-distance: need 0 <= min-distance <= approach-distance (m)");
   }
+  if (!o.out.empty()) {
+    // Writing over the database (or a file linked to it) would replace it with the export.
+    std::error_code ec;
+    const fs::path db_path = default_db_path(o.filter.db);
+    if (fs::exists(o.out, ec) && fs::exists(db_path, ec) && fs::equivalent(o.out, db_path, ec))
+      throw InputError("--out " + o.out + " is the database being exported (" +
+                       db_path.string() + "); give another output file");
+  }
   const auto d = open_db(o.filter.db);
   const auto gs = d.query_grasps(to_query(o.filter));
   json a = json::array();
