@@ -175,3 +175,26 @@ TEST(CliBenchMotion, DemoFolderJsonAndOmplLog) {
 
 }  // namespace
 }  // namespace pickplan::testing
+
+namespace pickplan::testing {
+namespace {
+
+// --seed -1 and 2^64 are refused by every command with a seed (not wrapped to 2^64-1).
+TEST(CliSeeds, NegativeOrTooLargeSeedsAreBadInput) {
+  const std::string urdf = quote(kSrc / "data/robots/panda/panda.urdf");
+  for (const char* seed : {"-1", "18446744073709551616", "1.5"}) {
+    for (const std::string& cmd :
+         {"plan " + demo_args() + " --seed " + seed, "robot acm " + urdf + " --seed " + seed,
+          "grasps plan " + quote(kSrc / "data/objects/bracket.stl") +
+              " --hand franka_hand --planner medial --seed " + seed,
+          "bench motion " + robot_args() + " --problems . --seed " + seed}) {
+      const auto r = run_cli(cmd);
+      EXPECT_EQ(r.exit_code, 2) << cmd;
+      EXPECT_NE(r.err.find("0 ... 2^64-1"), std::string::npos) << cmd << ": " << r.err;
+    }
+  }
+  EXPECT_EQ(run_cli("plan " + demo_args() + " --seed 18446744073709551615").exit_code, 0);
+}
+
+}  // namespace
+}  // namespace pickplan::testing

@@ -47,7 +47,8 @@ void add_robot_acm_command(CLI::App& app, Globals& g) {
       "acm", "self-collision matrix: sample configurations, print SRDF disable_collisions");
   acm->add_option("URDF", opts->urdf, "robot description (.urdf)")->required();
   acm->add_option("--samples", opts->samples, "random configurations to check (default 10000)");
-  acm->add_option("--seed", opts->seed, "random seed (default 0); same seed, same output");
+  acm->add_option("--seed", opts->seed, "random seed (default 0); same seed, same output")
+      ->check(kUnsignedInteger);
   acm->footer(
       "Example:\n  pickplan robot acm panda.urdf --samples 10000 --seed 0 > panda_acm.srdf\n"
       "Pairs: Adjacent (joined by a joint), Default (colliding at the zero configuration),\n"

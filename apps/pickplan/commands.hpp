@@ -29,6 +29,10 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g);
 /// `pickplan plan` and `pickplan bench motion` (motion_commands.cpp).
 void add_motion_commands(CLI::App& app, Globals& g);
 
+/// Accepts a decimal integer in 0 ... 2^64-1 only (CLI11 alone wraps "-1" to 2^64-1): for
+/// --seed and other counts that must not be negative.
+extern const CLI::Validator kUnsignedInteger;
+
 /// Runs `body`, mapping pickplan::InputError to exit code 2 with a one-line message
 /// (and {"error": ...} on stdout when --json).
 int guarded(const Globals& g, const std::function<int()>& body);

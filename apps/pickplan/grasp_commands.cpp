@@ -36,16 +36,6 @@ const CLI::Validator kFiniteNonNegative(
       return {};
     },
     "NUMBER>=0");
-const CLI::Validator kUnsignedInteger(
-    [](std::string& v) -> std::string {
-      std::uint64_t x = 0;
-      const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
-      if (v.empty() || ec != std::errc() || end != v.data() + v.size()) {
-        return "'" + v + "' must be an integer in 0 ... 2^64-1";
-      }
-      return {};
-    },
-    "UINT64");
 
 hand::Pose parse_pose(const std::string& text) {
   std::istringstream in(text);

@@ -225,7 +225,9 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g) {
   plan->add_option("--preshape", o->preshape,
                    "open every candidate to this preshape (default: the generator's, 'open'); "
                    "e.g. power_cylindrical for barrett_bh8");
-  plan->add_option("--seed", o->seed, "seed of the generator")->capture_default_str();
+  plan->add_option("--seed", o->seed, "seed of the generator")
+      ->capture_default_str()
+      ->check(kUnsignedInteger);
   plan->add_option("--db", o->db,
                    "store the run and its grasps in this grasp database (created if missing; an "
                    "identical finished run is not planned again)");

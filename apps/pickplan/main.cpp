@@ -1,4 +1,6 @@
 // pickplan — plans robot picks from CAD models. Flags -> Settings -> library call.
+#include <charconv>
+#include <cstdint>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -7,6 +9,16 @@
 #include "pickplan/core/log.hpp"
 
 namespace pickplan::cli {
+
+const CLI::Validator kUnsignedInteger(
+    [](std::string& v) -> std::string {
+      std::uint64_t x = 0;
+      const auto [end, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
+      if (v.empty() || ec != std::errc() || end != v.data() + v.size())
+        return "'" + v + "' must be an integer in 0 ... 2^64-1";
+      return {};
+    },
+    "UINT64");
 
 int guarded(const Globals& g, const std::function<int()>& body) {
   try {

@@ -287,7 +287,8 @@ void add_motion_commands(CLI::App& app, Globals& g) {
   plan->add_option("--budget", po->budget,
                    "wall-clock budget of the whole command, s (default: the request's "
                    "allowed_planning_time, else 5)");
-  plan->add_option("--seed", po->seed, "random seed (default 0); same seed, same path");
+  plan->add_option("--seed", po->seed, "random seed (default 0); same seed, same path")
+      ->check(kUnsignedInteger);
   plan->add_option("--resolution", po->resolution, "edge check step, rad (default 1/32)");
   plan->add_option("--trajectory-out", po->trajectory_out,
                    "write the time-parameterized trajectory (JointTrajectory JSON) here");
@@ -314,7 +315,7 @@ void add_motion_commands(CLI::App& app, Globals& g) {
                      "also run this planner on the exact FCL checker: ompl (= ompl:RRTConnect) "
                      "or ompl:NAME");
   motion->add_option("--budget", bo->budget, "per-problem planning budget, s (default 10)");
-  motion->add_option("--seed", bo->seed, "random seed (default 0)");
+  motion->add_option("--seed", bo->seed, "random seed (default 0)")->check(kUnsignedInteger);
   motion->add_option("--resolution", bo->resolution, "edge check step, rad (default 1/32)");
   motion->add_option("--range", bo->range,
                      "longest tree extension, rad (default 0: 0.2 x the joint box diagonal)");
