@@ -80,9 +80,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   ps.budget_s = budget - watch.seconds();
   json out;
   out["planner"] = std::string(planner->name());
-  out["sphere_model"] = {{"spheres", robot.spheres.num_spheres()},
-                         {"from_cache", robot.spheres_from_cache},
-                         {"seconds", robot.spheres_s}};
+  out["spheres"] = robot.spheres.num_spheres();
   out["seed"] = o.seed;
   out["budget_s"] = budget;
   motion::MotionResult r;
@@ -95,7 +93,11 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   }
   out["status"] = std::string(motion::to_string(r.status));
   if (!r.message.empty()) out["message"] = r.message;
-  json timing = {{"load_s", load_s}, {"setup_s", setup_s}, {"plan_s", r.stats.total_s}};
+  json timing = {{"load_s", load_s},
+                 {"sphere_model_s", robot.spheres_s},
+                 {"sphere_model_from_cache", robot.spheres_from_cache},
+                 {"setup_s", setup_s},
+                 {"plan_s", r.stats.total_s}};
   if (r.status == motion::PlanStatus::kSolved) {
     out["path"] = path_json(r.path);
     out["path_length"] = motion::path_length(robot.model, r.path, mr.active_joints);
