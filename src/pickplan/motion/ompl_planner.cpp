@@ -114,8 +114,6 @@ struct OmplSpace {
   }
 };
 
-bool has_continuous(const JointSpace& sp) { return sp.any_wraps; }
-
 class OmplPlanner final : public MotionPlanner {
  public:
   explicit OmplPlanner(std::string name, Factory f) : name_(std::move(name)), factory_(f) {}
@@ -127,7 +125,7 @@ class OmplPlanner final : public MotionPlanner {
     const Stopwatch watch;
     SimplifyResult r;
     const JointSpace sp(*ctx.model, active);
-    if (has_continuous(sp) || path.size() < 2) return simplify_path(ctx, active, path, s);
+    if (sp.any_wraps || path.size() < 2) return simplify_path(ctx, active, path, s);
     OmplSpace os(ctx, sp, path.front(), s.resolution, s.exact_recheck_radius);
     os.checker.add_anchor(path.front());
     os.checker.add_anchor(path.back());
@@ -149,7 +147,7 @@ class OmplPlanner final : public MotionPlanner {
     const Deadline deadline(s.budget_s);
     seed_ompl_once(s.seed);
     const JointSpace sp(*ctx.model, req.active_joints);
-    if (has_continuous(sp)) {
+    if (sp.any_wraps) {
       r.status = PlanStatus::kInvalidRequest;
       r.message = "the OMPL adapter plans over bounded joints only; this robot's group has a "
                   "continuous joint (use --planner rrtc)";

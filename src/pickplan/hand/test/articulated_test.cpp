@@ -324,8 +324,8 @@ TEST(ArticulatedClosing, FiveFingerPinchTouchesOnlyWithThumbAndIndex) {
 
 // A 0.65 mm plate 10 mm wide (the CGAL blade's section) under the palm's centre, across the
 // fingers: they curl past it, the thumb pins it to the palm from the far side. The palm counts
-// as the second touching link, so the grasp stands (before session 7 it was a miss and the
-// hand backed off, losing the palm).
+// as the second touching link, so the grasp stands (the hand does not back off and lose the
+// palm).
 TEST(ArticulatedClosing, FiveFingerThumbPinsAPlateToThePalm) {
   const HandModel h = load_hand(shipped_hands().at("armar_hand"));
   const double t = 0.00065;
