@@ -103,7 +103,7 @@ void plan_all(benchmark::State& st, const char* planner, bool exact_only, bool p
       fcl.set_scene(pr.scene);
       motion::PlanningContext ctx{&w.robot.model, exact_only ? static_cast<collision::CollisionChecker*>(&fcl) : &sphere,
                                   exact_only ? nullptr : &fcl};
-      motion::MotionRequest mr{pr.req.start, {pr.req.goal}, {}};
+      motion::MotionRequest mr{pr.req.start, {pr.req.goal}, {}, {}};
       motion::PlannerSettings s;
       s.budget_s = 10;
       if (const char* e = std::getenv("PICKPLAN_BENCH_RANGE")) s.range = std::atof(e);

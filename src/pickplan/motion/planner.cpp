@@ -8,6 +8,7 @@
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/suggest.hpp"
+#include "pickplan/motion/detail/ik_goals.hpp"
 #include "pickplan/motion/detail/joint_space.hpp"
 #include "pickplan/motion/detail/planners.hpp"
 #include "pickplan/motion/simplify.hpp"
@@ -97,6 +98,61 @@ std::string collision_detail(const PlanningContext& ctx, std::span<const double>
   return d.empty() ? d : " (" + d + ")";
 }
 
+bool pose_is_rigid(const robot::Pose& p) {
+  if (!p.matrix().allFinite()) return false;
+  const Eigen::Matrix3d R = p.linear();
+  return (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() < 1e-6 && R.determinant() > 0;
+}
+
+/// Pose goals → joint goals for planners that take joint goals: IK of every pose (seeded at
+/// the start), its collision-free solutions in `valid.goals`, each one's pose in `goal_map`.
+/// Empty when that worked, else why not (and `st` says which status).
+std::string solve_pose_goals(const PlanningContext& ctx, const MotionRequest& req,
+                             const PlannerSettings& s, const Deadline& deadline,
+                             MotionRequest& valid, std::vector<int>& goal_map, PlanStats& stats,
+                             PlanStatus& st) {
+  const Stopwatch watch;
+  detail::IkGoals ik(*ctx.model, req);
+  stats.analytic_ik = ik.analytic();
+  const int dof = ctx.model->dof();
+  std::vector<double> sols;
+  const auto& poses = req.pose_goals.poses;
+  for (std::size_t i = 0; i < poses.size(); ++i) {
+    if (deadline.expired()) {
+      st = PlanStatus::kTimeout;
+      stats.ik_s = watch.seconds();
+      return "the budget ran out in the IK of the pose goals (" + std::to_string(i) + " of " +
+             std::to_string(poses.size()) + " done)";
+    }
+    sols.clear();
+    const int n = ik.solve(static_cast<int>(i), req.start, s.ik_solutions_per_pose,
+                           std::min(0.01, deadline.remaining_s()), s.seed + i, sols);
+    ++stats.ik_calls;
+    stats.ik_solutions += static_cast<std::size_t>(n);
+    for (int k = 0; k < n; ++k) {
+      std::span<const double> q(sols.data() + static_cast<std::size_t>(k) * dof, dof);
+      if (state_collides(ctx, q)) continue;
+      valid.goals.emplace_back(q.begin(), q.end());
+      goal_map.push_back(static_cast<int>(i));
+      ++stats.ik_goals;
+    }
+  }
+  stats.ik_s = watch.seconds();
+  const std::string link = ctx.model->links[req.pose_goals.link].name;
+  if (stats.ik_solutions == 0) {
+    st = PlanStatus::kNoIk;
+    return "no IK solution within the joint limits for " +
+           (poses.size() == 1 ? std::string("the pose goal") : "any of the " + std::to_string(poses.size()) + " pose goals") +
+           " of link " + link;
+  }
+  if (valid.goals.empty()) {
+    st = PlanStatus::kInvalidGoal;
+    return "every IK solution (" + std::to_string(stats.ik_solutions) + ") of the pose goals of link " +
+           link + " is in collision";
+  }
+  return {};
+}
+
 std::string request_problem(const PlanningContext& ctx, const MotionRequest& req,
                             const PlannerSettings& s) {
   const robot::RobotModel& m = *ctx.model;
@@ -115,7 +171,22 @@ std::string request_problem(const PlanningContext& ctx, const MotionRequest& req
     if (seen[qi]) return "joint " + joint_name(m, qi) + " is listed twice among the active joints";
     seen[qi] = 1;
   }
-  if (req.goals.empty()) return "the request has no goal";
+  const PoseGoals& pg = req.pose_goals;
+  if (req.goals.empty() && pg.empty()) return "the request has no goal";
+  if (!req.goals.empty() && !pg.empty())
+    return "the request has both joint goals and pose goals; give one kind";
+  if (!pg.empty()) {
+    if (pg.link < 0 || pg.link >= static_cast<int>(m.links.size()))
+      return "the pose goals' link index " + std::to_string(pg.link) + " is not a link of robot '" +
+             m.name + "'";
+    if (!pose_is_rigid(pg.tip_offset)) return "the pose goals' tip offset is not a rigid transform";
+    for (std::size_t i = 0; i < pg.poses.size(); ++i)
+      if (!pose_is_rigid(pg.poses[i]))
+        return "pose goal " + std::to_string(i) + " is not a rigid transform (NaN, infinite, or a "
+               "rotation that is not orthonormal)";
+    if (!(s.ik_solutions_per_pose >= 1)) return "ik_solutions_per_pose must be >= 1";
+    if (!(s.ik_goal_bias > 0 && s.ik_goal_bias <= 1)) return "ik_goal_bias must lie in (0, 1]";
+  }
   if (auto p = configuration_problem(m, req.start, "start"); !p.empty()) return p;
   for (std::size_t g = 0; g < req.goals.size(); ++g) {
     if (req.goals[g].size() != req.start.size())
@@ -160,6 +231,37 @@ MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest
   valid.start = req.start;
   valid.active_joints = req.active_joints;
   std::vector<int> goal_map;
+  if (!req.pose_goals.empty()) {
+    PlannerSettings s = settings;
+    const Deadline deadline(std::max(1e-9, settings.budget_s - watch.seconds()));
+    if (samples_pose_goals()) {
+      valid.pose_goals = req.pose_goals;
+    } else {
+      PlanStatus st = PlanStatus::kSolved;
+      PlanStats ik_stats;
+      if (auto p = solve_pose_goals(ctx, req, settings, deadline, valid, goal_map, ik_stats, st);
+          !p.empty()) {
+        r.stats = ik_stats;
+        return finish(st, p);
+      }
+      s.budget_s = std::max(1e-9, deadline.remaining_s());
+      do_plan(ctx, valid, s, r);
+      if (r.goal_index >= 0) r.goal_index = goal_map[r.goal_index];
+      r.stats.ik_calls = ik_stats.ik_calls;
+      r.stats.ik_solutions = ik_stats.ik_solutions;
+      r.stats.ik_goals = ik_stats.ik_goals;
+      r.stats.ik_s = ik_stats.ik_s;
+      r.stats.analytic_ik = ik_stats.analytic_ik;
+      r.seed = settings.seed;
+      r.stats.total_s = watch.seconds();
+      return r;
+    }
+    s.budget_s = std::max(1e-9, deadline.remaining_s());
+    do_plan(ctx, valid, s, r);
+    r.seed = settings.seed;
+    r.stats.total_s = watch.seconds();
+    return r;
+  }
   for (std::size_t g = 0; g < req.goals.size(); ++g)
     if (!state_collides(ctx, req.goals[g])) {
       valid.goals.push_back(req.goals[g]);
@@ -188,6 +290,7 @@ SimplifyResult MotionPlanner::simplify(const PlanningContext& ctx,
 
 std::unique_ptr<MotionPlanner> make_planner(std::string_view name) {
   if (name == "rrtc" || name == "rrt-connect") return detail::make_rrt_connect();
+  if (name == "ikrrt" || name == "ik-rrt") return detail::make_ik_rrt();
   if (name.starts_with("ompl:")) return detail::make_ompl_planner(name.substr(5));
   const std::vector<std::string> names = planner_names();
   throw InputError("unknown motion planner '" + std::string(name) + "'" +
@@ -195,7 +298,7 @@ std::unique_ptr<MotionPlanner> make_planner(std::string_view name) {
 }
 
 std::vector<std::string> planner_names() {
-  std::vector<std::string> v = {"rrtc"};
+  std::vector<std::string> v = {"rrtc", "ikrrt"};
   for (const auto& n : detail::ompl_planner_names()) v.push_back("ompl:" + n);
   return v;
 }

@@ -26,14 +26,27 @@ enum class PlanStatus {
 };
 std::string_view to_string(PlanStatus s);
 
+/// Goals given as poses of a robot frame, e.g. a grasp set (one pose per grasp): the planner
+/// reaches any one of them. Configurations come from inverse kinematics: closed form where
+/// the chain allows it (robot::AnalyticIk, UR-family arms), numeric otherwise, moving only
+/// the active joints.
+struct PoseGoals {
+  int link = -1;                                     ///< the link whose frame reaches a pose
+  robot::Pose tip_offset = robot::Pose::Identity();  ///< the frame in that link
+  std::vector<robot::Pose> poses;                    ///< in the robot's root frame
+  bool empty() const { return poses.empty(); }
+};
+
 /// One planning query. Configurations are full robot configurations (size model.dof(), the
 /// model's q order); only `active_joints` move, the others stay at their start values.
+/// Goals are joint-space (`goals`) or poses (`pose_goals`), not both.
 struct MotionRequest {
   std::vector<double> start;
   /// Joint-space goals: the planner reaches any one of them.
   std::vector<std::vector<double>> goals;
   /// q indices that may move (a MoveIt group's joints); empty: every joint.
   std::vector<int> active_joints;
+  PoseGoals pose_goals;
 };
 
 struct PlannerSettings {
@@ -54,6 +67,12 @@ struct PlannerSettings {
   /// coarse-to-fine states, and in full only once it lies on a path between the trees
   /// (0: every edge in full at once). Returned paths are always checked in full.
   int lazy_states = 8;
+  /// Pose goals, planners that take joint goals: IK solutions asked per pose before planning
+  /// (numeric IK; closed-form IK gives all of its branches).
+  int ik_solutions_per_pose = 4;
+  /// IK-RRT: the probability per iteration of drawing a pose goal and adding its collision-
+  /// free IK solutions as roots of the goal tree.
+  double ik_goal_bias = 0.1;
 };
 
 /// Where a call's time went and how much work it did.
@@ -65,13 +84,20 @@ struct PlanStats {
   std::size_t states_checked = 0;  ///< primary-checker states, endpoints' checks included
   std::size_t exact_rechecks = 0;  ///< states the exact checker decided
   std::size_t lazy_removed = 0;    ///< tree nodes removed when their lazy edge failed in full
+  std::size_t ik_calls = 0;        ///< pose goals: IK queries
+  std::size_t ik_solutions = 0;    ///< their solutions within the joint limits
+  std::size_t ik_goals = 0;        ///< of those, collision-free: the goal configurations
+  double ik_s = 0;                 ///< time in IK and in checking its solutions
+  bool analytic_ik = false;        ///< IK was closed-form
 };
 
 struct MotionResult {
   PlanStatus status = PlanStatus::kInvalidRequest;
   std::string message;  ///< why, for every status but kSolved
   std::vector<std::vector<double>> path;  ///< start ... goal, each full size dof()
-  int goal_index = -1;                    ///< which request goal the path reaches
+  /// Which request goal the path reaches: an index into `goals`, or into `pose_goals.poses`
+  /// for a pose-goal request.
+  int goal_index = -1;
   std::uint64_t seed = 0;
   PlanStats stats;
 };
@@ -96,6 +122,9 @@ class MotionPlanner {
   MotionResult plan(const PlanningContext& ctx, const MotionRequest& req,
                     const PlannerSettings& settings);
   virtual std::string_view name() const = 0;
+  /// Whether the planner draws IK solutions of pose goals itself while it plans (IK-RRT);
+  /// otherwise plan() turns pose goals into joint goals first.
+  virtual bool samples_pose_goals() const { return false; }
   /// Post-processes a path of this planner: pickplan's simplify_path by default; the OMPL
   /// adapter uses OMPL's PathSimplifier (for a like-for-like baseline).
   virtual SimplifyResult simplify(const PlanningContext& ctx, std::span<const int> active_joints,
@@ -104,12 +133,15 @@ class MotionPlanner {
 
  protected:
   /// Plans between a valid start and valid goals (`req.goals` holds only those; plan() maps
-  /// goal_index back to the caller's request). Fills path, status, message, stats.
+  /// goal_index back to the caller's request); for a planner that samples pose goals,
+  /// `req.goals` is empty and `req.pose_goals` holds the validated poses. Fills path, status,
+  /// message, stats.
   virtual void do_plan(const PlanningContext& ctx, const MotionRequest& req,
                        const PlannerSettings& settings, MotionResult& result) = 0;
 };
 
-/// "rrtc" (RRT-Connect); "ompl:NAME" for OMPL's planners (RRTConnect, RRTstar, BITstar,
+/// "rrtc" (RRT-Connect); "ikrrt" (IK-RRT: RRT-Connect whose goal tree is rooted at IK
+/// solutions of the pose goals drawn while it grows); "ompl:NAME" for OMPL's planners (RRTConnect, RRTstar, BITstar,
 /// PRMstar, ...). Throws InputError naming the valid names for anything else.
 std::unique_ptr<MotionPlanner> make_planner(std::string_view name);
 /// Names make_planner accepts (OMPL ones with their prefix).

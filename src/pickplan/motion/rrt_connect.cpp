@@ -5,6 +5,10 @@
 // Lazy edges (PlannerSettings::lazy_states): while the trees grow, an edge is checked at its
 // first coarse-to-fine states only; when the trees meet, every edge of the path is checked
 // in full, and a node whose edge fails is removed with its subtree before the search goes on.
+// IK-RRT (Vahrenkamp, Berenson, Asfour, Kuffner, Dillmann 2009) is the same search whose goal
+// tree starts empty: with probability ik_goal_bias per iteration (always while the goal tree
+// has no root) a pose goal is drawn, its collision-free IK solutions become roots of the goal
+// tree, and the start tree tries to connect to each.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -14,6 +18,7 @@
 #include "pickplan/core/rng.hpp"
 #include "pickplan/motion/detail/joint_space.hpp"
 #include "pickplan/motion/detail/kd_tree.hpp"
+#include "pickplan/motion/detail/ik_goals.hpp"
 #include "pickplan/motion/detail/planners.hpp"
 #include "pickplan/motion/detail/recheck_checker.hpp"
 
@@ -80,7 +85,9 @@ enum class Extend { kTrapped, kAdvanced, kReached };
 
 class RrtConnect final : public MotionPlanner {
  public:
-  std::string_view name() const override { return "rrtc"; }
+  explicit RrtConnect(bool ik_rrt) : ik_rrt_(ik_rrt) {}
+  std::string_view name() const override { return ik_rrt_ ? "ikrrt" : "rrtc"; }
+  bool samples_pose_goals() const override { return ik_rrt_; }
 
  protected:
   void do_plan(const PlanningContext& ctx, const MotionRequest& req, const PlannerSettings& s,
@@ -96,9 +103,19 @@ class RrtConnect final : public MotionPlanner {
     trees_[0].clear(n, space);
     trees_[1].clear(n, space);
     trees_[0].add(space, req.start.data(), -1, true);
-    for (const auto& g : req.goals) trees_[1].add(space, g.data(), -1, true);
+    goal_of_node_.clear();
+    for (std::size_t g = 0; g < req.goals.size(); ++g) {
+      trees_[1].add(space, req.goals[g].data(), -1, true);
+      goal_of_node_.push_back(static_cast<int>(g));
+    }
     sample_.resize(n);
     step_.resize(n);
+    Rng rng(s.seed);
+    if (!req.pose_goals.empty()) {
+      plan_to_pose_goals(ctx, req, s, deadline, run, checker, rng, r);
+      checker_stats(checker, r);
+      return;
+    }
 
     // A straight line to a goal first: free problems need no tree.
     for (int g = 0; g < trees_[1].size(); ++g)
@@ -107,16 +124,33 @@ class RrtConnect final : public MotionPlanner {
         checker_stats(checker, r);
         return;
       }
-    Rng rng(s.seed);
+    grow(req, s, deadline, run, rng, r, nullptr);
+    checker_stats(checker, r);
+  }
+
+ private:
+  struct Run;
+  struct IkSampling;
+
+  /// The search loop; `ik` draws pose goals (IK-RRT) when set. Sets the status.
+  void grow(const MotionRequest& req, const PlannerSettings& s, const Deadline& deadline,
+            Run& run, Rng& rng, MotionResult& r, IkSampling* ik) {
+    const JointSpace& space = run.space;
     int cur = 0;
     while (!deadline.expired()) {
       if (static_cast<std::size_t>(trees_[0].size() + trees_[1].size()) >= s.max_nodes) {
         r.status = PlanStatus::kTimeout;
         r.message = "no path within " + std::to_string(s.max_nodes) + " tree nodes";
-        checker_stats(checker, r);
         return;
       }
       ++r.stats.iterations;
+      if (ik && (ik->live_roots == 0 || rng.uniform() < s.ik_goal_bias)) {
+        if (add_ik_goals(run, rng, deadline, *ik, r)) return;
+        if (ik->live_roots == 0) {
+          if (ik->exhausted()) return;  // every pose tried: no goal (status set)
+          continue;
+        }
+      }
       space.sample(rng, req.start.data(), sample_.data());
       Tree& a = trees_[cur];
       Tree& b = trees_[1 - cur];
@@ -133,7 +167,6 @@ class RrtConnect final : public MotionPlanner {
           const int ia = cur == 0 ? added : nb, ib = cur == 0 ? nb : added;
           if (verify(run, ia, ib)) {
             finish(space, ia, ib, r);
-            checker_stats(checker, r);
             return;
           }
         }
@@ -142,10 +175,98 @@ class RrtConnect final : public MotionPlanner {
     }
     r.status = PlanStatus::kTimeout;
     r.message = "no path within the budget of " + std::to_string(s.budget_s) + " s";
-    checker_stats(checker, r);
+    if (ik) ik->explain_timeout(r);
   }
 
- private:
+  /// IK-RRT's state: which poses are left to draw, how many goal roots there are.
+  struct IkSampling {
+    IkGoals goals;
+    const PlanningContext& ctx;
+    std::vector<char> done;  // per pose: every solution taken (closed form)
+    int left = 0;            // poses not done
+    int live_roots = 0;
+    std::vector<double> sols;
+    PlanStats& stats;
+    std::string link;
+    bool exhausted() const { return left == 0; }
+    void explain_timeout(MotionResult& r) const {
+      if (stats.ik_solutions == 0) {
+        r.status = PlanStatus::kNoIk;
+        r.message = "no IK solution within the joint limits for any pose goal of link " + link +
+                    " (" + std::to_string(stats.ik_calls) + " IK queries)";
+      } else if (stats.ik_goals == 0) {
+        r.status = PlanStatus::kInvalidGoal;
+        r.message = "every IK solution (" + std::to_string(stats.ik_solutions) +
+                    ") of the pose goals of link " + link + " is in collision";
+      }
+    }
+  };
+
+  void plan_to_pose_goals(const PlanningContext& ctx, const MotionRequest& req,
+                          const PlannerSettings& s, const Deadline& deadline, Run& run,
+                          RecheckChecker& checker, Rng& rng, MotionResult& r) {
+    IkSampling ik{IkGoals(*ctx.model, req), ctx, {}, 0, 0, {}, r.stats,
+                  ctx.model->links[req.pose_goals.link].name};
+    ik.done.assign(req.pose_goals.poses.size(), 0);
+    ik.left = static_cast<int>(req.pose_goals.poses.size());
+    r.stats.analytic_ik = ik.goals.analytic();
+    checker_ = &checker;
+    req_ = &req;
+    grow(req, s, deadline, run, rng, r, &ik);
+    if (ik.exhausted() && ik.live_roots == 0) ik.explain_timeout(r);
+  }
+
+  /// Draws a pose goal, adds its free IK solutions as goal roots and connects the start tree
+  /// to each; true when that solved the problem.
+  bool add_ik_goals(Run& run, Rng& rng, const Deadline& deadline, IkSampling& ik,
+                    MotionResult& r) {
+    if (ik.exhausted()) return false;
+    const Stopwatch watch;
+    const auto& poses = req_->pose_goals.poses;
+    int pose = static_cast<int>(rng.uniform_int(poses.size()));
+    while (ik.done[pose]) pose = (pose + 1) % static_cast<int>(poses.size());
+    const JointSpace& space = run.space;
+    run.space.sample(rng, req_->start.data(), sample_.data());
+    ik.sols.clear();
+    const int n = ik.goals.solve(pose, sample_, 1, std::min(0.005, deadline.remaining_s()),
+                                 rng.next_u64(), ik.sols);
+    ++r.stats.ik_calls;
+    r.stats.ik_solutions += static_cast<std::size_t>(n);
+    if (ik.goals.analytic()) {
+      ik.done[pose] = 1;
+      --ik.left;
+    }
+    const int dof = space.dof;
+    std::vector<int> added;
+    for (int k = 0; k < n; ++k) {
+      const double* q = ik.sols.data() + static_cast<std::size_t>(k) * dof;
+      std::span<const double> qs(q, dof);
+      if (ik.ctx.checker->in_collision(qs) && (!ik.ctx.exact || ik.ctx.exact->in_collision(qs)))
+        continue;
+      checker_->add_anchor(qs);
+      added.push_back(trees_[1].add(space, q, -1, true));
+      goal_of_node_.resize(trees_[1].size(), -1);
+      goal_of_node_.back() = pose;
+      ++r.stats.ik_goals;
+      ++ik.live_roots;
+    }
+    r.stats.ik_s += watch.seconds();
+    for (int g : added) {
+      // Connect the start tree toward the new root.
+      const double* target = trees_[1].at(g);
+      int from = trees_[0].nearest(space, target);
+      Extend e = Extend::kTrapped;
+      while (from >= 0 && (e = extend(run, trees_[0], from, target)) == Extend::kAdvanced)
+        from = trees_[0].size() - 1;
+      if (e == Extend::kReached && verify(run, trees_[0].size() - 1, g)) {
+        finish(space, trees_[0].size() - 1, g, r);
+        return true;
+      }
+      if (deadline.expired()) return false;
+    }
+    return false;
+  }
+
   struct Run {
     const JointSpace& space;
     RecheckChecker& checker;
@@ -211,7 +332,7 @@ class RrtConnect final : public MotionPlanner {
     for (std::size_t k = 1; k < path.size(); ++k)
       space.unwrap_towards(path[k - 1].data(), path[k].data());
     r.path = std::move(path);
-    r.goal_index = trees_[1].root[ib];
+    r.goal_index = goal_of_node_[trees_[1].root[ib]];
     r.status = PlanStatus::kSolved;
     r.message.clear();
     r.stats.nodes = static_cast<std::size_t>(trees_[0].size() + trees_[1].size());
@@ -225,12 +346,17 @@ class RrtConnect final : public MotionPlanner {
     r.stats.exact_rechecks = c.exact_states();
   }
 
+  bool ik_rrt_ = false;
   Tree trees_[2];
   std::vector<double> sample_, step_;
+  std::vector<int> goal_of_node_;  // goal-tree node → request goal (roots only)
+  RecheckChecker* checker_ = nullptr;
+  const MotionRequest* req_ = nullptr;
 };
 
 }  // namespace
 
-std::unique_ptr<MotionPlanner> make_rrt_connect() { return std::make_unique<RrtConnect>(); }
+std::unique_ptr<MotionPlanner> make_rrt_connect() { return std::make_unique<RrtConnect>(false); }
+std::unique_ptr<MotionPlanner> make_ik_rrt() { return std::make_unique<RrtConnect>(true); }
 
 }  // namespace pickplan::motion::detail

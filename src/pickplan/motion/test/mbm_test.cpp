@@ -84,7 +84,7 @@ void run_robot(const std::string& robot, const std::string& urdf, const std::str
     fcl.set_scene(scene);
     verifier.set_scene(scene);
     PlanningContext ctx{&pr.model, &sphere, &fcl};
-    MotionRequest mr{req.start, {req.goal}, {}};
+    MotionRequest mr{req.start, {req.goal}, {}, {}};
     PlannerSettings s;
     s.budget_s = 10;
     s.seed = seed ? std::strtoull(seed, nullptr, 10) : 1;
