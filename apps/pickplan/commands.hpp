@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -69,6 +70,20 @@ std::string explain_usage_error(const CLI::App& app, const std::vector<std::stri
 /// whether that was guessed (the JSON output carries `size_warning`).
 geometry::MeshLoadResult load_object_mesh(const Globals& g, const std::string& path,
                                           const std::string& unit);
+
+/// A planned grasp read back from a grasps JSON file: its TCP pose in the object frame and the
+/// hand's preshape.
+struct GraspCase {
+  long index = -1;  ///< position in the file
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  std::vector<double> preshape_q;
+};
+/// Grasps from `pickplan grasps plan --json` or `grasps show --json` output: an object with a
+/// "grasps" array, an array, or one grasp object (each with "pose" and "preshape_q", the
+/// latter of `hand_dof` values). `only`: just that index. InputError naming the file, the
+/// grasp and what is wrong.
+std::vector<GraspCase> read_grasp_cases(const std::string& path, std::optional<long> only,
+                                        int hand_dof);
 
 /// Runs `body`, mapping pickplan::InputError to exit code 2 with a one-line message
 /// (and {"error": ...} on stdout when --json).

@@ -13,6 +13,7 @@
 #include "pickplan/collision/sphere_checker.hpp"
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/hand/hand_model.hpp"
 #include "pickplan/motion/benchmark.hpp"
 #include "pickplan/motion/ompl_log.hpp"
 #include "pickplan/motion/planning_robot.hpp"
@@ -26,6 +27,7 @@ using nlohmann::json;
 
 struct PlanOptions {
   std::string urdf, srdf, scene, request, planner = "rrtc", trajectory_out;
+  std::string grasps, hand, object, object_pose, unit = "auto", palm_link;
   double budget = 0;
   std::uint64_t seed = 0;
   double resolution = 1.0 / 32;
@@ -38,16 +40,57 @@ json path_json(const std::vector<std::vector<double>>& path) {
   return j;
 }
 
-int exit_code(motion::PlanStatus s) {
+int exit_code(motion::PlanStatus s, bool pose_goals) {
   switch (s) {
     case motion::PlanStatus::kSolved:
       return 0;
     case motion::PlanStatus::kTimeout:
     case motion::PlanStatus::kNoIk:
       return 1;
+    case motion::PlanStatus::kInvalidGoal:
+      return pose_goals ? 1 : 2;  // every IK solution collides: no path, not bad input
     default:
       return 2;
   }
+}
+
+/// A grasp set as pose goals: the hand's TCP (its palm link in the robot, which must carry the
+/// hand under the same link name, with the hand file's TCP offset) at the object pose ∘ each
+/// grasp pose. The object joins the scene as an obstacle.
+struct GraspGoals {
+  int link = -1;
+  robot::Pose tcp = robot::Pose::Identity();
+  std::vector<robot::Pose> poses;
+  std::vector<long> index;  ///< each pose's grasp in the file
+};
+
+GraspGoals grasp_goals(const Globals& g, const PlanOptions& o, const robot::RobotModel& robot,
+                       collision::Scene& scene) {
+  if (o.hand.empty() || o.object.empty() || o.object_pose.empty())
+    throw InputError("--grasps needs --hand (the hand the grasps are for), --object (the mesh "
+                     "they were planned on) and --object-pose \"x y z qx qy qz qw\" (the "
+                     "object in the robot's root frame)");
+  const auto h = hand::load_hand_by_name(o.hand);
+  const std::string palm = h.kinematics.links[h.palm_link].name;
+  GraspGoals out;
+  out.link = robot.find_link(o.palm_link.empty() ? palm : o.palm_link);
+  if (out.link < 0 && o.palm_link.empty())
+    throw InputError("--hand " + o.hand + ": its palm link '" + palm + "' is not a link of robot '" +
+                     robot.name + "'; give the robot's link that carries the hand's palm frame "
+                     "with --palm-link (e.g. panda_hand)");
+  if (out.link < 0)
+    throw InputError("--palm-link " + o.palm_link + ": not a link of robot '" + robot.name + "'");
+  out.tcp = h.tcp;
+  const robot::Pose object = parse_pose_flag(o.object_pose);
+  for (const auto& c : read_grasp_cases(o.grasps, std::nullopt, h.dof())) {
+    out.poses.push_back(object * c.pose);
+    out.index.push_back(c.index);
+  }
+  if (out.poses.empty()) throw InputError("--grasps " + o.grasps + ": holds no grasp");
+  const auto loaded = load_object_mesh(g, o.object, o.unit);
+  auto mesh = std::make_shared<const geometry::TriangleMesh>(loaded.mesh);
+  scene.objects.push_back({"object", {collision::Shape::triangle_mesh(mesh, object)}});
+  return out;
 }
 
 int run_plan(const Globals& g, const PlanOptions& o) {
@@ -55,9 +98,16 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   if (o.budget < 0) throw InputError("--budget " + std::to_string(o.budget) + ": give seconds > 0");
   auto planner = motion::make_planner(o.planner);  // unknown names fail before any loading
   const auto robot = motion::load_planning_robot(o.urdf, o.srdf);
-  const auto req = collision::load_motion_plan_request(o.request, robot.model);
-  const collision::Scene scene = o.scene.empty() ? collision::Scene{}
-                                                 : collision::load_planning_scene(o.scene);
+  const bool from_grasps = !o.grasps.empty();
+  const auto req = collision::load_motion_plan_request(
+      o.request, robot.model,
+      from_grasps ? collision::RequestGoal::kOptional : collision::RequestGoal::kRequired);
+  if (from_grasps && req.has_goal())
+    throw InputError(o.request + ": has goal_constraints and --grasps gives goals too; drop one");
+  collision::Scene scene = o.scene.empty() ? collision::Scene{}
+                                           : collision::load_planning_scene(o.scene);
+  GraspGoals grasps;
+  if (from_grasps) grasps = grasp_goals(g, o, robot.model, scene);
   const double budget = o.budget > 0                       ? o.budget
                         : req.allowed_planning_time > 0 ? req.allowed_planning_time
                                                          : 5.0;
@@ -70,10 +120,10 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                                                  : &sphere,
                               ompl ? nullptr : &fcl};
   const double setup_s = setup.seconds();
-  motion::MotionRequest mr;
-  mr.start = req.start;
-  mr.goals = {req.goal};
-  mr.active_joints = motion::group_active_joints(robot, robot.srdf ? req.group_name : "");
+  motion::MotionRequest mr = motion::to_motion_request(
+      req, motion::group_active_joints(robot, robot.srdf ? req.group_name : ""));
+  if (from_grasps) mr.pose_goals = {grasps.link, grasps.tcp, grasps.poses};
+  const bool pose_goals = !mr.pose_goals.empty();
   motion::PlannerSettings ps;
   ps.seed = o.seed;
   ps.resolution = o.resolution;
@@ -93,6 +143,19 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   }
   out["status"] = std::string(motion::to_string(r.status));
   if (!r.message.empty()) out["message"] = r.message;
+  if (pose_goals) {
+    out["pose_goals"] = mr.pose_goals.poses.size();
+    out["goal_link"] = robot.model.links[mr.pose_goals.link].name;
+    if (r.status == motion::PlanStatus::kSolved) {
+      out["goal_index"] = r.goal_index;
+      if (from_grasps) out["grasp_index"] = grasps.index[r.goal_index];
+    }
+    out["ik"] = {{"analytic", r.stats.analytic_ik},
+                 {"calls", r.stats.ik_calls},
+                 {"solutions", r.stats.ik_solutions},
+                 {"goals", r.stats.ik_goals},
+                 {"time_s", r.stats.ik_s}};
+  }
   json timing = {{"load_s", load_s},
                  {"sphere_model_s", robot.spheres_s},
                  {"sphere_model_from_cache", robot.spheres_from_cache},
@@ -140,12 +203,22 @@ int run_plan(const Globals& g, const PlanOptions& o) {
     if (r.status == motion::PlanStatus::kSolved)
       std::printf("path: %zu waypoints, length %.3f rad; trajectory %.3f s\n", r.path.size(),
                   out["path_length"].get<double>(), out["duration_s"].get<double>());
+    if (pose_goals)
+      std::printf("goals: %zu poses of %s%s; IK (%s) %zu calls, %zu solutions, %zu free\n",
+                  mr.pose_goals.poses.size(), out["goal_link"].get<std::string>().c_str(),
+                  r.status == motion::PlanStatus::kSolved
+                      ? (", reached " + std::string(from_grasps ? "grasp " : "pose ") +
+                         std::to_string(from_grasps ? grasps.index[r.goal_index] : r.goal_index))
+                            .c_str()
+                      : "",
+                  r.stats.analytic_ik ? "closed form" : "numeric", r.stats.ik_calls,
+                  r.stats.ik_solutions, r.stats.ik_goals);
     std::printf("time: load %.3f s, plan %.6f s, total %.3f s (planner %s, seed %llu)\n", load_s,
                 r.stats.total_s, watch.seconds(), out["planner"].get<std::string>().c_str(),
                 static_cast<unsigned long long>(o.seed));
   }
   if (r.status != motion::PlanStatus::kSolved) std::cerr << "plan: " << r.message << "\n";
-  return exit_code(r.status);
+  return exit_code(r.status, pose_goals);
 }
 
 struct BenchOptions {
@@ -282,10 +355,22 @@ void add_motion_commands(CLI::App& app, Globals& g) {
   plan->add_option("--robot", po->urdf, "robot description (.urdf)")->required();
   plan->add_option("--srdf", po->srdf, "semantic description: groups, disabled collision pairs");
   plan->add_option("--scene", po->scene, "MoveIt PlanningScene YAML (obstacles)");
-  plan->add_option("--request", po->request, "MoveIt MotionPlanRequest YAML (start, goal)")
+  plan->add_option("--request", po->request,
+                   "MoveIt MotionPlanRequest YAML (start; goal: joint or pose constraints)")
       ->required();
   plan->add_option("--planner", po->planner,
-                   "rrtc (default) or ompl:NAME (RRTConnect, RRTstar, BITstar, PRMstar, ...)");
+                   "rrtc (default), ikrrt (IK-RRT, for pose and grasp goals) or ompl:NAME "
+                   "(RRTConnect, RRTstar, BITstar, PRMstar, ...)");
+  plan->add_option("--grasps", po->grasps,
+                   "goals from a grasp set: the JSON of `pickplan grasps plan --json` (with "
+                   "--hand, --object, --object-pose)");
+  plan->add_option("--hand", po->hand, "the hand the grasps are for (mounted on the robot)");
+  plan->add_option("--object", po->object, "the object mesh the grasps were planned on");
+  plan->add_option("--object-pose", po->object_pose,
+                   "\"x y z qx qy qz qw\": the object in the robot's root frame");
+  plan->add_option("--palm-link", po->palm_link,
+                   "the robot's link at the hand's palm frame (default: the hand's palm link name)");
+  plan->add_option("--unit", po->unit, "the object mesh's unit (default: from the file)");
   plan->add_option("--budget", po->budget,
                    "wall-clock budget of the whole command, s (default: the request's "
                    "allowed_planning_time, else 5)");
@@ -299,8 +384,12 @@ void add_motion_commands(CLI::App& app, Globals& g) {
   plan->footer(
       "Example:\n  pickplan plan --robot panda.urdf --srdf panda.srdf --scene scene0001.yaml "
       "--request request0001.yaml --json\n"
-      "Exit codes: 0 solved, 1 no path within the budget, 2 bad input (unreadable files, start "
-      "or goal in collision or outside the limits, unknown joints or planner).");
+      "  pickplan plan --robot panda.urdf --srdf panda.srdf --request start.yaml --planner "
+      "ikrrt --grasps grasps.json --hand franka_hand --palm-link panda_hand --object part.stl --object-pose \"0.5 0 "
+      "0.4 0 0 0 1\"\n"
+      "Exit codes: 0 solved, 1 no path within the budget, no IK solution, or every IK solution "
+      "of the pose goals in collision, 2 bad input (unreadable files, start or joint goal in "
+      "collision or outside the limits, unknown joints or planner).");
   plan->callback([&g, po] { g.exit_code = guarded(g, [&] { return run_plan(g, *po); }); });
 
   auto* bench = app.add_subcommand("bench", "benchmarks");

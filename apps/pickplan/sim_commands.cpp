@@ -25,83 +25,7 @@ struct SimGraspOptions {
   sim::SimSettings sim;
 };
 
-/// A TCP pose and preshape to simulate, from the flags or a grasps JSON file.
-struct Case {
-  long index = -1;
-  sim::Pose pose = sim::Pose::Identity();
-  std::vector<double> preshape_q;
-};
-
-sim::Pose pose_from_json(const json& j, const std::string& where) {
-  try {
-    const auto& p = j.at("position");
-    const auto& o = j.at("orientation");
-    const Eigen::Quaterniond q(o.at("w").get<double>(), o.at("x").get<double>(),
-                               o.at("y").get<double>(), o.at("z").get<double>());
-    if (!(std::abs(q.norm() - 1.0) < 1e-3)) throw InputError(where + ": quaternion not unit");
-    sim::Pose out = sim::Pose::Identity();
-    out.linear() = q.normalized().toRotationMatrix();
-    out.translation() = sim::Vec3(p.at("x").get<double>(), p.at("y").get<double>(),
-                                  p.at("z").get<double>());
-    if (!out.translation().allFinite()) throw InputError(where + ": position is not finite");
-    return out;
-  } catch (const json::exception& e) {
-    throw InputError(where + ": expected {\"position\": {x, y, z}, \"orientation\": {x, y, z, "
-                             "w}} (" +
-                     e.what() + ")");
-  }
-}
-
-/// Grasps from `pickplan grasps plan --json` or `grasps show --json` output: an object with a
-/// "grasps" array, an array, or one grasp object (each with "pose" and "preshape_q").
-std::vector<Case> cases_from_file(const std::string& path, std::optional<long> only, int dof) {
-  std::string text;
-  try {
-    text = read_regular_file(path, "grasps JSON");
-  } catch (const InputError& e) {
-    throw InputError(std::string("--grasps ") + e.what());
-  }
-  json doc;
-  try {
-    doc = json::parse(text);
-  } catch (const json::exception& e) {
-    throw InputError("--grasps " + path + ": not JSON (" + e.what() + ")");
-  }
-  const json list = doc.is_object() && doc.contains("grasps") ? doc["grasps"]
-                    : doc.is_array()                           ? doc
-                                                               : json::array({doc});
-  std::vector<Case> out;
-  for (std::size_t i = 0; i < list.size(); ++i) {
-    if (only && static_cast<long>(i) != *only) continue;
-    const std::string where = "--grasps " + path + ": grasp " + std::to_string(i);
-    const json& g = list[i];
-    if (!g.is_object() || !g.contains("pose") || !g.contains("preshape_q")) {
-      throw InputError(where + ": needs \"pose\" and \"preshape_q\" (the output of "
-                               "`pickplan grasps plan --json`)");
-    }
-    Case c;
-    c.index = static_cast<long>(i);
-    c.pose = pose_from_json(g["pose"], where + " pose");
-    try {
-      c.preshape_q = g["preshape_q"].get<std::vector<double>>();
-    } catch (const json::exception&) {
-      throw InputError(where + ": preshape_q must be an array of numbers");
-    }
-    if (static_cast<int>(c.preshape_q.size()) != dof) {
-      throw InputError(where + ": preshape_q has " + std::to_string(c.preshape_q.size()) +
-                       " values but the hand has " + std::to_string(dof) +
-                       " joints (a grasp of another hand?)");
-    }
-    out.push_back(std::move(c));
-  }
-  if (only && out.empty()) {
-    throw InputError("--index " + std::to_string(*only) + ": " + path + " holds " +
-                     std::to_string(list.size()) + " grasp(s)");
-  }
-  return out;
-}
-
-json result_json(const Case& c, const sim::GraspSimResult& r) {
+json result_json(const GraspCase& c, const sim::GraspSimResult& r) {
   json j = {{"holds", r.holds},
             {"failed_phase", r.failed_phase},
             {"reason", r.reason},
@@ -128,11 +52,11 @@ int run_sim_grasp(const Globals& g, const SimGraspOptions& o) {
   if (o.index && o.grasps.empty()) throw InputError("--index needs --grasps FILE.json");
   const auto loaded = load_object_mesh(g, o.object, o.unit);
   const auto h = hand::load_hand_by_name(o.hand);
-  std::vector<Case> cases;
+  std::vector<GraspCase> cases;
   if (!o.grasps.empty()) {
-    cases = cases_from_file(o.grasps, o.index, h.dof());
+    cases = read_grasp_cases(o.grasps, o.index, h.dof());
   } else {
-    Case c;
+    GraspCase c;
     c.pose = parse_pose_flag(o.pose);
     c.preshape_q = h.preshape(o.preshape);
     cases.push_back(c);

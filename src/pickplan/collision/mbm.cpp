@@ -235,8 +235,65 @@ Scene load_planning_scene(const std::filesystem::path& path) {
   return parse_planning_scene(read_file(path), path.string());
 }
 
+namespace {
+
+/// goal_constraints entries of position + orientation constraints → r.pose_goals.
+void parse_pose_goals(const Ctx& c, const YAML::Node& goals, const robot::RobotModel& model,
+                      MotionPlanRequest& r) {
+  const std::string root_name = model.links[model.root_link].name;
+  for (std::size_t g = 0; g < goals.size(); ++g) {
+    const std::string f = "goal_constraints[" + std::to_string(g) + "]";
+    const YAML::Node pc = require(c, goals[g], "position_constraints", f);
+    const YAML::Node oc = require(c, goals[g], "orientation_constraints", f);
+    if (!pc.IsSequence() || pc.size() != 1)
+      c.fail(pc, f + ".position_constraints", "expected a list of one constraint");
+    if (!oc.IsSequence() || oc.size() != 1)
+      c.fail(oc, f + ".orientation_constraints", "expected a list of one constraint");
+    auto link_of = [&](const YAML::Node& n, const std::string& where) {
+      const YAML::Node ln = require(c, n, "link_name", where);
+      if (!ln.IsScalar()) c.fail(ln, where + ".link_name", "expected a link name");
+      const int l = model.find_link(ln.Scalar());
+      if (l < 0) c.fail(ln, where + ".link_name", "'" + ln.Scalar() + "' is not a link of robot '" + model.name + "'");
+      const YAML::Node h = n["header"];
+      if (h.IsDefined() && h.IsMap() && h["frame_id"].IsDefined() && h["frame_id"].IsScalar() &&
+          !h["frame_id"].Scalar().empty() && h["frame_id"].Scalar() != root_name)
+        c.fail(h["frame_id"], where + ".header.frame_id",
+               "'" + h["frame_id"].Scalar() + "': give poses in the robot's root frame '" +
+                   root_name + "'");
+      return l;
+    };
+    const std::string pf = f + ".position_constraints[0]", of = f + ".orientation_constraints[0]";
+    const int l = link_of(pc[0], pf);
+    if (link_of(oc[0], of) != l)
+      c.fail(oc[0], of + ".link_name", "names another link than the position constraint");
+    if (r.pose_link >= 0 && l != r.pose_link)
+      c.fail(pc[0], pf + ".link_name", "every pose goal must constrain the same link");
+    r.pose_link = l;
+    if (pc[0]["target_point_offset"].IsDefined()) {
+      const auto o = vec_field(c, pc[0]["target_point_offset"], pf + ".target_point_offset", false);
+      r.pose_offset = Vec3(o[0], o[1], o[2]);
+    }
+    const YAML::Node region = require(c, pc[0], "constraint_region", pf);
+    const YAML::Node poses = require(c, region, "primitive_poses", pf + ".constraint_region");
+    if (!poses.IsSequence() || poses.size() == 0)
+      c.fail(poses, pf + ".constraint_region.primitive_poses", "expected a list of poses");
+    const std::string pp = pf + ".constraint_region.primitive_poses[0]";
+    const auto p = vec_field(c, require(c, poses[0], "position", pp), pp + ".position", false);
+    const auto q = vec_field(c, require(c, oc[0], "orientation", of), of + ".orientation", true);
+    Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
+    if (!(quat.norm() > 1e-9))
+      c.fail(oc[0]["orientation"], of + ".orientation", "zero quaternion; use [0, 0, 0, 1] for none");
+    Pose T = Pose::Identity();
+    T.linear() = quat.normalized().toRotationMatrix();
+    T.translation() = Vec3(p[0], p[1], p[2]);
+    r.pose_goals.push_back(T);
+  }
+}
+
+}  // namespace
+
 MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_view name,
-                                            const robot::RobotModel& model) {
+                                            const robot::RobotModel& model, RequestGoal goal) {
   const Ctx c{std::string(name)};
   const YAML::Node root = parse_yaml(yaml, c.file);
   if (!root.IsMap()) c.fail(root, "(root)", "expected a MoveIt MotionPlanRequest map");
@@ -282,9 +339,17 @@ MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_v
       c.fail(names, "start_state.joint_state.name",
              "joint '" + model.joints[model.q_joints[i]].name + "' has no start position");
 
+  if (goal == RequestGoal::kOptional &&
+      (!root["goal_constraints"].IsDefined() || root["goal_constraints"].IsNull()))
+    return r;
   const YAML::Node goals = require(c, root, "goal_constraints", "(root)");
   if (!goals.IsSequence() || goals.size() == 0)
     c.fail(goals, "goal_constraints", "expected a non-empty list of constraints");
+  if (goals[0].IsMap() && !goals[0]["joint_constraints"].IsDefined() &&
+      goals[0]["position_constraints"].IsDefined()) {
+    parse_pose_goals(c, goals, model, r);
+    return r;
+  }
   const YAML::Node jc = require(c, goals[0], "joint_constraints", "goal_constraints[0]");
   if (!jc.IsSequence()) c.fail(jc, "goal_constraints[0].joint_constraints", "expected a list");
   r.goal.assign(model.dof(), nan);
@@ -310,8 +375,8 @@ MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_v
 }
 
 MotionPlanRequest load_motion_plan_request(const std::filesystem::path& path,
-                                           const robot::RobotModel& model) {
-  return parse_motion_plan_request(read_file(path), path.string(), model);
+                                           const robot::RobotModel& model, RequestGoal goal) {
+  return parse_motion_plan_request(read_file(path), path.string(), model, goal);
 }
 
 }  // namespace pickplan::collision

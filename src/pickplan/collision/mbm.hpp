@@ -26,20 +26,37 @@ struct MotionPlanRequest {
   std::string planner_id;
   double allowed_planning_time = 0;  ///< s, 0 when absent
   std::vector<double> start;         ///< size model.dof(), in q order
-  std::vector<double> goal;          ///< size model.dof(), in q order
+  std::vector<double> goal;          ///< size model.dof(), in q order; empty for pose goals
   std::vector<int> goal_joints;      ///< q indices the goal constraints name (sorted)
+  /// Pose goals: goal_constraints entries each made of one position and one orientation
+  /// constraint on the same link (the region's first primitive pose gives the position);
+  /// the planner reaches any one. `pose_link` is that link, `pose_offset` the
+  /// target_point_offset in it.
+  int pose_link = -1;
+  Vec3 pose_offset = Vec3::Zero();
+  std::vector<Pose> pose_goals;      ///< in the robot's root frame
+  bool has_goal() const { return !goal.empty() || !pose_goals.empty(); }
 };
 
+enum class RequestGoal { kRequired, kOptional };
+
 /// Reads a MoveIt MotionPlanRequest YAML file for `model`: `start_state.joint_state`
-/// (name/position lists) and `goal_constraints[0].joint_constraints` (joint_name/position).
+/// (name/position lists) and either `goal_constraints[0].joint_constraints`
+/// (joint_name/position) or pose goals: every goal_constraints entry with
+/// `position_constraints[0]` (link_name, target_point_offset, constraint_region.
+/// primitive_poses[0].position, header.frame_id the robot's root link or empty) and
+/// `orientation_constraints[0]` (same link, orientation). With RequestGoal::kOptional the
+/// goal_constraints may be absent (the goals come from elsewhere, e.g. a grasp set).
 /// Joints of the model that are not moving (fixed in this URDF) are ignored; moving joints the
 /// goal does not name keep their start values (MoveIt's constraints bind only the joints they
 /// name). A name the model does not know, a moving joint missing from the start, a goal naming
 /// no moving joint, mismatched list lengths and NaN are InputErrors naming the file, line and
 /// field.
 MotionPlanRequest load_motion_plan_request(const std::filesystem::path& path,
-                                           const robot::RobotModel& model);
+                                           const robot::RobotModel& model,
+                                           RequestGoal goal = RequestGoal::kRequired);
 MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_view name,
-                                            const robot::RobotModel& model);
+                                            const robot::RobotModel& model,
+                                            RequestGoal goal = RequestGoal::kRequired);
 
 }  // namespace pickplan::collision

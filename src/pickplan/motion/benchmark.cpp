@@ -105,10 +105,7 @@ ProblemRecord run_one(const robot::RobotModel& model, Checkers& c, MotionPlanner
   PlanningContext ctx{&model, baseline ? static_cast<collision::CollisionChecker*>(&c.fcl)
                                        : static_cast<collision::CollisionChecker*>(&c.sphere),
                       baseline ? nullptr : &c.fcl};
-  MotionRequest mr;
-  mr.start = req.start;
-  mr.goals = {req.goal};
-  mr.active_joints = s.active_joints;
+  const MotionRequest mr = to_motion_request(req, s.active_joints);
   PlannerSettings ps = s.plan;
   ps.budget_s = std::max(1e-6, s.plan.budget_s - rec.setup_s);
   const MotionResult r = planner.plan(ctx, mr, ps);

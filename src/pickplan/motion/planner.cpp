@@ -5,6 +5,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "pickplan/collision/mbm.hpp"
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/suggest.hpp"
@@ -301,6 +302,21 @@ std::vector<std::string> planner_names() {
   std::vector<std::string> v = {"rrtc", "ikrrt"};
   for (const auto& n : detail::ompl_planner_names()) v.push_back("ompl:" + n);
   return v;
+}
+
+MotionRequest to_motion_request(const collision::MotionPlanRequest& req,
+                                std::vector<int> active_joints) {
+  MotionRequest mr;
+  mr.start = req.start;
+  if (!req.goal.empty()) mr.goals = {req.goal};
+  if (!req.pose_goals.empty()) {
+    mr.pose_goals.link = req.pose_link;
+    mr.pose_goals.tip_offset = robot::Pose::Identity();
+    mr.pose_goals.tip_offset.translation() = req.pose_offset;
+    mr.pose_goals.poses = req.pose_goals;
+  }
+  mr.active_joints = std::move(active_joints);
+  return mr;
 }
 
 double path_length(const robot::RobotModel& model, const std::vector<std::vector<double>>& path,

@@ -14,6 +14,10 @@
 #include "pickplan/collision/checker.hpp"
 #include "pickplan/robot/robot_model.hpp"
 
+namespace pickplan::collision {
+struct MotionPlanRequest;
+}
+
 namespace pickplan::motion {
 
 enum class PlanStatus {
@@ -146,6 +150,11 @@ class MotionPlanner {
 std::unique_ptr<MotionPlanner> make_planner(std::string_view name);
 /// Names make_planner accepts (OMPL ones with their prefix).
 std::vector<std::string> planner_names();
+
+/// The planner's request for a MoveIt MotionPlanRequest: its start, and its joint goal or its
+/// pose goals; `active_joints` as MotionRequest's.
+MotionRequest to_motion_request(const collision::MotionPlanRequest& req,
+                                std::vector<int> active_joints = {});
 
 /// Euclidean joint-space length of a path over the active joints (every joint when empty).
 double path_length(const robot::RobotModel& model, const std::vector<std::vector<double>>& path,

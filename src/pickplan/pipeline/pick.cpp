@@ -440,7 +440,7 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
       motion::PlannerSettings mps;
       mps.budget_s = std::max(0.01, std::min(settings.motion_budget_s, deadline.remaining_s()));
       mps.seed = settings.seed + rank;
-      const auto plan = planner->plan(ctx, {u.start, {q_pre}, u.active}, mps);
+      const auto plan = planner->plan(ctx, {u.start, {q_pre}, u.active, {}}, mps);
       if (plan.status != motion::PlanStatus::kSolved) {
         r.timings.motion_s += motion_clock.seconds();
         r.last_motion_failure = std::string(motion::to_string(plan.status)) + ": " + plan.message;
