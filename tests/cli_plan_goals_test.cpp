@@ -63,7 +63,7 @@ TEST(CliPlanGoals, GraspSetReachedByIkRrtAndRrtConnect) {
     ASSERT_TRUE(j.contains("grasp_index"));
     EXPECT_LT(j["grasp_index"].get<std::size_t>(), grasps["grasps"].size());
     EXPECT_GT(j["ik"]["goals"].get<int>(), 0);
-    EXPECT_FALSE(j["ik"]["analytic"].get<bool>());  // the Panda: numeric IK
+    EXPECT_TRUE(j["ik"]["analytic"].get<bool>());  // the Panda: closed form, q7 free
     EXPECT_GE(j["trajectory"]["points"].size(), 2u);
     // Same seed, same answer.
     const auto again = json::parse(run_cli(gs.args(planner) + " --json --seed 2").out);

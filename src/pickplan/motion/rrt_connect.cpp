@@ -27,6 +27,9 @@ namespace {
 
 using StepNorm = collision::CollisionChecker::StepNorm;
 constexpr double kDefaultRange = 1.0;  // rad; see PlannerSettings::range
+// IK-RRT with closed-form IK and a free joint: draws of one pose (each a value of the free
+// joint) before it counts as tried.
+constexpr int kFreeJointDraws = 16;
 
 struct Tree {
   int dof = 0;
@@ -183,6 +186,7 @@ class RrtConnect final : public MotionPlanner {
     IkGoals goals;
     const PlanningContext& ctx;
     std::vector<char> done;  // per pose: every solution taken (closed form)
+    std::vector<int> draws;  // per pose: draws so far (closed form with a free joint)
     int left = 0;            // poses not done
     int live_roots = 0;
     std::vector<double> sols;
@@ -193,7 +197,11 @@ class RrtConnect final : public MotionPlanner {
       if (stats.ik_solutions == 0) {
         r.status = PlanStatus::kNoIk;
         r.message = "no IK solution within the joint limits for any pose goal of link " + link +
-                    " (" + std::to_string(stats.ik_calls) + " IK queries)";
+                    " (" + std::to_string(stats.ik_calls) + " IK queries" +
+                    (goals.free_joint() ? ", " + std::to_string(kFreeJointDraws) +
+                                              " values of the free joint per pose"
+                                        : std::string()) +
+                    ")";
       } else if (stats.ik_goals == 0) {
         r.status = PlanStatus::kInvalidGoal;
         r.message = "every IK solution (" + std::to_string(stats.ik_solutions) +
@@ -205,9 +213,10 @@ class RrtConnect final : public MotionPlanner {
   void plan_to_pose_goals(const PlanningContext& ctx, const MotionRequest& req,
                           const PlannerSettings& s, const Deadline& deadline, Run& run,
                           RecheckChecker& checker, Rng& rng, MotionResult& r) {
-    IkSampling ik{IkGoals(*ctx.model, req), ctx, {}, 0, 0, {}, r.stats,
+    IkSampling ik{IkGoals(*ctx.model, req), ctx, {}, {}, 0, 0, {}, r.stats,
                   ctx.model->links[req.pose_goals.link].name};
     ik.done.assign(req.pose_goals.poses.size(), 0);
+    ik.draws.assign(req.pose_goals.poses.size(), 0);
     ik.left = static_cast<int>(req.pose_goals.poses.size());
     r.stats.analytic_ik = ik.goals.analytic();
     checker_ = &checker;
@@ -232,7 +241,8 @@ class RrtConnect final : public MotionPlanner {
                                  rng.next_u64(), ik.sols);
     ++r.stats.ik_calls;
     r.stats.ik_solutions += static_cast<std::size_t>(n);
-    if (ik.goals.analytic()) {
+    // Closed form gives every solution at once; with a free joint, each draw one value of it.
+    if (ik.goals.analytic() && (!ik.goals.free_joint() || ++ik.draws[pose] >= kFreeJointDraws)) {
       ik.done[pose] = 1;
       --ik.left;
     }

@@ -24,33 +24,7 @@
 namespace pickplan::pipeline {
 namespace {
 
-/// World height of the top face of the support the part rests `on`; -inf without one.
-double support_top(const Scenario& s, const ScenarioPart& part) {
-  for (const auto& f : s.fixtures) {
-    if (f.name == part.on) return (f.pose * Vec3(0, 0, 0.5 * f.size.z())).z();
-  }
-  return -std::numeric_limits<double>::infinity();
-}
-
-/// The part's resting pose: on its support's top face (lowest point touching) when `on` names
-/// one, else as given.
-Pose resting_pose(const Scenario& s, const ScenarioPart& part, const geometry::TriangleMesh& mesh) {
-  Pose p = part.pose;
-  if (part.on.empty()) return p;
-  if (part.rest == "stable") {
-    const auto placements = geometry::stable_placements(mesh, geometry::compute_mass_properties(mesh).center_of_mass);
-    if (placements.empty()) {
-      throw InputError(s.file.string() + ": part '" + part.name +
-                       "' has no stable face to rest on (rest: stable); give its orientation in "
-                       "'pose' with rest: as_given");
-    }
-    p.linear() = part.pose.linear() * placements.front().rotation;
-  }
-  double low = std::numeric_limits<double>::infinity();
-  for (const auto& v : mesh.vertices()) low = std::min(low, (p.linear() * v).z());
-  p.translation().z() = support_top(s, part) - low;
-  return p;
-}
+constexpr double kSupportClearance = 0.002;  // m between the opened hand and the support
 
 /// Everything loaded once per pick.
 struct Setup {
@@ -233,6 +207,17 @@ robot::JointTrajectory concatenate(robot::JointTrajectory a, const robot::JointT
 
 }  // namespace
 
+grasp::PlanSettings support_plan_settings(const Scenario& s, const ScenarioPart& part,
+                                          const hand::HandModel& hand, const Pose& part_world) {
+  grasp::PlanSettings ps;
+  auto extent = std::make_shared<HandExtent>(hand);
+  const double top = support_top(s, part);
+  ps.hand_blocked = [extent, part_world, top](const Pose& tcp, std::span<const double> q) {
+    return extent->lowest(part_world * tcp, q) < top + kSupportClearance;
+  };
+  return ps;
+}
+
 geometry::TriangleMesh load_part_mesh(const ScenarioPart& part) {
   geometry::MeshLoadSettings ls;
   ls.unit = geometry::parse_length_unit(part.unit);
@@ -298,9 +283,8 @@ std::unique_ptr<Cell> load_cell(const Scenario& s, const ScenarioPart& part) {
 /// The grasp planner's settings for a cell: the opened hand kept 2 mm above the support.
 grasp::PlanSettings cell_plan_settings(Cell& c) {
   grasp::PlanSettings ps;
-  constexpr double kClearance = 0.002;  // m between the opened hand and the support
   ps.hand_blocked = [&c](const Pose& tcp, std::span<const double> q) {
-    return c.hand_extent->lowest(c.u.part_world * tcp, q) < c.top + kClearance;
+    return c.hand_extent->lowest(c.u.part_world * tcp, q) < c.top + kSupportClearance;
   };
   return ps;
 }

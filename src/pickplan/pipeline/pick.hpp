@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "pickplan/grasp/generator.hpp"
 #include "pickplan/grasp/grasp.hpp"
 #include "pickplan/pipeline/scenario.hpp"
 #include "pickplan/robot/trajectory.hpp"
@@ -84,6 +85,12 @@ struct PickResult {
 
 /// A part's mesh as the scenario places it: loaded in its unit, scaled to `size` when given.
 geometry::TriangleMesh load_part_mesh(const ScenarioPart& part);
+
+/// Grasp planner settings (defaults otherwise) for `part` resting at `part_world` on its
+/// support: grasps whose opened hand would reach within 2 mm of the support's top face are
+/// passed over (no grasp from under the table). `hand` must outlive the settings.
+grasp::PlanSettings support_plan_settings(const Scenario& scenario, const ScenarioPart& part,
+                                          const hand::HandModel& hand, const Pose& part_world);
 
 /// Computes what is per part and deterministic — its convex decomposition for the simulation —
 /// with up to `budget_s` seconds and stores it in the disk cache (cache::cache_dir()), so

@@ -6,6 +6,8 @@
 #include <set>
 
 #include "pickplan/core/error.hpp"
+#include "pickplan/geometry/mass_properties.hpp"
+#include "pickplan/geometry/resting.hpp"
 #include "pickplan/core/input_file.hpp"
 
 namespace pickplan::pipeline {
@@ -236,6 +238,31 @@ Scenario load_scenario(const fs::path& yaml) {
     s.parts.push_back(p);
   }
   return s;
+}
+
+double support_top(const Scenario& s, const ScenarioPart& part) {
+  for (const auto& f : s.fixtures) {
+    if (f.name == part.on) return (f.pose * Vec3(0, 0, 0.5 * f.size.z())).z();
+  }
+  return -std::numeric_limits<double>::infinity();
+}
+
+Pose resting_pose(const Scenario& s, const ScenarioPart& part, const geometry::TriangleMesh& mesh) {
+  Pose p = part.pose;
+  if (part.on.empty()) return p;
+  if (part.rest == "stable") {
+    const auto placements = geometry::stable_placements(mesh, geometry::compute_mass_properties(mesh).center_of_mass);
+    if (placements.empty()) {
+      throw InputError(s.file.string() + ": part '" + part.name +
+                       "' has no stable face to rest on (rest: stable); give its orientation in "
+                       "'pose' with rest: as_given");
+    }
+    p.linear() = part.pose.linear() * placements.front().rotation;
+  }
+  double low = std::numeric_limits<double>::infinity();
+  for (const auto& v : mesh.vertices()) low = std::min(low, (p.linear() * v).z());
+  p.translation().z() = support_top(s, part) - low;
+  return p;
 }
 
 }  // namespace pickplan::pipeline

@@ -58,6 +58,13 @@ struct Scenario {
   Scenario with_hand(const std::string& name) const;
 };
 
+/// World height of the top face of the support `part` rests `on`; -inf without one.
+double support_top(const Scenario& s, const ScenarioPart& part);
+/// The part's resting pose in the world: on its support's top face (lowest point touching)
+/// when `on` names one, turned onto its most stable face first for rest: stable; else as
+/// given. InputError when rest: stable finds no stable face.
+Pose resting_pose(const Scenario& s, const ScenarioPart& part, const geometry::TriangleMesh& mesh);
+
 /// Throws InputError naming the file and the key for missing or malformed entries, unknown
 /// keys, missing files, a part `on` an unknown or non-support fixture.
 Scenario load_scenario(const std::filesystem::path& yaml);

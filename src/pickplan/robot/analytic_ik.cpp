@@ -50,6 +50,43 @@ std::optional<double> rotate_onto(const Vec3& w, const Vec3& x, const Vec3& y) {
 
 double wrap(double a) { return a - kTwoPi * std::round(a / kTwoPi); }
 
+/// Subproblem "two intersecting rotations": the pairs (qa, qb) with R(wa, qa) R(wb, qb) z = p
+/// for vectors z, p from the axes' meeting point. Returns how many (0–2).
+int two_rotations(const Vec3& wa, const Vec3& wb, const Vec3& z, const Vec3& p, double tol,
+                  double qa[2], double qb[2]) {
+  const double k = wa.dot(wb);
+  const Vec3 n = wa.cross(wb);
+  const double s2 = n.squaredNorm();
+  if (s2 < 1e-12) return 0;
+  // c = R(wb, qb) z = α wa + β wb + γ (wa × wb): wa·c = wa·p, wb·c = wb·z, |c| = |z|.
+  const double alpha = (wa.dot(p) - k * wb.dot(z)) / (1 - k * k);
+  const double beta = (wb.dot(z) - k * wa.dot(p)) / (1 - k * k);
+  double g2 = (z.squaredNorm() - alpha * alpha - beta * beta - 2 * alpha * beta * k) / s2;
+  if (g2 < 0) {
+    if (g2 < -tol) return 0;
+    g2 = 0;
+  }
+  const double g = std::sqrt(g2);
+  int m = 0;
+  for (double sign : {1.0, -1.0}) {
+    if (sign < 0 && g < 1e-12) break;
+    const Vec3 c = alpha * wa + beta * wb + sign * g * n;
+    const auto b = rotate_onto(wb, z, c);
+    const auto a = rotate_onto(wa, c, p);
+    if (!a || !b) continue;
+    qa[m] = *a;
+    qb[m] = *b;
+    ++m;
+  }
+  return m;
+}
+
+/// Distance of point x from the line through p along unit w.
+double line_distance(const Vec3& x, const Vec3& p, const Vec3& w) {
+  const Vec3 d = x - p;
+  return (d - w.dot(d) * w).norm();
+}
+
 }  // namespace
 
 std::optional<AnalyticIk> AnalyticIk::make(const RobotModel& model, int tip_link,
@@ -71,17 +108,18 @@ std::optional<AnalyticIk> AnalyticIk::make(const RobotModel& model, int tip_link
     }
     l = J.parent_link;
   }
-  if (chain.size() != 6) {
+  if (chain.size() != 6 && chain.size() != 7) {
     return fail("the chain to '" + model.links[tip_link].name + "' has " +
-                std::to_string(chain.size()) + " moving joints, not 6");
+                std::to_string(chain.size()) + " moving joints, not 6 or 7");
   }
   std::reverse(chain.begin(), chain.end());
   AnalyticIk ik;
   ik.dof_ = model.dof();
+  ik.n_ = static_cast<int>(chain.size());
   RobotData data(model);
   const std::vector<double> zero(model.dof(), 0.0);
   forward_kinematics(model, data, zero);
-  for (int i = 0; i < 6; ++i) {
+  for (int i = 0; i < ik.n_; ++i) {
     const Joint& J = model.joints[chain[i]];
     ik.q_index_[i] = J.q_index;
     ik.w_[i] = (data.joint_frames[chain[i]].linear() * J.axis).normalized();
@@ -95,18 +133,33 @@ std::optional<AnalyticIk> AnalyticIk::make(const RobotModel& model, int tip_link
   const auto& w = ik.w_;
   const auto& p = ik.p_;
   constexpr double kParallel = 1e-9, kDegenerate = 1e-3;
+  auto meet = [&](int a, int b, Vec3& at) {  // axes a and b intersect (not parallel)
+    const Vec3 n = w[a].cross(w[b]);
+    if (n.norm() < kDegenerate) return false;
+    if (std::abs((p[b] - p[a]).dot(n)) / n.norm() > 1e-9) return false;
+    const double s = (p[b] - p[a]).cross(w[b]).dot(n) / n.squaredNorm();
+    at = p[a] + s * w[a];
+    return true;
+  };
+  if (ik.n_ == 7) {
+    Vec3 s12, s23;
+    if (!meet(0, 1, s12) || !meet(1, 2, s23) || (s12 - s23).norm() > 1e-9)
+      return fail("axes 1, 2 and 3 do not meet in one point (no spherical shoulder)");
+    if (!meet(4, 5, ik.wrist_)) return fail("axes 5 and 6 do not meet");
+    ik.shoulder_ = s12;
+    if (line_distance(ik.shoulder_, p[3], w[3]) < 1e-6 || line_distance(ik.wrist_, p[3], w[3]) < 1e-6)
+      return fail("axis 4 passes through the shoulder or the wrist point");
+    ik.home_ = data.link_poses[tip_link] * tip_offset;
+    ik.home_inv_ = ik.home_.inverse();
+    return ik;
+  }
   if (w[1].cross(w[2]).norm() > kParallel || w[1].cross(w[3]).norm() > kParallel) {
     return fail("joints 2, 3 and 4 are not parallel");
   }
   if (w[0].cross(w[1]).norm() < kDegenerate) return fail("joint 1 is parallel to joint 2");
   if (w[4].cross(w[1]).norm() < kDegenerate) return fail("joint 5 is parallel to joint 4");
-  const Vec3 n = w[4].cross(w[5]);
-  if (n.norm() < kDegenerate) return fail("joints 5 and 6 are parallel");
-  if (std::abs((p[5] - p[4]).dot(n)) / n.norm() > 1e-9) return fail("axes 5 and 6 do not meet");
-  // The meeting point: p4 + s w4 with (p4 + s w4 - p5) × w5 = 0.
-  const Vec3 d = p[5] - p[4];
-  const double s = d.cross(w[5]).dot(n) / n.squaredNorm();
-  ik.wrist_ = p[4] + s * w[4];
+  if (w[4].cross(w[5]).norm() < kDegenerate) return fail("joints 5 and 6 are parallel");
+  if (!meet(4, 5, ik.wrist_)) return fail("axes 5 and 6 do not meet");
   // The elbow: axes 2 and 3 (and 3 and 4) must be distinct lines.
   auto across = [&](const Vec3& v) { return Vec3(v - w[1].dot(v) * w[1]); };
   if (across(p[2] - p[1]).norm() < 1e-6 || across(p[3] - p[2]).norm() < 1e-6) {
@@ -115,9 +168,9 @@ std::optional<AnalyticIk> AnalyticIk::make(const RobotModel& model, int tip_link
   return ik;
 }
 
-Pose AnalyticIk::forward(const std::array<double, 6>& q) const {
+Pose AnalyticIk::forward(const Q& q) const {
   Pose T = Pose::Identity();
-  for (int i = 0; i < 6; ++i) T = T * screw(w_[i], p_[i], q[i]);
+  for (int i = 0; i < n_; ++i) T = T * screw(w_[i], p_[i], q[i]);
   return T * home_;
 }
 
@@ -127,6 +180,82 @@ int AnalyticIk::solve(const Pose& target, std::span<const double> q_seed,
       out.size() < static_cast<std::size_t>(kMaxSolutions * dof_)) {
     return 0;
   }
+  return n_ == 6 ? solve_ur(target, q_seed, out) : solve_shoulder7(target, q_seed, out);
+}
+
+int AnalyticIk::keep(Q q, const Pose& target, std::span<const double> q_seed,
+                     std::span<double> out, int count) const {
+  const Pose F = forward(q);
+  if ((F.translation() - target.translation()).norm() > 1e-6) return count;
+  if (Eigen::AngleAxisd(F.linear().transpose() * target.linear()).angle() > 1e-6) return count;
+  for (int k = 0; k < n_; ++k) {  // nearest to the seed within the limits
+    const double seed = q_seed[q_index_[k]];
+    double v = seed + wrap(q[k] - seed);
+    if (limited_[k]) {
+      if (v > hi_[k]) v -= kTwoPi * std::ceil((v - hi_[k]) / kTwoPi);
+      if (v < lo_[k]) v += kTwoPi * std::ceil((lo_[k] - v) / kTwoPi);
+      if (v < lo_[k] - 1e-12 || v > hi_[k] + 1e-12) return count;
+    }
+    q[k] = v;
+  }
+  for (int c = 0; c < count; ++c) {
+    double d2 = 0;
+    for (int k = 0; k < n_; ++k) {
+      const double e = out[c * dof_ + q_index_[k]] - q[k];
+      d2 += e * e;
+    }
+    if (d2 < 1e-18) return count;
+  }
+  double* dst = out.data() + static_cast<std::size_t>(count) * dof_;
+  std::copy(q_seed.begin(), q_seed.end(), dst);
+  for (int k = 0; k < n_; ++k) dst[q_index_[k]] = q[k];
+  return count + 1;
+}
+
+int AnalyticIk::solve_shoulder7(const Pose& target, std::span<const double> q_seed,
+                                std::span<double> out) const {
+  const double q7 = q_seed[q_index_[6]];
+  const double scale = 1 + (home_.translation() - p_[0]).norm();
+  const double tol = 1e-9 * scale;
+  // G = E1 ... E6.
+  const Pose G = target * home_inv_ * screw(w_[6], p_[6], -q7);
+  const Pose Gi = G.inverse();
+  const Vec3& S = shoulder_;
+  const Vec3& W = wrist_;
+  // Z = G^-1 S = E6^-1 E5^-1 E4^-1 S: its distance from W fixes q4.
+  const Vec3 Z = Gi * S;
+  const double delta = (Z - W).norm();
+  const Vec3 u = W - p_[3], v = p_[3] - S;
+  double q4s[2];
+  const int n4 = rotate_to_projection(w_[3], u, v, 0.5 * (delta * delta - v.squaredNorm() - u.squaredNorm()), tol, q4s);
+  int count = 0;
+  for (int i4 = 0; i4 < n4; ++i4) {
+    const double q4 = q4s[i4];
+    // E5 E6 Z = E4^-1 S: two rotations about axes meeting at W.
+    const Vec3 P = screw(w_[3], p_[3], -q4) * S;
+    double q5s[2], q6s[2];
+    const int n56 = two_rotations(w_[4], w_[5], Z - W, P - W, tol, q5s, q6s);
+    for (int i56 = 0; i56 < n56; ++i56) {
+      const Mat3 R456 = rotation(w_[3], q4) * rotation(w_[4], q5s[i56]) * rotation(w_[5], q6s[i56]);
+      const Mat3 R123 = G.linear() * R456.transpose();
+      // R1 R2 w3 = R123 w3, then q3.
+      double q1s[2], q2s[2];
+      const int n12 = two_rotations(w_[0], w_[1], w_[2], R123 * w_[2], 1e-9, q1s, q2s);
+      for (int i12 = 0; i12 < n12; ++i12) {
+        const Mat3 R12 = rotation(w_[0], q1s[i12]) * rotation(w_[1], q2s[i12]);
+        Vec3 x = w_[2].unitOrthogonal();
+        const auto q3 = rotate_onto(w_[2], x, R12.transpose() * R123 * x);
+        if (!q3) continue;
+        count = keep({q1s[i12], q2s[i12], *q3, q4, q5s[i56], q6s[i56], q7}, target, q_seed, out,
+                     count);
+      }
+    }
+  }
+  return count;
+}
+
+int AnalyticIk::solve_ur(const Pose& target, std::span<const double> q_seed,
+                         std::span<double> out) const {
   const Vec3& h = w_[1];
   const double sign3 = w_[2].dot(h) > 0 ? 1 : -1, sign4 = w_[3].dot(h) > 0 ? 1 : -1;
   const double scale = 1 + (home_.translation() - p_[0]).norm();
@@ -172,37 +301,8 @@ int AnalyticIk::solve(const Pose& target, std::span<const double> q_seed,
         const Vec3 elbow = p_[2] + rotation(h, a3) * (p_[3] - p_[2]);
         const auto q2 = rotate_onto(h, elbow - p_[1], z - p_[1]);
         if (!q2) continue;
-        std::array<double, 6> q = {q1, *q2, sign3 * a3, sign4 * (*theta - *q2 - a3), q5, q6};
-        const Pose F = forward(q);
-        if ((F.translation() - target.translation()).norm() > 1e-6) continue;
-        if (Eigen::AngleAxisd(F.linear().transpose() * target.linear()).angle() > 1e-6) continue;
-        // Nearest to the seed within the limits.
-        bool ok = true;
-        for (int k = 0; k < 6 && ok; ++k) {
-          const double seed = q_seed[q_index_[k]];
-          double v = seed + wrap(q[k] - seed);
-          if (limited_[k]) {
-            if (v > hi_[k]) v -= kTwoPi * std::ceil((v - hi_[k]) / kTwoPi);
-            if (v < lo_[k]) v += kTwoPi * std::ceil((lo_[k] - v) / kTwoPi);
-            ok = v >= lo_[k] - 1e-12 && v <= hi_[k] + 1e-12;
-          }
-          q[k] = v;
-        }
-        if (!ok) continue;
-        bool duplicate = false;
-        for (int c = 0; c < count && !duplicate; ++c) {
-          double d2 = 0;
-          for (int k = 0; k < 6; ++k) {
-            const double e = out[c * dof_ + q_index_[k]] - q[k];
-            d2 += e * e;
-          }
-          duplicate = d2 < 1e-18;
-        }
-        if (duplicate) continue;
-        double* dst = out.data() + static_cast<std::size_t>(count) * dof_;
-        std::copy(q_seed.begin(), q_seed.end(), dst);
-        for (int k = 0; k < 6; ++k) dst[q_index_[k]] = q[k];
-        ++count;
+        count = keep({q1, *q2, sign3 * a3, sign4 * (*theta - *q2 - a3), q5, q6, 0}, target,
+                     q_seed, out, count);
       }
     }
   }

@@ -16,10 +16,14 @@ class IkGoals {
  public:
   IkGoals(const robot::RobotModel& model, const MotionRequest& req);
   bool analytic() const { return analytic_.has_value(); }
+  /// Closed form with a free joint (7-joint arms): a pose's solutions depend on its value.
+  bool free_joint() const { return analytic_ && analytic_->free_joint() >= 0; }
 
   /// Solutions within the joint limits for pose `pose` of the request, appended to `out`
-  /// (full configurations, dof() values each): every closed-form branch, or up to
-  /// `max_numeric` numeric ones from `seed` (a full configuration) within `budget_s`.
+  /// (full configurations, dof() values each): every closed-form branch (7-joint arms: at
+  /// `max_numeric` values of the free joint, the seed's first, the others spread over its
+  /// range), or up to `max_numeric` numeric ones from `seed` (a full configuration) within
+  /// `budget_s`.
   /// Returns how many were appended.
   int solve(int pose, std::span<const double> seed, int max_numeric, double budget_s,
             std::uint64_t rng_seed, std::vector<double>& out);
@@ -29,7 +33,7 @@ class IkGoals {
   const MotionRequest& req_;
   std::optional<robot::AnalyticIk> analytic_;
   robot::RobotData data_;
-  std::vector<double> branches_;
+  std::vector<double> branches_, seed_;
 };
 
 }  // namespace pickplan::motion::detail

@@ -184,7 +184,7 @@ TEST(PoseGoals, BadRequestsSayWhy) {
   }
 }
 
-TEST(IkRrt, PandaWithNumericIk) {
+TEST(IkRrt, PandaWithClosedFormIkAndItsLastJointFree) {
   World w("panda", "panda_link8");
   // The shipped Panda's ready pose as the start.
   w.start = {0, -0.785, 0, -2.356, 0, 1.571, 0.785, 0.035, 0.035};
@@ -197,7 +197,25 @@ TEST(IkRrt, PandaWithNumericIk) {
     s.budget_s = 2;
     const auto r = make_planner("ikrrt")->plan(w.ctx, req, s);
     w.expect_reaches(req, r);
-    EXPECT_FALSE(r.stats.analytic_ik);
+    EXPECT_TRUE(r.stats.analytic_ik);
+  }
+}
+
+// The 5-joint youBot: no closed form here, numeric IK (poses it can reach: FK of its own
+// configurations).
+TEST(IkRrt, YoubotWithNumericIk) {
+  World w("youbot", "gripper_tcp");
+  ASSERT_FALSE(w.fcl->in_collision(w.start));
+  const auto req = w.request(w.free_poses(10, 6));
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    PlannerSettings s;
+    s.seed = seed;
+    s.budget_s = 2;
+    for (const char* name : {"ikrrt", "rrtc"}) {
+      const auto r = make_planner(name)->plan(w.ctx, req, s);
+      w.expect_reaches(req, r);
+      EXPECT_FALSE(r.stats.analytic_ik);
+    }
   }
 }
 

@@ -168,14 +168,56 @@ TEST(AnalyticIk, UrLikeArmsFromTheirGeometryAlone) {
   }
 }
 
+// The Panda with q7 as the free parameter: seeded with the original q7, the configuration the
+// pose came from is among the solutions.
+TEST(AnalyticIk, PandaWithTheLastJointFree) {
+  const auto m = shipped("panda");
+  for (const char* tip : {"panda_link8", "panda_tcp"}) {
+    const int t = m.find_link(tip);
+    ASSERT_GE(t, 0) << tip;
+    const auto ik = AnalyticIk::make(m, t);
+    ASSERT_TRUE(ik) << tip;
+    EXPECT_EQ(ik->free_joint(), m.joints[m.find_joint("panda_joint7")].q_index);
+    RobotData d(m);
+    Rng rng(21);
+    std::vector<double> out(AnalyticIk::kMaxSolutions * m.dof());
+    int found = 0, solutions = 0;
+    std::vector<double> times;
+    const int poses = 2000;
+    for (int i = 0; i < poses; ++i) {
+      const auto qt = random_configuration(m, rng);
+      forward_kinematics(m, d, qt);
+      const Pose target = d.link_poses[t];
+      auto seed = random_configuration(m, rng);
+      seed[ik->free_joint()] = qt[ik->free_joint()];
+      const auto t0 = std::chrono::steady_clock::now();
+      const int n = ik->solve(target, seed, out);
+      times.push_back(std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count());
+      solutions += n;
+      bool original = false;
+      for (int k = 0; k < n; ++k) {
+        std::span<const double> q(out.data() + k * m.dof(), m.dof());
+        EXPECT_LT(pose_error(m, d, t, q, target), 1e-6);
+        EXPECT_EQ(q[ik->free_joint()], qt[ik->free_joint()]);
+        bool same = true;
+        for (int j : ik->joints()) same = same && std::abs(q[j] - qt[j]) < 1e-6;
+        original = original || same;
+      }
+      found += original;
+    }
+    std::sort(times.begin(), times.end());
+    std::printf("Panda (%s): %d/%d poses with their configuration found, %.2f solutions per pose, "
+                "median %.2f us\n",
+                tip, found, poses, double(solutions) / poses, times[times.size() / 2]);
+    EXPECT_GE(found, poses - 2);
+  }
+}
+
 TEST(AnalyticIk, OtherArmsSayWhyNot) {
   std::string why;
-  const auto panda = shipped("panda");
-  EXPECT_FALSE(AnalyticIk::make(panda, panda.find_link("panda_link8"), Pose::Identity(), &why));
-  EXPECT_NE(why.find("7 moving joints"), std::string::npos) << why;
   const auto youbot = shipped("youbot");
   EXPECT_FALSE(AnalyticIk::make(youbot, youbot.find_link("gripper_tcp"), Pose::Identity(), &why));
-  EXPECT_NE(why.find("not 6"), std::string::npos) << why;
+  EXPECT_NE(why.find("not 6 or 7"), std::string::npos) << why;
   // The UR5's wrist link: five joints.
   const auto ur5 = shipped("ur5");
   EXPECT_FALSE(AnalyticIk::make(ur5, ur5.find_link("wrist_2_link"), Pose::Identity(), &why));
