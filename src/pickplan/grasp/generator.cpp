@@ -100,6 +100,96 @@ std::unique_ptr<CandidateGenerator> make_generator(const std::string& name) {
 }
 
 
+struct CandidateEvaluator::State {
+  const ObjectContext& object;
+  const hand::HandModel& hand;
+  const PlanSettings& s;
+  bool approach = false;
+  detail::DistinctIndex index;
+  quality::QualityWorkspace ws;
+  GraspEvalSettings es;
+};
+
+CandidateEvaluator::CandidateEvaluator(const ObjectContext& object, const hand::HandModel& hand,
+                                       const PlanSettings& s)
+    : s_(std::make_unique<State>(State{object, hand, s, false, detail::DistinctIndex(s.distinct),
+                                       {}, s.eval})) {
+  (void)hand.preshape(s.eval.closing.preshape);
+  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);
+  bool approach = s.placement == PlanSettings::Placement::kApproach;
+  if (s.placement == PlanSettings::Placement::kAuto) {
+    for (const auto& cj : hand.closing) {
+      approach |= hand.kinematics.joints[hand.kinematics.q_joints[cj.q_index]].type !=
+                  robot::JointType::kPrismatic;
+    }
+  }
+  s_->approach = approach;
+}
+
+CandidateEvaluator::~CandidateEvaluator() = default;
+CandidateEvaluator::CandidateEvaluator(CandidateEvaluator&&) noexcept = default;
+
+CandidateEvaluator::Outcome CandidateEvaluator::evaluate(GraspCandidate c, const Deadline& deadline,
+                                                         Grasp& g, Pose& pose) {
+  const ObjectContext& object = s_->object;
+  const hand::HandModel& hand = s_->hand;
+  const PlanSettings& s = s_->s;
+  const bool approach = s_->approach;
+  detail::DistinctIndex& index = s_->index;
+  quality::QualityWorkspace& ws = s_->ws;
+  GraspEvalSettings& es = s_->es;
+  if (!s.preshape.empty()) c.preshape = s.preshape;
+  es.closing.preshape = c.preshape;
+  // candidate → pose → evaluate: the one place that places the hand. Slide the opened hand
+  // back along the approach until it no longer intersects the object.
+  hand::ClosingResult closing;
+  pose = Pose::Identity();
+  bool placed = false;
+  const std::vector<double>& open_q = hand.preshape(c.preshape);
+  auto blocked = [&](const Pose& p) { return s.hand_blocked && s.hand_blocked(p, open_q); };
+  for (int k = 1; approach && k <= 2 && !placed; ++k) {
+    closing = hand::approach_and_close(hand, object.mesh, object.bvh,
+                                       candidate_tcp_pose(c, c.depth - k * s.approach_standoff),
+                                       es.closing, es.approach_settings);
+    placed = !closing.collision && !blocked(closing.tcp);
+    pose = closing.tcp;
+  }
+  for (double back = 0; !approach && back <= s.max_retreat + 1e-12; back += s.retreat_step) {
+    pose = candidate_tcp_pose(c, c.depth - back);
+    if (blocked(pose)) continue;
+    closing = hand::close_hand(hand, object.mesh, object.bvh, pose, es.closing);
+    if (!closing.collision) {
+      placed = true;
+      break;
+    }
+    if (deadline.expired()) break;
+  }
+  if (!placed) return Outcome::kCollision;
+  if (closing.status != Status::kOk) return Outcome::kMissed;
+  GraspEvaluation e = score_closing(hand, object.info, std::move(closing), es, ws, false);
+  if (!e.valid) return Outcome::kNotForceClosure;
+  // Force closure decided cheaply; ε only for a grasp that is kept.
+  if (index.is_new(pose)) e = score_closing(hand, object.info, std::move(e.closing), es, ws, true);
+  if (!index.is_new(pose) || !e.valid) return Outcome::kDuplicate;
+  index.insert(pose);
+  g = Grasp{};
+  g.hand = hand.name;
+  g.grasp_type = c.grasp_type;
+  g.start_point = c.start_point;
+  g.approach = c.approach;
+  g.roll = c.roll;
+  g.preshape = c.preshape;
+  g.preshape_q = hand.preshape(c.preshape);
+  g.final_q = e.closing.q;
+  g.pose = pose;
+  g.contacts = e.closing.contacts;
+  g.quality.force_closure = true;
+  g.quality.epsilon = e.quality.epsilon;
+  g.quality.norm = s.eval.norm == quality::QualityNorm::kL1 ? "L1" : "Linf";
+  g.quality.volume = e.volume;
+  return Outcome::kKept;
+}
+
 PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
                        const hand::HandModel& hand, const PlanSettings& s) {
   if (s.n <= 0) {
@@ -120,22 +210,13 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
   r.seed = s.seed;
   (void)hand.preshape(s.eval.closing.preshape);  // unknown preshape → InputError up front
   if (!s.preshape.empty()) (void)hand.preshape(s.preshape);
-  bool approach = s.placement == PlanSettings::Placement::kApproach;
-  if (s.placement == PlanSettings::Placement::kAuto) {
-    for (const auto& cj : hand.closing) {
-      approach |= hand.kinematics.joints[hand.kinematics.q_joints[cj.q_index]].type !=
-                  robot::JointType::kPrismatic;
-    }
-  }
   gen.set_closing_preshape(s.preshape);
   gen.prepare(object, hand, s.seed, deadline);
   r.prepare_s = deadline.elapsed_s();
   r.settings_json = gen.settings_json();
   r.stats_json = gen.stats_json();
 
-  detail::DistinctIndex index(s.distinct);
-  quality::QualityWorkspace ws;
-  GraspEvalSettings es = s.eval;
+  CandidateEvaluator evaluator(object, hand, s);
   GraspCandidate c;
   r.status = Status::kNoResult;
   double next_progress = s.progress_interval_s;
@@ -147,73 +228,25 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
     if (r.candidates >= s.max_candidates) break;
     if (!gen.next(c)) break;
     const long index_of_candidate = r.candidates++;
-    if (!s.preshape.empty()) c.preshape = s.preshape;
-    es.closing.preshape = c.preshape;
-    // candidate → pose → evaluate: the one place that places the hand. Slide the opened hand
-    // back along the approach until it no longer intersects the object.
-    hand::ClosingResult closing;
-    Pose pose = Pose::Identity();
-    bool placed = false;
-    const std::vector<double>& open_q = hand.preshape(c.preshape);
-    auto blocked = [&](const Pose& p) { return s.hand_blocked && s.hand_blocked(p, open_q); };
-    for (int k = 1; approach && k <= 2 && !placed; ++k) {
-      closing = hand::approach_and_close(hand, object.mesh, object.bvh,
-                                         candidate_tcp_pose(c, c.depth - k * s.approach_standoff),
-                                         es.closing, es.approach_settings);
-      placed = !closing.collision && !blocked(closing.tcp);
-      pose = closing.tcp;
-    }
-    for (double back = 0; !approach && back <= s.max_retreat + 1e-12; back += s.retreat_step) {
-      pose = candidate_tcp_pose(c, c.depth - back);
-      if (blocked(pose)) continue;
-      closing = hand::close_hand(hand, object.mesh, object.bvh, pose, es.closing);
-      if (!closing.collision) {
-        placed = true;
-        break;
-      }
-      if (deadline.expired()) break;
-    }
     CandidateRecord rec;
     rec.candidate = c;
-    rec.pose = pose;
-    rec.collision_rejected = !placed;
-    GraspEvaluation e;
-    if (!placed) {
-      ++r.collision_rejected;
-    } else if (closing.status != Status::kOk) {
-      ++r.missed;
-    } else if ((e = score_closing(hand, object.info, std::move(closing), es, ws, false)).valid) {
-      // Force closure decided cheaply; ε only for a grasp that is kept.
-      ++r.force_closure;
-      rec.force_closure = true;
-      if (index.is_new(pose)) {
-        e = score_closing(hand, object.info, std::move(e.closing), es, ws, true);
-      }
-      if (index.is_new(pose) && e.valid) {
-        index.insert(pose);
-        rec.distinct = true;
-        Grasp g;
-        g.hand = hand.name;
-        g.grasp_type = c.grasp_type;
-        g.start_point = c.start_point;
-        g.approach = c.approach;
-        g.roll = c.roll;
-        g.preshape = c.preshape;
-        g.preshape_q = hand.preshape(c.preshape);
-        g.final_q = e.closing.q;
-        g.pose = pose;
-        g.contacts = e.closing.contacts;
-        g.quality.force_closure = true;
-        g.quality.epsilon = e.quality.epsilon;
-        g.quality.norm = s.eval.norm == quality::QualityNorm::kL1 ? "L1" : "Linf";
-        g.quality.volume = e.volume;
-        g.planner = gen.name();
-        g.planner_settings = r.settings_json;
-        g.seed = s.seed;
-        g.candidate_index = static_cast<int>(index_of_candidate);
-        if (s.on_grasp) s.on_grasp(g);
-        r.grasps.push_back(std::move(g));
-      }
+    if (!s.preshape.empty()) rec.candidate.preshape = s.preshape;
+    Grasp g;
+    const auto outcome = evaluator.evaluate(c, deadline, g, rec.pose);
+    rec.collision_rejected = outcome == CandidateEvaluator::Outcome::kCollision;
+    rec.force_closure = outcome == CandidateEvaluator::Outcome::kDuplicate ||
+                        outcome == CandidateEvaluator::Outcome::kKept;
+    rec.distinct = outcome == CandidateEvaluator::Outcome::kKept;
+    r.collision_rejected += rec.collision_rejected;
+    r.missed += outcome == CandidateEvaluator::Outcome::kMissed;
+    r.force_closure += rec.force_closure;
+    if (rec.distinct) {
+      g.planner = gen.name();
+      g.planner_settings = r.settings_json;
+      g.seed = s.seed;
+      g.candidate_index = static_cast<int>(index_of_candidate);
+      if (s.on_grasp) s.on_grasp(g);
+      r.grasps.push_back(std::move(g));
     }
     if (s.record_candidates) r.records.push_back(std::move(rec));
     if (s.progress && deadline.elapsed_s() >= next_progress) {

@@ -182,6 +182,30 @@ struct PlanResult {
   std::vector<CandidateRecord> records;
 };
 
+/// The one place that turns a candidate into a grasp: the hand placed (kPlace: slid back
+/// until free; kApproach: moved along the approach to contact), closed, scored (force closure,
+/// then ε for a kept one), kept when it is distinct from those kept before. plan_grasps runs
+/// every candidate of a generator through it; planners that make their own candidates (the
+/// motion module's Grasp-RRT) use it directly. The object, hand and settings must outlive it.
+class CandidateEvaluator {
+ public:
+  enum class Outcome { kCollision, kMissed, kNotForceClosure, kDuplicate, kKept };
+  /// Throws InputError for an unknown preshape in `settings`.
+  CandidateEvaluator(const ObjectContext& object, const hand::HandModel& hand,
+                     const PlanSettings& settings);
+  ~CandidateEvaluator();
+  CandidateEvaluator(CandidateEvaluator&&) noexcept;
+  /// Evaluates `c` (its preshape replaced by settings.preshape when that is set). On kKept,
+  /// `out` holds the grasp (hand, type, candidate, preshape, final joints, pose, contacts,
+  /// force closure, ε, norm; the caller adds planner, settings, seed and index). `pose` gets
+  /// the TCP pose the hand was closed at (or last tried).
+  Outcome evaluate(GraspCandidate c, const Deadline& deadline, Grasp& out, Pose& pose);
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
 /// Runs `generator` on the object with `hand`. Throws InputError for n ≤ 0, a non-positive or
 /// NaN budget, max_candidates ≤ 0, or what the generator's prepare throws.
 PlanResult plan_grasps(CandidateGenerator& generator, const ObjectContext& object,
