@@ -106,6 +106,30 @@ TEST(CliPlanGoals, BadGraspArgumentsAreExitTwo) {
   EXPECT_EQ(r.exit_code, 2) << r.err;  // the grasps' preshape has another joint count
 }
 
+TEST(CliPlanGoals, GraspRrtFindsAGraspAndItsMotion) {
+  GraspSet gs;
+  const std::string args = "plan " + robot_args() + " --request " + quote(gs.start) +
+                           " --planner grasp-rrt --hand franka_hand --palm-link panda_hand "
+                           "--object " + quote(kSrc / "data/objects/bracket.stl") +
+                           " --object-pose '0.45 0.3 0.2 0 0 0 1' --json --seed 3";
+  const auto r = run_cli(args);
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  const auto j = json::parse(r.out);
+  EXPECT_EQ(j["status"], "solved");
+  EXPECT_EQ(j["planner"], "grasp-rrt");
+  EXPECT_TRUE(j["grasp"]["force_closure"].get<bool>());
+  EXPECT_GT(j["grasp"]["epsilon"].get<double>(), 0);
+  EXPECT_GE(j["grasp"]["pose"]["orientation"]["w"].get<double>(), 0);
+  EXPECT_GE(j["grasp_search"]["hypotheses"].get<int>(), j["grasp_search"]["kept"].get<int>());
+  EXPECT_EQ(json::parse(run_cli(args).out)["path"], j["path"]);
+  // With a grasp set as well: which goals are meant?
+  const auto both = run_cli(args + " --grasps " + quote(gs.grasps));
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.err.find("drop --grasps"), std::string::npos) << both.err;
+  const auto no_object = run_cli(args.substr(0, args.find(" --object")) + " --json");
+  EXPECT_EQ(no_object.exit_code, 2);
+}
+
 TEST(CliPlanGoals, MoveItPoseGoalConstraints) {
   ScopedTempDir d;
   const fs::path req = d.path / "pose_goal.yaml";

@@ -15,6 +15,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/hand/hand_model.hpp"
 #include "pickplan/motion/benchmark.hpp"
+#include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/ompl_log.hpp"
 #include "pickplan/motion/planning_robot.hpp"
 #include "pickplan/motion/simplify.hpp"
@@ -54,43 +55,67 @@ int exit_code(motion::PlanStatus s, bool pose_goals) {
   }
 }
 
-/// A grasp set as pose goals: the hand's TCP (its palm link in the robot, which must carry the
-/// hand under the same link name, with the hand file's TCP offset) at the object pose ∘ each
-/// grasp pose. The object joins the scene as an obstacle.
+/// The hand the robot carries and the object it is to grasp (--hand, --palm-link, --object,
+/// --object-pose): the robot link at the hand's palm frame, the TCP in it, the object mesh
+/// and pose; the object joins the scene as an obstacle.
+struct HandAndObject {
+  hand::HandModel hand;
+  int palm = -1;
+  robot::Pose object_pose = robot::Pose::Identity();
+  geometry::TriangleMesh mesh;
+};
+
+HandAndObject hand_and_object(const Globals& g, const PlanOptions& o, const char* needed_by,
+                              const robot::RobotModel& robot, collision::Scene& scene) {
+  if (o.hand.empty() || o.object.empty() || o.object_pose.empty())
+    throw InputError(std::string(needed_by) +
+                     " needs --hand (the hand the robot carries), --object (the object's "
+                     "mesh) and --object-pose \"x y z qx qy qz qw\" (the object in the robot's "
+                     "root frame)");
+  HandAndObject out{hand::load_hand_by_name(o.hand), -1, parse_pose_flag(o.object_pose), {}};
+  const std::string palm = out.hand.kinematics.links[out.hand.palm_link].name;
+  out.palm = robot.find_link(o.palm_link.empty() ? palm : o.palm_link);
+  if (out.palm < 0 && o.palm_link.empty())
+    throw InputError("--hand " + o.hand + ": its palm link '" + palm + "' is not a link of robot '" +
+                     robot.name + "'; give the robot's link that carries the hand's palm frame "
+                     "with --palm-link (e.g. panda_hand)");
+  if (out.palm < 0)
+    throw InputError("--palm-link " + o.palm_link + ": not a link of robot '" + robot.name + "'");
+  out.mesh = load_object_mesh(g, o.object, o.unit).mesh;
+  scene.objects.push_back(
+      {"object", {collision::Shape::triangle_mesh(
+                     std::make_shared<const geometry::TriangleMesh>(out.mesh), out.object_pose)}});
+  return out;
+}
+
+/// A grasp set as pose goals: the hand's TCP at the object pose ∘ each grasp pose.
 struct GraspGoals {
-  int link = -1;
-  robot::Pose tcp = robot::Pose::Identity();
   std::vector<robot::Pose> poses;
   std::vector<long> index;  ///< each pose's grasp in the file
 };
 
-GraspGoals grasp_goals(const Globals& g, const PlanOptions& o, const robot::RobotModel& robot,
-                       collision::Scene& scene) {
-  if (o.hand.empty() || o.object.empty() || o.object_pose.empty())
-    throw InputError("--grasps needs --hand (the hand the grasps are for), --object (the mesh "
-                     "they were planned on) and --object-pose \"x y z qx qy qz qw\" (the "
-                     "object in the robot's root frame)");
-  const auto h = hand::load_hand_by_name(o.hand);
-  const std::string palm = h.kinematics.links[h.palm_link].name;
+GraspGoals grasp_goals(const PlanOptions& o, const HandAndObject& ho) {
   GraspGoals out;
-  out.link = robot.find_link(o.palm_link.empty() ? palm : o.palm_link);
-  if (out.link < 0 && o.palm_link.empty())
-    throw InputError("--hand " + o.hand + ": its palm link '" + palm + "' is not a link of robot '" +
-                     robot.name + "'; give the robot's link that carries the hand's palm frame "
-                     "with --palm-link (e.g. panda_hand)");
-  if (out.link < 0)
-    throw InputError("--palm-link " + o.palm_link + ": not a link of robot '" + robot.name + "'");
-  out.tcp = h.tcp;
-  const robot::Pose object = parse_pose_flag(o.object_pose);
-  for (const auto& c : read_grasp_cases(o.grasps, std::nullopt, h.dof())) {
-    out.poses.push_back(object * c.pose);
+  for (const auto& c : read_grasp_cases(o.grasps, std::nullopt, ho.hand.dof())) {
+    out.poses.push_back(ho.object_pose * c.pose);
     out.index.push_back(c.index);
   }
   if (out.poses.empty()) throw InputError("--grasps " + o.grasps + ": holds no grasp");
-  const auto loaded = load_object_mesh(g, o.object, o.unit);
-  auto mesh = std::make_shared<const geometry::TriangleMesh>(loaded.mesh);
-  scene.objects.push_back({"object", {collision::Shape::triangle_mesh(mesh, object)}});
   return out;
+}
+
+json grasp_json(const grasp::Grasp& g) {
+  Eigen::Quaterniond q(g.pose.linear());
+  if (q.w() < 0) q.coeffs() *= -1;
+  const auto t = g.pose.translation();
+  return {{"pose", {{"position", {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}}},
+                    {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}}},
+          {"force_closure", g.quality.force_closure},
+          {"epsilon", g.quality.epsilon},
+          {"preshape", g.preshape},
+          {"preshape_q", g.preshape_q},
+          {"final_q", g.final_q},
+          {"contacts", g.contacts.size()}};
 }
 
 int run_plan(const Globals& g, const PlanOptions& o) {
@@ -99,15 +124,35 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   auto planner = motion::make_planner(o.planner);  // unknown names fail before any loading
   const auto robot = motion::load_planning_robot(o.urdf, o.srdf);
   const bool from_grasps = !o.grasps.empty();
+  const bool grasp_rrt = planner->plans_grasps();
+  if (grasp_rrt && from_grasps)
+    throw InputError("--planner " + o.planner + " finds its own grasps: drop --grasps, or plan "
+                     "into the grasp set with --planner ikrrt");
   const auto req = collision::load_motion_plan_request(
       o.request, robot.model,
-      from_grasps ? collision::RequestGoal::kOptional : collision::RequestGoal::kRequired);
-  if (from_grasps && req.has_goal())
-    throw InputError(o.request + ": has goal_constraints and --grasps gives goals too; drop one");
+      from_grasps || grasp_rrt ? collision::RequestGoal::kOptional
+                               : collision::RequestGoal::kRequired);
+  if ((from_grasps || grasp_rrt) && req.has_goal())
+    throw InputError(o.request + ": has goal_constraints and " +
+                     (grasp_rrt ? "--planner " + o.planner : std::string("--grasps")) +
+                     " gives goals too; drop one");
   collision::Scene scene = o.scene.empty() ? collision::Scene{}
                                            : collision::load_planning_scene(o.scene);
+  std::optional<HandAndObject> ho;
+  if (from_grasps || grasp_rrt)
+    ho = hand_and_object(g, o, grasp_rrt ? "--planner grasp-rrt" : "--grasps", robot.model, scene);
   GraspGoals grasps;
-  if (from_grasps) grasps = grasp_goals(g, o, robot.model, scene);
+  if (from_grasps) grasps = grasp_goals(o, *ho);
+  std::optional<grasp::ObjectContext> object;
+  motion::GraspTarget target;
+  if (grasp_rrt) {
+    object.emplace(ho->mesh);
+    target.object = &*object;
+    target.hand = &ho->hand;
+    target.object_pose = ho->object_pose;
+    target.tcp_link = ho->palm;
+    target.tcp_offset = ho->hand.tcp;
+  }
   const double budget = o.budget > 0                       ? o.budget
                         : req.allowed_planning_time > 0 ? req.allowed_planning_time
                                                          : 5.0;
@@ -122,8 +167,9 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   const double setup_s = setup.seconds();
   motion::MotionRequest mr = motion::to_motion_request(
       req, motion::group_active_joints(robot, robot.srdf ? req.group_name : ""));
-  if (from_grasps) mr.pose_goals = {grasps.link, grasps.tcp, grasps.poses};
-  const bool pose_goals = !mr.pose_goals.empty();
+  if (from_grasps) mr.pose_goals = {ho->palm, ho->hand.tcp, grasps.poses};
+  if (grasp_rrt) mr.grasp_target = &target;
+  const bool pose_goals = !mr.pose_goals.empty() || grasp_rrt;
   motion::PlannerSettings ps;
   ps.seed = o.seed;
   ps.resolution = o.resolution;
@@ -144,12 +190,17 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   out["status"] = std::string(motion::to_string(r.status));
   if (!r.message.empty()) out["message"] = r.message;
   if (pose_goals) {
-    out["pose_goals"] = mr.pose_goals.poses.size();
-    out["goal_link"] = robot.model.links[mr.pose_goals.link].name;
+    if (!grasp_rrt) out["pose_goals"] = mr.pose_goals.poses.size();
+    out["goal_link"] = robot.model.links[grasp_rrt ? ho->palm : mr.pose_goals.link].name;
     if (r.status == motion::PlanStatus::kSolved) {
       out["goal_index"] = r.goal_index;
       if (from_grasps) out["grasp_index"] = grasps.index[r.goal_index];
+      if (r.grasp) out["grasp"] = grasp_json(*r.grasp);
     }
+    if (grasp_rrt)
+      out["grasp_search"] = {{"hypotheses", r.stats.grasp_hypotheses},
+                             {"kept", r.stats.grasps_kept},
+                             {"time_s", r.stats.grasp_s}};
     out["ik"] = {{"analytic", r.stats.analytic_ik},
                  {"calls", r.stats.ik_calls},
                  {"solutions", r.stats.ik_solutions},
@@ -203,7 +254,12 @@ int run_plan(const Globals& g, const PlanOptions& o) {
     if (r.status == motion::PlanStatus::kSolved)
       std::printf("path: %zu waypoints, length %.3f rad; trajectory %.3f s\n", r.path.size(),
                   out["path_length"].get<double>(), out["duration_s"].get<double>());
-    if (pose_goals)
+    if (grasp_rrt)
+      std::printf("grasp search: %zu hypotheses, %zu force-closure grasps kept%s\n",
+                  r.stats.grasp_hypotheses, r.stats.grasps_kept,
+                  r.grasp ? (", reached one with ε " + std::to_string(r.grasp->quality.epsilon)).c_str()
+                          : "");
+    if (pose_goals && !grasp_rrt)
       std::printf("goals: %zu poses of %s%s; IK (%s) %zu calls, %zu solutions, %zu free\n",
                   mr.pose_goals.poses.size(), out["goal_link"].get<std::string>().c_str(),
                   r.status == motion::PlanStatus::kSolved
@@ -359,8 +415,9 @@ void add_motion_commands(CLI::App& app, Globals& g) {
                    "MoveIt MotionPlanRequest YAML (start; goal: joint or pose constraints)")
       ->required();
   plan->add_option("--planner", po->planner,
-                   "rrtc (default), ikrrt (IK-RRT, for pose and grasp goals) or ompl:NAME "
-                   "(RRTConnect, RRTstar, BITstar, PRMstar, ...)");
+                   "rrtc (default), ikrrt (IK-RRT, for pose and grasp goals), grasp-rrt "
+                   "(Grasp-RRT: finds a grasp of --object with --hand and its motion) or "
+                   "ompl:NAME (RRTConnect, RRTstar, BITstar, PRMstar, ...)");
   plan->add_option("--grasps", po->grasps,
                    "goals from a grasp set: the JSON of `pickplan grasps plan --json` (with "
                    "--hand, --object, --object-pose)");
@@ -387,6 +444,9 @@ void add_motion_commands(CLI::App& app, Globals& g) {
       "  pickplan plan --robot panda.urdf --srdf panda.srdf --request start.yaml --planner "
       "ikrrt --grasps grasps.json --hand franka_hand --palm-link panda_hand --object part.stl --object-pose \"0.5 0 "
       "0.4 0 0 0 1\"\n"
+      "  pickplan plan --robot panda.urdf --srdf panda.srdf --request start.yaml --planner "
+      "grasp-rrt --hand franka_hand --palm-link panda_hand --object part.stl --object-pose "
+      "\"0.5 0 0.4 0 0 0 1\"\n"
       "Exit codes: 0 solved, 1 no path within the budget, no IK solution, or every IK solution "
       "of the pose goals in collision, 2 bad input (unreadable files, start or joint goal in "
       "collision or outside the limits, unknown joints or planner).");

@@ -4,7 +4,7 @@ find_library(PICKPLAN_OMPL_LIBRARY NAMES ompl PATHS /usr/lib/x86_64-linux-gnu RE
 pickplan_module(motion
   SOURCES planner.cpp ik_goals.cpp rrt_connect.cpp simplify.cpp time_parameterize.cpp ompl_planner.cpp
           benchmark.cpp planning_robot.cpp ompl_log.cpp
-  PUBLIC_DEPS pickplan::collision pickplan::robot
+  PUBLIC_DEPS pickplan::collision pickplan::robot pickplan::grasp
   PRIVATE_DEPS ${PICKPLAN_OMPL_LIBRARY})
 # OMPL's headers (and Boost's) stay private to ompl_planner.cpp.
 set_source_files_properties(ompl_planner.cpp PROPERTIES INCLUDE_DIRECTORIES "${OMPL_INCLUDE_DIRS}")

@@ -12,6 +12,7 @@
 #include "pickplan/motion/detail/ik_goals.hpp"
 #include "pickplan/motion/detail/joint_space.hpp"
 #include "pickplan/motion/detail/planners.hpp"
+#include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/simplify.hpp"
 
 namespace pickplan::motion {
@@ -173,7 +174,20 @@ std::string request_problem(const PlanningContext& ctx, const MotionRequest& req
     seen[qi] = 1;
   }
   const PoseGoals& pg = req.pose_goals;
-  if (req.goals.empty() && pg.empty()) return "the request has no goal";
+  if (const GraspTarget* gt = req.grasp_target) {
+    if (!req.goals.empty() || !pg.empty())
+      return "the request has a grasp target and other goals; give one kind";
+    if (!gt->object || !gt->hand) return "the grasp target needs an object and a hand";
+    if (gt->tcp_link < 0 || gt->tcp_link >= static_cast<int>(m.links.size()))
+      return "the grasp target's TCP link index " + std::to_string(gt->tcp_link) +
+             " is not a link of robot '" + m.name + "'";
+    if (!pose_is_rigid(gt->object_pose) || !pose_is_rigid(gt->tcp_offset))
+      return "the grasp target's object pose or TCP offset is not a rigid transform";
+    if (!(gt->cone_deg >= 0 && gt->cone_deg <= 90)) return "the grasp target's cone must lie in [0, 90] degrees";
+    if (!(s.ik_goal_bias > 0 && s.ik_goal_bias <= 1)) return "ik_goal_bias must lie in (0, 1]";
+  } else if (req.goals.empty() && pg.empty()) {
+    return "the request has no goal";
+  }
   if (!req.goals.empty() && !pg.empty())
     return "the request has both joint goals and pose goals; give one kind";
   if (!pg.empty()) {
@@ -221,6 +235,11 @@ MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest
     return finish(PlanStatus::kInvalidRequest, "checker and robot disagree on the joint count");
   if (auto p = request_problem(ctx, req, settings); !p.empty())
     return finish(PlanStatus::kInvalidRequest, p);
+  if (plans_grasps() != (req.grasp_target != nullptr))
+    return finish(PlanStatus::kInvalidRequest,
+                  plans_grasps() ? "planner " + std::string(name()) +
+                                       " needs a grasp target (an object and a hand), not goals"
+                                 : "a grasp target needs the planner grasp-rrt");
   for (std::size_t g = 0; g < req.goals.size(); ++g)
     if (auto p = configuration_problem(*ctx.model, req.goals[g], "goal " + std::to_string(g));
         !p.empty())
@@ -232,6 +251,15 @@ MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest
   valid.start = req.start;
   valid.active_joints = req.active_joints;
   std::vector<int> goal_map;
+  if (req.grasp_target) {
+    valid.grasp_target = req.grasp_target;
+    PlannerSettings s = settings;
+    s.budget_s = std::max(1e-9, settings.budget_s - watch.seconds());
+    do_plan(ctx, valid, s, r);
+    r.seed = settings.seed;
+    r.stats.total_s = watch.seconds();
+    return r;
+  }
   if (!req.pose_goals.empty()) {
     PlannerSettings s = settings;
     const Deadline deadline(std::max(1e-9, settings.budget_s - watch.seconds()));
@@ -292,6 +320,7 @@ SimplifyResult MotionPlanner::simplify(const PlanningContext& ctx,
 std::unique_ptr<MotionPlanner> make_planner(std::string_view name) {
   if (name == "rrtc" || name == "rrt-connect") return detail::make_rrt_connect();
   if (name == "ikrrt" || name == "ik-rrt") return detail::make_ik_rrt();
+  if (name == "grasp-rrt" || name == "grasprrt") return detail::make_grasp_rrt();
   if (name.starts_with("ompl:")) return detail::make_ompl_planner(name.substr(5));
   const std::vector<std::string> names = planner_names();
   throw InputError("unknown motion planner '" + std::string(name) + "'" +
@@ -299,7 +328,7 @@ std::unique_ptr<MotionPlanner> make_planner(std::string_view name) {
 }
 
 std::vector<std::string> planner_names() {
-  std::vector<std::string> v = {"rrtc", "ikrrt"};
+  std::vector<std::string> v = {"rrtc", "ikrrt", "grasp-rrt"};
   for (const auto& n : detail::ompl_planner_names()) v.push_back("ompl:" + n);
   return v;
 }

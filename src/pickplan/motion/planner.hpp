@@ -17,6 +17,9 @@
 namespace pickplan::collision {
 struct MotionPlanRequest;
 }
+namespace pickplan::grasp {
+struct Grasp;
+}
 
 namespace pickplan::motion {
 
@@ -41,6 +44,8 @@ struct PoseGoals {
   bool empty() const { return poses.empty(); }
 };
 
+struct GraspTarget;
+
 /// One planning query. Configurations are full robot configurations (size model.dof(), the
 /// model's q order); only `active_joints` move, the others stay at their start values.
 /// Goals are joint-space (`goals`) or poses (`pose_goals`), not both.
@@ -51,6 +56,9 @@ struct MotionRequest {
   /// q indices that may move (a MoveIt group's joints); empty: every joint.
   std::vector<int> active_joints;
   PoseGoals pose_goals;
+  /// Grasp-RRT ("grasp-rrt"): the object to grasp (motion/grasp_rrt.hpp), instead of goals.
+  /// Not owned.
+  const GraspTarget* grasp_target = nullptr;
 };
 
 struct PlannerSettings {
@@ -93,6 +101,9 @@ struct PlanStats {
   std::size_t ik_goals = 0;        ///< of those, collision-free: the goal configurations
   double ik_s = 0;                 ///< time in IK and in checking its solutions
   bool analytic_ik = false;        ///< IK was closed-form
+  std::size_t grasp_hypotheses = 0;  ///< Grasp-RRT: candidates evaluated
+  std::size_t grasps_kept = 0;       ///< of those, distinct force-closure grasps (ε ≥ min)
+  double grasp_s = 0;                ///< time in proposing and evaluating them
 };
 
 struct MotionResult {
@@ -100,8 +111,10 @@ struct MotionResult {
   std::string message;  ///< why, for every status but kSolved
   std::vector<std::vector<double>> path;  ///< start ... goal, each full size dof()
   /// Which request goal the path reaches: an index into `goals`, or into `pose_goals.poses`
-  /// for a pose-goal request.
+  /// for a pose-goal request, or into the grasps Grasp-RRT kept.
   int goal_index = -1;
+  /// Grasp-RRT: the grasp the path reaches (object frame), null otherwise.
+  std::shared_ptr<const grasp::Grasp> grasp;
   std::uint64_t seed = 0;
   PlanStats stats;
 };
@@ -129,6 +142,8 @@ class MotionPlanner {
   /// Whether the planner draws IK solutions of pose goals itself while it plans (IK-RRT);
   /// otherwise plan() turns pose goals into joint goals first.
   virtual bool samples_pose_goals() const { return false; }
+  /// Whether the planner takes a GraspTarget (Grasp-RRT).
+  virtual bool plans_grasps() const { return false; }
   /// Post-processes a path of this planner: pickplan's simplify_path by default; the OMPL
   /// adapter uses OMPL's PathSimplifier (for a like-for-like baseline).
   virtual SimplifyResult simplify(const PlanningContext& ctx, std::span<const int> active_joints,
@@ -145,7 +160,8 @@ class MotionPlanner {
 };
 
 /// "rrtc" (RRT-Connect); "ikrrt" (IK-RRT: RRT-Connect whose goal tree is rooted at IK
-/// solutions of the pose goals drawn while it grows); "ompl:NAME" for OMPL's planners (RRTConnect, RRTstar, BITstar,
+/// solutions of the pose goals drawn while it grows); "grasp-rrt" (Grasp-RRT: grasp
+/// hypotheses proposed while planning, motion/grasp_rrt.hpp); "ompl:NAME" for OMPL's planners (RRTConnect, RRTstar, BITstar,
 /// PRMstar, ...). Throws InputError naming the valid names for anything else.
 std::unique_ptr<MotionPlanner> make_planner(std::string_view name);
 /// Names make_planner accepts (OMPL ones with their prefix).

@@ -19,6 +19,7 @@
 #include "pickplan/motion/detail/joint_space.hpp"
 #include "pickplan/motion/detail/kd_tree.hpp"
 #include "pickplan/motion/detail/ik_goals.hpp"
+#include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/detail/planners.hpp"
 #include "pickplan/motion/detail/recheck_checker.hpp"
 
@@ -86,11 +87,16 @@ struct Tree {
 
 enum class Extend { kTrapped, kAdvanced, kReached };
 
+enum class Mode { kRrtConnect, kIkRrt, kGraspRrt };
+
 class RrtConnect final : public MotionPlanner {
  public:
-  explicit RrtConnect(bool ik_rrt) : ik_rrt_(ik_rrt) {}
-  std::string_view name() const override { return ik_rrt_ ? "ikrrt" : "rrtc"; }
-  bool samples_pose_goals() const override { return ik_rrt_; }
+  explicit RrtConnect(Mode mode) : mode_(mode) {}
+  std::string_view name() const override {
+    return mode_ == Mode::kIkRrt ? "ikrrt" : mode_ == Mode::kGraspRrt ? "grasp-rrt" : "rrtc";
+  }
+  bool samples_pose_goals() const override { return mode_ == Mode::kIkRrt; }
+  bool plans_grasps() const override { return mode_ == Mode::kGraspRrt; }
 
  protected:
   void do_plan(const PlanningContext& ctx, const MotionRequest& req, const PlannerSettings& s,
@@ -114,6 +120,13 @@ class RrtConnect final : public MotionPlanner {
     sample_.resize(n);
     step_.resize(n);
     Rng rng(s.seed);
+    grasps_ = nullptr;
+    if (req.grasp_target) {
+      plan_to_grasps(ctx, req, s, deadline, run, checker, rng, r);
+      grasps_ = nullptr;
+      checker_stats(checker, r);
+      return;
+    }
     if (!req.pose_goals.empty()) {
       plan_to_pose_goals(ctx, req, s, deadline, run, checker, rng, r);
       checker_stats(checker, r);
@@ -148,8 +161,10 @@ class RrtConnect final : public MotionPlanner {
       }
       ++r.stats.iterations;
       if (ik && (ik->live_roots == 0 || rng.uniform() < s.ik_goal_bias)) {
-        if (add_ik_goals(run, rng, deadline, *ik, r)) return;
-        if (ik->live_roots == 0) {
+        if (grasps_ ? grasp_goal(run, rng, deadline, *ik, r) : add_ik_goals(run, rng, deadline, *ik, r))
+          return;
+        // IK-RRT waits for a goal root; Grasp-RRT's start tree grows toward the object meanwhile.
+        if (ik->live_roots == 0 && !grasps_) {
           if (ik->exhausted()) return;  // every pose tried: no goal (status set)
           continue;
         }
@@ -178,7 +193,12 @@ class RrtConnect final : public MotionPlanner {
     }
     r.status = PlanStatus::kTimeout;
     r.message = "no path within the budget of " + std::to_string(s.budget_s) + " s";
-    if (ik) ik->explain_timeout(r);
+    if (grasps_ && r.stats.grasps_kept == 0) {
+      r.message = "no force-closure grasp among " + std::to_string(r.stats.grasp_hypotheses) +
+                  " hypotheses within the budget of " + std::to_string(s.budget_s) + " s";
+    } else if (ik) {
+      ik->explain_timeout(r);
+    }
   }
 
   /// IK-RRT's state: which poses are left to draw, how many goal roots there are.
@@ -228,21 +248,24 @@ class RrtConnect final : public MotionPlanner {
   /// Draws a pose goal, adds its free IK solutions as goal roots and connects the start tree
   /// to each; true when that solved the problem.
   bool add_ik_goals(Run& run, Rng& rng, const Deadline& deadline, IkSampling& ik,
-                    MotionResult& r) {
+                    MotionResult& r, int pose = -1, int values = 1) {
     if (ik.exhausted()) return false;
     const Stopwatch watch;
     const auto& poses = req_->pose_goals.poses;
-    int pose = static_cast<int>(rng.uniform_int(poses.size()));
-    while (ik.done[pose]) pose = (pose + 1) % static_cast<int>(poses.size());
+    if (pose < 0) {
+      pose = static_cast<int>(rng.uniform_int(poses.size()));
+      while (ik.done[pose]) pose = (pose + 1) % static_cast<int>(poses.size());
+    }
     const JointSpace& space = run.space;
     run.space.sample(rng, req_->start.data(), sample_.data());
     ik.sols.clear();
-    const int n = ik.goals.solve(pose, sample_, 1, std::min(0.005, deadline.remaining_s()),
+    const int n = ik.goals.solve(pose, sample_, values, std::min(0.005, deadline.remaining_s()),
                                  rng.next_u64(), ik.sols);
     ++r.stats.ik_calls;
     r.stats.ik_solutions += static_cast<std::size_t>(n);
     // Closed form gives every solution at once; with a free joint, each draw one value of it.
-    if (ik.goals.analytic() && (!ik.goals.free_joint() || ++ik.draws[pose] >= kFreeJointDraws)) {
+    if (ik.goals.analytic() &&
+        (!ik.goals.free_joint() || (ik.draws[pose] += values) >= kFreeJointDraws)) {
       ik.done[pose] = 1;
       --ik.left;
     }
@@ -275,6 +298,138 @@ class RrtConnect final : public MotionPlanner {
       if (deadline.expired()) return false;
     }
     return false;
+  }
+
+  /// Grasp-RRT's state: the hypotheses' evaluator and the grasps kept, whose TCP poses are the
+  /// pose goals of goal_req (IK-RRT's machinery does the rest).
+  struct GraspSampling {
+    const GraspTarget& target;
+    grasp::CandidateEvaluator evaluator;
+    MotionRequest goal_req;
+    std::vector<grasp::Grasp> grasps;
+    robot::RobotData data;
+    robot::Pose object_inv;
+    robot::Vec3 center;  // the object's centre of mass, object frame
+  };
+
+  void plan_to_grasps(const PlanningContext& ctx, const MotionRequest& req,
+                      const PlannerSettings& s, const Deadline& deadline, Run& run,
+                      RecheckChecker& checker, Rng& rng, MotionResult& r) {
+    const GraspTarget& t = *req.grasp_target;
+    GraspSampling gs{t,
+                     grasp::CandidateEvaluator(*t.object, *t.hand, t.settings),
+                     {},
+                     {},
+                     robot::RobotData(*ctx.model),
+                     t.object_pose.inverse(),
+                     t.object->info.center_of_mass};
+    gs.goal_req.start = req.start;
+    gs.goal_req.active_joints = req.active_joints;
+    gs.goal_req.pose_goals.link = t.tcp_link;
+    gs.goal_req.pose_goals.tip_offset = t.tcp_offset;
+    IkSampling ik{IkGoals(*ctx.model, gs.goal_req), ctx, {}, {}, 0, 0, {}, r.stats,
+                  ctx.model->links[t.tcp_link].name};
+    r.stats.analytic_ik = ik.goals.analytic();
+    checker_ = &checker;
+    req_ = &gs.goal_req;
+    grasps_ = &gs;
+    grow(req, s, deadline, run, rng, r, &ik);
+    if (r.status == PlanStatus::kSolved && r.goal_index >= 0)
+      r.grasp = std::make_shared<const grasp::Grasp>(gs.grasps[r.goal_index]);
+  }
+
+  /// One Grasp-RRT goal step: now and then another IK draw of a kept grasp, else a new grasp
+  /// hypothesis from the start-tree configuration (of a few drawn) nearest the object; a kept
+  /// one becomes a pose goal. True when that solved the problem.
+  bool grasp_goal(Run& run, Rng& rng, const Deadline& deadline, IkSampling& ik, MotionResult& r) {
+    GraspSampling& G = *grasps_;
+    const GraspTarget& t = G.target;
+    if (!G.grasps.empty() && !ik.exhausted() && rng.uniform() < 0.3)
+      return add_ik_goals(run, rng, deadline, ik, r);
+    const Stopwatch watch;
+    const auto& K = *ik.ctx.model;
+    const robot::Vec3 center_w = t.object_pose * G.center;
+    robot::Pose tcp = robot::Pose::Identity();
+    double best = std::numeric_limits<double>::infinity();
+    const Tree& start = trees_[0];
+    for (int k = 0; k < 8; ++k) {
+      const int i = k == 0 ? start.size() - 1 : static_cast<int>(rng.uniform_int(start.size()));
+      if (start.dead[i]) continue;
+      robot::forward_kinematics(K, G.data, std::span<const double>(start.at(i), start.dof));
+      const robot::Pose p = G.data.link_poses[t.tcp_link] * t.tcp_offset;
+      const double d = (p.translation() - center_w).norm();
+      if (d < best) best = d, tcp = p;
+    }
+    ++r.stats.grasp_hypotheses;
+    const robot::Vec3 x = G.object_inv * tcp.translation();
+    const robot::Vec3 y = G.object_inv.linear() * tcp.linear().col(1);
+    robot::Vec3 look = G.center - x;
+    if (look.norm() < 1e-9) look = robot::Vec3::UnitZ();
+    look.normalize();
+    // A direction within the cone about the look at the object.
+    const double cos_max = std::cos(t.cone_deg * M_PI / 180);
+    const double cz = 1 - rng.uniform() * (1 - cos_max), sz = std::sqrt(std::max(0.0, 1 - cz * cz));
+    const double phi = rng.uniform(-M_PI, M_PI);
+    const robot::Vec3 u = look.unitOrthogonal(), v = look.cross(u);
+    const robot::Vec3 dir = (cz * look + sz * (std::cos(phi) * u + std::sin(phi) * v)).normalized();
+    geometry::Ray ray;
+    ray.origin = x;
+    ray.dir = dir;
+    const auto hit = t.object->rays.intersect(ray);
+    bool solved = false;
+    if (hit.hit) {
+      geometry::Ray through;
+      through.origin = hit.point;
+      through.dir = dir;
+      through.tmin = 1e-6;
+      const auto exit = t.object->rays.intersect(through);
+      grasp::GraspCandidate c;
+      c.start_point = hit.point;
+      c.approach = dir;
+      c.depth = exit.hit ? std::min(0.5 * exit.t, 0.04) : 0.0;
+      c.roll = rng.uniform() < 0.3 ? rng.uniform(-M_PI, M_PI)
+                                   : grasp::roll_for_closing(dir, y) + rng.uniform(-0.3, 0.3);
+      // Mostly, the roll across the object's narrowest section at the TCP (within the hand's
+      // opening): the closing axis where the fingers fit.
+      if (c.depth > 0 && rng.uniform() < 0.7) {
+        const robot::Vec3 mid = hit.point + c.depth * dir;
+        const robot::Vec3 y0 = grasp::reference_closing(dir);
+        double narrowest = t.hand->max_aperture > 0 ? t.hand->max_aperture
+                                                     : std::numeric_limits<double>::infinity();
+        const double base = rng.uniform(0, M_PI / 6);
+        for (int k = 0; k < 6; ++k) {
+          const double roll = base + k * M_PI / 6;
+          const robot::Vec3 yk = Eigen::AngleAxisd(roll, dir) * y0;
+          double width = 0;
+          for (double side : {1.0, -1.0}) {
+            geometry::Ray across;
+            across.origin = mid;
+            across.dir = side * yk;
+            const auto h = t.object->rays.intersect(across);
+            width += h.hit ? h.t : std::numeric_limits<double>::infinity();
+          }
+          if (width < narrowest) narrowest = width, c.roll = roll;
+        }
+      }
+      grasp::Grasp g;
+      robot::Pose at;
+      if (G.evaluator.evaluate(c, deadline, g, at) == grasp::CandidateEvaluator::Outcome::kKept &&
+          g.quality.epsilon >= t.min_epsilon) {
+        G.grasps.push_back(std::move(g));
+        G.goal_req.pose_goals.poses.push_back(t.object_pose * at);
+        ik.done.push_back(0);
+        ik.draws.push_back(0);
+        ++ik.left;
+        ++r.stats.grasps_kept;
+        r.stats.grasp_s += watch.seconds();
+        // A new grasp: its IK at a few free-joint values at once.
+        solved = add_ik_goals(run, rng, deadline, ik, r,
+                              static_cast<int>(G.goal_req.pose_goals.poses.size()) - 1, 4);
+        return solved;
+      }
+    }
+    r.stats.grasp_s += watch.seconds();
+    return solved;
   }
 
   struct Run {
@@ -356,7 +511,8 @@ class RrtConnect final : public MotionPlanner {
     r.stats.exact_rechecks = c.exact_states();
   }
 
-  bool ik_rrt_ = false;
+  Mode mode_ = Mode::kRrtConnect;
+  GraspSampling* grasps_ = nullptr;  // Grasp-RRT's state during a call
   Tree trees_[2];
   std::vector<double> sample_, step_;
   std::vector<int> goal_of_node_;  // goal-tree node → request goal (roots only)
@@ -366,7 +522,12 @@ class RrtConnect final : public MotionPlanner {
 
 }  // namespace
 
-std::unique_ptr<MotionPlanner> make_rrt_connect() { return std::make_unique<RrtConnect>(false); }
-std::unique_ptr<MotionPlanner> make_ik_rrt() { return std::make_unique<RrtConnect>(true); }
+std::unique_ptr<MotionPlanner> make_rrt_connect() {
+  return std::make_unique<RrtConnect>(Mode::kRrtConnect);
+}
+std::unique_ptr<MotionPlanner> make_ik_rrt() { return std::make_unique<RrtConnect>(Mode::kIkRrt); }
+std::unique_ptr<MotionPlanner> make_grasp_rrt() {
+  return std::make_unique<RrtConnect>(Mode::kGraspRrt);
+}
 
 }  // namespace pickplan::motion::detail
