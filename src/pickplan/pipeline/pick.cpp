@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
@@ -19,6 +20,7 @@
 #include "pickplan/motion/planning_robot.hpp"
 #include "pickplan/motion/simplify.hpp"
 #include "pickplan/motion/time_parameterize.hpp"
+#include "pickplan/robot/analytic_ik.hpp"
 #include "pickplan/robot/ik.hpp"
 
 namespace pickplan::pipeline {
@@ -37,6 +39,10 @@ struct Setup {
   std::vector<int> active;
   std::vector<double> start;
   int tcp_link = -1;
+  /// Closed-form IK of the TCP when the arm has one and its joints are the active ones (a
+  /// 7-joint arm's free joint stays at the seed's value; numeric IK follows when that fails).
+  std::optional<robot::AnalyticIk> analytic_ik;
+  std::vector<double> ik_out;
 };
 
 collision::Scene planning_scene(const Scenario& s, const Setup& u, bool with_part) {
@@ -69,9 +75,31 @@ std::vector<double> start_configuration(const Scenario& s, const robot::RobotMod
   return q;
 }
 
-/// IK for the TCP at `target` (base frame), seeded at `seed`; empty when none.
+/// IK for the TCP at `target` (base frame), seeded at `seed`; empty when none. Closed form
+/// (the solution nearest the seed) where the arm has one, numeric otherwise.
 std::vector<double> ik(Setup& u, const Pose& target, const std::vector<double>& seed,
                        std::uint64_t rng_seed, const Deadline& deadline) {
+  if (u.analytic_ik) {
+    const std::size_t n = seed.size();
+    u.ik_out.resize(robot::AnalyticIk::kMaxSolutions * n);
+    const int count = u.analytic_ik->solve(target, seed, u.ik_out);
+    int best = -1;
+    double bd = std::numeric_limits<double>::infinity();
+    for (int k = 0; k < count; ++k) {
+      double d = 0;
+      for (std::size_t j = 0; j < n; ++j) {
+        const double e = u.ik_out[k * n + j] - seed[j];
+        d += e * e;
+      }
+      if (d < bd) bd = d, best = k;
+    }
+    if (best >= 0) {
+      const auto first = u.ik_out.begin() + static_cast<std::ptrdiff_t>(best * n);
+      return {first, first + static_cast<std::ptrdiff_t>(n)};
+    }
+    // A 7-joint arm's closed form keeps the seed's free joint: numeric IK may still find one.
+    if (u.analytic_ik->free_joint() < 0) return {};
+  }
   robot::RobotData data(u.robot.model);
   robot::IkSettings is;
   is.joints = u.active;
@@ -270,6 +298,13 @@ std::unique_ptr<Cell> load_cell(const Scenario& s, const ScenarioPart& part) {
   u.start = start_configuration(s, u.robot.model);
   u.tcp_link = u.robot.model.find_link(s.tcp_link);
   if (u.tcp_link < 0) throw InputError(s.file.string() + ": robot.tcp_link '" + s.tcp_link + "' is not a link of the URDF");
+  u.analytic_ik = robot::AnalyticIk::make(u.robot.model, u.tcp_link);
+  if (u.analytic_ik) {
+    bool active = true;
+    for (int j : u.analytic_ik->joints())
+      active = active && std::find(u.active.begin(), u.active.end(), j) != u.active.end();
+    if (!active) u.analytic_ik.reset();
+  }
   u.scene = planning_scene(s, u, true);
   u.scene_without_part = planning_scene(s, u, false);
   c->sphere = std::make_unique<collision::SphereChecker>(u.robot.model, u.robot.spheres, u.scene, u.robot.acm);

@@ -108,9 +108,9 @@ std::optional<AnalyticIk> AnalyticIk::make(const RobotModel& model, int tip_link
     }
     l = J.parent_link;
   }
-  if (chain.size() != 6 && chain.size() != 7) {
+  if (chain.size() < 5 || chain.size() > 7) {
     return fail("the chain to '" + model.links[tip_link].name + "' has " +
-                std::to_string(chain.size()) + " moving joints, not 6 or 7");
+                std::to_string(chain.size()) + " moving joints, not 5, 6 or 7");
   }
   std::reverse(chain.begin(), chain.end());
   AnalyticIk ik;
@@ -141,6 +141,16 @@ std::optional<AnalyticIk> AnalyticIk::make(const RobotModel& model, int tip_link
     at = p[a] + s * w[a];
     return true;
   };
+  if (ik.n_ == 5) {
+    if (w[1].cross(w[2]).norm() > kParallel || w[1].cross(w[3]).norm() > kParallel)
+      return fail("joints 2, 3 and 4 are not parallel");
+    if (w[0].cross(w[1]).norm() < kDegenerate) return fail("joint 1 is parallel to joint 2");
+    if (w[4].cross(w[1]).norm() < kDegenerate) return fail("joint 5 is parallel to joint 4");
+    auto across5 = [&](const Vec3& v) { return Vec3(v - w[1].dot(v) * w[1]); };
+    if (across5(p[2] - p[1]).norm() < 1e-6 || across5(p[3] - p[2]).norm() < 1e-6)
+      return fail("joints 2, 3 and 4 do not form a planar arm (two of their axes coincide)");
+    return ik;
+  }
   if (ik.n_ == 7) {
     Vec3 s12, s23;
     if (!meet(0, 1, s12) || !meet(1, 2, s23) || (s12 - s23).norm() > 1e-9)
@@ -180,7 +190,9 @@ int AnalyticIk::solve(const Pose& target, std::span<const double> q_seed,
       out.size() < static_cast<std::size_t>(kMaxSolutions * dof_)) {
     return 0;
   }
-  return n_ == 6 ? solve_ur(target, q_seed, out) : solve_shoulder7(target, q_seed, out);
+  return n_ == 6   ? solve_ur(target, q_seed, out)
+         : n_ == 7 ? solve_shoulder7(target, q_seed, out)
+                   : solve_5r(target, q_seed, out);
 }
 
 int AnalyticIk::keep(Q q, const Pose& target, std::span<const double> q_seed,
@@ -249,6 +261,46 @@ int AnalyticIk::solve_shoulder7(const Pose& target, std::span<const double> q_se
         count = keep({q1s[i12], q2s[i12], *q3, q4, q5s[i56], q6s[i56], q7}, target, q_seed, out,
                      count);
       }
+    }
+  }
+  return count;
+}
+
+int AnalyticIk::solve_5r(const Pose& target, std::span<const double> q_seed,
+                         std::span<double> out) const {
+  const Vec3& h = w_[1];
+  const double sign3 = w_[2].dot(h) > 0 ? 1 : -1, sign4 = w_[3].dot(h) > 0 ? 1 : -1;
+  const double tol = 1e-9 * (1 + (home_.translation() - p_[0]).norm());
+  const Pose TM = target * home_inv_;  // = E1 ... E5
+  int count = 0;
+  // q1: a point of axis 5 keeps its height along h under joints 2–5.
+  double q1s[2];
+  const int n1 = rotate_to_projection(w_[0], h, TM * p_[4] - p_[0], h.dot(p_[4] - p_[0]), tol, q1s);
+  for (int i1 = 0; i1 < n1; ++i1) {
+    const double q1 = q1s[i1];
+    const Mat3 Rp = rotation(w_[0], q1).transpose() * TM.linear();  // = Rθ R5
+    // q5: Rp^T h = R5^T h (a pose out of the arm's reach fails the FK check below).
+    const auto m5 = rotate_onto(w_[4], h, Rp.transpose() * h);
+    const double q5 = m5 ? -*m5 : q_seed[q_index_[4]];
+    const Mat3 Rt = Rp * rotation(w_[4], q5).transpose();
+    const Vec3 u = w_[0].cross(h).normalized();
+    const auto theta = rotate_onto(h, u, Rt * u);
+    if (!theta) continue;
+    const Pose G = screw(w_[0], p_[0], -q1) * TM * screw(w_[4], p_[4], -q5);  // = E2 E3 E4
+    const Vec3 z = G * p_[3];
+    auto across = [&](const Vec3& v) { return Vec3(v - h.dot(v) * h); };
+    const Vec3 wv = across(p_[2] - p_[1]), uv = across(p_[3] - p_[2]);
+    const double delta = across(z - p_[1]).norm();
+    double q3s[2];
+    const int n3 = rotate_to_projection(
+        h, uv, wv, 0.5 * (delta * delta - wv.squaredNorm() - uv.squaredNorm()), tol, q3s);
+    for (int i3 = 0; i3 < n3; ++i3) {
+      const double a3 = q3s[i3];
+      const Vec3 elbow = p_[2] + rotation(h, a3) * (p_[3] - p_[2]);
+      const auto q2 = rotate_onto(h, elbow - p_[1], z - p_[1]);
+      if (!q2) continue;
+      count = keep({q1, *q2, sign3 * a3, sign4 * (*theta - *q2 - a3), q5, 0, 0}, target, q_seed,
+                   out, count);
     }
   }
   return count;

@@ -1,14 +1,17 @@
 #pragma once
 // Closed-form inverse kinematics found from the URDF's geometry alone (no DH table, nothing
-// per robot), for two arm structures:
+// per robot), for three arm structures:
 // - 6R arms of the Universal Robots family: joints 2, 3 and 4 parallel, axes 5 and 6
 //   intersecting. Two shoulder branches (q1), two wrist branches (q5), two elbow branches
 //   (q2, q3).
+// - 5R arms of the KUKA youBot's kind: joints 2, 3 and 4 parallel, joint 1 not. They reach a
+//   pose only when its orientation suits the arm (the approach in the vertical plane through
+//   joint 1 for the youBot); two shoulder branches (q1) × two elbow branches (q2, q3).
 // - 7R arms of the Franka Panda's kind with the last joint as free parameter: axes 1, 2 and 3
 //   through one point (the shoulder), axes 5 and 6 intersecting (the wrist). For a given q7:
 //   two elbow branches (q4, from the shoulder–wrist distance), two wrist branches (q5, q6) and
 //   two shoulder branches (q1, q2, q3).
-// Both are product-of-exponentials solutions built from Paden–Kahan subproblems (rotation of a
+// All are product-of-exponentials solutions built from Paden–Kahan subproblems (rotation of a
 // vector onto another, rotation to a given projection, two intersecting rotations); up to
 // eight solutions per pose (per q7 value), every one verified by forward kinematics.
 #include <array>
@@ -32,7 +35,7 @@ class AnalyticIk {
                                         const Pose& tip_offset = Pose::Identity(),
                                         std::string* why = nullptr);
 
-  /// The q indices of the chain's joints, root to tip (6 or 7 of the array used).
+  /// The q indices of the chain's joints, root to tip (5, 6 or 7 of the array used).
   std::span<const int> joints() const { return {q_index_.data(), static_cast<std::size_t>(n_)}; }
   /// The q index of the free joint (7-joint arms: the last), -1 for 6-joint arms.
   int free_joint() const { return n_ == 7 ? q_index_[6] : -1; }
@@ -55,13 +58,14 @@ class AnalyticIk {
   int solve_ur(const Pose& target, std::span<const double> q_seed, std::span<double> out) const;
   int solve_shoulder7(const Pose& target, std::span<const double> q_seed,
                       std::span<double> out) const;
+  int solve_5r(const Pose& target, std::span<const double> q_seed, std::span<double> out) const;
   /// Verifies q against the target, moves it next to the seed within the limits, and appends
   /// it to out unless it is there already; returns the new count.
   int keep(Q q, const Pose& target, std::span<const double> q_seed, std::span<double> out,
            int count) const;
 
   int dof_ = 0;
-  int n_ = 0;  ///< 6 or 7 joints
+  int n_ = 0;  ///< 5, 6 or 7 joints
   std::array<int, 7> q_index_{};
   std::array<Vec3, 7> w_{};  ///< axis directions at q = 0 (root frame)
   std::array<Vec3, 7> p_{};  ///< a point on each axis at q = 0

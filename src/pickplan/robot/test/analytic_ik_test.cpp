@@ -213,14 +213,37 @@ TEST(AnalyticIk, PandaWithTheLastJointFree) {
   }
 }
 
+// The 5-joint youBot: poses of its own configurations are reached exactly; a pose turned out
+// of the arm's plane has no solution.
+TEST(AnalyticIk, YoubotFiveJoints) {
+  const auto m = shipped("youbot");
+  const int tip = m.find_link("gripper_tcp");
+  const Stats st = check_random_poses(m, tip, 2000, 8);
+  std::printf("youBot: %d poses, %d with their configuration found, %.2f solutions per pose, "
+              "median %.2f us\n",
+              st.poses, st.found_original, double(st.solutions) / st.poses, st.median_us);
+  EXPECT_GE(st.found_original, st.poses - 2);
+  const auto ik = AnalyticIk::make(m, tip);
+  ASSERT_TRUE(ik);
+  RobotData d(m);
+  Rng rng(9);
+  std::vector<double> out(AnalyticIk::kMaxSolutions * m.dof());
+  const auto q = random_configuration(m, rng);
+  forward_kinematics(m, d, q);
+  Pose tilted = d.link_poses[tip];
+  tilted.linear() = tilted.linear() * Eigen::AngleAxisd(0.3, Vec3::UnitY()).toRotationMatrix();
+  tilted.linear() = Eigen::AngleAxisd(0.4, Vec3::UnitX()).toRotationMatrix() * tilted.linear();
+  EXPECT_EQ(ik->solve(tilted, q, out), 0);
+}
+
 TEST(AnalyticIk, OtherArmsSayWhyNot) {
   std::string why;
   const auto youbot = shipped("youbot");
-  EXPECT_FALSE(AnalyticIk::make(youbot, youbot.find_link("gripper_tcp"), Pose::Identity(), &why));
-  EXPECT_NE(why.find("not 6 or 7"), std::string::npos) << why;
-  // The UR5's wrist link: five joints.
+  EXPECT_FALSE(AnalyticIk::make(youbot, youbot.find_link("arm_link_3"), Pose::Identity(), &why));
+  EXPECT_NE(why.find("not 5, 6 or 7"), std::string::npos) << why;
+  // The UR5's shoulder link: one moving joint.
   const auto ur5 = shipped("ur5");
-  EXPECT_FALSE(AnalyticIk::make(ur5, ur5.find_link("wrist_2_link"), Pose::Identity(), &why));
+  EXPECT_FALSE(AnalyticIk::make(ur5, ur5.find_link("shoulder_link"), Pose::Identity(), &why));
 }
 
 TEST(AnalyticIk, UnreachablePosesGiveNoSolution) {
