@@ -130,6 +130,46 @@ TEST(CliPlanGoals, GraspRrtFindsAGraspAndItsMotion) {
   EXPECT_EQ(no_object.exit_code, 2);
 }
 
+TEST(CliPlanGoals, PathConstraintKeepsTheHandPointingDown) {
+  ScopedTempDir d;
+  const fs::path req = d.path / "upright.yaml";
+  const std::string goal =
+      "goal_constraints:\n"
+      "  - position_constraints:\n"
+      "      - link_name: panda_hand\n"
+      "        constraint_region:\n"
+      "          primitive_poses:\n"
+      "            - position: {x: 0.5, y: 0.3, z: 0.3}\n"
+      "              orientation: {x: 0, y: 0, z: 0, w: 1}\n"
+      "    orientation_constraints:\n"
+      "      - link_name: panda_hand\n"
+      "        orientation: {x: 1, y: 0, z: 0, w: 0}\n";
+  auto path = [](double tol) {
+    return "path_constraints:\n  orientation_constraints:\n    - link_name: panda_hand\n"
+           "      orientation: {x: 1, y: 0, z: 0, w: 0}\n      absolute_x_axis_tolerance: " +
+           std::to_string(tol) + "\n      absolute_y_axis_tolerance: " + std::to_string(tol) +
+           "\n      absolute_z_axis_tolerance: 3.15\n";
+  };
+  std::ofstream(req) << kStart << goal << path(0.35);
+  auto r = run_cli("plan " + robot_args() + " --request " + quote(req) + " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err << r.out;
+  EXPECT_EQ(json::parse(r.out)["status"], "solved");
+  // So tight that the start breaks it: refused, saying so.
+  std::ofstream(req) << kStart << goal << path(0.01);
+  r = run_cli("plan " + robot_args() + " --request " + quote(req));
+  EXPECT_EQ(r.exit_code, 2) << r.out;
+  EXPECT_NE(r.out.find("invalid_start"), std::string::npos) << r.out;
+  EXPECT_NE(r.err.find("orientation constraint"), std::string::npos) << r.err;
+  // A tolerance missing: the field is named.
+  std::string text = std::string(kStart) + goal + path(0.35);
+  const auto at = text.find("      absolute_y_axis_tolerance");
+  text.erase(at, text.find('\n', at) + 1 - at);
+  std::ofstream(req) << text;
+  r = run_cli("plan " + robot_args() + " --request " + quote(req));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("absolute_y_axis_tolerance"), std::string::npos) << r.err;
+}
+
 TEST(CliPlanGoals, MoveItPoseGoalConstraints) {
   ScopedTempDir d;
   const fs::path req = d.path / "pose_goal.yaml";

@@ -15,6 +15,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/hand/hand_model.hpp"
 #include "pickplan/motion/benchmark.hpp"
+#include "pickplan/motion/constraint.hpp"
 #include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/ompl_log.hpp"
 #include "pickplan/motion/planning_robot.hpp"
@@ -161,14 +162,20 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   collision::SphereChecker sphere(robot.model, robot.spheres, scene, robot.acm);
   collision::FclChecker fcl(robot.model, robot.links, scene);
   const bool ompl = o.planner.starts_with("ompl:");
-  motion::PlanningContext ctx{&robot.model, ompl ? static_cast<collision::CollisionChecker*>(&fcl)
-                                                 : &sphere,
-                              ompl ? nullptr : &fcl};
+  motion::PlanningContext plain{&robot.model, ompl ? static_cast<collision::CollisionChecker*>(&fcl)
+                                                   : &sphere,
+                                ompl ? nullptr : &fcl};
   const double setup_s = setup.seconds();
   motion::MotionRequest mr = motion::to_motion_request(
       req, motion::group_active_joints(robot, robot.srdf ? req.group_name : ""));
   if (from_grasps) mr.pose_goals = {ho->palm, ho->hand.tcp, grasps.poses};
   if (grasp_rrt) mr.grasp_target = &target;
+  // A path constraint: the planner, the simplifier and the time parameterization all check
+  // it through the same constrained checkers.
+  std::optional<motion::ConstrainedContext> constrained;
+  if (mr.path_constraint)
+    constrained.emplace(plain, *mr.path_constraint, mr.active_joints, o.resolution);
+  const motion::PlanningContext& ctx = constrained ? constrained->context() : plain;
   const bool pose_goals = !mr.pose_goals.empty() || grasp_rrt;
   motion::PlannerSettings ps;
   ps.seed = o.seed;

@@ -290,6 +290,47 @@ void parse_pose_goals(const Ctx& c, const YAML::Node& goals, const robot::RobotM
   }
 }
 
+/// path_constraints.orientation_constraints → r.path_*.
+void parse_path_constraints(const Ctx& c, const YAML::Node& root, const robot::RobotModel& model,
+                            MotionPlanRequest& r) {
+  const YAML::Node pc = root["path_constraints"];
+  if (!pc.IsDefined() || pc.IsNull()) return;
+  if (!pc.IsMap()) c.fail(pc, "path_constraints", "expected a map");
+  for (const char* other : {"position_constraints", "joint_constraints", "visibility_constraints"}) {
+    const YAML::Node n = pc[other];
+    if (n.IsDefined() && n.IsSequence() && n.size() > 0)
+      c.fail(n, std::string("path_constraints.") + other,
+             "not supported (only orientation_constraints); drop it");
+  }
+  const YAML::Node oc = pc["orientation_constraints"];
+  if (!oc.IsDefined() || oc.IsNull() || (oc.IsSequence() && oc.size() == 0)) return;
+  if (!oc.IsSequence() || oc.size() != 1)
+    c.fail(oc, "path_constraints.orientation_constraints", "expected a list of one constraint");
+  const std::string f = "path_constraints.orientation_constraints[0]";
+  const YAML::Node ln = require(c, oc[0], "link_name", f);
+  if (!ln.IsScalar()) c.fail(ln, f + ".link_name", "expected a link name");
+  r.path_link = model.find_link(ln.Scalar());
+  if (r.path_link < 0)
+    c.fail(ln, f + ".link_name", "'" + ln.Scalar() + "' is not a link of robot '" + model.name + "'");
+  const YAML::Node h = oc[0]["header"];
+  const std::string root_name = model.links[model.root_link].name;
+  if (h.IsDefined() && h.IsMap() && h["frame_id"].IsDefined() && h["frame_id"].IsScalar() &&
+      !h["frame_id"].Scalar().empty() && h["frame_id"].Scalar() != root_name)
+    c.fail(h["frame_id"], f + ".header.frame_id",
+           "'" + h["frame_id"].Scalar() + "': give the orientation in the robot's root frame '" + root_name + "'");
+  const auto q = vec_field(c, require(c, oc[0], "orientation", f), f + ".orientation", true);
+  Eigen::Quaterniond quat(q[3], q[0], q[1], q[2]);
+  if (!(quat.norm() > 1e-9)) c.fail(oc[0]["orientation"], f + ".orientation", "zero quaternion");
+  r.path_orientation.linear() = quat.normalized().toRotationMatrix();
+  const char* keys[] = {"absolute_x_axis_tolerance", "absolute_y_axis_tolerance",
+                        "absolute_z_axis_tolerance"};
+  for (int k = 0; k < 3; ++k) {
+    const double v = number(c, require(c, oc[0], keys[k], f), f + "." + keys[k]);
+    if (v < 0) c.fail(oc[0][keys[k]], f + "." + keys[k], "a tolerance is >= 0 (rad)");
+    r.path_tolerance[k] = v;
+  }
+}
+
 }  // namespace
 
 MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_view name,
@@ -339,6 +380,7 @@ MotionPlanRequest parse_motion_plan_request(std::string_view yaml, std::string_v
       c.fail(names, "start_state.joint_state.name",
              "joint '" + model.joints[model.q_joints[i]].name + "' has no start position");
 
+  parse_path_constraints(c, root, model, r);
   if (goal == RequestGoal::kOptional &&
       (!root["goal_constraints"].IsDefined() || root["goal_constraints"].IsNull()))
     return r;

@@ -35,6 +35,11 @@ struct MotionPlanRequest {
   int pose_link = -1;
   Vec3 pose_offset = Vec3::Zero();
   std::vector<Pose> pose_goals;      ///< in the robot's root frame
+  /// path_constraints.orientation_constraints[0]: the link (-1: none), its orientation
+  /// (root frame) and the absolute x/y/z axis tolerances (rad).
+  int path_link = -1;
+  Pose path_orientation = Pose::Identity();
+  Vec3 path_tolerance = Vec3::Zero();
   bool has_goal() const { return !goal.empty() || !pose_goals.empty(); }
 };
 
@@ -45,7 +50,10 @@ enum class RequestGoal { kRequired, kOptional };
 /// (joint_name/position) or pose goals: every goal_constraints entry with
 /// `position_constraints[0]` (link_name, target_point_offset, constraint_region.
 /// primitive_poses[0].position, header.frame_id the robot's root link or empty) and
-/// `orientation_constraints[0]` (same link, orientation). With RequestGoal::kOptional the
+/// `orientation_constraints[0]` (same link, orientation). `path_constraints.
+/// orientation_constraints` (at most one: link_name, orientation, absolute_x_axis_tolerance,
+/// absolute_y_axis_tolerance, absolute_z_axis_tolerance) is read as the path constraint.
+/// With RequestGoal::kOptional the
 /// goal_constraints may be absent (the goals come from elsewhere, e.g. a grasp set).
 /// Joints of the model that are not moving (fixed in this URDF) are ignored; moving joints the
 /// goal does not name keep their start values (MoveIt's constraints bind only the joints they

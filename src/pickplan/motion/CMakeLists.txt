@@ -2,7 +2,7 @@
 find_package(ompl REQUIRED)
 find_library(PICKPLAN_OMPL_LIBRARY NAMES ompl PATHS /usr/lib/x86_64-linux-gnu REQUIRED)
 pickplan_module(motion
-  SOURCES planner.cpp ik_goals.cpp rrt_connect.cpp simplify.cpp time_parameterize.cpp ompl_planner.cpp
+  SOURCES planner.cpp ik_goals.cpp constraint.cpp rrt_connect.cpp simplify.cpp time_parameterize.cpp ompl_planner.cpp
           benchmark.cpp planning_robot.cpp ompl_log.cpp
   PUBLIC_DEPS pickplan::collision pickplan::robot pickplan::grasp
   PRIVATE_DEPS ${PICKPLAN_OMPL_LIBRARY})

@@ -12,6 +12,7 @@
 #include "pickplan/motion/detail/ik_goals.hpp"
 #include "pickplan/motion/detail/joint_space.hpp"
 #include "pickplan/motion/detail/planners.hpp"
+#include "pickplan/motion/constraint.hpp"
 #include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/simplify.hpp"
 
@@ -235,6 +236,42 @@ MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest
     return finish(PlanStatus::kInvalidRequest, "checker and robot disagree on the joint count");
   if (auto p = request_problem(ctx, req, settings); !p.empty())
     return finish(PlanStatus::kInvalidRequest, p);
+  std::optional<ConstrainedContext> constrained;
+  PlanningContext used = ctx;
+  if (const auto& pc = req.path_constraint) {
+    const robot::RobotModel& m = *ctx.model;
+    if (pc->link < 0 || pc->link >= static_cast<int>(m.links.size()))
+      return finish(PlanStatus::kInvalidRequest, "the path constraint's link index " +
+                                                     std::to_string(pc->link) + " is not a link of robot '" + m.name + "'");
+    if (!pose_is_rigid(pc->target))
+      return finish(PlanStatus::kInvalidRequest, "the path constraint's orientation is not a rotation");
+    if (!pc->tolerance.allFinite() || pc->tolerance.minCoeff() < 0)
+      return finish(PlanStatus::kInvalidRequest, "the path constraint's tolerances must be finite and >= 0");
+    if (!ctx.constraint) {
+      constrained.emplace(ctx, *pc, req.active_joints, settings.resolution);
+      used = constrained->context();
+    }
+    if (auto v = used.constraint->violation(req.start); !v.empty())
+      return finish(PlanStatus::kInvalidStart, "the start violates the orientation constraint of link " +
+                                                   m.links[pc->link].name + " (" + v + ", margin included)");
+    for (std::size_t g = 0; g < req.goals.size(); ++g)
+      if (auto v = used.constraint->violation(req.goals[g]); !v.empty())
+        return finish(PlanStatus::kInvalidGoal, "goal " + std::to_string(g) +
+                                                    " violates the orientation constraint of link " +
+                                                    m.links[pc->link].name + " (" + v + ", margin included)");
+  }
+  return plan_checked(used, req, settings, watch, r);
+}
+
+MotionResult MotionPlanner::plan_checked(const PlanningContext& ctx, const MotionRequest& req,
+                                         const PlannerSettings& settings, const Stopwatch& watch,
+                                         MotionResult& r) {
+  auto finish = [&](PlanStatus st, std::string msg) {
+    r.status = st;
+    r.message = std::move(msg);
+    r.stats.total_s = watch.seconds();
+    return r;
+  };
   if (plans_grasps() != (req.grasp_target != nullptr))
     return finish(PlanStatus::kInvalidRequest,
                   plans_grasps() ? "planner " + std::string(name()) +
@@ -250,6 +287,7 @@ MotionResult MotionPlanner::plan(const PlanningContext& ctx, const MotionRequest
   MotionRequest valid;
   valid.start = req.start;
   valid.active_joints = req.active_joints;
+  valid.path_constraint = req.path_constraint;
   std::vector<int> goal_map;
   if (req.grasp_target) {
     valid.grasp_target = req.grasp_target;
@@ -345,6 +383,8 @@ MotionRequest to_motion_request(const collision::MotionPlanRequest& req,
     mr.pose_goals.poses = req.pose_goals;
   }
   mr.active_joints = std::move(active_joints);
+  if (req.path_link >= 0)
+    mr.path_constraint = OrientationConstraint{req.path_link, req.path_orientation, req.path_tolerance};
   return mr;
 }
 

@@ -6,12 +6,14 @@
 // consecutive states is the motion that was checked.
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "pickplan/collision/checker.hpp"
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/robot/robot_model.hpp"
 
 namespace pickplan::collision {
@@ -45,6 +47,16 @@ struct PoseGoals {
 };
 
 struct GraspTarget;
+class ConstrainedContext;
+
+/// A path constraint (MoveIt path_constraints.orientation_constraints): the link's orientation
+/// along the whole motion. The rotation vector of target⁻¹ · R(link), in the target frame,
+/// must lie within ±tolerance per axis (rad; ≥ π leaves an axis free). motion/constraint.hpp.
+struct OrientationConstraint {
+  int link = -1;
+  robot::Pose target = robot::Pose::Identity();  ///< the wanted orientation (rotation used)
+  robot::Vec3 tolerance = robot::Vec3::Constant(3.5);
+};
 
 /// One planning query. Configurations are full robot configurations (size model.dof(), the
 /// model's q order); only `active_joints` move, the others stay at their start values.
@@ -59,6 +71,8 @@ struct MotionRequest {
   /// Grasp-RRT ("grasp-rrt"): the object to grasp (motion/grasp_rrt.hpp), instead of goals.
   /// Not owned.
   const GraspTarget* grasp_target = nullptr;
+  /// Kept at every checked state of the path (start and goals included).
+  std::optional<OrientationConstraint> path_constraint{};
 };
 
 struct PlannerSettings {
@@ -126,6 +140,9 @@ struct PlanningContext {
   const robot::RobotModel* model = nullptr;
   collision::CollisionChecker* checker = nullptr;
   collision::CollisionChecker* exact = nullptr;  ///< may be null
+  /// Set when the checkers above enforce a path constraint (ConstrainedContext::context()):
+  /// planners project their samples onto it.
+  ConstrainedContext* constraint = nullptr;
 };
 
 struct SimplifySettings;
@@ -151,6 +168,10 @@ class MotionPlanner {
                                   const SimplifySettings& settings);
 
  protected:
+  /// plan() after the request checks, with the path constraint (if any) in ctx's checkers.
+  MotionResult plan_checked(const PlanningContext& ctx, const MotionRequest& req,
+                            const PlannerSettings& settings, const Stopwatch& watch,
+                            MotionResult& r);
   /// Plans between a valid start and valid goals (`req.goals` holds only those; plan() maps
   /// goal_index back to the caller's request); for a planner that samples pose goals,
   /// `req.goals` is empty and `req.pose_goals` holds the validated poses. Fills path, status,

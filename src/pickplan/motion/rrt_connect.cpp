@@ -19,6 +19,7 @@
 #include "pickplan/motion/detail/joint_space.hpp"
 #include "pickplan/motion/detail/kd_tree.hpp"
 #include "pickplan/motion/detail/ik_goals.hpp"
+#include "pickplan/motion/constraint.hpp"
 #include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/detail/planners.hpp"
 #include "pickplan/motion/detail/recheck_checker.hpp"
@@ -28,6 +29,7 @@ namespace {
 
 using StepNorm = collision::CollisionChecker::StepNorm;
 constexpr double kDefaultRange = 1.0;  // rad; see PlannerSettings::range
+constexpr double kConstrainedRange = 0.3;  // rad: the default range under a path constraint
 // IK-RRT with closed-form IK and a free joint: draws of one pose (each a value of the free
 // joint) before it counts as tried.
 constexpr int kFreeJointDraws = 16;
@@ -107,8 +109,10 @@ class RrtConnect final : public MotionPlanner {
     checker.add_anchor(req.start);
     for (const auto& g : req.goals) checker.add_anchor(g);
     const int n = space.dof;
-    const double range = s.range > 0 ? s.range : std::min(kDefaultRange, 0.2 * space.extent());
-    Run run{space, checker, s.resolution, range, s.lazy_states, r.stats};
+    double range = s.range > 0 ? s.range : std::min(kDefaultRange, 0.2 * space.extent());
+    // Under a path constraint every step is projected onto it: short steps stay near it.
+    if (ctx.constraint && s.range <= 0) range = std::min(range, kConstrainedRange);
+    Run run{space, checker, s.resolution, range, s.lazy_states, r.stats, ctx.constraint};
     trees_[0].clear(n, space);
     trees_[1].clear(n, space);
     trees_[0].add(space, req.start.data(), -1, true);
@@ -170,6 +174,10 @@ class RrtConnect final : public MotionPlanner {
         }
       }
       space.sample(rng, req.start.data(), sample_.data());
+      if (run.constraint && !run.constraint->project(sample_)) {
+        cur = 1 - cur;
+        continue;
+      }
       Tree& a = trees_[cur];
       Tree& b = trees_[1 - cur];
       const int na = a.nearest(space, sample_.data());
@@ -438,6 +446,7 @@ class RrtConnect final : public MotionPlanner {
     double resolution, range;
     int lazy_states;
     PlanStats& stats;
+    ConstrainedContext* constraint = nullptr;  // project samples and steps onto it
     bool complete = false;  // the last edge_free checked every state
     /// Whether the motion a → b is free: in full, or (lazy) at its first lazy_states states.
     bool edge_free(const double* a, const double* b, bool full) {
@@ -455,8 +464,15 @@ class RrtConnect final : public MotionPlanner {
   Extend extend(Run& run, Tree& t, int from, const double* target) {
     const double* q = t.at(from);
     const double d = run.space.distance(q, target);
-    const bool reach = d <= run.range;
+    bool reach = d <= run.range;
     run.space.interpolate(q, target, reach ? 1.0 : run.range / d, step_.data());
+    if (run.constraint) {
+      // The step projected onto the path constraint: it reaches the target only when the
+      // projection left it there, and a step the projection undid is no progress.
+      if (!run.constraint->project(step_)) return Extend::kTrapped;
+      if (run.space.distance(q, step_.data()) < 1e-9) return Extend::kTrapped;
+      reach = reach && run.space.distance(step_.data(), target) < 1e-12;
+    }
     if (!run.edge_free(q, step_.data(), run.lazy_states <= 0)) return Extend::kTrapped;
     run.space.normalize(step_.data());
     t.add(run.space, step_.data(), from, run.complete);
