@@ -269,7 +269,6 @@ int AnalyticIk::solve_shoulder7(const Pose& target, std::span<const double> q_se
 int AnalyticIk::solve_5r(const Pose& target, std::span<const double> q_seed,
                          std::span<double> out) const {
   const Vec3& h = w_[1];
-  const double sign3 = w_[2].dot(h) > 0 ? 1 : -1, sign4 = w_[3].dot(h) > 0 ? 1 : -1;
   const double tol = 1e-9 * (1 + (home_.translation() - p_[0]).norm());
   const Pose TM = target * home_inv_;  // = E1 ... E5
   int count = 0;
@@ -287,21 +286,31 @@ int AnalyticIk::solve_5r(const Pose& target, std::span<const double> q_seed,
     const auto theta = rotate_onto(h, u, Rt * u);
     if (!theta) continue;
     const Pose G = screw(w_[0], p_[0], -q1) * TM * screw(w_[4], p_[4], -q5);  // = E2 E3 E4
-    const Vec3 z = G * p_[3];
-    auto across = [&](const Vec3& v) { return Vec3(v - h.dot(v) * h); };
-    const Vec3 wv = across(p_[2] - p_[1]), uv = across(p_[3] - p_[2]);
-    const double delta = across(z - p_[1]).norm();
-    double q3s[2];
-    const int n3 = rotate_to_projection(
-        h, uv, wv, 0.5 * (delta * delta - wv.squaredNorm() - uv.squaredNorm()), tol, q3s);
-    for (int i3 = 0; i3 < n3; ++i3) {
-      const double a3 = q3s[i3];
-      const Vec3 elbow = p_[2] + rotation(h, a3) * (p_[3] - p_[2]);
-      const auto q2 = rotate_onto(h, elbow - p_[1], z - p_[1]);
-      if (!q2) continue;
-      count = keep({q1, *q2, sign3 * a3, sign4 * (*theta - *q2 - a3), q5, 0, 0}, target, q_seed,
-                   out, count);
-    }
+    count = planar_elbow(G * p_[3], *theta, {q1, 0, 0, 0, q5, 0, 0}, tol, target, q_seed, out, count);
+  }
+  return count;
+}
+
+int AnalyticIk::planar_elbow(const Vec3& z, double theta, Q q, double tol, const Pose& target,
+                             std::span<const double> q_seed, std::span<double> out,
+                             int count) const {
+  const Vec3& h = w_[1];
+  const double sign3 = w_[2].dot(h) > 0 ? 1 : -1, sign4 = w_[3].dot(h) > 0 ? 1 : -1;
+  auto across = [&](const Vec3& v) { return Vec3(v - h.dot(v) * h); };
+  const Vec3 wv = across(p_[2] - p_[1]), uv = across(p_[3] - p_[2]);
+  const double delta = across(z - p_[1]).norm();
+  double q3s[2];
+  const int n3 = rotate_to_projection(
+      h, uv, wv, 0.5 * (delta * delta - wv.squaredNorm() - uv.squaredNorm()), tol, q3s);
+  for (int i3 = 0; i3 < n3; ++i3) {
+    const double a3 = q3s[i3];  // about h; joints 3 and 4 may point against it
+    const Vec3 elbow = p_[2] + rotation(h, a3) * (p_[3] - p_[2]);
+    const auto q2 = rotate_onto(h, elbow - p_[1], z - p_[1]);
+    if (!q2) continue;
+    q[1] = *q2;
+    q[2] = sign3 * a3;
+    q[3] = sign4 * (theta - *q2 - a3);
+    count = keep(q, target, q_seed, out, count);
   }
   return count;
 }
@@ -309,7 +318,6 @@ int AnalyticIk::solve_5r(const Pose& target, std::span<const double> q_seed,
 int AnalyticIk::solve_ur(const Pose& target, std::span<const double> q_seed,
                          std::span<double> out) const {
   const Vec3& h = w_[1];
-  const double sign3 = w_[2].dot(h) > 0 ? 1 : -1, sign4 = w_[3].dot(h) > 0 ? 1 : -1;
   const double scale = 1 + (home_.translation() - p_[0]).norm();
   const double tol = 1e-9 * scale;
   const Pose TM = target * home_inv_;  // = E1 ... E6
@@ -341,21 +349,8 @@ int AnalyticIk::solve_ur(const Pose& target, std::span<const double> q_seed,
       // q2, q3: G = E1^-1 TM E6^-1 E5^-1 = E2 E3 E4 moves a point of axis 4 by E2 E3 only.
       const Pose G = screw(w_[0], p_[0], -q1) * TM * screw(w_[5], p_[5], -q6) *
                      screw(w_[4], p_[4], -q5);
-      const Vec3 z = G * p_[3];
-      auto across = [&](const Vec3& v) { return Vec3(v - h.dot(v) * h); };
-      const Vec3 wv = across(p_[2] - p_[1]), uv = across(p_[3] - p_[2]);
-      const double delta = across(z - p_[1]).norm();
-      double q3s[2];
-      const int n3 = rotate_to_projection(
-          h, uv, wv, 0.5 * (delta * delta - wv.squaredNorm() - uv.squaredNorm()), tol, q3s);
-      for (int i3 = 0; i3 < n3; ++i3) {
-        const double a3 = q3s[i3];  // about h; joints 3 and 4 may point against it
-        const Vec3 elbow = p_[2] + rotation(h, a3) * (p_[3] - p_[2]);
-        const auto q2 = rotate_onto(h, elbow - p_[1], z - p_[1]);
-        if (!q2) continue;
-        count = keep({q1, *q2, sign3 * a3, sign4 * (*theta - *q2 - a3), q5, q6, 0}, target,
-                     q_seed, out, count);
-      }
+      count = planar_elbow(G * p_[3], *theta, {q1, 0, 0, 0, q5, q6, 0}, tol, target, q_seed,
+                           out, count);
     }
   }
   return count;

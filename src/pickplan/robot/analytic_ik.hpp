@@ -59,6 +59,10 @@ class AnalyticIk {
   int solve_shoulder7(const Pose& target, std::span<const double> q_seed,
                       std::span<double> out) const;
   int solve_5r(const Pose& target, std::span<const double> q_seed, std::span<double> out) const;
+  /// Joints 2–4 (parallel): the point z that axis 4 must pass through and their angle sum
+  /// theta about joint 2's axis; q holds the other joints. Keeps what verifies.
+  int planar_elbow(const Vec3& z, double theta, Q q, double tol, const Pose& target,
+                   std::span<const double> q_seed, std::span<double> out, int count) const;
   /// Verifies q against the target, moves it next to the seed within the limits, and appends
   /// it to out unless it is there already; returns the new count.
   int keep(Q q, const Pose& target, std::span<const double> q_seed, std::span<double> out,
