@@ -7,15 +7,88 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "grasp_eval.hpp"
+#include "json_output.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/evaluate.hpp"
 #include "pickplan/grasp/robust.hpp"
 
 namespace pickplan::cli {
-namespace {
 
 using nlohmann::json;
+
+int print_evaluation(const Globals& g, const EvalRequest& q, const json& extra) {
+  const auto& h = q.hand;
+  const auto& loaded = q.loaded;
+  const auto& s = q.settings;
+  const geometry::MeshBvh bvh(loaded.mesh);
+  const auto info = grasp::object_frame_info(loaded.mesh);
+  quality::QualityWorkspace ws;
+  const auto e = grasp::evaluate_grasp(h, loaded.mesh, bvh, info, q.pose, s, ws);
+  json out = {{"object", q.object},
+              {"unit", std::string(geometry::to_string(loaded.unit_assumed))},
+              {"unit_guessed", loaded.unit_guessed},
+              {"size_warning", loaded.size_warning.empty() ? json() : json(loaded.size_warning)},
+              {"hand", h.name},
+              {"pose", pose_json(q.pose)},
+              {"preshape", s.closing.preshape},
+              {"contacts", contacts_json(e.closing.contacts, link_names(h))},
+              {"force_closure", e.quality.force_closure},
+              {"epsilon", e.quality.epsilon},
+              {"volume", number_or_null(e.volume)},
+              {"collision", e.closing.collision},
+              {"collision_link", e.closing.collision_link},
+              {"fingers_touching",
+               std::count(e.closing.finger_touched.begin(), e.closing.finger_touched.end(), true)},
+              {"finger_travel_m", e.closing.finger_travel},
+              {"joint_values", e.closing.q},
+              {"valid", e.valid},
+              {"center_of_mass_m", vec_json(info.center_of_mass)},
+              {"torque_radius_m", info.max_radius},
+              {"approach", s.approach},
+              {"approach_travel_m", e.closing.approach_travel},
+              {"retries", e.closing.retries},
+              {"closing_time_s", e.closing.time_s}};
+  if (q.robust != nullptr) {
+    const grasp::RobustSettings& rs = *q.robust;
+    const auto r = grasp::robust_epsilon(h, loaded.mesh, bvh, info, q.pose, s, rs);
+    out["robust_epsilon"] = r.mean_epsilon;
+    out["robust_fc_fraction"] = r.fc_fraction;
+    out["robust_samples"] = r.samples;
+    out["seed"] = r.seed;
+    out["robust_min_epsilon"] = r.min_epsilon;
+    out["robust_max_epsilon"] = r.max_epsilon;
+    out["robust_std_epsilon"] = r.std_epsilon;
+    out["robust_collision_samples"] = r.collision_samples;
+    out["robust_sigmas"] = {{"position_m", rs.position_sigma},
+                            {"rotation_rad", rs.rotation_sigma},
+                            {"friction", rs.friction_sigma}};
+    out["robust_time_s"] = r.time_s;
+  }
+  for (const auto& [k, v] : extra.items()) out[k] = v;
+  if (g.json) {
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::cout << "contacts       " << e.closing.contacts.size() << "\nforce closure  "
+              << (e.quality.force_closure ? "yes" : "no") << "\nepsilon        "
+              << e.quality.epsilon << "\nvolume         " << number_or_null(e.volume).dump()
+              << "\ncollision      "
+              << (e.closing.collision ? "yes (" + e.closing.collision_link + ")"
+                                      : std::string("no"))
+              << "\n";
+    if (q.robust != nullptr) {
+      std::cout << "robust epsilon " << out["robust_epsilon"].get<double>() << " (FC in "
+                << out["robust_fc_fraction"].get<double>() * 100 << "% of "
+                << out["robust_samples"].get<int>() << " samples, seed "
+                << out["seed"].get<std::uint64_t>() << ")\n";
+    }
+  }
+  return 0;
+}
+
+namespace {
+
 
 struct EvalOptions {
   std::string object, unit = "auto", hand, pose, preshape = "open";
@@ -42,79 +115,11 @@ int run_eval(const Globals& g, const EvalOptions& o) {
   const auto loaded = load_object_mesh(g, o.object, o.unit);
   if (!loaded.mesh.all_finite()) throw InputError(o.object + ": the mesh has NaN/Inf vertices");
   const auto h = hand::load_hand_by_name(o.hand);
-  const geometry::MeshBvh bvh(loaded.mesh);
-  const auto info = grasp::object_frame_info(loaded.mesh);
   grasp::GraspEvalSettings s;
   s.closing.preshape = o.preshape;
   s.approach = o.approach;
-  quality::QualityWorkspace ws;
-  const auto e = grasp::evaluate_grasp(h, loaded.mesh, bvh, info, pose, s, ws);
-  json contacts = json::array();
-  for (std::size_t i = 0; i < e.closing.contacts.size(); ++i) {
-    const auto& c = e.closing.contacts[i];
-    contacts.push_back({{"point_m", {c.point.x(), c.point.y(), c.point.z()}},
-                        {"normal", {c.normal.x(), c.normal.y(), c.normal.z()}},
-                        {"link", h.kinematics.links[c.link].name},
-                        {"finger", c.finger},
-                        {"model", c.soft ? "soft_finger" : "point"}});
-  }
-  json out = {{"object", o.object},
-              {"unit", std::string(geometry::to_string(loaded.unit_assumed))},
-              {"unit_guessed", loaded.unit_guessed},
-              {"size_warning", loaded.size_warning.empty() ? json() : json(loaded.size_warning)},
-              {"hand", h.name},
-              {"preshape", o.preshape},
-              {"contacts", contacts},
-              {"force_closure", e.quality.force_closure},
-              {"epsilon", e.quality.epsilon},
-              {"volume", e.volume},
-              {"collision", e.closing.collision},
-              {"collision_link", e.closing.collision_link},
-              {"fingers_touching",
-               std::count(e.closing.finger_touched.begin(), e.closing.finger_touched.end(), true)},
-              {"finger_travel_m", e.closing.finger_travel},
-              {"joint_values", e.closing.q},
-              {"valid", e.valid},
-              {"center_of_mass_m",
-               {info.center_of_mass.x(), info.center_of_mass.y(), info.center_of_mass.z()}},
-              {"torque_radius_m", info.max_radius},
-              {"approach", o.approach},
-              {"approach_travel_m", e.closing.approach_travel},
-              {"retries", e.closing.retries},
-              {"closing_time_s", e.closing.time_s}};
-  if (o.robust) {
-    const grasp::RobustSettings& rs = o.robust_settings;
-    const auto r = grasp::robust_epsilon(h, loaded.mesh, bvh, info, pose, s, rs);
-    out["robust_epsilon"] = r.mean_epsilon;
-    out["robust_fc_fraction"] = r.fc_fraction;
-    out["robust_samples"] = r.samples;
-    out["seed"] = r.seed;
-    out["robust_min_epsilon"] = r.min_epsilon;
-    out["robust_max_epsilon"] = r.max_epsilon;
-    out["robust_std_epsilon"] = r.std_epsilon;
-    out["robust_collision_samples"] = r.collision_samples;
-    out["robust_sigmas"] = {{"position_m", rs.position_sigma},
-                            {"rotation_rad", rs.rotation_sigma},
-                            {"friction", rs.friction_sigma}};
-    out["robust_time_s"] = r.time_s;
-  }
-  if (g.json) {
-    std::cout << out.dump(2) << "\n";
-  } else {
-    std::cout << "contacts       " << contacts.size() << "\nforce closure  "
-              << (e.quality.force_closure ? "yes" : "no") << "\nepsilon        "
-              << e.quality.epsilon << "\nvolume         " << e.volume << "\ncollision      "
-              << (e.closing.collision ? "yes (" + e.closing.collision_link + ")"
-                                      : std::string("no"))
-              << "\n";
-    if (o.robust) {
-      std::cout << "robust epsilon " << out["robust_epsilon"].get<double>() << " (FC in "
-                << out["robust_fc_fraction"].get<double>() * 100 << "% of "
-                << out["robust_samples"].get<int>() << " samples, seed "
-                << out["seed"].get<std::uint64_t>() << ")\n";
-    }
-  }
-  return 0;
+  return print_evaluation(g, {o.object, loaded, h, pose, s, o.robust ? &o.robust_settings : nullptr},
+                          json::object());
 }
 
 }  // namespace

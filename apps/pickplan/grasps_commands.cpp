@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -14,8 +15,11 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "json_output.hpp"
+#include "stored_grasp.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/db/grasp_db.hpp"
+#include "pickplan/geometry/rotation.hpp"
 
 namespace pickplan::cli {
 
@@ -63,34 +67,12 @@ db::GraspDatabase open_db(const std::string& flag) {
   return db::GraspDatabase::open(default_db_path(flag), db::OpenMode::kReadOnly);
 }
 
-json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
-json xyz(const Vec3& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
-json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
-
-json contacts_json(const std::vector<hand::HandContact>& cs) {
-  json a = json::array();
-  for (const auto& c : cs) {
-    a.push_back({{"point_m", vec(c.point)},
-                 {"normal", vec(c.normal)},
-                 {"link", c.link},
-                 {"finger", c.finger},
-                 {"model", c.soft ? "soft_finger" : "point"}});
-  }
-  return a;
-}
-
 json settings_json(const std::string& text) {
   try {
     return json::parse(text);
   } catch (const json::exception&) {
     return text;
   }
-}
-
-json pose_json(const grasp::Pose& p) {
-  const Eigen::Quaterniond q(p.linear());
-  return {{"position", xyz(p.translation())},
-          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
 }
 
 json summary_json(const db::StoredGrasp& s) {
@@ -110,19 +92,19 @@ json summary_json(const db::StoredGrasp& s) {
           {"contacts", g.contacts.size()}};
 }
 
-json full_json(const db::StoredGrasp& s) {
+json full_json(const db::StoredGrasp& s, const std::vector<std::string>& links) {
   const auto& g = s.grasp;
   json j = summary_json(s);
   j["planner_settings"] = settings_json(g.planner_settings);
-  j["start_point_m"] = vec(g.start_point);
-  j["approach"] = vec(g.approach);
+  j["start_point_m"] = vec_json(g.start_point);
+  j["approach"] = vec_json(g.approach);
   j["roll_rad"] = g.roll;
   j["preshape"] = g.preshape;
   j["joint_names"] = s.joint_names;
   j["preshape_q"] = g.preshape_q;
   j["final_q"] = g.final_q;
   j["pose"] = pose_json(g.pose);
-  j["contacts"] = contacts_json(g.contacts);
+  j["contacts"] = contacts_json(g.contacts, links);
   j["quality"] = {{"force_closure", g.quality.force_closure},
                   {"epsilon", number_or_null(g.quality.epsilon)},
                   {"norm", g.quality.norm},
@@ -147,10 +129,12 @@ int run_list(const Globals& g, const Filter& f) {
                 "run", "fc", "epsilon", "volume");
     for (const auto& s : gs) {
       const auto& q = s.grasp.quality;
-      std::printf("%8lld  %-16.16s %-14.14s %-15.15s %6lld %3s %10.5f %10.3g\n",
+      char volume[32] = "-";  // not computed
+      if (std::isfinite(q.volume)) std::snprintf(volume, sizeof volume, "%.3g", q.volume);
+      std::printf("%8lld  %-16.16s %-14.14s %-15.15s %6lld %3s %10.5f %10s\n",
                   static_cast<long long>(s.grasp.id), s.object_name.c_str(), s.grasp.hand.c_str(),
                   s.grasp.planner.c_str(), static_cast<long long>(s.run_id),
-                  q.force_closure ? "yes" : "no", q.epsilon, q.volume);
+                  q.force_closure ? "yes" : "no", q.epsilon, volume);
     }
     std::printf("%zu grasp%s\n", gs.size(), gs.size() == 1 ? "" : "s");
   }
@@ -165,7 +149,9 @@ int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
                      "; `pickplan grasps list` shows the ids");
   }
   const auto run = d.run(s->run_id);
-  json j = full_json(*s);
+  StoredHands hands(d);
+  const auto& links = hands.link_names(s->hand_id);
+  json j = full_json(*s, links);
   if (run) {
     j["run_info"] = {{"id", run->id},
                      {"status", run->status},
@@ -185,7 +171,7 @@ int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
   }
   const auto& gr = s->grasp;
   const auto t = gr.pose.translation();
-  const Eigen::Quaterniond q(gr.pose.linear());
+  const Eigen::Quaterniond q = geometry::output_quaternion(gr.pose.linear());
   std::printf("grasp %lld  object %s (%s)  hand %s\n", static_cast<long long>(gr.id),
               s->object_name.c_str(), s->object_hash.substr(0, 12).c_str(), gr.hand.c_str());
   std::printf("planner        %s  seed %llu  run %lld  candidate %d\n", gr.planner.c_str(),
@@ -197,13 +183,14 @@ int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
               t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
   std::printf("approach       %.6f %.6f %.6f  roll %.6f rad\n", gr.approach.x(), gr.approach.y(),
               gr.approach.z(), gr.roll);
-  std::printf("force closure  %s  epsilon %.6g (%s)  volume %.6g\n",
+  std::printf("force closure  %s  epsilon %.6g (%s)  volume %s\n",
               gr.quality.force_closure ? "yes" : "no", gr.quality.epsilon, gr.quality.norm.c_str(),
-              gr.quality.volume);
+              number_or_null(gr.quality.volume).dump().c_str());
   std::printf("contacts       %zu\n", gr.contacts.size());
   for (const auto& c : gr.contacts) {
-    std::printf("  finger %d link %d  at %.6f %.6f %.6f  normal %.4f %.4f %.4f%s\n", c.finger,
-                c.link, c.point.x(), c.point.y(), c.point.z(), c.normal.x(), c.normal.y(),
+    const bool known = c.link >= 0 && static_cast<std::size_t>(c.link) < links.size();
+    std::printf("  finger %d link %s  at %.6f %.6f %.6f  normal %.4f %.4f %.4f%s\n", c.finger,
+                known ? links[static_cast<std::size_t>(c.link)].c_str() : "(unknown)", c.point.x(), c.point.y(), c.point.z(), c.normal.x(), c.normal.y(),
                 c.normal.z(), c.soft ? "  (soft)" : "");
   }
   return 0;
@@ -229,7 +216,8 @@ json trajectory(const std::vector<std::string>& names, const std::vector<double>
            json::array({{{"positions", q}, {"time_from_start", {{"sec", 0}, {"nanosec", 0}}}}})}};
 }
 
-json moveit_grasp(const db::StoredGrasp& s, const ExportOptions& o) {
+json moveit_grasp(const db::StoredGrasp& s, const ExportOptions& o,
+                  const std::vector<std::string>& links) {
   const auto& g = s.grasp;
   const json header = {{"frame_id", s.object_name}};
   const Vec3 a = g.approach.normalized();
@@ -238,11 +226,11 @@ json moveit_grasp(const db::StoredGrasp& s, const ExportOptions& o) {
           {"pre_grasp_posture", trajectory(s.joint_names, g.preshape_q)},
           {"grasp_posture", trajectory(s.joint_names, g.final_q)},
           {"pre_grasp_approach",
-           {{"direction", {{"header", header}, {"vector", xyz(a)}}},
+           {{"direction", {{"header", header}, {"vector", xyz_json(a)}}},
             {"desired_distance", o.approach_distance},
             {"min_distance", o.min_distance}}},
           {"post_grasp_retreat",
-           {{"direction", {{"header", header}, {"vector", xyz(-a)}}},
+           {{"direction", {{"header", header}, {"vector", xyz_json(-a)}}},
             {"desired_distance", o.approach_distance},
             {"min_distance", o.min_distance}}},
           {"grasp_quality", number_or_null(g.quality.epsilon)},
@@ -253,10 +241,10 @@ json moveit_grasp(const db::StoredGrasp& s, const ExportOptions& o) {
             {"object_hash", s.object_hash},
             {"hand", g.hand},
             {"grasp_type", g.grasp_type},
-            {"start_point_m", vec(g.start_point)},
+            {"start_point_m", vec_json(g.start_point)},
             {"roll_rad", g.roll},
             {"preshape", g.preshape},
-            {"contacts", contacts_json(g.contacts)},
+            {"contacts", contacts_json(g.contacts, links)},
             {"force_closure", g.quality.force_closure},
             {"epsilon", number_or_null(g.quality.epsilon)},
             {"norm", g.quality.norm},
@@ -344,7 +332,8 @@ int run_export(const Globals& g, const ExportOptions& o) {
   const auto d = open_db(o.filter.db);
   const auto gs = d.query_grasps(to_query(o.filter));
   json a = json::array();
-  for (const auto& s : gs) a.push_back(moveit_grasp(s, o));
+  StoredHands hands(d);
+  for (const auto& s : gs) a.push_back(moveit_grasp(s, o, hands.link_names(s.hand_id)));
   const json doc = {{"format", "pickplan-moveit-grasps"},
                     {"version", 1},
                     {"db", d.path().string()},
@@ -376,7 +365,7 @@ void add_filter_options(CLI::App* c, Filter& f) {
   c->add_option("--run", f.run, "planner run id")->check(kDatabaseId);
   c->add_flag("--fc", f.fc_only, "force-closure grasps only");
   c->add_option("--limit", f.limit, "at most this many, best first (default: all)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, INT64_MAX));
 }
 
 constexpr const char* kDbHelp =

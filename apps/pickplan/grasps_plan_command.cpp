@@ -7,6 +7,7 @@
 #include <optional>
 
 #include "commands.hpp"
+#include "json_output.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
@@ -24,15 +25,6 @@ struct PlanOptions {
   double budget = 10;
   std::uint64_t seed = 0;
 };
-
-json vec(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
-
-json pose_json(const grasp::Pose& p) {
-  const Eigen::Quaterniond q(p.linear());
-  return {{"position",
-           {{"x", p.translation().x()}, {"y", p.translation().y()}, {"z", p.translation().z()}}},
-          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
-}
 
 int run_plan(const Globals& g, const PlanOptions& o) {
   if (o.n <= 0) {
@@ -132,23 +124,16 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   }
   if (g.json) {
     json grasps = json::array();
+    const auto links = link_names(h);
     for (std::size_t i = 0; i < r.grasps.size(); ++i) {
       const auto& gr = r.grasps[i];
-      json contacts = json::array();
-      for (const auto& c : gr.contacts) {
-        contacts.push_back({{"point_m", vec(c.point)},
-                            {"normal", vec(c.normal)},
-                            {"link", h.kinematics.links[c.link].name},
-                            {"finger", c.finger},
-                            {"model", c.soft ? "soft_finger" : "point"}});
-      }
       grasps.push_back({{"index", i},
                         {"rank", gr.rank},
                         {"score", gr.quality.score},
                         {"grasp_type", gr.grasp_type},
                         {"pose", pose_json(gr.pose)},
-                        {"start_point_m", vec(gr.start_point)},
-                        {"approach", vec(gr.approach)},
+                        {"start_point_m", vec_json(gr.start_point)},
+                        {"approach", vec_json(gr.approach)},
                         {"roll_rad", gr.roll},
                         {"preshape", gr.preshape},
                         {"preshape_q", gr.preshape_q},
@@ -156,7 +141,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                         {"force_closure", gr.quality.force_closure},
                         {"epsilon", gr.quality.epsilon},
                         {"norm", gr.quality.norm},
-                        {"contacts", contacts},
+                        {"contacts", contacts_json(gr.contacts, links)},
                         {"candidate_index", gr.candidate_index}});
     }
     json out = {{"object", o.object},

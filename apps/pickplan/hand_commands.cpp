@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "pickplan/geometry/rotation.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
 namespace pickplan::cli {
@@ -43,7 +44,7 @@ int run_info(const Globals& g, const std::string& name) {
   json pre = json::object();
   for (const auto& [n, q] : h.preshapes) pre[n] = q;
   const auto& t = h.tcp.translation();
-  const Eigen::Quaterniond qt(h.tcp.linear());
+  const Eigen::Quaterniond qt = geometry::output_quaternion(h.tcp.linear());
   json out = {{"name", h.name},
               {"file", h.yaml.string()},
               {"dof", h.dof()},

@@ -1,4 +1,5 @@
 // pickplan — plans robot picks from CAD models. Flags -> Settings -> library call.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -102,15 +103,19 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() != 0) {
-      const std::string why = cli::explain_usage_error(app, {argv + 1, argv + argc});
-      if (!why.empty()) {
-        std::cerr << "error: " << why << "\n";
-        return 2;
-      }
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    const std::vector<std::string> args(argv + 1, argv + argc);
+    std::string why = cli::explain_usage_error(app, args);
+    if (why.empty()) {
+      app.exit(e);  // CLI11's message and the usage hint on stderr
+      why = e.what();
+    } else {
+      std::cerr << "error: " << why << "\n";
     }
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    // With --json anywhere on the line, the error is also JSON on stdout.
+    if (std::find(args.begin(), args.end(), "--json") != args.end())
+      std::cout << nlohmann::json{{"error", why}}.dump(2) << "\n";
+    return 2;
   }
   return g.exit_code;
 }

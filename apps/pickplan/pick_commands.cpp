@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "json_output.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/pipeline/bench_pick.hpp"
 #include "pickplan/pipeline/pick.hpp"
@@ -21,14 +22,6 @@ struct PickOptions {
   std::string scenario, object, out, position, gripper;
   pipeline::PickSettings settings;
 };
-
-json pose_json(const robot::Pose& p) {
-  Eigen::Quaterniond q(p.linear());
-  if (q.w() < 0) q.coeffs() *= -1;
-  const auto& t = p.translation();
-  return {{"position", {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}}},
-          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
-}
 
 json trajectory_json(const robot::JointTrajectory& t) {
   json points = json::array();

@@ -760,7 +760,7 @@ constexpr const char* kGraspCols =
     "SELECT g.id, g.run_id, g.object_id, g.candidate_index, g.grasp_type, g.start_point, "
     "g.approach, g.roll, g.preshape, g.preshape_q, g.final_q, g.pose, g.contacts, "
     "g.force_closure, g.epsilon, g.norm, g.volume, g.robust_epsilon, g.robust_samples, "
-    "r.planner, r.settings, r.seed, h.name, h.joint_names, o.name, o.hash "
+    "r.planner, r.settings, r.seed, h.name, h.joint_names, o.name, o.hash, g.hand_id "
     "FROM grasps g JOIN runs r ON r.id = g.run_id JOIN hands h ON h.id = g.hand_id "
     "JOIN objects o ON o.id = g.object_id";
 
@@ -800,6 +800,7 @@ StoredGrasp read_grasp(const Statement& s, JointNameCache& names) {
   out.joint_names = it->second;
   out.object_name = s.text(24);
   out.object_hash = s.text(25);
+  out.hand_id = s.int64(26);
   return out;
 }
 

@@ -177,6 +177,7 @@ struct StoredGrasp {
   grasp::Grasp grasp{};  ///< grasp.id is the database id
   std::int64_t run_id = -1;
   std::int64_t object_id = -1;
+  std::int64_t hand_id = -1;  ///< GraspDatabase::hand(hand_id): the hand's record
   std::string object_name{}, object_hash{};
   std::vector<std::string> joint_names{};  ///< the hand's (for postures)
 };

@@ -1,6 +1,7 @@
 #pragma once
 // Evaluating one grasp: place the hand, close it to contact (hand module), score the
 // contacts (quality module).
+#include <limits>
 #include <optional>
 #include <vector>
 
@@ -41,7 +42,8 @@ struct GraspEvaluation {
   hand::ClosingResult closing;
   std::vector<quality::Contact> contacts;  ///< what quality scored
   quality::QualityResult quality;
-  double volume = 0;
+  /// Wrench-space volume; NaN = not computed (compute_volume off, or not force closure).
+  double volume = std::numeric_limits<double>::quiet_NaN();
   /// True when the hand does not collide, at least two fingers touch and it is force closure.
   bool valid = false;
 };

@@ -19,7 +19,9 @@ struct GraspQuality {
   bool force_closure = false;
   double epsilon = 0;  ///< Ferrari–Canny ε (norm below), 0 when not force closure
   std::string norm = "L1";
-  double volume = 0;  ///< wrench-space volume, 0 when not computed or not force closure
+  /// Wrench-space volume; NaN = not computed (planners skip it, and it is not computed for
+  /// grasps without force closure).
+  double volume = std::numeric_limits<double>::quiet_NaN();
   /// Mean ε under sampled perturbations (hand pose, object pose, friction); NaN = not computed.
   double robust_epsilon = std::numeric_limits<double>::quiet_NaN();
   int robust_samples = 0;  ///< samples behind robust_epsilon (0 = not computed)

@@ -30,6 +30,7 @@
 
 #include "pickplan/core/rng.hpp"
 #include "pickplan/geometry/primitive_fit.hpp"
+#include "pickplan/geometry/rotation.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
 
 namespace pickplan::grasp::detail {
@@ -122,7 +123,7 @@ class Primitives final : public CandidateGenerator {
     nlohmann::json prims = nlohmann::json::array();
     auto entry = [&](std::size_t i) {
       const auto& p = prims_[i];
-      const Eigen::Quaterniond q(p.axes);
+      const Eigen::Quaterniond q = geometry::output_quaternion(p.axes);
       return nlohmann::json{
           {"kind", geometry::to_string(p.kind)},
           {"center_m", {p.center.x(), p.center.y(), p.center.z()}},
