@@ -50,5 +50,40 @@ TEST(CliHands, BarrettApproachesAndGraspsTheDemoPart) {
   EXPECT_EQ(j["fingers_touching"], 0);
 }
 
+TEST(CliHands, ArticulatedHandsDefaultToTheirFilesPreshape) {
+  for (const char* h : {"barrett_bh8", "armar_hand"}) {
+    const auto r = run_cli(std::string("hand info ") + h + " --json");
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_EQ(json::parse(r.out)["default_preshape"], "power_cylindrical") << h;
+  }
+  EXPECT_EQ(json::parse(run_cli("hand info franka_hand --json").out)["default_preshape"], "open");
+  // Without --preshape, the planners' candidates and grasp eval open to it.
+  const std::string part =
+      quote(std::filesystem::path(PICKPLAN_SOURCE_DIR) / "data/objects/bracket.stl");
+  auto r = run_cli("grasps plan " + part +
+                   " --hand barrett_bh8 --planner surface-normal --n 3 --seed 1 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  auto j = json::parse(r.out);
+  ASSERT_FALSE(j["grasps"].empty());
+  for (const auto& g : j["grasps"]) EXPECT_EQ(g["preshape"], "power_cylindrical");
+  r = run_cli("grasp eval " + part + " --hand barrett_bh8 --approach"
+              " --pose \"0.02 0.015 0.2 1 0 0 0\" --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["preshape"], "power_cylindrical");
+}
+
+TEST(CliHands, MustardBottleWithTheBarrettHandsDefaultPreshape) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const auto bottle = shared_data() / "objects/ycb/YcbMustardBottle/textured_simple_reoriented.obj";
+  const auto r = run_cli("grasps plan " + quote(bottle) +
+                         " --hand barrett_bh8 --planner surface-normal --n 100 --budget 10 "
+                         "--seed 1 --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = json::parse(r.out);
+  EXPECT_EQ(j["status"], "ok") << "100 grasps within the budget";
+  EXPECT_EQ(j["distinct_fc"], 100);
+  for (const auto& g : j["grasps"]) EXPECT_EQ(g["preshape"], "power_cylindrical");
+}
+
 }  // namespace
 }  // namespace pickplan::testing

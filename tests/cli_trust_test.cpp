@@ -52,6 +52,9 @@ TEST(CliTrust, HandFilesOfTheWrongShapeNameTheKey) {
       {good + "contact: {torsional_friction: -1}\n", "contact.torsional_friction"},
       {good + "contact: {friction: 1e300}\n", "contact.friction: '1e300' is out of range"},
       {good + "max_aperture: 0.05\n", "max_aperture: given twice"},
+      {good + "default_preshape: opn\n",
+       "h.yaml:9: default_preshape: 'opn' is not one of preshapes: (did you mean 'open'?)"},
+      {good + "default_preshape: [open]\n", "default_preshape: expected a non-empty string"},
       {good + "closing: [5]\n", "closing: given twice"},
       {"name: h\nurdf: franka_hand.urdf\ntcp: 5\n", "h.yaml:3: tcp: expected a mapping"},
   };

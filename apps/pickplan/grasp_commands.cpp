@@ -91,7 +91,7 @@ namespace {
 
 
 struct EvalOptions {
-  std::string object, unit = "auto", hand, pose, preshape = "open";
+  std::string object, unit = "auto", hand, pose, preshape;
   bool approach = false;
   bool robust = false;
   grasp::RobustSettings robust_settings;
@@ -116,7 +116,7 @@ int run_eval(const Globals& g, const EvalOptions& o) {
   if (!loaded.mesh.all_finite()) throw InputError(o.object + ": the mesh has NaN/Inf vertices");
   const auto h = hand::load_hand_by_name(o.hand);
   grasp::GraspEvalSettings s;
-  s.closing.preshape = o.preshape;
+  s.closing.preshape = o.preshape.empty() ? h.default_preshape : o.preshape;
   s.approach = o.approach;
   return print_evaluation(g, {o.object, loaded, h, pose, s, o.robust ? &o.robust_settings : nullptr},
                           json::object());
@@ -136,7 +136,8 @@ void add_grasp_commands(CLI::App& app, Globals& g) {
   ev->add_option("--hand", o->hand, "shipped hand name or hand YAML")->required();
   ev->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)")
       ->required();
-  ev->add_option("--preshape", o->preshape, "preshape to open to")->capture_default_str();
+  ev->add_option("--preshape", o->preshape,
+                 "preshape to open to (default: the hand's default_preshape, else 'open')");
   ev->add_flag("--approach", o->approach,
                "the pose is where the approach starts: move along the TCP's z axis to the first "
                "contact, then close (power: at contact; precision: 1 cm short of it)");

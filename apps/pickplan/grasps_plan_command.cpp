@@ -211,8 +211,8 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g) {
       ->capture_default_str();
   plan->add_option("--budget", o->budget, "wall-clock budget in seconds")->capture_default_str();
   plan->add_option("--preshape", o->preshape,
-                   "open every candidate to this preshape (default: the generator's, 'open'); "
-                   "e.g. power_cylindrical for barrett_bh8");
+                   "open every candidate to this preshape (default: the generator's choice, else "
+                   "the hand's default_preshape, else 'open')");
   plan->add_option("--seed", o->seed, "seed of the generator")
       ->capture_default_str()
       ->check(kUnsignedInteger);

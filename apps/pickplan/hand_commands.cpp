@@ -51,6 +51,7 @@ int run_info(const Globals& g, const std::string& name) {
               {"joints", joints},
               {"closing", closing},
               {"preshapes", pre},
+              {"default_preshape", h.default_preshape},
               {"max_aperture_m", h.max_aperture},
               {"tcp",
                {{"parent", K.links[h.palm_link].name},
@@ -68,7 +69,7 @@ int run_info(const Globals& g, const std::string& name) {
     std::cout << "hand      " << h.name << " (" << h.dof() << " DoF)\nfile      " << h.yaml.string()
               << "\naperture  " << h.max_aperture << " m\npreshapes";
     for (const auto& [n, q] : h.preshapes) std::cout << " " << n;
-    std::cout << "\n";
+    std::cout << " (default " << h.default_preshape << ")\n";
   }
   return 0;
 }

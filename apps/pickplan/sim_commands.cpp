@@ -19,7 +19,7 @@ namespace {
 using nlohmann::json;
 
 struct SimGraspOptions {
-  std::string object, unit = "auto", hand, pose, preshape = "open", grasps, mjcf_out;
+  std::string object, unit = "auto", hand, pose, preshape, grasps, mjcf_out;
   std::optional<long> index;
   double mass = 0, density = 1000, budget = 60;
   sim::SimSettings sim;
@@ -134,7 +134,7 @@ int run_sim_grasp(const Globals& g, const SimGraspOptions& o) {
   } else {
     Case c;
     c.pose = parse_pose_flag(o.pose);
-    c.preshape_q = h.preshape(o.preshape);
+    c.preshape_q = h.preshape(o.preshape.empty() ? h.default_preshape : o.preshape);
     cases.push_back(c);
   }
   sim::SimObject obj;
@@ -209,7 +209,7 @@ void add_sim_commands(CLI::App& app, Globals& g) {
   c->add_option("--unit", o->unit, "unit of the mesh file (auto, m, mm, cm, in)");
   c->add_option("--hand", o->hand, "shipped hand name or hand YAML")->required();
   c->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)");
-  c->add_option("--preshape", o->preshape, "preshape the hand opens to (with --pose)");
+  c->add_option("--preshape", o->preshape, "preshape the hand opens to (with --pose; default: the hand's default_preshape)");
   c->add_option("--grasps", o->grasps,
                 "JSON from `pickplan grasps plan --json` / `grasps show --json`: simulate its "
                 "grasps");

@@ -41,6 +41,7 @@ preshapes:
     close: [thumb_prox, thumb_dist, index_prox, index_dist, middle_prox, middle_dist]
     grip: precision
     type: precision_tripod
+default_preshape: power_cylindrical   # when no --preshape is given: finds grasps far sooner than open
 max_aperture: 0.12
 contact: {material: rubber, friction: 0.6, model: soft_finger, torsional_friction: 0.003}
 grasp_types: [power_spherical, power_cylindrical, hook, precision_pinch, precision_tripod]

@@ -36,6 +36,7 @@ preshapes:
     close: [f1_prox, f1_dist, f2_prox, f2_dist]
     grip: precision
     type: precision_pinch
+default_preshape: power_cylindrical   # when no --preshape is given: finds grasps far sooner than open
 max_aperture: 0.18
 contact: {material: rubber, friction: 0.5, model: soft_finger, torsional_friction: 0.003}
 grasp_types: [power_cylindrical, power_spherical, precision_tripod, precision_pinch]

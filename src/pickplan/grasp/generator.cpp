@@ -100,6 +100,15 @@ std::unique_ptr<CandidateGenerator> make_generator(const std::string& name) {
 }
 
 
+bool places_by_approach(const hand::HandModel& hand) {
+  for (const auto& cj : hand.closing) {
+    if (hand.kinematics.joints[hand.kinematics.q_joints[cj.q_index]].type !=
+        robot::JointType::kPrismatic)
+      return true;
+  }
+  return false;
+}
+
 PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
                        const hand::HandModel& hand, const PlanSettings& s) {
   if (s.n <= 0) {
@@ -118,15 +127,9 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
   r.planner = gen.name();
   r.hand = hand.name;
   r.seed = s.seed;
-  (void)hand.preshape(s.eval.closing.preshape);  // unknown preshape → InputError up front
-  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);
-  bool approach = s.placement == PlanSettings::Placement::kApproach;
-  if (s.placement == PlanSettings::Placement::kAuto) {
-    for (const auto& cj : hand.closing) {
-      approach |= hand.kinematics.joints[hand.kinematics.q_joints[cj.q_index]].type !=
-                  robot::JointType::kPrismatic;
-    }
-  }
+  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);  // unknown → InputError up front
+  const bool approach = s.placement == PlanSettings::Placement::kApproach ||
+                        (s.placement == PlanSettings::Placement::kAuto && places_by_approach(hand));
   gen.set_closing_preshape(s.preshape);
   gen.prepare(object, hand, s.seed, deadline);
   r.prepare_s = deadline.elapsed_s();
@@ -148,6 +151,7 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
     if (!gen.next(c)) break;
     const long index_of_candidate = r.candidates++;
     if (!s.preshape.empty()) c.preshape = s.preshape;
+    if (c.preshape.empty()) c.preshape = hand.default_preshape;
     es.closing.preshape = c.preshape;
     // candidate → pose → evaluate: the one place that places the hand. Slide the opened hand
     // back along the approach until it no longer intersects the object.

@@ -36,7 +36,7 @@ struct GraspCandidate {
   Vec3 start_point = Vec3::Zero();
   Vec3 approach = Vec3::UnitZ();
   double roll = 0;
-  std::string preshape = "open";
+  std::string preshape;  ///< empty: the hand's default preshape (HandModel::default_preshape)
   double depth = 0;
 };
 
@@ -119,11 +119,13 @@ struct PlanSettings {
   /// until collision-free, then close_hand (parallel jaws). kApproach: start approach_standoff
   /// behind the candidate pose (twice that if the hand collides there) and run
   /// hand::approach_and_close along the approach (power: to contact; precision: short of it).
-  /// kAuto: kApproach for hands with a revolute closing joint, else kPlace.
+  /// kAuto: kApproach for hands with a revolute closing joint, else kPlace
+  /// (places_by_approach).
   enum class Placement { kAuto, kPlace, kApproach } placement = Placement::kAuto;
   double approach_standoff = 0.15;
   /// Non-empty: every candidate opens to this preshape instead of the generator's (e.g.
-  /// "power_cylindrical" for the Barrett-like hand).
+  /// "power_cylindrical" for the Barrett-like hand). Empty: the generator's, and where the
+  /// generator has no preference the hand's default preshape (HandModel::default_preshape).
   std::string preshape;
   /// Scoring: no wrench volume (slow); pads that give by 0.5 mm: object points within 0.5 mm
   /// of a pad's plane at first contact form its contact patch, so a pad meeting a ruled or
@@ -153,6 +155,10 @@ struct PlanSettings {
   std::function<void(const Grasp&)> on_grasp;
   double progress_interval_s = 0.2;
 };
+
+/// True for hands that PlanSettings::Placement::kAuto places by approach: those with a
+/// closing joint that is not prismatic (articulated fingers).
+bool places_by_approach(const hand::HandModel& hand);
 
 /// One evaluated candidate (PlanSettings::record_candidates).
 struct CandidateRecord {

@@ -195,7 +195,7 @@ class MedialBase : public CandidateGenerator {
     closing_ = {};
     prediction_.reset();
     if (predict_closing_ && !shape_.parallel) {
-      closing_ = closing_model(hand, closing_preshape().empty() ? "open" : closing_preshape());
+      closing_ = closing_model(hand, closing_preshape().empty() ? hand.default_preshape : closing_preshape());
       if (closing_.ok) prediction_ = std::make_unique<ClosingPrediction>();
     }
     cone_cos_ = std::cos(cone_fraction_ * std::atan(hand.friction));
@@ -299,7 +299,7 @@ class MedialBase : public CandidateGenerator {
   // site's own directions.
   void fill(const Site& s, bool exact, bool wide, GraspCandidate& c, Vec3& closing) {
     c.start_point = s.center;
-    c.preshape = "open";
+    c.preshape.clear();  // the hand's default
     // Rims: put the TCP a ball radius past the rim ball so the fingers overlap the part.
     c.depth = s.kind == MedialClass::kPlaneRim ? s.radius : 0.0;
     if (!exact) {

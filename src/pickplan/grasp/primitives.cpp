@@ -79,8 +79,8 @@ bool antipodal_ok(const ObjectContext& object, const Vec3& centre, const Vec3& c
   return true;
 }
 
-// A preshape of the hand whose taxonomy type is the first of `wanted` it has, else "open"
-// (else the first preshape). `type` receives the preshape's type (or `fallback_type`).
+// A preshape of the hand whose taxonomy type is the first of `wanted` it has, else the hand's
+// default preshape. `type` receives the preshape's type (or `fallback_type`).
 std::string pick_preshape(const hand::HandModel& hand, std::initializer_list<const char*> wanted,
                           const char* fallback_type, std::string& type) {
   for (const char* w : wanted) {
@@ -92,8 +92,7 @@ std::string pick_preshape(const hand::HandModel& hand, std::initializer_list<con
     }
   }
   type = fallback_type;
-  if (hand.preshapes.count("open") != 0 || hand.preshapes.empty()) return "open";
-  return hand.preshapes.begin()->first;
+  return hand.default_preshape;
 }
 
 class Primitives final : public CandidateGenerator {

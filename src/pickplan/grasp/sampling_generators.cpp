@@ -94,7 +94,7 @@ class SurfaceNormal final : public CandidateGenerator {
     c.start_point = s.point;
     c.approach = -s.normal;
     c.roll = rng_.uniform(0, 2 * M_PI);
-    c.preshape = "open";
+    c.preshape.clear();  // the hand's default
     c.depth = depth_;
     return true;
   }
@@ -153,7 +153,7 @@ class Antipodal final : public CandidateGenerator {
           break;
       }
       c.roll = roll_for_closing(c.approach, d);
-      c.preshape = "open";
+      c.preshape.clear();  // the hand's default
       c.depth = 0;
       return true;
     }

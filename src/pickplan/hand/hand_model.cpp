@@ -149,8 +149,8 @@ class HandFileParser {
 
   void parse() {
     r_.map(root_, "",
-           {"name", "urdf", "tcp", "approach", "closing", "preshapes", "eigengrasps",
-            "max_aperture", "contact", "grasp_types"},
+           {"name", "urdf", "tcp", "approach", "closing", "preshapes", "default_preshape",
+            "eigengrasps", "max_aperture", "contact", "grasp_types"},
            "(name:, urdf:, tcp:, ...)");
     h_.yaml = yaml_;
     h_.name = r_.text(r_.need(root_, "name", ""), "name");
@@ -158,6 +158,7 @@ class HandFileParser {
     read_tcp();
     read_closing();
     read_preshapes();
+    read_default_preshape();
     read_eigengrasps();
     h_.max_aperture = r_.number(r_.need(root_, "max_aperture", ""), "max_aperture");
     if (!(h_.max_aperture > 0) || h_.max_aperture > 1.0)
@@ -286,6 +287,20 @@ class HandFileParser {
     }
     h_.preshapes[pn] = q;
     h_.preshape_semantics[pn] = sem;
+  }
+
+  void read_default_preshape() {
+    const YAML::Node d = root_["default_preshape"];
+    if (!d) return;
+    const std::string name = r_.text(d, "default_preshape");
+    if (!h_.preshapes.contains(name)) {
+      std::vector<std::string> known;
+      for (const auto& [k, v] : h_.preshapes) known.push_back(k);
+      r_.fail(d, "default_preshape",
+              "'" + name + "' is not one of preshapes:" + did_you_mean(name, known) +
+                  " (known: " + join_names(known) + ")");
+    }
+    h_.default_preshape = name;
   }
 
   PreshapeSemantics read_semantics(const YAML::Node& node, const std::string& f) const {

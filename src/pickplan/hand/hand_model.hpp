@@ -43,6 +43,9 @@ struct HandModel {
   std::vector<ClosingJoint> closing;  ///< joints driven by "close"
   std::map<std::string, std::vector<double>> preshapes;         ///< name → q (every joint)
   std::map<std::string, PreshapeSemantics> preshape_semantics;  ///< one per preshape
+  /// The preshape used when none is asked for (planners' candidates, `grasp eval`, `sim
+  /// grasp`): the hand file's `default_preshape`, else "open".
+  std::string default_preshape = "open";
   std::vector<std::vector<double>> eigengrasps;                 ///< each of size dof()
   double max_aperture = 0;  ///< m, distance between the fingers fully open
   std::string material = "rubber";

@@ -386,9 +386,9 @@ TEST(PlanGrasps, BadInput) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("medial-grid"), std::string::npos) << e.what();
   }
-  s.eval.closing.preshape = "wide";
+  s.preshape = "wide";
   EXPECT_THROW(plan_grasps("antipodal", obj, franka(), s), InputError);
-  s.eval.closing.preshape = "open";
+  s.preshape.clear();
   // An open box (one face missing) is no solid, but consistently outward-oriented: the medial
   // planners use it (open-surface balls, below); the same box turned inside out has negative
   // signed volume and gets the clear error. The sampling planners work on both.

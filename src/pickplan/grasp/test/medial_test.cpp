@@ -184,6 +184,7 @@ TEST(MedialBarrett, PredictionsThatAlmostNeverPassAreGivenUp) {
   const ObjectContext box(geometry::make_box(Vec3(0.05, 0.07, 0.12), 2));
   const auto h = hand::load_hand_by_name("armar_hand");
   auto gen = make_generator("medial-grid");
+  gen->set_closing_preshape("open");  // not the hand's default (power_cylindrical)
   gen->prepare(box, h, 1, Deadline(30));
   GraspCandidate c;
   int n = 0;
