@@ -32,6 +32,8 @@ CLI::App* grasps_group(CLI::App& app);
 std::string default_db_path(const std::string& flag);
 /// `pickplan grasps plan` (grasps_plan_command.cpp), with --db into the grasp database.
 void add_grasps_plan_command(CLI::App& grasps, Globals& g);
+/// `pickplan grasps eval` (grasps_eval_command.cpp): re-score a stored grasp.
+void add_grasps_eval_command(CLI::App& grasps, Globals& g);
 
 /// `pickplan plan` and `pickplan bench motion` (motion_commands.cpp).
 void add_motion_commands(CLI::App& app, Globals& g);

@@ -22,8 +22,21 @@ ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh);
 /// The same with the mesh's validation already done (`solid` = validate_mesh(mesh).solid).
 ObjectFrameInfo object_frame_info(const geometry::TriangleMesh& mesh, bool solid);
 
+/// The closing every grasp is scored with (the planners, `grasp eval`, `grasps eval`, the
+/// robust ε): pads that give by 0.5 mm — object points within 0.5 mm of a pad's plane at first
+/// contact form its contact patch, so a pad meeting a ruled or slightly tilted surface (a
+/// faceted handle) holds along the touching strip instead of at one arbitrary end of it
+/// (hand::ClosingSettings::patch_tolerance) — and at most 4 points per patch (its widest hull
+/// vertices), which keeps the ε search short.
+inline hand::ClosingSettings scoring_closing_settings() {
+  hand::ClosingSettings c;
+  c.patch_tolerance = 5e-4;
+  c.max_patch_points = 4;
+  return c;
+}
+
 struct GraspEvalSettings {
-  hand::ClosingSettings closing;
+  hand::ClosingSettings closing = scoring_closing_settings();
   quality::QualityNorm norm = quality::QualityNorm::kL1;
   int cone_edges = 8;
   bool compute_volume = true;  ///< wrench-space volume (Qhull): the slow part, off in planners

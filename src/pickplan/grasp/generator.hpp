@@ -127,16 +127,11 @@ struct PlanSettings {
   /// "power_cylindrical" for the Barrett-like hand). Empty: the generator's, and where the
   /// generator has no preference the hand's default preshape (HandModel::default_preshape).
   std::string preshape;
-  /// Scoring: no wrench volume (slow); pads that give by 0.5 mm: object points within 0.5 mm
-  /// of a pad's plane at first contact form its contact patch, so a pad meeting a ruled or
-  /// slightly tilted surface (a faceted handle) holds along the touching strip instead of at
-  /// one arbitrary end of it (hand::ClosingSettings::patch_tolerance, 1 µm by default); at most
-  /// 4 points per patch (its widest hull vertices) keep the ε search short.
+  /// Scoring: the default scoring (GraspEvalSettings, scoring_closing_settings()) without the
+  /// wrench volume (slow). The closing's preshape is each candidate's.
   GraspEvalSettings eval = [] {
     GraspEvalSettings e;
     e.compute_volume = false;
-    e.closing.patch_tolerance = 5e-4;
-    e.closing.max_patch_points = 4;
     return e;
   }();
   DistinctSettings distinct;

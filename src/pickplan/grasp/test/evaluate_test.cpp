@@ -51,11 +51,15 @@ TEST(EvaluateGrasp, SoftFingersHoldASphereOffCentreGraspsAreWorse) {
   const geometry::MeshBvh bvh(sphere);
   const auto info = object_frame_info(sphere);
   quality::QualityWorkspace ws;
-  const auto centred = evaluate_grasp(h, sphere, bvh, info, top_down({0, 0, 0}), {}, ws);
+  // Exact contacts (hand::ClosingSettings' 1 µm patch tolerance): the default scoring's 0.5 mm
+  // pad give would make a patch of the facets near the touch point.
+  GraspEvalSettings exact;
+  exact.closing = hand::ClosingSettings{};
+  const auto centred = evaluate_grasp(h, sphere, bvh, info, top_down({0, 0, 0}), exact, ws);
   EXPECT_TRUE(centred.valid);
   for (const auto& c : centred.contacts) EXPECT_EQ(c.model, quality::ContactModel::kSoftFinger);
   // Near the sphere's top the pads touch at a steep angle: less stable (or not at all).
-  const auto high = evaluate_grasp(h, sphere, bvh, info, top_down({0, 0, 0.025}), {}, ws);
+  const auto high = evaluate_grasp(h, sphere, bvh, info, top_down({0, 0, 0.025}), exact, ws);
   EXPECT_LT(high.quality.epsilon, centred.quality.epsilon);
 }
 
@@ -97,7 +101,10 @@ TEST(EvaluateGrasp, PadsAlongACylinderGiveLineContactsAndForceClosure) {
   const auto cyl = geometry::make_cylinder(0.02, 0.08, 64);
   const geometry::MeshBvh bvh(cyl);
   quality::QualityWorkspace ws;
-  const auto e = evaluate_grasp(h, cyl, bvh, object_frame_info(cyl), top_down({0, 0, 0}), {}, ws);
+  GraspEvalSettings exact;  // exact contacts: no 0.5 mm pad give (the default scoring's)
+  exact.closing = hand::ClosingSettings{};
+  const auto e =
+      evaluate_grasp(h, cyl, bvh, object_frame_info(cyl), top_down({0, 0, 0}), exact, ws);
   EXPECT_TRUE(e.valid);
   EXPECT_GT(e.quality.epsilon, 0);
   ASSERT_EQ(e.closing.contacts.size(), 4u);

@@ -347,14 +347,18 @@ TEST(RobustEpsilon, StoredInTheGraspRecord) {
 
 TEST(RobustEpsilon, CompliantPadsSurviveTheTiltsThatRigidPadsDoNot) {
   // The soft gripper's pads conform 3 mm (pad_compliance), so a tilted pad still touches the
-  // box face in a patch; the rigid Franka pads touch at a corner. Full default error model.
+  // box face in a patch; the rigid Franka pads touch at a corner. Full default error model;
+  // exact contacts (hand::ClosingSettings' 1 µm patch tolerance, not the scoring's 0.5 mm
+  // pad give), so only the compliance makes patches.
   const auto soft = hand::load_hand(hand::shipped_hands().at("soft_gripper"));
   RobustSettings s;
   s.samples = 100;
   s.seed = 7;
+  GraspEvalSettings exact;
+  exact.closing = hand::ClosingSettings{};
   const hand::Pose T = top_down({0, 0, 0.035});
-  const auto compliant = robust_epsilon(soft, box().mesh, box().bvh, box().info, T, {}, s);
-  const auto rigid = robust(box(), T, s);
+  const auto compliant = robust_epsilon(soft, box().mesh, box().bvh, box().info, T, exact, s);
+  const auto rigid = robust(box(), T, s, exact);
   EXPECT_GT(compliant.fc_fraction, 0.9);
   EXPECT_GT(compliant.fc_fraction, rigid.fc_fraction + 0.5);
 }
