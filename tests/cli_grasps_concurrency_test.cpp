@@ -44,11 +44,12 @@ bool has_sidecars(const fs::path& p) {
   return fs::exists(p.string() + "-wal") || fs::exists(p.string() + "-shm");
 }
 
+// A shipped hand's name: `grasps export` loads the hand again (its mount and link names).
 db::HandRecord hand_record() {
   db::HandRecord h;
-  h.name = "jaw";
+  h.name = "franka_hand";
   h.file_hash = db::sha256_hex("jaw");
-  h.file_path = "jaw.yaml";
+  h.file_path = "franka_hand.yaml";
   h.joint_names = {"left", "right"};
   return h;
 }

@@ -176,10 +176,12 @@ TEST(CliGrasps, ExportMoveitShaped) {
     ASSERT_TRUE(s.has_value());
     const auto& g = s->grasp;
     EXPECT_EQ(m["grasp_pose"]["header"]["frame_id"], "bracket");
-    const auto& pos = m["grasp_pose"]["pose"]["position"];
+    // pickplan.tcp_pose is the stored TCP pose; grasp_pose the mount's parent link
+    // (CliGraspsExport tests that frame).
+    const auto& pos = m["pickplan"]["tcp_pose"]["position"];
     EXPECT_EQ(pos["x"].get<double>(), g.pose.translation().x());
     EXPECT_EQ(pos["z"].get<double>(), g.pose.translation().z());
-    const auto& o = m["grasp_pose"]["pose"]["orientation"];
+    const auto& o = m["pickplan"]["tcp_pose"]["orientation"];
     const Eigen::Quaterniond q(o["w"].get<double>(), o["x"].get<double>(), o["y"].get<double>(),
                                o["z"].get<double>());
     EXPECT_NEAR(q.norm(), 1.0, 1e-12);
@@ -200,7 +202,8 @@ TEST(CliGrasps, ExportMoveitShaped) {
     const auto& x = m["pickplan"];
     EXPECT_EQ(x["contacts"].size(), g.contacts.size());
     EXPECT_EQ(x["force_closure"], g.quality.force_closure);
-    EXPECT_EQ(x["volume"].get<double>(), g.quality.volume);
+    EXPECT_TRUE(std::isnan(g.quality.volume) ? x["volume"].is_null()
+                                              : x["volume"].get<double>() == g.quality.volume);
     EXPECT_EQ(x["planner"], g.planner);
     EXPECT_EQ(x["seed"], 5);
   }

@@ -12,10 +12,13 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <set>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
 #include "json_output.hpp"
+#include "moveit_export.hpp"
 #include "stored_grasp.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/db/grasp_db.hpp"
@@ -67,14 +70,6 @@ db::GraspDatabase open_db(const std::string& flag) {
   return db::GraspDatabase::open(default_db_path(flag), db::OpenMode::kReadOnly);
 }
 
-json settings_json(const std::string& text) {
-  try {
-    return json::parse(text);
-  } catch (const json::exception&) {
-    return text;
-  }
-}
-
 json summary_json(const db::StoredGrasp& s) {
   const auto& g = s.grasp;
   return {{"id", g.id},
@@ -95,7 +90,7 @@ json summary_json(const db::StoredGrasp& s) {
 json full_json(const db::StoredGrasp& s, const std::vector<std::string>& links) {
   const auto& g = s.grasp;
   json j = summary_json(s);
-  j["planner_settings"] = settings_json(g.planner_settings);
+  j["planner_settings"] = json_or_text(g.planner_settings);
   j["start_point_m"] = vec_json(g.start_point);
   j["approach"] = vec_json(g.approach);
   j["roll_rad"] = g.roll;
@@ -200,61 +195,20 @@ struct ExportOptions {
   Filter filter;
   std::string format = "json";
   std::string out;
-  double approach_distance = 0.10;
-  double min_distance = 0.05;
-  double max_contact_force = 0;
+  MoveItExportOptions moveit;
 };
 
-json trajectory(const std::vector<std::string>& names, const std::vector<double>& q) {
-  std::vector<std::string> n = names;
-  if (n.size() != q.size()) {  // hand changed since: keep positions, number the joints
-    n.clear();
-    for (std::size_t i = 0; i < q.size(); ++i) n.push_back("joint_" + std::to_string(i));
+/// Warns when the selection holds objects that share a name (every YCB mesh is
+/// textured_simple_reoriented): their grasps would get the same frame_id.
+void warn_shared_names(const std::vector<db::StoredGrasp>& gs) {
+  std::map<std::string, std::set<std::string>> hashes;
+  for (const auto& s : gs) hashes[s.object_name].insert(s.object_hash);
+  for (const auto& [name, hs] : hashes) {
+    if (hs.size() < 2) continue;
+    std::cerr << "warning: " << hs.size() << " objects are named '" << name
+              << "': their grasps share header.frame_id; export each with --object HASH "
+                 "--object-name NAME (pickplan grasps list --json shows the hashes)\n";
   }
-  return {{"joint_names", n},
-          {"points",
-           json::array({{{"positions", q}, {"time_from_start", {{"sec", 0}, {"nanosec", 0}}}}})}};
-}
-
-json moveit_grasp(const db::StoredGrasp& s, const ExportOptions& o,
-                  const std::vector<std::string>& links) {
-  const auto& g = s.grasp;
-  const json header = {{"frame_id", s.object_name}};
-  const Vec3 a = g.approach.normalized();
-  return {{"id", "pickplan-" + std::to_string(g.id)},
-          {"grasp_pose", {{"header", header}, {"pose", pose_json(g.pose)}}},
-          {"pre_grasp_posture", trajectory(s.joint_names, g.preshape_q)},
-          {"grasp_posture", trajectory(s.joint_names, g.final_q)},
-          {"pre_grasp_approach",
-           {{"direction", {{"header", header}, {"vector", xyz_json(a)}}},
-            {"desired_distance", o.approach_distance},
-            {"min_distance", o.min_distance}}},
-          {"post_grasp_retreat",
-           {{"direction", {{"header", header}, {"vector", xyz_json(-a)}}},
-            {"desired_distance", o.approach_distance},
-            {"min_distance", o.min_distance}}},
-          {"grasp_quality", number_or_null(g.quality.epsilon)},
-          {"max_contact_force", o.max_contact_force},
-          {"allowed_touch_objects", json::array()},
-          {"pickplan",
-           {{"db_id", g.id},
-            {"object_hash", s.object_hash},
-            {"hand", g.hand},
-            {"grasp_type", g.grasp_type},
-            {"start_point_m", vec_json(g.start_point)},
-            {"roll_rad", g.roll},
-            {"preshape", g.preshape},
-            {"contacts", contacts_json(g.contacts, links)},
-            {"force_closure", g.quality.force_closure},
-            {"epsilon", number_or_null(g.quality.epsilon)},
-            {"norm", g.quality.norm},
-            {"volume", number_or_null(g.quality.volume)},
-            {"robust_epsilon", number_or_null(g.quality.robust_epsilon)},
-            {"planner", g.planner},
-            {"planner_settings", settings_json(g.planner_settings)},
-            {"seed", g.seed},
-            {"run", s.run_id},
-            {"candidate_index", g.candidate_index}}}};
 }
 
 /// Refuses an --out that is the database (the same file by any path, symlink or hard link)
@@ -323,8 +277,9 @@ int run_export(const Globals& g, const ExportOptions& o) {
     throw InputError("--format " + o.format +
                      ": only json (moveit_msgs/Grasp-shaped) is supported");
   }
-  if (!(o.approach_distance >= 0) || !(o.min_distance >= 0) ||
-      o.min_distance > o.approach_distance || !std::isfinite(o.approach_distance)) {
+  const auto& m = o.moveit;
+  if (!(m.approach_distance >= 0) || !(m.min_distance >= 0) ||
+      m.min_distance > m.approach_distance || !std::isfinite(m.approach_distance)) {
     throw InputError(
         "--approach-distance / --min-distance: need 0 <= min-distance <= approach-distance (m)");
   }
@@ -333,7 +288,19 @@ int run_export(const Globals& g, const ExportOptions& o) {
   const auto gs = d.query_grasps(to_query(o.filter));
   json a = json::array();
   StoredHands hands(d);
-  for (const auto& s : gs) a.push_back(moveit_grasp(s, o, hands.link_names(s.hand_id)));
+  std::set<std::int64_t> unmounted;
+  for (const auto& s : gs) {
+    const auto& h = hands.require(s.hand_id, "the MoveIt export");
+    if (h.mount.parent_link.empty() && unmounted.insert(s.hand_id).second) {
+      std::cerr << "warning: hand '" << h.name << "' (" << h.yaml.string()
+                << ") has no mount: grasp_pose is its palm link '"
+                << h.kinematics.links[h.palm_link].name
+                << "' and the joint names are the hand's own; add mount: to the hand file for "
+                   "the robot's (docs/hands.md)\n";
+    }
+    a.push_back(moveit_grasp(s, h, o.moveit));
+  }
+  if (o.moveit.object_name.empty()) warn_shared_names(gs);
   const json doc = {{"format", "pickplan-moveit-grasps"},
                     {"version", 1},
                     {"db", d.path().string()},
@@ -409,12 +376,16 @@ void add_grasps_commands(CLI::App& app, Globals& g) {
   ex->add_option("--format", eo->format, "output format: json")->capture_default_str();
   add_filter_options(ex, eo->filter);
   ex->add_option("--out", eo->out, "write to this file (default: stdout)");
-  ex->add_option("--approach-distance", eo->approach_distance,
-                 "pre_grasp_approach / post_grasp_retreat desired_distance (m)")
+  ex->add_option("--object-name", eo->moveit.object_name,
+                 "header.frame_id and allowed_touch_objects: the object's name in the planning "
+                 "scene (default: the stored name, e.g. the mesh file's stem)");
+  ex->add_option("--approach-distance", eo->moveit.approach_distance,
+                 "pre_grasp_approach / post_grasp_retreat / post_place_retreat desired_distance "
+                 "(m)")
       ->capture_default_str();
-  ex->add_option("--min-distance", eo->min_distance, "their min_distance (m)")
+  ex->add_option("--min-distance", eo->moveit.min_distance, "their min_distance (m)")
       ->capture_default_str();
-  ex->add_option("--max-contact-force", eo->max_contact_force,
+  ex->add_option("--max-contact-force", eo->moveit.max_contact_force,
                  "max_contact_force (N; 0 = no limit)")
       ->capture_default_str();
   ex->add_flag("--json", g.json, "print a JSON summary (with --out)");
@@ -422,7 +393,9 @@ void add_grasps_commands(CLI::App& app, Globals& g) {
       "Example:\n  pickplan grasps export --db grasps.db --format json --object bracket --out "
       "bracket_grasps.json\n"
       "Format: docs/database.md. Frames: every pose and direction is in the object frame\n"
-      "(header.frame_id = the object's name). Exit codes: 0 exported, 1 none match, 2 bad input.");
+      "(header.frame_id = the object's name or --object-name); grasp_pose is the pose of the\n"
+      "link the hand is mounted on (the hand file's mount:), the postures use the robot's joint\n"
+      "names. Exit codes: 0 exported, 1 none match, 2 bad input.");
   ex->callback([&g, eo] { g.exit_code = guarded(g, [&] { return run_export(g, *eo); }); });
 }
 

@@ -34,6 +34,14 @@ json contacts_json(const std::vector<hand::HandContact>& contacts,
   return a;
 }
 
+json json_or_text(const std::string& text) {
+  try {
+    return json::parse(text);
+  } catch (const json::exception&) {
+    return text;
+  }
+}
+
 std::vector<std::string> link_names(const hand::HandModel& hand) {
   std::vector<std::string> names;
   for (const auto& l : hand.kinematics.links) names.push_back(l.name);

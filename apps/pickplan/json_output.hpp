@@ -22,6 +22,8 @@ nlohmann::json number_or_null(double x);
 /// index is outside link_names (the hand's links are unknown).
 nlohmann::json contacts_json(const std::vector<hand::HandContact>& contacts,
                              const std::vector<std::string>& link_names);
+/// `text` parsed as JSON, or the text itself when it is not JSON (stored settings).
+nlohmann::json json_or_text(const std::string& text);
 /// The link names of a hand model, by link index.
 std::vector<std::string> link_names(const hand::HandModel& hand);
 

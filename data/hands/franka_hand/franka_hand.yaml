@@ -15,3 +15,7 @@ preshapes:
 max_aperture: 0.08
 contact: {material: plastic, friction: 0.5, model: soft_finger, torsional_friction: 0.004}
 grasp_types: [precision_pinch, power_parallel]
+mount:                     # on the Franka Panda (data/robots/panda): for MoveIt exports
+  parent_link: panda_link8 # the flange; panda_hand_joint turns the hand -45° about z
+  pose: {position: {x: 0, y: 0, z: 0}, orientation: {x: 0, y: 0, z: 0.3826834323650898, w: 0.9238795325112867}}
+  joints: {finger_joint1: panda_finger_joint1, finger_joint2: panda_finger_joint2}

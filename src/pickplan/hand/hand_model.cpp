@@ -150,7 +150,7 @@ class HandFileParser {
   void parse() {
     r_.map(root_, "",
            {"name", "urdf", "tcp", "approach", "closing", "preshapes", "default_preshape",
-            "eigengrasps", "max_aperture", "contact", "grasp_types"},
+            "eigengrasps", "max_aperture", "contact", "grasp_types", "mount"},
            "(name:, urdf:, tcp:, ...)");
     h_.yaml = yaml_;
     h_.name = r_.text(r_.need(root_, "name", ""), "name");
@@ -164,6 +164,7 @@ class HandFileParser {
     if (!(h_.max_aperture > 0) || h_.max_aperture > 1.0)
       r_.fail(root_["max_aperture"], "max_aperture", "must be in (0, 1] metres");
     read_contact();
+    read_mount();
     if (const YAML::Node g = root_["grasp_types"]) {
       for (const auto& t : r_.seq(g, "grasp_types", "[name, ...]"))
         h_.grasp_types.push_back(r_.text(t, "grasp_types"));
@@ -371,6 +372,36 @@ class HandFileParser {
     if (c["pad_compliance"])
       h_.pad_compliance = r_.number_in(c["pad_compliance"], "contact.pad_compliance", 0, 0.02,
                                        "must be in [0, 0.02] metres");
+  }
+
+  void read_mount() {
+    const YAML::Node m = root_["mount"];
+    if (!m) return;
+    r_.map(m, "mount", {"parent_link", "pose", "joints"}, "{parent_link:, pose:, joints:}");
+    h_.mount.parent_link = r_.text(r_.need(m, "parent_link", "mount"), "mount.parent_link");
+    if (const YAML::Node p = m["pose"]) {
+      r_.map(p, "mount.pose", {"position", "orientation"}, "{position:, orientation:}");
+      h_.mount.pose = r_.pose(p, "mount.pose");
+    }
+    const YAML::Node js = m["joints"];
+    if (!js) return;
+    r_.map(js, "mount.joints", {}, "{hand joint: robot joint, ...}");
+    std::vector<std::string> moving, robot_names;
+    for (const auto& J : K().joints)
+      if (J.type != robot::JointType::kFixed) moving.push_back(J.name);
+    for (const auto& kv : js) {
+      const std::string jn = kv.first.Scalar();
+      const std::string f = "mount.joints." + jn;
+      if (std::find(moving.begin(), moving.end(), jn) == moving.end())
+        r_.fail(kv.first, f,
+                "'" + jn + "' is not a moving joint of " + urdf_.string() + did_you_mean(jn, moving) +
+                    " (its moving joints: " + join_names(moving) + ")");
+      const std::string rn = r_.text(kv.second, f);
+      if (std::find(robot_names.begin(), robot_names.end(), rn) != robot_names.end())
+        r_.fail(kv.second, f, "robot joint '" + rn + "' is named twice (one hand joint each)");
+      robot_names.push_back(rn);
+      h_.mount.joints[jn] = rn;
+    }
   }
 
   static constexpr double kMinRatio = 1e-3, kMaxRatio = 1e3;

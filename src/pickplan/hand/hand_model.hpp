@@ -34,6 +34,17 @@ struct PreshapeSemantics {
   std::string grasp_type;  ///< taxonomy entry, e.g. "power_spherical" (empty: unspecified)
 };
 
+/// How the hand is mounted on a robot (the hand file's `mount:`), for exports to the robot's
+/// software (MoveIt grasps).
+struct HandMount {
+  /// The robot link the hand hangs from (MoveIt's end-effector parent link, e.g. panda_link8);
+  /// empty: not given.
+  std::string parent_link;
+  Pose pose = Pose::Identity();  ///< that link's frame in the palm link (tcp.parent) frame
+  /// Hand joint name → the robot's name for it (e.g. finger_joint1 → panda_finger_joint1).
+  std::map<std::string, std::string> joints;
+};
+
 struct HandModel {
   std::string name;
   std::filesystem::path yaml;         ///< the hand file
@@ -56,6 +67,7 @@ struct HandModel {
   /// point within it of the pad at first contact touches (a patch of several contacts). 0: rigid.
   double pad_compliance = 0;
   std::vector<std::string> grasp_types;  ///< taxonomy entries the hand supports
+  HandMount mount;
 
   int dof() const { return kinematics.dof(); }
   /// Preshape by name; throws InputError naming the hand and the known preshapes.
