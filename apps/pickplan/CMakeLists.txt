@@ -1,3 +1,10 @@
 add_executable(pickplan main.cpp mesh_commands.cpp robot_commands.cpp hand_commands.cpp grasp_commands.cpp grasps_commands.cpp acm_command.cpp grasps_plan_command.cpp motion_commands.cpp sim_commands.cpp pick_commands.cpp usage_errors.cpp json_output.cpp stored_grasp.cpp grasps_eval_command.cpp moveit_export.cpp)
 target_link_libraries(pickplan PRIVATE pickplan::geometry pickplan::robot pickplan::hand pickplan::grasp pickplan::db pickplan::collision pickplan::motion pickplan::sim pickplan::pipeline CLI11::CLI11 nlohmann_json::nlohmann_json)
 target_compile_definitions(pickplan PRIVATE PICKPLAN_VERSION="${PROJECT_VERSION}")
+
+# `cmake --install build/release [--prefix P]`: P/bin/pickplan (on PATH for the default
+# /usr/local) and the shipped hands, robots, scenarios and demo objects in P/share/pickplan,
+# where the installed executable finds them.
+include(GNUInstallDirs)
+install(TARGETS pickplan RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/pickplan)

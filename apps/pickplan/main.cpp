@@ -82,9 +82,13 @@ int main(int argc, char** argv) {
       "  pickplan hand info franka_hand --json\n"
       "  pickplan grasps list --db grasps.db --fc\n"
       "  pickplan grasps plan part.stl --hand franka_hand --planner medial-grid --json\n"
+      "  pickplan grasps plan part.stl --hand franka_hand --planner antipodal --db grasps.db\n"
+      "  pickplan grasps eval --db grasps.db --id 1 --json\n"
+      "  pickplan grasps export --db grasps.db --object part --out part_grasps.json\n"
       "  pickplan plan --robot panda.urdf --srdf panda.srdf --scene s.yaml --request r.yaml\n"
       "  pickplan sim grasp part.stl --hand franka_hand --grasps grasps.json --json\n"
       "  pickplan pick data/scenarios/panda_table_pick.yaml --json --out plan.json\n"
+      "data/ is the source folder's, or PREFIX/share/pickplan after `cmake --install`.\n"
       "Run `pickplan COMMAND --help` for a command's options.\n"
       "Exit codes: 0 ok, 1 no result, 2 bad input or usage (a mistyped command or option\n"
       "is named, with the nearest valid one).");

@@ -441,10 +441,27 @@ HandModel load_hand(const fs::path& yaml) {
   return h;
 }
 
+namespace {
+
+// The shipped hands' folder: $PICKPLAN_DATA/hands, else share/pickplan/hands beside the
+// installed executable (bin/../share/pickplan), else the source tree's data/hands.
+fs::path shipped_hands_dir() {
+  std::error_code ec;
+  if (const char* env = std::getenv("PICKPLAN_DATA"); env != nullptr && *env != '\0') {
+    if (fs::is_directory(fs::path(env) / "hands", ec)) return fs::path(env) / "hands";
+  }
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "pickplan" / "hands";
+    if (fs::is_directory(installed, ec)) return installed;
+  }
+  return fs::path(PICKPLAN_DATA_DIR) / "hands";
+}
+
+}  // namespace
+
 std::map<std::string, fs::path> shipped_hands() {
-  fs::path dir;
-  if (const char* env = std::getenv("PICKPLAN_DATA")) dir = fs::path(env) / "hands";
-  if (dir.empty() || !fs::is_directory(dir)) dir = fs::path(PICKPLAN_DATA_DIR) / "hands";
+  const fs::path dir = shipped_hands_dir();
   std::map<std::string, fs::path> out;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return out;

@@ -85,8 +85,9 @@ int finger_root(const robot::RobotModel& K, int palm_link, int link);
 /// and every URDF error (cycles, NaN limits, ...).
 HandModel load_hand(const std::filesystem::path& yaml);
 
-/// The hands shipped in data/hands (name → YAML path), found next to the executable's data
-/// folder: $PICKPLAN_DATA, else the source tree's data/ (set at build time).
+/// The hands shipped in data/hands (name → YAML path): in $PICKPLAN_DATA/hands, else in
+/// share/pickplan/hands beside the installed executable (`cmake --install`), else in the
+/// source tree's data/ (set at build time).
 std::map<std::string, std::filesystem::path> shipped_hands();
 /// A shipped hand's name or a path to a YAML file.
 HandModel load_hand_by_name(const std::string& name_or_path);
