@@ -84,9 +84,9 @@ TEST(CliGraspsEval, BadInputExitsTwo) {
   auto r = run_cli("grasps eval --id 999 --db " + db);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("grasp 999: no such id"), std::string::npos) << r.err;
-  ASSERT_EQ(run_cli("mesh generate sphere " + quote(d.path / "ball.obj") + " --radius 0.03")
-                .exit_code,
-            0);
+  ASSERT_EQ(
+      run_cli("mesh generate sphere " + quote(d.path / "ball.obj") + " --radius 0.03").exit_code,
+      0);
   r = run_cli("grasps eval --id 1 --db " + db + " --mesh " + quote(d.path / "ball.obj"));
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("is not the object 'bracket'"), std::string::npos) << r.err;

@@ -115,7 +115,8 @@ TEST(CliGraspsExport, BadMountInAHandFileNamesTheKey) {
       "preshapes:\n  open: {finger_joint1: 0.04}\nmax_aperture: 0.08\n";
   const auto yaml = d.path / "h.yaml";
   for (const auto& [text, part] : std::vector<std::pair<std::string, std::string>>{
-           {"mount: {parent_lnk: x}\n", "mount.parent_lnk: unknown key (did you mean 'parent_link'?)"},
+           {"mount: {parent_lnk: x}\n",
+            "mount.parent_lnk: unknown key (did you mean 'parent_link'?)"},
            {"mount: {pose: {}}\n", "mount.parent_link: missing (required)"},
            {"mount: {parent_link: l8, joints: {finger_jiont1: a}}\n",
             "mount.joints.finger_jiont1: 'finger_jiont1' is not a moving joint"},

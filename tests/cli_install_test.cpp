@@ -32,8 +32,8 @@ TEST(CliInstall, InstalledPickplanRunsFromItsPrefixWithItsData) {
   ASSERT_TRUE(fs::is_regular_file(exe)) << slurp(d.path / "install.log");
   // Run it from elsewhere, without PICKPLAN_DATA: the hands come from prefix/share/pickplan.
   const std::string out = (d.path / "hands.json").string();
-  const std::string cmd = "cd / && env -u PICKPLAN_DATA " + quote(exe) + " hand list --json >" +
-                          quote(out) + " 2>&1";
+  const std::string cmd =
+      "cd / && env -u PICKPLAN_DATA " + quote(exe) + " hand list --json >" + quote(out) + " 2>&1";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << slurp(out);
   const auto hands = json::parse(slurp(out))["hands"];
   ASSERT_GE(hands.size(), 6u) << hands;
@@ -42,8 +42,8 @@ TEST(CliInstall, InstalledPickplanRunsFromItsPrefixWithItsData) {
     const std::string file = h.contains("file") ? h["file"].get<std::string>() : h.dump();
     EXPECT_EQ(file.rfind(share, 0), 0u) << file;
   }
-  for (const char* f : {"robots/panda/panda.urdf", "scenarios/fdm_unloading.yaml",
-                        "objects/bracket.stl"})
+  for (const char* f :
+       {"robots/panda/panda.urdf", "scenarios/fdm_unloading.yaml", "objects/bracket.stl"})
     EXPECT_TRUE(fs::is_regular_file(prefix / "share" / "pickplan" / f)) << f;
 }
 

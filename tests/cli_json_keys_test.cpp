@@ -144,8 +144,7 @@ void check(const json& j, const std::string& path, Documented& d, const std::str
   if (e->free) return;
   for (const auto& [k, v] : j.items()) {
     EXPECT_TRUE(e->keys.contains(k))
-        << run << ": key '" << k << "' at '" << path << "' is not documented (" << e->where
-        << ")";
+        << run << ": key '" << k << "' at '" << path << "' is not documented (" << e->where << ")";
     e->seen.insert(k);
     check(v, path == "." ? k : path + "." + k, d, run);
   }
@@ -160,8 +159,8 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
   ScopedTempDir d;
   const std::string db = quote(d.path / "g.db");
   const std::string bracket = quote(kSrc / "data/objects/bracket.stl");
-  const std::string eval = "grasp eval " + bracket +
-                           " --hand franka_hand --pose '0.002 0.015 0 1 0 0 0' --json";
+  const std::string eval =
+      "grasp eval " + bracket + " --hand franka_hand --pose '0.002 0.015 0 1 0 0 0' --json";
   const std::string plan =
       "grasps plan " + bracket + " --hand franka_hand --planner antipodal --n 3 --seed 1 --json";
   // In order: later runs use the database the earlier ones wrote.
@@ -213,8 +212,8 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
     }
   }
   for (const auto& [name, doc] : docs) {
-    EXPECT_TRUE(std::any_of(outputs.begin(), outputs.end(),
-                            [&](const auto& o) { return o.first == name; }))
+    EXPECT_TRUE(
+        std::any_of(outputs.begin(), outputs.end(), [&](const auto& o) { return o.first == name; }))
         << doc.where << ": output '" << name << "' is documented but this test does not run it";
   }
 }

@@ -89,7 +89,6 @@ int print_evaluation(const Globals& g, const EvalRequest& q, const json& extra) 
 
 namespace {
 
-
 struct EvalOptions {
   std::string object, unit = "auto", hand, pose, preshape;
   bool approach = false;
@@ -118,8 +117,8 @@ int run_eval(const Globals& g, const EvalOptions& o) {
   grasp::GraspEvalSettings s;
   s.closing.preshape = o.preshape.empty() ? h.default_preshape : o.preshape;
   s.approach = o.approach;
-  return print_evaluation(g, {o.object, loaded, h, pose, s, o.robust ? &o.robust_settings : nullptr},
-                          json::object());
+  return print_evaluation(
+      g, {o.object, loaded, h, pose, s, o.robust ? &o.robust_settings : nullptr}, json::object());
 }
 
 }  // namespace

@@ -13,16 +13,16 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <set>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "moveit_export.hpp"
-#include "stored_grasp.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/geometry/rotation.hpp"
+#include "stored_grasp.hpp"
 
 namespace pickplan::cli {
 
@@ -185,8 +185,9 @@ int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
   for (const auto& c : gr.contacts) {
     const bool known = c.link >= 0 && static_cast<std::size_t>(c.link) < links.size();
     std::printf("  finger %d link %s  at %.6f %.6f %.6f  normal %.4f %.4f %.4f%s\n", c.finger,
-                known ? links[static_cast<std::size_t>(c.link)].c_str() : "(unknown)", c.point.x(), c.point.y(), c.point.z(), c.normal.x(), c.normal.y(),
-                c.normal.z(), c.soft ? "  (soft)" : "");
+                known ? links[static_cast<std::size_t>(c.link)].c_str() : "(unknown)", c.point.x(),
+                c.point.y(), c.point.z(), c.normal.x(), c.normal.y(), c.normal.z(),
+                c.soft ? "  (soft)" : "");
   }
   return 0;
 }

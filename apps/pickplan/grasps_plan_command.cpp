@@ -91,7 +91,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                                                  static_cast<double>(run.summary.candidates)
                                            : 0.0},
                           {"distinct_fc", run.summary.distinct_fc},
-                          {"time_s", run.summary.time_s},
+                          {"time_s", number_or_null(run.summary.time_s)},
                           {"grasp_ids", ids}}
                          .dump(2)
                   << "\n";

@@ -22,12 +22,11 @@ json posture(const db::StoredGrasp& s, const hand::HandModel& hand, const std::v
   const auto point = [&] {
     return json{{"header", header("")},
                 {"joint_names", names},
-                {"points",
-                 json::array({{{"positions", values},
-                               {"velocities", json::array()},
-                               {"accelerations", json::array()},
-                               {"effort", json::array()},
-                               {"time_from_start", {{"sec", 0}, {"nanosec", 0}}}}})}};
+                {"points", json::array({{{"positions", values},
+                                         {"velocities", json::array()},
+                                         {"accelerations", json::array()},
+                                         {"effort", json::array()},
+                                         {"time_from_start", {{"sec", 0}, {"nanosec", 0}}}}})}};
   };
   if (static_cast<int>(q.size()) != hand.dof()) {
     names = s.joint_names;

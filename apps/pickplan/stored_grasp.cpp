@@ -54,8 +54,8 @@ const std::vector<std::string>& StoredHands::link_names(std::int64_t hand_id) {
   if (it != links_.end()) return it->second;
   const StoredHand& s = get(hand_id);
   if (!s.problem.empty()) {
-    std::cerr << "warning: " << s.problem
-              << (s.model ? "" : "; contact links are null (not known)") << "\n";
+    std::cerr << "warning: " << s.problem << (s.model ? "" : "; contact links are null (not known)")
+              << "\n";
   }
   return links_.emplace(hand_id, s.model ? cli::link_names(*s.model) : std::vector<std::string>{})
       .first->second;
@@ -64,8 +64,8 @@ const std::vector<std::string>& StoredHands::link_names(std::int64_t hand_id) {
 geometry::MeshLoadResult load_stored_object(const Globals& g, const db::GraspDatabase& d,
                                             std::int64_t object_id, const std::string& mesh_flag) {
   const auto rec = d.object(object_id);
-  if (!rec) throw InputError("object id " + std::to_string(object_id) + " is not in " +
-                             d.path().string());
+  if (!rec)
+    throw InputError("object id " + std::to_string(object_id) + " is not in " + d.path().string());
   const std::string path = mesh_flag.empty() ? rec->source_path : mesh_flag;
   std::error_code ec;
   if (mesh_flag.empty() && !fs::is_regular_file(path, ec)) {

@@ -394,8 +394,8 @@ class HandFileParser {
       const std::string f = "mount.joints." + jn;
       if (std::find(moving.begin(), moving.end(), jn) == moving.end())
         r_.fail(kv.first, f,
-                "'" + jn + "' is not a moving joint of " + urdf_.string() + did_you_mean(jn, moving) +
-                    " (its moving joints: " + join_names(moving) + ")");
+                "'" + jn + "' is not a moving joint of " + urdf_.string() +
+                    did_you_mean(jn, moving) + " (its moving joints: " + join_names(moving) + ")");
       const std::string rn = r_.text(kv.second, f);
       if (std::find(robot_names.begin(), robot_names.end(), rn) != robot_names.end())
         r_.fail(kv.second, f, "robot joint '" + rn + "' is named twice (one hand joint each)");
