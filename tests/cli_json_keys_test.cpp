@@ -167,6 +167,9 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
   const std::vector<std::pair<std::string, std::vector<CliRun>>> outputs = {
       {"mesh info", {{"mesh info " + bracket + " --json"}}},
       {"hand list", {{"hand list --json"}}},
+      {"robot check",
+       {{"robot check " + quote(kSrc / "data/robots/panda/panda.urdf") + " --srdf " +
+         quote(kSrc / "data/robots/panda/panda.srdf") + " --json"}}},
       {"hand info", {{"hand info franka_hand --json"}, {"hand info barrett_bh8 --json"}}},
       {"grasp eval", {{eval}, {eval + " --robust --robust-samples 3"}}},
       {"grasps plan", {{plan}, {plan + " --db " + db}}},
