@@ -126,6 +126,11 @@ TEST(CliJson, GraspEvalEchoesThePoseWithNonNegativeW) {
 TEST(CliJson, QuaternionsHaveNonNegativeWEverywhere) {
   Planned p;
   expect_quaternions_have_nonnegative_w(p.plan, "grasps plan");
+  // Ten grasps: among them a rotation whose plain conversion to a quaternion has w < 0.
+  expect_quaternions_have_nonnegative_w(
+      run_json("grasps plan " + kBracket +
+               " --hand franka_hand --planner antipodal --n 10 --seed 1 --json"),
+      "grasps plan --n 10");
   expect_quaternions_have_nonnegative_w(run_json("grasps show 1 --json --db " + p.db),
                                         "grasps show");
   expect_quaternions_have_nonnegative_w(run_json("grasps export --db " + p.db), "grasps export");
