@@ -5,17 +5,24 @@
 
 #include <Eigen/Geometry>
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "commands.hpp"
+#include "json_output.hpp"
+#include "moveit_export.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/db/grasp_db.hpp"
+#include "pickplan/geometry/rotation.hpp"
+#include "stored_grasp.hpp"
 
 namespace pickplan::cli {
 
@@ -63,36 +70,6 @@ db::GraspDatabase open_db(const std::string& flag) {
   return db::GraspDatabase::open(default_db_path(flag), db::OpenMode::kReadOnly);
 }
 
-json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
-json xyz(const Vec3& v) { return {{"x", v.x()}, {"y", v.y()}, {"z", v.z()}}; }
-json number_or_null(double x) { return std::isfinite(x) ? json(x) : json(nullptr); }
-
-json contacts_json(const std::vector<hand::HandContact>& cs) {
-  json a = json::array();
-  for (const auto& c : cs) {
-    a.push_back({{"point_m", vec(c.point)},
-                 {"normal", vec(c.normal)},
-                 {"link", c.link},
-                 {"finger", c.finger},
-                 {"model", c.soft ? "soft_finger" : "point"}});
-  }
-  return a;
-}
-
-json settings_json(const std::string& text) {
-  try {
-    return json::parse(text);
-  } catch (const json::exception&) {
-    return text;
-  }
-}
-
-json pose_json(const grasp::Pose& p) {
-  const Eigen::Quaterniond q(p.linear());
-  return {{"position", xyz(p.translation())},
-          {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}};
-}
-
 json summary_json(const db::StoredGrasp& s) {
   const auto& g = s.grasp;
   return {{"id", g.id},
@@ -110,19 +87,19 @@ json summary_json(const db::StoredGrasp& s) {
           {"contacts", g.contacts.size()}};
 }
 
-json full_json(const db::StoredGrasp& s) {
+json full_json(const db::StoredGrasp& s, const std::vector<std::string>& links) {
   const auto& g = s.grasp;
   json j = summary_json(s);
-  j["planner_settings"] = settings_json(g.planner_settings);
-  j["start_point_m"] = vec(g.start_point);
-  j["approach"] = vec(g.approach);
+  j["planner_settings"] = json_or_text(g.planner_settings);
+  j["start_point_m"] = vec_json(g.start_point);
+  j["approach"] = vec_json(g.approach);
   j["roll_rad"] = g.roll;
   j["preshape"] = g.preshape;
   j["joint_names"] = s.joint_names;
   j["preshape_q"] = g.preshape_q;
   j["final_q"] = g.final_q;
   j["pose"] = pose_json(g.pose);
-  j["contacts"] = contacts_json(g.contacts);
+  j["contacts"] = contacts_json(g.contacts, links);
   j["quality"] = {{"force_closure", g.quality.force_closure},
                   {"epsilon", number_or_null(g.quality.epsilon)},
                   {"norm", g.quality.norm},
@@ -147,10 +124,12 @@ int run_list(const Globals& g, const Filter& f) {
                 "run", "fc", "epsilon", "volume");
     for (const auto& s : gs) {
       const auto& q = s.grasp.quality;
-      std::printf("%8lld  %-16.16s %-14.14s %-15.15s %6lld %3s %10.5f %10.3g\n",
+      char volume[32] = "-";  // not computed
+      if (std::isfinite(q.volume)) std::snprintf(volume, sizeof volume, "%.3g", q.volume);
+      std::printf("%8lld  %-16.16s %-14.14s %-15.15s %6lld %3s %10.5f %10s\n",
                   static_cast<long long>(s.grasp.id), s.object_name.c_str(), s.grasp.hand.c_str(),
                   s.grasp.planner.c_str(), static_cast<long long>(s.run_id),
-                  q.force_closure ? "yes" : "no", q.epsilon, q.volume);
+                  q.force_closure ? "yes" : "no", q.epsilon, volume);
     }
     std::printf("%zu grasp%s\n", gs.size(), gs.size() == 1 ? "" : "s");
   }
@@ -165,7 +144,9 @@ int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
                      "; `pickplan grasps list` shows the ids");
   }
   const auto run = d.run(s->run_id);
-  json j = full_json(*s);
+  StoredHands hands(d);
+  const auto& links = hands.link_names(s->hand_id);
+  json j = full_json(*s, links);
   if (run) {
     j["run_info"] = {{"id", run->id},
                      {"status", run->status},
@@ -185,7 +166,7 @@ int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
   }
   const auto& gr = s->grasp;
   const auto t = gr.pose.translation();
-  const Eigen::Quaterniond q(gr.pose.linear());
+  const Eigen::Quaterniond q = geometry::output_quaternion(gr.pose.linear());
   std::printf("grasp %lld  object %s (%s)  hand %s\n", static_cast<long long>(gr.id),
               s->object_name.c_str(), s->object_hash.substr(0, 12).c_str(), gr.hand.c_str());
   std::printf("planner        %s  seed %llu  run %lld  candidate %d\n", gr.planner.c_str(),
@@ -197,14 +178,16 @@ int run_show(const Globals& g, const std::string& db_flag, std::int64_t id) {
               t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
   std::printf("approach       %.6f %.6f %.6f  roll %.6f rad\n", gr.approach.x(), gr.approach.y(),
               gr.approach.z(), gr.roll);
-  std::printf("force closure  %s  epsilon %.6g (%s)  volume %.6g\n",
+  std::printf("force closure  %s  epsilon %.6g (%s)  volume %s\n",
               gr.quality.force_closure ? "yes" : "no", gr.quality.epsilon, gr.quality.norm.c_str(),
-              gr.quality.volume);
+              number_or_null(gr.quality.volume).dump().c_str());
   std::printf("contacts       %zu\n", gr.contacts.size());
   for (const auto& c : gr.contacts) {
-    std::printf("  finger %d link %d  at %.6f %.6f %.6f  normal %.4f %.4f %.4f%s\n", c.finger,
-                c.link, c.point.x(), c.point.y(), c.point.z(), c.normal.x(), c.normal.y(),
-                c.normal.z(), c.soft ? "  (soft)" : "");
+    const bool known = c.link >= 0 && static_cast<std::size_t>(c.link) < links.size();
+    std::printf("  finger %d link %s  at %.6f %.6f %.6f  normal %.4f %.4f %.4f%s\n", c.finger,
+                known ? links[static_cast<std::size_t>(c.link)].c_str() : "(unknown)", c.point.x(),
+                c.point.y(), c.point.z(), c.normal.x(), c.normal.y(), c.normal.z(),
+                c.soft ? "  (soft)" : "");
   }
   return 0;
 }
@@ -213,60 +196,20 @@ struct ExportOptions {
   Filter filter;
   std::string format = "json";
   std::string out;
-  double approach_distance = 0.10;
-  double min_distance = 0.05;
-  double max_contact_force = 0;
+  MoveItExportOptions moveit;
 };
 
-json trajectory(const std::vector<std::string>& names, const std::vector<double>& q) {
-  std::vector<std::string> n = names;
-  if (n.size() != q.size()) {  // hand changed since: keep positions, number the joints
-    n.clear();
-    for (std::size_t i = 0; i < q.size(); ++i) n.push_back("joint_" + std::to_string(i));
+/// Warns when the selection holds objects that share a name (every YCB mesh is
+/// textured_simple_reoriented): their grasps would get the same frame_id.
+void warn_shared_names(const std::vector<db::StoredGrasp>& gs) {
+  std::map<std::string, std::set<std::string>> hashes;
+  for (const auto& s : gs) hashes[s.object_name].insert(s.object_hash);
+  for (const auto& [name, hs] : hashes) {
+    if (hs.size() < 2) continue;
+    std::cerr << "warning: " << hs.size() << " objects are named '" << name
+              << "': their grasps share header.frame_id; export each with --object HASH "
+                 "--object-name NAME (pickplan grasps list --json shows the hashes)\n";
   }
-  return {{"joint_names", n},
-          {"points",
-           json::array({{{"positions", q}, {"time_from_start", {{"sec", 0}, {"nanosec", 0}}}}})}};
-}
-
-json moveit_grasp(const db::StoredGrasp& s, const ExportOptions& o) {
-  const auto& g = s.grasp;
-  const json header = {{"frame_id", s.object_name}};
-  const Vec3 a = g.approach.normalized();
-  return {{"id", "pickplan-" + std::to_string(g.id)},
-          {"grasp_pose", {{"header", header}, {"pose", pose_json(g.pose)}}},
-          {"pre_grasp_posture", trajectory(s.joint_names, g.preshape_q)},
-          {"grasp_posture", trajectory(s.joint_names, g.final_q)},
-          {"pre_grasp_approach",
-           {{"direction", {{"header", header}, {"vector", xyz(a)}}},
-            {"desired_distance", o.approach_distance},
-            {"min_distance", o.min_distance}}},
-          {"post_grasp_retreat",
-           {{"direction", {{"header", header}, {"vector", xyz(-a)}}},
-            {"desired_distance", o.approach_distance},
-            {"min_distance", o.min_distance}}},
-          {"grasp_quality", number_or_null(g.quality.epsilon)},
-          {"max_contact_force", o.max_contact_force},
-          {"allowed_touch_objects", json::array()},
-          {"pickplan",
-           {{"db_id", g.id},
-            {"object_hash", s.object_hash},
-            {"hand", g.hand},
-            {"grasp_type", g.grasp_type},
-            {"start_point_m", vec(g.start_point)},
-            {"roll_rad", g.roll},
-            {"preshape", g.preshape},
-            {"contacts", contacts_json(g.contacts)},
-            {"force_closure", g.quality.force_closure},
-            {"epsilon", number_or_null(g.quality.epsilon)},
-            {"norm", g.quality.norm},
-            {"volume", number_or_null(g.quality.volume)},
-            {"robust_epsilon", number_or_null(g.quality.robust_epsilon)},
-            {"planner", g.planner},
-            {"planner_settings", settings_json(g.planner_settings)},
-            {"seed", g.seed},
-            {"run", s.run_id},
-            {"candidate_index", g.candidate_index}}}};
 }
 
 /// Refuses an --out that is the database (the same file by any path, symlink or hard link)
@@ -335,8 +278,9 @@ int run_export(const Globals& g, const ExportOptions& o) {
     throw InputError("--format " + o.format +
                      ": only json (moveit_msgs/Grasp-shaped) is supported");
   }
-  if (!(o.approach_distance >= 0) || !(o.min_distance >= 0) ||
-      o.min_distance > o.approach_distance || !std::isfinite(o.approach_distance)) {
+  const auto& m = o.moveit;
+  if (!(m.approach_distance >= 0) || !(m.min_distance >= 0) ||
+      m.min_distance > m.approach_distance || !std::isfinite(m.approach_distance)) {
     throw InputError(
         "--approach-distance / --min-distance: need 0 <= min-distance <= approach-distance (m)");
   }
@@ -344,7 +288,20 @@ int run_export(const Globals& g, const ExportOptions& o) {
   const auto d = open_db(o.filter.db);
   const auto gs = d.query_grasps(to_query(o.filter));
   json a = json::array();
-  for (const auto& s : gs) a.push_back(moveit_grasp(s, o));
+  StoredHands hands(d);
+  std::set<std::int64_t> unmounted;
+  for (const auto& s : gs) {
+    const auto& h = hands.require(s.hand_id, "the MoveIt export");
+    if (h.mount.parent_link.empty() && unmounted.insert(s.hand_id).second) {
+      std::cerr << "warning: hand '" << h.name << "' (" << h.yaml.string()
+                << ") has no mount: grasp_pose is its palm link '"
+                << h.kinematics.links[h.palm_link].name
+                << "' and the joint names are the hand's own; add mount: to the hand file for "
+                   "the robot's (docs/hands.md)\n";
+    }
+    a.push_back(moveit_grasp(s, h, o.moveit));
+  }
+  if (o.moveit.object_name.empty()) warn_shared_names(gs);
   const json doc = {{"format", "pickplan-moveit-grasps"},
                     {"version", 1},
                     {"db", d.path().string()},
@@ -376,7 +333,7 @@ void add_filter_options(CLI::App* c, Filter& f) {
   c->add_option("--run", f.run, "planner run id")->check(kDatabaseId);
   c->add_flag("--fc", f.fc_only, "force-closure grasps only");
   c->add_option("--limit", f.limit, "at most this many, best first (default: all)")
-      ->check(CLI::PositiveNumber);
+      ->check(integer_in(1, INT64_MAX));
 }
 
 constexpr const char* kDbHelp =
@@ -420,12 +377,16 @@ void add_grasps_commands(CLI::App& app, Globals& g) {
   ex->add_option("--format", eo->format, "output format: json")->capture_default_str();
   add_filter_options(ex, eo->filter);
   ex->add_option("--out", eo->out, "write to this file (default: stdout)");
-  ex->add_option("--approach-distance", eo->approach_distance,
-                 "pre_grasp_approach / post_grasp_retreat desired_distance (m)")
+  ex->add_option("--object-name", eo->moveit.object_name,
+                 "header.frame_id and allowed_touch_objects: the object's name in the planning "
+                 "scene (default: the stored name, e.g. the mesh file's stem)");
+  ex->add_option("--approach-distance", eo->moveit.approach_distance,
+                 "pre_grasp_approach / post_grasp_retreat / post_place_retreat desired_distance "
+                 "(m)")
       ->capture_default_str();
-  ex->add_option("--min-distance", eo->min_distance, "their min_distance (m)")
+  ex->add_option("--min-distance", eo->moveit.min_distance, "their min_distance (m)")
       ->capture_default_str();
-  ex->add_option("--max-contact-force", eo->max_contact_force,
+  ex->add_option("--max-contact-force", eo->moveit.max_contact_force,
                  "max_contact_force (N; 0 = no limit)")
       ->capture_default_str();
   ex->add_flag("--json", g.json, "print a JSON summary (with --out)");
@@ -433,7 +394,9 @@ void add_grasps_commands(CLI::App& app, Globals& g) {
       "Example:\n  pickplan grasps export --db grasps.db --format json --object bracket --out "
       "bracket_grasps.json\n"
       "Format: docs/database.md. Frames: every pose and direction is in the object frame\n"
-      "(header.frame_id = the object's name). Exit codes: 0 exported, 1 none match, 2 bad input.");
+      "(header.frame_id = the object's name or --object-name); grasp_pose is the pose of the\n"
+      "link the hand is mounted on (the hand file's mount:), the postures use the robot's joint\n"
+      "names. Exit codes: 0 exported, 1 none match, 2 bad input.");
   ex->callback([&g, eo] { g.exit_code = guarded(g, [&] { return run_export(g, *eo); }); });
 }
 

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "pickplan/geometry/rotation.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
 namespace pickplan::cli {
@@ -43,13 +44,14 @@ int run_info(const Globals& g, const std::string& name) {
   json pre = json::object();
   for (const auto& [n, q] : h.preshapes) pre[n] = q;
   const auto& t = h.tcp.translation();
-  const Eigen::Quaterniond qt(h.tcp.linear());
+  const Eigen::Quaterniond qt = geometry::output_quaternion(h.tcp.linear());
   json out = {{"name", h.name},
               {"file", h.yaml.string()},
               {"dof", h.dof()},
               {"joints", joints},
               {"closing", closing},
               {"preshapes", pre},
+              {"default_preshape", h.default_preshape},
               {"max_aperture_m", h.max_aperture},
               {"tcp",
                {{"parent", K.links[h.palm_link].name},
@@ -67,7 +69,7 @@ int run_info(const Globals& g, const std::string& name) {
     std::cout << "hand      " << h.name << " (" << h.dof() << " DoF)\nfile      " << h.yaml.string()
               << "\naperture  " << h.max_aperture << " m\npreshapes";
     for (const auto& [n, q] : h.preshapes) std::cout << " " << n;
-    std::cout << "\n";
+    std::cout << " (default " << h.default_preshape << ")\n";
   }
   return 0;
 }

@@ -1,4 +1,5 @@
 // pickplan — plans robot picks from CAD models. Flags -> Settings -> library call.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -81,9 +82,13 @@ int main(int argc, char** argv) {
       "  pickplan hand info franka_hand --json\n"
       "  pickplan grasps list --db grasps.db --fc\n"
       "  pickplan grasps plan part.stl --hand franka_hand --planner medial-grid --json\n"
+      "  pickplan grasps plan part.stl --hand franka_hand --planner antipodal --db grasps.db\n"
+      "  pickplan grasps eval --db grasps.db --id 1 --json\n"
+      "  pickplan grasps export --db grasps.db --object part --out part_grasps.json\n"
       "  pickplan plan --robot panda.urdf --srdf panda.srdf --scene s.yaml --request r.yaml\n"
       "  pickplan sim grasp part.stl --hand franka_hand --grasps grasps.json --json\n"
       "  pickplan pick data/scenarios/panda_table_pick.yaml --json --out plan.json\n"
+      "data/ is the source folder's, or PREFIX/share/pickplan after `cmake --install`.\n"
       "Run `pickplan COMMAND --help` for a command's options.\n"
       "Exit codes: 0 ok, 1 no result, 2 bad input or usage (a mistyped command or option\n"
       "is named, with the nearest valid one).");
@@ -96,21 +101,26 @@ int main(int argc, char** argv) {
   cli::add_grasp_commands(app, g);
   cli::add_grasps_commands(app, g);
   cli::add_grasps_plan_command(*cli::grasps_group(app), g);
+  cli::add_grasps_eval_command(*cli::grasps_group(app), g);
   cli::add_motion_commands(app, g);
   cli::add_sim_commands(app, g);
   cli::add_pick_commands(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    if (e.get_exit_code() != 0) {
-      const std::string why = cli::explain_usage_error(app, {argv + 1, argv + argc});
-      if (!why.empty()) {
-        std::cerr << "error: " << why << "\n";
-        return 2;
-      }
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    const std::vector<std::string> args(argv + 1, argv + argc);
+    std::string why = cli::explain_usage_error(app, args);
+    if (why.empty()) {
+      app.exit(e);  // CLI11's message and the usage hint on stderr
+      why = e.what();
+    } else {
+      std::cerr << "error: " << why << "\n";
     }
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
+    // With --json anywhere on the line, the error is also JSON on stdout.
+    if (std::find(args.begin(), args.end(), "--json") != args.end())
+      std::cout << nlohmann::json{{"error", why}}.dump(2) << "\n";
+    return 2;
   }
   return g.exit_code;
 }

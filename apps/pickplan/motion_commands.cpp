@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "json_output.hpp"
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/mbm.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
@@ -105,18 +106,14 @@ GraspGoals grasp_goals(const PlanOptions& o, const HandAndObject& ho) {
   return out;
 }
 
-json grasp_json(const grasp::Grasp& g) {
-  Eigen::Quaterniond q(g.pose.linear());
-  if (q.w() < 0) q.coeffs() *= -1;
-  const auto t = g.pose.translation();
-  return {{"pose", {{"position", {{"x", t.x()}, {"y", t.y()}, {"z", t.z()}}},
-                    {"orientation", {{"x", q.x()}, {"y", q.y()}, {"z", q.z()}, {"w", q.w()}}}}},
+json grasp_json(const grasp::Grasp& g, const hand::HandModel& hand) {
+  return {{"pose", pose_json(g.pose)},
           {"force_closure", g.quality.force_closure},
           {"epsilon", g.quality.epsilon},
           {"preshape", g.preshape},
           {"preshape_q", g.preshape_q},
           {"final_q", g.final_q},
-          {"contacts", g.contacts.size()}};
+          {"contacts", contacts_json(g.contacts, link_names(hand))}};
 }
 
 int run_plan(const Globals& g, const PlanOptions& o) {
@@ -202,7 +199,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
     if (r.status == motion::PlanStatus::kSolved) {
       out["goal_index"] = r.goal_index;
       if (from_grasps) out["grasp_index"] = grasps.index[r.goal_index];
-      if (r.grasp) out["grasp"] = grasp_json(*r.grasp);
+      if (r.grasp) out["grasp"] = grasp_json(*r.grasp, ho->hand);
     }
     if (grasp_rrt)
       out["grasp_search"] = {{"hypotheses", r.stats.grasp_hypotheses},

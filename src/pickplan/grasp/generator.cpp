@@ -100,6 +100,15 @@ std::unique_ptr<CandidateGenerator> make_generator(const std::string& name) {
 }
 
 
+bool places_by_approach(const hand::HandModel& hand) {
+  for (const auto& cj : hand.closing) {
+    if (hand.kinematics.joints[hand.kinematics.q_joints[cj.q_index]].type !=
+        robot::JointType::kPrismatic)
+      return true;
+  }
+  return false;
+}
+
 struct CandidateEvaluator::State {
   const ObjectContext& object;
   const hand::HandModel& hand;
@@ -114,16 +123,9 @@ CandidateEvaluator::CandidateEvaluator(const ObjectContext& object, const hand::
                                        const PlanSettings& s)
     : s_(std::make_unique<State>(State{object, hand, s, false, detail::DistinctIndex(s.distinct),
                                        {}, s.eval})) {
-  (void)hand.preshape(s.eval.closing.preshape);
-  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);
-  bool approach = s.placement == PlanSettings::Placement::kApproach;
-  if (s.placement == PlanSettings::Placement::kAuto) {
-    for (const auto& cj : hand.closing) {
-      approach |= hand.kinematics.joints[hand.kinematics.q_joints[cj.q_index]].type !=
-                  robot::JointType::kPrismatic;
-    }
-  }
-  s_->approach = approach;
+  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);  // unknown → InputError up front
+  s_->approach = s.placement == PlanSettings::Placement::kApproach ||
+                 (s.placement == PlanSettings::Placement::kAuto && places_by_approach(hand));
 }
 
 CandidateEvaluator::~CandidateEvaluator() = default;
@@ -139,6 +141,7 @@ CandidateEvaluator::Outcome CandidateEvaluator::evaluate(GraspCandidate c, const
   quality::QualityWorkspace& ws = s_->ws;
   GraspEvalSettings& es = s_->es;
   if (!s.preshape.empty()) c.preshape = s.preshape;
+  if (c.preshape.empty()) c.preshape = hand.default_preshape;
   es.closing.preshape = c.preshape;
   // candidate → pose → evaluate: the one place that places the hand. Slide the opened hand
   // back along the approach until it no longer intersects the object.
@@ -208,8 +211,7 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
   r.planner = gen.name();
   r.hand = hand.name;
   r.seed = s.seed;
-  (void)hand.preshape(s.eval.closing.preshape);  // unknown preshape → InputError up front
-  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);
+  if (!s.preshape.empty()) (void)hand.preshape(s.preshape);  // unknown → InputError up front
   gen.set_closing_preshape(s.preshape);
   gen.prepare(object, hand, s.seed, deadline);
   r.prepare_s = deadline.elapsed_s();
@@ -231,6 +233,7 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
     CandidateRecord rec;
     rec.candidate = c;
     if (!s.preshape.empty()) rec.candidate.preshape = s.preshape;
+    if (rec.candidate.preshape.empty()) rec.candidate.preshape = hand.default_preshape;
     Grasp g;
     const auto outcome = evaluator.evaluate(c, deadline, g, rec.pose);
     rec.collision_rejected = outcome == CandidateEvaluator::Outcome::kCollision;

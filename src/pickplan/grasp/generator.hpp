@@ -36,7 +36,7 @@ struct GraspCandidate {
   Vec3 start_point = Vec3::Zero();
   Vec3 approach = Vec3::UnitZ();
   double roll = 0;
-  std::string preshape = "open";
+  std::string preshape;  ///< empty: the hand's default preshape (HandModel::default_preshape)
   double depth = 0;
 };
 
@@ -119,22 +119,19 @@ struct PlanSettings {
   /// until collision-free, then close_hand (parallel jaws). kApproach: start approach_standoff
   /// behind the candidate pose (twice that if the hand collides there) and run
   /// hand::approach_and_close along the approach (power: to contact; precision: short of it).
-  /// kAuto: kApproach for hands with a revolute closing joint, else kPlace.
+  /// kAuto: kApproach for hands with a revolute closing joint, else kPlace
+  /// (places_by_approach).
   enum class Placement { kAuto, kPlace, kApproach } placement = Placement::kAuto;
   double approach_standoff = 0.15;
   /// Non-empty: every candidate opens to this preshape instead of the generator's (e.g.
-  /// "power_cylindrical" for the Barrett-like hand).
+  /// "power_cylindrical" for the Barrett-like hand). Empty: the generator's, and where the
+  /// generator has no preference the hand's default preshape (HandModel::default_preshape).
   std::string preshape;
-  /// Scoring: no wrench volume (slow); pads that give by 0.5 mm: object points within 0.5 mm
-  /// of a pad's plane at first contact form its contact patch, so a pad meeting a ruled or
-  /// slightly tilted surface (a faceted handle) holds along the touching strip instead of at
-  /// one arbitrary end of it (hand::ClosingSettings::patch_tolerance, 1 µm by default); at most
-  /// 4 points per patch (its widest hull vertices) keep the ε search short.
+  /// Scoring: the default scoring (GraspEvalSettings, scoring_closing_settings()) without the
+  /// wrench volume (slow). The closing's preshape is each candidate's.
   GraspEvalSettings eval = [] {
     GraspEvalSettings e;
     e.compute_volume = false;
-    e.closing.patch_tolerance = 5e-4;
-    e.closing.max_patch_points = 4;
     return e;
   }();
   DistinctSettings distinct;
@@ -153,6 +150,10 @@ struct PlanSettings {
   std::function<void(const Grasp&)> on_grasp;
   double progress_interval_s = 0.2;
 };
+
+/// True for hands that PlanSettings::Placement::kAuto places by approach: those with a
+/// closing joint that is not prismatic (articulated fingers).
+bool places_by_approach(const hand::HandModel& hand);
 
 /// One evaluated candidate (PlanSettings::record_candidates).
 struct CandidateRecord {

@@ -30,6 +30,7 @@
 
 #include "pickplan/core/rng.hpp"
 #include "pickplan/geometry/primitive_fit.hpp"
+#include "pickplan/geometry/rotation.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
 
 namespace pickplan::grasp::detail {
@@ -78,8 +79,8 @@ bool antipodal_ok(const ObjectContext& object, const Vec3& centre, const Vec3& c
   return true;
 }
 
-// A preshape of the hand whose taxonomy type is the first of `wanted` it has, else "open"
-// (else the first preshape). `type` receives the preshape's type (or `fallback_type`).
+// A preshape of the hand whose taxonomy type is the first of `wanted` it has, else the hand's
+// default preshape. `type` receives the preshape's type (or `fallback_type`).
 std::string pick_preshape(const hand::HandModel& hand, std::initializer_list<const char*> wanted,
                           const char* fallback_type, std::string& type) {
   for (const char* w : wanted) {
@@ -91,8 +92,7 @@ std::string pick_preshape(const hand::HandModel& hand, std::initializer_list<con
     }
   }
   type = fallback_type;
-  if (hand.preshapes.count("open") != 0 || hand.preshapes.empty()) return "open";
-  return hand.preshapes.begin()->first;
+  return hand.default_preshape;
 }
 
 class Primitives final : public CandidateGenerator {
@@ -122,7 +122,7 @@ class Primitives final : public CandidateGenerator {
     nlohmann::json prims = nlohmann::json::array();
     auto entry = [&](std::size_t i) {
       const auto& p = prims_[i];
-      const Eigen::Quaterniond q(p.axes);
+      const Eigen::Quaterniond q = geometry::output_quaternion(p.axes);
       return nlohmann::json{
           {"kind", geometry::to_string(p.kind)},
           {"center_m", {p.center.x(), p.center.y(), p.center.z()}},

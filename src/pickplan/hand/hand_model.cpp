@@ -149,8 +149,8 @@ class HandFileParser {
 
   void parse() {
     r_.map(root_, "",
-           {"name", "urdf", "tcp", "approach", "closing", "preshapes", "eigengrasps",
-            "max_aperture", "contact", "grasp_types"},
+           {"name", "urdf", "tcp", "approach", "closing", "preshapes", "default_preshape",
+            "eigengrasps", "max_aperture", "contact", "grasp_types", "mount"},
            "(name:, urdf:, tcp:, ...)");
     h_.yaml = yaml_;
     h_.name = r_.text(r_.need(root_, "name", ""), "name");
@@ -158,11 +158,13 @@ class HandFileParser {
     read_tcp();
     read_closing();
     read_preshapes();
+    read_default_preshape();
     read_eigengrasps();
     h_.max_aperture = r_.number(r_.need(root_, "max_aperture", ""), "max_aperture");
     if (!(h_.max_aperture > 0) || h_.max_aperture > 1.0)
       r_.fail(root_["max_aperture"], "max_aperture", "must be in (0, 1] metres");
     read_contact();
+    read_mount();
     if (const YAML::Node g = root_["grasp_types"]) {
       for (const auto& t : r_.seq(g, "grasp_types", "[name, ...]"))
         h_.grasp_types.push_back(r_.text(t, "grasp_types"));
@@ -288,6 +290,20 @@ class HandFileParser {
     h_.preshape_semantics[pn] = sem;
   }
 
+  void read_default_preshape() {
+    const YAML::Node d = root_["default_preshape"];
+    if (!d) return;
+    const std::string name = r_.text(d, "default_preshape");
+    if (!h_.preshapes.contains(name)) {
+      std::vector<std::string> known;
+      for (const auto& [k, v] : h_.preshapes) known.push_back(k);
+      r_.fail(d, "default_preshape",
+              "'" + name + "' is not one of preshapes:" + did_you_mean(name, known) +
+                  " (known: " + join_names(known) + ")");
+    }
+    h_.default_preshape = name;
+  }
+
   PreshapeSemantics read_semantics(const YAML::Node& node, const std::string& f) const {
     PreshapeSemantics sem;
     if (const YAML::Node c = node["close"]) {
@@ -358,6 +374,36 @@ class HandFileParser {
                                        "must be in [0, 0.02] metres");
   }
 
+  void read_mount() {
+    const YAML::Node m = root_["mount"];
+    if (!m) return;
+    r_.map(m, "mount", {"parent_link", "pose", "joints"}, "{parent_link:, pose:, joints:}");
+    h_.mount.parent_link = r_.text(r_.need(m, "parent_link", "mount"), "mount.parent_link");
+    if (const YAML::Node p = m["pose"]) {
+      r_.map(p, "mount.pose", {"position", "orientation"}, "{position:, orientation:}");
+      h_.mount.pose = r_.pose(p, "mount.pose");
+    }
+    const YAML::Node js = m["joints"];
+    if (!js) return;
+    r_.map(js, "mount.joints", {}, "{hand joint: robot joint, ...}");
+    std::vector<std::string> moving, robot_names;
+    for (const auto& J : K().joints)
+      if (J.type != robot::JointType::kFixed) moving.push_back(J.name);
+    for (const auto& kv : js) {
+      const std::string jn = kv.first.Scalar();
+      const std::string f = "mount.joints." + jn;
+      if (std::find(moving.begin(), moving.end(), jn) == moving.end())
+        r_.fail(kv.first, f,
+                "'" + jn + "' is not a moving joint of " + urdf_.string() +
+                    did_you_mean(jn, moving) + " (its moving joints: " + join_names(moving) + ")");
+      const std::string rn = r_.text(kv.second, f);
+      if (std::find(robot_names.begin(), robot_names.end(), rn) != robot_names.end())
+        r_.fail(kv.second, f, "robot joint '" + rn + "' is named twice (one hand joint each)");
+      robot_names.push_back(rn);
+      h_.mount.joints[jn] = rn;
+    }
+  }
+
   static constexpr double kMinRatio = 1e-3, kMaxRatio = 1e3;
   static constexpr double kMaxFriction = 5;
   static constexpr double kMaxTorsionalFriction = 0.1;  // m
@@ -395,10 +441,27 @@ HandModel load_hand(const fs::path& yaml) {
   return h;
 }
 
+namespace {
+
+// The shipped hands' folder: $PICKPLAN_DATA/hands, else share/pickplan/hands beside the
+// installed executable (bin/../share/pickplan), else the source tree's data/hands.
+fs::path shipped_hands_dir() {
+  std::error_code ec;
+  if (const char* env = std::getenv("PICKPLAN_DATA"); env != nullptr && *env != '\0') {
+    if (fs::is_directory(fs::path(env) / "hands", ec)) return fs::path(env) / "hands";
+  }
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "pickplan" / "hands";
+    if (fs::is_directory(installed, ec)) return installed;
+  }
+  return fs::path(PICKPLAN_DATA_DIR) / "hands";
+}
+
+}  // namespace
+
 std::map<std::string, fs::path> shipped_hands() {
-  fs::path dir;
-  if (const char* env = std::getenv("PICKPLAN_DATA")) dir = fs::path(env) / "hands";
-  if (dir.empty() || !fs::is_directory(dir)) dir = fs::path(PICKPLAN_DATA_DIR) / "hands";
+  const fs::path dir = shipped_hands_dir();
   std::map<std::string, fs::path> out;
   std::error_code ec;
   if (!fs::is_directory(dir, ec)) return out;

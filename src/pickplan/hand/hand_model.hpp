@@ -34,6 +34,17 @@ struct PreshapeSemantics {
   std::string grasp_type;  ///< taxonomy entry, e.g. "power_spherical" (empty: unspecified)
 };
 
+/// How the hand is mounted on a robot (the hand file's `mount:`), for exports to the robot's
+/// software (MoveIt grasps).
+struct HandMount {
+  /// The robot link the hand hangs from (MoveIt's end-effector parent link, e.g. panda_link8);
+  /// empty: not given.
+  std::string parent_link;
+  Pose pose = Pose::Identity();  ///< that link's frame in the palm link (tcp.parent) frame
+  /// Hand joint name → the robot's name for it (e.g. finger_joint1 → panda_finger_joint1).
+  std::map<std::string, std::string> joints;
+};
+
 struct HandModel {
   std::string name;
   std::filesystem::path yaml;         ///< the hand file
@@ -43,6 +54,9 @@ struct HandModel {
   std::vector<ClosingJoint> closing;  ///< joints driven by "close"
   std::map<std::string, std::vector<double>> preshapes;         ///< name → q (every joint)
   std::map<std::string, PreshapeSemantics> preshape_semantics;  ///< one per preshape
+  /// The preshape used when none is asked for (planners' candidates, `grasp eval`, `sim
+  /// grasp`): the hand file's `default_preshape`, else "open".
+  std::string default_preshape = "open";
   std::vector<std::vector<double>> eigengrasps;                 ///< each of size dof()
   double max_aperture = 0;  ///< m, distance between the fingers fully open
   std::string material = "rubber";
@@ -53,6 +67,7 @@ struct HandModel {
   /// point within it of the pad at first contact touches (a patch of several contacts). 0: rigid.
   double pad_compliance = 0;
   std::vector<std::string> grasp_types;  ///< taxonomy entries the hand supports
+  HandMount mount;
 
   int dof() const { return kinematics.dof(); }
   /// Preshape by name; throws InputError naming the hand and the known preshapes.
@@ -70,8 +85,9 @@ int finger_root(const robot::RobotModel& K, int palm_link, int link);
 /// and every URDF error (cycles, NaN limits, ...).
 HandModel load_hand(const std::filesystem::path& yaml);
 
-/// The hands shipped in data/hands (name → YAML path), found next to the executable's data
-/// folder: $PICKPLAN_DATA, else the source tree's data/ (set at build time).
+/// The hands shipped in data/hands (name → YAML path): in $PICKPLAN_DATA/hands, else in
+/// share/pickplan/hands beside the installed executable (`cmake --install`), else in the
+/// source tree's data/ (set at build time).
 std::map<std::string, std::filesystem::path> shipped_hands();
 /// A shipped hand's name or a path to a YAML file.
 HandModel load_hand_by_name(const std::string& name_or_path);

@@ -9,6 +9,7 @@
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/core/rng.hpp"
 #include "pickplan/motion/planner.hpp"
+#include "motion_test_support.hpp"
 #include "pickplan/motion/planning_robot.hpp"
 
 namespace pickplan::motion {
@@ -201,9 +202,8 @@ TEST(IkRrt, PandaWithClosedFormIkAndItsLastJointFree) {
   }
 }
 
-// The 5-joint youBot: no closed form here, numeric IK (poses it can reach: FK of its own
-// configurations).
-TEST(IkRrt, YoubotWithNumericIk) {
+// The 5-joint youBot: closed form (poses it can reach: FK of its own configurations).
+TEST(IkRrt, YoubotWithClosedFormIk) {
   World w("youbot", "gripper_tcp");
   ASSERT_FALSE(w.fcl->in_collision(w.start));
   const auto req = w.request(w.free_poses(10, 6));
@@ -214,7 +214,40 @@ TEST(IkRrt, YoubotWithNumericIk) {
     for (const char* name : {"ikrrt", "rrtc"}) {
       const auto r = make_planner(name)->plan(w.ctx, req, s);
       w.expect_reaches(req, r);
+      EXPECT_TRUE(r.stats.analytic_ik);
+    }
+  }
+}
+
+// The planar 3-joint arm has no closed form here: numeric IK, around two posts.
+TEST(IkRrt, PlanarArmWithNumericIk) {
+  const robot::RobotModel model = testing::planar_arm();
+  collision::FclChecker fcl(model, testing::posts());
+  PlanningContext ctx{&model, &fcl, nullptr};
+  const int tip = model.find_link("l3");
+  Rng rng(3);
+  robot::RobotData d(model);
+  MotionRequest req;
+  req.start = {0.0, 0.0, 0.0};
+  req.pose_goals.link = tip;
+  while (req.pose_goals.poses.size() < 5) {
+    const auto q = robot::random_configuration(model, rng);
+    if (fcl.in_collision(q)) continue;
+    robot::forward_kinematics(model, d, q);
+    req.pose_goals.poses.push_back(d.link_poses[tip]);
+  }
+  for (std::uint64_t seed = 0; seed < 5; ++seed) {
+    PlannerSettings s;
+    s.seed = seed;
+    s.resolution = 1.0 / 200;
+    for (const char* name : {"ikrrt", "rrtc"}) {
+      const auto r = make_planner(name)->plan(ctx, req, s);
+      ASSERT_EQ(r.status, PlanStatus::kSolved) << name << ": " << r.message;
       EXPECT_FALSE(r.stats.analytic_ik);
+      robot::forward_kinematics(model, d, r.path.back());
+      EXPECT_LT((d.link_poses[tip].translation() -
+                 req.pose_goals.poses[r.goal_index].translation()).norm(), 1e-4);
+      EXPECT_TRUE(path_is_free(fcl, r.path, 1.0 / 800));
     }
   }
 }
