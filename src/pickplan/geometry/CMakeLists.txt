@@ -18,6 +18,7 @@ pickplan_module(geometry
     primitive_fit.cpp
     medial_axis.cpp
     convex_decomposition.cpp
+    detail/convex_cell.cpp
     resting.cpp
   PUBLIC_DEPS pickplan::core Eigen3::Eigen
   PRIVATE_DEPS assimp::assimp ZLIB::ZLIB embree Qhull::qhull_r)

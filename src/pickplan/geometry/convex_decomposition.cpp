@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <optional>
 #include <limits>
+#include <numbers>
 #include <string>
 #include <string_view>
 
@@ -13,46 +14,16 @@
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/bounding.hpp"
+#include "pickplan/geometry/detail/convex_cell.hpp"
 #include "pickplan/geometry/mass_properties.hpp"
 #include "pickplan/geometry/mesh_bvh.hpp"
 
 namespace pickplan::geometry {
 namespace {
 
-/// Polygon of a triangle clipped by the six planes of a box (at most 9 vertices).
-struct ClipPolygon {
-  std::array<Vec3, 12> p;
-  int n = 0;
-};
-
-/// Keeps the part of `poly` with sign · (x[axis] − at) ≤ 0 (Sutherland–Hodgman, one plane).
-void clip_plane(ClipPolygon& poly, int axis, double at, double sign) {
-  ClipPolygon out;
-  for (int i = 0; i < poly.n; ++i) {
-    const Vec3& a = poly.p[i];
-    const Vec3& b = poly.p[(i + 1) % poly.n];
-    const double da = sign * (a[axis] - at);
-    const double db = sign * (b[axis] - at);
-    if (da <= 0) out.p[out.n++] = a;
-    if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
-      Vec3 x = a + (da / (da - db)) * (b - a);
-      x[axis] = at;  // exactly on the plane
-      out.p[out.n++] = x;
-    }
-  }
-  poly = out;
-}
-
-/// Triangle f clipped to the box.
-ClipPolygon clip_to_box(const TriangleMesh& mesh, std::uint32_t f, const Aabb& box) {
-  ClipPolygon poly;
-  for (int k = 0; k < 3; ++k) poly.p[poly.n++] = mesh.corner(f, k);
-  for (int axis = 0; axis < 3 && poly.n > 0; ++axis) {
-    clip_plane(poly, axis, box.max[axis], 1.0);
-    if (poly.n > 0) clip_plane(poly, axis, box.min[axis], -1.0);
-  }
-  return poly;
-}
+using detail::Cell;
+using detail::CellPlane;
+using detail::ClippedSurface;
 
 double enclosed_volume(const TriangleMesh& m) {
   double v6 = 0;
@@ -62,173 +33,324 @@ double enclosed_volume(const TriangleMesh& m) {
   return v6 / 6.0;
 }
 
-struct Hull {
-  TriangleMesh mesh;
-  Aabb box;  ///< the box it was cut to
-  double volume = 0;
+/// Signed volume × 6 of the tetrahedron (p, q, r, s).
+double orient(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s) {
+  return (q - p).dot((r - p).cross(s - p));
+}
+
+/// Candidate cuts are evaluated on at most this many polygons of a piece (every k-th one), the
+/// chosen cut on all of them.
+constexpr std::size_t kProxyPolygons = 12000;
+/// Concavity points per piece (the deepest ones, spread apart) and cut angles about each.
+constexpr int kConcavityPoints = 3;
+constexpr int kConcavityAngles = 8;
+
+/// A piece: the solid inside a cell, its hull and its best cut.
+struct Piece {
+  Cell cell;
+  ClippedSurface surface;
+  TriangleMesh hull;
+  double volume = 0;  ///< of the hull
+  double solid = 0;   ///< of the solid in the cell
+  bool has_cut = false;
+  CellPlane cut;      ///< the best cut: one half n·x ≤ d, the other the rest
 };
 
-/// A piece with its best cut (two halves) precomputed.
-struct Piece {
-  Hull hull;
-  double solid = 0;  ///< volume of the solid in the piece's box
-  Hull half_a, half_b;
-  bool cut = false;  ///< half_a / half_b hold the best cut
+/// A concavity point: how deep inside the hull, the direction to the hull (the nearest hull
+/// facet's normal) and the surface normal there.
+struct Concavity {
+  Vec3 p, to_hull, normal;
+  double depth = 0;
 };
 
 class Decomposer {
  public:
-  Decomposer(const TriangleMesh& mesh, const ConvexDecompositionSettings& s)
-      : mesh_(mesh), bvh_(mesh), s_(s), deadline_(s.budget_s) {}
+  Decomposer(const TriangleMesh& mesh, const ConvexDecompositionSettings& s, double scale)
+      : mesh_(mesh), bvh_(mesh), s_(s), deadline_(s.budget_s), eps_(1e-11 * scale),
+        jitter_(3.7e-7 * scale) {}
 
   bool expired() const { return deadline_.expired(); }
 
-  /// Exact convex hull of the solid inside `box`.
-  Hull hull_of(const Aabb& box) {
-    points_.clear();
-    bvh_.for_each_overlap(box, [&](std::uint32_t f) {
-      const ClipPolygon poly = clip_to_box(mesh_, f, box);
-      for (int i = 0; i < poly.n; ++i) points_.push_back(poly.p[i]);
-    });
-    for (int c = 0; c < 8; ++c) {
-      const Vec3 corner((c & 1) ? box.max.x() : box.min.x(), (c & 2) ? box.max.y() : box.min.y(),
-                        (c & 4) ? box.max.z() : box.min.z());
-      if (bvh_.inside(corner)) points_.push_back(corner);
-    }
-    std::sort(points_.begin(), points_.end(), [](const Vec3& a, const Vec3& b) {
-      return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
-    });
-    points_.erase(std::unique(points_.begin(), points_.end()), points_.end());
-    Hull h;
-    h.box = box;
-    if (points_.size() < 4) return h;
-    try {
-      h.mesh = convex_hull(points_);
-    } catch (const InputError&) {
-      return h;  // flat: the solid only touches this box
-    }
-    h.volume = enclosed_volume(h.mesh);
-    return h;
-  }
-
-  /// Exact volume of the solid inside `box`, by the divergence theorem with the field
-  /// (x − x0, 0, 0): the clipped surface contributes ∫ (x − x0) n_x dA, and of the box faces
-  /// only the one at x = x1 does, with (x1 − x0) × the area of the solid's cross-section there.
-  /// That area follows the same way in 2-D (field (y − y0, 0)): the cut curve plus
-  /// (y1 − y0) × the length of the box edge (x1, y1, z) inside the solid, which in 1-D is the
-  /// signed sum over the edge's crossings with the surface.
-  double solid_volume(const Aabb& box) const {
-    const Vec3& lo = box.min;
-    const Vec3& hi = box.max;
-    double volume = 0, area = 0, length = 0;
-    bvh_.for_each_overlap(box, [&](std::uint32_t f) {
-      const Vec3& n = mesh_.face_normal(f);
-      const ClipPolygon poly = clip_to_box(mesh_, f, box);
-      for (int i = 1; i + 1 < poly.n; ++i) {
-        const Vec3& a = poly.p[0];
-        const Vec3& b = poly.p[i];
-        const Vec3& c = poly.p[i + 1];
-        const double tri_area = 0.5 * (b - a).cross(c - a).norm();
-        volume += n.x() * tri_area * ((a.x() + b.x() + c.x()) / 3.0 - lo.x());
-      }
-      area += cut_contribution(f, box);
-    });
-    const Aabb edge{Vec3(hi.x(), hi.y(), lo.z()), Vec3(hi.x(), hi.y(), hi.z())};
-    bvh_.for_each_overlap(edge, [&](std::uint32_t f) {
-      const Vec3& a = mesh_.corner(f, 0);
-      const Vec3& b = mesh_.corner(f, 1);
-      const Vec3& c = mesh_.corner(f, 2);
-      // Barycentric coordinates of (x1, y1) in the triangle's xy projection.
-      const double det = (b.x() - a.x()) * (c.y() - a.y()) - (c.x() - a.x()) * (b.y() - a.y());
-      if (det == 0) return;
-      const double px = hi.x() - a.x(), py = hi.y() - a.y();
-      const double u = (px * (c.y() - a.y()) - (c.x() - a.x()) * py) / det;
-      const double v = ((b.x() - a.x()) * py - px * (b.y() - a.y())) / det;
-      if (u < 0 || v < 0 || u + v > 1) return;
-      const double z = a.z() + u * (b.z() - a.z()) + v * (c.z() - a.z());
-      if (z < lo.z() || z > hi.z()) return;
-      length += (mesh_.face_normal(f).z() > 0 ? 1.0 : -1.0) * (z - lo.z());
-    });
-    if (bvh_.inside(hi)) length += hi.z() - lo.z();
-    area += (hi.y() - lo.y()) * length;
-    volume += (hi.x() - lo.x()) * area;
-    return volume;
-  }
-
-  /// ∫ (y − y0) m_y ds over triangle f's cut with the plane x = x1, clipped to the box's
-  /// y-z rectangle (m: the cross-section's outward normal, the surface normal projected).
-  double cut_contribution(std::uint32_t f, const Aabb& box) const {
-    const double x1 = box.max.x();
-    Vec3 ends[2];
-    int found = 0;
-    for (int k = 0; k < 3 && found < 2; ++k) {
-      const Vec3& a = mesh_.corner(f, k);
-      const Vec3& b = mesh_.corner(f, (k + 1) % 3);
-      if ((a.x() < x1) == (b.x() < x1)) continue;
-      ends[found++] = a + ((x1 - a.x()) / (b.x() - a.x())) * (b - a);
-    }
-    if (found < 2) return 0;
-    // Liang–Barsky clip of the segment to [y0, y1] × [z0, z1].
-    double t0 = 0, t1 = 1;
-    const Vec3 d = ends[1] - ends[0];
-    for (int axis = 1; axis < 3; ++axis) {
-      for (const double sign : {-1.0, 1.0}) {
-        const double bound = sign < 0 ? box.min[axis] : box.max[axis];
-        const double p = sign * d[axis];
-        const double q = sign * (bound - ends[0][axis]);
-        if (p == 0) {
-          if (q < 0) return 0;
-        } else if (p < 0) {
-          t0 = std::max(t0, q / p);
-        } else {
-          t1 = std::min(t1, q / p);
-        }
-      }
-    }
-    if (t0 >= t1) return 0;
-    const Vec3& n = mesh_.face_normal(f);
-    const double m = std::hypot(n.y(), n.z());
-    if (m == 0) return 0;
-    const double len = (t1 - t0) * std::hypot(d.y(), d.z());
-    const double mid_y = ends[0].y() + 0.5 * (t0 + t1) * d.y();
-    return len * (mid_y - box.min.y()) * (n.y() / m);
-  }
-
-  /// The piece for `hull` with its best axis-aligned cut.
-  Piece make_piece(Hull hull) {
+  /// The piece of the solid in `cell` (given its clipped surface), with its best cut.
+  Piece make_piece(Cell cell, ClippedSurface surface) {
     Piece p;
-    p.hull = std::move(hull);
-    if (p.hull.volume <= 0) return p;
-    p.solid = solid_volume(p.hull.box);
-    const Aabb span = p.hull.mesh.bounds();
-    double best = std::numeric_limits<double>::infinity();
-    for (int axis = 0; axis < 3 && !expired(); ++axis) {
-      for (int i = 1; i <= s_.cuts_per_axis && !expired(); ++i) {
-        const double at = span.min[axis] + (span.max[axis] - span.min[axis]) * i /
-                                               static_cast<double>(s_.cuts_per_axis + 1);
-        Aabb lo = p.hull.box, hi = p.hull.box;
-        lo.max[axis] = at;
-        hi.min[axis] = at;
-        Hull a = hull_of(lo);
-        if (a.volume >= best) continue;
-        Hull b = hull_of(hi);
-        if (a.volume + b.volume < best) {
-          best = a.volume + b.volume;
-          p.half_a = std::move(a);
-          p.half_b = std::move(b);
-          p.cut = true;
-        }
-      }
+    p.cell = std::move(cell);
+    p.surface = std::move(surface);
+    for (std::size_t i = 0; i < p.cell.vertices.size(); ++i) {
+      if (p.cell.inside[i] < 0) p.cell.inside[i] = bvh_.inside(p.cell.vertices[i]) ? 1 : 0;
     }
+    points_.clear();
+    for (std::size_t k = 0; k < p.surface.size(); ++k) add_polygon(p.surface, k, points_);
+    for (std::size_t i = 0; i < p.cell.vertices.size(); ++i) {
+      if (p.cell.inside[i]) points_.push_back(p.cell.vertices[i]);
+    }
+    p.volume = hull_of(points_, &p.hull);
+    if (p.volume <= 0) return p;
+    p.solid = solid_volume(p);
+    find_cut(p);
     return p;
   }
 
+  /// The two halves of `p` along its best cut (empty cells when it does not cut the cell).
+  std::array<Piece, 2> split(const Piece& p) {
+    CellPlane a = p.cut;
+    a.id = next_id_++;
+    const CellPlane b{-a.n, -a.d, a.id};
+    std::array<Piece, 2> out;
+    Cell ca = detail::clip_cell(p.cell, a, eps_);
+    Cell cb = detail::clip_cell(p.cell, b, eps_);
+    if (ca.vertices.empty() || cb.vertices.empty()) return out;
+    ClippedSurface sa, sb;
+    detail::clip_surface(p.surface, a, sa);
+    detail::clip_surface(p.surface, b, sb);
+    out[0] = make_piece(std::move(ca), std::move(sa));
+    out[1] = make_piece(std::move(cb), std::move(sb));
+    return out;
+  }
+
  private:
+  static void add_polygon(const ClippedSurface& s, std::size_t k, std::vector<Vec3>& to) {
+    to.insert(to.end(), s.points.begin() + s.start[k], s.points.begin() + s.start[k + 1]);
+  }
+
+  /// Volume of the convex hull of `pts` (sorted and deduplicated here); 0 when flat.
+  static double hull_of(std::vector<Vec3>& pts, TriangleMesh* hull = nullptr) {
+    std::sort(pts.begin(), pts.end(), [](const Vec3& a, const Vec3& b) {
+      return std::lexicographical_compare(a.data(), a.data() + 3, b.data(), b.data() + 3);
+    });
+    pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+    if (pts.size() < 4) return 0;
+    TriangleMesh h;
+    try {
+      h = convex_hull(pts);
+    } catch (const InputError&) {
+      return 0;  // flat: the solid only touches this cell
+    }
+    const double v = enclosed_volume(h);
+    if (hull) *hull = std::move(h);
+    return v;
+  }
+
+  /// Σ of the hull volumes of p's two halves along `cut`, from every k-th polygon when p has
+  /// more than kProxyPolygons; +inf as soon as one half alone reaches `best`.
+  double split_volume(const Piece& p, const CellPlane& cut, double best) {
+    pa_.clear(), pb_.clear();
+    const ClippedSurface& s = p.surface;
+    const std::size_t stride = std::max<std::size_t>(1, s.size() / kProxyPolygons);
+    for (std::size_t k = 0; k < s.size(); k += stride) {
+      const std::uint32_t b0 = s.start[k], m = s.start[k + 1] - b0;
+      for (std::uint32_t i = 0; i < m; ++i) {
+        const Vec3& a = s.points[b0 + i];
+        const Vec3& b = s.points[b0 + (i + 1) % m];
+        const double da = cut.n.dot(a) - cut.d, db = cut.n.dot(b) - cut.d;
+        if (da <= 0) pa_.push_back(a);
+        if (da >= 0) pb_.push_back(a);
+        if ((da < 0 && db > 0) || (da > 0 && db < 0)) {
+          const Vec3 x = a + (da / (da - db)) * (b - a);
+          pa_.push_back(x), pb_.push_back(x);
+        }
+      }
+    }
+    const Cell& c = p.cell;
+    for (std::size_t i = 0; i < c.vertices.size(); ++i) {
+      if (!c.inside[i]) continue;
+      const double d = cut.n.dot(c.vertices[i]) - cut.d;
+      if (d <= eps_) pa_.push_back(c.vertices[i]);
+      if (d >= -eps_) pb_.push_back(c.vertices[i]);
+    }
+    c.for_each_edge([&](std::size_t i, std::size_t j, int, int) {
+      const double di = cut.n.dot(c.vertices[i]) - cut.d, dj = cut.n.dot(c.vertices[j]) - cut.d;
+      if (!((di < -eps_ && dj > eps_) || (di > eps_ && dj < -eps_))) return;
+      const Vec3 x = c.vertices[i] + (di / (di - dj)) * (c.vertices[j] - c.vertices[i]);
+      if (bvh_.inside(x)) pa_.push_back(x), pb_.push_back(x);
+    });
+    const double va = hull_of(pa_);
+    if (va >= best) return std::numeric_limits<double>::infinity();
+    return va + hull_of(pb_);
+  }
+
+  /// The deepest points of p's concavities, at least a fifth of the hull's diagonal apart.
+  std::vector<Concavity> concavities(const Piece& p) const {
+    std::vector<Vec3> fn;
+    std::vector<double> fd;
+    for (std::size_t f = 0; f < p.hull.num_triangles(); ++f) {
+      fn.push_back(p.hull.face_normal(f));
+      fd.push_back(fn.back().dot(p.hull.corner(f, 0)));
+    }
+    const ClippedSurface& s = p.surface;
+    const std::size_t stride = std::max<std::size_t>(1, s.size() / 3000);
+    std::vector<Concavity> all;
+    for (std::size_t k = 0; k < s.size(); k += stride) {
+      for (std::uint32_t i = s.start[k]; i < s.start[k + 1]; ++i) {
+        Concavity c{s.points[i], Vec3::Zero(), mesh_.face_normal(s.face[k]),
+                    std::numeric_limits<double>::infinity()};
+        for (std::size_t f = 0; f < fn.size(); ++f) {
+          const double d = fd[f] - fn[f].dot(c.p);
+          if (d < c.depth) c.depth = d, c.to_hull = fn[f];
+        }
+        all.push_back(c);
+      }
+    }
+    std::stable_sort(all.begin(), all.end(),
+                     [](const Concavity& a, const Concavity& b) { return a.depth > b.depth; });
+    const double diag = p.hull.bounds().diagonal();
+    std::vector<Concavity> out;
+    for (const auto& c : all) {
+      if (static_cast<int>(out.size()) == kConcavityPoints || c.depth < 1e-4 * diag) break;
+      bool apart = true;
+      for (const auto& o : out) apart = apart && (o.p - c.p).norm() >= 0.2 * diag;
+      if (apart) out.push_back(c);
+    }
+    return out;
+  }
+
+  /// The candidate cuts of p: axis-aligned planes evenly spaced across its hull and, with
+  /// oblique cuts, planes through each concavity point holding the direction to the hull, at
+  /// kConcavityAngles angles starting from the one across the surface normal, and the plane
+  /// parallel to the nearest hull facet.
+  void find_cut(Piece& p) {
+    candidates_.clear();
+    const Aabb span = p.hull.bounds();
+    for (int axis = 0; axis < 3; ++axis) {
+      for (int i = 1; i <= s_.cuts_per_axis; ++i) {
+        const double at = span.min[axis] + (span.max[axis] - span.min[axis]) * i /
+                                               static_cast<double>(s_.cuts_per_axis + 1);
+        candidates_.push_back({Vec3::Unit(axis), at + jitter_, -1});
+      }
+    }
+    if (s_.oblique_cuts) {
+      for (const auto& c : concavities(p)) {
+        Vec3 u = c.normal - c.normal.dot(c.to_hull) * c.to_hull;
+        if (u.norm() < 0.1) {
+          int least = 0;
+          c.to_hull.cwiseAbs().minCoeff(&least);
+          u = c.to_hull.cross(Vec3::Unit(least));
+        }
+        u.normalize();
+        const Vec3 v = c.to_hull.cross(u);
+        for (int k = 0; k < kConcavityAngles; ++k) {
+          const double t = std::numbers::pi * k / kConcavityAngles;
+          const Vec3 n = (std::cos(t) * u + std::sin(t) * v).normalized();
+          candidates_.push_back({n, n.dot(c.p) + jitter_, -1});
+        }
+        candidates_.push_back({c.to_hull, c.to_hull.dot(c.p) + jitter_, -1});
+      }
+    }
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& cut : candidates_) {
+      if (expired()) break;
+      const double v = split_volume(p, cut, best);
+      if (v < best) best = v, p.cut = cut, p.has_cut = true;
+    }
+  }
+
+  /// Length of the segment u → v inside the solid: the signed sum over its crossings with the
+  /// surface (1-D divergence theorem) plus the whole length when v is inside. A crossing through
+  /// a mesh edge counts once (an edge of zero orientation belongs to the triangle that has it
+  /// from its lower to its higher vertex index).
+  double inside_length(const Vec3& u, const Vec3& v) const {
+    Aabb box;
+    box.min = u.cwiseMin(v), box.max = u.cwiseMax(v);
+    const double len = (v - u).norm();
+    double sum = 0;
+    bvh_.for_each_overlap(box, [&](std::uint32_t f) {
+      const Tri& t = mesh_.triangle(f);
+      const Vec3* q[3] = {&mesh_.vertices()[t[0]], &mesh_.vertices()[t[1]],
+                          &mesh_.vertices()[t[2]]};
+      const double su = orient(*q[0], *q[1], *q[2], u), sv = orient(*q[0], *q[1], *q[2], v);
+      if ((su < 0) == (sv < 0)) return;
+      bool side[3];
+      for (int e = 0; e < 3; ++e) {
+        const int i = e, j = (e + 1) % 3;
+        const double w = orient(u, v, *q[i], *q[j]);
+        side[e] = w == 0 ? t[i] < t[j] : w > 0;
+      }
+      if (side[0] != side[1] || side[1] != side[2]) return;
+      sum += (sv > su ? 1.0 : -1.0) * (su / (su - sv)) * len;
+    });
+    if (bvh_.inside(v)) sum += len;
+    return sum;
+  }
+
+  /// Exact volume of the solid inside p's cell, by the divergence theorem with the field
+  /// (x − c) / 3, c a cell vertex: the clipped surface contributes its tetrahedra with apex c,
+  /// and each facet f (n·x = d) not through c contributes (d − n·c) / 3 × the area of the
+  /// solid's cross-section inside the facet. That area follows the same way in 2-D (field
+  /// (y − c_f) / 2, c_f a facet vertex): the surface's cut segments on the facet (the clipped
+  /// polygons' edges on its plane, normal the surface normal projected into the plane) and the
+  /// facet's edges, each with its length inside the solid.
+  double solid_volume(const Piece& p) const {
+    const Cell& cell = p.cell;
+    const ClippedSurface& s = p.surface;
+    const Vec3 c = cell.vertices[0];
+    double v6 = 0;
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      const std::uint32_t b0 = s.start[k], m = s.start[k + 1] - b0;
+      for (std::uint32_t i = 1; i + 1 < m; ++i) {
+        v6 += orient(c, s.points[b0], s.points[b0 + i], s.points[b0 + i + 1]);
+      }
+    }
+    const std::size_t nf = cell.planes.size();
+    std::vector<double> weight(nf), area(nf, 0.0);
+    std::vector<Vec3> origin(nf, c);
+    for (std::size_t f = 0; f < nf; ++f) {
+      const CellPlane& pl = cell.planes[f];
+      const auto& on0 = cell.on[0];
+      weight[f] = std::find(on0.begin(), on0.end(), pl.id) != on0.end() ? 0.0
+                                                                        : pl.d - pl.n.dot(c);
+      for (std::size_t i = 0; i < cell.vertices.size(); ++i) {
+        const auto& on = cell.on[i];
+        if (std::find(on.begin(), on.end(), pl.id) != on.end()) {
+          origin[f] = cell.vertices[i];
+          break;
+        }
+      }
+    }
+    for (std::size_t k = 0; k < s.size(); ++k) {
+      const std::uint32_t b0 = s.start[k], m = s.start[k + 1] - b0;
+      const Vec3& nt = mesh_.face_normal(s.face[k]);
+      for (std::uint32_t i = 0; i < m; ++i) {
+        const std::uint32_t ia = b0 + i, ib = b0 + (i + 1) % m;
+        for (int id : detail::common_tags(s.tags[ia], s.tags[ib])) {
+          const int f = id < 0 ? -1 : cell.plane_index(id);
+          if (f < 0 || weight[f] == 0) continue;
+          const Vec3& n = cell.planes[f].n;
+          const Vec3 mv = nt - nt.dot(n) * n;
+          const double mn = mv.norm();
+          if (mn < 1e-12) continue;
+          const Vec3& a = s.points[ia];
+          const Vec3& b = s.points[ib];
+          area[f] += 0.5 * (b - a).norm() * (0.5 * (a + b) - origin[f]).dot(mv) / mn;
+        }
+      }
+    }
+    cell.for_each_edge([&](std::size_t i, std::size_t j, int ida, int idb) {
+      const int fa = cell.plane_index(ida), fb = cell.plane_index(idb);
+      if (weight[fa] == 0 && weight[fb] == 0) return;
+      const double len = inside_length(cell.vertices[i], cell.vertices[j]);
+      if (len == 0) return;
+      for (const auto& [f, g] : {std::pair{fa, fb}, std::pair{fb, fa}}) {
+        if (weight[f] == 0) continue;
+        const Vec3& n = cell.planes[f].n;
+        const Vec3& ng = cell.planes[g].n;
+        const Vec3 mv = (ng - ng.dot(n) * n).normalized();
+        area[f] += 0.5 * len * (cell.vertices[i] - origin[f]).dot(mv);
+      }
+    });
+    double volume = v6 / 6.0;
+    for (std::size_t f = 0; f < nf; ++f) volume += weight[f] * area[f] / 3.0;
+    return volume;
+  }
+
   const TriangleMesh& mesh_;
   MeshBvh bvh_;
   ConvexDecompositionSettings s_;
   Deadline deadline_;
-  std::vector<Vec3> points_;
+  double eps_;     ///< cell vertices this close to a cutting plane lie on it
+  double jitter_;  ///< offset of every candidate plane, off round coordinates and mesh vertices
+  int next_id_ = 6;
+  std::vector<Vec3> points_, pa_, pb_;
+  std::vector<CellPlane> candidates_;
 };
 
 ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionSettings& settings) {
@@ -252,14 +374,15 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
         "convex_decomposition: the mesh encloses no positive volume (it is open or wound "
         "inward); close and orient it first (pickplan mesh repair)");
   }
-  Decomposer dec(mesh, settings);
   Aabb root = mesh.bounds();
-  const Vec3 pad = Vec3::Constant(1e-9 * std::max(1.0, root.diagonal()));
+  const double scale = std::max(root.diagonal(), 1e-300);
+  const Vec3 pad = Vec3::Constant(1e-9 * std::max(1.0, scale));
   root.min -= pad;
   root.max += pad;
+  Decomposer dec(mesh, settings, scale);
   std::vector<Piece> pieces;
-  pieces.push_back(dec.make_piece(dec.hull_of(root)));
-  double total = pieces[0].hull.volume;
+  pieces.push_back(dec.make_piece(detail::box_cell(root), detail::whole_surface(mesh)));
+  double total = pieces[0].volume;
   const double allowed = out.mesh_volume * (1.0 + settings.max_volume_error);
   while (total > allowed && static_cast<int>(pieces.size()) < settings.max_pieces) {
     if (dec.expired()) {
@@ -268,27 +391,34 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
     }
     // Cut the piece that over-fills the most (its best cut may gain nothing by itself: a ring
     // cut in half still has the hole in both hulls; the next cuts remove it).
-    auto excess = [](const Piece& p) { return p.cut ? p.hull.volume - p.solid : -1.0; };
+    auto excess = [](const Piece& p) { return p.has_cut ? p.volume - p.solid : -1.0; };
     auto it = std::max_element(pieces.begin(), pieces.end(), [&](const Piece& a, const Piece& b) {
       return excess(a) < excess(b);
     });
     if (excess(*it) <= 1e-9 * out.mesh_volume) break;
-    Hull a = std::move(it->half_a);
-    Hull b = std::move(it->half_b);
-    total += a.volume + b.volume - it->hull.volume;
+    auto halves = dec.split(*it);
+    if (halves[0].cell.vertices.empty()) {
+      it->has_cut = false;
+      continue;
+    }
+    total -= it->volume;
     pieces.erase(it);
-    for (Hull* h : {&a, &b}) {
-      if (h->volume > 0) pieces.push_back(dec.make_piece(std::move(*h)));
+    for (auto& h : halves) {
+      if (h.volume <= 0) continue;
+      total += h.volume;
+      pieces.push_back(std::move(h));
     }
   }
   if (dec.expired()) out.budget_exhausted = true;
   out.hull_volume = 0;
   for (auto& p : pieces) {
-    if (p.hull.volume <= 0) continue;
-    out.hull_volume += p.hull.volume;
+    if (p.volume <= 0) continue;
+    out.hull_volume += p.volume;
     out.solid_volumes.push_back(p.solid);
-    out.boxes.push_back(p.hull.box);
-    out.pieces.push_back(std::move(p.hull.mesh));
+    std::vector<HalfSpace> cell;
+    for (const auto& pl : p.cell.planes) cell.push_back({pl.n, pl.d});
+    out.cells.push_back(std::move(cell));
+    out.pieces.push_back(std::move(p.hull));
   }
   out.volume_error = out.hull_volume / out.mesh_volume - 1.0;
   out.time_s = clock.seconds();
@@ -296,7 +426,7 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
 }
 
 constexpr std::string_view kMagic("PPCVXD01", 8);
-constexpr std::uint64_t kFormat = 1;  // bump when the file layout or the method changes
+constexpr std::uint64_t kFormat = 2;  // bump when the file layout or the method changes
 
 void write_vec3(cache::Writer& w, const Vec3& v) { w.pod(v.x()), w.pod(v.y()), w.pod(v.z()); }
 Vec3 read_vec3(cache::Reader& r) {
@@ -312,7 +442,8 @@ std::string serialize(const ConvexDecomposition& d) {
   w.vec(d.solid_volumes);
   w.pod(static_cast<std::uint64_t>(d.pieces.size()));
   for (std::size_t i = 0; i < d.pieces.size(); ++i) {
-    write_vec3(w, d.boxes[i].min), write_vec3(w, d.boxes[i].max);
+    w.pod(static_cast<std::uint64_t>(d.cells[i].size()));
+    for (const auto& h : d.cells[i]) write_vec3(w, h.normal), w.pod(h.offset);
     w.pod(static_cast<std::uint64_t>(d.pieces[i].num_vertices()));
     for (const auto& v : d.pieces[i].vertices()) write_vec3(w, v);
     w.vec(d.pieces[i].triangles());
@@ -328,12 +459,11 @@ std::optional<ConvexDecomposition> deserialize(std::string_view bytes) {
   ConvexDecomposition d;
   r.pod(d.mesh_volume), r.pod(d.hull_volume), r.pod(d.volume_error);
   r.vec(d.solid_volumes);
-  const std::uint64_t n = r.count(56);
+  const std::uint64_t n = r.count(24);
   if (!r.ok || n != d.solid_volumes.size()) return std::nullopt;
   for (std::uint64_t i = 0; i < n && r.ok; ++i) {
-    Aabb box;
-    box.min = read_vec3(r);
-    box.max = read_vec3(r);
+    std::vector<HalfSpace> cell(r.count(32));
+    for (auto& h : cell) h.normal = read_vec3(r), r.pod(h.offset);
     std::vector<Vec3> vertices(r.count(24));
     for (auto& v : vertices) v = read_vec3(r);
     std::vector<Tri> triangles;
@@ -344,7 +474,7 @@ std::optional<ConvexDecomposition> deserialize(std::string_view bytes) {
         if (k >= vertices.size()) return std::nullopt;
       }
     }
-    d.boxes.push_back(box);
+    d.cells.push_back(std::move(cell));
     d.pieces.emplace_back(std::move(vertices), std::move(triangles));
     if (!d.pieces.back().all_finite()) return std::nullopt;
   }
@@ -363,6 +493,7 @@ std::string convex_decomposition_key(const TriangleMesh& mesh,
   h.pod(mesh.num_triangles());
   h.bytes(mesh.triangles().data(), mesh.num_triangles() * sizeof(Tri));
   h.pod(settings.max_volume_error), h.pod(settings.max_pieces), h.pod(settings.cuts_per_axis);
+  h.pod(settings.oblique_cuts);
   return h.hex();
 }
 

@@ -2,16 +2,19 @@
 // Convex decomposition of a closed mesh for physics engines that collide convex shapes only
 // (MuJoCo collides each mesh as its convex hull).
 //
-// Method (pickplan's own, exact hulls, no voxels): the solid is cut by axis-aligned planes
-// into boxes; a piece is the convex hull of the solid inside its box, computed exactly from the
-// mesh triangles clipped to the box (Sutherland–Hodgman) plus the box corners that lie inside
-// the solid. Pieces lie in disjoint boxes, so their union's volume is the sum of their hull
-// volumes, and that union contains the solid: the decomposition never leaves part of the
-// object out, it only over-fills concave regions. The solid's volume inside a box is exact too
-// (divergence theorem over the clipped surface; see solid_volume in the .cpp). Greedy
-// refinement: each piece knows its best cut (the candidate plane that minimises the two halves'
-// hull volumes); the piece whose hull over-fills its solid the most is cut next, until the
-// excess is at most `max_volume_error` × the mesh volume or `max_pieces` is reached.
+// Method (pickplan's own, exact hulls, no voxels): the solid is cut by planes into convex
+// cells; a piece is the convex hull of the solid inside its cell, computed exactly from the mesh
+// triangles clipped to the cell (Sutherland–Hodgman) plus the cell's vertices that lie inside
+// the solid. Pieces lie in disjoint cells, so their union's volume is the sum of their hull
+// volumes, and that union contains the solid: the decomposition never leaves part of the object
+// out, it only over-fills concave regions. The solid's volume inside a cell is exact too
+// (divergence theorem over the clipped surface and one cap per facet; see solid_volume in the
+// .cpp). Greedy refinement: each piece knows its best cut, the candidate plane that minimises
+// the two halves' hull volumes among axis-aligned planes across the hull and, with
+// `oblique_cuts`, planes through the deepest points of its concavities (the surface points
+// farthest inside the hull), at several angles about the direction to the hull; the piece whose
+// hull over-fills its solid the most is cut next, until the excess is at most
+// `max_volume_error` × the mesh volume or `max_pieces` is reached.
 #include <string>
 #include <vector>
 
@@ -23,8 +26,11 @@ struct ConvexDecompositionSettings {
   /// Stop when (Σ hull volumes − mesh volume) ≤ this × mesh volume.
   double max_volume_error = 0.03;
   int max_pieces = 64;
-  /// Candidate cut planes per axis, evenly spaced inside a piece's box.
+  /// Candidate axis-aligned cut planes per axis, evenly spaced across a piece's hull.
   int cuts_per_axis = 7;
+  /// Also try planes through the deepest concavity points (any orientation); false: axis-aligned
+  /// cuts only (cells are then boxes).
+  bool oblique_cuts = true;
   /// Budget in seconds for the whole decomposition (the best result so far is returned, with
   /// `budget_exhausted` set, when it runs out). Non-positive: unlimited.
   double budget_s = 30;
@@ -34,10 +40,18 @@ struct ConvexDecompositionSettings {
   bool use_cache = true;
 };
 
+/// The points x with normal · x ≤ offset (normal a unit vector).
+struct HalfSpace {
+  Vec3 normal = Vec3::Zero();
+  double offset = 0;
+};
+
 struct ConvexDecomposition {
   std::vector<TriangleMesh> pieces;  ///< convex hulls, outward wound
-  std::vector<Aabb> boxes;           ///< the box each piece was cut to
-  /// m³ of the solid inside each piece's box (exact; they sum to mesh_volume).
+  /// The convex cell each piece was cut to: the intersection of its half-spaces (the cell's
+  /// facets). Cells do not overlap; each piece lies in its cell.
+  std::vector<std::vector<HalfSpace>> cells;
+  /// m³ of the solid inside each piece's cell (exact; they sum to mesh_volume).
   std::vector<double> solid_volumes;
   double mesh_volume = 0;            ///< m³ of the input solid
   double hull_volume = 0;            ///< m³, Σ piece volumes (the union's volume)

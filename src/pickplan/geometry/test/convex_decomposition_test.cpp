@@ -152,7 +152,11 @@ TEST(ConvexDecomposition, DiskCacheReturnsTheSameDecompositionAndIgnoresDamagedF
   for (std::size_t i = 0; i < cached.pieces.size(); ++i) {
     EXPECT_EQ(cached.pieces[i].vertices(), computed.pieces[i].vertices());
     EXPECT_EQ(cached.pieces[i].triangles(), computed.pieces[i].triangles());
-    EXPECT_EQ(cached.boxes[i].min, computed.boxes[i].min);
+    ASSERT_EQ(cached.cells[i].size(), computed.cells[i].size());
+    for (std::size_t k = 0; k < cached.cells[i].size(); ++k) {
+      EXPECT_EQ(cached.cells[i][k].normal, computed.cells[i][k].normal);
+      EXPECT_EQ(cached.cells[i][k].offset, computed.cells[i][k].offset);
+    }
     EXPECT_EQ(cached.solid_volumes[i], computed.solid_volumes[i]);
   }
   EXPECT_EQ(cached.volume_error, computed.volume_error);
