@@ -1,6 +1,8 @@
 #include "pickplan/geometry/convex_decomposition.hpp"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -42,8 +44,10 @@ double orient(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s) {
 /// chosen cut on all of them.
 constexpr std::size_t kProxyPolygons = 12000;
 /// Concavity points per piece (the deepest ones, spread apart) and cut angles about each.
-constexpr int kConcavityPoints = 3;
-constexpr int kConcavityAngles = 8;
+constexpr int kConcavityPoints = 4;
+constexpr int kConcavityAngles = 4;
+/// A piece's best cut by volume is "stuck" when it removes less than this share of its excess.
+constexpr double kStuckGain = 0.1;
 
 /// A piece: the solid inside a cell, its hull and its best cut.
 struct Piece {
@@ -133,7 +137,8 @@ class Decomposer {
 
   /// Σ of the hull volumes of p's two halves along `cut`, from every k-th polygon when p has
   /// more than kProxyPolygons; +inf as soon as one half alone reaches `best`.
-  double split_volume(const Piece& p, const CellPlane& cut, double best) {
+  double split_volume(const Piece& p, const CellPlane& cut, double best,
+                      TriangleMesh* hull_a = nullptr, TriangleMesh* hull_b = nullptr) {
     pa_.clear(), pb_.clear();
     const ClippedSurface& s = p.surface;
     const std::size_t stride = std::max<std::size_t>(1, s.size() / kProxyPolygons);
@@ -164,32 +169,74 @@ class Decomposer {
       const Vec3 x = c.vertices[i] + (di / (di - dj)) * (c.vertices[j] - c.vertices[i]);
       if (bvh_.inside(x)) pa_.push_back(x), pb_.push_back(x);
     });
-    const double va = hull_of(pa_);
+    const double va = hull_of(pa_, hull_a);
     if (va >= best) return std::numeric_limits<double>::infinity();
-    return va + hull_of(pb_);
+    return va + hull_of(pb_, hull_b);
   }
 
-  /// The deepest points of p's concavities, at least a fifth of the hull's diagonal apart.
-  std::vector<Concavity> concavities(const Piece& p) const {
-    std::vector<Vec3> fn;
-    std::vector<double> fd;
-    for (std::size_t f = 0; f < p.hull.num_triangles(); ++f) {
-      fn.push_back(p.hull.face_normal(f));
-      fd.push_back(fn.back().dot(p.hull.corner(f, 0)));
-    }
+  /// Surface points of p (polygon vertices, edge midpoints and centroids of at most 3000
+  /// polygons) with their outward normals, into samples_.
+  void sample_surface(const Piece& p) {
+    samples_.clear();
     const ClippedSurface& s = p.surface;
     const std::size_t stride = std::max<std::size_t>(1, s.size() / 3000);
-    std::vector<Concavity> all;
     for (std::size_t k = 0; k < s.size(); k += stride) {
-      for (std::uint32_t i = s.start[k]; i < s.start[k + 1]; ++i) {
-        Concavity c{s.points[i], Vec3::Zero(), mesh_.face_normal(s.face[k]),
-                    std::numeric_limits<double>::infinity()};
-        for (std::size_t f = 0; f < fn.size(); ++f) {
-          const double d = fd[f] - fn[f].dot(c.p);
-          if (d < c.depth) c.depth = d, c.to_hull = fn[f];
-        }
-        all.push_back(c);
+      const std::uint32_t b0 = s.start[k], m = s.start[k + 1] - b0;
+      const Vec3& normal = mesh_.face_normal(s.face[k]);
+      Vec3 centroid = Vec3::Zero();
+      for (std::uint32_t i = 0; i < m; ++i) {
+        centroid += s.points[b0 + i];
+        samples_.push_back({s.points[b0 + i], normal});
+        samples_.push_back({0.5 * (s.points[b0 + i] + s.points[b0 + (i + 1) % m]), normal});
       }
+      samples_.push_back({centroid / m, normal});
+    }
+  }
+
+  /// Depth of a surface point x (outward normal `normal`) in a hull (facet normals fn, offsets
+  /// fd): the distance along the normal to the hull's boundary; also the nearest facet's normal.
+  static double depth_in(const std::vector<Vec3>& fn, const std::vector<double>& fd,
+                         const Vec3& x, const Vec3& normal, Vec3* nearest_normal = nullptr) {
+    double depth = std::numeric_limits<double>::infinity();
+    double nearest = depth;
+    for (std::size_t f = 0; f < fn.size(); ++f) {
+      const double d = fd[f] - fn[f].dot(x), along = fn[f].dot(normal);
+      if (along > 1e-9) depth = std::min(depth, d / along);
+      if (nearest_normal && d < nearest) nearest = d, *nearest_normal = fn[f];
+    }
+    return depth;
+  }
+
+  static void facets(const TriangleMesh& hull, std::vector<Vec3>& fn, std::vector<double>& fd) {
+    fn.clear(), fd.clear();
+    for (std::size_t f = 0; f < hull.num_triangles(); ++f) {
+      fn.push_back(hull.face_normal(f));
+      fd.push_back(fn.back().dot(hull.corner(f, 0)));
+    }
+  }
+
+  /// The deepest point of samples_ on the side sign · (n·x − d) ≤ 0 of `cut` in `hull`.
+  double max_depth(const TriangleMesh& hull, const CellPlane& cut, double sign) {
+    facets(hull, fn_, fd_);
+    double deepest = 0;
+    for (const auto& [x, normal] : samples_) {
+      if (sign * (cut.n.dot(x) - cut.d) > 0) continue;
+      const double d = depth_in(fn_, fd_, x, normal);
+      if (std::isfinite(d)) deepest = std::max(deepest, d);
+    }
+    return deepest;
+  }
+
+  /// The deepest points of p's concavities (samples_), at least a fifth of the hull's diagonal
+  /// apart. Depth: the distance from a surface point along its outward normal to the hull, so
+  /// that the middle of a hole's wall is deep although its vertices lie on the hull.
+  std::vector<Concavity> concavities(const Piece& p) {
+    facets(p.hull, fn_, fd_);
+    std::vector<Concavity> all;
+    for (const auto& [x, normal] : samples_) {
+      Concavity c{x, Vec3::Zero(), normal, 0};
+      c.depth = depth_in(fn_, fd_, x, normal, &c.to_hull);
+      if (std::isfinite(c.depth)) all.push_back(c);
     }
     std::stable_sort(all.begin(), all.end(),
                      [](const Concavity& a, const Concavity& b) { return a.depth > b.depth; });
@@ -218,22 +265,27 @@ class Decomposer {
         candidates_.push_back({Vec3::Unit(axis), at + jitter_, -1});
       }
     }
+    const std::size_t first_oblique = candidates_.size();
     if (s_.oblique_cuts) {
+      sample_surface(p);
       for (const auto& c : concavities(p)) {
-        Vec3 u = c.normal - c.normal.dot(c.to_hull) * c.to_hull;
+        // Planes holding the surface normal, the first one also the nearest hull facet's
+        // normal (across a hole's wall or a gear's tooth gap, through the part's axis), and
+        // the plane across the normal (a tooth's root off the hub).
+        Vec3 u = c.to_hull - c.to_hull.dot(c.normal) * c.normal;
         if (u.norm() < 0.1) {
           int least = 0;
-          c.to_hull.cwiseAbs().minCoeff(&least);
-          u = c.to_hull.cross(Vec3::Unit(least));
+          c.normal.cwiseAbs().minCoeff(&least);
+          u = c.normal.cross(Vec3::Unit(least));
         }
         u.normalize();
-        const Vec3 v = c.to_hull.cross(u);
+        const Vec3 v = c.normal.cross(u);
         for (int k = 0; k < kConcavityAngles; ++k) {
           const double t = std::numbers::pi * k / kConcavityAngles;
           const Vec3 n = (std::cos(t) * u + std::sin(t) * v).normalized();
           candidates_.push_back({n, n.dot(c.p) + jitter_, -1});
         }
-        candidates_.push_back({c.to_hull, c.to_hull.dot(c.p) + jitter_, -1});
+        candidates_.push_back({c.normal, c.normal.dot(c.p) + jitter_, -1});
       }
     }
     double best = std::numeric_limits<double>::infinity();
@@ -242,6 +294,21 @@ class Decomposer {
       const double v = split_volume(p, cut, best);
       if (v < best) best = v, p.cut = cut, p.has_cut = true;
     }
+    // A cut that gains little by volume (a hole or a gear's gaps cut in half still fill both
+    // hulls) is replaced by the oblique cut that leaves the shallowest concavity in its halves.
+    if (!p.has_cut || p.volume - best >= kStuckGain * (p.volume - p.solid)) return;
+    double shallowest = max_split_depth(p, p.cut);
+    for (std::size_t i = first_oblique; i < candidates_.size() && !expired(); ++i) {
+      const double d = max_split_depth(p, candidates_[i]);
+      if (d < shallowest) shallowest = d, p.cut = candidates_[i];
+    }
+  }
+
+  /// The deeper of the deepest concavities of p's halves along `cut`.
+  double max_split_depth(const Piece& p, const CellPlane& cut) {
+    TriangleMesh ha, hb;
+    split_volume(p, cut, std::numeric_limits<double>::infinity(), &ha, &hb);
+    return std::max(max_depth(ha, cut, 1.0), max_depth(hb, cut, -1.0));
   }
 
   /// Length of the segment u → v inside the solid: the signed sum over its crossings with the
@@ -351,6 +418,9 @@ class Decomposer {
   int next_id_ = 6;
   std::vector<Vec3> points_, pa_, pb_;
   std::vector<CellPlane> candidates_;
+  std::vector<std::pair<Vec3, Vec3>> samples_;  ///< surface points and normals of one piece
+  std::vector<Vec3> fn_;                        ///< hull facet normals
+  std::vector<double> fd_;                      ///< hull facet offsets
 };
 
 ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionSettings& settings) {
@@ -412,6 +482,7 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
   if (dec.expired()) out.budget_exhausted = true;
   out.hull_volume = 0;
   for (auto& p : pieces) {
+    if (std::getenv("CVX_DEBUG")) { auto b = p.hull.bounds(); std::fprintf(stderr, "final vol %.4g solid %.4g excess %.4g  [%.2f %.2f %.2f]-[%.2f %.2f %.2f]\n", p.volume, p.solid, p.volume - p.solid, b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z()); }
     if (p.volume <= 0) continue;
     out.hull_volume += p.volume;
     out.solid_volumes.push_back(p.solid);
