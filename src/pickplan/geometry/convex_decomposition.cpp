@@ -1,8 +1,6 @@
 #include "pickplan/geometry/convex_decomposition.hpp"
 
 #include <algorithm>
-#include <cstdio>
-#include <cstdlib>
 #include <array>
 #include <cmath>
 #include <filesystem>
@@ -11,6 +9,7 @@
 #include <numbers>
 #include <string>
 #include <string_view>
+#include <unordered_map>
 
 #include "pickplan/core/cache.hpp"
 #include "pickplan/core/deadline.hpp"
@@ -42,10 +41,20 @@ double orient(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s) {
 
 /// Candidate cuts are evaluated on at most this many polygons of a piece (every k-th one), the
 /// chosen cut on all of them.
-constexpr std::size_t kProxyPolygons = 12000;
+constexpr std::size_t kProxyPolygons = 3000;
+/// Concavity depths are measured at the vertices, edge midpoints and centroids of at most this
+/// many polygons of a piece (every k-th one).
+constexpr std::size_t kSamplePolygons = 1000;
+/// ... and at most this many of those points (every k-th one).
+constexpr std::size_t kMaxSamples = 2000;
 /// Concavity points per piece (the deepest ones, spread apart) and cut angles about each.
-constexpr int kConcavityPoints = 4;
-constexpr int kConcavityAngles = 4;
+constexpr int kConcavityPoints = 6;
+constexpr int kConcavityAngles = 6;
+/// Face planes at reflex edges tried per piece, of at most kFaceGroups groups.
+constexpr std::size_t kFacePlanes = 12;
+constexpr std::size_t kFaceGroups = 64;
+/// Rounds of local refinement of a piece's best cut.
+constexpr int kRefineRounds = 3;
 /// A piece's best cut by volume is "stuck" when it removes less than this share of its excess.
 constexpr double kStuckGain = 0.1;
 
@@ -57,21 +66,51 @@ struct Piece {
   double volume = 0;  ///< of the hull
   double solid = 0;   ///< of the solid in the cell
   bool has_cut = false;
+  double split = 0;   ///< Σ of the halves' hull volumes along the best cut
   CellPlane cut;      ///< the best cut: one half n·x ≤ d, the other the rest
 };
 
-/// A concavity point: how deep inside the hull, the direction to the hull (the nearest hull
-/// facet's normal) and the surface normal there.
+/// A concavity point: the surface normal there, how deep inside the hull along it and the
+/// normal of the nearest hull facet.
 struct Concavity {
   Vec3 p, to_hull, normal;
   double depth = 0;
 };
 
+/// Per triangle: Σ over its reflex (concave) edges of length × dihedral angle beyond flat.
+std::vector<double> reflex_weights(const TriangleMesh& mesh) {
+  std::unordered_map<std::uint64_t, std::uint32_t> first;  // directed edge → triangle
+  first.reserve(3 * mesh.num_triangles());
+  auto key = [](std::uint32_t a, std::uint32_t b) { return (std::uint64_t{a} << 32) | b; };
+  for (std::uint32_t f = 0; f < mesh.num_triangles(); ++f) {
+    const Tri& t = mesh.triangle(f);
+    for (int k = 0; k < 3; ++k) first.emplace(key(t[k], t[(k + 1) % 3]), f);
+  }
+  std::vector<double> w(mesh.num_triangles(), 0.0);
+  for (std::uint32_t f = 0; f < mesh.num_triangles(); ++f) {
+    const Tri& t = mesh.triangle(f);
+    for (int k = 0; k < 3; ++k) {
+      const auto it = first.find(key(t[(k + 1) % 3], t[k]));  // the neighbour across the edge
+      if (it == first.end() || it->second < f) continue;
+      const std::uint32_t g = it->second;
+      const Vec3& a = mesh.vertices()[t[k]];
+      const Vec3& b = mesh.vertices()[t[(k + 1) % 3]];
+      const Vec3& opposite = mesh.vertices()[t[(k + 2) % 3]];
+      if (mesh.face_normal(g).dot(opposite - a) <= 0) continue;  // convex or flat
+      const double angle = std::acos(std::clamp(mesh.face_normal(f).dot(mesh.face_normal(g)),
+                                                -1.0, 1.0));
+      const double weight = (b - a).norm() * angle;
+      w[f] += weight, w[g] += weight;
+    }
+  }
+  return w;
+}
+
 class Decomposer {
  public:
   Decomposer(const TriangleMesh& mesh, const ConvexDecompositionSettings& s, double scale)
       : mesh_(mesh), bvh_(mesh), s_(s), deadline_(s.budget_s), eps_(1e-11 * scale),
-        jitter_(3.7e-7 * scale) {}
+        jitter_(3.7e-7 * scale), reflex_(reflex_weights(mesh)) {}
 
   bool expired() const { return deadline_.expired(); }
 
@@ -174,12 +213,12 @@ class Decomposer {
     return va + hull_of(pb_, hull_b);
   }
 
-  /// Surface points of p (polygon vertices, edge midpoints and centroids of at most 3000
-  /// polygons) with their outward normals, into samples_.
+  /// Surface points of p (polygon vertices, edge midpoints and centroids of at most
+  /// kSamplePolygons polygons) with their outward normals, into samples_.
   void sample_surface(const Piece& p) {
     samples_.clear();
     const ClippedSurface& s = p.surface;
-    const std::size_t stride = std::max<std::size_t>(1, s.size() / 3000);
+    const std::size_t stride = std::max<std::size_t>(1, s.size() / kSamplePolygons);
     for (std::size_t k = 0; k < s.size(); k += stride) {
       const std::uint32_t b0 = s.start[k], m = s.start[k + 1] - b0;
       const Vec3& normal = mesh_.face_normal(s.face[k]);
@@ -190,6 +229,12 @@ class Decomposer {
         samples_.push_back({0.5 * (s.points[b0 + i] + s.points[b0 + (i + 1) % m]), normal});
       }
       samples_.push_back({centroid / m, normal});
+    }
+    if (samples_.size() > kMaxSamples) {
+      const std::size_t step = (samples_.size() + kMaxSamples - 1) / kMaxSamples;
+      std::size_t n = 0;
+      for (std::size_t i = 0; i < samples_.size(); i += step) samples_[n++] = samples_[i];
+      samples_.resize(n);
     }
   }
 
@@ -245,10 +290,40 @@ class Decomposer {
     for (const auto& c : all) {
       if (static_cast<int>(out.size()) == kConcavityPoints || c.depth < 1e-4 * diag) break;
       bool apart = true;
-      for (const auto& o : out) apart = apart && (o.p - c.p).norm() >= 0.2 * diag;
+      for (const auto& o : out) apart = apart && (o.p - c.p).norm() >= 0.1 * diag;
       if (apart) out.push_back(c);
     }
     return out;
+  }
+
+  /// The planes of the faces at p's reflex edges, grouped (normals within 3°, offsets within
+  /// 1e-3 of the hull's diagonal), the kFacePlanes heaviest groups by reflex weight.
+  void add_face_planes(const Piece& p) {
+    struct Group {
+      Vec3 n;
+      double d, weight;
+    };
+    std::vector<Group> groups;
+    const double diag = p.hull.bounds().diagonal();
+    for (std::size_t k = 0; k < p.surface.size(); ++k) {
+      const std::uint32_t f = p.surface.face[k];
+      if (reflex_[f] <= 0) continue;
+      const Vec3& n = mesh_.face_normal(f);
+      const double d = n.dot(mesh_.corner(f, 0));
+      bool merged = false;
+      for (auto& g : groups) {
+        if (g.n.dot(n) > 0.9986 && std::abs(g.d - d) < 1e-3 * diag) {
+          g.weight += reflex_[f], merged = true;
+          break;
+        }
+      }
+      if (!merged && groups.size() < kFaceGroups) groups.push_back({n, d, reflex_[f]});
+    }
+    std::stable_sort(groups.begin(), groups.end(),
+                     [](const Group& a, const Group& b) { return a.weight > b.weight; });
+    for (std::size_t i = 0; i < groups.size() && i < kFacePlanes; ++i) {
+      candidates_.push_back({groups[i].n, groups[i].d + jitter_, -1});
+    }
   }
 
   /// The candidate cuts of p: axis-aligned planes evenly spaced across its hull and, with
@@ -256,19 +331,21 @@ class Decomposer {
   /// kConcavityAngles angles starting from the one across the surface normal, and the plane
   /// parallel to the nearest hull facet.
   void find_cut(Piece& p) {
+    const int per_axis = s_.cuts_per_axis;
     candidates_.clear();
     const Aabb span = p.hull.bounds();
     for (int axis = 0; axis < 3; ++axis) {
-      for (int i = 1; i <= s_.cuts_per_axis; ++i) {
+      for (int i = 1; i <= per_axis; ++i) {
         const double at = span.min[axis] + (span.max[axis] - span.min[axis]) * i /
-                                               static_cast<double>(s_.cuts_per_axis + 1);
+                                               static_cast<double>(per_axis + 1);
         candidates_.push_back({Vec3::Unit(axis), at + jitter_, -1});
       }
     }
     const std::size_t first_oblique = candidates_.size();
     if (s_.oblique_cuts) {
+      add_face_planes(p);
       sample_surface(p);
-      for (const auto& c : concavities(p)) {
+      for (const Concavity& c : concavities(p)) {
         // Planes holding the surface normal, the first one also the nearest hull facet's
         // normal (across a hole's wall or a gear's tooth gap, through the part's axis), and
         // the plane across the normal (a tooth's root off the hub).
@@ -294,13 +371,44 @@ class Decomposer {
       const double v = split_volume(p, cut, best);
       if (v < best) best = v, p.cut = cut, p.has_cut = true;
     }
+    if (!p.has_cut) return;
+    refine(p, best);
+    p.split = best;
     // A cut that gains little by volume (a hole or a gear's gaps cut in half still fill both
     // hulls) is replaced by the oblique cut that leaves the shallowest concavity in its halves.
-    if (!p.has_cut || p.volume - best >= kStuckGain * (p.volume - p.solid)) return;
+    if (p.volume - best >= kStuckGain * (p.volume - p.solid)) return;
     double shallowest = max_split_depth(p, p.cut);
     for (std::size_t i = first_oblique; i < candidates_.size() && !expired(); ++i) {
       const double d = max_split_depth(p, candidates_[i]);
       if (d < shallowest) shallowest = d, p.cut = candidates_[i];
+    }
+  }
+
+  /// Hill-climbs p's cut: offsets by ± a step along its normal and tilts by ± an angle about
+  /// two axes in the plane (about the point of the plane nearest the hull's centre), halving
+  /// both steps each round.
+  void refine(Piece& p, double& best) {
+    const Aabb span = p.hull.bounds();
+    double step = 0.03 * span.diagonal(), angle = 0.06;
+    for (int round = 0; round < kRefineRounds && !expired(); ++round, step *= 0.5, angle *= 0.5) {
+      const CellPlane c = p.cut;
+      const Vec3 at = span.center() - (c.n.dot(span.center()) - c.d) * c.n;
+      int least = 0;
+      c.n.cwiseAbs().minCoeff(&least);
+      const Vec3 u = c.n.cross(Vec3::Unit(least)).normalized(), v = c.n.cross(u);
+      CellPlane tries[6];
+      for (int k = 0; k < 2; ++k) {
+        const double sign = k ? -1.0 : 1.0;
+        tries[k] = {c.n, c.d + sign * step, -1};
+        for (int a = 0; a < 2; ++a) {
+          const Vec3 n = (std::cos(angle) * c.n + sign * std::sin(angle) * (a ? v : u)).normalized();
+          tries[2 + 2 * a + k] = {n, n.dot(at), -1};
+        }
+      }
+      for (const auto& t : tries) {
+        const double vol = split_volume(p, t, best);
+        if (vol < best) best = vol, p.cut = t;
+      }
     }
   }
 
@@ -417,6 +525,7 @@ class Decomposer {
   double jitter_;  ///< offset of every candidate plane, off round coordinates and mesh vertices
   int next_id_ = 6;
   std::vector<Vec3> points_, pa_, pb_;
+  std::vector<double> reflex_;  ///< per triangle, reflex_weights
   std::vector<CellPlane> candidates_;
   std::vector<std::pair<Vec3, Vec3>> samples_;  ///< surface points and normals of one piece
   std::vector<Vec3> fn_;                        ///< hull facet normals
@@ -432,10 +541,10 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
         "(pickplan mesh repair)");
   }
   if (settings.max_pieces < 1 || settings.cuts_per_axis < 1 ||
-      !(settings.max_volume_error >= 0)) {
+      !(settings.max_volume_error >= 0) || !(settings.acceptable_volume_error >= 0)) {
     throw InputError(
         "convex_decomposition: max_pieces and cuts_per_axis must be ≥ 1 and "
-        "max_volume_error ≥ 0");
+        "max_volume_error and acceptable_volume_error ≥ 0");
   }
   ConvexDecomposition out;
   out.mesh_volume = enclosed_volume(mesh);
@@ -454,18 +563,27 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
   pieces.push_back(dec.make_piece(detail::box_cell(root), detail::whole_surface(mesh)));
   double total = pieces[0].volume;
   const double allowed = out.mesh_volume * (1.0 + settings.max_volume_error);
-  while (total > allowed && static_cast<int>(pieces.size()) < settings.max_pieces) {
+  const double acceptable = out.mesh_volume * (1.0 + settings.acceptable_volume_error);
+  auto more = [&] {
+    const int n = static_cast<int>(pieces.size());
+    return n < settings.max_pieces || (total > acceptable && n < settings.hard_max_pieces);
+  };
+  while (total > allowed && more()) {
     if (dec.expired()) {
       out.budget_exhausted = true;
       break;
     }
-    // Cut the piece that over-fills the most (its best cut may gain nothing by itself: a ring
-    // cut in half still has the hole in both hulls; the next cuts remove it).
-    auto excess = [](const Piece& p) { return p.has_cut ? p.volume - p.solid : -1.0; };
+    // Cut the piece whose best cut gains the most, counting a tenth of a piece's excess as the
+    // least it gains (a cut may gain nothing by itself: a ring cut in half still has the hole
+    // in both hulls; the next cuts remove it).
+    auto priority = [](const Piece& p) {
+      if (!p.has_cut) return -1.0;
+      return std::max(p.volume - p.split, kStuckGain * (p.volume - p.solid));
+    };
     auto it = std::max_element(pieces.begin(), pieces.end(), [&](const Piece& a, const Piece& b) {
-      return excess(a) < excess(b);
+      return priority(a) < priority(b);
     });
-    if (excess(*it) <= 1e-9 * out.mesh_volume) break;
+    if (priority(*it) <= 1e-9 * out.mesh_volume) break;
     auto halves = dec.split(*it);
     if (halves[0].cell.vertices.empty()) {
       it->has_cut = false;
@@ -482,7 +600,6 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
   if (dec.expired()) out.budget_exhausted = true;
   out.hull_volume = 0;
   for (auto& p : pieces) {
-    if (std::getenv("CVX_DEBUG")) { auto b = p.hull.bounds(); std::fprintf(stderr, "final vol %.4g solid %.4g excess %.4g  [%.2f %.2f %.2f]-[%.2f %.2f %.2f]\n", p.volume, p.solid, p.volume - p.solid, b.min.x(), b.min.y(), b.min.z(), b.max.x(), b.max.y(), b.max.z()); }
     if (p.volume <= 0) continue;
     out.hull_volume += p.volume;
     out.solid_volumes.push_back(p.solid);
@@ -565,6 +682,7 @@ std::string convex_decomposition_key(const TriangleMesh& mesh,
   h.bytes(mesh.triangles().data(), mesh.num_triangles() * sizeof(Tri));
   h.pod(settings.max_volume_error), h.pod(settings.max_pieces), h.pod(settings.cuts_per_axis);
   h.pod(settings.oblique_cuts);
+  h.pod(settings.acceptable_volume_error), h.pod(settings.hard_max_pieces);
   return h.hex();
 }
 

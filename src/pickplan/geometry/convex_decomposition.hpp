@@ -25,7 +25,11 @@ namespace pickplan::geometry {
 struct ConvexDecompositionSettings {
   /// Stop when (Σ hull volumes − mesh volume) ≤ this × mesh volume.
   double max_volume_error = 0.03;
+  /// Stop at this many pieces when the error is at most `acceptable_volume_error` by then ...
   int max_pieces = 64;
+  /// ... else keep cutting until it is, up to `hard_max_pieces` pieces.
+  double acceptable_volume_error = 0.05;
+  int hard_max_pieces = 128;
   /// Candidate axis-aligned cut planes per axis, evenly spaced across a piece's hull.
   int cuts_per_axis = 7;
   /// Also try planes through the deepest concavity points (any orientation); false: axis-aligned
