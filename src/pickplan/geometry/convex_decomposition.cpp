@@ -41,7 +41,7 @@ double orient(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s) {
 
 /// Candidate cuts are evaluated on at most this many polygons of a piece (every k-th one), the
 /// chosen cut on all of them.
-constexpr std::size_t kProxyPolygons = 3000;
+constexpr std::size_t kProxyPolygons = 1500;
 /// Concavity depths are measured at the vertices, edge midpoints and centroids of at most this
 /// many polygons of a piece (every k-th one).
 constexpr std::size_t kSamplePolygons = 1000;
@@ -298,7 +298,7 @@ class Decomposer {
 
   /// The planes of the faces at p's reflex edges, grouped (normals within 3°, offsets within
   /// 1e-3 of the hull's diagonal), the kFacePlanes heaviest groups by reflex weight.
-  void add_face_planes(const Piece& p) {
+  void add_face_planes(const Piece& p, std::size_t count) {
     struct Group {
       Vec3 n;
       double d, weight;
@@ -321,17 +321,19 @@ class Decomposer {
     }
     std::stable_sort(groups.begin(), groups.end(),
                      [](const Group& a, const Group& b) { return a.weight > b.weight; });
-    for (std::size_t i = 0; i < groups.size() && i < kFacePlanes; ++i) {
+    for (std::size_t i = 0; i < groups.size() && i < count; ++i) {
       candidates_.push_back({groups[i].n, groups[i].d + jitter_, -1});
     }
   }
 
-  /// The candidate cuts of p: axis-aligned planes evenly spaced across its hull and, with
-  /// oblique cuts, planes through each concavity point holding the direction to the hull, at
-  /// kConcavityAngles angles starting from the one across the surface normal, and the plane
-  /// parallel to the nearest hull facet.
+  /// p's best cut among: axis-aligned planes evenly spaced across its hull and, with oblique
+  /// cuts, the planes of the faces at its reflex edges and planes through its concavity points
+  /// (see below); the best one refined, and replaced when it is stuck. A piece of more than
+  /// kProxyPolygons polygons tries fewer (two concavity points, a third of the face planes, one
+  /// round of refinement).
   void find_cut(Piece& p) {
     const int per_axis = s_.cuts_per_axis;
+    const bool large = p.surface.size() > kProxyPolygons;
     candidates_.clear();
     const Aabb span = p.hull.bounds();
     for (int axis = 0; axis < 3; ++axis) {
@@ -343,9 +345,11 @@ class Decomposer {
     }
     const std::size_t first_oblique = candidates_.size();
     if (s_.oblique_cuts) {
-      add_face_planes(p);
+      add_face_planes(p, large ? kFacePlanes / 3 : kFacePlanes);
       sample_surface(p);
-      for (const Concavity& c : concavities(p)) {
+      const std::vector<Concavity> deep = concavities(p);
+      for (std::size_t i = 0; i < deep.size() && i < (large ? 2u : deep.size()); ++i) {
+        const Concavity& c = deep[i];
         // Planes holding the surface normal, the first one also the nearest hull facet's
         // normal (across a hole's wall or a gear's tooth gap, through the part's axis), and
         // the plane across the normal (a tooth's root off the hub).
@@ -372,7 +376,7 @@ class Decomposer {
       if (v < best) best = v, p.cut = cut, p.has_cut = true;
     }
     if (!p.has_cut) return;
-    refine(p, best);
+    refine(p, best, large ? 1 : kRefineRounds);
     p.split = best;
     // A cut that gains little by volume (a hole or a gear's gaps cut in half still fill both
     // hulls) is replaced by the oblique cut that leaves the shallowest concavity in its halves.
@@ -387,10 +391,10 @@ class Decomposer {
   /// Hill-climbs p's cut: offsets by ± a step along its normal and tilts by ± an angle about
   /// two axes in the plane (about the point of the plane nearest the hull's centre), halving
   /// both steps each round.
-  void refine(Piece& p, double& best) {
+  void refine(Piece& p, double& best, int rounds) {
     const Aabb span = p.hull.bounds();
     double step = 0.03 * span.diagonal(), angle = 0.06;
-    for (int round = 0; round < kRefineRounds && !expired(); ++round, step *= 0.5, angle *= 0.5) {
+    for (int round = 0; round < rounds && !expired(); ++round, step *= 0.5, angle *= 0.5) {
       const CellPlane c = p.cut;
       const Vec3 at = span.center() - (c.n.dot(span.center()) - c.d) * c.n;
       int least = 0;

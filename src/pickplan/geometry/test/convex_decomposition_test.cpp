@@ -6,7 +6,9 @@
 
 #include <unistd.h>
 
+#include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -117,21 +119,106 @@ TEST(ConvexDecomposition, RejectsOpenAndEmptyMeshes) {
   EXPECT_THROW(convex_decomposition(TriangleMesh(box.vertices(), tris)), InputError);
 }
 
-TEST(ConvexDecomposition, SharedMechanicalPartsMeetTheDefaultBound) {
-  const std::filesystem::path dir = std::filesystem::path(PICKPLAN_SHARED_DATA) / "objects/cgal";
-  if (!std::filesystem::exists(dir)) {
-    if (std::getenv("CI")) FAIL() << dir << " is missing";
-    GTEST_SKIP() << dir << " not present";
+/// Each piece lies in its cell, and no point lies strictly inside two cells.
+void expect_disjoint_cells(const TriangleMesh& mesh, const ConvexDecomposition& cd, int n) {
+  ASSERT_EQ(cd.cells.size(), cd.pieces.size());
+  const double tol = 1e-9 * mesh.bounds().diagonal();
+  auto depth_inside = [](const std::vector<HalfSpace>& cell, const Vec3& p) {
+    double d = std::numeric_limits<double>::infinity();
+    for (const auto& h : cell) d = std::min(d, h.offset - h.normal.dot(p));
+    return d;
+  };
+  for (std::size_t i = 0; i < cd.pieces.size(); ++i) {
+    for (const auto& v : cd.pieces[i].vertices()) {
+      EXPECT_GE(depth_inside(cd.cells[i], v), -tol) << "piece " << i << " leaves its cell";
+    }
   }
-  for (const char* name : {"anchor", "spool"}) {
+  Rng rng(11);
+  const Aabb b = mesh.bounds();
+  for (int k = 0; k < n; ++k) {
+    const Vec3 p(rng.uniform(b.min.x(), b.max.x()), rng.uniform(b.min.y(), b.max.y()),
+                 rng.uniform(b.min.z(), b.max.z()));
+    int in = 0;
+    for (const auto& cell : cd.cells) in += depth_inside(cell, p) > tol;
+    EXPECT_LE(in, 1) << "point " << p.transpose() << " is inside " << in << " cells";
+  }
+}
+
+TEST(ConvexDecomposition, ObliqueLShapeSplitsAlongItsOwnFaces) {
+  // The L of LShapeSplitsExactlyIntoItsTwoBoxes turned by 45° about z: an axis-aligned cut
+  // leaves a corner over-filled, a cut along the inner face splits it exactly.
+  const std::vector<Eigen::Vector2d> L = {{0, 0}, {0.04, 0}, {0.04, 0.01}, {0.01, 0.01},
+                                          {0.01, 0.03}, {0, 0.03}};
+  std::vector<Eigen::Vector2d> turned;
+  const Eigen::Rotation2Dd r(0.7853981633974483);
+  for (const auto& q : L) turned.push_back(r * q);
+  const auto mesh = make_prism(turned, 0.02);
+  ConvexDecompositionSettings two = fresh({.max_volume_error = 0, .max_pieces = 2});
+  two.hard_max_pieces = 2;
+  const auto cd = convex_decomposition(mesh, two);
+  ASSERT_EQ(cd.pieces.size(), 2u);
+  EXPECT_LE(cd.volume_error, 1e-6);
+  expect_contains_solid(mesh, cd, 300);
+  expect_exact_volumes(cd);
+  expect_disjoint_cells(mesh, cd, 2000);
+  two.oblique_cuts = false;
+  EXPECT_GT(convex_decomposition(mesh, two).volume_error, 0.002);  // 0.4 %: a corner left over
+}
+
+struct Part {
+  std::filesystem::path file;
+  LengthUnit unit;
+  double size;  ///< largest extent as used in the scenarios (m); 0: as loaded
+  double bound = 0.05;  ///< volume error
+};
+
+/// The shipped bracket and the shared parts of bench/scenarios/fdm_unloading_parts.yaml, as the
+/// scenario uses them. Without PICKPLAN_DECOMP_ALL=1 a sample (the bracket, the parts that need
+/// oblique cuts most); 3DBenchy (225k triangles, about a minute) only with it. 3DBenchy stays
+/// above 5 % at hard_max_pieces (its hollow cabin, windows and bulwarks are thin walls).
+std::vector<Part> parts_to_check(bool* missing_shared) {
+  const std::filesystem::path cgal = std::filesystem::path(PICKPLAN_SHARED_DATA) / "objects/cgal";
+  const std::filesystem::path benchy =
+      std::filesystem::path(PICKPLAN_SHARED_DATA) / "objects/benchy/3DBenchy.3mf";
+  const bool all = std::getenv("PICKPLAN_DECOMP_ALL") != nullptr;
+  std::vector<Part> parts = {
+      {std::filesystem::path(PICKPLAN_SOURCE_DIR) / "data/objects/bracket.stl",
+       LengthUnit::kMillimetre, 0}};
+  *missing_shared = !std::filesystem::exists(cgal) || (all && !std::filesystem::exists(benchy));
+  if (!std::filesystem::exists(cgal)) return parts;
+  const std::vector<std::string> sample = {"couplingdown", "pinion", "joint"};
+  const std::vector<std::string> every = {"anchor", "couplingdown", "rotor",
+                                          "pinion", "joint",        "spool"};
+  for (const auto& name : all ? every : sample) {
+    parts.push_back({cgal / (name + ".off"), LengthUnit::kMetre, 0.06});
+  }
+  if (all && std::filesystem::exists(benchy)) {
+    parts.push_back({benchy, LengthUnit::kMillimetre, 0, 0.08});
+  }
+  return parts;
+}
+
+TEST(ConvexDecomposition, ShippedAndSharedPartsAreWithinFivePercent) {
+  bool missing = false;
+  const auto parts = parts_to_check(&missing);
+  if (missing && std::getenv("CI")) FAIL() << PICKPLAN_SHARED_DATA << " is missing";
+  for (const auto& part : parts) {
     MeshLoadSettings ls;
-    ls.unit = LengthUnit::kMetre;
-    const auto mesh = load_mesh(dir / (std::string(name) + ".off"), ls).mesh;
-    const auto cd = convex_decomposition(mesh, fresh());
-    EXPECT_LE(cd.volume_error, 0.05) << name << ": " << cd.pieces.size() << " pieces";
+    ls.unit = part.unit;
+    auto mesh = load_mesh(part.file, ls).mesh;
+    if (part.size > 0) mesh = mesh.scaled(part.size / mesh.bounds().extent().maxCoeff());
+    const ConvexDecompositionSettings s = fresh({.budget_s = 0});
+    const auto cd = convex_decomposition(mesh, s);
+    const std::string name = part.file.stem().string();
+    std::printf("%s: %zu triangles, %zu pieces, volume error %.2f %%, %.1f s\n", name.c_str(),
+                mesh.num_triangles(), cd.pieces.size(), 100 * cd.volume_error, cd.time_s);
+    EXPECT_LE(cd.volume_error, part.bound) << name << ": " << cd.pieces.size() << " pieces";
+    EXPECT_LE(static_cast<int>(cd.pieces.size()), s.hard_max_pieces) << name;
     expect_contains_solid(mesh, cd, 100);
     expect_exact_volumes(cd);
+    expect_disjoint_cells(mesh, cd, 300);
   }
+  if (missing) GTEST_SKIP() << PICKPLAN_SHARED_DATA << " not present: the bracket only";
 }
 
 TEST(ConvexDecomposition, DiskCacheReturnsTheSameDecompositionAndIgnoresDamagedFiles) {
