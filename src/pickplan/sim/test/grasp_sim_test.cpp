@@ -8,6 +8,9 @@
 #include <Eigen/Geometry>
 #include <cstdlib>
 #include <filesystem>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
@@ -133,6 +136,55 @@ TEST(GraspSim, PartsStandStillOnTheirMostStableFaceAndToppleAsGiven) {
     EXPECT_LT(sim.rest_drift(1.0, on_bed(placements[0].rotation)), 1e-3) << name << " on its face";
     EXPECT_GT(sim.rest_drift(1.0, on_bed(Eigen::Matrix3d::Identity())), 2e-3) << name << " as given";
   }
+}
+
+TEST(GraspSim, PartsRestOnTheBedOnTheirConvexDecomposition) {
+  // The object collides as its decomposition (within 5 % of its volume): each part, on its
+  // most stable face on the bed, stays put instead of sinking in or falling through. A sample
+  // of the parts unless PICKPLAN_DECOMP_ALL=1.
+  const std::filesystem::path dir = std::filesystem::path(PICKPLAN_SHARED_DATA) / "objects/cgal";
+  const bool shared = std::filesystem::exists(dir);
+  if (!shared && std::getenv("CI")) FAIL() << dir << " is missing";
+  std::vector<std::pair<std::filesystem::path, geometry::LengthUnit>> parts = {
+      {std::filesystem::path(PICKPLAN_SOURCE_DIR) / "data/objects/bracket.stl",
+       geometry::LengthUnit::kMillimetre}};
+  const bool all = std::getenv("PICKPLAN_DECOMP_ALL") != nullptr;
+  for (const char* name : {"couplingdown", "pinion", "joint", "anchor"}) {
+    if (shared && (all || std::string(name) != "anchor")) {
+      parts.push_back({dir / (std::string(name) + ".off"), geometry::LengthUnit::kMetre});
+    }
+  }
+  Fixture bed;
+  bed.name = "bed";
+  bed.size = Vec3(0.235, 0.235, 0.01);
+  bed.pose.translation() = Vec3(0, 0, -0.005);  // top face at z = 0
+  bed.support = true;
+  for (const auto& [file, unit] : parts) {
+    geometry::MeshLoadSettings ls;
+    ls.unit = unit;
+    auto mesh = geometry::load_mesh(file, ls).mesh;
+    if (unit == geometry::LengthUnit::kMetre) {
+      mesh = mesh.scaled(0.06 / mesh.bounds().extent().maxCoeff());
+    }
+    SimObject obj;
+    obj.name = file.stem().string();
+    obj.mesh = mesh;
+    obj.mass = 0.02;
+    obj.decomposition.budget_s = 0;
+    GraspSimulator sim(franka(), obj, {bed});
+    EXPECT_LE(sim.decomposition().volume_error, 0.05) << obj.name;
+    EXPECT_GE(sim.decomposition().pieces.size(), 2u) << obj.name;
+    const auto placements =
+        geometry::stable_placements(mesh, geometry::compute_mass_properties(mesh).center_of_mass);
+    ASSERT_FALSE(placements.empty()) << obj.name;
+    Pose p = Pose::Identity();
+    p.linear() = placements[0].rotation;
+    double low = 1e9;
+    for (const auto& v : mesh.vertices()) low = std::min(low, (p.linear() * v).z());
+    p.translation().z() = -low;
+    EXPECT_LT(sim.rest_drift(1.0, p), 1e-3) << obj.name;
+  }
+  if (!shared) GTEST_SKIP() << dir << " not present: the bracket only";
 }
 
 TEST(GraspSim, ObjectRestingOnAFixtureDoesNotDrift) {
