@@ -376,7 +376,7 @@ class Decomposer {
       if (v < best) best = v, p.cut = cut, p.has_cut = true;
     }
     if (!p.has_cut) return;
-    refine(p, best, large ? 1 : kRefineRounds);
+    if (s_.oblique_cuts) refine(p, best, large ? 1 : kRefineRounds);
     p.split = best;
     // A cut that gains little by volume (a hole or a gear's gaps cut in half still fill both
     // hulls) is replaced by the oblique cut that leaves the shallowest concavity in its halves.

@@ -2,19 +2,25 @@
 // Convex decomposition of a closed mesh for physics engines that collide convex shapes only
 // (MuJoCo collides each mesh as its convex hull).
 //
-// Method (pickplan's own, exact hulls, no voxels): the solid is cut by planes into convex
-// cells; a piece is the convex hull of the solid inside its cell, computed exactly from the mesh
-// triangles clipped to the cell (Sutherland–Hodgman) plus the cell's vertices that lie inside
-// the solid. Pieces lie in disjoint cells, so their union's volume is the sum of their hull
-// volumes, and that union contains the solid: the decomposition never leaves part of the object
-// out, it only over-fills concave regions. The solid's volume inside a cell is exact too
-// (divergence theorem over the clipped surface and one cap per facet; see solid_volume in the
-// .cpp). Greedy refinement: each piece knows its best cut, the candidate plane that minimises
-// the two halves' hull volumes among axis-aligned planes across the hull and, with
-// `oblique_cuts`, planes through the deepest points of its concavities (the surface points
-// farthest inside the hull), at several angles about the direction to the hull; the piece whose
-// hull over-fills its solid the most is cut next, until the excess is at most
-// `max_volume_error` × the mesh volume or `max_pieces` is reached.
+// Method (pickplan's own, exact hulls, no voxels): the solid is cut by planes of any
+// orientation into convex cells; a piece is the convex hull of the solid inside its cell,
+// computed exactly from the mesh triangles clipped to the cell (Sutherland–Hodgman against each
+// of its half-spaces) plus the cell's vertices that lie inside the solid. Pieces lie in
+// disjoint cells, so their union's volume is the sum of their hull volumes, and that union
+// contains the solid: the decomposition never leaves part of the object out, it only over-fills
+// concave regions. The solid's volume inside a cell is exact too (divergence theorem over the
+// clipped surface and one cap polygon per facet; see solid_volume in the .cpp).
+//
+// Greedy refinement: each piece knows its best cut, the candidate plane that minimises the two
+// halves' hull volumes, among axis-aligned planes across its hull and, with `oblique_cuts`, the
+// planes of the faces at its reflex edges and planes through its deepest concavity points (the
+// surface points farthest inside the hull along their normal, e.g. the middle of a hole's wall
+// or a tooth gap's root) at several angles about the surface normal, refined by a few rounds of
+// small shifts and tilts. A cut that gains little by volume (a hole cut in half still fills both
+// hulls) gives way to the oblique cut leaving the shallowest concavity in its halves. The piece
+// whose cut gains the most is cut next, until the excess is at most `max_volume_error` × the
+// mesh volume, or `max_pieces` are reached with the excess at most `acceptable_volume_error`,
+// or `hard_max_pieces` are reached.
 #include <string>
 #include <vector>
 
@@ -32,8 +38,8 @@ struct ConvexDecompositionSettings {
   int hard_max_pieces = 128;
   /// Candidate axis-aligned cut planes per axis, evenly spaced across a piece's hull.
   int cuts_per_axis = 7;
-  /// Also try planes through the deepest concavity points (any orientation); false: axis-aligned
-  /// cuts only (cells are then boxes).
+  /// Also try oblique planes (face planes at reflex edges, planes through concavity points,
+  /// refinement); false: axis-aligned cuts only (cells are then boxes).
   bool oblique_cuts = true;
   /// Budget in seconds for the whole decomposition (the best result so far is returned, with
   /// `budget_exhausted` set, when it runs out). Non-positive: unlimited.

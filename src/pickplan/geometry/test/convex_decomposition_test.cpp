@@ -162,7 +162,11 @@ TEST(ConvexDecomposition, ObliqueLShapeSplitsAlongItsOwnFaces) {
   expect_exact_volumes(cd);
   expect_disjoint_cells(mesh, cd, 2000);
   two.oblique_cuts = false;
-  EXPECT_GT(convex_decomposition(mesh, two).volume_error, 0.002);  // 0.4 %: a corner left over
+  const auto axis = convex_decomposition(mesh, two);
+  EXPECT_GT(axis.volume_error, 0.002);  // 0.4 %: a corner left over
+  for (const auto& cell : axis.cells) {
+    for (const auto& h : cell) EXPECT_NEAR(h.normal.cwiseAbs().maxCoeff(), 1.0, 1e-15);
+  }
 }
 
 struct Part {
