@@ -1,6 +1,7 @@
 // Convex decomposition (geometry::convex_decomposition, default settings, no disk cache) of the
-// shipped and shared parts: pieces, volume error and time, beside the axis-aligned-only variant
-// (oblique_cuts = false) measured in the same run as the baseline.
+// shipped and shared parts as the parts scenario uses them (the CGAL parts scaled to 60 mm):
+// pieces, volume error and time, beside the axis-aligned-only variant (oblique_cuts = false)
+// measured in the same run as the baseline. 3DBenchy runs into the default 30 s budget.
 //   ./build/release/bench/bench_convex
 // Counters: pieces, err_pct (volume error, %), s (seconds); axis_pieces, axis_err_pct, axis_s
 // for the baseline; s_ratio = s / axis_s.
@@ -18,14 +19,18 @@ using namespace pickplan::geometry;
 const std::filesystem::path kSource = PICKPLAN_SOURCE_DIR;
 const std::filesystem::path kData = PICKPLAN_SHARED_DATA;
 
-void decompose(benchmark::State& state, const std::filesystem::path& file, LengthUnit unit) {
+/// `size` > 0: scaled to that largest extent (m), as bench/scenarios/fdm_unloading_parts.yaml
+/// uses the CGAL parts.
+void decompose(benchmark::State& state, const std::filesystem::path& file, LengthUnit unit,
+               double size = 0) {
   if (!std::filesystem::exists(file)) {
     state.SkipWithError(("missing " + file.string()).c_str());
     return;
   }
   MeshLoadSettings ls;
   ls.unit = unit;
-  const TriangleMesh mesh = load_mesh(file, ls).mesh;
+  TriangleMesh mesh = load_mesh(file, ls).mesh;
+  if (size > 0) mesh = mesh.scaled(size / mesh.bounds().extent().maxCoeff());
   ConvexDecompositionSettings s;
   s.use_cache = false;
   ConvexDecompositionSettings axis = s;
@@ -47,7 +52,8 @@ void decompose(benchmark::State& state, const std::filesystem::path& file, Lengt
 }
 
 void cgal(benchmark::State& state, const char* name) {
-  decompose(state, kData / "objects/cgal" / (std::string(name) + ".off"), LengthUnit::kMetre);
+  decompose(state, kData / "objects/cgal" / (std::string(name) + ".off"), LengthUnit::kMetre,
+            0.06);
 }
 
 void BM_Bracket(benchmark::State& s) {

@@ -329,8 +329,8 @@ class Decomposer {
   /// p's best cut among: axis-aligned planes evenly spaced across its hull and, with oblique
   /// cuts, the planes of the faces at its reflex edges and planes through its concavity points
   /// (see below); the best one refined, and replaced when it is stuck. A piece of more than
-  /// kProxyPolygons polygons tries fewer (two concavity points, a third of the face planes, one
-  /// round of refinement).
+  /// kProxyPolygons polygons tries the axis-aligned cuts and the planes through its deepest
+  /// concavity point only, unrefined.
   void find_cut(Piece& p) {
     const int per_axis = s_.cuts_per_axis;
     const bool large = p.surface.size() > kProxyPolygons;
@@ -345,14 +345,15 @@ class Decomposer {
     }
     const std::size_t first_oblique = candidates_.size();
     if (s_.oblique_cuts) {
-      add_face_planes(p, large ? kFacePlanes / 3 : kFacePlanes);
+      add_face_planes(p, large ? 0 : kFacePlanes);
       sample_surface(p);
       const std::vector<Concavity> deep = concavities(p);
-      for (std::size_t i = 0; i < deep.size() && i < (large ? 2u : deep.size()); ++i) {
+      for (std::size_t i = 0; i < deep.size() && i < (large ? 1u : deep.size()); ++i) {
         const Concavity& c = deep[i];
-        // Planes holding the surface normal, the first one also the nearest hull facet's
-        // normal (across a hole's wall or a gear's tooth gap, through the part's axis), and
-        // the plane across the normal (a tooth's root off the hub).
+        // Planes holding the surface normal at kConcavityAngles angles about it, from the one
+        // parallel to the nearest hull facet (a quarter turn on: the plane through a hole's or
+        // a gear's axis, across the hole or the tooth gap), and the plane across the normal (a
+        // tooth's root off the hub).
         Vec3 u = c.to_hull - c.to_hull.dot(c.normal) * c.normal;
         if (u.norm() < 0.1) {
           int least = 0;
@@ -376,7 +377,7 @@ class Decomposer {
       if (v < best) best = v, p.cut = cut, p.has_cut = true;
     }
     if (!p.has_cut) return;
-    if (s_.oblique_cuts) refine(p, best, large ? 1 : kRefineRounds);
+    if (s_.oblique_cuts) refine(p, best, large ? 0 : kRefineRounds);
     p.split = best;
     // A cut that gains little by volume (a hole or a gear's gaps cut in half still fill both
     // hulls) is replaced by the oblique cut that leaves the shallowest concavity in its halves.
