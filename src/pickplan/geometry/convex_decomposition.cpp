@@ -42,6 +42,9 @@ double orient(const Vec3& p, const Vec3& q, const Vec3& r, const Vec3& s) {
 /// Candidate cuts are evaluated on at most this many polygons of a piece (every k-th one), the
 /// chosen cut on all of them.
 constexpr std::size_t kProxyPolygons = 1500;
+/// A piece of more than this many polygons tries the axis-aligned cuts and the planes through
+/// its deepest concavity point only, unrefined.
+constexpr std::size_t kFullSearchPolygons = 600;
 /// Concavity depths are measured at the vertices, edge midpoints and centroids of at most this
 /// many polygons of a piece (every k-th one).
 constexpr std::size_t kSamplePolygons = 1000;
@@ -328,12 +331,11 @@ class Decomposer {
 
   /// p's best cut among: axis-aligned planes evenly spaced across its hull and, with oblique
   /// cuts, the planes of the faces at its reflex edges and planes through its concavity points
-  /// (see below); the best one refined, and replaced when it is stuck. A piece of more than
-  /// kProxyPolygons polygons tries the axis-aligned cuts and the planes through its deepest
-  /// concavity point only, unrefined.
+  /// (see below); the best one refined, and replaced when it is stuck (fewer for a piece of
+  /// more than kFullSearchPolygons polygons).
   void find_cut(Piece& p) {
     const int per_axis = s_.cuts_per_axis;
-    const bool large = p.surface.size() > kProxyPolygons;
+    const bool large = p.surface.size() > kFullSearchPolygons;
     candidates_.clear();
     const Aabb span = p.hull.bounds();
     for (int axis = 0; axis < 3; ++axis) {
