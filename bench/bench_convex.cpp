@@ -52,8 +52,7 @@ void decompose(benchmark::State& state, const std::filesystem::path& file, Lengt
 }
 
 void cgal(benchmark::State& state, const char* name) {
-  decompose(state, kData / "objects/cgal" / (std::string(name) + ".off"), LengthUnit::kMetre,
-            0.06);
+  decompose(state, kData / "objects/cgal" / (std::string(name) + ".off"), LengthUnit::kMetre, 0.06);
 }
 
 void BM_Bracket(benchmark::State& s) {

@@ -4,9 +4,9 @@
 #include <array>
 #include <cmath>
 #include <filesystem>
-#include <optional>
 #include <limits>
 #include <numbers>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <unordered_map>
@@ -69,8 +69,8 @@ struct Piece {
   double volume = 0;  ///< of the hull
   double solid = 0;   ///< of the solid in the cell
   bool has_cut = false;
-  double split = 0;   ///< Σ of the halves' hull volumes along the best cut
-  CellPlane cut;      ///< the best cut: one half n·x ≤ d, the other the rest
+  double split = 0;  ///< Σ of the halves' hull volumes along the best cut
+  CellPlane cut;     ///< the best cut: one half n·x ≤ d, the other the rest
 };
 
 /// A concavity point: the surface normal there, how deep inside the hull along it and the
@@ -100,8 +100,8 @@ std::vector<double> reflex_weights(const TriangleMesh& mesh) {
       const Vec3& b = mesh.vertices()[t[(k + 1) % 3]];
       const Vec3& opposite = mesh.vertices()[t[(k + 2) % 3]];
       if (mesh.face_normal(g).dot(opposite - a) <= 0) continue;  // convex or flat
-      const double angle = std::acos(std::clamp(mesh.face_normal(f).dot(mesh.face_normal(g)),
-                                                -1.0, 1.0));
+      const double angle =
+          std::acos(std::clamp(mesh.face_normal(f).dot(mesh.face_normal(g)), -1.0, 1.0));
       const double weight = (b - a).norm() * angle;
       w[f] += weight, w[g] += weight;
     }
@@ -112,8 +112,13 @@ std::vector<double> reflex_weights(const TriangleMesh& mesh) {
 class Decomposer {
  public:
   Decomposer(const TriangleMesh& mesh, const ConvexDecompositionSettings& s, double scale)
-      : mesh_(mesh), bvh_(mesh), s_(s), deadline_(s.budget_s), eps_(1e-11 * scale),
-        jitter_(3.7e-7 * scale), reflex_(reflex_weights(mesh)) {}
+      : mesh_(mesh),
+        bvh_(mesh),
+        s_(s),
+        deadline_(s.budget_s),
+        eps_(1e-11 * scale),
+        jitter_(3.7e-7 * scale),
+        reflex_(s.oblique_cuts ? reflex_weights(mesh) : std::vector<double>{}) {}
 
   bool expired() const { return deadline_.expired(); }
 
@@ -243,8 +248,8 @@ class Decomposer {
 
   /// Depth of a surface point x (outward normal `normal`) in a hull (facet normals fn, offsets
   /// fd): the distance along the normal to the hull's boundary; also the nearest facet's normal.
-  static double depth_in(const std::vector<Vec3>& fn, const std::vector<double>& fd,
-                         const Vec3& x, const Vec3& normal, Vec3* nearest_normal = nullptr) {
+  static double depth_in(const std::vector<Vec3>& fn, const std::vector<double>& fd, const Vec3& x,
+                         const Vec3& normal, Vec3* nearest_normal = nullptr) {
     double depth = std::numeric_limits<double>::infinity();
     double nearest = depth;
     for (std::size_t f = 0; f < fn.size(); ++f) {
@@ -340,8 +345,8 @@ class Decomposer {
     const Aabb span = p.hull.bounds();
     for (int axis = 0; axis < 3; ++axis) {
       for (int i = 1; i <= per_axis; ++i) {
-        const double at = span.min[axis] + (span.max[axis] - span.min[axis]) * i /
-                                               static_cast<double>(per_axis + 1);
+        const double at = span.min[axis] +
+                          (span.max[axis] - span.min[axis]) * i / static_cast<double>(per_axis + 1);
         candidates_.push_back({Vec3::Unit(axis), at + jitter_, -1});
       }
     }
@@ -408,7 +413,8 @@ class Decomposer {
         const double sign = k ? -1.0 : 1.0;
         tries[k] = {c.n, c.d + sign * step, -1};
         for (int a = 0; a < 2; ++a) {
-          const Vec3 n = (std::cos(angle) * c.n + sign * std::sin(angle) * (a ? v : u)).normalized();
+          const Vec3 n =
+              (std::cos(angle) * c.n + sign * std::sin(angle) * (a ? v : u)).normalized();
           tries[2 + 2 * a + k] = {n, n.dot(at), -1};
         }
       }
@@ -478,8 +484,7 @@ class Decomposer {
     for (std::size_t f = 0; f < nf; ++f) {
       const CellPlane& pl = cell.planes[f];
       const auto& on0 = cell.on[0];
-      weight[f] = std::find(on0.begin(), on0.end(), pl.id) != on0.end() ? 0.0
-                                                                        : pl.d - pl.n.dot(c);
+      weight[f] = std::find(on0.begin(), on0.end(), pl.id) != on0.end() ? 0.0 : pl.d - pl.n.dot(c);
       for (std::size_t i = 0; i < cell.vertices.size(); ++i) {
         const auto& on = cell.on[i];
         if (std::find(on.begin(), on.end(), pl.id) != on.end()) {
@@ -547,8 +552,8 @@ ConvexDecomposition compute(const TriangleMesh& mesh, const ConvexDecompositionS
         "convex_decomposition: the mesh has non-finite coordinates; repair it first "
         "(pickplan mesh repair)");
   }
-  if (settings.max_pieces < 1 || settings.cuts_per_axis < 1 ||
-      !(settings.max_volume_error >= 0) || !(settings.acceptable_volume_error >= 0)) {
+  if (settings.max_pieces < 1 || settings.cuts_per_axis < 1 || !(settings.max_volume_error >= 0) ||
+      !(settings.acceptable_volume_error >= 0)) {
     throw InputError(
         "convex_decomposition: max_pieces and cuts_per_axis must be ≥ 1 and "
         "max_volume_error and acceptable_volume_error ≥ 0");

@@ -50,10 +50,10 @@ inline PlaneTags common_tags(const PlaneTags& a, const PlaneTags& b) {
 }
 
 struct Cell {
-  std::vector<CellPlane> planes;          ///< facets only (planes touching < 3 vertices are dropped)
+  std::vector<CellPlane> planes;  ///< facets only (planes touching < 3 vertices are dropped)
   std::vector<Vec3> vertices;
-  std::vector<std::vector<int>> on;       ///< per vertex: the ids of the planes through it, sorted
-  std::vector<char> inside;               ///< per vertex: inside the solid
+  std::vector<std::vector<int>> on;  ///< per vertex: the ids of the planes through it, sorted
+  std::vector<char> inside;          ///< per vertex: inside the solid
 
   Aabb bounds() const;
   /// The index in `planes` of plane `id`, or -1.
