@@ -19,6 +19,7 @@
 #include "pickplan/motion/detail/joint_space.hpp"
 #include "pickplan/motion/detail/kd_tree.hpp"
 #include "pickplan/motion/detail/ik_goals.hpp"
+#include "pickplan/geometry/sampling.hpp"
 #include "pickplan/motion/constraint.hpp"
 #include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/detail/planners.hpp"
@@ -318,6 +319,7 @@ class RrtConnect final : public MotionPlanner {
     robot::RobotData data;
     robot::Pose object_inv;
     robot::Vec3 center;  // the object's centre of mass, object frame
+    std::vector<geometry::SurfaceSample> surface;  // points to aim hypotheses at
   };
 
   void plan_to_grasps(const PlanningContext& ctx, const MotionRequest& req,
@@ -330,7 +332,8 @@ class RrtConnect final : public MotionPlanner {
                      {},
                      robot::RobotData(*ctx.model),
                      t.object_pose.inverse(),
-                     t.object->info.center_of_mass};
+                     t.object->info.center_of_mass,
+                     geometry::sample_surface(t.object->mesh, 512, 1)};
     gs.goal_req.start = req.start;
     gs.goal_req.active_joints = req.active_joints;
     gs.goal_req.pose_goals.link = t.tcp_link;
@@ -379,7 +382,16 @@ class RrtConnect final : public MotionPlanner {
     const double cz = 1 - rng.uniform() * (1 - cos_max), sz = std::sqrt(std::max(0.0, 1 - cz * cz));
     const double phi = rng.uniform(-M_PI, M_PI);
     const robot::Vec3 u = look.unitOrthogonal(), v = look.cross(u);
-    const robot::Vec3 dir = (cz * look + sz * (std::cos(phi) * u + std::sin(phi) * v)).normalized();
+    robot::Vec3 dir = (cz * look + sz * (std::cos(phi) * u + std::sin(phi) * v)).normalized();
+    // Mostly toward a random point of the surface within the cone: a small or far object is
+    // hit (a direction drawn in the cone alone would mostly miss it).
+    for (int k = 0; k < 4 && !G.surface.empty(); ++k) {
+      const auto& p = G.surface[rng.uniform_int(G.surface.size())];
+      const robot::Vec3 to = p.point - x;
+      if (to.norm() < 1e-9 || to.normalized().dot(look) < cos_max) continue;
+      dir = to.normalized();
+      break;
+    }
     geometry::Ray ray;
     ray.origin = x;
     ray.dir = dir;
