@@ -16,7 +16,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kSrc = PICKPLAN_SOURCE_DIR;
 const std::string kBracket = quote(kSrc / "data/objects/bracket.stl");
 
 Eigen::Isometry3d pose_of(const json& p) {

@@ -18,7 +18,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kSrc = PICKPLAN_SOURCE_DIR;
 
 struct Entry {
   std::string pattern;  // "." | "a.b[]" | "*.suffix"

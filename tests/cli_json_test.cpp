@@ -14,7 +14,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kSrc = PICKPLAN_SOURCE_DIR;
 const std::string kBracket = quote(kSrc / "data/objects/bracket.stl");
 const std::vector<std::string> kFrankaLinks = {"hand", "left_finger", "right_finger"};
 

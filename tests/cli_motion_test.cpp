@@ -18,12 +18,8 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kSrc = PICKPLAN_SOURCE_DIR;
 
-std::string robot_args() {
-  return "--robot " + quote(kSrc / "data/robots/panda/panda.urdf") + " --srdf " +
-         quote(kSrc / "data/robots/panda/panda.srdf");
-}
+std::string robot_args() { return panda_args(); }
 std::string demo_args() {
   return robot_args() + " --scene " + quote(kSrc / "data/scenes/panda_table.yaml") +
          " --request " + quote(kSrc / "data/scenes/panda_table_request.yaml");

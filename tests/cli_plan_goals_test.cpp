@@ -15,12 +15,9 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kSrc = PICKPLAN_SOURCE_DIR;
 
 std::string robot_args() {
-  return "--robot " + quote(kSrc / "data/robots/panda/panda.urdf") + " --srdf " +
-         quote(kSrc / "data/robots/panda/panda.srdf") + " --scene " +
-         quote(kSrc / "data/scenes/panda_table.yaml");
+  return panda_args() + " --scene " + quote(kSrc / "data/scenes/panda_table.yaml");
 }
 
 const char* kStart =

@@ -16,7 +16,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-const fs::path kSrc = PICKPLAN_SOURCE_DIR;
 const std::string kPanda = quote(kSrc / "data/robots/panda/panda.urdf");
 
 void expect_bad_input(const std::string& args, const std::string& part) {

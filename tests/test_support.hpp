@@ -35,6 +35,13 @@ inline std::string input_error_of(const std::function<void()>& f) {
 /// ../shared/data. When it is missing the calling test is skipped — or fails when CI=true,
 /// so a CI run can never pass by skipping the real-data suite.
 inline std::filesystem::path shared_data() { return PICKPLAN_SHARED_DATA; }
+/// The project's source folder (data/ holds the shipped models).
+inline const std::filesystem::path kSrc = PICKPLAN_SOURCE_DIR;
+/// `--robot URDF --srdf SRDF` of the shipped Panda.
+inline std::string panda_args() {
+  return "--robot '" + (kSrc / "data/robots/panda/panda.urdf").string() + "' --srdf '" +
+         (kSrc / "data/robots/panda/panda.srdf").string() + "'";
+}
 
 #define PICKPLAN_REQUIRE_SHARED_DATA()                                                            \
   do {                                                                                            \
