@@ -162,8 +162,28 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
       "grasp eval " + bracket + " --hand franka_hand --pose '0.002 0.015 0 1 0 0 0' --json";
   const std::string plan =
       "grasps plan " + bracket + " --hand franka_hand --planner antipodal --n 3 --seed 1 --json";
+  // pickplan plan: a joint goal, a grasp set (IK-RRT), Grasp-RRT, and a budget that runs out.
+  const std::string panda = panda_args() + " --scene " + quote(kSrc / "data/scenes/panda_table.yaml");
+  const std::string joint_request = quote(kSrc / "data/scenes/panda_table_request.yaml");
+  const auto start = d.path / "start.yaml";
+  std::ofstream(start) << "group_name: arm\nstart_state:\n  joint_state:\n    name: [panda_joint1, "
+                          "panda_joint2, panda_joint3, panda_joint4, panda_joint5, panda_joint6, "
+                          "panda_joint7, panda_finger_joint1]\n    position: [-0.6, 0.3, 0.0, "
+                          "-2.0, 0.0, 2.3, 0.785, 0.04]\n";
+  const auto grasp_file = d.path / "grasps.json";
+  std::ofstream(grasp_file) << run_cli("grasps plan " + bracket +
+                                       " --hand franka_hand --planner medial-grid --n 20 --json")
+                                   .out;
+  const std::string hand_object = " --hand franka_hand --palm-link panda_hand --object " + bracket +
+                                  " --object-pose '0.45 0.3 0.2 0 0 0 1' --json";
   // In order: later runs use the database the earlier ones wrote.
   const std::vector<std::pair<std::string, std::vector<CliRun>>> outputs = {
+      {"plan",
+       {{"plan " + panda + " --request " + joint_request + " --json"},
+        {"plan " + panda + " --request " + quote(start) + " --planner ikrrt --grasps " +
+         quote(grasp_file) + hand_object},
+        {"plan " + panda + " --request " + quote(start) + " --planner grasp-rrt" + hand_object},
+        {"plan " + panda + " --request " + joint_request + " --budget 0.000001 --json", 1}}},
       {"mesh info", {{"mesh info " + bracket + " --json"}}},
       {"hand list", {{"hand list --json"}}},
       {"robot check",
