@@ -288,61 +288,36 @@ MotionResult MotionPlanner::plan_checked(const PlanningContext& ctx, const Motio
   valid.start = req.start;
   valid.active_joints = req.active_joints;
   valid.path_constraint = req.path_constraint;
+  // Joint goals: the free ones (goal_map: each one's index in the request). Pose goals: as they
+  // are for a planner that samples them, else their free IK solutions as joint goals (goal_map:
+  // each one's pose). A grasp target: as it is.
   std::vector<int> goal_map;
+  const Deadline deadline(std::max(1e-9, settings.budget_s - watch.seconds()));
   if (req.grasp_target) {
     valid.grasp_target = req.grasp_target;
-    PlannerSettings s = settings;
-    s.budget_s = std::max(1e-9, settings.budget_s - watch.seconds());
-    do_plan(ctx, valid, s, r);
-    r.seed = settings.seed;
-    r.stats.total_s = watch.seconds();
-    return r;
-  }
-  if (!req.pose_goals.empty()) {
-    PlannerSettings s = settings;
-    const Deadline deadline(std::max(1e-9, settings.budget_s - watch.seconds()));
-    if (samples_pose_goals()) {
-      valid.pose_goals = req.pose_goals;
-    } else {
-      PlanStatus st = PlanStatus::kSolved;
-      PlanStats ik_stats;
-      if (auto p = solve_pose_goals(ctx, req, settings, deadline, valid, goal_map, ik_stats, st);
-          !p.empty()) {
-        r.stats = ik_stats;
-        return finish(st, p);
+  } else if (!req.pose_goals.empty() && samples_pose_goals()) {
+    valid.pose_goals = req.pose_goals;
+  } else if (!req.pose_goals.empty()) {
+    PlanStatus st = PlanStatus::kSolved;
+    if (auto p = solve_pose_goals(ctx, req, settings, deadline, valid, goal_map, r.stats, st);
+        !p.empty())
+      return finish(st, p);
+  } else {
+    for (std::size_t g = 0; g < req.goals.size(); ++g)
+      if (!state_collides(ctx, req.goals[g])) {
+        valid.goals.push_back(req.goals[g]);
+        goal_map.push_back(static_cast<int>(g));
       }
-      s.budget_s = std::max(1e-9, deadline.remaining_s());
-      do_plan(ctx, valid, s, r);
-      if (r.goal_index >= 0) r.goal_index = goal_map[r.goal_index];
-      r.stats.ik_calls = ik_stats.ik_calls;
-      r.stats.ik_solutions = ik_stats.ik_solutions;
-      r.stats.ik_goals = ik_stats.ik_goals;
-      r.stats.ik_s = ik_stats.ik_s;
-      r.stats.analytic_ik = ik_stats.analytic_ik;
-      r.seed = settings.seed;
-      r.stats.total_s = watch.seconds();
-      return r;
-    }
-    s.budget_s = std::max(1e-9, deadline.remaining_s());
-    do_plan(ctx, valid, s, r);
-    r.seed = settings.seed;
-    r.stats.total_s = watch.seconds();
-    return r;
+    if (valid.goals.empty())
+      return finish(PlanStatus::kInvalidGoal,
+                    req.goals.size() == 1 ? "the goal configuration is in collision" +
+                                                collision_detail(ctx, req.goals[0])
+                                          : "every goal configuration is in collision");
   }
-  for (std::size_t g = 0; g < req.goals.size(); ++g)
-    if (!state_collides(ctx, req.goals[g])) {
-      valid.goals.push_back(req.goals[g]);
-      goal_map.push_back(static_cast<int>(g));
-    }
-  if (valid.goals.empty())
-    return finish(PlanStatus::kInvalidGoal,
-                  req.goals.size() == 1
-                      ? "the goal configuration is in collision" + collision_detail(ctx, req.goals[0])
-                      : "every goal configuration is in collision");
   PlannerSettings s = settings;
-  s.budget_s = std::max(1e-9, settings.budget_s - watch.seconds());
+  s.budget_s = std::max(1e-9, deadline.remaining_s());
   do_plan(ctx, valid, s, r);
-  if (r.goal_index >= 0) r.goal_index = goal_map[r.goal_index];
+  if (r.goal_index >= 0 && !goal_map.empty()) r.goal_index = goal_map[r.goal_index];
   r.seed = settings.seed;
   r.stats.total_s = watch.seconds();
   return r;
