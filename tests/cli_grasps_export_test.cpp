@@ -107,11 +107,7 @@ TEST(CliGraspsExport, HandWithoutMountExportsItsPalmLinkAndSaysSo) {
 
 TEST(CliGraspsExport, BadMountInAHandFileNamesTheKey) {
   ScopedTempDir d;
-  fs::copy_file(kSrc / "data/hands/franka_hand/franka_hand.urdf", d.path / "franka_hand.urdf");
-  const std::string good =
-      "name: h\nurdf: franka_hand.urdf\ntcp: {parent: hand, position: {x: 0, y: 0, z: 0.1}}\n"
-      "closing:\n  - {joint: finger_joint1, direction: -1}\n"
-      "preshapes:\n  open: {finger_joint1: 0.04}\nmax_aperture: 0.08\n";
+  const std::string good = minimal_hand_yaml(d.path);
   const auto yaml = d.path / "h.yaml";
   for (const auto& [text, part] : std::vector<std::pair<std::string, std::string>>{
            {"mount: {parent_lnk: x}\n",

@@ -37,6 +37,16 @@ inline std::string input_error_of(const std::function<void()>& f) {
 inline std::filesystem::path shared_data() { return PICKPLAN_SHARED_DATA; }
 /// The project's source folder (data/ holds the shipped models).
 inline const std::filesystem::path kSrc = PICKPLAN_SOURCE_DIR;
+/// A minimal parallel-jaw hand file's text, for tests that vary it: its URDF (the shipped
+/// Franka hand's) is copied into `dir`, where the YAML must be written.
+inline std::string minimal_hand_yaml(const std::filesystem::path& dir) {
+  std::filesystem::copy_file(kSrc / "data/hands/franka_hand/franka_hand.urdf", dir / "franka_hand.urdf",
+                             std::filesystem::copy_options::overwrite_existing);
+  return "name: h\nurdf: franka_hand.urdf\ntcp: {parent: hand, position: {x: 0, y: 0, z: 0.1}}\n"
+         "closing:\n  - {joint: finger_joint1, direction: -1}\n"
+         "preshapes:\n  open: {finger_joint1: 0.04}\nmax_aperture: 0.08\n";
+}
+
 /// `--robot URDF --srdf SRDF` of the shipped Panda.
 inline std::string panda_args() {
   return "--robot '" + (kSrc / "data/robots/panda/panda.urdf").string() + "' --srdf '" +
