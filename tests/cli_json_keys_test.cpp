@@ -22,6 +22,7 @@ using nlohmann::json;
 struct Entry {
   std::string pattern;  // "." | "a.b[]" | "*.suffix"
   std::set<std::string> keys;
+  std::set<std::string> optional;  // KEY? (printed only in a case the runs here do not reach)
   bool free = false;  // PATH: * (keys depend on the data)
   std::string where;  // file:line
   bool matched = false;
@@ -87,7 +88,15 @@ std::map<std::string, Documented> documented_outputs() {
             e.pattern = p;
             e.where = f.path().filename().string() + ":" + std::to_string(ln);
             e.free = keys.size() == 1 && keys[0] == "*";
-            if (!e.free) e.keys.insert(keys.begin(), keys.end());
+            for (const auto& k : keys) {
+              if (e.free) break;
+              if (k.size() > 1 && k.back() == '?') {
+                e.keys.insert(k.substr(0, k.size() - 1));
+                e.optional.insert(k.substr(0, k.size() - 1));
+              } else {
+                e.keys.insert(k);
+              }
+            }
             d.entries.push_back(e);
           }
         }
@@ -151,8 +160,9 @@ void check(const json& j, const std::string& path, Documented& d, const std::str
 
 struct CliRun {
   std::string args;
-  int exit_code = 0;
+  int exit_code = 0;  // kZeroOrOne: 0 or 1 (a result either way, e.g. a grasp that may drop)
 };
+constexpr int kZeroOrOne = -1;
 
 TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
   ScopedTempDir d;
@@ -183,8 +193,25 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
         {"plan " + panda + " --request " + quote(start) + " --planner ikrrt --grasps " +
          quote(grasp_file) + hand_object},
         {"plan " + panda + " --request " + quote(start) + " --planner grasp-rrt" + hand_object},
-        {"plan " + panda + " --request " + joint_request + " --budget 0.000001 --json", 1}}},
+        // The object 5 m away: no IK solution, a status with its message.
+        {"plan " + panda + " --request " + quote(start) + " --planner ikrrt --grasps " +
+             quote(grasp_file) + " --hand franka_hand --palm-link panda_hand --object " + bracket +
+             " --object-pose '5 0 0.2 0 0 0 1' --json",
+         1}}},
+      {"timeout",
+       {{"plan " + panda + " --request " + joint_request + " --budget 0.000001 --json", 1},
+        {plan + " --budget 0.000001", 1}}},
       {"mesh info", {{"mesh info " + bracket + " --json"}}},
+      {"mesh repair", {{"mesh repair " + bracket + " " + quote(d.path / "r.stl") + " --json"}}},
+      {"sim grasp",
+       {{"sim grasp " + bracket + " --hand franka_hand --grasps " + quote(grasp_file) +
+             " --index 0 --mass 0.02 --json",
+         kZeroOrOne}}},
+      {"pick", {{"pick " + quote(kSrc / "data/scenarios/panda_table_pick.yaml") + " --seed 2 --json"}}},
+      {"bench pick",
+       {{"bench pick " + quote(far_pick_scenario(d.path)) +
+             " --runs 1 --budget 3 --check-grasps 5 --json",
+         1}}},
       {"hand list", {{"hand list --json"}}},
       {"robot check",
        {{"robot check " + quote(kSrc / "data/robots/panda/panda.urdf") + " --srdf " +
@@ -213,7 +240,10 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
     }
     for (const auto& r : runs) {
       const auto res = run_cli(r.args);
-      EXPECT_EQ(res.exit_code, r.exit_code) << r.args << "\n" << res.err;
+      if (r.exit_code == kZeroOrOne)
+        EXPECT_TRUE(res.exit_code == 0 || res.exit_code == 1) << r.args << "\n" << res.err;
+      else
+        EXPECT_EQ(res.exit_code, r.exit_code) << r.args << "\n" << res.err;
       json j;
       try {
         j = json::parse(res.out);
@@ -227,7 +257,7 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
       EXPECT_TRUE(e.matched) << name << ": '" << e.pattern << "' (" << e.where
                              << ") is documented but no run printed it";
       for (const auto& k : e.keys) {
-        EXPECT_TRUE(e.seen.contains(k) || !e.matched)
+        EXPECT_TRUE(e.seen.contains(k) || e.optional.contains(k) || !e.matched)
             << name << ": key '" << k << "' at '" << e.pattern << "' (" << e.where
             << ") is documented but no run printed it";
       }

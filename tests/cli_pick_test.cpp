@@ -75,22 +75,8 @@ TEST(CliBenchPick, FrontCellsPrintEspAndErt) {
 }
 
 TEST(CliBenchPick, PartOutOfReachIsInfeasibleByTheExhaustiveCheck) {
-  // The Panda scenario with its table and the part 2.5 m away.
-  std::ifstream in(fs::path(PICKPLAN_SOURCE_DIR) / "data/scenarios/panda_table_pick.yaml");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string text = ss.str();
-  const std::string data = (fs::path(PICKPLAN_SOURCE_DIR) / "data").string() + "/";
-  for (std::string::size_type at; (at = text.find("../")) != std::string::npos;) text.replace(at, 3, data);
-  for (const auto& [from, to] : {std::pair<std::string, std::string>{"x: 0.6, y: 0", "x: 2.5, y: 0"},
-                                 {"x: 0.5, y: 0.1", "x: 2.5, y: 0.1"}}) {
-    const auto at = text.find(from);
-    ASSERT_NE(at, std::string::npos) << from;
-    text.replace(at, from.size(), to);
-  }
   ScopedTempDir d;
-  const auto scenario = d.path / "far.yaml";
-  std::ofstream(scenario) << text;
+  const auto scenario = far_pick_scenario(d.path);
   const auto r = run_cli("bench pick " + quote(scenario) +
                          " --runs 1 --budget 3 --check-grasps 5 --json");
   ASSERT_EQ(r.exit_code, 1) << r.err;

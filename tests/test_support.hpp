@@ -13,9 +13,12 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <functional>
+#include <sstream>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
 #include "pickplan/core/error.hpp"
@@ -119,15 +122,12 @@ struct CapturedOutput {
   std::filesystem::path out_path, err_path;
 };
 
-/// Runs the pickplan CLI with `args` (a shell-quoted string), capturing stdout and stderr.
-/// `prefix` goes before the program (e.g. a command that runs it as another user). Safe to
+/// Runs a shell command line, capturing stdout and stderr (stdin from /dev/null). Safe to
 /// call from several threads at once.
-inline CommandResult run_cli(const std::string& args, const std::string& prefix = "") {
+inline CommandResult run_shell(const std::string& command) {
   const CapturedOutput files;
-  const auto& out_path = files.out_path;
-  const auto& err_path = files.err_path;
-  const std::string cmd = prefix + std::string(" '") + PICKPLAN_CLI + "' " + args + " >'" +
-                          out_path.string() + "' 2>'" + err_path.string() + "' </dev/null";
+  const std::string cmd = command + " >'" + files.out_path.string() + "' 2>'" +
+                          files.err_path.string() + "' </dev/null";
   const int status = std::system(cmd.c_str());
   CommandResult r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
@@ -135,7 +135,34 @@ inline CommandResult run_cli(const std::string& args, const std::string& prefix 
   return r;
 }
 
+/// Runs the pickplan CLI with `args` (a shell-quoted string), capturing stdout and stderr.
+/// `prefix` goes before the program (e.g. a command that runs it as another user).
+inline CommandResult run_cli(const std::string& args, const std::string& prefix = "") {
+  return run_shell(prefix + std::string(" '") + PICKPLAN_CLI + "' " + args);
+}
+
 inline std::string quote(const std::filesystem::path& p) { return "'" + p.string() + "'"; }
+
+/// The shipped Panda-on-a-table pick scenario with the part 2.5 m away (out of reach), written
+/// into `dir`; its path.
+inline std::filesystem::path far_pick_scenario(const std::filesystem::path& dir) {
+  std::ifstream in(kSrc / "data/scenarios/panda_table_pick.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string text = ss.str();
+  const std::string data = (kSrc / "data").string() + "/";
+  for (std::string::size_type at; (at = text.find("../")) != std::string::npos;)
+    text.replace(at, 3, data);
+  for (const auto& [from, to] : {std::pair<std::string, std::string>{"x: 0.6, y: 0", "x: 2.5, y: 0"},
+                                 {"x: 0.5, y: 0.1", "x: 2.5, y: 0.1"}}) {
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+  }
+  const auto path = dir / "far.yaml";
+  std::ofstream(path) << text;
+  return path;
+}
 
 struct LimitedResult {
   int exit_code = -1;      // 128 + signal when killed by a signal

@@ -24,8 +24,8 @@ struct AcmOptions {
   std::vector<std::string> packages;
 };
 
-int run_acm(const AcmOptions& o) {
-  const Deadline deadline(o.budget);  // the whole command, loading included
+int run_acm(const Globals& g, const AcmOptions& o) {
+  const Deadline deadline = g.deadline(o.budget);  // the whole command, loading included
   if (o.samples < 1 || o.samples > collision::kMaxAcmSamples)
     throw InputError("--samples " + std::to_string(o.samples) + ": give 1 ... " +
                      std::to_string(collision::kMaxAcmSamples) +
@@ -78,7 +78,7 @@ void add_robot_acm_command(CLI::App& app, Globals& g) {
       "Always (>= 95 % of samples), Never (no sample). Exact FCL checks on the collision\n"
       "meshes; at most 500 links with collision geometry. A progress line goes to stderr\n"
       "when it is a terminal. Exit 2 on bad input.");
-  acm->callback([&g, opts] { g.exit_code = guarded(g, [&] { return run_acm(*opts); }); });
+  acm->callback([&g, opts] { g.exit_code = guarded(g, [&] { return run_acm(g, *opts); }); });
 }
 
 }  // namespace pickplan::cli

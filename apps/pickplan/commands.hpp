@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/robot/robot_model.hpp"
 
@@ -17,7 +18,33 @@ struct Globals {
   bool json = false;
   int verbosity = 0;
   int exit_code = 0;
+  /// When the process began (as the kernel records it): a command's --budget counts from here,
+  /// so it covers starting the program and loading every input.
+  Deadline::Clock::time_point start = Deadline::Clock::now();
+  /// The whole command's deadline: `budget_s` from the process start.
+  Deadline deadline(double budget_s) const { return Deadline(start, budget_s); }
+  /// Seconds since the process began.
+  double elapsed_s() const { return Deadline(start, 0).elapsed_s(); }
 };
+
+/// A progress line on stderr, shown only when stderr is a terminal and cleared when the
+/// object goes away (however the step ends).
+class ProgressLine {
+ public:
+  ProgressLine();
+  ~ProgressLine();
+  ProgressLine(const ProgressLine&) = delete;
+  ProgressLine& operator=(const ProgressLine&) = delete;
+  bool enabled() const { return enabled_; }
+  /// Replaces the line's text (nothing when stderr is not a terminal).
+  void show(const std::string& text);
+
+ private:
+  bool enabled_ = false, shown_ = false;
+};
+
+/// When this process began, on the steady clock (from /proc/self/stat; now when unreadable).
+Deadline::Clock::time_point process_start_time();
 
 void add_mesh_commands(CLI::App& app, Globals& g);
 void add_robot_commands(CLI::App& app, Globals& g);
@@ -67,11 +94,14 @@ robot::UrdfLoadSettings urdf_settings(const std::vector<std::string>& packages);
 /// when no word is to blame (CLI11's own message is then the clearer one).
 std::string explain_usage_error(const CLI::App& app, const std::vector<std::string>& args);
 
-/// Loads the object mesh a command works on, `unit` from its --unit flag. Unless --json,
-/// warns on stderr when the part's size is implausible, saying the unit it was read in and
-/// whether that was guessed (the JSON output carries `size_warning`).
+/// Loads the object mesh a command works on, `unit` from its --unit flag, within the
+/// command's `deadline` (BudgetExceeded when it ends first). Unless --json, warns on stderr
+/// when the part's size is implausible, saying the unit it was read in and whether that was
+/// guessed (the JSON output carries `size_warning`). When stderr is a terminal, a load that
+/// takes longer than 0.5 s shows a progress line there.
 geometry::MeshLoadResult load_object_mesh(const Globals& g, const std::string& path,
-                                          const std::string& unit);
+                                          const std::string& unit,
+                                          const Deadline& deadline = Deadline());
 
 /// A planned grasp read back from a grasps JSON file: its TCP pose in the object frame and the
 /// hand's preshape.

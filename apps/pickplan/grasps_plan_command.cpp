@@ -33,11 +33,17 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   if (!(o.budget > 0)) throw InputError("--budget: must be a positive number of seconds");
   const auto gen = grasp::make_generator(o.planner);  // unknown planner → exit 2 before loading
   const auto h = hand::load_hand_by_name(o.hand);
-  const auto loaded = load_object_mesh(g, o.object, o.unit);
-  const grasp::ObjectContext ctx(loaded.mesh);
+  // --budget covers the whole command: starting, loading, the object context and planning.
+  const Deadline deadline = g.deadline(o.budget);
+  const auto loaded = load_object_mesh(g, o.object, o.unit, deadline);
+  if (deadline.expired()) {
+    throw BudgetExceeded(o.object + ": the budget ran out after loading the mesh (" +
+                         std::to_string(loaded.load_time_s) + " s); give a larger --budget");
+  }
+  const grasp::ObjectContext ctx(loaded.mesh, deadline);
   grasp::PlanSettings s;
   s.n = o.n;
-  s.budget_s = o.budget;
+  s.budget_s = std::max(deadline.remaining_s(), 1e-6);  // > 0: a zero budget means none
   s.seed = o.seed;
   s.preshape = o.preshape;
   if (::isatty(STDERR_FILENO)) {
@@ -161,7 +167,10 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                 {"force_closure", r.force_closure},
                 {"fc_ratio", r.fc_ratio},
                 {"distinct_fc", r.distinct_fc},
-                {"time_s", r.time_s},
+                {"time_s", g.elapsed_s()},
+                {"load_s", loaded.load_time_s},
+                {"context_s", ctx.build_s},
+                {"plan_s", r.time_s},
                 {"prepare_s", r.prepare_s},
                 {"settings", json::parse(r.settings_json)},
                 {"stats", json::parse(r.stats_json)},
@@ -179,9 +188,10 @@ int run_plan(const Globals& g, const PlanOptions& o) {
     std::printf("candidates      %ld (%ld still colliding after the retreat, %ld missed)\n",
                 r.candidates, r.collision_rejected, r.missed);
     std::printf(
-        "force closure   %ld (%.1f %%)\ndistinct FC     %ld\ntime            %.3f s "
-        "(preparation %.3f s)\n",
-        r.force_closure, 100 * r.fc_ratio, r.distinct_fc, r.time_s, r.prepare_s);
+        "force closure   %ld (%.1f %%)\ndistinct FC     %ld\ntime            %.3f s (loading "
+        "%.3f s, object context %.3f s, planning %.3f s of which preparation %.3f s)\n",
+        r.force_closure, 100 * r.fc_ratio, r.distinct_fc, g.elapsed_s(), loaded.load_time_s,
+        ctx.build_s, r.time_s, r.prepare_s);
     const std::size_t show = std::min<std::size_t>(r.grasps.size(), 5);
     if (show > 0) std::printf("best grasps     (rank, TCP position m, epsilon, score)\n");
     for (std::size_t i = 0; i < show; ++i) {

@@ -3,7 +3,13 @@
 #include <charconv>
 #include <cmath>
 #include <sstream>
+#include <time.h>
+#include <unistd.h>
+
 #include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -50,9 +56,54 @@ Eigen::Isometry3d parse_pose_flag(const std::string& text) {
   return p;
 }
 
+ProgressLine::ProgressLine() : enabled_(::isatty(STDERR_FILENO) != 0) {}
+
+ProgressLine::~ProgressLine() {
+  if (shown_) std::fprintf(stderr, "\r\033[K");
+}
+
+void ProgressLine::show(const std::string& text) {
+  if (!enabled_) return;
+  std::fprintf(stderr, "\r\033[K%s", text.c_str());
+  std::fflush(stderr);
+  shown_ = true;
+}
+
+Deadline::Clock::time_point process_start_time() {
+  const auto now = Deadline::Clock::now();
+  std::ifstream f("/proc/self/stat");
+  std::string stat;
+  std::getline(f, stat);
+  const auto close = stat.rfind(')');  // the command name may hold spaces and parentheses
+  timespec boot{};
+  if (close == std::string::npos || ::clock_gettime(CLOCK_BOOTTIME, &boot) != 0) return now;
+  std::istringstream fields(stat.substr(close + 1));
+  std::string field;
+  for (int i = 3; i <= 22 && fields >> field; ++i) {  // field 22: starttime, in clock ticks
+    if (i < 22) continue;
+    const double started = std::strtod(field.c_str(), nullptr) /
+                           static_cast<double>(::sysconf(_SC_CLK_TCK));
+    const double age = static_cast<double>(boot.tv_sec) + 1e-9 * boot.tv_nsec - started;
+    if (!(age >= 0 && age < 60)) return now;  // not plausible: count from now
+    return now - std::chrono::duration_cast<Deadline::Clock::duration>(
+                     std::chrono::duration<double>(age));
+  }
+  return now;
+}
+
 int guarded(const Globals& g, const std::function<int()>& body) {
   try {
     return body();
+  } catch (const BudgetExceeded& e) {
+    // The budget ended before there was any result to report (e.g. while loading).
+    if (g.json) {
+      std::cout << nlohmann::json{{"status", "timeout"}, {"message", e.what()},
+                                  {"time_s", g.elapsed_s()}}
+                       .dump(2)
+                << "\n";
+    }
+    std::cerr << "timeout: " << e.what() << "\n";
+    return 1;
   } catch (const InputError& e) {
     if (g.json) std::cout << nlohmann::json{{"error", e.what()}}.dump(2) << "\n";
     std::cerr << "error: " << e.what() << "\n";
@@ -68,6 +119,7 @@ int guarded(const Globals& g, const std::function<int()>& body) {
 
 int main(int argc, char** argv) {
   using namespace pickplan;
+  const auto started = cli::process_start_time();
   CLI::App app{"pickplan " PICKPLAN_VERSION
                " — plans robot picks from CAD models: meshes, hands, grasps, motion, "
                "simulation."};
@@ -93,6 +145,7 @@ int main(int argc, char** argv) {
       "Exit codes: 0 ok, 1 no result, 2 bad input or usage (a mistyped command or option\n"
       "is named, with the nearest valid one).");
   cli::Globals g;
+  g.start = started;
   app.add_flag("-v,--verbose", g.verbosity, "more log output on stderr (-vv for debug)");
   cli::add_mesh_commands(app, g);
   cli::add_robot_commands(app, g);

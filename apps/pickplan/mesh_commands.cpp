@@ -1,4 +1,6 @@
 // `pickplan mesh ...`: info, repair, generate.
+#include <unistd.h>
+
 #include <cstdio>
 #include <iostream>
 #include <nlohmann/json.hpp>
@@ -327,9 +329,19 @@ void add_mesh_commands(CLI::App& app, Globals& g) {
 }
 
 geometry::MeshLoadResult load_object_mesh(const Globals& g, const std::string& path,
-                                          const std::string& unit) {
+                                          const std::string& unit, const Deadline& deadline) {
   geometry::MeshLoadSettings ls;
   ls.unit = geometry::parse_length_unit(unit);
+  ls.deadline = deadline;
+  ProgressLine line;
+  if (line.enabled()) {
+    ls.progress = [&](double t) {
+      if (t < 0.5) return;
+      char secs[32];
+      std::snprintf(secs, sizeof(secs), "%.1f s", t);
+      line.show("loading " + path + ": " + secs);
+    };
+  }
   auto loaded = geometry::load_mesh(path, ls);
   if (!loaded.size_warning.empty() && !g.json) log::warn(loaded.size_warning);
   return loaded;

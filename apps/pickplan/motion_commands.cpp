@@ -68,7 +68,8 @@ struct HandAndObject {
 };
 
 HandAndObject hand_and_object(const Globals& g, const PlanOptions& o, const char* needed_by,
-                              const robot::RobotModel& robot, collision::Scene& scene) {
+                              const robot::RobotModel& robot, collision::Scene& scene,
+                              const Deadline& deadline) {
   if (o.hand.empty() || o.object.empty() || o.object_pose.empty())
     throw InputError(std::string(needed_by) +
                      " needs --hand (the hand the robot carries), --object (the object's "
@@ -83,7 +84,7 @@ HandAndObject hand_and_object(const Globals& g, const PlanOptions& o, const char
                      "with --palm-link (e.g. panda_hand)");
   if (out.palm < 0)
     throw InputError("--palm-link " + o.palm_link + ": not a link of robot '" + robot.name + "'");
-  out.mesh = load_object_mesh(g, o.object, o.unit).mesh;
+  out.mesh = load_object_mesh(g, o.object, o.unit, deadline).mesh;
   scene.objects.push_back(
       {"object", {collision::Shape::triangle_mesh(
                      std::make_shared<const geometry::TriangleMesh>(out.mesh), out.object_pose)}});
@@ -117,10 +118,17 @@ json grasp_json(const grasp::Grasp& g, const hand::HandModel& hand) {
 }
 
 int run_plan(const Globals& g, const PlanOptions& o) {
-  const Stopwatch watch;
+  // The budget covers the whole command from the process start: loading, setup, planning,
+  // simplification and time parameterization.
   if (o.budget < 0) throw InputError("--budget " + std::to_string(o.budget) + ": give seconds > 0");
   auto planner = motion::make_planner(o.planner);  // unknown names fail before any loading
-  const auto robot = motion::load_planning_robot(o.urdf, o.srdf);
+  motion::PlanningRobotSettings robot_settings;
+  if (o.budget > 0) robot_settings.deadline = g.deadline(o.budget);  // else the request's
+  std::optional<ProgressLine> line(std::in_place);
+  if (line->enabled())
+    robot_settings.progress = [&](const std::string& step) { line->show(step + " ..."); };
+  const auto robot = motion::load_planning_robot(o.urdf, o.srdf, robot_settings);
+  line.reset();
   const bool from_grasps = !o.grasps.empty();
   const bool grasp_rrt = planner->plans_grasps();
   if (grasp_rrt && from_grasps)
@@ -134,27 +142,29 @@ int run_plan(const Globals& g, const PlanOptions& o) {
     throw InputError(o.request + ": has goal_constraints and " +
                      (grasp_rrt ? "--planner " + o.planner : std::string("--grasps")) +
                      " gives goals too; drop one");
+  const double budget = o.budget > 0                       ? o.budget
+                        : req.allowed_planning_time > 0 ? req.allowed_planning_time
+                                                         : 5.0;
+  const Deadline deadline = g.deadline(budget);
   collision::Scene scene = o.scene.empty() ? collision::Scene{}
                                            : collision::load_planning_scene(o.scene);
   std::optional<HandAndObject> ho;
   if (from_grasps || grasp_rrt)
-    ho = hand_and_object(g, o, grasp_rrt ? "--planner grasp-rrt" : "--grasps", robot.model, scene);
+    ho = hand_and_object(g, o, grasp_rrt ? "--planner grasp-rrt" : "--grasps", robot.model, scene,
+                         deadline);
   GraspGoals grasps;
   if (from_grasps) grasps = grasp_goals(o, *ho);
   std::optional<grasp::ObjectContext> object;
   motion::GraspTarget target;
   if (grasp_rrt) {
-    object.emplace(ho->mesh);
+    object.emplace(ho->mesh, deadline);
     target.object = &*object;
     target.hand = &ho->hand;
     target.object_pose = ho->object_pose;
     target.tcp_link = ho->palm;
     target.tcp_offset = ho->hand.tcp;
   }
-  const double budget = o.budget > 0                       ? o.budget
-                        : req.allowed_planning_time > 0 ? req.allowed_planning_time
-                                                         : 5.0;
-  const double load_s = watch.seconds();
+  const double load_s = g.elapsed_s();
   const Stopwatch setup;
   collision::SphereChecker sphere(robot.model, robot.spheres, scene, robot.acm);
   collision::FclChecker fcl(robot.model, robot.links, scene);
@@ -177,7 +187,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   motion::PlannerSettings ps;
   ps.seed = o.seed;
   ps.resolution = o.resolution;
-  ps.budget_s = budget - watch.seconds();
+  ps.budget_s = deadline.remaining_s();
   json out;
   out["planner"] = std::string(planner->name());
   out["spheres"] = robot.spheres.num_spheres();
@@ -224,7 +234,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
       motion::SimplifySettings ss;
       ss.seed = o.seed;
       ss.resolution = o.resolution;
-      ss.budget_s = std::max(0.001, std::min(0.25, budget - watch.seconds()));
+      ss.budget_s = std::max(0.001, std::min(0.25, deadline.remaining_s()));
       const auto sr = planner->simplify(ctx, mr.active_joints, r.path, ss);
       final_path = sr.path;
       out["simplified_path"] = path_json(sr.path);
@@ -243,7 +253,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
       if (!f) throw InputError(o.trajectory_out + ": cannot write the trajectory");
     }
   }
-  timing["total_s"] = watch.seconds();
+  timing["total_s"] = g.elapsed_s();
   out["timing"] = timing;
   out["stats"] = {{"nodes", r.stats.nodes},
                   {"iterations", r.stats.iterations},
@@ -274,7 +284,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                   r.stats.analytic_ik ? "closed form" : "numeric", r.stats.ik_calls,
                   r.stats.ik_solutions, r.stats.ik_goals);
     std::printf("time: load %.3f s, plan %.6f s, total %.3f s (planner %s, seed %llu)\n", load_s,
-                r.stats.total_s, watch.seconds(), out["planner"].get<std::string>().c_str(),
+                r.stats.total_s, g.elapsed_s(), out["planner"].get<std::string>().c_str(),
                 static_cast<unsigned long long>(o.seed));
   }
   if (r.status != motion::PlanStatus::kSolved) std::cerr << "plan: " << r.message << "\n";

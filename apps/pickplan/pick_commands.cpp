@@ -90,7 +90,13 @@ int run_pick(const Globals& g, const PickOptions& o) {
   if (!o.position.empty()) scenario = scenario.with_position(o.position);
   if (!o.gripper.empty()) scenario = scenario.with_hand(o.gripper);
   const std::string part = o.object.empty() ? scenario.parts.front().name : o.object;
-  const auto r = pipeline::plan_pick(scenario, part, o.settings);
+  // --budget covers the whole command: what starting and reading the scenario took is spent.
+  auto settings = o.settings;
+  settings.budget_s -= g.elapsed_s();
+  if (!(settings.budget_s > 0))
+    throw BudgetExceeded(o.scenario + ": the budget ran out reading the scenario; give a larger "
+                         "--budget");
+  const auto r = pipeline::plan_pick(scenario, part, settings);
   json j = result_json(r, o.scenario, scenario.position,
                        std::filesystem::path(scenario.hand).stem().string());
   if (!o.out.empty()) {

@@ -45,12 +45,12 @@ json result_json(const GraspCase& c, const sim::GraspSimResult& r) {
 }
 
 int run_sim_grasp(const Globals& g, const SimGraspOptions& o) {
-  const Deadline deadline(o.budget);
+  const Deadline deadline = g.deadline(o.budget);  // the whole command, loading included
   if (o.grasps.empty() == o.pose.empty()) {
     throw InputError("give the grasp as --pose \"x y z qx qy qz qw\" or as --grasps FILE.json");
   }
   if (o.index && o.grasps.empty()) throw InputError("--index needs --grasps FILE.json");
-  const auto loaded = load_object_mesh(g, o.object, o.unit);
+  const auto loaded = load_object_mesh(g, o.object, o.unit, deadline);
   const auto h = hand::load_hand_by_name(o.hand);
   std::vector<GraspCase> cases;
   if (!o.grasps.empty()) {
@@ -82,8 +82,7 @@ int run_sim_grasp(const Globals& g, const SimGraspOptions& o) {
       out_of_time = true;
       break;
     }
-    s.budget_s = deadline.remaining_s();
-    const auto r = simulator.simulate(c.pose, c.preshape_q);
+    const auto r = simulator.simulate(c.pose, c.preshape_q, deadline);
     ++done;
     holds += r.holds ? 1 : 0;
     out_of_time = out_of_time || r.timed_out;

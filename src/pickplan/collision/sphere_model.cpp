@@ -600,7 +600,8 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
       int c[3];
     };
     std::vector<Block> stack{{0, {0, 0, 0}}};
-    while (!stack.empty() && t.evaluations < st.max_evaluations && !deadline.expired()) {
+    while (!stack.empty() && t.evaluations < st.max_evaluations && !deadline.expired() &&
+           !st.stop.expired()) {
       const Block b = stack.back();
       stack.pop_back();
       const int size = n >> b.level;  // finest cells per axis in this block

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "pickplan/collision/checker.hpp"
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/collision/scene.hpp"
 
 namespace pickplan::collision {
@@ -114,6 +115,10 @@ struct PairTableSettings {
   /// Wall-clock safety net per table (seconds); the evaluation budget normally ends first
   /// (a table that hits this one depends on the machine's speed).
   double max_seconds = 60.0;
+  /// The caller's deadline (e.g. a command's budget): a table being built when it passes
+  /// stops there (wall_clock_cut), and the tables after it are built no further than that.
+  /// Not part of the cache key.
+  Deadline stop;
   /// Exact tables: a block whose centre configuration touches is not refined below blocks of
   /// 2^stop_levels cells per axis (it is left uncertified: colliding).
   int stop_levels = 2;

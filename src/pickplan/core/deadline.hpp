@@ -10,13 +10,20 @@ class Deadline {
   using Clock = std::chrono::steady_clock;
 
   /// A deadline `seconds` from now; a non-positive or infinite budget means "no limit".
-  explicit Deadline(double seconds = std::numeric_limits<double>::infinity())
-      : start_(Clock::now()) {
+  /// No limit.
+  Deadline() : start_(Clock::now()) {}
+  explicit Deadline(double seconds) : start_(Clock::now()) {
     if (seconds > 0 && seconds < 1e9) {
       end_ = start_ +
              std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
       limited_ = true;
     }
+  }
+  /// A deadline `seconds` after `start` (a time already past, e.g. when the process began).
+  Deadline(Clock::time_point start, double seconds) : Deadline(seconds) {
+    const auto shift = start_ - start;
+    start_ = start;
+    if (limited_) end_ -= shift;
   }
   static Deadline unlimited() { return Deadline(); }
 

@@ -22,6 +22,14 @@ class InputError : public Error {
   using Error::Error;
 };
 
+/// The caller's wall-clock budget ran out inside a step that has no partial result to return
+/// (reading a file, building a model). Not bad input: the CLI maps it to status "timeout" and
+/// exit code 1. The message names the step and the budget.
+class BudgetExceeded : public Error {
+ public:
+  using Error::Error;
+};
+
 /// Outcome of a query that can fail in an expected way.
 enum class Status {
   kOk,        ///< the query produced a result

@@ -157,8 +157,13 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
   return r;
 }
 
-MeshBvh::MeshBvh(const TriangleMesh& mesh) {
+MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
   const Stopwatch watch;
+  const auto check = [&](const char* step) {
+    if (stop.expired())
+      throw BudgetExceeded(std::string("the budget ran out building the mesh's BVH (") + step +
+                           "); give a larger budget");
+  };
   const auto& verts = mesh.vertices();
   std::vector<std::uint32_t> order;
   std::vector<Aabb> boxes(mesh.num_triangles());
@@ -229,9 +234,11 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
     for (std::uint32_t f : order)
       if (component[f] != kNoPatch) centroids[f] = centre[component[f]];
   }
+  check("planar components");
   nodes_.reserve(order.size());
   depth_ = build(order, boxes, centroids, own, component, 0,
                  static_cast<std::uint32_t>(order.size()), 0);
+  check("tree");
   bounds_.min = Vec3(nodes_[0].lo[0], nodes_[0].lo[1], nodes_[0].lo[2]);
   bounds_.max = Vec3(nodes_[0].hi[0], nodes_[0].hi[1], nodes_[0].hi[2]);
 
@@ -300,6 +307,7 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
     }
     g = h;
   }
+  check("normals");
   build_planar_patches();
   build_seconds_ = watch.seconds();
 }

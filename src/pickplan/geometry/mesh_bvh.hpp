@@ -14,6 +14,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/mesh.hpp"
 
 namespace pickplan::geometry {
@@ -55,7 +56,9 @@ class MeshBvh {
  public:
   /// An empty BVH: every query finds nothing.
   MeshBvh() = default;
-  explicit MeshBvh(const TriangleMesh& mesh);
+  /// Throws BudgetExceeded when `stop` has passed after one of the build's steps (planar
+  /// components, tree, normals).
+  explicit MeshBvh(const TriangleMesh& mesh, const Deadline& stop = Deadline());
 
   /// Nearest surface point within distance max_dist of p (ties: any one of them).
   /// Throws InputError for a non-finite p or a NaN/negative max_dist.

@@ -224,8 +224,9 @@ MeshLoadResult finish(detail::RawMesh raw, const MeshLoadSettings& settings, std
   return r;
 }
 
-double load_budget(const MeshLoadSettings& s, std::uintmax_t bytes) {
-  return s.timeout_s < 0 ? 10.0 + 10.0 * static_cast<double>(bytes) / 1e6 : s.timeout_s;
+detail::LoadLimits load_limits(const MeshLoadSettings& s, std::uintmax_t bytes) {
+  return {s.timeout_s < 0 ? 10.0 + 10.0 * static_cast<double>(bytes) / 1e6 : s.timeout_s,
+          s.deadline, s.progress};
 }
 
 }  // namespace
@@ -292,20 +293,20 @@ MeshLoadResult load_mesh_from_memory(std::span<const std::uint8_t> bytes, std::s
                                      const MeshLoadSettings& settings, std::string_view name) {
   Stopwatch clock;
   const std::string ext = lower(std::string(format));
-  const double budget = load_budget(settings, bytes.size());
-  if (ext == "stl") return finish(detail::read_stl(bytes, name, budget), settings, name, clock);
-  if (ext == "off") return finish(detail::read_off(bytes, name, budget), settings, name, clock);
+  const auto limits = load_limits(settings, bytes.size());
+  if (ext == "stl") return finish(detail::read_stl(bytes, name, limits), settings, name, clock);
+  if (ext == "off") return finish(detail::read_off(bytes, name, limits), settings, name, clock);
   if (!detail::assimp_supports(ext)) {
     throw InputError(std::string(name) + ": unknown mesh format '." + ext +
                      "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
   }
-  return finish(detail::read_with_assimp("", bytes, ext, name, load_budget(settings, bytes.size())),
-                settings, name, clock);
+  return finish(detail::read_with_assimp("", bytes, ext, name, limits), settings, name, clock);
 }
 
 MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettings& settings) {
   Stopwatch clock;
   const std::string name = path.string();
+  if (settings.deadline.expired()) detail::caller_budget_ran_out(name, -1);
   const std::uintmax_t size = check_regular_file(path, "mesh", settings.max_file_bytes);
   const std::string ext = extension_of(path);
   if (ext.empty()) {
@@ -317,9 +318,9 @@ MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettin
     const std::string content = read_regular_file(path, "mesh", settings.max_file_bytes);
     const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(content.data()),
                                               content.size());
-    const double budget = load_budget(settings, bytes.size());
-    return finish(ext == "stl" ? detail::read_stl(bytes, name, budget)
-                               : detail::read_off(bytes, name, budget),
+    const auto limits = load_limits(settings, bytes.size());
+    return finish(ext == "stl" ? detail::read_stl(bytes, name, limits)
+                               : detail::read_off(bytes, name, limits),
                   settings, name, clock);
   }
   if (!detail::assimp_supports(ext)) {
@@ -327,7 +328,7 @@ MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettin
                      "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
   }
   if (size == 0) throw InputError(name + ": the file is empty");
-  return finish(detail::read_with_assimp(name, {}, ext, name, load_budget(settings, size)),
+  return finish(detail::read_with_assimp(name, {}, ext, name, load_limits(settings, size)),
                 settings, name, clock);
 }
 

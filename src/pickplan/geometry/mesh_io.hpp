@@ -11,11 +11,13 @@
 // Writing: STL (binary), OBJ, PLY (binary little-endian), OFF.
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <span>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/core/input_file.hpp"
 #include "pickplan/geometry/mesh.hpp"
 
@@ -47,6 +49,12 @@ struct MeshLoadSettings {
   /// materials, glTF buffers) are held to the same rules with kMaxInputFileBytes, and a
   /// 3MF package to kMaxInputFileBytes of inflated content.
   std::uintmax_t max_file_bytes = kMaxInputFileBytes;
+  /// The caller's budget (e.g. a whole command's, loading included): when it ends while the
+  /// file is read, loading stops with BudgetExceeded (the file is not to blame).
+  Deadline deadline;
+  /// Called about every 0.25 s while the file is read, with the seconds since loading began
+  /// (a progress line); not called for reads that finish sooner.
+  std::function<void(double)> progress;
 };
 
 struct MeshLoadResult {

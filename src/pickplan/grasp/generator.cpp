@@ -50,13 +50,22 @@ geometry::TriangleMesh checked_mesh(geometry::TriangleMesh m) {
 }
 }  // namespace
 
-ObjectContext::ObjectContext(geometry::TriangleMesh m)
+ObjectContext::ObjectContext(geometry::TriangleMesh m, const Deadline& deadline)
     : mesh(checked_mesh(std::move(m))), bvh(), rays(mesh) {
   Stopwatch sw;
-  bvh = geometry::MeshBvh(mesh);
+  const auto check = [&](const char* step) {
+    if (deadline.expired()) {
+      throw BudgetExceeded(std::string("the budget ran out preparing the object for planning (") +
+                           step + "); give a larger --budget");
+    }
+  };
+  check("ray caster");
+  bvh = geometry::MeshBvh(mesh, deadline);
   const auto report = geometry::validate_mesh(mesh);
+  check("validation");
   solid = report.solid;
   info = object_frame_info(mesh, solid);
+  check("frame");
   open_oriented = !solid && report.finite && report.consistently_oriented &&
                   report.nonmanifold_edges == 0 && report.signed_volume > 0;
   build_s = sw.seconds();

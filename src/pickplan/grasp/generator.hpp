@@ -52,7 +52,9 @@ Pose candidate_tcp_pose(const GraspCandidate& c, double depth);
 
 /// What generators see of the object. Build once per object (BVH, ray caster, validation).
 struct ObjectContext {
-  explicit ObjectContext(geometry::TriangleMesh mesh);
+  /// Throws BudgetExceeded when `deadline` has passed after one of the build's steps (ray
+  /// caster, BVH, validation, frame): the build overruns it by at most one step.
+  explicit ObjectContext(geometry::TriangleMesh mesh, const Deadline& deadline = Deadline());
   geometry::TriangleMesh mesh;
   geometry::MeshBvh bvh;
   geometry::RayCaster rays;

@@ -12,8 +12,14 @@ PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
                                   const std::filesystem::path& srdf,
                                   const PlanningRobotSettings& settings) {
   const Stopwatch watch;
+  const auto check = [&](const char* step) {
+    if (settings.deadline.expired())
+      throw BudgetExceeded(urdf.string() + ": the budget ran out loading the robot (" + step +
+                           ", " + std::to_string(watch.seconds()) + " s); give a larger budget");
+  };
   PlanningRobot r;
   r.model = robot::load_urdf(urdf);
+  check("URDF");
   if (!srdf.empty()) {
     r.srdf = robot::load_srdf(srdf, &r.model);
     std::vector<std::pair<std::string, std::string>> pairs;
@@ -21,6 +27,7 @@ PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
     r.acm = collision::AllowedCollisionMatrix::from_names(r.model, pairs);
   }
   r.links = collision::make_robot_bodies(r.model, r.acm);
+  check("collision meshes");
   r.load_s = watch.seconds();
   const Stopwatch gen;
   const collision::SphereCoverSettings cover;
@@ -36,11 +43,21 @@ PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
     }
   }
   if (!r.spheres_from_cache) {
+    if (settings.progress)
+      settings.progress("generating the sphere model of " + r.model.name +
+                        (cached.empty() ? std::string() : " (kept in the cache afterwards)"));
     r.spheres = collision::generate_sphere_model(r.model, r.links, cover, false);
+    check("sphere model");
     std::vector<std::pair<int, int>> pairs;
     for (const auto& [i, j] : r.links.self_pairs)
       pairs.emplace_back(r.links.bodies[i].link, r.links.bodies[j].link);
-    collision::add_pair_tables(r.spheres, r.model, pairs, settings.pair_tables, &r.links);
+    if (settings.progress)
+      settings.progress("building the self-collision tables of " + r.model.name +
+                        (cached.empty() ? std::string() : " (kept in the cache afterwards)"));
+    collision::PairTableSettings tables = settings.pair_tables;
+    tables.stop = settings.deadline;
+    collision::add_pair_tables(r.spheres, r.model, pairs, tables, &r.links);
+    check("self-collision pair tables");
     const bool load_dependent =
         std::any_of(r.spheres.pair_tables.begin(), r.spheres.pair_tables.end(),
                     [](const collision::PairTable& t) { return t.wall_clock_cut; });

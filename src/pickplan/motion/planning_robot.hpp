@@ -3,7 +3,9 @@
 // bodies and the conservative sphere model the fast checker uses, built once and shared by
 // every query on that robot.
 #include <filesystem>
+#include <functional>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -35,12 +37,19 @@ struct PlanningRobotSettings {
   /// Keep generated sphere models in the cache folder (collision::sphere_cache_dir) and read
   /// them back when every input matches.
   bool use_cache = true;
+  /// The caller's deadline (a command's budget): checked after each loading step and inside
+  /// the pair tables' build; BudgetExceeded when it has passed (a model cut short by it is
+  /// not cached).
+  Deadline deadline;
+  /// Called before each long step (the sphere model and its pair tables, when not cached) with
+  /// what it is, e.g. for a progress line.
+  std::function<void(const std::string& step)> progress;
 };
 
 /// Loads `urdf` (and `srdf` when not empty: its disabled collision pairs enter the ACM) and
 /// generates the sphere model from the collision geometry (nothing tuned per robot), or
 /// reads the one generated before from the cache.
-/// Throws InputError on bad files.
+/// Throws InputError on bad files, BudgetExceeded past settings.deadline.
 PlanningRobot load_planning_robot(const std::filesystem::path& urdf,
                                   const std::filesystem::path& srdf = {},
                                   const PlanningRobotSettings& settings = {});

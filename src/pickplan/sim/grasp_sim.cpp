@@ -51,7 +51,8 @@ double GraspSimulator::object_mass() const { return impl_->mass.mass; }
 const std::string& GraspSimulator::mjcf() const { return impl_->xml; }
 
 GraspSimResult GraspSimulator::simulate(const Pose& tcp_in_object,
-                                        std::span<const double> preshape_q) {
+                                        std::span<const double> preshape_q,
+                                        const Deadline& caller) {
   Impl& I = *impl_;
   const auto& K = I.hand.kinematics;
   if (static_cast<int>(preshape_q.size()) != K.dof()) {
@@ -60,7 +61,8 @@ GraspSimResult GraspSimulator::simulate(const Pose& tcp_in_object,
                      std::to_string(K.dof()));
   }
   Stopwatch clock;
-  const Deadline deadline(I.s.budget_s);
+  const Deadline deadline = caller.limited() ? caller : Deadline(I.s.budget_s);
+  const double budget_s = caller.limited() ? caller.remaining_s() : I.s.budget_s;
   GraspSimResult r;
   robot::RobotData fk(K);
   robot::forward_kinematics(K, fk, preshape_q);
@@ -81,7 +83,7 @@ GraspSimResult GraspSimulator::simulate(const Pose& tcp_in_object,
   };
   auto out_of_time = [&](const char* phase) {
     r.timed_out = true;
-    return finish(phase, "the simulation ran out of its " + std::to_string(I.s.budget_s) +
+    return finish(phase, "the simulation ran out of its " + std::to_string(budget_s) +
                              " s budget");
   };
 

@@ -34,6 +34,7 @@
 #include <string>
 #include <vector>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/convex_decomposition.hpp"
 #include "pickplan/geometry/mesh.hpp"
 #include "pickplan/hand/hand_model.hpp"
@@ -123,8 +124,11 @@ class GraspSimulator {
   GraspSimulator& operator=(const GraspSimulator&) = delete;
 
   /// Places the hand's TCP at `tcp_in_object` opened to `preshape_q` (size hand dof), closes
-  /// it and runs the protocol. Throws InputError for a wrong-sized preshape.
-  GraspSimResult simulate(const Pose& tcp_in_object, std::span<const double> preshape_q);
+  /// it and runs the protocol within the settings' budget_s, or within `deadline` when it is
+  /// limited (a caller's budget across several grasps). Throws InputError for a wrong-sized
+  /// preshape.
+  GraspSimResult simulate(const Pose& tcp_in_object, std::span<const double> preshape_q,
+                          const Deadline& deadline = Deadline());
 
   /// Lets the object rest for `seconds` with gravity on and the hand away: how far (m) its
   /// centre of mass moved. For checking that an object on a fixture stays put.

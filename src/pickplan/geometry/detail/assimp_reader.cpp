@@ -10,8 +10,10 @@
 #include <unistd.h>
 
 #include <assimp/Importer.hpp>
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstring>
 #include <string>
 
@@ -287,7 +289,7 @@ void write_all(int fd, const std::string& data) {
 }  // namespace
 
 RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> bytes,
-                         std::string_view ext, std::string_view name, double timeout_s) {
+                         std::string_view ext, std::string_view name, const LoadLimits& limits) {
   const std::string nm(name);
   int fds[2];
   if (::pipe(fds) != 0) return read_in_process(path, bytes, ext, name);
@@ -324,41 +326,45 @@ RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> 
   }
   ::close(fds[1]);
   std::string data;
-  const auto start = std::chrono::steady_clock::now();
-  bool timed_out = false;
+  const Deadline own(limits.budget_s);
+  bool timed_out = false, caller_out = false;
+  double next_progress_s = 0.25;
   char buf[1 << 16];
   for (;;) {
-    int wait_ms = -1;
-    if (timeout_s > 0) {
-      const double left =
-          timeout_s -
-          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-      if (left <= 0) {
-        timed_out = true;
-        break;
-      }
-      wait_ms = static_cast<int>(std::min(left * 1000.0 + 1.0, 1e9));
+    // Wake for whichever comes first: the file's budget, the caller's, the next progress call.
+    const double left = std::min(own.remaining_s(), limits.deadline.remaining_s());
+    if (left <= 0) {
+      timed_out = own.expired();
+      caller_out = !timed_out;
+      break;
     }
+    double wait_s = left;
+    if (limits.progress) {
+      const double t = own.elapsed_s();
+      if (t >= next_progress_s) {
+        limits.progress(t);
+        next_progress_s = t + 0.25;
+      }
+      wait_s = std::min(wait_s, next_progress_s - t);
+    }
+    const int wait_ms =
+        std::isfinite(wait_s) ? static_cast<int>(std::min(wait_s * 1000.0 + 1.0, 1e9)) : -1;
     pollfd p{fds[0], POLLIN, 0};
     const int pr = ::poll(&p, 1, wait_ms);
     if (pr < 0 && errno == EINTR) continue;
-    if (pr == 0) {
-      timed_out = true;
-      break;
-    }
+    if (pr == 0) continue;  // a limit or the next progress call is due: the loop's top decides
     const ssize_t n = ::read(fds[0], buf, sizeof(buf));
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) break;
     data.append(buf, static_cast<std::size_t>(n));
   }
   ::close(fds[0]);
-  if (timed_out) ::kill(pid, SIGKILL);
+  if (timed_out || caller_out) ::kill(pid, SIGKILL);
   int status = 0;
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
-  if (timed_out) {
-    throw InputError(over_budget_message(nm, timeout_s));
-  }
+  if (timed_out) throw InputError(over_budget_message(nm, limits.budget_s));
+  if (caller_out) caller_budget_ran_out(nm, own.elapsed_s());
   if (WIFSIGNALED(status)) {
     throw InputError(nm + ": the ." + std::string(ext) +
                      " importer (assimp) crashed on this file "

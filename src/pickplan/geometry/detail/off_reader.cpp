@@ -110,8 +110,8 @@ bool parse_header_word(std::string_view w, Header& h) {
 
 class OffParser {
  public:
-  OffParser(std::span<const std::uint8_t> b, std::string_view name, double budget_s)
-      : lines_(b), name_(name), size_(b.size()), budget_(name, budget_s) {}
+  OffParser(std::span<const std::uint8_t> b, std::string_view name, const LoadLimits& limits)
+      : lines_(b), name_(name), size_(b.size()), budget_(name, limits) {}
 
   RawMesh parse() {
     RawMesh m;
@@ -294,9 +294,10 @@ class OffParser {
 
 }  // namespace
 
-RawMesh read_off(std::span<const std::uint8_t> bytes, std::string_view name, double budget_s) {
+RawMesh read_off(std::span<const std::uint8_t> bytes, std::string_view name,
+                 const LoadLimits& limits) {
   if (bytes.empty()) throw InputError(std::string(name) + ": the file is empty");
-  return OffParser(bytes, name, budget_s).parse();
+  return OffParser(bytes, name, limits).parse();
 }
 
 }  // namespace pickplan::geometry::detail

@@ -2,6 +2,7 @@
 // Internal: raw readers produce a RawMesh in file units; mesh_io.cpp merges identical
 // points, applies units and builds the TriangleMesh.
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <span>
 #include <string>
@@ -31,32 +32,50 @@ struct RawMesh {
 /// The message of a load that ran out of its budget.
 std::string over_budget_message(std::string_view name, double budget_s);
 
-/// A reader's load budget, checked every 65536 records: throws InputError when it has run
-/// out. A budget ≤ 0 is unlimited.
+/// How long a read may take. `budget_s`: the file's own load budget (≤ 0: none); running out
+/// of it blames the file (InputError). `deadline`: the caller's (a whole command's); running
+/// out of it throws BudgetExceeded. `progress`: called about every 0.25 s with the seconds
+/// since the read began (empty: not called).
+struct LoadLimits {
+  double budget_s = 0;
+  Deadline deadline;
+  std::function<void(double)> progress;
+};
+
+/// A reader's limits, checked every 65536 records (check() at other points).
 class LoadBudget {
  public:
-  LoadBudget(std::string_view name, double budget_s)
-      : name_(name), budget_s_(budget_s), deadline_(budget_s) {}
+  LoadBudget(std::string_view name, const LoadLimits& limits)
+      : name_(name), limits_(limits), own_(limits.budget_s) {}
   void tick() {
-    if ((++records_ & 0xffff) == 0 && deadline_.expired()) over();
+    if ((++records_ & 0xffff) == 0) check();
   }
+  /// Throws when a limit has run out; reports progress when due.
+  void check();
   [[noreturn]] void over() const;
 
  private:
   std::string_view name_;
-  double budget_s_;
-  Deadline deadline_;
+  const LoadLimits& limits_;
+  Deadline own_;
+  double next_progress_s_ = 0.25;
   std::uint64_t records_ = 0;
 };
 
+/// Throws BudgetExceeded for a read of `name` stopped by the caller's deadline `elapsed_s`
+/// into reading (< 0: before it began).
+[[noreturn]] void caller_budget_ran_out(std::string_view name, double elapsed_s);
+
 /// STL (binary or ASCII). `name` prefixes error messages. Throws InputError, also when
-/// reading takes longer than `budget_s` (≤ 0: no limit).
-RawMesh read_stl(std::span<const std::uint8_t> bytes, std::string_view name, double budget_s = 0);
+/// reading takes longer than the file's budget; BudgetExceeded past the caller's deadline.
+RawMesh read_stl(std::span<const std::uint8_t> bytes, std::string_view name,
+                 const LoadLimits& limits = {});
 
 /// OFF (Geomview: OFF, COFF, NOFF, CNOFF, STOFF, 4OFF headers; ASCII). Throws InputError
 /// naming the line on malformed records, out-of-range indices or a count mismatch, and when
-/// reading takes longer than `budget_s` (≤ 0: no limit).
-RawMesh read_off(std::span<const std::uint8_t> bytes, std::string_view name, double budget_s = 0);
+/// reading takes longer than the file's budget; BudgetExceeded past the caller's deadline.
+RawMesh read_off(std::span<const std::uint8_t> bytes, std::string_view name,
+                 const LoadLimits& limits = {});
 
 /// What assimp does not tell or check, read from the file itself before the import: the
 /// unit it declares (3MF, COLLADA, glTF: stored in `raw`), and face indices beyond 32 bits or
@@ -72,10 +91,11 @@ std::optional<std::string> read_zip_entry(std::span<const std::uint8_t> zip, std
 
 /// Any assimp format. Reads from `path` when non-empty (so side files resolve), else from
 /// `bytes` with `ext` as the format hint. The import runs in a forked child process so that
-/// an assimp crash or hang (seen on malformed files) becomes an InputError; `timeout_s` ≤ 0
-/// means no limit. Throws InputError.
+/// an assimp crash or hang (seen on malformed files) becomes an InputError; the child is
+/// killed when either limit runs out (InputError for the file's budget, BudgetExceeded for the
+/// caller's deadline). Throws InputError.
 RawMesh read_with_assimp(const std::string& path, std::span<const std::uint8_t> bytes,
-                         std::string_view ext, std::string_view name, double timeout_s);
+                         std::string_view ext, std::string_view name, const LoadLimits& limits);
 bool assimp_supports(std::string_view ext);
 
 void write_stl(const std::vector<Vec3>& v, const std::vector<Tri>& t, std::ostream& out);

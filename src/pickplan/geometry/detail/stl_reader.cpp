@@ -258,11 +258,37 @@ std::string over_budget_message(std::string_view name, double budget_s) {
          "that big";
 }
 
-void LoadBudget::over() const { throw InputError(over_budget_message(name_, budget_s_)); }
+void LoadBudget::over() const {
+  throw InputError(over_budget_message(name_, limits_.budget_s));
+}
 
-RawMesh read_stl(std::span<const std::uint8_t> b, std::string_view name, double budget_s) {
+void caller_budget_ran_out(std::string_view name, double elapsed_s) {
+  if (elapsed_s < 0) {
+    throw BudgetExceeded(std::string(name) +
+                         ": the budget ran out before the file was read; give a larger --budget");
+  }
+  char t[32];
+  std::snprintf(t, sizeof(t), "%.2f", elapsed_s);
+  throw BudgetExceeded(std::string(name) + ": the budget ran out while reading the file (" + t +
+                       " s into reading); give a larger --budget");
+}
+
+void LoadBudget::check() {
+  if (own_.expired()) over();
+  if (limits_.deadline.expired()) caller_budget_ran_out(name_, own_.elapsed_s());
+  if (limits_.progress) {
+    const double t = own_.elapsed_s();
+    if (t >= next_progress_s_) {
+      limits_.progress(t);
+      next_progress_s_ = t + 0.25;
+    }
+  }
+}
+
+RawMesh read_stl(std::span<const std::uint8_t> b, std::string_view name,
+                 const LoadLimits& limits) {
   const std::string nm(name);
-  LoadBudget budget(name, budget_s);
+  LoadBudget budget(name, limits);
   if (b.empty()) throw InputError(nm + ": the file is empty");
   if (b.size() >= kHeader) {
     const std::uint32_t count = read_u32(b.data() + 80);

@@ -6,7 +6,10 @@
 #include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
@@ -66,6 +69,65 @@ TEST(LoadLimits, StlAndOffHonourTheLoadBudget) {
   off += "3 0 1 2\n";
   EXPECT_NE(error_of(off, "off", tiny).find("t.off: reading took longer"), std::string::npos);
   EXPECT_EQ(error_of(off, "off"), "");
+}
+
+// The caller's deadline (a command's budget) stops a read with BudgetExceeded, not
+// InputError: the file is not to blame.
+std::string budget_exceeded_of(const std::function<void()>& load) {
+  try {
+    load();
+  } catch (const BudgetExceeded& e) {
+    return e.what();
+  } catch (const InputError& e) {
+    return std::string("InputError: ") + e.what();
+  }
+  return "";
+}
+
+TEST(LoadLimits, TheCallersDeadlineStopsEveryReaderWithBudgetExceeded) {
+  MeshLoadSettings late;
+  late.deadline = Deadline(Deadline::Clock::now() - std::chrono::seconds(1), 1e-3);  // passed
+  ASSERT_TRUE(late.deadline.expired());
+  const std::string stl = binary_stl(200000);
+  std::string off = "OFF\n70000 1 0\n";
+  for (int i = 0; i < 70000; ++i) off += "0 0 0\n";
+  off += "3 0 1 2\n";
+  const std::string obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+  for (const auto& [bytes, ext] : {std::pair{stl, "stl"}, {off, "off"}, {obj, "obj"}}) {
+    const auto what = budget_exceeded_of(
+        [&] { load_mesh_from_memory(bytes_of(bytes), ext, late, std::string("t.") + ext); });
+    EXPECT_NE(what.find(std::string("t.") + ext + ": the budget ran out while reading"),
+              std::string::npos)
+        << ext << ": " << what;
+  }
+  const testing::ScopedTempDir tmp;
+  const fs::path f = tmp.path / "t.stl";
+  std::ofstream(f, std::ios::binary) << binary_stl(4);
+  EXPECT_NE(budget_exceeded_of([&] { load_mesh(f, late); }).find("before the file was read"),
+            std::string::npos);
+  // The same files load without a deadline.
+  EXPECT_EQ(budget_exceeded_of([&] { load_mesh(f); }), "");
+}
+
+TEST(LoadLimits, ASlowImportIsKilledAtTheCallersDeadlineWithProgressOnTheWay) {
+  PICKPLAN_REQUIRE_SHARED_DATA();
+  const fs::path benchy = testing::shared_data() / "objects/benchy/3DBenchy.3mf";  // > 0.5 s
+  std::vector<double> calls;
+  MeshLoadSettings s;
+  s.progress = [&](double t) { calls.push_back(t); };
+  const auto full = load_mesh(benchy, s);
+  EXPECT_GT(full.mesh.num_triangles(), 200000u);
+  ASSERT_GE(calls.size(), 1u) << "a " << full.load_time_s << " s load reported no progress";
+  for (std::size_t i = 1; i < calls.size(); ++i) EXPECT_GT(calls[i], calls[i - 1]);
+  EXPECT_GE(calls.front(), 0.25);
+  EXPECT_LE(calls.back(), full.load_time_s);
+  s.progress = nullptr;
+  s.deadline = Deadline(0.1);
+  const auto t0 = Deadline::Clock::now();
+  const auto what = budget_exceeded_of([&] { load_mesh(benchy, s); });
+  const double took = std::chrono::duration<double>(Deadline::Clock::now() - t0).count();
+  EXPECT_NE(what.find("the budget ran out while reading"), std::string::npos) << what;
+  EXPECT_LT(took, 0.1 + 0.1) << "the import was not stopped at the deadline";
 }
 
 TEST(LoadLimits, FileSizeLimitIsCheckedBeforeReading) {
