@@ -11,6 +11,7 @@ option(PICKPLAN_WERROR "Treat warnings as errors" OFF)
 option(PICKPLAN_BUILD_TESTS "Build unit and integration tests" ON)
 option(PICKPLAN_BUILD_BENCH "Build benchmarks" ON)
 option(PICKPLAN_BUILD_FUZZ "Build libFuzzer targets (clang only)" OFF)
+option(PICKPLAN_BUILD_PYTHON "Build the Python module (pybind11, /usr/bin/python3)" ON)
 set(PICKPLAN_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
 
 # ccache, when installed, makes rebuilds (and several checkouts of the tree) cheap.
@@ -86,4 +87,8 @@ if(PICKPLAN_BUILD_BENCH)
 endif()
 if(PICKPLAN_BUILD_FUZZ)
   add_subdirectory(tests/fuzz)
+endif()
+# After the tests block: the module registers its pytest suite with ctest.
+if(PICKPLAN_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

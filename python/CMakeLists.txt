@@ -1,0 +1,32 @@
+# The Python module `pickplan` (pybind11) for Debian's /usr/bin/python3: a package at
+# ${CMAKE_BINARY_DIR}/python/pickplan (__init__.py + the compiled _pickplan), so
+# PYTHONPATH=build/release/python /usr/bin/python3 -c "import pickplan" works; installed by
+# `cmake --install` into the interpreter's site-packages layout under the prefix.
+set(PYBIND11_FINDPYTHON ON)
+set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python the module is built for")
+find_package(pybind11 CONFIG REQUIRED)
+
+set(PICKPLAN_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/pickplan)
+pybind11_add_module(pickplan_python MODULE src/module.cpp src/mesh.cpp src/robot.cpp)
+set_target_properties(pickplan_python PROPERTIES OUTPUT_NAME _pickplan
+  LIBRARY_OUTPUT_DIRECTORY ${PICKPLAN_PYTHON_DIR})
+target_include_directories(pickplan_python PRIVATE ${PROJECT_SOURCE_DIR}/src)
+target_link_libraries(pickplan_python PRIVATE pickplan::geometry pickplan::collision
+  pickplan::motion pickplan::robot)
+add_custom_command(TARGET pickplan_python POST_BUILD
+  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/pickplan/__init__.py
+          ${PICKPLAN_PYTHON_DIR}/__init__.py)
+
+execute_process(COMMAND ${Python_EXECUTABLE} -c
+  "import sysconfig; print(sysconfig.get_path('platlib', vars={'base': '', 'platbase': ''}).lstrip('/'))"
+  OUTPUT_VARIABLE PICKPLAN_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
+install(TARGETS pickplan_python LIBRARY DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan)
+install(FILES pickplan/__init__.py DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan)
+
+if(PICKPLAN_BUILD_TESTS)
+  add_test(NAME Python.pytest
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+  set_tests_properties(Python.pytest PROPERTIES ENVIRONMENT
+    "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PICKPLAN_SOURCE_DIR=${PROJECT_SOURCE_DIR};PICKPLAN_SHARED_DATA=${PICKPLAN_SHARED_DATA}"
+    TIMEOUT 600)
+endif()

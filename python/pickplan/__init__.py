@@ -1,0 +1,32 @@
+"""pickplan: plans robot picks from CAD models.
+
+The C++ library's meshes, robots and collision checks as Python objects and functions
+(numpy arrays in and out). Bad input raises ``pickplan.InputError`` (a ``ValueError``) with
+the library's message; a budget that ends before a result raises ``pickplan.BudgetExceeded``
+(a ``TimeoutError``). See docs/python.md.
+"""
+from ._pickplan import (  # noqa: F401
+    BudgetExceeded,
+    CollisionChecker,
+    InputError,
+    Mesh,
+    RayCaster,
+    Robot,
+    load_mesh,
+    mesh_info,
+    repair_mesh,
+    sample_surface,
+)
+
+__all__ = [
+    "BudgetExceeded",
+    "CollisionChecker",
+    "InputError",
+    "Mesh",
+    "RayCaster",
+    "Robot",
+    "load_mesh",
+    "mesh_info",
+    "repair_mesh",
+    "sample_surface",
+]

@@ -1,0 +1,20 @@
+#pragma once
+// Internal to the Python module: each area's registration, and the array checks they share.
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+
+#include <string>
+
+namespace pickplan::python {
+
+namespace py = pybind11;
+
+/// A C-contiguous float64 array of `cols` columns (rows, cols) or, with `cols` 0, any shape;
+/// ValueError naming `arg` for another shape or a dtype that does not convert to float64.
+py::array_t<double, py::array::c_style> as_matrix(const py::handle& a, py::ssize_t cols,
+                                                  const char* arg);
+
+void add_mesh(py::module_& m);
+void add_robot(py::module_& m);
+
+}  // namespace pickplan::python

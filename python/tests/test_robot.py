@@ -1,0 +1,75 @@
+"""Robots from Python: kinematics against known answers and finite differences, collision
+checks single and batched, the sphere checker conservative against FCL, and the overhead of
+calling from Python."""
+import time
+
+import numpy as np
+import pytest
+
+import pickplan
+
+
+def random_q(robot, n, seed):
+    rng = np.random.default_rng(seed)
+    lo, hi = np.array(robot.lower), np.array(robot.upper)
+    return lo + rng.random((n, robot.dof)) * (hi - lo)
+
+
+def test_panda_kinematics(panda):
+    assert panda.dof == 8 and panda.joint_names[0] == "panda_joint1"
+    flange = panda.link_pose(np.zeros(panda.dof), "panda_link8")
+    # The Panda at zero: flange at x = a7 = 0.088, z = d1 + d3 + d5 - d_flange.
+    assert flange[:3, 3] == pytest.approx([0.088, 0, 0.333 + 0.316 + 0.384 - 0.107], abs=1e-9)
+    poses = panda.fk(np.zeros(panda.dof))
+    assert np.allclose(poses["panda_link8"], flange)
+    q = random_q(panda, 1, 3)[0]
+    J = panda.jacobian(q, "panda_link8")
+    assert J.shape == (6, panda.dof)
+    h = 1e-6
+    for j in range(panda.dof):
+        dq = np.zeros(panda.dof)
+        dq[j] = h
+        dp = (panda.link_pose(q + dq, "panda_link8")[:3, 3] - panda.link_pose(q - dq, "panda_link8")[:3, 3]) / (2 * h)
+        assert np.allclose(J[:3, j], dp, atol=1e-6), j
+    with pytest.raises(ValueError, match="q: expected 8 joint values"):
+        panda.link_pose([0, 0], "panda_link8")
+    with pytest.raises(ValueError, match="link 'hand9': not a link"):
+        panda.link_pose(np.zeros(panda.dof), "hand9")
+
+
+def test_batch_and_single_checks_agree_and_spheres_are_conservative(panda, src):
+    scene = str(src / "data/scenes/panda_table.yaml")
+    spheres = pickplan.CollisionChecker(panda, scene)
+    fcl = pickplan.CollisionChecker(panda, scene, kind="fcl")
+    qs = random_q(panda, 400, 1)
+    batch = spheres.in_collision_batch(qs)
+    assert batch.dtype == bool and batch.shape == (400,)
+    assert [spheres.in_collision(q) for q in qs] == list(batch)
+    exact = fcl.in_collision_batch(qs)
+    assert not np.any(exact & ~batch), "the sphere cover missed a collision FCL sees"
+    assert 0 < batch.sum() < len(qs)
+    with pytest.raises(ValueError, match=r"qs: expected shape \(n, 8\)"):
+        spheres.in_collision_batch(np.zeros((3, 7)))
+    with pytest.raises(ValueError, match="kind 'bullet'"):
+        pickplan.CollisionChecker(panda, scene, kind="bullet")
+    with pytest.raises(pickplan.InputError):
+        pickplan.CollisionChecker(panda, str(src / "no_such_scene.yaml"))
+
+
+def test_calling_from_python_costs_little(panda, src):
+    # Loose bounds for a busy test machine; python/bench/bench_overhead.py prints the figures.
+    checker = pickplan.CollisionChecker(panda, str(src / "data/scenes/panda_table.yaml"))
+    qs = random_q(panda, 10000, 2)
+    native = checker.native_batch_seconds(qs, repeats=5)
+    best = min(_timed(lambda: checker.in_collision_batch(qs)) for _ in range(5))
+    assert best <= 1.25 * native + 2e-4, (best, native)
+    few = qs[:2000]
+    native_one = checker.native_single_seconds(few, repeats=3)
+    per_call = min(_timed(lambda: [checker.in_collision(q) for q in few]) for _ in range(3)) / len(few)
+    assert per_call - native_one < 10e-6, (per_call, native_one)
+
+
+def _timed(f):
+    t0 = time.perf_counter()
+    f()
+    return time.perf_counter() - t0
