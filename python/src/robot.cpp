@@ -12,6 +12,8 @@
 #include "pickplan/collision/mbm.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
 #include "pickplan/motion/planning_robot.hpp"
+#include "pickplan/robot/analytic_ik.hpp"
+#include "pickplan/robot/ik.hpp"
 
 namespace pickplan::python {
 namespace {
@@ -110,6 +112,69 @@ class Checker {
   std::unique_ptr<collision::CollisionChecker> checker_;
 };
 
+robot::Pose pose_of(const Eigen::Matrix4d& m, const char* arg) {
+  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+  if (!m.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
+      R.determinant() < 0 || (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-12)
+    throw py::value_error(std::string(arg) + ": expected a 4 x 4 rigid transform (rotation, "
+                          "translation, last row 0 0 0 1)");
+  robot::Pose p = robot::Pose::Identity();
+  p.linear() = R;
+  p.translation() = m.topRightCorner<3, 1>();
+  return p;
+}
+
+/// IK of `link` (with `tip_offset`) at `target`: the closed form where the chain has the
+/// structure (method "auto" or "analytic"), numeric otherwise.
+py::dict inverse_kinematics(const Robot& r, const Eigen::Matrix4d& target, const std::string& link,
+                            const py::object& seed, const Eigen::Matrix4d& tip_offset,
+                            const std::string& method, int max_solutions, double timeout_s,
+                            std::uint64_t random_seed) {
+  if (method != "auto" && method != "analytic" && method != "numeric")
+    throw py::value_error("method '" + method + "': use 'auto', 'analytic' or 'numeric'");
+  if (max_solutions < 1) throw py::value_error("max_solutions: give at least 1");
+  const auto& model = r.model();
+  const int tip = link_index(r, link);
+  const robot::Pose goal = pose_of(target, "target"), offset = pose_of(tip_offset, "tip_offset");
+  std::vector<double> q0 = seed.is_none() ? std::vector<double>(model.dof(), 0.0)
+                                          : configuration(r, seed);
+  py::dict out;
+  py::list solutions;
+  std::string why;
+  std::optional<robot::AnalyticIk> closed;
+  if (method != "numeric") closed = robot::AnalyticIk::make(model, tip, offset, &why);
+  if (method == "analytic" && !closed)
+    throw py::value_error("method 'analytic': the chain to '" + link + "' has no closed form (" +
+                          why + "); use method='numeric'");
+  const auto t0 = std::chrono::steady_clock::now();
+  if (closed) {
+    std::vector<double> buf(robot::AnalyticIk::kMaxSolutions * model.dof());
+    const int n = closed->solve(goal, q0, buf);
+    for (int k = 0; k < std::min(n, max_solutions); ++k)
+      solutions.append(py::array_t<double>(model.dof(), buf.data() + k * model.dof()));
+    out["method"] = "analytic";
+    out["status"] = n > 0 ? "ok" : "no_result";
+  } else {
+    robot::IkSettings s;
+    s.max_solutions = max_solutions;
+    s.timeout_s = timeout_s;
+    s.seed = random_seed;
+    robot::RobotData data(model);
+    robot::IkResult res;
+    {
+      py::gil_scoped_release free;
+      res = robot::solve_ik(model, data, tip, goal, q0, s, offset);
+    }
+    for (const auto& sol : res.solutions) solutions.append(py::array_t<double>(sol.q.size(), sol.q.data()));
+    out["method"] = "numeric";
+    out["status"] = std::string(to_string(res.status));
+    out["seed"] = res.seed;
+  }
+  out["solutions"] = solutions;
+  out["time_s"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
 }  // namespace
 
 void add_robot(py::module_& m) {
@@ -186,7 +251,18 @@ void add_robot(py::module_& m) {
           },
           py::arg("q"), py::arg("link"), py::arg("point") = Eigen::Vector3d::Zero(),
           "6 × dof geometric Jacobian (linear; angular, base frame) of `point` (in the link's "
-          "frame) on `link` at q");
+          "frame) on `link` at q")
+      .def("ik", &inverse_kinematics, py::arg("target"), py::arg("link"),
+           py::arg("seed") = py::none(), py::arg("tip_offset") = Eigen::Matrix4d::Identity(),
+           py::arg("method") = "auto", py::arg("max_solutions") = 8, py::arg("timeout_s") = 0.05,
+           py::arg("random_seed") = 0,
+           "Joint configurations that put `link` (times `tip_offset`, 4 × 4 in the link) at "
+           "`target` (4 × 4, base frame): {'method': 'analytic' | 'numeric', 'status': 'ok' | "
+           "'timeout' | 'no_result', 'solutions': [q, ...] (nearest the seed first), 'time_s'}. "
+           "method 'auto' uses the closed form where the chain has one (UR-type 6R, Panda-kind "
+           "7R with the seed's last joint, 5R), else numeric IK seeded with `seed` and "
+           "`random_seed` restarts.\n\n"
+           ">>> sol = panda.ik(panda.link_pose(q, 'panda_link8'), 'panda_link8', seed=q)");
 
   py::class_<Checker>(m, "CollisionChecker",
                       "Collision checks of a robot against a MoveIt planning scene (and itself).")

@@ -37,6 +37,28 @@ def test_panda_kinematics(panda):
         panda.link_pose(np.zeros(panda.dof), "hand9")
 
 
+def test_ik_reaches_the_pose_closed_form_and_numeric(panda):
+    for i, q in enumerate(random_q(panda, 20, 5)):
+        target = panda.link_pose(q, "panda_link8")
+        for method in ("auto", "numeric"):
+            r = panda.ik(target, "panda_link8", seed=q, method=method, random_seed=i)
+            assert r["status"] == "ok", (method, r)
+            assert r["method"] == ("analytic" if method == "auto" else "numeric")
+            # Closed form: verified to 1 um / 1 urad; numeric: its tolerances (0.1 mm, 1 mrad).
+            pos_tol, rot_tol = (1e-6, 1e-5) if method == "auto" else (1.5e-4, 1.5e-3)
+            for s in r["solutions"]:
+                reached = panda.link_pose(s, "panda_link8")
+                assert np.linalg.norm(reached[:3, 3] - target[:3, 3]) < pos_tol
+                assert np.abs(reached[:3, :3] - target[:3, :3]).max() < rot_tol
+    far = np.eye(4)
+    far[:3, 3] = [3, 0, 0]
+    assert panda.ik(far, "panda_link8")["status"] == "no_result"
+    with pytest.raises(ValueError, match="target: expected a 4 x 4 rigid transform"):
+        panda.ik(2 * np.eye(4), "panda_link8")
+    with pytest.raises(ValueError, match="has no closed form"):
+        panda.ik(np.eye(4), "panda_link3", method="analytic")
+
+
 def test_batch_and_single_checks_agree_and_spheres_are_conservative(panda, src):
     scene = str(src / "data/scenes/panda_table.yaml")
     spheres = pickplan.CollisionChecker(panda, scene)
