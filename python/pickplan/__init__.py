@@ -1,6 +1,6 @@
 """pickplan: plans robot picks from CAD models.
 
-The C++ library's meshes, robots and collision checks as Python objects and functions
+The C++ library's meshes, robots, collision checks, hands and grasp evaluation as Python objects and functions
 (numpy arrays in and out). Bad input raises ``pickplan.InputError`` (a ``ValueError``) with
 the library's message; a budget that ends before a result raises ``pickplan.BudgetExceeded``
 (a ``TimeoutError``). See docs/python.md.
@@ -8,10 +8,13 @@ the library's message; a budget that ends before a result raises ``pickplan.Budg
 from ._pickplan import (  # noqa: F401
     BudgetExceeded,
     CollisionChecker,
+    Hand,
     InputError,
     Mesh,
     RayCaster,
     Robot,
+    evaluate_grasp,
+    hand_names,
     load_mesh,
     mesh_info,
     repair_mesh,
@@ -21,10 +24,13 @@ from ._pickplan import (  # noqa: F401
 __all__ = [
     "BudgetExceeded",
     "CollisionChecker",
+    "Hand",
     "InputError",
     "Mesh",
     "RayCaster",
     "Robot",
+    "evaluate_grasp",
+    "hand_names",
     "load_mesh",
     "mesh_info",
     "repair_mesh",

@@ -1,7 +1,10 @@
 #pragma once
 // Internal to the Python module: each area's registration, and the array checks they share.
+#include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+
+#include <Eigen/Geometry>
 
 #include <string>
 
@@ -14,7 +17,11 @@ namespace py = pybind11;
 py::array_t<double, py::array::c_style> as_matrix(const py::handle& a, py::ssize_t cols,
                                                   const char* arg);
 
+/// A 4 × 4 rigid transform as a pose; ValueError naming `arg` for anything else.
+Eigen::Isometry3d rigid_pose(const Eigen::Matrix4d& m, const char* arg);
+
 void add_mesh(py::module_& m);
+void add_grasp(py::module_& m);
 void add_robot(py::module_& m);
 
 }  // namespace pickplan::python

@@ -212,20 +212,4 @@ void add_mesh(py::module_& m) {
           "Nearest hits of n rays: (t (n,), triangle (n,)); a miss is t = inf, triangle -1.");
 }
 
-py::array_t<double, py::array::c_style> as_matrix(const py::handle& a, py::ssize_t cols,
-                                                  const char* arg) {
-  py::array_t<double, py::array::c_style | py::array::forcecast> out;
-  try {
-    out = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
-  } catch (const py::error_already_set&) {
-  }
-  if (!out) throw py::value_error(std::string(arg) + ": expected an array of numbers");
-  if (cols > 0 && (out.ndim() != 2 || out.shape(1) != cols))
-    throw py::value_error(std::string(arg) + ": expected shape (n, " + std::to_string(cols) +
-                          "), got " + std::to_string(out.ndim()) + " dimensions" +
-                          (out.ndim() == 2 ? " with " + std::to_string(out.shape(1)) + " columns"
-                                           : std::string()));
-  return out;
-}
-
 }  // namespace pickplan::python

@@ -112,18 +112,6 @@ class Checker {
   std::unique_ptr<collision::CollisionChecker> checker_;
 };
 
-robot::Pose pose_of(const Eigen::Matrix4d& m, const char* arg) {
-  const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
-  if (!m.allFinite() || (R.transpose() * R - Eigen::Matrix3d::Identity()).norm() > 1e-6 ||
-      R.determinant() < 0 || (m.row(3) - Eigen::RowVector4d(0, 0, 0, 1)).norm() > 1e-12)
-    throw py::value_error(std::string(arg) + ": expected a 4 x 4 rigid transform (rotation, "
-                          "translation, last row 0 0 0 1)");
-  robot::Pose p = robot::Pose::Identity();
-  p.linear() = R;
-  p.translation() = m.topRightCorner<3, 1>();
-  return p;
-}
-
 /// IK of `link` (with `tip_offset`) at `target`: the closed form where the chain has the
 /// structure (method "auto" or "analytic"), numeric otherwise.
 py::dict inverse_kinematics(const Robot& r, const Eigen::Matrix4d& target, const std::string& link,
@@ -135,7 +123,7 @@ py::dict inverse_kinematics(const Robot& r, const Eigen::Matrix4d& target, const
   if (max_solutions < 1) throw py::value_error("max_solutions: give at least 1");
   const auto& model = r.model();
   const int tip = link_index(r, link);
-  const robot::Pose goal = pose_of(target, "target"), offset = pose_of(tip_offset, "tip_offset");
+  const robot::Pose goal = rigid_pose(target, "target"), offset = rigid_pose(tip_offset, "tip_offset");
   std::vector<double> q0 = seed.is_none() ? std::vector<double>(model.dof(), 0.0)
                                           : configuration(r, seed);
   py::dict out;

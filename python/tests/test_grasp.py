@@ -1,0 +1,59 @@
+"""Hands and grasp evaluation from Python: the same numbers as `pickplan grasp eval`."""
+import numpy as np
+import pytest
+
+import pickplan
+from conftest import cli_json
+
+
+def pose_matrix(x, y, z, qx, qy, qz, qw):
+    q = np.array([qw, qx, qy, qz]) / np.linalg.norm([qw, qx, qy, qz])
+    w, a, b, c = q
+    R = np.array([[1 - 2 * (b * b + c * c), 2 * (a * b - c * w), 2 * (a * c + b * w)],
+                  [2 * (a * b + c * w), 1 - 2 * (a * a + c * c), 2 * (b * c - a * w)],
+                  [2 * (a * c - b * w), 2 * (b * c + a * w), 1 - 2 * (a * a + b * b)]])
+    m = np.eye(4)
+    m[:3, :3] = R
+    m[:3, 3] = [x, y, z]
+    return m
+
+
+def test_hands():
+    names = pickplan.hand_names()
+    assert "franka_hand" in names and "barrett_bh8" in names
+    franka = pickplan.Hand("franka_hand")
+    assert franka.max_aperture == pytest.approx(0.08)
+    assert "open" in franka.preshapes and franka.default_preshape in franka.preshapes
+    with pytest.raises(pickplan.InputError, match="franka_hnd"):
+        pickplan.Hand("franka_hnd")
+
+
+@pytest.mark.parametrize("hand,pose,approach", [
+    ("franka_hand", (0.002, 0.015, 0, 1, 0, 0, 0), False),
+    ("barrett_bh8", (0.002, 0.015, 0.2, 1, 0, 0, 0), True),
+])
+def test_evaluation_matches_the_cli(src, hand, pose, approach):
+    path = str(src / "data/objects/bracket.stl")
+    mesh, _ = pickplan.load_mesh(path)
+    got = pickplan.evaluate_grasp(mesh, pickplan.Hand(hand), pose_matrix(*pose), approach=approach)
+    args = ["grasp", "eval", path, "--hand", hand, "--pose", " ".join(map(str, pose))]
+    cli = cli_json(src, *(args + (["--approach"] if approach else [])))
+    for key in ("force_closure", "valid", "collision", "fingers_touching", "preshape"):
+        assert got[key] == cli[key], key
+    assert got["epsilon"] == pytest.approx(cli["epsilon"], rel=1e-9, abs=1e-12)
+    assert len(got["contacts"]) == len(cli["contacts"])
+    for a, b in zip(got["contacts"], cli["contacts"]):
+        assert a["link"] == b["link"] and a["finger"] == b["finger"]
+        assert np.allclose(a["point_m"], b["point_m"], atol=1e-12)
+    assert np.allclose(got["joint_values"], cli["joint_values"], atol=1e-12)
+
+
+def test_evaluation_bad_input(src):
+    mesh, _ = pickplan.load_mesh(str(src / "data/objects/bracket.stl"))
+    franka = pickplan.Hand("franka_hand")
+    with pytest.raises(ValueError, match="pose: expected a 4 x 4 rigid transform"):
+        pickplan.evaluate_grasp(mesh, franka, np.ones((4, 4)))
+    with pytest.raises(pickplan.InputError, match="opn"):
+        pickplan.evaluate_grasp(mesh, franka, np.eye(4), preshape="opn")
+    with pytest.raises(ValueError, match="friction"):
+        pickplan.evaluate_grasp(mesh, franka, np.eye(4), friction=-1)
