@@ -8,6 +8,7 @@ the library's message; a budget that ends before a result raises ``pickplan.Budg
 from ._pickplan import (  # noqa: F401
     BudgetExceeded,
     CollisionChecker,
+    GraspDatabase,
     Hand,
     InputError,
     Mesh,
@@ -24,6 +25,7 @@ from ._pickplan import (  # noqa: F401
 __all__ = [
     "BudgetExceeded",
     "CollisionChecker",
+    "GraspDatabase",
     "Hand",
     "InputError",
     "Mesh",

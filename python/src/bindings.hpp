@@ -7,6 +7,9 @@
 #include <Eigen/Geometry>
 
 #include <string>
+#include <vector>
+
+#include "pickplan/grasp/grasp.hpp"
 
 namespace pickplan::python {
 
@@ -20,7 +23,14 @@ py::array_t<double, py::array::c_style> as_matrix(const py::handle& a, py::ssize
 /// A 4 × 4 rigid transform as a pose; ValueError naming `arg` for anything else.
 Eigen::Isometry3d rigid_pose(const Eigen::Matrix4d& m, const char* arg);
 
+/// A grasp as `pickplan grasps plan --json` prints one (pose as a 4 × 4 matrix; contact
+/// links by name from `links`, the hand's link names, None when unknown).
+py::dict grasp_dict(const grasp::Grasp& g, const std::vector<std::string>& links);
+/// A number, or None for NaN (not computed).
+py::object number_or_none(double x);
+
 void add_mesh(py::module_& m);
+void add_database(py::module_& m);
 void add_grasp(py::module_& m);
 void add_robot(py::module_& m);
 

@@ -20,15 +20,21 @@ struct Hand {
   std::shared_ptr<const hand::HandModel> h;
 };
 
-py::list contacts_list(const std::vector<hand::HandContact>& contacts, const hand::HandModel& h) {
+std::vector<std::string> link_names(const hand::HandModel& h) {
+  std::vector<std::string> n;
+  for (const auto& l : h.kinematics.links) n.push_back(l.name);
+  return n;
+}
+
+py::list contacts_list(const std::vector<hand::HandContact>& contacts,
+                       const std::vector<std::string>& links) {
   py::list out;
   for (const auto& c : contacts) {
     py::dict d;
     d["point_m"] = Eigen::Vector3d(c.point);
     d["normal"] = Eigen::Vector3d(c.normal);
-    const auto& links = h.kinematics.links;
     d["link"] = c.link >= 0 && static_cast<std::size_t>(c.link) < links.size()
-                    ? py::object(py::str(links[c.link].name))
+                    ? py::object(py::str(links[c.link]))
                     : py::object(py::none());
     d["finger"] = c.finger;
     d["model"] = c.soft ? "soft_finger" : "point";
@@ -63,10 +69,10 @@ py::dict evaluate(const geometry::TriangleMesh& mesh, const Hand& hand, const Ei
   py::dict d;
   d["hand"] = h.name;
   d["preshape"] = s.closing.preshape;
-  d["contacts"] = contacts_list(e.closing.contacts, h);
+  d["contacts"] = contacts_list(e.closing.contacts, link_names(h));
   d["force_closure"] = e.quality.force_closure;
   d["epsilon"] = e.quality.epsilon;
-  d["volume"] = std::isnan(e.volume) ? py::object(py::none()) : py::object(py::float_(e.volume));
+  d["volume"] = number_or_none(e.volume);
   d["collision"] = e.closing.collision;
   d["collision_link"] = e.closing.collision_link;
   d["fingers_touching"] =
@@ -82,6 +88,35 @@ py::dict evaluate(const geometry::TriangleMesh& mesh, const Hand& hand, const Ei
 }
 
 }  // namespace
+
+py::object number_or_none(double x) {
+  return std::isnan(x) ? py::object(py::none()) : py::object(py::float_(x));
+}
+
+py::dict grasp_dict(const grasp::Grasp& g, const std::vector<std::string>& links) {
+  py::dict d;
+  if (g.id >= 0) d["id"] = g.id;
+  d["rank"] = g.rank;
+  d["score"] = number_or_none(g.quality.score);
+  d["hand"] = g.hand;
+  d["planner"] = g.planner;
+  d["seed"] = g.seed;
+  d["grasp_type"] = g.grasp_type;
+  d["pose"] = Eigen::Matrix4d(g.pose.matrix());
+  d["start_point_m"] = Eigen::Vector3d(g.start_point);
+  d["approach"] = Eigen::Vector3d(g.approach);
+  d["roll_rad"] = g.roll;
+  d["preshape"] = g.preshape;
+  d["preshape_q"] = g.preshape_q;
+  d["final_q"] = g.final_q;
+  d["force_closure"] = g.quality.force_closure;
+  d["epsilon"] = g.quality.epsilon;
+  d["volume"] = number_or_none(g.quality.volume);
+  d["norm"] = g.quality.norm;
+  d["contacts"] = contacts_list(g.contacts, links);
+  d["candidate_index"] = g.candidate_index;
+  return d;
+}
 
 void add_grasp(py::module_& m) {
   m.def(

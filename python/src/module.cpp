@@ -25,4 +25,5 @@ PYBIND11_MODULE(_pickplan, m) {
   pickplan::python::add_mesh(m);
   pickplan::python::add_robot(m);
   pickplan::python::add_grasp(m);
+  pickplan::python::add_database(m);
 }
