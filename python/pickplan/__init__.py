@@ -9,6 +9,7 @@ from ._pickplan import (  # noqa: F401
     BudgetExceeded,
     CollisionChecker,
     GraspDatabase,
+    GraspObject,
     Hand,
     InputError,
     Mesh,
@@ -18,6 +19,8 @@ from ._pickplan import (  # noqa: F401
     hand_names,
     load_mesh,
     mesh_info,
+    plan_grasps,
+    planner_names,
     repair_mesh,
     sample_surface,
 )
@@ -26,6 +29,7 @@ __all__ = [
     "BudgetExceeded",
     "CollisionChecker",
     "GraspDatabase",
+    "GraspObject",
     "Hand",
     "InputError",
     "Mesh",
@@ -35,6 +39,8 @@ __all__ = [
     "hand_names",
     "load_mesh",
     "mesh_info",
+    "plan_grasps",
+    "planner_names",
     "repair_mesh",
     "sample_surface",
 ]

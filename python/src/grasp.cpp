@@ -11,6 +11,7 @@
 #include "bindings.hpp"
 #include "pickplan/geometry/mesh_bvh.hpp"
 #include "pickplan/grasp/evaluate.hpp"
+#include "pickplan/grasp/generator.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
 namespace pickplan::python {
@@ -19,6 +20,20 @@ namespace {
 struct Hand {
   std::shared_ptr<const hand::HandModel> h;
 };
+
+/// What the planners see of an object (BVH, ray caster, validation), built once.
+struct GraspObject {
+  std::shared_ptr<const grasp::ObjectContext> ctx;
+};
+
+GraspObject make_object(const geometry::TriangleMesh& mesh) {
+  py::gil_scoped_release free;
+  return {std::make_shared<const grasp::ObjectContext>(mesh)};
+}
+
+py::object parse_json(const std::string& text) {
+  return py::module_::import("json").attr("loads")(text.empty() ? std::string("{}") : text);
+}
 
 std::vector<std::string> link_names(const hand::HandModel& h) {
   std::vector<std::string> n;
@@ -87,6 +102,57 @@ py::dict evaluate(const geometry::TriangleMesh& mesh, const Hand& hand, const Ei
   return d;
 }
 
+std::vector<std::string> link_names(const hand::HandModel& h);
+
+py::dict plan(const py::object& object, const Hand& hand, const std::string& planner, int n,
+              double budget_s, std::uint64_t seed, const std::optional<std::string>& preshape,
+              long max_candidates) {
+  if (n < 1) throw py::value_error("n: must be at least 1 (grasps to find)");
+  if (!(budget_s > 0)) throw py::value_error("budget_s: must be a positive number of seconds");
+  if (max_candidates < 1) throw py::value_error("max_candidates: must be at least 1");
+  GraspObject obj = py::isinstance<GraspObject>(object)
+                        ? object.cast<GraspObject>()
+                        : make_object(object.cast<const geometry::TriangleMesh&>());
+  auto gen = grasp::make_generator(planner);
+  grasp::PlanSettings s;
+  s.n = n;
+  s.budget_s = budget_s;
+  s.seed = seed;
+  s.max_candidates = max_candidates;
+  s.preshape = preshape.value_or("");
+  grasp::PlanResult r;
+  {
+    py::gil_scoped_release free;
+    r = grasp::plan_grasps(*gen, *obj.ctx, *hand.h, s);
+  }
+  py::dict d;
+  d["hand"] = hand.h->name;
+  d["planner"] = r.planner;
+  d["seed"] = r.seed;
+  d["n"] = n;
+  d["budget_s"] = budget_s;
+  d["status"] = std::string(to_string(r.status));
+  d["candidates"] = r.candidates;
+  d["collision_rejected"] = r.collision_rejected;
+  d["missed"] = r.missed;
+  d["force_closure"] = r.force_closure;
+  d["fc_ratio"] = r.fc_ratio;
+  d["distinct_fc"] = r.distinct_fc;
+  d["time_s"] = r.time_s;
+  d["prepare_s"] = r.prepare_s;
+  d["settings"] = parse_json(r.settings_json);
+  d["stats"] = parse_json(r.stats_json);
+  py::list grasps;
+  const auto links = link_names(*hand.h);
+  for (std::size_t i = 0; i < r.grasps.size(); ++i) {
+    py::dict gd = grasp_dict(r.grasps[i], links);
+    gd["index"] = i;
+    grasps.append(gd);
+  }
+  d["grasps"] = grasps;
+  return d;
+}
+
 }  // namespace
 
 py::object number_or_none(double x) {
@@ -148,6 +214,26 @@ void add_grasp(py::module_& m) {
       .def_property_readonly("tcp", [](const Hand& h) { return Eigen::Matrix4d(h.h->tcp.matrix()); },
                              "4 × 4 TCP in the palm link (z approach, y closing)")
       .def("__repr__", [](const Hand& h) { return "<pickplan.Hand " + h.h->name + ">"; });
+
+  py::class_<GraspObject>(m, "GraspObject",
+                          "An object prepared for grasp planning (BVH, ray caster, validation): "
+                          "build once, plan many times.")
+      .def(py::init(&make_object), py::arg("mesh"))
+      .def_property_readonly("solid", [](const GraspObject& o) { return o.ctx->solid; })
+      .def_property_readonly("build_s", [](const GraspObject& o) { return o.ctx->build_s; });
+
+  m.def("planner_names", &grasp::generator_names,
+        "Names of the grasp planners (`pickplan grasps plan --planner`).");
+  m.def("plan_grasps", &plan, py::arg("object"), py::arg("hand"), py::arg("planner"),
+        py::arg("n") = 100, py::arg("budget_s") = 10.0, py::arg("seed") = 0,
+        py::arg("preshape") = py::none(), py::arg("max_candidates") = 1000000,
+        "`pickplan grasps plan`: candidates from `planner` on `object` (a Mesh or a "
+        "GraspObject), the hand closed and scored on each, until n distinct force-closure "
+        "grasps or the budget ends (GIL released). A dict with the CLI's JSON keys: status "
+        "(ok, timeout, no_result), candidates, collision_rejected, missed, force_closure, "
+        "fc_ratio, distinct_fc, time_s, prepare_s, settings, stats, grasps (ranked, best "
+        "first). Same seed, same grasps.\n\n"
+        ">>> r = pickplan.plan_grasps(bracket, pickplan.Hand('franka_hand'), 'medial-grid', n=50)");
 
   m.def("evaluate_grasp", &evaluate, py::arg("mesh"), py::arg("hand"), py::arg("pose"),
         py::arg("preshape") = py::none(), py::arg("approach") = false,

@@ -57,3 +57,28 @@ def test_evaluation_bad_input(src):
         pickplan.evaluate_grasp(mesh, franka, np.eye(4), preshape="opn")
     with pytest.raises(ValueError, match="friction"):
         pickplan.evaluate_grasp(mesh, franka, np.eye(4), friction=-1)
+
+
+def test_planning_matches_the_cli_and_repeats_with_the_seed(src):
+    path = str(src / "data/objects/bracket.stl")
+    mesh, _ = pickplan.load_mesh(path)
+    franka = pickplan.Hand("franka_hand")
+    assert "medial-grid" in pickplan.planner_names()
+    obj = pickplan.GraspObject(mesh)
+    assert obj.solid
+    r = pickplan.plan_grasps(obj, franka, "antipodal", n=10, seed=3, budget_s=30)
+    cli = cli_json(src, "grasps", "plan", path, "--hand", "franka_hand", "--planner", "antipodal",
+                   "--n", "10", "--seed", "3", "--budget", "30")
+    assert r["status"] == cli["status"] == "ok"
+    for key in ("candidates", "force_closure", "distinct_fc", "collision_rejected", "missed"):
+        assert r[key] == cli[key], key
+    assert [g["rank"] for g in r["grasps"]] == list(range(1, 11))
+    for a, b in zip(r["grasps"], cli["grasps"]):
+        assert a["epsilon"] == pytest.approx(b["epsilon"], rel=1e-12)
+        assert a["candidate_index"] == b["candidate_index"]
+    again = pickplan.plan_grasps(mesh, franka, "antipodal", n=10, seed=3, budget_s=30)
+    assert [g["candidate_index"] for g in again["grasps"]] == [g["candidate_index"] for g in r["grasps"]]
+    with pytest.raises(pickplan.InputError, match="medial-grd"):
+        pickplan.plan_grasps(obj, franka, "medial-grd")
+    with pytest.raises(ValueError, match="n: must be at least 1"):
+        pickplan.plan_grasps(obj, franka, "antipodal", n=0)
