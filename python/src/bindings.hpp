@@ -6,10 +6,12 @@
 
 #include <Eigen/Geometry>
 
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "pickplan/grasp/grasp.hpp"
+#include "pickplan/hand/hand_model.hpp"
 
 namespace pickplan::python {
 
@@ -19,6 +21,11 @@ namespace py = pybind11;
 /// ValueError naming `arg` for another shape or a dtype that does not convert to float64.
 py::array_t<double, py::array::c_style> as_matrix(const py::handle& a, py::ssize_t cols,
                                                   const char* arg);
+
+/// pickplan.Hand: a loaded hand, shared by whatever uses it.
+struct Hand {
+  std::shared_ptr<const hand::HandModel> h;
+};
 
 /// A 4 × 4 rigid transform as a pose; ValueError naming `arg` for anything else.
 Eigen::Isometry3d rigid_pose(const Eigen::Matrix4d& m, const char* arg);
@@ -31,6 +38,7 @@ py::object number_or_none(double x);
 
 void add_mesh(py::module_& m);
 void add_database(py::module_& m);
+void add_sim(py::module_& m);
 void add_grasp(py::module_& m);
 void add_robot(py::module_& m);
 

@@ -17,10 +17,6 @@
 namespace pickplan::python {
 namespace {
 
-struct Hand {
-  std::shared_ptr<const hand::HandModel> h;
-};
-
 /// What the planners see of an object (BVH, ray caster, validation), built once.
 struct GraspObject {
   std::shared_ptr<const grasp::ObjectContext> ctx;

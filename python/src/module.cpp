@@ -26,4 +26,5 @@ PYBIND11_MODULE(_pickplan, m) {
   pickplan::python::add_robot(m);
   pickplan::python::add_grasp(m);
   pickplan::python::add_database(m);
+  pickplan::python::add_sim(m);
 }

@@ -82,3 +82,26 @@ def test_planning_matches_the_cli_and_repeats_with_the_seed(src):
         pickplan.plan_grasps(obj, franka, "medial-grd")
     with pytest.raises(ValueError, match="n: must be at least 1"):
         pickplan.plan_grasps(obj, franka, "antipodal", n=0)
+
+
+def test_simulation_matches_the_cli(src, tmp_path):
+    path = str(src / "data/objects/bracket.stl")
+    mesh, _ = pickplan.load_mesh(path)
+    franka = pickplan.Hand("franka_hand")
+    plan = pickplan.plan_grasps(mesh, franka, "medial-grid", n=3, seed=3)
+    sim = pickplan.GraspSimulator(mesh, franka, mass=0.02)
+    assert sim.mass_kg == pytest.approx(0.02)
+    assert sim.decomposition["pieces"] >= 2 and "<mujoco" in sim.mjcf
+    grasps_file = tmp_path / "g.json"
+    import json
+    cli_plan = cli_json(src, "grasps", "plan", path, "--hand", "franka_hand", "--planner", "medial-grid",
+                        "--n", "3", "--seed", "3")
+    grasps_file.write_text(json.dumps(cli_plan))
+    cli = cli_json(src, "sim", "grasp", path, "--hand", "franka_hand", "--grasps", str(grasps_file),
+                   "--mass", "0.02")
+    for g, c in zip(plan["grasps"], cli["results"]):
+        r = sim.simulate(g["pose"], preshape_q=g["preshape_q"])
+        assert r["holds"] == c["holds"] and r["steps"] == c["steps"]
+        assert r["max_translation_m"] == pytest.approx(c["max_translation_m"], abs=1e-9)
+    with pytest.raises(ValueError, match="not both"):
+        sim.simulate(np.eye(4), preshape_q=[0.04], preshape="open")
