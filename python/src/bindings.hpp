@@ -12,6 +12,7 @@
 
 #include "pickplan/grasp/grasp.hpp"
 #include "pickplan/hand/hand_model.hpp"
+#include "pickplan/motion/planning_robot.hpp"
 
 namespace pickplan::python {
 
@@ -21,6 +22,14 @@ namespace py = pybind11;
 /// ValueError naming `arg` for another shape or a dtype that does not convert to float64.
 py::array_t<double, py::array::c_style> as_matrix(const py::handle& a, py::ssize_t cols,
                                                   const char* arg);
+
+/// pickplan.Robot: the robot as the planners load it (URDF, SRDF, collision bodies, spheres).
+struct Robot {
+  std::shared_ptr<const motion::PlanningRobot> r;
+  const robot::RobotModel& model() const { return r->model; }
+};
+/// q from a 1-D array of the robot's dof values; ValueError otherwise.
+std::vector<double> configuration(const Robot& rb, const py::handle& q);
 
 /// pickplan.Hand: a loaded hand, shared by whatever uses it.
 struct Hand {
@@ -39,6 +48,7 @@ py::object number_or_none(double x);
 void add_mesh(py::module_& m);
 void add_database(py::module_& m);
 void add_sim(py::module_& m);
+void add_motion(py::module_& m);
 void add_grasp(py::module_& m);
 void add_robot(py::module_& m);
 

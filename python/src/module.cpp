@@ -27,4 +27,5 @@ PYBIND11_MODULE(_pickplan, m) {
   pickplan::python::add_grasp(m);
   pickplan::python::add_database(m);
   pickplan::python::add_sim(m);
+  pickplan::python::add_motion(m);
 }

@@ -18,20 +18,7 @@
 namespace pickplan::python {
 namespace {
 
-struct Robot {
-  std::shared_ptr<const motion::PlanningRobot> r;
-  const robot::RobotModel& model() const { return r->model; }
-};
-
 Eigen::Matrix4d matrix_of(const robot::Pose& p) { return p.matrix(); }
-
-std::vector<double> configuration(const Robot& rb, const py::handle& q) {
-  const auto a = as_matrix(q, 0, "q");
-  if (a.ndim() != 1 || a.shape(0) != rb.model().dof())
-    throw py::value_error("q: expected " + std::to_string(rb.model().dof()) +
-                          " joint values (the robot's dof, in joint_names order)");
-  return {a.data(), a.data() + a.shape(0)};
-}
 
 int link_index(const Robot& rb, const std::string& link) {
   const int i = rb.model().find_link(link);
@@ -164,6 +151,14 @@ py::dict inverse_kinematics(const Robot& r, const Eigen::Matrix4d& target, const
 }
 
 }  // namespace
+
+std::vector<double> configuration(const Robot& rb, const py::handle& q) {
+  const auto a = as_matrix(q, 0, "q");
+  if (a.ndim() != 1 || a.shape(0) != rb.model().dof())
+    throw py::value_error("q: expected " + std::to_string(rb.model().dof()) +
+                          " joint values (the robot's dof, in joint_names order)");
+  return {a.data(), a.data() + a.shape(0)};
+}
 
 void add_robot(py::module_& m) {
   py::class_<Robot>(m, "Robot", "A robot from a URDF (+ SRDF), with its generated sphere model.")

@@ -95,3 +95,27 @@ def _timed(f):
     t0 = time.perf_counter()
     f()
     return time.perf_counter() - t0
+
+
+def test_motion_plans_a_free_trajectory_at_the_table(panda, src):
+    scene = str(src / "data/scenes/panda_table.yaml")
+    exact = pickplan.CollisionChecker(panda, scene, kind="fcl")
+    qs = random_q(panda, 200, 11)
+    free = qs[~exact.in_collision_batch(qs)]
+    start, goal = free[0], free[1]
+    assert "rrtc" in pickplan.motion_planner_names()
+    r = pickplan.plan_motion(panda, start, goal, scene=scene, seed=4, budget_s=5)
+    assert r["status"] == "solved", r["message"]
+    path, short = r["path"], r["simplified_path"]
+    assert np.allclose(path[0], start) and np.allclose(path[-1], goal)
+    assert r["simplified_length"] <= r["path_length"] + 1e-12
+    points = r["trajectory"]["points"]
+    assert points[0]["time_from_start"] == 0 and r["duration_s"] > 0
+    samples = np.array([p["positions"] for p in points])
+    assert not exact.in_collision_batch(samples).any()
+    again = pickplan.plan_motion(panda, start, goal, scene=scene, seed=4, budget_s=5)
+    assert np.array_equal(again["path"], path)
+    blocked = pickplan.plan_motion(panda, qs[exact.in_collision_batch(qs)][0], goal, scene=scene)
+    assert blocked["status"] == "invalid_start" and blocked["message"]
+    with pytest.raises(pickplan.InputError, match="rrt-fast"):
+        pickplan.plan_motion(panda, start, goal, planner="rrt-fast")
