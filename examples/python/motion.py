@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Plan the Panda from one free configuration to another at the table: path, simplified path,
+"""Plan the Panda across the table (the shipped request): path, simplified path,
 time-optimal trajectory.
 
     PYTHONPATH=build/release/python /usr/bin/python3 examples/python/motion.py
@@ -10,11 +10,9 @@ import pickplan
 
 panda = pickplan.Robot("data/robots/panda/panda.urdf", "data/robots/panda/panda.srdf")
 scene = "data/scenes/panda_table.yaml"
-exact = pickplan.CollisionChecker(panda, scene, kind="fcl")
-rng = np.random.default_rng(1)
-lo, hi = np.array(panda.lower), np.array(panda.upper)
-qs = lo + rng.random((100, panda.dof)) * (hi - lo)
-start, goal = qs[~exact.in_collision_batch(qs)][:2]
+# The shipped request's start and goal (data/scenes/panda_table_request.yaml): reach across the table.
+start = np.array([-0.6, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785, 0.04])
+goal = np.array([0.6, 0.3, 0.0, -2.0, 0.0, 2.3, 0.785, 0.04])
 r = pickplan.plan_motion(panda, start, goal, scene=scene, seed=0)
 print(f"{r['status']} in {r['plan_s'] * 1e3:.2f} ms: {len(r['path'])} waypoints, length "
       f"{r['path_length']:.2f} -> {r['simplified_length']:.2f} rad simplified, trajectory "
