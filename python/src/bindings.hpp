@@ -49,6 +49,7 @@ void add_mesh(py::module_& m);
 void add_database(py::module_& m);
 void add_sim(py::module_& m);
 void add_motion(py::module_& m);
+void add_pick(py::module_& m);
 void add_grasp(py::module_& m);
 void add_robot(py::module_& m);
 

@@ -1,0 +1,90 @@
+// Picks from Python: `pickplan pick` — grasps, reachability, motion and the verifying
+// simulation under one budget, on a scenario file.
+#include <pybind11/stl.h>
+
+#include <filesystem>
+#include <optional>
+
+#include "bindings.hpp"
+#include "pickplan/pipeline/pick.hpp"
+#include "pickplan/pipeline/scenario.hpp"
+#include "pickplan/robot/trajectory.hpp"
+
+namespace pickplan::python {
+namespace {
+
+py::dict pick(const std::string& scenario_path, const std::optional<std::string>& object,
+              const std::optional<std::string>& position, const std::optional<std::string>& gripper,
+              double budget_s, std::uint64_t seed, const std::string& grasp_planner, int grasps) {
+  if (!(budget_s > 0)) throw py::value_error("budget_s: must be a positive number of seconds");
+  if (grasps < 1) throw py::value_error("grasps: must be at least 1");
+  auto scenario = pipeline::load_scenario(scenario_path);
+  if (position) scenario = scenario.with_position(*position);
+  if (gripper) scenario = scenario.with_hand(*gripper);
+  pipeline::PickSettings s;
+  s.budget_s = budget_s;
+  s.seed = seed;
+  s.grasp_planner = grasp_planner;
+  s.grasps = grasps;
+  const std::string part = object.value_or(scenario.parts.front().name);
+  pipeline::PickResult r;
+  {
+    py::gil_scoped_release free;
+    r = pipeline::plan_pick(scenario, part, s);
+  }
+  const auto json_loads = py::module_::import("json").attr("loads");
+  py::dict d;
+  d["scenario"] = scenario_path;
+  d["part"] = r.part;
+  d["position"] = scenario.position;
+  d["gripper"] = std::filesystem::path(scenario.hand).stem().string();
+  d["status"] = std::string(pipeline::to_string(r.status));
+  d["message"] = r.message;
+  d["seed"] = r.seed;
+  d["part_turn_deg"] = r.part_turn_deg;
+  const auto& C = r.counts;
+  d["counts"] = py::dict(py::arg("grasps") = C.grasps, py::arg("tried") = C.tried,
+                         py::arg("below_support") = C.below_support, py::arg("no_ik") = C.no_ik,
+                         py::arg("collides") = C.collides, py::arg("no_motion") = C.no_motion,
+                         py::arg("sim_failed") = C.sim_failed);
+  const auto& T = r.timings;
+  d["timing"] = py::dict(py::arg("load_s") = T.load_s, py::arg("grasp_s") = T.grasp_s,
+                         py::arg("ik_s") = T.ik_s, py::arg("motion_s") = T.motion_s,
+                         py::arg("sim_s") = T.sim_s, py::arg("total_s") = T.total_s);
+  if (r.grasp_rank > 0) {
+    d["grasp"] = py::dict(py::arg("rank") = r.grasp_rank,
+                          py::arg("pose") = Eigen::Matrix4d(r.grasp.pose.matrix()),
+                          py::arg("epsilon") = r.grasp.quality.epsilon,
+                          py::arg("preshape") = r.grasp.preshape,
+                          py::arg("planner") = r.grasp.planner);
+    d["configurations"] = py::dict(py::arg("grasp") = r.grasp_q, py::arg("pregrasp") = r.pregrasp_q,
+                                   py::arg("lift") = r.lift_q);
+    d["approach"] = json_loads(robot::to_json(r.approach));
+    d["lift"] = json_loads(robot::to_json(r.lift));
+    d["simulation"] = py::dict(
+        py::arg("success") = r.sim.success, py::arg("failed_phase") = r.sim.failed_phase,
+        py::arg("reason") = r.sim.reason, py::arg("rise_m") = r.sim.rise,
+        py::arg("disturbance_m") = r.sim.disturbance,
+        py::arg("max_translation_m") = r.sim.max_translation,
+        py::arg("sim_time_s") = r.sim.sim_time_s, py::arg("max_contacts") = r.sim.max_contacts,
+        py::arg("max_constraints") = r.sim.max_constraints, py::arg("time_s") = r.sim.time_s);
+  }
+  return d;
+}
+
+}  // namespace
+
+void add_pick(py::module_& m) {
+  m.def("pick", &pick, py::arg("scenario"), py::arg("object") = py::none(),
+        py::arg("position") = py::none(), py::arg("gripper") = py::none(),
+        py::arg("budget_s") = 20.0, py::arg("seed") = 0, py::arg("grasp_planner") = "auto",
+        py::arg("grasps") = 100,
+        "`pickplan pick`: plan a pick in a scenario (docs/pick.md) and verify it in physics. A "
+        "dict with the CLI's JSON keys (status: success, ungraspable, unreachable, failed, "
+        "timeout; message; counts; timing; and once a grasp was simulated grasp, "
+        "configurations, simulation) plus the `approach` and `lift` JointTrajectories that "
+        "`--out` writes. GIL released while planning.\\n\\n"
+        ">>> r = pickplan.pick('data/scenarios/panda_table_pick.yaml', seed=2)");
+}
+
+}  // namespace pickplan::python

@@ -1,0 +1,19 @@
+"""Picks from Python: the same verdict as `pickplan pick` for the same scenario and seed."""
+import pytest
+
+import pickplan
+from conftest import cli_json
+
+
+def test_pick_matches_the_cli(src):
+    scenario = str(src / "data/scenarios/panda_table_pick.yaml")
+    r = pickplan.pick(scenario, seed=2)
+    cli = cli_json(src, "pick", scenario, "--seed", "2")
+    assert r["status"] == cli["status"] == "success", r["message"]
+    assert r["part"] == cli["part"] and r["counts"] == cli["counts"]
+    assert r["grasp"]["rank"] == cli["grasp"]["rank"]
+    assert r["grasp"]["epsilon"] == pytest.approx(cli["grasp"]["epsilon"], rel=1e-12)
+    assert r["simulation"]["success"]
+    assert r["approach"]["points"] and r["lift"]["points"]
+    with pytest.raises(pickplan.InputError, match="gear"):
+        pickplan.pick(scenario, object="gear")
