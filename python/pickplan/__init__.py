@@ -17,8 +17,14 @@ from ._pickplan import (  # noqa: F401
     RayCaster,
     Robot,
     evaluate_grasp,
+    generate_acm,
     hand_names,
     load_mesh,
+    make_box,
+    make_cylinder,
+    make_demo_bracket,
+    make_sphere,
+    make_torus,
     mesh_info,
     pick,
     motion_planner_names,
@@ -27,6 +33,7 @@ from ._pickplan import (  # noqa: F401
     planner_names,
     repair_mesh,
     sample_surface,
+    save_mesh,
 )
 
 __all__ = [
@@ -41,8 +48,14 @@ __all__ = [
     "RayCaster",
     "Robot",
     "evaluate_grasp",
+    "generate_acm",
     "hand_names",
     "load_mesh",
+    "make_box",
+    "make_cylinder",
+    "make_demo_bracket",
+    "make_sphere",
+    "make_torus",
     "mesh_info",
     "pick",
     "motion_planner_names",
@@ -51,4 +64,5 @@ __all__ = [
     "planner_names",
     "repair_mesh",
     "sample_surface",
+    "save_mesh",
 ]

@@ -4,8 +4,11 @@
 #include <cmath>
 #include <limits>
 
+#include <pybind11/eigen.h>
+
 #include "bindings.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/geometry/primitives.hpp"
 #include "pickplan/geometry/raycaster.hpp"
 #include "pickplan/geometry/repair.hpp"
 #include "pickplan/geometry/sampling.hpp"
@@ -172,6 +175,25 @@ void add_mesh(py::module_& m) {
       py::arg("mesh"), py::arg("n"), py::arg("seed") = 0,
       "n points uniform over the surface: (points (n, 3), normals (n, 3), triangles (n,)). "
       "Same seed, same points.");
+
+  m.def(
+      "save_mesh",
+      [](const TriangleMesh& mesh, const std::string& path, const std::string& unit) {
+        geometry::save_mesh(mesh, path, geometry::parse_length_unit(unit));
+      },
+      py::arg("mesh"), py::arg("path"), py::arg("unit") = "m",
+      "Writes .stl (binary), .obj, .ply (binary) or .off in `unit` (m, cm, mm, um, in, ft).");
+  // `pickplan mesh generate`: closed, outward-oriented analytic shapes (metres).
+  m.def("make_box", [](const Eigen::Vector3d& size) { return geometry::make_box(size); },
+        py::arg("size"), "a box with edge lengths size (x, y, z), centred at the origin");
+  m.def("make_sphere", [](double r, int subdivisions) { return geometry::make_icosphere(r, subdivisions); },
+        py::arg("radius"), py::arg("subdivisions") = 4, "an icosphere");
+  m.def("make_cylinder", &geometry::make_cylinder, py::arg("radius"), py::arg("height"),
+        py::arg("segments") = 48, "a cylinder along z");
+  m.def("make_torus", &geometry::make_torus, py::arg("major"), py::arg("minor"),
+        py::arg("major_segments") = 48, py::arg("minor_segments") = 24, "a torus about z");
+  m.def("make_demo_bracket", &geometry::make_demo_bracket,
+        "the demo L-bracket shipped as data/objects/bracket.stl");
 
   py::class_<geometry::RayCaster>(m, "RayCaster", "Nearest-hit ray casting against one mesh (Embree).")
       .def(py::init<const TriangleMesh&>(), py::arg("mesh"))

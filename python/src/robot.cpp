@@ -4,10 +4,12 @@
 #include <pybind11/stl.h>
 
 #include <chrono>
+#include <limits>
 #include <memory>
 #include <optional>
 
 #include "bindings.hpp"
+#include "pickplan/collision/acm.hpp"
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/mbm.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
@@ -246,6 +248,39 @@ void add_robot(py::module_& m) {
            "7R with the seed's last joint, 5R), else numeric IK seeded with `seed` and "
            "`random_seed` restarts.\n\n"
            ">>> sol = panda.ik(panda.link_pose(q, 'panda_link8'), 'panda_link8', seed=q)");
+
+  m.def(
+      "generate_acm",
+      [](const Robot& rb, int samples, std::uint64_t seed, double budget_s) {
+        if (samples < 1 || samples > collision::kMaxAcmSamples)
+          throw py::value_error("samples: give 1 ... " + std::to_string(collision::kMaxAcmSamples));
+        collision::AcmSettings s;
+        s.samples = samples;
+        s.seed = seed;
+        s.budget_s = budget_s;
+        collision::AcmResult res;
+        {
+          py::gil_scoped_release free;
+          collision::check_acm_size(rb.model());
+          const auto links = collision::make_robot_bodies(rb.model(), {});
+          res = collision::generate_acm(rb.model(), links, s);
+        }
+        py::list disabled;
+        for (const auto& e : res.disabled)
+          disabled.append(py::dict(py::arg("link1") = rb.model().links[e.link_a].name,
+                                   py::arg("link2") = rb.model().links[e.link_b].name,
+                                   py::arg("reason") = std::string(collision::to_string(e.reason)),
+                                   py::arg("collisions") = e.collisions));
+        return py::dict(py::arg("disabled") = disabled, py::arg("checked_pairs") = res.checked_pairs,
+                        py::arg("samples") = res.samples,
+                        py::arg("budget_exhausted") = res.budget_exhausted,
+                        py::arg("seed") = res.seed, py::arg("time_s") = res.time_s,
+                        py::arg("srdf") = collision::acm_to_srdf(rb.model(), res));
+      },
+      py::arg("robot"), py::arg("samples") = 10000, py::arg("seed") = 0,
+      py::arg("budget_s") = std::numeric_limits<double>::infinity(),
+      "`pickplan robot acm`: the self-collision matrix from random configurations (exact FCL "
+      "checks): the pairs to disable (Adjacent, Default, Always, Never) and the SRDF text.");
 
   py::class_<Checker>(m, "CollisionChecker",
                       "Collision checks of a robot against a MoveIt planning scene (and itself).")

@@ -98,3 +98,23 @@ def test_ray_caster_known_answers():
     assert math.isinf(t[1]) and tri[1] == -1
     with pytest.raises(ValueError, match="origins and directions"):
         rc.intersect([[0, 0, 0]], [[0, 0, 1], [0, 0, 1]])
+
+
+def test_generated_shapes_match_the_cli_and_save(src, tmp_path):
+    bracket = pickplan.make_demo_bracket()
+    shipped, _ = pickplan.load_mesh(str(src / "data/objects/bracket.stl"))
+    assert pickplan.mesh_info(bracket)["volume_m3"] == pytest.approx(pickplan.mesh_info(shipped)["volume_m3"], rel=1e-12)
+    box = pickplan.make_box([0.1, 0.06, 0.04])
+    assert pickplan.mesh_info(box)["volume_m3"] == pytest.approx(0.1 * 0.06 * 0.04, rel=1e-12)
+    assert pickplan.mesh_info(pickplan.make_cylinder(0.03, 0.1))["solid"]
+    assert pickplan.mesh_info(pickplan.make_sphere(0.05))["volume_m3"] == pytest.approx(4 / 3 * math.pi * 0.05 ** 3, rel=0.01)
+    assert pickplan.mesh_info(pickplan.make_torus(0.05, 0.01))["solid"]
+    out = tmp_path / "box.stl"
+    pickplan.save_mesh(box, str(out), unit="mm")
+    back, load = pickplan.load_mesh(str(out), unit="mm")
+    assert pickplan.mesh_info(back)["volume_m3"] == pytest.approx(0.1 * 0.06 * 0.04, rel=1e-6)
+    cli = tmp_path / "cli.stl"
+    import subprocess, os, pathlib
+    exe = pathlib.Path(os.environ["PYTHONPATH"].split(os.pathsep)[0]).parent / "apps/pickplan/pickplan"
+    subprocess.run([str(exe), "mesh", "generate", "box", str(cli), "--unit", "mm"], check=True, capture_output=True)
+    assert cli.read_bytes()[80:] == out.read_bytes()[80:]  # the same triangles (headers differ)

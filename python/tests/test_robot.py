@@ -119,3 +119,16 @@ def test_motion_plans_a_free_trajectory_at_the_table(panda, src):
     assert blocked["status"] == "invalid_start" and blocked["message"]
     with pytest.raises(pickplan.InputError, match="rrt-fast"):
         pickplan.plan_motion(panda, start, goal, planner="rrt-fast")
+
+
+def test_acm_matches_the_cli(src):
+    import subprocess, os, pathlib
+    urdf = str(src / "data/robots/panda/panda.urdf")
+    robot = pickplan.Robot(urdf)
+    r = pickplan.generate_acm(robot, samples=300, seed=1)
+    exe = pathlib.Path(os.environ["PYTHONPATH"].split(os.pathsep)[0]).parent / "apps/pickplan/pickplan"
+    cli = subprocess.run([str(exe), "robot", "acm", urdf, "--samples", "300", "--seed", "1"],
+                         check=True, capture_output=True, text=True).stdout
+    assert r["srdf"] == cli
+    assert r["samples"] == 300 and not r["budget_exhausted"]
+    assert {d["reason"] for d in r["disabled"]} <= {"Adjacent", "Default", "Always", "Never"}
