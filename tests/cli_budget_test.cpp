@@ -32,8 +32,13 @@ Timed timed_cli(const std::string& args) {
 }
 
 // Past the budget: starting a process from the test (a shell, the program's libraries) and the
-// step that was running when the budget ended (one BVH or assimp step of a 225k-triangle mesh).
+// step that was running when the budget ended (one BVH or assimp step of a 225k-triangle mesh),
+// several times slower under the sanitizers.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kSlack = 2.5;
+#else
 constexpr double kSlack = 0.5;
+#endif
 
 TEST(CliBudget, GraspsPlanBudgetCoversLoadingTheMesh) {
   PICKPLAN_REQUIRE_SHARED_DATA();

@@ -127,7 +127,12 @@ TEST(LoadLimits, ASlowImportIsKilledAtTheCallersDeadlineWithProgressOnTheWay) {
   const auto what = budget_exceeded_of([&] { load_mesh(benchy, s); });
   const double took = std::chrono::duration<double>(Deadline::Clock::now() - t0).count();
   EXPECT_NE(what.find("the budget ran out while reading"), std::string::npos) << what;
-  EXPECT_LT(took, 0.1 + 0.1) << "the import was not stopped at the deadline";
+#if defined(__SANITIZE_ADDRESS__)
+  const double slack = 0.5;  // forking a sanitized process
+#else
+  const double slack = 0.1;
+#endif
+  EXPECT_LT(took, 0.1 + slack) << "the import was not stopped at the deadline";
 }
 
 TEST(LoadLimits, FileSizeLimitIsCheckedBeforeReading) {
