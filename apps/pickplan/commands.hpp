@@ -24,6 +24,8 @@ void add_robot_commands(CLI::App& app, Globals& g);
 /// `robot acm` (collision module); call after add_robot_commands.
 void add_robot_acm_command(CLI::App& app, Globals& g);
 void add_hand_commands(CLI::App& app, Globals& g);
+/// The help of a --hand option: the hands known by name (hand::hand_names), or a YAML file.
+std::string hand_option_help();
 void add_grasp_commands(CLI::App& app, Globals& g);
 /// `grasps list|show|export` (the grasp database).
 void add_grasps_commands(CLI::App& app, Globals& g);

@@ -132,7 +132,7 @@ void add_grasp_commands(CLI::App& app, Globals& g) {
   ev->add_option("OBJECT", o->object, "object mesh")->required();
   ev->add_option("--unit", o->unit, "unit of the mesh file: auto, m, cm, mm, in")
       ->capture_default_str();
-  ev->add_option("--hand", o->hand, "shipped hand name or hand YAML")->required();
+  ev->add_option("--hand", o->hand, hand_option_help())->required();
   ev->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)")
       ->required();
   ev->add_option("--preshape", o->preshape,

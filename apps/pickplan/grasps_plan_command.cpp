@@ -9,6 +9,7 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/core/suggest.hpp"
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/generator.hpp"
@@ -203,9 +204,8 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g) {
   plan->add_option("OBJECT", o->object, "object mesh")->required();
   plan->add_option("--unit", o->unit, "unit of the mesh file: auto, m, cm, mm, in")
       ->capture_default_str();
-  plan->add_option("--hand", o->hand, "shipped hand name or hand YAML")->required();
-  plan->add_option("--planner", o->planner,
-                   "surface-normal, antipodal, primitives, medial or medial-grid")
+  plan->add_option("--hand", o->hand, hand_option_help())->required();
+  plan->add_option("--planner", o->planner, "grasp planner: " + join_names(grasp::generator_names()))
       ->required();
   plan->add_option("--n", o->n, "stop after this many distinct force-closure grasps")
       ->capture_default_str();

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
+#include "pickplan/core/suggest.hpp"
 #include "pickplan/geometry/rotation.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
@@ -13,8 +14,12 @@ using nlohmann::json;
 
 int run_list(const Globals& g) {
   json hands = json::array();
-  for (const auto& [name, file] : hand::shipped_hands()) {
-    hands.push_back({{"name", name}, {"file", file.string()}});
+  const auto shipped = hand::shipped_hands();
+  for (const auto& name : hand::hand_names()) {
+    const auto it = shipped.find(name);
+    const std::string file =
+        it != shipped.end() ? it->second.string() : hand::load_hand_by_name(name).yaml.string();
+    hands.push_back({{"name", name}, {"file", file}});
   }
   if (g.json) {
     std::cout << json{{"hands", hands}}.dump(2) << "\n";
@@ -76,16 +81,20 @@ int run_info(const Globals& g, const std::string& name) {
 
 }  // namespace
 
+std::string hand_option_help() {
+  return "hand name (" + join_names(hand::hand_names()) + ") or hand YAML";
+}
+
 void add_hand_commands(CLI::App& app, Globals& g) {
   auto* hand = app.add_subcommand("hand", "hand models: the shipped ones and your own");
   hand->require_subcommand(1);
-  auto* list = hand->add_subcommand("list", "list the shipped hands");
+  auto* list = hand->add_subcommand("list", "list the hands known by name (shipped, registered)");
   list->add_flag("--json", g.json, "print JSON for machines");
   list->footer("Example:\n  pickplan hand list --json");
   list->callback([&g] { g.exit_code = guarded(g, [&] { return run_list(g); }); });
   auto name = std::make_shared<std::string>();
   auto* info = hand->add_subcommand("info", "joints, preshapes, aperture and contact of a hand");
-  info->add_option("HAND", *name, "a shipped hand's name or a hand YAML file")->required();
+  info->add_option("HAND", *name, hand_option_help())->required();
   info->add_flag("--json", g.json, "print JSON for machines");
   info->footer(
       "Example:\n  pickplan hand info franka_hand --json\n  pickplan hand info my_hand.yaml\n"

@@ -131,7 +131,7 @@ void add_sim_commands(CLI::App& app, Globals& g) {
       "close a free-floating hand on a free object, lift and shake it: does the grasp hold?");
   c->add_option("object", o->object, "object mesh (STL, OBJ, PLY, OFF, 3MF, ...)")->required();
   c->add_option("--unit", o->unit, "unit of the mesh file (auto, m, mm, cm, in)");
-  c->add_option("--hand", o->hand, "shipped hand name or hand YAML")->required();
+  c->add_option("--hand", o->hand, hand_option_help())->required();
   c->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)");
   c->add_option("--preshape", o->preshape, "preshape the hand opens to (with --pose; default: the hand's default_preshape)");
   c->add_option("--grasps", o->grasps,

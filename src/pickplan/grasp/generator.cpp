@@ -2,10 +2,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <unordered_map>
 
 #include "pickplan/core/error.hpp"
-#include "pickplan/core/suggest.hpp"
 #include "pickplan/geometry/validate.hpp"
 #include "pickplan/grasp/detail/distinct_index.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
@@ -85,20 +83,23 @@ bool CandidateGenerator::next(GraspCandidate& out) {
   return true;
 }
 
-std::vector<std::string> generator_names() {
-  return {"surface-normal", "antipodal", "primitives", "medial", "medial-grid"};
+namespace detail {
+
+void check_finite(const char* planner, const char* field, double value) {
+  if (!std::isfinite(value)) {
+    throw InputError(std::string("planner '") + planner + "': setting " + field +
+                     " must be a finite number (got " + std::to_string(value) + ")");
+  }
 }
 
-std::unique_ptr<CandidateGenerator> make_generator(const std::string& name) {
-  if (name == "surface-normal") return detail::make_surface_normal();
-  if (name == "antipodal") return detail::make_antipodal();
-  if (name == "primitives") return detail::make_primitives();
-  if (name == "medial") return detail::make_medial();
-  if (name == "medial-grid") return detail::make_medial_grid();
-  throw InputError("unknown planner '" + name + "'" + did_you_mean(name, generator_names()) +
-                   " (known: " + join_names(generator_names()) + ")");
+void check_positive(const char* planner, const char* field, double value) {
+  if (!(value > 0) || !std::isfinite(value)) {
+    throw InputError(std::string("planner '") + planner + "': setting " + field +
+                     " must be a positive number (got " + std::to_string(value) + ")");
+  }
 }
 
+}  // namespace detail
 
 bool places_by_approach(const hand::HandModel& hand) {
   for (const auto& cj : hand.closing) {

@@ -10,8 +10,10 @@
 // or when the wall-clock budget ends. Every generator is seeded and the seed is recorded.
 //
 // Plug-in point (DESIGN.md habit 4): CandidateGenerator::prepare/next are non-virtual and check
-// their inputs; subclasses implement do_prepare/do_next. Generators are made by name
-// (make_generator, generator_names).
+// their inputs; subclasses implement do_prepare/do_next. Generators are made by name from one
+// registry (make_generator, generator_names; the built-in ones listed in
+// generator_registry.cpp), each with its typed settings (generator_settings.hpp).
+#include <any>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -100,10 +102,32 @@ class CandidateGenerator {
   bool prepared_ = false;
 };
 
-/// Names of the registered generators, in a fixed order.
+/// Makes a generator from its settings: an empty std::any gives the defaults, otherwise it holds
+/// the settings struct the generator takes (e.g. MedialSettings for "medial"); settings of
+/// another type give nullptr (make_generator turns that into an InputError).
+using GeneratorFactory = std::function<std::unique_ptr<CandidateGenerator>(const std::any&)>;
+
+/// The factory of generator type G: G has a `Settings` type and a constructor from it.
+template <class G>
+GeneratorFactory generator_factory() {
+  return [](const std::any& settings) -> std::unique_ptr<CandidateGenerator> {
+    if (!settings.has_value()) return std::make_unique<G>(typename G::Settings{});
+    const auto* s = std::any_cast<typename G::Settings>(&settings);
+    return s != nullptr ? std::make_unique<G>(*s) : nullptr;
+  };
+}
+
+/// Adds a generator to the registry (after the built-in ones, in the order added). Throws
+/// InputError when the name is empty or already registered.
+void register_generator(const std::string& name, GeneratorFactory factory);
+/// Names of the registered generators: the built-in ones in a fixed order, then those added.
 std::vector<std::string> generator_names();
-/// A generator by name with default settings; InputError naming the known ones otherwise.
+/// A generator by name with default settings; InputError naming the known ones (and the
+/// nearest) otherwise.
 std::unique_ptr<CandidateGenerator> make_generator(const std::string& name);
+/// A generator by name with `settings` (the struct its factory takes, see GeneratorFactory).
+std::unique_ptr<CandidateGenerator> make_generator(const std::string& name,
+                                                   const std::any& settings);
 
 struct PlanSettings {
   int n = 100;                    ///< stop after this many distinct force-closure grasps (> 0)

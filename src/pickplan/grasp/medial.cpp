@@ -20,6 +20,7 @@
 #include "pickplan/grasp/detail/medial_jaw.hpp"
 #include "pickplan/grasp/detail/medial_prediction.hpp"
 #include "pickplan/grasp/detail/medial_sites.hpp"
+#include "pickplan/grasp/generator_settings.hpp"
 #include "pickplan/quality/epsilon.hpp"
 #include "pickplan/robot/robot_model.hpp"
 
@@ -88,16 +89,29 @@ class EmittedPoses {
   detail::DistinctIndex index_;
 };
 
+void check_common(const char* planner, const MedialCommonSettings& s) {
+  detail::check_finite(planner, "min_object_angle", s.min_object_angle);
+  detail::check_positive(planner, "aperture_fraction", s.aperture_fraction);
+  detail::check_finite(planner, "min_diameter", s.min_diameter);
+  detail::check_positive(planner, "rounds", s.rounds);
+  detail::check_finite(planner, "jitter", s.jitter);
+  detail::check_positive(planner, "cone_fraction", s.cone_fraction);
+  detail::check_finite(planner, "max_retreat", s.max_retreat);
+  detail::check_finite(planner, "patch_tolerance", s.patch_tolerance);
+  detail::check_positive(planner, "width_factor", s.width_factor);
+  detail::check_positive(planner, "fc_friction_fraction", s.fc_friction_fraction);
+  detail::check_positive(planner, "balls.samples", s.balls.samples);
+}
+
 class MedialBase : public CandidateGenerator {
  protected:
-  using CandidateGenerator::CandidateGenerator;
+  MedialBase(std::string name, const MedialCommonSettings& settings)
+      : CandidateGenerator(std::move(name)), c_(settings) {
+    check_common(this->name().c_str(), settings);
+  }
 
-  MedialBallSettings ball_settings_;
-  double min_object_angle_ = 120.0 * M_PI / 180.0;
-  double aperture_fraction_ = 0.9;  // skip balls wider than this part of the max aperture
-  double min_diameter_ = 0.0;       // m: skip balls thinner than this (surface detail)
-  int rounds_ = 64;                 // passes over the sites before the stream ends
-  double jitter_ = 30.0 * M_PI / 180.0;
+  MedialCommonSettings c_;
+
 
   MedialBalls balls_;
   std::vector<std::size_t> kept_;  // indices into balls_.balls after the angle and size filters
@@ -113,29 +127,13 @@ class MedialBase : public CandidateGenerator {
   static constexpr long kPredictionTrial = 512;
   static constexpr double kPredictionMinPass = 0.005;
   int ball_fails_ = 0;
-  bool prechecks_ = true;       // ray pre-checks (off: only the free-approach test)
-  double cone_fraction_ = 0.9;  // of the friction cone's half angle, for the pad contacts
-  double max_retreat_ = 0.06;   // m: the driver's default (PlanSettings::max_retreat)
   double cone_cos_ = 1;
   double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
-  // m: facets within this of a pad's first touch make its predicted patch (0.2 mm: on the
-  // 18 objects a higher mean FC % than 0.5 mm with franka and robotiq, and on a 0.3 mm sheet
-  // only the touched side).
-  double patch_tolerance_ = 2e-4;
-  bool virtual_jaw_ = true;
-  bool skip_repeats_ = true;  // never emit a pose within 1 cm / 15° of an emitted one
-  bool revolution_ = true;    // add circular slices about symmetry axes as axis sites
   long stats_revolution_ = 0;
   long stats_spikes_ = 0, stats_branches_ = 0;  // medial: tree_sites
   EmittedPoses emitted_;
   EmittedPoses proposed_;      // articulated: proposals (before the prediction) that passed it
-  double width_factor_ = 2.0;  // the chord along the closing axis ≤ this × the ball diameter  // m:
-                               // the driver's default pad give (PlanSettings::eval)
   HandShape shape_;
-  // Articulated hands: the closing predicted with rays (ClosingModel); off: the virtual jaw or
-  // approach line alone decides.
-  bool predict_closing_ = true;
-  double fc_friction_fraction_ = 1.0;  // μ of the predicted contacts, × the hand's
   ClosingModel closing_;
   std::unique_ptr<ClosingPrediction> prediction_;
   const HandModel* hand_ = nullptr;
@@ -150,18 +148,18 @@ class MedialBase : public CandidateGenerator {
   } stats_;
 
   nlohmann::json base_settings() const {
-    return {{"samples", ball_settings_.samples},
-            {"min_object_angle_deg", min_object_angle_ * 180.0 / M_PI},
-            {"aperture_fraction", aperture_fraction_},
-            {"min_diameter_m", min_diameter_},
-            {"rounds", rounds_},
-            {"prechecks", prechecks_},
-            {"cone_fraction", cone_fraction_},
-            {"width_factor", width_factor_},
-            {"skip_repeats", skip_repeats_},
-            {"revolution_slices", revolution_},
-            {"predict_closing", predict_closing_ && closing_.ok},
-            {"fc_friction_fraction", fc_friction_fraction_}};
+    return {{"samples", c_.balls.samples},
+            {"min_object_angle_deg", c_.min_object_angle * 180.0 / M_PI},
+            {"aperture_fraction", c_.aperture_fraction},
+            {"min_diameter_m", c_.min_diameter},
+            {"rounds", c_.rounds},
+            {"prechecks", c_.prechecks},
+            {"cone_fraction", c_.cone_fraction},
+            {"width_factor", c_.width_factor},
+            {"skip_repeats", c_.skip_repeats},
+            {"revolution_slices", c_.revolution_slices},
+            {"predict_closing", c_.predict_closing && closing_.ok},
+            {"fc_friction_fraction", c_.fc_friction_fraction}};
   }
 
   void compute_balls(const ObjectContext& object, const HandModel& hand, std::uint64_t seed,
@@ -172,15 +170,15 @@ class MedialBase : public CandidateGenerator {
                        "computes the medial axis of the solid); run `pickplan mesh repair` or "
                        "use the surface-normal or antipodal planner");
     }
-    auto settings = ball_settings_;
+    auto settings = c_.balls;
     settings.open_surface = !object.solid;
     balls_ = compute_medial_balls(object.mesh, object.bvh, object.rays, settings, seed, deadline);
     kept_.clear();
-    const double max_d = aperture_fraction_ * hand.max_aperture;
+    const double max_d = c_.aperture_fraction * hand.max_aperture;
     for (std::size_t i = 0; i < balls_.balls.size(); ++i) {
       const auto& b = balls_.balls[i];
-      if (b.object_angle < min_object_angle_) continue;
-      if (2 * b.radius > max_d || 2 * b.radius < min_diameter_) continue;
+      if (b.object_angle < c_.min_object_angle) continue;
+      if (2 * b.radius > max_d || 2 * b.radius < c_.min_diameter) continue;
       kept_.push_back(i);
     }
     sites_.clear();
@@ -194,11 +192,11 @@ class MedialBase : public CandidateGenerator {
     hand_ = &hand;
     closing_ = {};
     prediction_.reset();
-    if (predict_closing_ && !shape_.parallel) {
+    if (c_.predict_closing && !shape_.parallel) {
       closing_ = closing_model(hand, closing_preshape().empty() ? hand.default_preshape : closing_preshape());
       if (closing_.ok) prediction_ = std::make_unique<ClosingPrediction>();
     }
-    cone_cos_ = std::cos(cone_fraction_ * std::atan(hand.friction));
+    cone_cos_ = std::cos(c_.cone_fraction * std::atan(hand.friction));
     centre_cone_cos_ = std::cos(std::atan(hand.friction));
     deadline_ = deadline;
     emitted_.clear();
@@ -223,7 +221,7 @@ class MedialBase : public CandidateGenerator {
   // `wide`: re-aiming after the site's own directions failed the pre-checks: axes turn the
   // closing by up to ±90° about the axis, rims take any approach within the sheet.
   void propose(const Site& s, bool exact, bool wide, Vec3& approach, Vec3& closing) {
-    const double turn = exact ? 0.0 : rng_.uniform(-jitter_, jitter_);
+    const double turn = exact ? 0.0 : rng_.uniform(-c_.jitter, c_.jitter);
     switch (s.kind) {
       case MedialClass::kPoint:
         if (s.branch) {
@@ -319,8 +317,8 @@ class MedialBase : public CandidateGenerator {
       // A slide past the end of the feature leaves the object: stay at the site. (Jaw
       // pre-checks find that themselves: from outside, the rays along the closing axis enter
       // the part instead of leaving it, and fail the cone test.)
-      if (prechecks_ &&
-          !(shape_.parallel || (shape_.virtual_jaw && virtual_jaw_ && !prediction_)) &&
+      if (c_.prechecks &&
+          !(shape_.parallel || (shape_.virtual_jaw && c_.virtual_jaw && !prediction_)) &&
           !object_->bvh.inside(c.start_point))
         c.start_point = s.center;
     }
@@ -346,7 +344,7 @@ class MedialBase : public CandidateGenerator {
 
   // The longest chord through site s along the closing axis a grasp there may close across:
   // its ball's diameter with slack (faceting, a tilted closing axis).
-  double width_limit(const Site& s) const { return width_factor_ * 2 * s.radius + 0.002; }
+  double width_limit(const Site& s) const { return c_.width_factor * 2 * s.radius + 0.002; }
 
   // The pre-checks for one proposal; may move its depth (parallel jaws: to where the opened
   // hand is free, so the driver does not slide it off the site).
@@ -355,12 +353,12 @@ class MedialBase : public CandidateGenerator {
     // taken as a repeat before its pre-checks (they only move the hand back along the approach
     // or re-aim the closing) and skipped without sweeping the pads: on a dense sheet part (the
     // blade) three in four proposals, from neighbouring rim sites.
-    if (skip_repeats_ && shape_.parallel && emitted_.seen(candidate_tcp_pose(c, c.depth))) {
+    if (c_.skip_repeats && shape_.parallel && emitted_.seen(candidate_tcp_pose(c, c.depth))) {
       ++stats_.repeats;
       return false;
     }
     if (!check_geometry(s, c, closing)) return false;
-    if (!skip_repeats_) return true;
+    if (!c_.skip_repeats) return true;
     const Pose p = candidate_tcp_pose(c, c.depth);
     if (emitted_.seen(p)) {
       ++stats_.repeats;
@@ -373,14 +371,14 @@ class MedialBase : public CandidateGenerator {
   bool check_geometry(const Site& s, GraspCandidate& c, const Vec3& closing) {
     ++stats_.checked;
     const Vec3 centre = c.start_point + c.depth * c.approach;
-    if (!prechecks_) {
+    if (!c_.prechecks) {
       return detail::approach_clear(*object_, centre, c.approach, closing, half_aperture_,
                                     clearance_);
     }
-    if (shape_.parallel || (shape_.virtual_jaw && virtual_jaw_ && !prediction_)) {
-      const double max_retreat = shape_.parallel ? max_retreat_ : 1.0;  // approach: any depth
+    if (shape_.parallel || (shape_.virtual_jaw && c_.virtual_jaw && !prediction_)) {
+      const double max_retreat = shape_.parallel ? c_.max_retreat : 1.0;  // approach: any depth
       auto j = jaw_check(*object_, shape_, c.start_point, c.approach, closing, c.depth, max_retreat,
-                         cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
+                         cone_cos_, centre_cone_cos_, c_.patch_tolerance, width_limit(s));
       if (j.fail == JawCheck::Fail::kCone) {
         // Re-aim once: turn the closing axis (about the approach) toward the direction the two
         // touched surfaces face each other along, then check again.
@@ -390,7 +388,7 @@ class MedialBase : public CandidateGenerator {
           const double depth0 = c.depth;
           const Vec3 y_new = y.normalized();
           j = jaw_check(*object_, shape_, c.start_point, c.approach, y_new, depth0, max_retreat,
-                        cone_cos_, centre_cone_cos_, patch_tolerance_, width_limit(s));
+                        cone_cos_, centre_cone_cos_, c_.patch_tolerance, width_limit(s));
           if (j.ok) {
             c.roll = roll_for_closing(c.approach, y_new);
             ++stats_.realigned;
@@ -429,7 +427,7 @@ class MedialBase : public CandidateGenerator {
     // approach line with the same roll: its prediction would stop at the same depth and give
     // a repeat, so it is skipped before predicting.
     const Pose proposal = candidate_tcp_pose(c, c.depth);
-    if (skip_repeats_ && proposed_.seen(proposal)) {
+    if (c_.skip_repeats && proposed_.seen(proposal)) {
       ++stats_.repeats;
       return false;
     }
@@ -449,7 +447,7 @@ class MedialBase : public CandidateGenerator {
       ++stats_.predicted;
       fail = predict_closing(*object_, *hand_, closing_, *prediction_, c.start_point,
                              P.linear().col(0), P.linear().col(1), P.linear().col(2),
-                             fc_friction_fraction_ * hand_->friction, depth);
+                             c_.fc_friction_fraction * hand_->friction, depth);
       if (fail == PredictFail::kNone) {
         ++stats_.predict_passed;
         proposed_.insert(proposal);
@@ -470,7 +468,7 @@ class MedialBase : public CandidateGenerator {
     // is dropped. At the deadline the last proposal is emitted unchecked (the driver stops).
     // When the sites are spent, the kept balls themselves are proposed (from_balls).
     std::size_t dry_visits = 0;
-    while (!sites_.empty() && round_ < rounds_) {
+    while (!sites_.empty() && round_ < c_.rounds) {
       Site& s = sites_[cursor_];
       const bool first_visit = round_ == 0;
       if (++cursor_ >= sites_.size()) {
@@ -486,7 +484,7 @@ class MedialBase : public CandidateGenerator {
         // Re-aim after half the tries failed; on revisits also half the time at random (the
         // pre-checks keep what holds, and the sites' wider neighbourhoods give new grasps).
         const bool wide =
-            prechecks_ && (k >= kApproachTries / 2 || (!first_visit && rng_.uniform() < 0.75));
+            c_.prechecks && (k >= kApproachTries / 2 || (!first_visit && rng_.uniform() < 0.75));
         fill(s, first_visit && k == 0, wide, c, closing);
         if (deadline_.expired()) return true;
         if (check(s, c, closing)) {
@@ -499,7 +497,7 @@ class MedialBase : public CandidateGenerator {
       if (s.passed == 0 && ++s.failed >= kDeadVisits) s.dead = true;
       if (++dry_visits > 4 * sites_.size() + 64) break;  // nothing passes any more
     }
-    return prechecks_ && from_balls(c);
+    return c_.prechecks && from_balls(c);
   }
 
   // Fallback stream once the sites are spent: a random kept ball as a point site (closing
@@ -567,10 +565,10 @@ class MedialBase : public CandidateGenerator {
 };
 
 void MedialBase::finish_sites(const Deadline& deadline) {
-  if (revolution_ && object_ != nullptr) {
+  if (c_.revolution_slices && object_ != nullptr) {
     auto extra =
         revolution_sites(*object_, sites_, balls_.sample_spacing,
-                         aperture_fraction_ * 2 * half_aperture_, centre_cone_cos_, 256, deadline);
+                         c_.aperture_fraction * 2 * half_aperture_, centre_cone_cos_, 256, deadline);
     stats_revolution_ = static_cast<long>(extra.size());
     sites_.insert(sites_.end(), extra.begin(), extra.end());
   }
@@ -585,14 +583,20 @@ void MedialBase::finish_sites(const Deadline& deadline) {
 /// the sheet normal), else inside (approach along the normal; only when plane_inside is on).
 class MedialGrid final : public MedialBase {
  public:
-  MedialGrid() : MedialBase("medial-grid") {}
+  using Settings = MedialGridSettings;
+  explicit MedialGrid(const Settings& s) : MedialBase("medial-grid", s.common), s_(s) {
+    detail::check_positive("medial-grid", "neighbour_spacings", s.neighbour_spacings);
+    detail::check_finite("medial-grid", "axis_ratio", s.axis_ratio);
+    detail::check_finite("medial-grid", "point_spread", s.point_spread);
+    detail::check_finite("medial-grid", "rim_offset", s.rim_offset);
+  }
   std::string settings_json() const override {
     auto j = base_settings();
-    j["neighbour_spacings"] = neighbour_spacings_;
-    j["axis_ratio"] = axis_ratio_;
-    j["point_spread"] = point_spread_;
-    j["rim_offset"] = rim_offset_;
-    j["plane_inside"] = plane_inside_;
+    j["neighbour_spacings"] = s_.neighbour_spacings;
+    j["axis_ratio"] = s_.axis_ratio;
+    j["point_spread"] = s_.point_spread;
+    j["rim_offset"] = s_.rim_offset;
+    j["plane_inside"] = s_.plane_inside;
     return j.dump();
   }
 
@@ -604,7 +608,7 @@ class MedialGrid final : public MedialBase {
     std::vector<Vec3> centres;
     centres.reserve(kept_.size());
     for (std::size_t i : kept_) centres.push_back(balls[i].center);
-    const double base_radius = neighbour_spacings_ * balls_.sample_spacing;
+    const double base_radius = s_.neighbour_spacings * balls_.sample_spacing;
     const PointGrid grid(centres, std::max(base_radius, 1e-6));
     std::vector<std::size_t> nb, nb_balls;
     for (std::size_t k = 0; k < kept_.size(); ++k) {
@@ -617,9 +621,9 @@ class MedialGrid final : public MedialBase {
       s.center = b.center;
       s.radius = b.radius;
       s.closing = spoke_axis(b);
-      if (nb.size() < 3 || std::sqrt(p.values[0]) < point_spread_ * b.radius) {
+      if (nb.size() < 3 || std::sqrt(p.values[0]) < s_.point_spread * b.radius) {
         s.kind = MedialClass::kPoint;
-      } else if (p.values[1] < axis_ratio_ * p.values[0]) {
+      } else if (p.values[1] < s_.axis_ratio * p.values[0]) {
         s.kind = MedialClass::kAxis;
         s.axis = p.vectors.col(0);
         s.closing = perpendicular_part(s.closing, s.axis);
@@ -633,12 +637,12 @@ class MedialGrid final : public MedialBase {
         s.axis = nrm;
         Vec3 off = p.mean - b.center;
         off -= off.dot(nrm) * nrm;
-        if (off.norm() > rim_offset_ * rad) {
+        if (off.norm() > s_.rim_offset * rad) {
           s.kind = MedialClass::kPlaneRim;
           s.inward = off.normalized();
         } else {
           s.kind = MedialClass::kPlaneInside;
-          if (!plane_inside_) continue;
+          if (!s_.plane_inside) continue;
         }
       }
       sites_.push_back(s);
@@ -647,11 +651,7 @@ class MedialGrid final : public MedialBase {
   }
 
  private:
-  double neighbour_spacings_ = 3.0;
-  double axis_ratio_ = 0.15;
-  double point_spread_ = 0.2;
-  double rim_offset_ = 0.25;
-  bool plane_inside_ = false;
+  Settings s_;
 };
 
 /// medial: the kept balls sliced along the object's three principal axes (slab thickness
@@ -662,15 +662,20 @@ class MedialGrid final : public MedialBase {
 /// slicing axis; the closing direction (hand roll) is the sheet normal from the balls' spokes.
 class Medial final : public MedialBase {
  public:
-  Medial() : MedialBase("medial") {}
+  using Settings = MedialSettings;
+  explicit Medial(const Settings& s) : MedialBase("medial", s.common), s_(s) {
+    detail::check_positive("medial", "slice_spacings", s.slice_spacings);
+    detail::check_positive("medial", "link_spacings", s.link_spacings);
+    detail::check_finite("medial", "compact_spread", s.compact_spread);
+  }
   std::string settings_json() const override {
     auto j = base_settings();
-    j["slice_spacings"] = slice_spacings_;
-    j["link_spacings"] = link_spacings_;
-    j["compact_spread"] = compact_spread_;
-    j["tree_sites"] = tree_;
-    j["tree_min_chain"] = tree_min_chain_;
-    j["tree_branches"] = tree_branches_;
+    j["slice_spacings"] = s_.slice_spacings;
+    j["link_spacings"] = s_.link_spacings;
+    j["compact_spread"] = s_.compact_spread;
+    j["tree_sites"] = s_.tree_sites;
+    j["tree_min_chain"] = s_.tree_min_chain;
+    j["tree_branches"] = s_.tree_branches;
     return j.dump();
   }
 
@@ -681,8 +686,8 @@ class Medial final : public MedialBase {
     const auto& balls = balls_.balls;
     // Principal axes of the kept centres: the directions to slice along.
     const Pca axes = pca(kept_.size(), [&](std::size_t i) { return Vec3(balls[kept_[i]].center); });
-    const double h = slice_spacings_ * balls_.sample_spacing;
-    const double link = link_spacings_ * balls_.sample_spacing;
+    const double h = s_.slice_spacings * balls_.sample_spacing;
+    const double link = s_.link_spacings * balls_.sample_spacing;
     std::vector<std::size_t> members, cluster, stack, nb;
     std::vector<Vec3> pts;
     for (int k = 0; k < 3 && !deadline.expired(); ++k) {
@@ -720,10 +725,10 @@ class Medial final : public MedialBase {
         }
       }
     }
-    if (tree_ && !deadline.expired()) {
-      auto extra = tree_sites(balls, kept_, link, tree_min_chain_, stats_spikes_, stats_branches_);
+    if (s_.tree_sites && !deadline.expired()) {
+      auto extra = tree_sites(balls, kept_, link, s_.tree_min_chain, stats_spikes_, stats_branches_);
       for (const auto& e : extra)
-        if (e.tip || tree_branches_) sites_.push_back(e);
+        if (e.tip || s_.tree_branches) sites_.push_back(e);
     }
     finish_sites(deadline);
   }
@@ -746,7 +751,7 @@ class Medial final : public MedialBase {
     }();
     Site s;
     s.radius = r_mean;
-    if (std::sqrt(p.values[0]) < compact_spread_ * std::max(r_mean, balls_.sample_spacing)) {
+    if (std::sqrt(p.values[0]) < s_.compact_spread * std::max(r_mean, balls_.sample_spacing)) {
       s.kind = MedialClass::kAxis;  // a symmetry axis crosses this slice
       s.center = mean3;
       s.axis = ax;
@@ -790,15 +795,7 @@ class Medial final : public MedialBase {
     sites_.push_back(s);
   }
 
-  double slice_spacings_ = 2.0;
-  double link_spacings_ = 2.5;
-  double compact_spread_ = 0.5;
-  bool tree_ = true;  // spike tips of the centres' spanning tree
-  // Branching vertices too (off: measured on the 18 benchmark objects, they halved the
-  // five-finger hand's FC % on the cracker box and the mustard bottle and gained nothing
-  // elsewhere; spike tips alone raised the drill, anchor, banana and bunny).
-  bool tree_branches_ = false;
-  int tree_min_chain_ = 4;
+  Settings s_;
 };
 
 }  // namespace
@@ -821,8 +818,8 @@ PredictedClosing predict_articulated_closing(const ObjectContext& object,
   return r;
 }
 
-std::unique_ptr<CandidateGenerator> make_medial() { return std::make_unique<Medial>(); }
-std::unique_ptr<CandidateGenerator> make_medial_grid() { return std::make_unique<MedialGrid>(); }
+GeneratorFactory medial_factory() { return generator_factory<Medial>(); }
+GeneratorFactory medial_grid_factory() { return generator_factory<MedialGrid>(); }
 }  // namespace detail
 
 }  // namespace pickplan::grasp

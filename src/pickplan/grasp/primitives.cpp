@@ -32,6 +32,7 @@
 #include "pickplan/geometry/primitive_fit.hpp"
 #include "pickplan/geometry/rotation.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/grasp/generator_settings.hpp"
 
 namespace pickplan::grasp::detail {
 
@@ -97,24 +98,34 @@ std::string pick_preshape(const hand::HandModel& hand, std::initializer_list<con
 
 class Primitives final : public CandidateGenerator {
  public:
-  Primitives() : CandidateGenerator("primitives") {}
+  using Settings = PrimitivesSettings;
+  explicit Primitives(const Settings& s) : CandidateGenerator("primitives"), s_(s) {
+    check_positive("primitives", "aperture_fraction", s.aperture_fraction);
+    check_positive("primitives", "cone_fraction", s.cone_fraction);
+    check_finite("primitives", "min_part_aperture_fraction", s.min_part_aperture_fraction);
+    check_finite("primitives", "depth_aperture_fraction", s.depth_aperture_fraction);
+    check_positive("primitives", "side_angles", s.side_angles);
+    check_positive("primitives", "sphere_directions", s.sphere_directions);
+    check_finite("primitives", "tilt", s.tilt);
+    check_finite("primitives", "roll_jitter", s.roll_jitter);
+  }
 
   std::string settings_json() const override {
-    return nlohmann::json{{"samples", fit_.samples},
-                          {"max_error", fit_.max_error},
-                          {"max_depth", fit_.max_depth},
-                          {"max_primitives", fit_.max_primitives},
-                          {"min_part_aperture_fraction", min_part_fraction_},
-                          {"split_gain", fit_.split_gain},
-                          {"split_planes", fit_.split_planes},
-                          {"cones", fit_.cones},
-                          {"aperture_fraction", aperture_fraction_},
-                          {"cone_fraction", cone_fraction_},
-                          {"depth_aperture_fraction", depth_fraction_},
-                          {"side_angles", side_angles_},
-                          {"sphere_directions", sphere_directions_},
-                          {"tilt_deg", tilt_ * 180.0 / M_PI},
-                          {"roll_jitter_deg", jitter_ * 180.0 / M_PI}}
+    return nlohmann::json{{"samples", s_.fit.samples},
+                          {"max_error", s_.fit.max_error},
+                          {"max_depth", s_.fit.max_depth},
+                          {"max_primitives", s_.fit.max_primitives},
+                          {"min_part_aperture_fraction", s_.min_part_aperture_fraction},
+                          {"split_gain", s_.fit.split_gain},
+                          {"split_planes", s_.fit.split_planes},
+                          {"cones", s_.fit.cones},
+                          {"aperture_fraction", s_.aperture_fraction},
+                          {"cone_fraction", s_.cone_fraction},
+                          {"depth_aperture_fraction", s_.depth_aperture_fraction},
+                          {"side_angles", s_.side_angles},
+                          {"sphere_directions", s_.sphere_directions},
+                          {"tilt_deg", s_.tilt * 180.0 / M_PI},
+                          {"roll_jitter_deg", s_.roll_jitter * 180.0 / M_PI}}
         .dump();
   }
 
@@ -162,13 +173,13 @@ class Primitives final : public CandidateGenerator {
     cursor_ = 0;
     blocked_ = 0;
     rules_complete_ = true;
-    max_width_ = aperture_fraction_ * hand.max_aperture;
-    cos_cone_ = std::cos(cone_fraction_ * std::atan(hand.friction));
+    max_width_ = s_.aperture_fraction * hand.max_aperture;
+    cos_cone_ = std::cos(s_.cone_fraction * std::atan(hand.friction));
     poor_ = 0;
-    depth_cap_ = depth_fraction_ * hand.max_aperture;
+    depth_cap_ = s_.depth_aperture_fraction * hand.max_aperture;
     half_aperture_ = 0.5 * hand.max_aperture;
-    geometry::PrimitiveFitSettings fs = fit_;
-    fs.min_part_size = min_part_fraction_ * hand.max_aperture;
+    geometry::PrimitiveFitSettings fs = s_.fit;
+    fs.min_part_size = s_.min_part_aperture_fraction * hand.max_aperture;
     dec_ = geometry::decompose_into_primitives(object.mesh, fs, seed, deadline);
     preshape_[0] = pick_preshape(hand, {"power_parallel", "power_cylindrical"}, "power_parallel",
                                  type_[0]);  // box
@@ -311,8 +322,8 @@ class Primitives final : public CandidateGenerator {
           if (zf != 0 && std::abs(z) < kMinOffset) continue;
           const double rz = radius_at(z);
           if (!fits(2 * rz)) continue;
-          for (int q = 0; q < side_angles_; ++q) {
-            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / side_angles_);
+          for (int q = 0; q < s_.side_angles; ++q) {
+            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / s_.side_angles);
             Rule r = base;
             r.family = Family::kSide;
             r.approach = -out_dir;
@@ -341,8 +352,8 @@ class Primitives final : public CandidateGenerator {
         if (fits(h) && p.cover[4] >= kMinCover && p.cover[5] >= kMinCover) {
           // Short parts: from the side, closing along the axis onto both caps.
           const double rm = std::max(p.size.x(), cone ? p.size.y() : 0.0);
-          for (int q = 0; q < side_angles_; q += 2) {
-            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / side_angles_);
+          for (int q = 0; q < s_.side_angles; q += 2) {
+            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / s_.side_angles);
             Rule r = base;
             r.family = Family::kAlongAxis;
             r.approach = -out_dir;
@@ -360,8 +371,8 @@ class Primitives final : public CandidateGenerator {
         if (!fits(2 * rs)) break;
         const double golden = M_PI * (3 - std::sqrt(5.0));
         for (int roll = 0; roll < 2; ++roll)
-          for (int q = 0; q < sphere_directions_; ++q) {
-            const double z = 1 - (2 * q + 1.0) / sphere_directions_;
+          for (int q = 0; q < s_.sphere_directions; ++q) {
+            const double z = 1 - (2 * q + 1.0) / s_.sphere_directions;
             const double rho = std::sqrt(std::max(0.0, 1 - z * z));
             const Vec3 dir_local(rho * std::cos(golden * q), rho * std::sin(golden * q), z);
             const Vec3 out_dir = p.axes * dir_local;
@@ -398,7 +409,7 @@ class Primitives final : public CandidateGenerator {
         r.start = face + rng_.uniform(-0.4, 0.4) * p.size[base.o] * p.axes.col(base.o) +
                   rng_.uniform(-0.1, 0.1) * p.size[base.j] * p.axes.col(base.j);
         // Tilt the approach about the closing axis (the fingers stay on their faces).
-        r.approach = rotate_about(base.approach, base.closing, rng_.uniform(-tilt_, tilt_));
+        r.approach = rotate_about(base.approach, base.closing, rng_.uniform(-s_.tilt, s_.tilt));
         break;
       }
       case Family::kSide:
@@ -419,7 +430,7 @@ class Primitives final : public CandidateGenerator {
         r.closing = base.family == Family::kSide ? Vec3(a.cross(out_dir).normalized()) : a;
         r.start = p.center + z * a + rz * out_dir;
         // Tilt about the closing axis.
-        r.approach = rotate_about(r.approach, r.closing, rng_.uniform(-tilt_, tilt_));
+        r.approach = rotate_about(r.approach, r.closing, rng_.uniform(-s_.tilt, s_.tilt));
         break;
       }
       case Family::kCap: {
@@ -429,7 +440,7 @@ class Primitives final : public CandidateGenerator {
         const Vec3 off = rotate_about(p.axes.col(0), a, rng_.uniform(0, 2 * M_PI));
         r.start = p.center + base.sign * 0.5 * p.size.z() * a + rng_.uniform(0, 0.2) * rc * off;
         r.closing = rotate_about(p.axes.col(0), a, rng_.uniform(0, 2 * M_PI));
-        r.approach = rotate_about(base.approach, r.closing, rng_.uniform(-tilt_, tilt_));
+        r.approach = rotate_about(base.approach, r.closing, rng_.uniform(-s_.tilt, s_.tilt));
         break;
       }
       case Family::kSphere: {
@@ -446,7 +457,7 @@ class Primitives final : public CandidateGenerator {
     // Roll jitter: the closing axis turned about the (new) approach.
     r.closing = r.closing - r.closing.dot(r.approach) * r.approach;
     if (r.closing.norm() < 1e-9) r.closing = reference_closing(r.approach);
-    r.closing = rotate_about(r.closing.normalized(), r.approach, rng_.uniform(-jitter_, jitter_));
+    r.closing = rotate_about(r.closing.normalized(), r.approach, rng_.uniform(-s_.roll_jitter, s_.roll_jitter));
     return r;
   }
 
@@ -455,16 +466,7 @@ class Primitives final : public CandidateGenerator {
   static constexpr int kJitterTries = 6;
   static constexpr int kTiers = 3;  // rule tiers 0..2; +kTiers: not antipodal; 2·kTiers: blocked
 
-  geometry::PrimitiveFitSettings fit_;
-  double min_part_fraction_ = 0.25;  // parts thinner than this × max aperture are not split off
-  double aperture_fraction_ = 0.9;   // a width across the closing axis up to this × max aperture
-  double cone_fraction_ = 1.0;       // antipodal test: this × the friction cone's half angle
-  double depth_fraction_ = 0.4;      // TCP at most this × max aperture past the start point
-  int side_angles_ = 8;
-  int sphere_directions_ = 32;
-  double tilt_ = 25.0 * M_PI / 180.0;    // jitter: approach tilt about the closing axis
-  double jitter_ = 10.0 * M_PI / 180.0;  // jitter: roll about the approach
-
+  Settings s_;
   const ObjectContext* object_ = nullptr;
   geometry::PrimitiveDecomposition dec_;
   std::vector<FittedPrimitive> prims_;  // rule sources: the leaves, then the whole object
@@ -482,6 +484,6 @@ class Primitives final : public CandidateGenerator {
 
 }  // namespace
 
-std::unique_ptr<CandidateGenerator> make_primitives() { return std::make_unique<Primitives>(); }
+GeneratorFactory primitives_factory() { return generator_factory<Primitives>(); }
 
 }  // namespace pickplan::grasp::detail

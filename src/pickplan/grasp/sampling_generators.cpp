@@ -5,6 +5,7 @@
 #include "pickplan/core/rng.hpp"
 #include "pickplan/geometry/sampling.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/grasp/generator_settings.hpp"
 
 namespace pickplan::grasp::detail {
 
@@ -79,8 +80,13 @@ Vec3 random_in_cone(const Vec3& axis, double half_angle, Rng& rng) {
 /// (Berenson et al.; Simox GraspStudio's generic approach planner).
 class SurfaceNormal final : public CandidateGenerator {
  public:
-  SurfaceNormal() : CandidateGenerator("surface-normal") {}
-  std::string settings_json() const override { return nlohmann::json{{"depth_m", depth_}}.dump(); }
+  using Settings = SurfaceNormalSettings;
+  explicit SurfaceNormal(const Settings& s) : CandidateGenerator("surface-normal"), s_(s) {
+    check_finite("surface-normal", "depth", s.depth);
+  }
+  std::string settings_json() const override {
+    return nlohmann::json{{"depth_m", s_.depth}}.dump();
+  }
 
  protected:
   void do_prepare(const ObjectContext& object, const hand::HandModel&, std::uint64_t seed,
@@ -95,12 +101,12 @@ class SurfaceNormal final : public CandidateGenerator {
     c.approach = -s.normal;
     c.roll = rng_.uniform(0, 2 * M_PI);
     c.preshape.clear();  // the hand's default
-    c.depth = depth_;
+    c.depth = s_.depth;
     return true;
   }
 
  private:
-  double depth_ = 0.01;  // TCP this far past the surface point, then slid back if colliding
+  Settings s_;
   SampleStream samples_;
   Rng rng_;
 };
@@ -111,11 +117,16 @@ class SurfaceNormal final : public CandidateGenerator {
 /// random direction perpendicular to d.
 class Antipodal final : public CandidateGenerator {
  public:
-  Antipodal() : CandidateGenerator("antipodal") {}
+  using Settings = AntipodalSettings;
+  explicit Antipodal(const Settings& s) : CandidateGenerator("antipodal"), s_(s) {
+    check_positive("antipodal", "cone_fraction", s.cone_fraction);
+    check_positive("antipodal", "aperture_fraction", s.aperture_fraction);
+    check_positive("antipodal", "max_attempts", s.max_attempts);
+  }
   std::string settings_json() const override {
-    return nlohmann::json{{"cone_fraction", cone_fraction_},
-                          {"aperture_fraction", aperture_fraction_},
-                          {"max_attempts", max_attempts_}}
+    return nlohmann::json{{"cone_fraction", s_.cone_fraction},
+                          {"aperture_fraction", s_.aperture_fraction},
+                          {"max_attempts", s_.max_attempts}}
         .dump();
   }
   std::string stats_json() const override { return "{}"; }
@@ -126,14 +137,14 @@ class Antipodal final : public CandidateGenerator {
     object_ = &object;
     samples_.reset(&object.mesh, seed);
     rng_.reseed(seed);
-    half_angle_ = cone_fraction_ * std::atan(hand.friction);
-    max_width_ = aperture_fraction_ * hand.max_aperture;
+    half_angle_ = s_.cone_fraction * std::atan(hand.friction);
+    max_width_ = s_.aperture_fraction * hand.max_aperture;
     half_aperture_ = 0.5 * hand.max_aperture;
     clearance_ = hand.max_aperture;
   }
   bool do_next(GraspCandidate& c) override {
     const double eps = 1e-6 * std::max(1e-3, object_->mesh.bounds().diagonal());
-    for (int attempt = 0; attempt < max_attempts_; ++attempt) {
+    for (int attempt = 0; attempt < s_.max_attempts; ++attempt) {
       const auto& s = samples_.next();
       const Vec3 d = random_in_cone(-s.normal, half_angle_, rng_);
       geometry::Ray ray;
@@ -161,9 +172,7 @@ class Antipodal final : public CandidateGenerator {
   }
 
  private:
-  double cone_fraction_ = 0.8;       // of the friction cone's half angle
-  double aperture_fraction_ = 0.95;  // of the hand's max aperture
-  int max_attempts_ = 4096;
+  Settings s_;
   const ObjectContext* object_ = nullptr;
   double half_angle_ = 0, max_width_ = 0, half_aperture_ = 0, clearance_ = 0;
   static constexpr int kApproachTries = 8;  // approach directions tried for free space
@@ -173,9 +182,7 @@ class Antipodal final : public CandidateGenerator {
 
 }  // namespace
 
-std::unique_ptr<CandidateGenerator> make_surface_normal() {
-  return std::make_unique<SurfaceNormal>();
-}
-std::unique_ptr<CandidateGenerator> make_antipodal() { return std::make_unique<Antipodal>(); }
+GeneratorFactory surface_normal_factory() { return generator_factory<SurfaceNormal>(); }
+GeneratorFactory antipodal_factory() { return generator_factory<Antipodal>(); }
 
 }  // namespace pickplan::grasp::detail

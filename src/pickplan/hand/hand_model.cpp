@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
+#include <mutex>
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/suggest.hpp"
@@ -473,15 +474,61 @@ std::map<std::string, fs::path> shipped_hands() {
   return out;
 }
 
+namespace {
+
+struct HandRegistry {
+  std::mutex mutex;
+  std::map<std::string, HandFactory> kinds;
+};
+
+HandRegistry& hand_registry() {
+  static HandRegistry r;
+  return r;
+}
+
+HandFactory registered_hand(const std::string& name) {
+  HandRegistry& r = hand_registry();
+  const std::lock_guard lock(r.mutex);
+  const auto it = r.kinds.find(name);
+  return it != r.kinds.end() ? it->second : HandFactory();
+}
+
+}  // namespace
+
+void register_hand(const std::string& name, HandFactory factory) {
+  if (name.empty()) throw InputError("register_hand: the name is empty");
+  if (!factory) throw InputError("register_hand('" + name + "'): no factory");
+  if (shipped_hands().count(name) != 0) {
+    throw InputError("hand '" + name + "' is already a shipped hand (data/hands/" + name + ")");
+  }
+  HandRegistry& r = hand_registry();
+  const std::lock_guard lock(r.mutex);
+  if (!r.kinds.emplace(name, std::move(factory)).second) {
+    throw InputError("hand '" + name + "' is already registered");
+  }
+}
+
+std::vector<std::string> hand_names() {
+  std::vector<std::string> names;
+  for (const auto& [name, file] : shipped_hands()) names.push_back(name);
+  {
+    HandRegistry& r = hand_registry();
+    const std::lock_guard lock(r.mutex);
+    for (const auto& [name, factory] : r.kinds) names.push_back(name);
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 HandModel load_hand_by_name(const std::string& name_or_path) {
   const auto shipped = shipped_hands();
   auto it = shipped.find(name_or_path);
   if (it != shipped.end()) return load_hand(it->second);
+  if (const HandFactory make = registered_hand(name_or_path)) return make();
   if (fs::exists(name_or_path)) return load_hand(name_or_path);
-  std::vector<std::string> names;
-  for (const auto& [k, v] : shipped) names.push_back(k);
+  const std::vector<std::string> names = hand_names();
   throw InputError(
-      "hand '" + name_or_path + "' is neither a shipped hand (" +
+      "hand '" + name_or_path + "' is neither a known hand (" +
       (names.empty() ? std::string("none found; set PICKPLAN_DATA") : join_names(names)) +
       ") nor a YAML file" + did_you_mean(name_or_path, names));
 }

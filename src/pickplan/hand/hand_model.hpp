@@ -3,6 +3,7 @@
 // tool frame (TCP), approach axis, which joints close and how, coupling ratios, named
 // preshapes, eigengrasps, aperture, contact material. Format: docs/hands.md.
 #include <filesystem>
+#include <functional>
 #include <map>
 #include <string>
 #include <vector>
@@ -89,7 +90,17 @@ HandModel load_hand(const std::filesystem::path& yaml);
 /// share/pickplan/hands beside the installed executable (`cmake --install`), else in the
 /// source tree's data/ (set at build time).
 std::map<std::string, std::filesystem::path> shipped_hands();
-/// A shipped hand's name or a path to a YAML file.
+
+/// The hand registry: every hand known by name is a shipped hand (one folder in data/hands) or
+/// a registered kind, a factory that builds the model (in code, or from files it knows).
+using HandFactory = std::function<HandModel()>;
+/// Adds a hand kind under `name`. Throws InputError when the name is empty or already names a
+/// registered or a shipped hand.
+void register_hand(const std::string& name, HandFactory factory);
+/// Names of every hand known by name (shipped and registered), sorted.
+std::vector<std::string> hand_names();
+/// A hand by name (shipped or registered) or a path to a hand YAML file. InputError naming the
+/// known hands and the nearest name otherwise.
 HandModel load_hand_by_name(const std::string& name_or_path);
 
 }  // namespace pickplan::hand

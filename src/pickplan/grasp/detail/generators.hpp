@@ -1,5 +1,5 @@
 #pragma once
-// Factories of the registered generators (generator.cpp's registry uses them).
+// What the built-in generators share, and their factories (generator_registry.cpp lists them).
 #include <memory>
 #include <string>
 #include <vector>
@@ -31,10 +31,16 @@ PredictedClosing predict_articulated_closing(const ObjectContext& object,
                                              const std::string& preshape,
                                              const GraspCandidate& candidate);
 
-std::unique_ptr<CandidateGenerator> make_surface_normal();
-std::unique_ptr<CandidateGenerator> make_antipodal();
-std::unique_ptr<CandidateGenerator> make_primitives();
-std::unique_ptr<CandidateGenerator> make_medial();
-std::unique_ptr<CandidateGenerator> make_medial_grid();
+/// Settings checks for the generators' constructors: InputError naming the planner and the
+/// field unless `value` is finite (check_finite) or finite and positive (check_positive).
+void check_finite(const char* planner, const char* field, double value);
+void check_positive(const char* planner, const char* field, double value);
+
+// The built-in generators' factories (generator_registry.cpp lists them).
+GeneratorFactory surface_normal_factory();
+GeneratorFactory antipodal_factory();
+GeneratorFactory primitives_factory();
+GeneratorFactory medial_factory();
+GeneratorFactory medial_grid_factory();
 
 }  // namespace pickplan::grasp::detail

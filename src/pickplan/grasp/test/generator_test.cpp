@@ -10,6 +10,7 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/primitives.hpp"
+#include "pickplan/grasp/generator_settings.hpp"
 #include "pickplan/grasp/medial.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
@@ -151,6 +152,75 @@ INSTANTIATE_TEST_SUITE_P(AllGenerators, GeneratorConformance,
                              if (ch == '-') ch = '_';
                            return n;
                          });
+
+// Typed settings: the defaults are what make_generator(name) uses; a changed field reaches the
+// generator (its recorded settings) and changes its candidates; a bad value or a settings struct
+// of another generator is an input error naming the planner.
+TEST(GeneratorSettings, DefaultsAreTheNamedGeneratorsAndFieldsReachTheGenerator) {
+  using nlohmann::json;
+  EXPECT_EQ(make_generator("surface-normal", SurfaceNormalSettings{})->settings_json(),
+            make_generator("surface-normal")->settings_json());
+  EXPECT_EQ(make_generator("antipodal", AntipodalSettings{})->settings_json(),
+            make_generator("antipodal")->settings_json());
+  EXPECT_EQ(make_generator("primitives", PrimitivesSettings{})->settings_json(),
+            make_generator("primitives")->settings_json());
+  EXPECT_EQ(make_generator("medial", MedialSettings{})->settings_json(),
+            make_generator("medial")->settings_json());
+  EXPECT_EQ(make_generator("medial-grid", MedialGridSettings{})->settings_json(),
+            make_generator("medial-grid")->settings_json());
+
+  EXPECT_EQ(json::parse(make_generator("surface-normal", SurfaceNormalSettings{.depth = 0.02})
+                            ->settings_json())["depth_m"],
+            0.02);
+  AntipodalSettings a;
+  a.max_attempts = 7;
+  EXPECT_EQ(json::parse(make_generator("antipodal", a)->settings_json())["max_attempts"], 7);
+  PrimitivesSettings p;
+  p.side_angles = 4;
+  p.fit.max_primitives = 2;
+  const json pj = json::parse(make_generator("primitives", p)->settings_json());
+  EXPECT_EQ(pj["side_angles"], 4);
+  EXPECT_EQ(pj["max_primitives"], 2);
+  MedialSettings m;
+  m.common.rounds = 3;
+  m.tree_sites = false;
+  const json mj = json::parse(make_generator("medial", m)->settings_json());
+  EXPECT_EQ(mj["rounds"], 3);
+  EXPECT_EQ(mj["tree_sites"], false);
+  MedialGridSettings g;
+  g.plane_inside = true;
+  g.common.skip_repeats = false;
+  const json gj = json::parse(make_generator("medial-grid", g)->settings_json());
+  EXPECT_EQ(gj["plane_inside"], true);
+  EXPECT_EQ(gj["skip_repeats"], false);
+
+  // A deeper surface-normal start moves every candidate by the difference along its approach.
+  auto first = [](const std::any& settings) {
+    auto gen = make_generator("surface-normal", settings);
+    gen->prepare(ball_object(), franka(), 3, Deadline());
+    GraspCandidate c;
+    EXPECT_TRUE(gen->next(c));
+    return c;
+  };
+  const GraspCandidate c0 = first(SurfaceNormalSettings{});
+  const GraspCandidate c1 = first(SurfaceNormalSettings{.depth = 0.03});
+  EXPECT_EQ(c0.start_point, c1.start_point);
+  EXPECT_DOUBLE_EQ(c1.depth - c0.depth, 0.02);
+
+  EXPECT_THROW(make_generator("surface-normal", SurfaceNormalSettings{.depth = NAN}), InputError);
+  AntipodalSettings bad;
+  bad.cone_fraction = -1;
+  EXPECT_THROW(make_generator("antipodal", bad), InputError);
+  MedialSettings no_rounds;
+  no_rounds.common.rounds = 0;
+  EXPECT_THROW(make_generator("medial", no_rounds), InputError);
+  try {
+    make_generator("medial", MedialGridSettings{});
+    ADD_FAILURE() << "settings of medial-grid accepted by medial";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("planner 'medial'"), std::string::npos) << e.what();
+  }
+}
 
 TEST(PlanGrasps, DuplicatesAreCountedOnceWithTheSpatialHash) {
   // Force closure is counted per candidate, distinct grasps once per 1 cm / 15° cell.
