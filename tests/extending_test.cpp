@@ -63,12 +63,11 @@ class AxisGenerator final : public grasp::CandidateGenerator {
   int next_ = 0;
 };
 
-}  // namespace toy
-
 // The registry line:
-const bool kToyGenerator = (pickplan::grasp::register_generator(
-                                "toy-axes", pickplan::grasp::generator_factory<toy::AxisGenerator>()),
-                            true);
+const bool kToyGenerator =
+    (grasp::register_generator("toy-axes", grasp::generator_factory<AxisGenerator>()), true);
+
+}  // namespace toy
 // [end of example]
 
 // [extending example: hand]
@@ -114,10 +113,10 @@ hand::HandModel make_toy_jaw() {
   return h;
 }
 
-}  // namespace toy
-
 // The registry line:
-const bool kToyHand = (pickplan::hand::register_hand("toy_jaw", toy::make_toy_jaw), true);
+const bool kToyHand = (hand::register_hand("toy_jaw", make_toy_jaw), true);
+
+}  // namespace toy
 // [end of example]
 
 namespace pickplan {
@@ -130,7 +129,7 @@ const grasp::ObjectContext& cube() {
 }
 
 TEST(Extending, TheToyGeneratorAndHandAreKnownByName) {
-  ASSERT_TRUE(kToyGenerator && kToyHand);
+  ASSERT_TRUE(toy::kToyGenerator && toy::kToyHand);
   const auto planners = grasp::generator_names();
   EXPECT_NE(std::find(planners.begin(), planners.end(), "toy-axes"), planners.end());
   EXPECT_EQ(planners.front(), "surface-normal");  // the built-in ones first
@@ -148,7 +147,7 @@ TEST(Extending, TheToyGeneratorPlansForceClosureGraspsWithTheToyHand) {
   const auto r = grasp::plan_grasps("toy-axes", cube(), jaw, s);
   EXPECT_EQ(r.planner, "toy-axes");
   EXPECT_EQ(r.hand, "toy_jaw");
-  EXPECT_EQ(r.candidates, 12);  // 6 directions × 2 rolls (the default settings)
+  EXPECT_EQ(r.candidates, 12);             // 6 directions × 2 rolls (the default settings)
   EXPECT_EQ(r.status, Status::kNoResult);  // the generator ran dry before n
   // Rolls 0° and 90° about each axis close across a pair of opposite faces: every candidate
   // holds; distinct are the 1 cm / 15° different poses.
@@ -176,16 +175,18 @@ TEST(Extending, TheToyGeneratorTakesItsTypedSettings) {
 }
 
 TEST(Extending, UnknownNamesSuggestTheRegisteredOnes) {
-  EXPECT_NE(testing::input_error_of([] { grasp::make_generator("toy-axis"); })
-                .find("did you mean 'toy-axes'"),
+  EXPECT_NE(testing::input_error_of([] {
+              grasp::make_generator("toy-axis");
+            }).find("did you mean 'toy-axes'"),
             std::string::npos);
-  EXPECT_NE(testing::input_error_of([] { hand::load_hand_by_name("toy_jav"); })
-                .find("did you mean 'toy_jaw'"),
+  EXPECT_NE(testing::input_error_of([] {
+              hand::load_hand_by_name("toy_jav");
+            }).find("did you mean 'toy_jaw'"),
             std::string::npos);
   // A name is registered once, and a shipped hand's name is taken.
-  EXPECT_THROW(grasp::register_generator("toy-axes",
-                                         grasp::generator_factory<toy::AxisGenerator>()),
-               InputError);
+  EXPECT_THROW(
+      grasp::register_generator("toy-axes", grasp::generator_factory<toy::AxisGenerator>()),
+      InputError);
   EXPECT_THROW(grasp::register_generator("medial", grasp::generator_factory<toy::AxisGenerator>()),
                InputError);
   EXPECT_THROW(hand::register_hand("franka_hand", toy::make_toy_jaw), InputError);

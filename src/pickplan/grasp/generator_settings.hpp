@@ -38,21 +38,21 @@ struct PrimitivesSettings {
 /// What both medial planners share: the balls, their filters, the candidate stream over sites
 /// and the pre-checks.
 struct MedialCommonSettings {
-  geometry::MedialBallSettings balls;           ///< open_surface is set from the object
+  geometry::MedialBallSettings balls;              ///< open_surface is set from the object
   double min_object_angle = 120.0 * M_PI / 180.0;  ///< rad: balls with a smaller angle are dropped
-  double aperture_fraction = 0.9;  ///< balls wider than this × max aperture are dropped
-  double min_diameter = 0.0;       ///< m: balls thinner than this (surface detail) are dropped
-  int rounds = 64;                 ///< passes over the sites before the stream ends
+  double aperture_fraction = 0.9;       ///< balls wider than this × max aperture are dropped
+  double min_diameter = 0.0;            ///< m: balls thinner than this (surface detail) are dropped
+  int rounds = 64;                      ///< passes over the sites before the stream ends
   double jitter = 30.0 * M_PI / 180.0;  ///< rad: directions turn by up to this after round 0
-  bool prechecks = true;        ///< ray pre-checks (off: only the free-approach test)
-  double cone_fraction = 0.9;   ///< of the friction cone's half angle, for the pad contacts
-  double max_retreat = 0.06;    ///< m: how far the jaw pre-check slides the hand back (parallel)
+  bool prechecks = true;                ///< ray pre-checks (off: only the free-approach test)
+  double cone_fraction = 0.9;           ///< of the friction cone's half angle, for the pad contacts
+  double max_retreat = 0.06;  ///< m: how far the jaw pre-check slides the hand back (parallel)
   /// m: facets within this of a pad's first touch make its predicted patch (0.2 mm: on the
   /// 18 benchmark objects a higher mean FC % than 0.5 mm with franka and robotiq, and on a
   /// 0.3 mm sheet only the touched side).
   double patch_tolerance = 2e-4;
-  bool virtual_jaw = true;   ///< articulated hands without a prediction: check as a jaw
-  bool skip_repeats = true;  ///< never emit a pose within 1 cm / 15° of an emitted one
+  bool virtual_jaw = true;        ///< articulated hands without a prediction: check as a jaw
+  bool skip_repeats = true;       ///< never emit a pose within 1 cm / 15° of an emitted one
   bool revolution_slices = true;  ///< add circular slices about symmetry axes as axis sites
   double width_factor = 2.0;  ///< the chord along the closing axis ≤ this × the ball diameter
   /// Articulated hands: the closing predicted (hand::closing_model); off: the virtual jaw or
@@ -64,10 +64,10 @@ struct MedialCommonSettings {
 /// medial: the balls sliced along the object's principal axes, each slice's centres clustered.
 struct MedialSettings {
   MedialCommonSettings common;
-  double slice_spacings = 2.0;   ///< slab thickness in sample spacings
-  double link_spacings = 2.5;    ///< single-linkage distance in sample spacings
-  double compact_spread = 0.5;   ///< a cluster this compact (× ball radius) is an axis
-  bool tree_sites = true;        ///< spike tips of the centres' spanning tree
+  double slice_spacings = 2.0;  ///< slab thickness in sample spacings
+  double link_spacings = 2.5;   ///< single-linkage distance in sample spacings
+  double compact_spread = 0.5;  ///< a cluster this compact (× ball radius) is an axis
+  bool tree_sites = true;       ///< spike tips of the centres' spanning tree
   /// Branching vertices too (off: on the 18 benchmark objects they halve the five-finger
   /// hand's FC % on the cracker box and the mustard bottle and gain nothing elsewhere).
   bool tree_branches = false;
