@@ -136,7 +136,7 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   q0.assign(q.begin(), q.end());
 
   // Pose of a moving link in the object frame, from its own chain only (a step refreshes one
-  // or two links: the whole hand's forward kinematics was a sixth of the closing's time).
+  // or two links, far cheaper than the whole hand's forward kinematics).
   auto link_pose = [&](const MovingLink& m) {
     Pose T = base_in_object;
     for (const auto& c : m.chain) {
