@@ -31,7 +31,7 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
-#include "pickplan/grasp/detail/generators.hpp"
+#include "pickplan/grasp/closing_prediction.hpp"
 #include "pickplan/grasp/evaluate.hpp"
 #include "pickplan/grasp/generator.hpp"
 #include "pickplan/hand/closing.hpp"
@@ -226,7 +226,7 @@ void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContex
     }
     // The medial planners' prediction for the same candidate (articulated hands), in the frame
     // of the predicted TCP.
-    const auto pr = grasp::detail::predict_articulated_closing(obj, h, c.preshape, c);
+    const auto pr = grasp::predict_articulated_closing(obj, h, c.preshape, c);
     if (pr.modelled && r.planner.rfind("medial", 0) == 0) {
       static const char* kFail[] = {"FC", "approach misses", "< 2 fingers", "not FC"};
       const hand::Pose pinv = grasp::candidate_tcp_pose(c, pr.depth).inverse();
@@ -243,7 +243,7 @@ void print_failed_contacts(const grasp::PlanResult& r, const grasp::ObjectContex
 }
 
 // PICKPLAN_BENCH_DIAG with a medial planner and an articulated hand: how the prediction for
-// each candidate (grasp::detail::predict_articulated_closing, the candidate's own roll) agrees
+// each candidate (grasp::predict_articulated_closing, the candidate's own roll) agrees
 // with the driver's outcome: predicted FC / not, closed to FC / not (collision-rejected ones
 // count as not FC), per grasp type.
 void print_prediction_agreement(const grasp::PlanResult& r, const grasp::ObjectContext& obj,
@@ -255,10 +255,10 @@ void print_prediction_agreement(const grasp::PlanResult& r, const grasp::ObjectC
   std::map<std::string, std::array<long, 4>>
       by;  // pred FC & FC, pred FC & not, not & FC, not & not
   for (const auto& rec : r.records) {
-    const auto pr = grasp::detail::predict_articulated_closing(
+    const auto pr = grasp::predict_articulated_closing(
         obj, h, preshape.empty() ? rec.candidate.preshape : preshape, rec.candidate);
     if (!pr.modelled) return;
-    const bool p = pr.fail == grasp::detail::PredictedClosing::Fail::kNone;
+    const bool p = pr.fail == grasp::PredictedClosing::Fail::kNone;
     ++by[rec.candidate.grasp_type][(p ? 0 : 2) + (rec.force_closure ? 0 : 1)];
     if (!p && rec.force_closure && shown++ < show) {
       grasp::GraspEvalSettings es = s.eval;

@@ -10,6 +10,7 @@
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/detail/kernels.hpp"
+#include "pickplan/geometry/detail/topology.hpp"
 
 namespace pickplan::geometry {
 namespace {
@@ -188,12 +189,7 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
   const std::vector<Vec3> own = centroids;  // each triangle's own
   std::vector<std::uint32_t> component(mesh.num_triangles(), kNoPatch);
   {
-    std::vector<std::uint32_t> parent(mesh.num_triangles());
-    for (std::uint32_t f = 0; f < parent.size(); ++f) parent[f] = f;
-    auto root = [&](std::uint32_t f) {
-      while (parent[f] != f) f = parent[f] = parent[parent[f]];
-      return f;
-    };
+    detail::UnionFind sets(mesh.num_triangles());
     std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> by_edge;
     by_edge.reserve(3 * order.size());
     for (std::uint32_t f : order) {
@@ -215,13 +211,13 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh) {
     for (std::size_t e = 0; e + 1 < by_edge.size(); ++e) {
       const auto& [a0, b0, f] = by_edge[e];
       const auto& [a1, b1, g] = by_edge[e + 1];
-      if (a0 == a1 && b0 == b1 && f != g && coplanar(f, g)) parent[root(f)] = root(g);
+      if (a0 == a1 && b0 == b1 && f != g && coplanar(f, g)) sets.unite(f, g);
     }
-    std::vector<std::uint32_t> size(parent.size(), 0);
-    for (std::uint32_t f : order) ++size[root(f)];
-    std::vector<Vec3> centre(parent.size(), Vec3::Zero());
+    std::vector<std::uint32_t> size(mesh.num_triangles(), 0);
+    for (std::uint32_t f : order) ++size[sets.find(f)];
+    std::vector<Vec3> centre(mesh.num_triangles(), Vec3::Zero());
     for (std::uint32_t f : order) {
-      const std::uint32_t r = root(f);
+      const std::uint32_t r = sets.find(f);
       if (size[r] < kMinPatchTriangles) continue;
       component[f] = r;
       centre[r] += centroids[f] / size[r];

@@ -62,6 +62,8 @@ struct SweptPolygon {
 ///   polygon(SweptPolygon)              a clipped triangle with w_lo ≤ first touch + tol
 /// in traversal order; what lies beyond the final first touch + tolerance is the visitor's to
 /// filter (the cutoff only falls).
+/// Hot kernel (bench_closing, bench_grasps): every parallel-jaw closing and every medial jaw
+/// pre-check runs it per pad; one traversal with its clip state local, allocation-free.
 template <class Visitor>
 double sweep_rectangle(const MeshBvh& bvh, const RectangleSweep& q, Visitor&& visitor) {
   constexpr double inf = std::numeric_limits<double>::infinity();

@@ -15,6 +15,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/rng.hpp"
 #include "pickplan/geometry/sampling.hpp"
+#include "pickplan/grasp/closing_prediction.hpp"
 #include "pickplan/grasp/detail/distinct_index.hpp"
 #include "pickplan/grasp/detail/generators.hpp"
 #include "pickplan/grasp/detail/medial_jaw.hpp"
@@ -64,30 +65,11 @@ using detail::jaw_check;
 using detail::predict_closing;
 using hand::HandModel;
 
-
-Vec3 random_perpendicular(const Vec3& d, Rng& rng) {
-  const Vec3 u = reference_closing(d);
-  const Vec3 v = d.cross(u);
-  const double a = rng.uniform(0, 2 * M_PI);
-  return std::cos(a) * u + std::sin(a) * v;
-}
-
+using detail::random_perpendicular;
 
 
 // Shared by both medial planners: settings, ball computation, and the candidate stream over
 // sites (first round exact directions, later rounds jittered).
-
-// TCP poses already emitted, in a hash grid of min_translation cells: a proposal within
-// 1 cm / 15° of one of them (the driver's distinctness) would only repeat a grasp.
-class EmittedPoses {
- public:
-  void clear() { index_.clear(); }
-  bool seen(const Pose& p) const { return !index_.is_new(p); }
-  void insert(const Pose& p) { index_.insert(p); }
-
- private:
-  detail::DistinctIndex index_;
-};
 
 void check_common(const char* planner, const MedialCommonSettings& s) {
   detail::check_finite(planner, "min_object_angle", s.min_object_angle);
@@ -131,8 +113,11 @@ class MedialBase : public CandidateGenerator {
   double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
   long stats_revolution_ = 0;
   long stats_spikes_ = 0, stats_branches_ = 0;  // medial: tree_sites
-  EmittedPoses emitted_;
-  EmittedPoses proposed_;      // articulated: proposals (before the prediction) that passed it
+  // TCP poses already emitted (the driver's distinctness, 1 cm / 15°: a proposal near one of
+  // them would only repeat a grasp), and for articulated hands the proposals (before the
+  // prediction) that passed it.
+  detail::DistinctIndex emitted_;
+  detail::DistinctIndex proposed_;
   HandShape shape_;
   ClosingModel closing_;
   std::unique_ptr<ClosingPrediction> prediction_;
@@ -353,14 +338,14 @@ class MedialBase : public CandidateGenerator {
     // taken as a repeat before its pre-checks (they only move the hand back along the approach
     // or re-aim the closing) and skipped without sweeping the pads: on a dense sheet part (the
     // blade) three in four proposals, from neighbouring rim sites.
-    if (c_.skip_repeats && shape_.parallel && emitted_.seen(candidate_tcp_pose(c, c.depth))) {
+    if (c_.skip_repeats && shape_.parallel && !emitted_.is_new(candidate_tcp_pose(c, c.depth))) {
       ++stats_.repeats;
       return false;
     }
     if (!check_geometry(s, c, closing)) return false;
     if (!c_.skip_repeats) return true;
     const Pose p = candidate_tcp_pose(c, c.depth);
-    if (emitted_.seen(p)) {
+    if (!emitted_.is_new(p)) {
       ++stats_.repeats;
       return false;
     }
@@ -427,7 +412,7 @@ class MedialBase : public CandidateGenerator {
     // approach line with the same roll: its prediction would stop at the same depth and give
     // a repeat, so it is skipped before predicting.
     const Pose proposal = candidate_tcp_pose(c, c.depth);
-    if (c_.skip_repeats && proposed_.seen(proposal)) {
+    if (c_.skip_repeats && !proposed_.is_new(proposal)) {
       ++stats_.repeats;
       return false;
     }
@@ -800,7 +785,6 @@ class Medial final : public MedialBase {
 
 }  // namespace
 
-namespace detail {
 PredictedClosing predict_articulated_closing(const ObjectContext& object,
                                              const hand::HandModel& hand,
                                              const std::string& preshape,
@@ -818,6 +802,7 @@ PredictedClosing predict_articulated_closing(const ObjectContext& object,
   return r;
 }
 
+namespace detail {
 GeneratorFactory medial_factory() { return generator_factory<Medial>(); }
 GeneratorFactory medial_grid_factory() { return generator_factory<MedialGrid>(); }
 }  // namespace detail

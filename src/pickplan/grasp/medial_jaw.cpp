@@ -94,6 +94,8 @@ HandShape hand_shape(const HandModel& hand, const std::string& preshape) {
   return hs;
 }
 
+// Hot kernel (bench_grasps): one pad of every parallel-jaw proposal; one pass over the
+// sweep's polygons with the touch bookkeeping local, allocation-free once warm.
 PrismHit prism_sweep(const ObjectContext& obj, geometry::RectangleSweep q,
                      double facing_cos) {
   q.collect = q.tolerance > 0;
@@ -112,9 +114,9 @@ PrismHit prism_sweep(const ObjectContext& obj, geometry::RectangleSweep q,
     std::uint32_t first;  // its hull corners in (u, v, w): points[first, first + hull_size)
     double w_hi;
   };
-  thread_local std::vector<Candidate> candidates;  // hot kernel (bench_grasps)
-  thread_local std::vector<Vec3> points;  // hot kernel (bench_grasps)
-  thread_local std::vector<PatchCandidate> patch_candidates;  // hot kernel (bench_grasps)
+  thread_local std::vector<Candidate> candidates;  // reused: hot kernel (bench_grasps)
+  thread_local std::vector<Vec3> points;  // reused: hot kernel (bench_grasps)
+  thread_local std::vector<PatchCandidate> patch_candidates;  // reused: hot kernel (bench_grasps)
   struct Collect {
     const geometry::RectangleSweep& q;
     void restart() {
@@ -200,6 +202,8 @@ PrismHit prism_sweep(const ObjectContext& obj, geometry::RectangleSweep q,
 }
 
 
+// Hot kernel (bench_grasps): every parallel-jaw proposal of the medial planners; the retreat
+// loop keeps its sweeps' results in locals across its steps.
 JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& start,
                    const Vec3& approach, const Vec3& closing, double depth0, double max_retreat,
                    double cone_cos, double centre_cone_cos, double patch_tol, double max_width) {

@@ -194,6 +194,8 @@ ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
 
 namespace {
 
+// Hot kernel (bench_grasps): every articulated proposal of the medial planners runs it; the
+// stepping loop shares its ray packets and per-link state in the ClosingPrediction scratch.
 // The closing from TCP depth d on the approach line through `start` (frame X, Y, Z), with the
 // palm resting on the part (its box `palm_box`) or not (nullptr); then the force closure test.
 PredictFail predict_at(const ObjectContext& obj, const HandModel& hand, const ClosingModel& m,

@@ -58,10 +58,6 @@ struct Rule {
   bool blocked = false;
 };
 
-Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
-  return Eigen::AngleAxisd(angle, axis.normalized()) * v;
-}
-
 // Would parallel fingers closing along `closing` through `centre` meet the object where its
 // surface faces them? Rays from centre ± half_open · closing inward: each must enter the object
 // (not start inside it) at a face whose outward normal is within the cone (cos_cone) around

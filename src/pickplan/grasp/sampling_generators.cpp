@@ -31,6 +31,13 @@ bool approach_clear(const ObjectContext& object, const Vec3& centre, const Vec3&
   return !object.rays.occluded(ray);
 }
 
+Vec3 random_perpendicular(const Vec3& d, Rng& rng) {
+  const Vec3 u = reference_closing(d);
+  const Vec3 v = d.cross(u);
+  const double a = rng.uniform(0, 2 * M_PI);
+  return std::cos(a) * u + std::sin(a) * v;
+}
+
 namespace {
 
 // An endless, seeded stream of area-weighted surface samples, drawn in batches.
@@ -58,14 +65,6 @@ class SampleStream {
   std::size_t pos_ = 0;
   std::vector<geometry::SurfaceSample> buf_;
 };
-
-// A unit vector perpendicular to `d`, uniformly random around it.
-Vec3 random_perpendicular(const Vec3& d, Rng& rng) {
-  const Vec3 u = reference_closing(d);
-  const Vec3 v = d.cross(u);
-  const double a = rng.uniform(0, 2 * M_PI);
-  return std::cos(a) * u + std::sin(a) * v;
-}
 
 // A unit vector within `half_angle` of `axis`, uniform over the spherical cap.
 Vec3 random_in_cone(const Vec3& axis, double half_angle, Rng& rng) {

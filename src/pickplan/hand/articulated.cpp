@@ -42,6 +42,8 @@ struct MovingLink {
 
 }  // namespace
 
+// Hot kernel (bench_closing): every articulated closing; the conservative-advancement loop
+// keeps its moving links and rates in reused buffers and locals.
 void close_articulated(const HandModel& hand, const geometry::TriangleMesh& object,
                        const geometry::MeshBvh& bvh, const Pose& base_in_object,
                        const std::vector<int>& entries, const ClosingSettings& s,
@@ -50,10 +52,10 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   const int nq = K.dof();
   std::vector<double>& q = r.q;
   // Per-closing buffers, reused across calls (the closing runs once per candidate).
-  thread_local std::vector<double> rate, q0, speed;  // hot kernel (bench_closing)
-  thread_local std::vector<char> active;  // hot kernel (bench_closing)
+  thread_local std::vector<double> rate, q0, speed;  // reused: hot kernel (bench_closing)
+  thread_local std::vector<char> active;  // reused: hot kernel (bench_closing)
   // pool: its first n_links entries are this closing's
-  thread_local std::vector<MovingLink> pool;  // hot kernel (bench_closing)
+  thread_local std::vector<MovingLink> pool;  // reused: hot kernel (bench_closing)
   rate.assign(nq, 0.0);
   for (int e : entries)
     rate[hand.closing[e].q_index] = hand.closing[e].direction * hand.closing[e].ratio;

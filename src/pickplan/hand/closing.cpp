@@ -281,6 +281,8 @@ double box_sweep_travel(const HandModel& hand, const std::string& link, const Bo
   return best;
 }
 
+// Hot kernel (bench_closing): every parallel-jaw closing; the pads' sweeps, touches and patch
+// hulls share reused buffers within one pass.
 // Parallel-jaw closing (see closing.hpp); r.q holds the preshape. The triangles come from the
 // BVH's own copies (those of the object mesh it was built from).
 void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const Pose& base_in_object,
@@ -318,12 +320,12 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
       bool facing;         // some triangle it comes from faces the pad
       Vec3 n_facing = Vec3::Zero(), n_all = Vec3::Zero();  // sums of those triangles' normals
     };
-    thread_local std::vector<Touch> touch;  // hot kernel (bench_closing)
+    thread_local std::vector<Touch> touch;  // reused: hot kernel (bench_closing)
     touch.clear();
     // Per mesh vertex: the sweep that last took it (stamp) and its entry in `touch`.
-    thread_local std::vector<std::uint32_t> vertex_stamp;  // hot kernel (bench_closing)
-    thread_local std::vector<std::uint32_t> vertex_entry;  // hot kernel (bench_closing)
-    thread_local std::uint32_t stamp = 0;  // hot kernel (bench_closing)
+    thread_local std::vector<std::uint32_t> vertex_stamp;  // reused: hot kernel (bench_closing)
+    thread_local std::vector<std::uint32_t> vertex_entry;  // reused: hot kernel (bench_closing)
+    thread_local std::uint32_t stamp = 0;  // reused: hot kernel (bench_closing)
     if (vertex_stamp.size() < bvh.num_mesh_vertices()) {
       vertex_stamp.assign(bvh.num_mesh_vertices(), 0);
       vertex_entry.resize(bvh.num_mesh_vertices());
@@ -440,7 +442,7 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
     if (!touched) continue;
     // Touching points: within tolerance of the first contact; their position moves with the
     // pad only along u, so the patch is their 2-D hull in the plane ⟂ u.
-    thread_local std::vector<const Touch*> pts;  // hot kernel (bench_closing)
+    thread_local std::vector<const Touch*> pts;  // reused: hot kernel (bench_closing)
     pts.clear();
     const Touch* first = nullptr;
     bool facing_only = true;  // pts are the facing triangles' (their normals alone count)
@@ -458,15 +460,15 @@ void close_parallel(const HandModel& hand, const geometry::MeshBvh& bvh, const P
     auto contact = [&](const Touch& t) {
       return HandContact{t.p, -*t.normal, F.link, static_cast<int>(fi), false};
     };
-    thread_local std::vector<detail::GridPoint> grid;  // hot kernel (bench_closing)
-    thread_local std::vector<detail::HullVertex> chain;  // hot kernel (bench_closing)
+    thread_local std::vector<detail::GridPoint> grid;  // reused: hot kernel (bench_closing)
+    thread_local std::vector<detail::HullVertex> chain;  // reused: hot kernel (bench_closing)
     auto point_at = [&](std::size_t i) -> const Vec3& { return pts[i]->p; };
     const double area2 = touching_hull(pts.size(), point_at, u, grid, chain);
     if (chain.size() >= 3 && area2 > 2 * s.min_patch_area) {
       // At most max_patch_points corners, those that shape the patch. A corner stands for its
       // copies (the first touched, lowest index, gives the point), with the mean of the inward
       // normals of the triangles they come from: the vertex normal over the touching facets.
-      thread_local std::vector<std::size_t> alive;  // hot kernel (bench_closing)
+      thread_local std::vector<std::size_t> alive;  // reused: hot kernel (bench_closing)
       detail::simplify_hull(chain, static_cast<std::size_t>(std::max(3, s.max_patch_points)),
                             alive);
       for (std::size_t i : alive) {
@@ -606,12 +608,12 @@ void add_box_contacts(int link, const std::vector<Touch>& touches, const Vec3& u
   Vec3 n = Vec3::Zero();
   for (const auto& t : touches) n += t.normal;
   n = n.norm() > 1e-12 ? Vec3(n.normalized()) : touches[0].normal;
-  thread_local std::vector<detail::GridPoint> grid;  // hot kernel (bench_closing)
-  thread_local std::vector<detail::HullVertex> chain;  // hot kernel (bench_closing)
+  thread_local std::vector<detail::GridPoint> grid;  // reused: hot kernel (bench_closing)
+  thread_local std::vector<detail::HullVertex> chain;  // reused: hot kernel (bench_closing)
   auto point_at = [&](std::size_t i) -> const Vec3& { return touches[i].point; };
   const double area2 = touching_hull(touches.size(), point_at, u, grid, chain);
   if (chain.size() >= 3 && area2 > 2 * s.min_patch_area) {
-    thread_local std::vector<std::size_t> kept;  // hot kernel (bench_closing)
+    thread_local std::vector<std::size_t> kept;  // reused: hot kernel (bench_closing)
     detail::simplify_hull(chain, static_cast<std::size_t>(std::max(3, s.max_patch_points)), kept);
     for (std::size_t i : kept) {
       const auto& c = chain[i];

@@ -76,6 +76,8 @@ namespace {
 constexpr double kBoundSlack = 0.25;  // a bound stands in when its error is within this share
 }  // namespace
 
+// Hot kernel (bench_closing): every conservative-advancement step of the articulated closing;
+// one BVH descent with its bounds and stack local, allocation-free.
 CapsuleDistance capsule_mesh_distance(const Vec3& p0, const Vec3& p1, double r,
                                       const geometry::TriangleMesh& mesh,
                                       const geometry::MeshBvh& bvh, double cap,

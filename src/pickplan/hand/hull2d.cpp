@@ -69,7 +69,7 @@ void convex_hull_2d(std::vector<GridPoint>& points, std::vector<HullVertex>& hul
     return a.x != b.x ? a.x < b.x : a.y != b.y ? a.y < b.y : a.id < b.id;
   });
   // Distinct points (runs of copies) as hull-vertex candidates, in (x, y) order.
-  thread_local std::vector<HullVertex> distinct;  // hot kernel (bench_closing)
+  thread_local std::vector<HullVertex> distinct;  // reused: hot kernel (bench_closing)
   distinct.clear();
   for (std::uint32_t i = 0; i < points.size(); ++i) {
     const GridPoint& p = points[i];

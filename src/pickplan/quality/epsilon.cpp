@@ -212,6 +212,8 @@ void expand(Impl& w, Id start, const Vec6& s, double tol) {
   for (Id f : w.visible) w.facets[f].alive = false;
 }
 
+// Hot kernel (bench_quality): ε of every scored grasp; the expansion loop works on the
+// Impl workspace's facets and heap in place.
 template <class Support>
 QualityResult run_epa(Impl& w, Support&& support, double scale, const QualitySettings& s,
                       bool fc_only) {

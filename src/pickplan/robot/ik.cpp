@@ -62,6 +62,8 @@ struct ErrorModel {
 
 }  // namespace
 
+// Hot kernel (bench_ik): every pose goal of the motion planners and the pick's reachability;
+// the damped least-squares loop works in RobotData and fixed-size locals.
 IkResult solve_ik(const RobotModel& model, RobotData& data, int tip_link, const Pose& target,
                   std::span<const double> q_seed, const IkSettings& s, const Pose& tip_offset) {
   Stopwatch clock;

@@ -1,5 +1,6 @@
 #pragma once
-// Internal: edge incidence and union-find shared by validation and repair.
+// Internal: edge incidence and union-find shared by validation, repair and the BVH (its planar
+// components).
 #include <algorithm>
 #include <cstdint>
 #include <numeric>

@@ -1,11 +1,12 @@
 #pragma once
 // What the built-in generators share, and their factories (generator_registry.cpp lists them).
+#include <Eigen/Geometry>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "pickplan/core/rng.hpp"
 #include "pickplan/grasp/generator.hpp"
-#include "pickplan/quality/contact.hpp"
 
 namespace pickplan::grasp::detail {
 
@@ -16,20 +17,13 @@ namespace pickplan::grasp::detail {
 bool approach_clear(const ObjectContext& object, const Vec3& centre, const Vec3& approach,
                     const Vec3& closing, double half_width, double clearance);
 
-/// What the medial planners' pre-check for articulated hands (medial.cpp, ClosingModel)
-/// predicts for one candidate closed from `preshape`: where the approach from behind stops (TCP
-/// depth along the approach from the start point) and the contacts of the closed hand (inward
-/// normals, the hand's μ). For diagnostics and tests; the generators use the same code.
-struct PredictedClosing {
-  bool modelled = false;  ///< the hand has revolute capsule fingers (else nothing is predicted)
-  enum class Fail { kNone, kApproach, kFingers, kNotFc } fail = Fail::kNone;
-  double depth = 0;
-  std::vector<quality::Contact> contacts;
-};
-PredictedClosing predict_articulated_closing(const ObjectContext& object,
-                                             const hand::HandModel& hand,
-                                             const std::string& preshape,
-                                             const GraspCandidate& candidate);
+/// `v` turned by `angle` about `axis` (any length but zero).
+inline Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
+  return Eigen::AngleAxisd(angle, axis.normalized()) * v;
+}
+
+/// A unit vector perpendicular to `d` (unit), uniformly random around it, drawn from `rng`.
+Vec3 random_perpendicular(const Vec3& d, Rng& rng);
 
 /// Settings checks for the generators' constructors: InputError naming the planner and the
 /// field unless `value` is finite (check_finite) or finite and positive (check_positive).

@@ -11,6 +11,7 @@
 
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/grid_cell.hpp"
+#include "pickplan/grasp/detail/generators.hpp"
 #include "pickplan/grasp/generator.hpp"
 #include "pickplan/grasp/medial.hpp"
 
@@ -64,9 +65,6 @@ struct Site {
   bool dead = false;           // dropped: no proposal ever passed
 };
 
-inline Vec3 rotate_about(const Vec3& v, const Vec3& axis, double angle) {
-  return Eigen::AngleAxisd(angle, axis.normalized()) * v;
-}
 
 // Eigen-decomposition of the covariance of points, eigenvalues descending.
 struct Pca {
