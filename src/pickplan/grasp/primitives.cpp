@@ -280,109 +280,15 @@ class Primitives final : public CandidateGenerator {
     base.prim = pi;
     switch (p.kind) {
       case PrimitiveKind::kBox:
-        for (int k = 0; k < 3; ++k)
-          for (const double sign : {1.0, -1.0})
-            for (int j = 0; j < 3; ++j) {
-              if (j == k || !fits(p.size[j])) continue;
-              // The fingers land on the two faces across j: a face cut open by a split (inside
-              // the object, where the next part goes on) is no place for a finger.
-              if (p.cover[2 * j] < kMinCover || p.cover[2 * j + 1] < kMinCover) continue;
-              const int o = 3 - k - j;
-              Rule r = base;
-              r.family = Family::kBoxFace;
-              r.k = k, r.j = j, r.o = o, r.sign = sign;
-              r.approach = -sign * p.axes.col(k);
-              r.closing = p.axes.col(j);
-              r.depth = depth_for(0.5 * p.size[k]);
-              const Vec3 face = p.center + sign * 0.5 * p.size[k] * p.axes.col(k);
-              for (const double off : {0.0, 0.25, -0.25}) {
-                if (off != 0 && std::abs(off) * p.size[o] < kMinOffset) continue;
-                r.start = face + off * p.size[o] * p.axes.col(o);
-                r.tier = off == 0 ? 0 : 1;
-                out.push_back(r);
-              }
-            }
+        box_rules(p, base, out);
         break;
       case PrimitiveKind::kCylinder:
-      case PrimitiveKind::kCone: {
-        const Vec3 a = p.axis();
-        const Vec3 u0 = p.axes.col(0);
-        const double h = p.size.z();
-        const bool cone = p.kind == PrimitiveKind::kCone;
-        auto radius_at = [&](double z) {  // z from the centre along the axis
-          if (!cone) return p.size.x();
-          return p.size.x() + (p.size.y() - p.size.x()) * (z / h + 0.5);
-        };
-        for (const double zf : {0.0, 0.3, -0.3}) {
-          const double z = zf * h;
-          if (zf != 0 && std::abs(z) < kMinOffset) continue;
-          const double rz = radius_at(z);
-          if (!fits(2 * rz)) continue;
-          for (int q = 0; q < s_.side_angles; ++q) {
-            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / s_.side_angles);
-            Rule r = base;
-            r.family = Family::kSide;
-            r.approach = -out_dir;
-            r.closing = a.cross(out_dir).normalized();
-            r.start = p.center + z * a + rz * out_dir;
-            r.depth = depth_for(rz);
-            r.tier = zf == 0 ? 0 : 1;
-            out.push_back(r);
-          }
-        }
-        for (const double sign : {1.0, -1.0}) {
-          const double rc = radius_at(sign * 0.5 * h);
-          if (!fits(2 * rc) || p.cover[sign > 0 ? 4 : 5] < kMinCover) continue;  // cut caps
-          for (int q = 0; q < 4; ++q) {
-            Rule r = base;
-            r.family = Family::kCap;
-            r.sign = sign;
-            r.approach = -sign * a;
-            r.closing = rotate_about(u0, a, M_PI / 4 * q);
-            r.start = p.center + sign * 0.5 * h * a;
-            r.depth = depth_for(0.5 * h);
-            r.tier = q == 0 ? 0 : 1;
-            out.push_back(r);
-          }
-        }
-        if (fits(h) && p.cover[4] >= kMinCover && p.cover[5] >= kMinCover) {
-          // Short parts: from the side, closing along the axis onto both caps.
-          const double rm = std::max(p.size.x(), cone ? p.size.y() : 0.0);
-          for (int q = 0; q < s_.side_angles; q += 2) {
-            const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / s_.side_angles);
-            Rule r = base;
-            r.family = Family::kAlongAxis;
-            r.approach = -out_dir;
-            r.closing = a;
-            r.start = p.center + radius_at(0) * out_dir;
-            r.depth = depth_for(rm);
-            r.tier = 1;
-            out.push_back(r);
-          }
-        }
+      case PrimitiveKind::kCone:
+        round_rules(p, base, out);
         break;
-      }
-      case PrimitiveKind::kSphere: {
-        const double rs = p.size.x();
-        if (!fits(2 * rs)) break;
-        const double golden = M_PI * (3 - std::sqrt(5.0));
-        for (int roll = 0; roll < 2; ++roll)
-          for (int q = 0; q < s_.sphere_directions; ++q) {
-            const double z = 1 - (2 * q + 1.0) / s_.sphere_directions;
-            const double rho = std::sqrt(std::max(0.0, 1 - z * z));
-            const Vec3 dir_local(rho * std::cos(golden * q), rho * std::sin(golden * q), z);
-            const Vec3 out_dir = p.axes * dir_local;
-            Rule r = base;
-            r.family = Family::kSphere;
-            r.approach = -out_dir;
-            r.closing = rotate_about(reference_closing(r.approach), r.approach, roll * M_PI / 2);
-            r.start = p.center + rs * out_dir;
-            r.depth = depth_for(rs);
-            r.tier = roll;
-            out.push_back(r);
-          }
+      case PrimitiveKind::kSphere:
+        sphere_rules(p, base, out);
         break;
-      }
     }
     // Tier 2: every rule of tiers 0 and 1 with the hand turned by 180° about the approach (a
     // different hand pose; for asymmetric hands a different grasp).
@@ -394,6 +300,114 @@ class Primitives final : public CandidateGenerator {
       r.tier = 2;
       out.push_back(r);
     }
+  }
+
+  // Box: each face approached along its inward normal, closing along each face edge that fits.
+  void box_rules(const FittedPrimitive& p, const Rule& base, std::vector<Rule>& out) const {
+    for (int k = 0; k < 3; ++k)
+      for (const double sign : {1.0, -1.0})
+        for (int j = 0; j < 3; ++j) {
+          if (j == k || !fits(p.size[j])) continue;
+          // The fingers land on the two faces across j: a face cut open by a split (inside
+          // the object, where the next part goes on) is no place for a finger.
+          if (p.cover[2 * j] < kMinCover || p.cover[2 * j + 1] < kMinCover) continue;
+          const int o = 3 - k - j;
+          Rule r = base;
+          r.family = Family::kBoxFace;
+          r.k = k, r.j = j, r.o = o, r.sign = sign;
+          r.approach = -sign * p.axes.col(k);
+          r.closing = p.axes.col(j);
+          r.depth = depth_for(0.5 * p.size[k]);
+          const Vec3 face = p.center + sign * 0.5 * p.size[k] * p.axes.col(k);
+          for (const double off : {0.0, 0.25, -0.25}) {
+            if (off != 0 && std::abs(off) * p.size[o] < kMinOffset) continue;
+            r.start = face + off * p.size[o] * p.axes.col(o);
+            r.tier = off == 0 ? 0 : 1;
+            out.push_back(r);
+          }
+        }
+  }
+
+  // Cylinder or cone: the side at three heights and side_angles angles, the caps that fit, and
+  // short parts from the side closing along the axis.
+  void round_rules(const FittedPrimitive& p, const Rule& base, std::vector<Rule>& out) const {
+    const Vec3 a = p.axis();
+    const Vec3 u0 = p.axes.col(0);
+    const double h = p.size.z();
+    const bool cone = p.kind == PrimitiveKind::kCone;
+    auto radius_at = [&](double z) {  // z from the centre along the axis
+      if (!cone) return p.size.x();
+      return p.size.x() + (p.size.y() - p.size.x()) * (z / h + 0.5);
+    };
+    for (const double zf : {0.0, 0.3, -0.3}) {
+      const double z = zf * h;
+      if (zf != 0 && std::abs(z) < kMinOffset) continue;
+      const double rz = radius_at(z);
+      if (!fits(2 * rz)) continue;
+      for (int q = 0; q < s_.side_angles; ++q) {
+        const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / s_.side_angles);
+        Rule r = base;
+        r.family = Family::kSide;
+        r.approach = -out_dir;
+        r.closing = a.cross(out_dir).normalized();
+        r.start = p.center + z * a + rz * out_dir;
+        r.depth = depth_for(rz);
+        r.tier = zf == 0 ? 0 : 1;
+        out.push_back(r);
+      }
+    }
+    for (const double sign : {1.0, -1.0}) {
+      const double rc = radius_at(sign * 0.5 * h);
+      if (!fits(2 * rc) || p.cover[sign > 0 ? 4 : 5] < kMinCover) continue;  // cut caps
+      for (int q = 0; q < 4; ++q) {
+        Rule r = base;
+        r.family = Family::kCap;
+        r.sign = sign;
+        r.approach = -sign * a;
+        r.closing = rotate_about(u0, a, M_PI / 4 * q);
+        r.start = p.center + sign * 0.5 * h * a;
+        r.depth = depth_for(0.5 * h);
+        r.tier = q == 0 ? 0 : 1;
+        out.push_back(r);
+      }
+    }
+    if (fits(h) && p.cover[4] >= kMinCover && p.cover[5] >= kMinCover) {
+      // Short parts: from the side, closing along the axis onto both caps.
+      const double rm = std::max(p.size.x(), cone ? p.size.y() : 0.0);
+      for (int q = 0; q < s_.side_angles; q += 2) {
+        const Vec3 out_dir = rotate_about(u0, a, 2 * M_PI * q / s_.side_angles);
+        Rule r = base;
+        r.family = Family::kAlongAxis;
+        r.approach = -out_dir;
+        r.closing = a;
+        r.start = p.center + radius_at(0) * out_dir;
+        r.depth = depth_for(rm);
+        r.tier = 1;
+        out.push_back(r);
+      }
+    }
+  }
+
+  // Sphere: sphere_directions approaches toward the centre (Fibonacci sphere), rolls 0° and 90°.
+  void sphere_rules(const FittedPrimitive& p, const Rule& base, std::vector<Rule>& out) const {
+    const double rs = p.size.x();
+    if (!fits(2 * rs)) return;
+    const double golden = M_PI * (3 - std::sqrt(5.0));
+    for (int roll = 0; roll < 2; ++roll)
+      for (int q = 0; q < s_.sphere_directions; ++q) {
+        const double z = 1 - (2 * q + 1.0) / s_.sphere_directions;
+        const double rho = std::sqrt(std::max(0.0, 1 - z * z));
+        const Vec3 dir_local(rho * std::cos(golden * q), rho * std::sin(golden * q), z);
+        const Vec3 out_dir = p.axes * dir_local;
+        Rule r = base;
+        r.family = Family::kSphere;
+        r.approach = -out_dir;
+        r.closing = rotate_about(reference_closing(r.approach), r.approach, roll * M_PI / 2);
+        r.start = p.center + rs * out_dir;
+        r.depth = depth_for(rs);
+        r.tier = roll;
+        out.push_back(r);
+      }
   }
 
   Rule jittered(const Rule& base) {

@@ -98,6 +98,47 @@ RobustSample robust_sample(const hand::Pose& T, const ObjectFrameInfo& info, dou
   return out;
 }
 
+namespace {
+
+// The result's figures over the finished samples 0 … k−1 (those before the first one the
+// budget left undone), summed in index order.
+RobustResult summarize_finished(const RobustWorkspace& ws, const RobustSettings& s) {
+  const std::size_t n = static_cast<std::size_t>(s.samples);
+  std::size_t k = 0;
+  while (k < n && (ws.flags[k] & kDone)) ++k;
+  RobustResult r;
+  r.seed = s.seed;
+  r.requested_samples = s.samples;
+  r.samples = static_cast<int>(k);
+  r.status = k == n ? Status::kOk : Status::kTimeout;
+  if (k > 0) {
+    double sum = 0;
+    r.min_epsilon = std::numeric_limits<double>::infinity();
+    r.max_epsilon = 0;
+    for (std::size_t i = 0; i < k; ++i) {
+      const double e = ws.epsilon[i];
+      sum += e;
+      r.min_epsilon = std::min(r.min_epsilon, e);
+      r.max_epsilon = std::max(r.max_epsilon, e);
+      r.force_closure_samples += (ws.flags[i] & kValid) != 0;
+      r.collision_samples += (ws.flags[i] & kCollision) != 0;
+    }
+    const double kd = static_cast<double>(k);
+    r.mean_epsilon = sum / kd;
+    double var = 0;
+    for (std::size_t i = 0; i < k; ++i) {
+      const double d = ws.epsilon[i] - r.mean_epsilon;
+      var += d * d;
+    }
+    r.std_epsilon = std::sqrt(var / kd);
+    r.fc_fraction = r.force_closure_samples / kd;
+    if (s.keep_samples) r.sample_epsilon.assign(ws.epsilon.begin(), ws.epsilon.begin() + k);
+  }
+  return r;
+}
+
+}  // namespace
+
 RobustResult robust_epsilon(const hand::HandModel& hand, const geometry::TriangleMesh& object,
                             const geometry::MeshBvh& bvh, const ObjectFrameInfo& info,
                             const hand::Pose& tcp_in_object, const GraspEvalSettings& eval,
@@ -168,37 +209,7 @@ RobustResult robust_epsilon(const hand::HandModel& hand, const geometry::Triangl
   }
   if (error) std::rethrow_exception(error);
 
-  // Figures over the finished prefix 0 … k−1, summed in index order.
-  std::size_t k = 0;
-  while (k < n && (ws.flags[k] & kDone)) ++k;
-  RobustResult r;
-  r.seed = s.seed;
-  r.requested_samples = s.samples;
-  r.samples = static_cast<int>(k);
-  r.status = k == n ? Status::kOk : Status::kTimeout;
-  if (k > 0) {
-    double sum = 0;
-    r.min_epsilon = std::numeric_limits<double>::infinity();
-    r.max_epsilon = 0;
-    for (std::size_t i = 0; i < k; ++i) {
-      const double e = ws.epsilon[i];
-      sum += e;
-      r.min_epsilon = std::min(r.min_epsilon, e);
-      r.max_epsilon = std::max(r.max_epsilon, e);
-      r.force_closure_samples += (ws.flags[i] & kValid) != 0;
-      r.collision_samples += (ws.flags[i] & kCollision) != 0;
-    }
-    const double kd = static_cast<double>(k);
-    r.mean_epsilon = sum / kd;
-    double var = 0;
-    for (std::size_t i = 0; i < k; ++i) {
-      const double d = ws.epsilon[i] - r.mean_epsilon;
-      var += d * d;
-    }
-    r.std_epsilon = std::sqrt(var / kd);
-    r.fc_fraction = r.force_closure_samples / kd;
-    if (s.keep_samples) r.sample_epsilon.assign(ws.epsilon.begin(), ws.epsilon.begin() + k);
-  }
+  RobustResult r = summarize_finished(ws, s);
   r.time_s = clock.seconds();
   return r;
 }

@@ -647,6 +647,55 @@ ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& ob
   return r;
 }
 
+namespace {
+
+// A finger capsule of the opened hand on its approach, and the travel up to which it is
+// certainly clear of the object.
+struct ApproachCapsule {
+  detail::Capsule c;
+  double safe = 0;
+};
+
+struct CapsuleAdvance {
+  double at = 0;       ///< travel reached
+  int steps = 0;       ///< distance queries made
+  bool touch = false;  ///< a capsule lies within the contact tolerance at `at`
+};
+
+// The capsules moved along u by conservative advancement, each queried again only once the
+// travel passes where it was certainly clear, until one touches, the travel reaches
+// min(travel, max_distance) (the boxes' first contact or the limit), or max_steps queries.
+CapsuleAdvance advance_capsules(std::vector<ApproachCapsule>& rounds, const Vec3& u,
+                                double travel, double max_distance,
+                                const geometry::TriangleMesh& object, const geometry::MeshBvh& bvh,
+                                const ClosingSettings& s) {
+  const double tol = s.contact_tolerance;
+  CapsuleAdvance r;
+  while (r.steps < s.max_steps && !r.touch && !rounds.empty()) {
+    double next = std::min(travel, max_distance);
+    for (auto& rd : rounds) {
+      if (rd.safe <= r.at) {
+        ++r.steps;
+        const auto d = capsule_mesh_distance(rd.c.p0 + r.at * u, rd.c.p1 + r.at * u, rd.c.r,
+                                             object, bvh, 0.05, std::max(2e-3, 20 * tol));
+        if (d.triangle != geometry::ClosestPoint::kNoTriangle && d.distance <= tol) {
+          r.touch = true;
+          break;
+        }
+        rd.safe = r.at + d.distance - 0.5 * tol;
+      }
+      next = std::min(next, rd.safe);
+    }
+    if (r.touch) break;
+    if (next <= r.at) break;  // reached the box contact or the limit
+    r.at = next;
+    if (r.at >= std::min(travel, max_distance)) break;
+  }
+  return r;
+}
+
+}  // namespace
+
 ClosingResult approach_and_close(const HandModel& hand, const geometry::TriangleMesh& object,
                                  const geometry::MeshBvh& bvh, const Pose& start_tcp,
                                  const ClosingSettings& s, const ApproachSettings& a) {
@@ -663,11 +712,7 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
   // Travel to first contact along the TCP's z axis (object frame).
   const Vec3 u = start_tcp.linear().col(2);
   double travel = std::numeric_limits<double>::infinity();
-  struct Round {
-    detail::Capsule c;
-    double safe = 0;
-  };
-  std::vector<Round> rounds;
+  std::vector<ApproachCapsule> rounds;
   // Touching points of the boxes that stop first (e.g. the palm), per link.
   std::vector<std::pair<int, std::vector<Touch>>> box_touch;
   for (std::size_t l = 0; l < K.links.size(); ++l) {
@@ -687,30 +732,10 @@ ClosingResult approach_and_close(const HandModel& hand, const geometry::Triangle
     }
   }
   // Capsules: conservative advancement (speed 1 per metre of travel), lazily per capsule.
-  const double tol = s.contact_tolerance;
-  double at = 0;
-  int steps = 0;
-  bool capsule_touch = false;
-  while (steps < s.max_steps && !capsule_touch && !rounds.empty()) {
-    double next = std::min(travel, a.max_distance);
-    for (auto& rd : rounds) {
-      if (rd.safe <= at) {
-        ++steps;
-        const auto d = capsule_mesh_distance(rd.c.p0 + at * u, rd.c.p1 + at * u, rd.c.r,
-                                                     object, bvh, 0.05, std::max(2e-3, 20 * tol));
-        if (d.triangle != geometry::ClosestPoint::kNoTriangle && d.distance <= tol) {
-          capsule_touch = true;
-          break;
-        }
-        rd.safe = at + d.distance - 0.5 * tol;
-      }
-      next = std::min(next, rd.safe);
-    }
-    if (capsule_touch) break;
-    if (next <= at) break;  // reached the box contact or the limit
-    at = next;
-    if (at >= std::min(travel, a.max_distance)) break;
-  }
+  const CapsuleAdvance adv = advance_capsules(rounds, u, travel, a.max_distance, object, bvh, s);
+  const double at = adv.at;
+  const int steps = adv.steps;
+  const bool capsule_touch = adv.touch;
   // A touching capsule ends the approach; so does a stalled search (a capsule grazing the
   // object), conservatively where it stalled.
   if (capsule_touch || steps >= s.max_steps) travel = std::min(travel, at);
