@@ -165,7 +165,11 @@ Eigen::Matrix3d principal_axes(const Eigen::Matrix3d& cov) {
 
 Aabb compute_aabb(const TriangleMesh& mesh) { return mesh.bounds(); }
 
-TriangleMesh convex_hull(std::span<const Vec3> points) {
+namespace {
+
+// The points as Qhull's coordinates, after the checks a 3-d hull needs (at least 4 points,
+// an index Qhull can hold, finite, not flat); InputError saying which fails.
+std::vector<coordT> hull_input(std::span<const Vec3> points) {
   if (points.size() < 4) {
     throw InputError("convex_hull: got " + std::to_string(points.size()) +
                      " point(s) but a 3-d hull needs at least 4 points that are not coplanar");
@@ -192,7 +196,37 @@ TriangleMesh convex_hull(std::span<const Vec3> points) {
                      " points), so their hull has no volume; pass a solid (non-flat) point "
                      "set, or use a 2-d method for flat input");
   }
+  return coords;
+}
 
+// The hull's triangles (input point ids, outward) as a mesh of the points they use.
+TriangleMesh hull_mesh(std::span<const Vec3> points, const std::vector<std::array<int, 3>>& faces,
+                       const std::vector<char>& used) {
+  std::vector<std::uint32_t> remap(points.size(), 0);
+  std::vector<Vec3> vertices;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (!used[i]) continue;
+    remap[i] = static_cast<std::uint32_t>(vertices.size());
+    vertices.push_back(points[i]);
+  }
+  std::vector<Tri> triangles;
+  triangles.reserve(faces.size());
+  for (const auto& f : faces) {
+    triangles.push_back({remap[static_cast<std::size_t>(f[0])],
+                         remap[static_cast<std::size_t>(f[1])],
+                         remap[static_cast<std::size_t>(f[2])]});
+  }
+  if (triangles.size() < 4) {
+    throw InputError("convex_hull: Qhull returned only " + std::to_string(triangles.size()) +
+                     " triangle(s); the input is degenerate (nearly flat); pass a solid point set");
+  }
+  return TriangleMesh(std::move(vertices), std::move(triangles));
+}
+
+}  // namespace
+
+TriangleMesh convex_hull(std::span<const Vec3> points) {
+  std::vector<coordT> coords = hull_input(points);
   ErrorSink sink;
   QhullSession session(sink.file());
   qhT* qh = session.get();
@@ -249,25 +283,7 @@ TriangleMesh convex_hull(std::span<const Vec3> points) {
     for (int id : ids) used[static_cast<std::size_t>(id)] = 1;
   }
 
-  std::vector<std::uint32_t> remap(points.size(), 0);
-  std::vector<Vec3> vertices;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (!used[i]) continue;
-    remap[i] = static_cast<std::uint32_t>(vertices.size());
-    vertices.push_back(points[i]);
-  }
-  std::vector<Tri> triangles;
-  triangles.reserve(faces.size());
-  for (const auto& f : faces) {
-    triangles.push_back({remap[static_cast<std::size_t>(f[0])],
-                         remap[static_cast<std::size_t>(f[1])],
-                         remap[static_cast<std::size_t>(f[2])]});
-  }
-  if (triangles.size() < 4) {
-    throw InputError("convex_hull: Qhull returned only " + std::to_string(triangles.size()) +
-                     " triangle(s); the input is degenerate (nearly flat); pass a solid point set");
-  }
-  return TriangleMesh(std::move(vertices), std::move(triangles));
+  return hull_mesh(points, faces, used);
 }
 
 TriangleMesh convex_hull(const TriangleMesh& mesh) {

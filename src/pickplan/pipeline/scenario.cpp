@@ -130,22 +130,11 @@ Scenario Scenario::with_hand(const std::string& n) const {
   throw InputError(file.string() + ": no hand named '" + n + "' (hands: " + list + ")");
 }
 
-Scenario load_scenario(const fs::path& yaml) {
-  if (!fs::is_regular_file(yaml)) {
-    throw InputError(yaml.string() + ": no such scenario file (a YAML file; see docs/pick.md)");
-  }
-  const std::string text = read_regular_file(yaml, "scenario YAML");
-  YAML::Node root;
-  try {
-    root = YAML::Load(text);
-  } catch (const YAML::Exception& e) {
-    throw InputError(yaml.string() + ": not valid YAML (" + e.what() + ")");
-  }
-  const Reader R(yaml);
-  R.keys(root, "top level", {"name", "robot", "hand", "hands", "fixtures", "parts"});
-  Scenario s;
-  s.file = yaml;
-  s.name = root["name"] ? R.text(root["name"], "name") : yaml.stem().string();
+namespace {
+
+// The scenario's sections, each read into `s` (fixtures before parts: a part names the
+// support it stands on).
+void read_robot(const Reader& R, const YAML::Node& root, Scenario& s) {
   const auto robot = root["robot"];
   if (!robot) R.fail("top level", "missing 'robot'");
   R.keys(robot, "robot",
@@ -175,6 +164,9 @@ Scenario load_scenario(const fs::path& yaml) {
       s.start[j] = R.number(kv.second, "robot.start." + j);
     }
   }
+}
+
+void read_hands(const Reader& R, const YAML::Node& root, Scenario& s) {
   auto hand_entry = [&](const YAML::Node& n, const std::string& where) {
     const std::string h = R.text(n, where);
     return h.find('/') != std::string::npos || h.ends_with(".yaml") ? R.path(n, where).string() : h;
@@ -191,6 +183,9 @@ Scenario load_scenario(const fs::path& yaml) {
     R.fail("top level", "missing 'hand'");
   }
   s.hand = s.hands.front();
+}
+
+void read_fixtures(const Reader& R, const YAML::Node& root, Scenario& s) {
   if (const auto fx = root["fixtures"]) {
     if (!fx.IsSequence()) R.fail("fixtures", "expected a list");
     for (std::size_t i = 0; i < fx.size(); ++i) {
@@ -207,6 +202,9 @@ Scenario load_scenario(const fs::path& yaml) {
       s.fixtures.push_back(f);
     }
   }
+}
+
+void read_parts(const Reader& R, const YAML::Node& root, Scenario& s) {
   const auto parts = root["parts"];
   if (!parts || !parts.IsSequence() || parts.size() == 0) R.fail("parts", "expected a list of parts");
   for (std::size_t i = 0; i < parts.size(); ++i) {
@@ -237,6 +235,30 @@ Scenario load_scenario(const fs::path& yaml) {
     }
     s.parts.push_back(p);
   }
+}
+
+}  // namespace
+
+Scenario load_scenario(const fs::path& yaml) {
+  if (!fs::is_regular_file(yaml)) {
+    throw InputError(yaml.string() + ": no such scenario file (a YAML file; see docs/pick.md)");
+  }
+  const std::string text = read_regular_file(yaml, "scenario YAML");
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(yaml.string() + ": not valid YAML (" + e.what() + ")");
+  }
+  const Reader R(yaml);
+  R.keys(root, "top level", {"name", "robot", "hand", "hands", "fixtures", "parts"});
+  Scenario s;
+  s.file = yaml;
+  s.name = root["name"] ? R.text(root["name"], "name") : yaml.stem().string();
+  read_robot(R, root, s);
+  read_hands(R, root, s);
+  read_fixtures(R, root, s);
+  read_parts(R, root, s);
   return s;
 }
 
