@@ -282,7 +282,6 @@ const std::set<std::string> kNotYetSplit = {
     "geometry/primitive_fit.cpp:decompose_into_primitives",
     "geometry/repair.cpp:repair_mesh",
     "geometry/validate.cpp:validate_mesh",
-    "grasp/medial_prediction.cpp:closing_model",
     "pipeline/pick.cpp:pick_once",
     "robot/urdf_parser.cpp:parse",
     "sim/grasp_sim.cpp:simulate",

@@ -29,33 +29,11 @@ void chain_pose(const ClosingLink& cl, const std::vector<double>& q, Eigen::Matr
   }
 }
 
-}  // namespace
-
-ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
-  ClosingModel m;
+// The fingers of the hand: per moving link with round collision geometry, its chain from the
+// palm and its capsules, grouped by the link where the chain leaves the palm. False when a
+// moving link has other geometry (the driver needs round fingers: nothing to predict).
+bool collect_fingers(const HandModel& hand, ClosingModel& m) {
   const auto& K = hand.kinematics;
-  if (hand.palm_link < 0 || hand.closing.empty()) return m;
-  m.q0 = hand.preshape(preshape);
-  if (static_cast<int>(m.q0.size()) != K.dof()) return m;
-  const int nq = K.dof();
-  m.rate.assign(nq, 0.0);
-  std::vector<int> entries;
-  const auto sem = hand.preshape_semantics.find(preshape);
-  if (sem != hand.preshape_semantics.end()) entries = sem->second.close;
-  if (entries.empty())
-    for (std::size_t e = 0; e < hand.closing.size(); ++e) entries.push_back(static_cast<int>(e));
-  for (int e : entries) {
-    const auto& cj = hand.closing[e];
-    m.rate[cj.q_index] = cj.direction * cj.ratio;
-    // Only revolute fingers are predicted (parallel jaws have their exact sweeps).
-    if (K.joints[K.q_joints[cj.q_index]].type == robot::JointType::kPrismatic) return m;
-  }
-  m.lo.assign(nq, -1e9);
-  m.hi.assign(nq, 1e9);
-  for (int i = 0; i < nq; ++i) {
-    const auto& J = K.joints[K.q_joints[i]];
-    if (J.has_position_limits) m.lo[i] = J.lower, m.hi[i] = J.upper;
-  }
   std::vector<int> finger_of_root(K.links.size(), -1);
   for (std::size_t l = 0; l < K.links.size(); ++l) {
     ClosingLink cl;
@@ -88,7 +66,7 @@ ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
     std::reverse(cl.chain.begin(), cl.chain.end());
     for (const auto& g : K.links[l].collision) {
       if (g.kind != robot::Geometry::Kind::kCapsule && g.kind != robot::Geometry::Kind::kSphere)
-        return m;  // the driver needs round fingers (it throws); nothing to predict
+        return false;  // the driver needs round fingers (it throws); nothing to predict
       const double half = g.kind == robot::Geometry::Kind::kCapsule ? 0.5 * g.length : 0.0;
       Vec3 a = g.origin * Vec3(0, 0, -half), b = g.origin * Vec3(0, 0, half);
       if (a.norm() > b.norm()) std::swap(a, b);  // base end nearer the link's joint
@@ -104,89 +82,128 @@ ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
       if (std::find(f.qs.begin(), f.qs.end(), q) == f.qs.end()) f.qs.push_back(q);
     f.links.push_back(std::move(cl));
   }
-  if (m.fingers.size() < 2) return m;
-  const Pose tcp_inv = hand.tcp.inverse();  // palm frame → TCP frame
-  m.palm_boxes = hand_shape(hand, preshape).palm;
-  for (auto& f : m.fingers) {
-    // Sweep boxes of the capsules: each half of a capsule's axis bounded, grown by its radius.
-    Eigen::Matrix3d R;
-    Vec3 t;
-    double tau_max = 0;
-    for (int q : f.qs)
-      tau_max = std::max(
-          tau_max, (m.rate[q] > 0 ? m.hi[q] - m.q0[q] : m.q0[q] - m.lo[q]) / std::abs(m.rate[q]));
-    std::vector<double> q1 = m.q0;
-    const double dt = 1e-4;
-    for (int q : f.qs) q1[q] += m.rate[q] * dt;
-    double speed = 0;
+  return true;
+}
+
+// A finger's capsules at the preshape (TCP frame: boxes, fronts for the approach rays), its
+// closing step (kStepLength of capsule motion) and the speed bound per joint. False when the
+// finger cannot move or would need too many steps.
+bool finger_motion(ClosingModel& m, const Pose& tcp_inv, ClosingFinger& f) {
+  // Sweep boxes of the capsules: each half of a capsule's axis bounded, grown by its radius.
+  Eigen::Matrix3d R;
+  Vec3 t;
+  double tau_max = 0;
+  for (int q : f.qs)
+    tau_max = std::max(
+        tau_max, (m.rate[q] > 0 ? m.hi[q] - m.q0[q] : m.q0[q] - m.lo[q]) / std::abs(m.rate[q]));
+  std::vector<double> q1 = m.q0;
+  const double dt = 1e-4;
+  for (int q : f.qs) q1[q] += m.rate[q] * dt;
+  double speed = 0;
+  for (const auto& cl : f.links) {
+    chain_pose(cl, m.q0, R, t);
+    Eigen::Matrix3d R1;
+    Vec3 t1;
+    chain_pose(cl, q1, R1, t1);
+    for (std::size_t g = 0; g < cl.segments.size(); ++g) {
+      const Vec3 a = tcp_inv * (R * cl.segments[g].first + t);
+      const Vec3 b = tcp_inv * (R * cl.segments[g].second + t);
+      // Points of the capsule's front (toward the approach) over its footprint (the
+      // stadium it covers across the approach): along the axis at most half a radius apart
+      // across the approach, the axis itself and twelve directions 0.95 radius off it; each
+      // at the capsule's front height there (the highest of its spheres over that point, 256
+      // along the axis). A wall met between them is found by predict_closing's conservative
+      // advancement (from the boxes' early estimate).
+      const double r = cl.radii[g];
+      m.capsules.push_back({a, b, r});
+      for (int half = 0; half < 2; ++half) {  // each half's bounds, grown by the radius
+        const Vec3 u = half == 0 ? a : Vec3(0.5 * (a + b));
+        const Vec3 v = half == 0 ? Vec3(0.5 * (a + b)) : b;
+        m.capsule_boxes.push_back(
+            {u.cwiseMin(v) - Vec3::Constant(r), u.cwiseMax(v) + Vec3::Constant(r)});
+      }
+      const double proj = std::hypot(b.x() - a.x(), b.y() - a.y());
+      const int n_axis = static_cast<int>(std::ceil(proj / (0.5 * r))) + 1;
+      auto front = [&](double x, double y) {
+        double h = -std::numeric_limits<double>::infinity();
+        for (int k = 0; k <= 256; ++k) {
+          const Vec3 c = a + (k / 256.0) * (b - a);
+          const double q = r * r - (x - c.x()) * (x - c.x()) - (y - c.y()) * (y - c.y());
+          if (q >= 0) h = std::max(h, c.z() + std::sqrt(q));
+        }
+        return h;
+      };
+      for (int k = 0; k < n_axis; ++k) {
+        const Vec3 c = a + (n_axis > 1 ? k / (n_axis - 1.0) : 0.0) * (b - a);
+        for (int j = -1; j < 12; ++j) {
+          const double ang = j * M_PI / 6, off = j < 0 ? 0.0 : 0.95 * r;
+          const double x = c.x() + off * std::cos(ang), y = c.y() + off * std::sin(ang);
+          m.approach_points.emplace_back(x, y, front(x, y));
+        }
+      }
+      // The leading line lies a radius off the axis: 1.5 × the ends' speed bounds it for
+      // links longer than two radii.
+      for (const Vec3* e : {&cl.segments[g].first, &cl.segments[g].second})
+        speed = std::max(speed, 1.5 * ((R1 * *e + t1) - (R * *e + t)).norm() / dt);
+    }
+  }
+  if (!(speed > 0) || !(tau_max > 0) || !std::isfinite(tau_max)) return false;
+  f.step = kStepLength / speed;
+  f.max_steps = static_cast<int>(std::ceil(tau_max / f.step)) + 1;
+  if (f.max_steps > 100000) return false;
+  // Each joint's share of that speed: once some joints stop (a proximal link touched), the
+  // others' steps grow to the same bound on capsule motion.
+  for (int q : f.qs) {
+    std::vector<double> qq = m.q0;
+    qq[q] += m.rate[q] * dt;
+    double v = 0;
     for (const auto& cl : f.links) {
       chain_pose(cl, m.q0, R, t);
       Eigen::Matrix3d R1;
       Vec3 t1;
-      chain_pose(cl, q1, R1, t1);
-      for (std::size_t g = 0; g < cl.segments.size(); ++g) {
-        const Vec3 a = tcp_inv * (R * cl.segments[g].first + t);
-        const Vec3 b = tcp_inv * (R * cl.segments[g].second + t);
-        // Points of the capsule's front (toward the approach) over its footprint (the
-        // stadium it covers across the approach): along the axis at most half a radius apart
-        // across the approach, the axis itself and twelve directions 0.95 radius off it; each
-        // at the capsule's front height there (the highest of its spheres over that point, 256
-        // along the axis). A wall met between them is found by predict_closing's conservative
-        // advancement (from the boxes' early estimate).
-        const double r = cl.radii[g];
-        m.capsules.push_back({a, b, r});
-        for (int half = 0; half < 2; ++half) {  // each half's bounds, grown by the radius
-          const Vec3 u = half == 0 ? a : Vec3(0.5 * (a + b));
-          const Vec3 v = half == 0 ? Vec3(0.5 * (a + b)) : b;
-          m.capsule_boxes.push_back(
-              {u.cwiseMin(v) - Vec3::Constant(r), u.cwiseMax(v) + Vec3::Constant(r)});
-        }
-        const double proj = std::hypot(b.x() - a.x(), b.y() - a.y());
-        const int n_axis = static_cast<int>(std::ceil(proj / (0.5 * r))) + 1;
-        auto front = [&](double x, double y) {
-          double h = -std::numeric_limits<double>::infinity();
-          for (int k = 0; k <= 256; ++k) {
-            const Vec3 c = a + (k / 256.0) * (b - a);
-            const double q = r * r - (x - c.x()) * (x - c.x()) - (y - c.y()) * (y - c.y());
-            if (q >= 0) h = std::max(h, c.z() + std::sqrt(q));
-          }
-          return h;
-        };
-        for (int k = 0; k < n_axis; ++k) {
-          const Vec3 c = a + (n_axis > 1 ? k / (n_axis - 1.0) : 0.0) * (b - a);
-          for (int j = -1; j < 12; ++j) {
-            const double ang = j * M_PI / 6, off = j < 0 ? 0.0 : 0.95 * r;
-            const double x = c.x() + off * std::cos(ang), y = c.y() + off * std::sin(ang);
-            m.approach_points.emplace_back(x, y, front(x, y));
-          }
-        }
-        // The leading line lies a radius off the axis: 1.5 × the ends' speed bounds it for
-        // links longer than two radii.
+      chain_pose(cl, qq, R1, t1);
+      for (std::size_t g = 0; g < cl.segments.size(); ++g)
         for (const Vec3* e : {&cl.segments[g].first, &cl.segments[g].second})
-          speed = std::max(speed, 1.5 * ((R1 * *e + t1) - (R * *e + t)).norm() / dt);
-      }
+          v = std::max(v, 1.5 * ((R1 * *e + t1) - (R * *e + t)).norm() / dt);
     }
-    if (!(speed > 0) || !(tau_max > 0) || !std::isfinite(tau_max)) return m;
-    f.step = kStepLength / speed;
-    f.max_steps = static_cast<int>(std::ceil(tau_max / f.step)) + 1;
-    if (f.max_steps > 100000) return m;
-    // Each joint's share of that speed: once some joints stop (a proximal link touched), the
-    // others' steps grow to the same bound on capsule motion.
-    for (int q : f.qs) {
-      std::vector<double> qq = m.q0;
-      qq[q] += m.rate[q] * dt;
-      double v = 0;
-      for (const auto& cl : f.links) {
-        chain_pose(cl, m.q0, R, t);
-        Eigen::Matrix3d R1;
-        Vec3 t1;
-        chain_pose(cl, qq, R1, t1);
-        for (std::size_t g = 0; g < cl.segments.size(); ++g)
-          for (const Vec3* e : {&cl.segments[g].first, &cl.segments[g].second})
-            v = std::max(v, 1.5 * ((R1 * *e + t1) - (R * *e + t)).norm() / dt);
-      }
-      f.q_speed.push_back(v);
-    }
+    f.q_speed.push_back(v);
+  }
+  return true;
+}
+
+}  // namespace
+
+ClosingModel closing_model(const HandModel& hand, const std::string& preshape) {
+  ClosingModel m;
+  const auto& K = hand.kinematics;
+  if (hand.palm_link < 0 || hand.closing.empty()) return m;
+  m.q0 = hand.preshape(preshape);
+  if (static_cast<int>(m.q0.size()) != K.dof()) return m;
+  const int nq = K.dof();
+  m.rate.assign(nq, 0.0);
+  std::vector<int> entries;
+  const auto sem = hand.preshape_semantics.find(preshape);
+  if (sem != hand.preshape_semantics.end()) entries = sem->second.close;
+  if (entries.empty())
+    for (std::size_t e = 0; e < hand.closing.size(); ++e) entries.push_back(static_cast<int>(e));
+  for (int e : entries) {
+    const auto& cj = hand.closing[e];
+    m.rate[cj.q_index] = cj.direction * cj.ratio;
+    // Only revolute fingers are predicted (parallel jaws have their exact sweeps).
+    if (K.joints[K.q_joints[cj.q_index]].type == robot::JointType::kPrismatic) return m;
+  }
+  m.lo.assign(nq, -1e9);
+  m.hi.assign(nq, 1e9);
+  for (int i = 0; i < nq; ++i) {
+    const auto& J = K.joints[K.q_joints[i]];
+    if (J.has_position_limits) m.lo[i] = J.lower, m.hi[i] = J.upper;
+  }
+  if (!collect_fingers(hand, m)) return m;
+  if (m.fingers.size() < 2) return m;
+  const Pose tcp_inv = hand.tcp.inverse();  // palm frame → TCP frame
+  m.palm_boxes = hand_shape(hand, preshape).palm;
+  for (auto& f : m.fingers) {
+    if (!finger_motion(m, tcp_inv, f)) return m;
   }
   m.ok = true;
   return m;
