@@ -280,7 +280,6 @@ const std::set<std::string> kNotYetSplit = {
     "geometry/medial_axis.cpp:compute_medial_balls",
     "geometry/mesh_bvh.cpp:MeshBvh",
     "geometry/primitive_fit.cpp:decompose_into_primitives",
-    "geometry/validate.cpp:validate_mesh",
     "pipeline/pick.cpp:pick_once",
     "robot/urdf_parser.cpp:parse",
     "sim/grasp_sim.cpp:simulate",

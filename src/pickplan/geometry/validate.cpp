@@ -66,13 +66,12 @@ bool is_degenerate_triangle(const TriangleMesh& mesh, std::size_t f, double area
   return l2 == 0 || mesh.face_area(f) <= area_ratio * l2;
 }
 
-MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings& settings) {
-  MeshReport r;
+namespace {
+
+// Non-finite, out-of-range and unreferenced vertices; returns the first out-of-range one.
+std::size_t count_vertices(const TriangleMesh& mesh, MeshReport& r) {
   const auto& V = mesh.vertices();
   const auto& T = mesh.triangles();
-  r.vertices = V.size();
-  r.triangles = T.size();
-
   std::vector<char> used(V.size(), 0);
   for (const auto& t : T) {
     for (auto i : t) used[i] = 1;
@@ -89,6 +88,14 @@ MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings&
   r.finite = r.nonfinite_vertices == 0;
   r.in_range = r.out_of_range_vertices == 0;
 
+  return first_out_of_range;
+}
+
+// Near-duplicate vertices, degenerate and duplicate triangles.
+void count_duplicates(const TriangleMesh& mesh, const MeshValidationSettings& settings,
+                      MeshReport& r) {
+  const auto& V = mesh.vertices();
+  const auto& T = mesh.triangles();
   const double diag = mesh.bounds().diagonal();
   r.duplicate_tolerance_used =
       settings.duplicate_tolerance < 0 ? 1e-7 * diag : settings.duplicate_tolerance;
@@ -114,53 +121,58 @@ MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings&
     }
   }
 
-  {  // edges
-    const auto e = detail::sorted_half_edges(T);
-    for (std::size_t i = 0; i < e.size();) {
-      std::size_t j = i;
-      while (j < e.size() && e[j].key == e[i].key) ++j;
-      const std::size_t n = j - i;
-      if (n == 1) {
-        ++r.boundary_edges;
-      } else if (n > 2) {
-        ++r.nonmanifold_edges;
-      } else if (e[i].forward == e[i + 1].forward) {
-        ++r.inconsistent_edges;
-      }
-      i = j;
+}
+
+// Boundary, non-manifold and inconsistently oriented edges.
+void count_edges(const std::vector<Tri>& T, MeshReport& r) {
+  const auto e = detail::sorted_half_edges(T);
+  for (std::size_t i = 0; i < e.size();) {
+    std::size_t j = i;
+    while (j < e.size() && e[j].key == e[i].key) ++j;
+    const std::size_t n = j - i;
+    if (n == 1) {
+      ++r.boundary_edges;
+    } else if (n > 2) {
+      ++r.nonmanifold_edges;
+    } else if (e[i].forward == e[i + 1].forward) {
+      ++r.inconsistent_edges;
+    }
+    i = j;
+  }
+}
+
+// Connected components, the signed volume and the components that face inward.
+void count_components(const TriangleMesh& mesh, MeshReport& r) {
+  const auto& V = mesh.vertices();
+  const auto& T = mesh.triangles();
+  detail::UnionFind uf(V.size());
+  for (const auto& t : T) {
+    uf.unite(t[0], t[1]);
+    uf.unite(t[1], t[2]);
+  }
+  std::unordered_map<std::uint32_t, double> comp_volume;
+  const Vec3 ref = mesh.bounds().center();
+  double total = 0;
+  for (std::size_t f = 0; f < T.size(); ++f) {
+    const double dv =
+        detail::signed_tet_volume(mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2), ref);
+    comp_volume[uf.find(T[f][0])] += dv;
+    total += dv;
+  }
+  r.components = comp_volume.size();
+  const bool computable = r.finite && r.in_range;
+  r.signed_volume = computable ? total : std::nan("");
+  if (r.watertight && r.consistently_oriented && computable) {
+    for (const auto& [root, vol] : comp_volume) {
+      if (vol < 0) ++r.inward_components;
     }
   }
-  r.watertight =
-      r.degenerate_triangles < T.size() && r.boundary_edges == 0 && r.nonmanifold_edges == 0;
-  r.consistently_oriented = r.inconsistent_edges == 0;
+}
 
-  {  // components and volumes
-    detail::UnionFind uf(V.size());
-    for (const auto& t : T) {
-      uf.unite(t[0], t[1]);
-      uf.unite(t[1], t[2]);
-    }
-    std::unordered_map<std::uint32_t, double> comp_volume;
-    const Vec3 ref = mesh.bounds().center();
-    double total = 0;
-    for (std::size_t f = 0; f < T.size(); ++f) {
-      const double dv =
-          detail::signed_tet_volume(mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2), ref);
-      comp_volume[uf.find(T[f][0])] += dv;
-      total += dv;
-    }
-    r.components = comp_volume.size();
-    const bool computable = r.finite && r.in_range;
-    r.signed_volume = computable ? total : std::nan("");
-    if (r.watertight && r.consistently_oriented && computable) {
-      for (const auto& [root, vol] : comp_volume) {
-        if (vol < 0) ++r.inward_components;
-      }
-    }
-  }
-  r.solid =
-      r.finite && r.in_range && r.watertight && r.consistently_oriented && r.signed_volume > 0;
-
+// The report's issues, in words, each with what to do about it.
+void describe_issues(const TriangleMesh& mesh, std::size_t first_out_of_range, MeshReport& r) {
+  const auto& V = mesh.vertices();
+  const auto& T = mesh.triangles();
   auto& is = r.issues;
   if (T.empty()) is.push_back("the mesh has no triangles");
   if (r.nonfinite_vertices > 0) {
@@ -225,6 +237,27 @@ MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings&
     is.push_back(std::to_string(r.components) +
                  " separate connected components (loose parts or inner shells)");
   }
+}
+
+}  // namespace
+
+MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings& settings) {
+  MeshReport r;
+  const auto& T = mesh.triangles();
+  r.vertices = mesh.vertices().size();
+  r.triangles = T.size();
+  const std::size_t first_out_of_range = count_vertices(mesh, r);
+  count_duplicates(mesh, settings, r);
+  count_edges(T, r);
+  r.watertight =
+      r.degenerate_triangles < T.size() && r.boundary_edges == 0 && r.nonmanifold_edges == 0;
+  r.consistently_oriented = r.inconsistent_edges == 0;
+
+  count_components(mesh, r);
+  r.solid =
+      r.finite && r.in_range && r.watertight && r.consistently_oriented && r.signed_volume > 0;
+
+  describe_issues(mesh, first_out_of_range, r);
   return r;
 }
 

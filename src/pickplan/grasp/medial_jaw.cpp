@@ -19,10 +19,12 @@ HandShape hand_shape(const HandModel& hand, const std::string& preshape) {
   if (static_cast<int>(q.size()) != K.dof()) return hs;
   robot::forward_kinematics(K, data, q);
   const Pose tcp_inv = (data.link_poses[hand.palm_link] * hand.tcp).inverse();
+  std::vector<int> path;
   for (std::size_t l = 0; l < K.links.size(); ++l) {
-    bool moving = false;
-    for (int j = K.links[l].parent_joint; j >= 0; j = K.links[K.joints[j].parent_link].parent_joint)
-      moving |= K.joints[j].type != robot::JointType::kFixed;
+    robot::joint_path(K, -1, static_cast<int>(l), path);
+    const bool moving = std::any_of(path.begin(), path.end(), [&](int j) {
+      return K.joints[j].type != robot::JointType::kFixed;
+    });
     for (const auto& g : K.links[l].collision) {
       Vec3 half;
       switch (g.kind) {

@@ -35,12 +35,13 @@ void chain_pose(const ClosingLink& cl, const std::vector<double>& q, Eigen::Matr
 bool collect_fingers(const HandModel& hand, ClosingModel& m) {
   const auto& K = hand.kinematics;
   std::vector<int> finger_of_root(K.links.size(), -1);
+  std::vector<int> path;
   for (std::size_t l = 0; l < K.links.size(); ++l) {
+    if (!robot::joint_path(K, hand.palm_link, static_cast<int>(l), path)) continue;
+    const int root = K.joints[path.front()].child_link;  // where the chain leaves the palm
     ClosingLink cl;
-    int root = -1;
-    bool from_palm = false;
-    for (int j = K.links[l].parent_joint; j >= 0;
-         j = K.links[K.joints[j].parent_link].parent_joint) {
+    for (auto it = path.rbegin(); it != path.rend(); ++it) {  // link → palm
+      const int j = *it;
       const auto& J = K.joints[j];
       ChainStep c;
       c.R = J.origin.linear();
@@ -56,14 +57,9 @@ bool collect_fingers(const HandModel& hand, ClosingModel& m) {
         if (c.q >= 0 && m.rate[c.q] != 0) cl.qs.push_back(c.q);
       }
       cl.chain.push_back(c);
-      if (J.parent_link == hand.palm_link) {
-        root = J.child_link;
-        from_palm = true;
-        break;
-      }
     }
-    if (!from_palm || cl.qs.empty() || K.links[l].collision.empty()) continue;
-    std::reverse(cl.chain.begin(), cl.chain.end());
+    if (cl.qs.empty() || K.links[l].collision.empty()) continue;
+    std::reverse(cl.chain.begin(), cl.chain.end());  // palm → link
     for (const auto& g : K.links[l].collision) {
       if (g.kind != robot::Geometry::Kind::kCapsule && g.kind != robot::Geometry::Kind::kSphere)
         return false;  // the driver needs round fingers (it throws); nothing to predict

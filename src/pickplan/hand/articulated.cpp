@@ -54,6 +54,7 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   // Per-closing buffers, reused across calls (the closing runs once per candidate).
   thread_local std::vector<double> rate, q0, speed;  // reused: hot kernel (bench_closing)
   thread_local std::vector<char> active;  // reused: hot kernel (bench_closing)
+  thread_local std::vector<int> path;     // reused: hot kernel (bench_closing)
   // pool: its first n_links entries are this closing's
   thread_local std::vector<MovingLink> pool;  // reused: hot kernel (bench_closing)
   rate.assign(nq, 0.0);
@@ -84,8 +85,8 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
     m.safe_until = 0;
     m.touched = false;
     m.link = static_cast<int>(l);
-    for (int j = K.links[l].parent_joint; j >= 0;
-         j = K.links[K.joints[j].parent_link].parent_joint) {
+    robot::joint_path(K, -1, static_cast<int>(l), path);  // root → link
+    for (const int j : path) {
       const auto& J = K.joints[j];
       ChainJoint c;
       c.joint = j;
@@ -96,7 +97,6 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
       }
       m.chain.push_back(c);
     }
-    std::reverse(m.chain.begin(), m.chain.end());  // root → link
     bool moves = false;
     for (const auto& c : m.chain) moves |= c.q >= 0 && rate[c.q] != 0;
     if (!moves) continue;

@@ -1,5 +1,6 @@
 #include "pickplan/robot/robot_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -17,6 +18,20 @@ std::string_view to_string(JointType t) {
       return "prismatic";
   }
   return "?";
+}
+
+bool joint_path(const RobotModel& model, int ancestor, int link, std::vector<int>& out) {
+  out.clear();
+  for (int j = model.links[link].parent_joint; j >= 0;
+       j = model.links[model.joints[j].parent_link].parent_joint) {
+    out.push_back(j);
+    if (model.joints[j].parent_link == ancestor) {
+      std::reverse(out.begin(), out.end());
+      return true;
+    }
+  }
+  std::reverse(out.begin(), out.end());
+  return ancestor < 0;
 }
 
 int RobotModel::find_link(std::string_view n) const {

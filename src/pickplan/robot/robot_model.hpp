@@ -82,6 +82,12 @@ class RobotModel {
   double joint_value(int j, std::span<const double> q) const;
 };
 
+/// The chain walk: the joints on the path from link `ancestor` down to `link`, root → link, into
+/// `out` (cleared first; no allocation once it has the capacity). True when `ancestor` lies
+/// above `link`; ancestor -1 stands for the model's root, above every link. A link is not its
+/// own ancestor.
+bool joint_path(const RobotModel& model, int ancestor, int link, std::vector<int>& out);
+
 struct UrdfLoadSettings {
   /// package:// name → folder, looked up first.
   std::map<std::string, std::filesystem::path> packages;

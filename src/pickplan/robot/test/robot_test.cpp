@@ -132,6 +132,38 @@ TEST(Urdf, MimicJointsFollowAndShareAJacobianColumn) {
   EXPECT_NEAR(J(1, 0), -1.0, 1e-15);
 }
 
+// The chain walk: a finger two joints below the palm, which hangs below a base.
+TEST(Kinematics, JointPathRunsFromTheAncestorDownToTheLink) {
+  const auto m = parse_urdf(R"(<robot name="h">
+    <link name="base"/><link name="palm"/><link name="proximal"/><link name="distal"/>
+    <link name="other"/>
+    <joint name="mount" type="fixed"><parent link="base"/><child link="palm"/></joint>
+    <joint name="j1" type="revolute"><parent link="palm"/><child link="proximal"/>
+      <axis xyz="1 0 0"/><limit lower="0" upper="1" velocity="1" effort="1"/></joint>
+    <joint name="j2" type="revolute"><parent link="proximal"/><child link="distal"/>
+      <axis xyz="1 0 0"/><limit lower="0" upper="1" velocity="1" effort="1"/></joint>
+    <joint name="side" type="fixed"><parent link="base"/><child link="other"/></joint>
+  </robot>)",
+                            "h.urdf", ".");
+  const int base = m.find_link("base"), palm = m.find_link("palm"),
+            distal = m.find_link("distal"), other = m.find_link("other");
+  std::vector<int> path = {42};
+  ASSERT_TRUE(joint_path(m, palm, distal, path));
+  ASSERT_EQ(path.size(), 2u);
+  EXPECT_EQ(m.joints[path[0]].name, "j1");
+  EXPECT_EQ(m.joints[path[1]].name, "j2");
+  ASSERT_TRUE(joint_path(m, -1, distal, path));  // from the root
+  ASSERT_EQ(path.size(), 3u);
+  EXPECT_EQ(m.joints[path[0]].name, "mount");
+  EXPECT_TRUE(joint_path(m, base, distal, path));
+  EXPECT_EQ(path.size(), 3u);
+  EXPECT_FALSE(joint_path(m, palm, other, path));  // not below the palm
+  EXPECT_FALSE(joint_path(m, palm, palm, path));   // not its own ancestor
+  EXPECT_FALSE(joint_path(m, distal, palm, path)); // below, not above
+  EXPECT_TRUE(joint_path(m, -1, base, path));      // the root: an empty path
+  EXPECT_TRUE(path.empty());
+}
+
 std::string error_of(const std::string& xml, bool require_meshes = true) {
   UrdfLoadSettings s;
   s.require_meshes = require_meshes;
