@@ -19,10 +19,12 @@ HandShape hand_shape(const HandModel& hand, const std::string& preshape) {
   if (static_cast<int>(q.size()) != K.dof()) return hs;
   robot::forward_kinematics(K, data, q);
   const Pose tcp_inv = (data.link_poses[hand.palm_link] * hand.tcp).inverse();
+  std::vector<int> path;
   for (std::size_t l = 0; l < K.links.size(); ++l) {
-    bool moving = false;
-    for (int j = K.links[l].parent_joint; j >= 0; j = K.links[K.joints[j].parent_link].parent_joint)
-      moving |= K.joints[j].type != robot::JointType::kFixed;
+    robot::joint_path(K, -1, static_cast<int>(l), path);
+    const bool moving = std::any_of(path.begin(), path.end(), [&](int j) {
+      return K.joints[j].type != robot::JointType::kFixed;
+    });
     for (const auto& g : K.links[l].collision) {
       Vec3 half;
       switch (g.kind) {
@@ -94,6 +96,8 @@ HandShape hand_shape(const HandModel& hand, const std::string& preshape) {
   return hs;
 }
 
+// Hot kernel (bench_grasps): one pad of every parallel-jaw proposal; one pass over the
+// sweep's polygons with the touch bookkeeping local, allocation-free once warm.
 PrismHit prism_sweep(const ObjectContext& obj, geometry::RectangleSweep q,
                      double facing_cos) {
   q.collect = q.tolerance > 0;
@@ -112,9 +116,9 @@ PrismHit prism_sweep(const ObjectContext& obj, geometry::RectangleSweep q,
     std::uint32_t first;  // its hull corners in (u, v, w): points[first, first + hull_size)
     double w_hi;
   };
-  thread_local std::vector<Candidate> candidates;  // hot kernel (bench_grasps)
-  thread_local std::vector<Vec3> points;  // hot kernel (bench_grasps)
-  thread_local std::vector<PatchCandidate> patch_candidates;  // hot kernel (bench_grasps)
+  thread_local std::vector<Candidate> candidates;  // reused: hot kernel (bench_grasps)
+  thread_local std::vector<Vec3> points;  // reused: hot kernel (bench_grasps)
+  thread_local std::vector<PatchCandidate> patch_candidates;  // reused: hot kernel (bench_grasps)
   struct Collect {
     const geometry::RectangleSweep& q;
     void restart() {
@@ -200,6 +204,8 @@ PrismHit prism_sweep(const ObjectContext& obj, geometry::RectangleSweep q,
 }
 
 
+// Hot kernel (bench_grasps): every parallel-jaw proposal of the medial planners; the retreat
+// loop keeps its sweeps' results in locals across its steps.
 JawCheck jaw_check(const ObjectContext& obj, const HandShape& hs, const Vec3& start,
                    const Vec3& approach, const Vec3& closing, double depth0, double max_retreat,
                    double cone_cos, double centre_cone_cos, double patch_tol, double max_width) {

@@ -42,6 +42,8 @@ struct MovingLink {
 
 }  // namespace
 
+// Hot kernel (bench_closing): every articulated closing; the conservative-advancement loop
+// keeps its moving links and rates in reused buffers and locals.
 void close_articulated(const HandModel& hand, const geometry::TriangleMesh& object,
                        const geometry::MeshBvh& bvh, const Pose& base_in_object,
                        const std::vector<int>& entries, const ClosingSettings& s,
@@ -50,10 +52,11 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   const int nq = K.dof();
   std::vector<double>& q = r.q;
   // Per-closing buffers, reused across calls (the closing runs once per candidate).
-  thread_local std::vector<double> rate, q0, speed;  // hot kernel (bench_closing)
-  thread_local std::vector<char> active;  // hot kernel (bench_closing)
+  thread_local std::vector<double> rate, q0, speed;  // reused: hot kernel (bench_closing)
+  thread_local std::vector<char> active;  // reused: hot kernel (bench_closing)
+  thread_local std::vector<int> path;     // reused: hot kernel (bench_closing)
   // pool: its first n_links entries are this closing's
-  thread_local std::vector<MovingLink> pool;  // hot kernel (bench_closing)
+  thread_local std::vector<MovingLink> pool;  // reused: hot kernel (bench_closing)
   rate.assign(nq, 0.0);
   for (int e : entries)
     rate[hand.closing[e].q_index] = hand.closing[e].direction * hand.closing[e].ratio;
@@ -82,8 +85,8 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
     m.safe_until = 0;
     m.touched = false;
     m.link = static_cast<int>(l);
-    for (int j = K.links[l].parent_joint; j >= 0;
-         j = K.links[K.joints[j].parent_link].parent_joint) {
+    robot::joint_path(K, -1, static_cast<int>(l), path);  // root → link
+    for (const int j : path) {
       const auto& J = K.joints[j];
       ChainJoint c;
       c.joint = j;
@@ -94,7 +97,6 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
       }
       m.chain.push_back(c);
     }
-    std::reverse(m.chain.begin(), m.chain.end());  // root → link
     bool moves = false;
     for (const auto& c : m.chain) moves |= c.q >= 0 && rate[c.q] != 0;
     if (!moves) continue;
@@ -136,7 +138,7 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
   q0.assign(q.begin(), q.end());
 
   // Pose of a moving link in the object frame, from its own chain only (a step refreshes one
-  // or two links: the whole hand's forward kinematics was a sixth of the closing's time).
+  // or two links, far cheaper than the whole hand's forward kinematics).
   auto link_pose = [&](const MovingLink& m) {
     Pose T = base_in_object;
     for (const auto& c : m.chain) {
