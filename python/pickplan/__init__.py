@@ -6,6 +6,14 @@ the library's message; a budget that ends before a result raises ``pickplan.Budg
 (a ``TimeoutError``). See docs/python.md.
 """
 from ._pickplan import (  # noqa: F401
+    AntipodalSettings,
+    MedialBallSettings,
+    MedialCommonSettings,
+    MedialGridSettings,
+    MedialSettings,
+    PrimitiveFitSettings,
+    PrimitivesSettings,
+    SurfaceNormalSettings,
     BudgetExceeded,
     CollisionChecker,
     GraspDatabase,
@@ -37,6 +45,14 @@ from ._pickplan import (  # noqa: F401
 )
 
 __all__ = [
+    "AntipodalSettings",
+    "MedialBallSettings",
+    "MedialCommonSettings",
+    "MedialGridSettings",
+    "MedialSettings",
+    "PrimitiveFitSettings",
+    "PrimitivesSettings",
+    "SurfaceNormalSettings",
     "BudgetExceeded",
     "CollisionChecker",
     "GraspDatabase",

@@ -6,6 +6,7 @@
 
 #include <Eigen/Geometry>
 
+#include <any>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,6 +51,9 @@ void add_database(py::module_& m);
 void add_sim(py::module_& m);
 void add_motion(py::module_& m);
 void add_pick(py::module_& m);
+void add_settings(py::module_& m);
+/// A generator settings object from Python as make_generator takes it (empty for None).
+std::any generator_settings(const py::object& settings);
 void add_grasp(py::module_& m);
 void add_robot(py::module_& m);
 

@@ -102,14 +102,14 @@ std::vector<std::string> link_names(const hand::HandModel& h);
 
 py::dict plan(const py::object& object, const Hand& hand, const std::string& planner, int n,
               double budget_s, std::uint64_t seed, const std::optional<std::string>& preshape,
-              long max_candidates) {
+              long max_candidates, const py::object& settings) {
   if (n < 1) throw py::value_error("n: must be at least 1 (grasps to find)");
   if (!(budget_s > 0)) throw py::value_error("budget_s: must be a positive number of seconds");
   if (max_candidates < 1) throw py::value_error("max_candidates: must be at least 1");
   GraspObject obj = py::isinstance<GraspObject>(object)
                         ? object.cast<GraspObject>()
                         : make_object(object.cast<const geometry::TriangleMesh&>());
-  auto gen = grasp::make_generator(planner);
+  auto gen = grasp::make_generator(planner, generator_settings(settings));
   grasp::PlanSettings s;
   s.n = n;
   s.budget_s = budget_s;
@@ -223,8 +223,10 @@ void add_grasp(py::module_& m) {
   m.def("plan_grasps", &plan, py::arg("object"), py::arg("hand"), py::arg("planner"),
         py::arg("n") = 100, py::arg("budget_s") = 10.0, py::arg("seed") = 0,
         py::arg("preshape") = py::none(), py::arg("max_candidates") = 1000000,
+        py::arg("settings") = py::none(),
         "`pickplan grasps plan`: candidates from `planner` on `object` (a Mesh or a "
-        "GraspObject), the hand closed and scored on each, until n distinct force-closure "
+        "GraspObject) with `settings` (the planner's settings object, e.g. "
+        "pickplan.MedialGridSettings(); None: its defaults), the hand closed and scored on each, until n distinct force-closure "
         "grasps or the budget ends (GIL released). A dict with the CLI's JSON keys: status "
         "(ok, timeout, no_result), candidates, collision_rejected, missed, force_closure, "
         "fc_ratio, distinct_fc, time_s, prepare_s, settings, stats, grasps (ranked, best "

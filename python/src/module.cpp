@@ -22,6 +22,7 @@ PYBIND11_MODULE(_pickplan, m) {
       budget(e.what());
     }
   });
+  pickplan::python::add_settings(m);
   pickplan::python::add_mesh(m);
   pickplan::python::add_robot(m);
   pickplan::python::add_grasp(m);

@@ -105,3 +105,22 @@ def test_simulation_matches_the_cli(src, tmp_path):
         assert r["max_translation_m"] == pytest.approx(c["max_translation_m"], abs=1e-9)
     with pytest.raises(ValueError, match="not both"):
         sim.simulate(np.eye(4), preshape_q=[0.04], preshape="open")
+
+
+def test_typed_settings_reach_the_generator(src):
+    mesh, _ = pickplan.load_mesh(str(src / "data/objects/bracket.stl"))
+    franka = pickplan.Hand("franka_hand")
+    s = pickplan.MedialGridSettings()
+    assert s.common.balls.samples == 500  # the C++ defaults
+    s.common.balls.samples = 200
+    r = pickplan.plan_grasps(mesh, franka, "medial-grid", n=5, settings=s)
+    assert r["settings"]["samples"] == 200  # the settings the run records
+    assert pickplan.plan_grasps(mesh, franka, "medial-grid", n=5)["settings"]["samples"] == 500
+    a = pickplan.AntipodalSettings()
+    a.aperture_fraction = 0.5
+    narrow = pickplan.plan_grasps(mesh, franka, "antipodal", n=5, settings=a)
+    assert narrow["settings"]["aperture_fraction"] == 0.5
+    with pytest.raises(pickplan.InputError):
+        pickplan.plan_grasps(mesh, franka, "antipodal", settings=pickplan.MedialSettings())
+    with pytest.raises(ValueError, match="settings: give a planner"):
+        pickplan.plan_grasps(mesh, franka, "antipodal", settings={"depth": 1})
