@@ -71,6 +71,26 @@ const std::vector<int>& CollisionChecker::motion_order(int n) {
   return *order;
 }
 
+CertifyResult CollisionChecker::certify_motion(std::span<const double> a,
+                                                                 std::span<const double> b,
+                                                                 const CertifySettings& settings,
+                                                                 MotionProver* fallback) {
+  if (a.size() != static_cast<std::size_t>(dof_) || b.size() != static_cast<std::size_t>(dof_))
+    throw InputError("certify_motion: got " + std::to_string(a.size()) + " and " +
+                     std::to_string(b.size()) + " joint values, the robot has " +
+                     std::to_string(dof_));
+  check_q(a, dof_, "certify_motion (start)");
+  check_q(b, dof_, "certify_motion (goal)");
+  return do_certify_motion(a, b, settings, fallback);
+}
+
+CertifyResult CollisionChecker::do_certify_motion(std::span<const double>,
+                                                                    std::span<const double>,
+                                                                    const CertifySettings&,
+                                                                    MotionProver*) {
+  return {};
+}
+
 CollisionChecker::MotionCheckResult CollisionChecker::check_motion(std::span<const double> a,
                                                                    std::span<const double> b,
                                                                    const MotionCheck& check) {

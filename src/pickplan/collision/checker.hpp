@@ -43,6 +43,25 @@ struct CheckerSettings {
   bool environment = true;     ///< check robot bodies against the scene objects
 };
 
+/// Certification of a whole straight joint-space motion (not only sampled states).
+struct CertifySettings {
+  int max_depth = 20;     ///< bisection levels below the whole motion
+  int max_states = 1024;  ///< configurations whose clearance is computed, at most
+};
+struct CertifyResult {
+  bool supported = false;  ///< this checker can certify motions
+  bool certified = false;  ///< proved free along the whole motion a → b
+  int states = 0;          ///< configurations whose clearance was computed
+  int fallbacks = 0;       ///< sub-motions the fallback prover certified
+};
+/// A second prover for sub-motions a checker cannot certify with its own model (one of
+/// their states too close or colliding for it): true when it proves u → v free.
+class MotionProver {
+ public:
+  virtual ~MotionProver() = default;
+  virtual bool prove(std::span<const double> u, std::span<const double> v) = 0;
+};
+
 class CollisionChecker {
  public:
   virtual ~CollisionChecker() = default;
@@ -94,11 +113,26 @@ class CollisionChecker {
   MotionCheckResult check_motion(std::span<const double> a, std::span<const double> b,
                                  const MotionCheck& check);
 
+  /// Whether certify_motion can prove motions free (false: it returns supported = false).
+  virtual bool certifies_motions() const { return false; }
+  /// Proves the straight motion a → b free along its whole length (every configuration in
+  /// between, not only samples), from clearances at sample states and a bound on how far the
+  /// robot's bodies can move between them (see docs/collision.md); sub-motions it cannot
+  /// prove go to `fallback` when given. Checkers without distances return supported = false.
+  /// Throws InputError for wrong sizes or non-finite values.
+  CertifyResult certify_motion(std::span<const double> a, std::span<const double> b,
+                               const CertifySettings& settings = {},
+                               MotionProver* fallback = nullptr);
+
  protected:
   explicit CollisionChecker(int dof) : dof_(dof) {}
   virtual bool do_in_collision(std::span<const double> q) = 0;
   /// Default: one configuration after the other.
   virtual void do_in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out);
+  /// Default: not supported.
+  virtual CertifyResult do_certify_motion(std::span<const double> a, std::span<const double> b,
+                                          const CertifySettings& settings,
+                                          MotionProver* fallback);
 
  private:
   int dof_;

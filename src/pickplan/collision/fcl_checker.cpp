@@ -11,10 +11,14 @@
 #include <fcl/narrowphase/collision_object.h>
 #include <fcl/narrowphase/distance.h>
 
+#include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <optional>
 
+#include "pickplan/collision/detail/bisection.hpp"
+#include "pickplan/collision/sphere_model.hpp"
 #include "pickplan/core/error.hpp"
 
 namespace pickplan::collision {
@@ -131,7 +135,7 @@ struct FclChecker::Impl {
                  "scene object '" + scene.objects[o].name + "' shape " + std::to_string(k));
     RobotBodies next = add_attached_bodies(links, model, scene);  // throws on bad attachments
     const bool robot_changes = !built || attached_before || !scene.attached.empty();
-    if (robot_changes) rb = std::move(next);
+    if (robot_changes) rb = std::move(next), bounds_stale = true;
     pending = scene;
     rebuild_bodies = rebuild_bodies || robot_changes;
     attached_before = !scene.attached.empty();
@@ -171,6 +175,47 @@ struct FclChecker::Impl {
   }
   std::optional<Scene> pending;
   bool built = false, attached_before = false, rebuild_bodies = false;
+
+  // Certification: per body the motion bound of its geometry against the world, per self pair
+  // the two bodies' relative one (rebuilt with the bodies).
+  std::vector<MotionBound> env_bounds, pair_bounds;
+  bool bounds_stale = true;
+  detail::Bisection bisection;
+
+  static double shape_reach(const Shape& sh) {
+    const double t = sh.pose.translation().norm();
+    switch (sh.kind) {
+      case Shape::Kind::kBox:
+        return t + 0.5 * sh.size.norm();
+      case Shape::Kind::kCylinder:
+        return t + std::hypot(sh.radius, 0.5 * sh.length);
+      case Shape::Kind::kCapsule:
+        return t + sh.radius + 0.5 * sh.length;
+      case Shape::Kind::kSphere:
+        return t + sh.radius;
+      case Shape::Kind::kMesh: {
+        double r = 0;
+        for (const Vec3& v : sh.mesh->vertices()) r = std::max(r, (sh.pose * v).norm());
+        return r;
+      }
+    }
+    return std::numeric_limits<double>::infinity();
+  }
+  void ensure_bounds() {
+    if (!bounds_stale) return;
+    std::vector<double> reach;
+    env_bounds.clear();
+    pair_bounds.clear();
+    for (const Body& b : rb.bodies) {
+      double r = 0;
+      for (const Shape& sh : b.shapes) r = std::max(r, shape_reach(sh));
+      reach.push_back(r * (1 + 1e-9) + 1e-9);
+      env_bounds.push_back(motion_bound(model, b.link, reach.back()));
+    }
+    for (const auto& [a, b] : rb.self_pairs)
+      pair_bounds.push_back(motion_bound(model, rb.bodies[a].link, reach[a], rb.bodies[b].link, reach[b]));
+    bounds_stale = false;
+  }
 
   void update(std::span<const double> q) {
     ensure();
@@ -274,6 +319,42 @@ std::string FclChecker::describe_collision(std::span<const double> q) {
   return a.empty() ? std::string() : a + " touches " + b;
 }
 
+CertifyResult FclChecker::do_certify_motion(std::span<const double> a, std::span<const double> b,
+                                            const CertifySettings& settings,
+                                            MotionProver* fallback) {
+  Impl& I = *impl_;
+  I.ensure();
+  I.ensure_bounds();
+  auto along = [&](const MotionBound& mb) {
+    double x = 0;
+    for (std::size_t i = 0; i < mb.q.size(); ++i) {
+      const double dq = std::abs(b[mb.q[i]] - a[mb.q[i]]);
+      if (dq > 0) x += mb.coef[i] * dq;
+    }
+    return x;
+  };
+  // One term: the smallest distance over every checked pair, which shrinks no faster than the
+  // pair that closes in fastest.
+  double bound = 0;
+  if (I.settings.environment && !I.env_objects.empty())
+    for (const MotionBound& mb : I.env_bounds) bound = std::max(bound, along(mb));
+  if (I.settings.self_collision)
+    for (const MotionBound& mb : I.pair_bounds) bound = std::max(bound, along(mb));
+  const std::size_t n = static_cast<std::size_t>(dof());
+  return I.bisection.run(
+      a, b, 1, &bound, nullptr, settings,
+      [&](const double* qs, int m, const float*, const std::uint8_t*, float* out) {
+        for (int i = 0; i < m; ++i) {
+          // FCL's distances hold to about its GJK tolerance: 1 µm less, rounded down to float.
+          const double d = distance(std::span<const double>(qs + i * n, n)).distance - 1e-6;
+          out[i] = std::nextafter(static_cast<float>(d), -std::numeric_limits<float>::infinity());
+        }
+      },
+      [&](std::span<const double> u, std::span<const double> v) {
+        return fallback && fallback->prove(u, v);
+      });
+}
+
 DistanceResult FclChecker::distance(std::span<const double> q) {
   if (q.size() != static_cast<std::size_t>(dof()))
     throw InputError("distance: got " + std::to_string(q.size()) + " joint values, the robot has " +
@@ -286,6 +367,9 @@ DistanceResult FclChecker::distance(std::span<const double> q) {
   fcl::DistanceResultd res;
   auto consider = [&](fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, const std::string& na,
                       const std::string& nb) {
+    // The boxes' distance is a lower bound of the objects': a pair whose boxes are no nearer
+    // than the best so far cannot be nearer either.
+    if (a->getAABB().distance(b->getAABB()) >= best.distance) return;
     res.clear();
     double d = fcl::distance(a, b, req, res);
     if (d < 0) d = 0;  // FCL reports -1 for overlapping objects

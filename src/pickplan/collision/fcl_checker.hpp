@@ -61,8 +61,16 @@ class FclChecker final : public CollisionChecker {
 
   const RobotBodies& bodies() const;
 
+  bool certifies_motions() const override { return true; }
+
  protected:
   bool do_in_collision(std::span<const double> q) override;
+  /// Free bubbles over the exact geometry: distance() at sample states against the most any
+  /// checked pair can close in between (motion_bound of each body's geometry; slow, a
+  /// fallback near states the sphere model calls colliding).
+  CertifyResult do_certify_motion(std::span<const double> a, std::span<const double> b,
+                                  const CertifySettings& settings,
+                                  MotionProver* fallback) override;
 
  private:
   struct Impl;

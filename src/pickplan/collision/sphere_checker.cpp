@@ -5,6 +5,7 @@
 #include <cstdlib>
 #include <limits>
 
+#include "pickplan/collision/detail/bisection.hpp"
 #include "pickplan/collision/detail/sphere_kernel.hpp"
 #include "pickplan/core/error.hpp"
 
@@ -75,6 +76,13 @@ struct SphereChecker::Impl {
   int merged_pairs = 0;
   detail::KernelData data;
   detail::KernelScratch scratch;
+  // Certification: per clearance term (bodies, then self pairs) the motion bound, and the
+  // scratch of one certify call.
+  std::vector<MotionBound> term_bounds;
+  std::vector<double> edge_bound;
+  std::vector<float> clearance_cap, clearance_row;
+  std::vector<std::uint8_t> edge_skip;
+  detail::Bisection bisection;
 
   Impl(const robot::RobotModel& m, const SphereModel& s, const AllowedCollisionMatrix& a,
        const SphereCheckerSettings& st)
@@ -521,6 +529,65 @@ struct SphereChecker::Impl {
     scratch.coarse_w = coarse_w.data();
     scratch.coarse_ready = coarse_ready.data();
     scratch.group_ready = group_ready.data();
+    build_term_bounds();
+  }
+
+  // Per body: how far its sphere centres can move against the world; per self pair: how far
+  // the two bodies' centres can move relative to each other (motion_bound, with the largest
+  // distance of a centre from its frame link's origin).
+  void build_term_bounds() {
+    std::vector<double> reach(bodies.size(), 0.0);
+    for (std::size_t b = 0; b < bodies.size(); ++b)
+      for (int g = bodies[b].begin; g < bodies[b].end; ++g)
+        for (int k = groups[g].begin; k < groups[g].end; ++k)
+          reach[b] = std::max(reach[b], std::sqrt(static_cast<double>(sx[k]) * sx[k] +
+                                                  static_cast<double>(sy[k]) * sy[k] +
+                                                  static_cast<double>(sz[k]) * sz[k]));
+    for (double& r : reach) r = r * (1 + 1e-6) + 1e-6;  // float storage of the centres
+    term_bounds.clear();
+    for (std::size_t b = 0; b < bodies.size(); ++b)
+      term_bounds.push_back(motion_bound(model, bodies[b].link, reach[b]));
+    for (std::size_t p = 0; p < pairs.size() / 2; ++p) {
+      const int a = pairs[2 * p], b = pairs[2 * p + 1];
+      term_bounds.push_back(motion_bound(model, bodies[a].link, reach[a], bodies[b].link, reach[b]));
+    }
+  }
+
+  void run_clearance(const double* qs, int n, const float* cap, const std::uint8_t* skip,
+                     float* out) {
+    if (isa == 2)
+      detail::clearance_avx512(data, scratch, qs, n, cap, skip, out);
+    else if (isa == 1)
+      detail::clearance_avx2(data, scratch, qs, n, cap, skip, out);
+    else
+      detail::clearance_generic(data, scratch, qs, n, cap, skip, out);
+  }
+
+  CertifyResult certify(std::span<const double> a, std::span<const double> b,
+                        const CertifySettings& s, MotionProver* fallback) {
+    const int terms = data.num_bodies + data.num_pairs;
+    edge_bound.assign(terms, 0.0);
+    edge_skip.assign(terms, 0);
+    for (int k = 0; k < terms; ++k) {
+      const MotionBound& mb = term_bounds[k];
+      double B = 0;
+      for (std::size_t i = 0; i < mb.q.size(); ++i) {
+        const double dq = std::abs(b[mb.q[i]] - a[mb.q[i]]);
+        if (dq > 0) B += mb.coef[i] * dq;
+      }
+      edge_bound[k] = B;
+    }
+    for (int p = 0; p < data.num_pairs; ++p)
+      if (pair_table[p] >= 0 && pair_table_free_along(spheres.pair_tables[pair_table[p]], a, b))
+        edge_skip[data.num_bodies + p] = 1;
+    return bisection.run(
+        a, b, terms, edge_bound.data(), edge_skip.data(), s,
+        [&](const double* qs, int n, const float* cap, const std::uint8_t* skip, float* out) {
+          run_clearance(qs, n, cap, skip, out);
+        },
+        [&](std::span<const double> u, std::span<const double> v) {
+          return fallback && fallback->prove(u, v);
+        });
   }
 
   // The scene side: obstacles, which bodies can reach which, and the obstacle grid.
@@ -614,6 +681,29 @@ void SphereChecker::do_in_collision_batch(std::span<const double> qs, std::span<
     const int m = std::min(detail::kLanes, n - i);
     impl_->run(qs.data() + static_cast<std::size_t>(i) * dof, m, out.data() + i);
   }
+}
+
+double SphereChecker::clearance(std::span<const double> q) {
+  if (q.size() != static_cast<std::size_t>(dof()))
+    throw InputError("clearance: got " + std::to_string(q.size()) + " joint values, the robot has " +
+                     std::to_string(dof()));
+  for (double v : q)
+    if (!std::isfinite(v)) throw InputError("clearance: a joint value is NaN or infinite");
+  Impl& I = *impl_;
+  const int terms = I.data.num_bodies + I.data.num_pairs;
+  I.clearance_cap.assign(terms, std::numeric_limits<float>::infinity());
+  I.clearance_row.resize(terms);
+  I.run_clearance(q.data(), 1, I.clearance_cap.data(), nullptr, I.clearance_row.data());
+  double best = std::numeric_limits<double>::infinity();
+  for (float g : I.clearance_row) best = std::min(best, static_cast<double>(g));
+  return best;
+}
+
+CertifyResult SphereChecker::do_certify_motion(std::span<const double> a,
+                                                              std::span<const double> b,
+                                                              const CertifySettings& settings,
+                                                              MotionProver* fallback) {
+  return impl_->certify(a, b, settings, fallback);
 }
 
 std::vector<SphereChecker::WorldSphere> SphereChecker::world_spheres(std::span<const double> q) {

@@ -65,9 +65,27 @@ class SphereChecker final : public CollisionChecker {
   std::vector<WorldSphere> world_spheres(std::span<const double> q);
   std::size_t num_spheres() const;
 
+  /// The smallest signed gap (m) at q between a robot sphere and an obstacle its body can reach
+  /// in some configuration (others can never be touched; none: +inf), or between the spheres of
+  /// two bodies of a self pair this checker tests (pair tables not consulted);
+  /// negative when spheres overlap (by how much, for the deepest pair). As the kernel sees
+  /// it: float, radii grown by kFloatMargin, meshes as their sphere covers (so never more than
+  /// the exact gap between the links' geometry and the obstacles). Throws InputError for a
+  /// wrong size or a non-finite value.
+  double clearance(std::span<const double> q);
+
+  bool certifies_motions() const override { return true; }
+
  protected:
   bool do_in_collision(std::span<const double> q) override;
   void do_in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out) override;
+  /// Free bubbles over the sphere model: per body a clearance against the obstacles and per
+  /// self pair one between the two bodies, each against the most that body (or the pair,
+  /// relative to each other) can move (motion_bound); pairs a pair table certifies along the
+  /// whole motion need no clearance.
+  CertifyResult do_certify_motion(std::span<const double> a, std::span<const double> b,
+                                  const CertifySettings& settings,
+                                  MotionProver* fallback) override;
 
  private:
   struct Impl;

@@ -17,4 +17,9 @@ void fk_avx2(const KernelData& d, KernelScratch& w, const double* qs, int n) {
   }
 }
 
+void clearance_avx2(const KernelData& d, KernelScratch& w, const double* qs, int n,
+                    const float* cap, const std::uint8_t* skip, float* out) {
+  avx2::clearance(d, w, qs, n, cap, skip, out);
+}
+
 }  // namespace pickplan::collision::detail

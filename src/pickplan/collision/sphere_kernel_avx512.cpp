@@ -20,4 +20,9 @@ void fk_avx512(const KernelData& d, KernelScratch& w, const double* qs, int n) {
   }
 }
 
+void clearance_avx512(const KernelData& d, KernelScratch& w, const double* qs, int n,
+                      const float* cap, const std::uint8_t* skip, float* out) {
+  avx512::clearance(d, w, qs, n, cap, skip, out);
+}
+
 }  // namespace pickplan::collision::detail

@@ -18,4 +18,9 @@ void fk_generic(const KernelData& d, KernelScratch& w, const double* qs, int n) 
   }
 }
 
+void clearance_generic(const KernelData& d, KernelScratch& w, const double* qs, int n,
+                       const float* cap, const std::uint8_t* skip, float* out) {
+  generic::clearance(d, w, qs, n, cap, skip, out);
+}
+
 }  // namespace pickplan::collision::detail

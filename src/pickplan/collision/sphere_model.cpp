@@ -432,15 +432,6 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
 
 namespace {
 
-// A moving joint on the tree path between two links: its q index (mimics resolved), the
-// multiplier, prismatic or not, and the link on its child side (one of the two).
-struct PathJoint {
-  int joint = -1, q = -1;
-  double mul = 1;
-  bool prismatic = false;
-  int side = -1;  ///< 0: on link a's side, 1: on link b's side
-};
-
 // Joints from `link` up to the root, nearest first.
 std::vector<int> joints_to_root(const robot::RobotModel& m, int link) {
   std::vector<int> out;
@@ -503,6 +494,84 @@ bool pair_table_free(const PairTable& t, std::span<const double> q) {
   return (t.free[idx >> 6] >> (idx & 63)) & 1;
 }
 
+bool pair_table_free_along(const PairTable& t, std::span<const double> a,
+                           std::span<const double> b) {
+  const int n = 1 << t.bits;
+  const int dims = static_cast<int>(t.q.size());
+  double ua[3], du[3], span = 0;
+  for (int i = 0; i < dims; ++i) {
+    const double scale = n / (t.hi[i] - t.lo[i]);
+    ua[i] = (a[t.q[i]] - t.lo[i]) * scale;
+    du[i] = (b[t.q[i]] - t.lo[i]) * scale - ua[i];
+    span = std::max(span, std::abs(du[i]));
+  }
+  // Pieces at most one cell long in every axis: each lies in the box of its ends, which
+  // meets at most two cells per axis (three where an end lies on a cell boundary, widened a
+  // little against rounding); every cell of every box must be certified.
+  const int pieces = std::max(1, static_cast<int>(std::ceil(span)));
+  constexpr double kWiden = 1e-6;  // cells
+  for (int p = 0; p < pieces; ++p) {
+    int lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+    for (int i = 0; i < dims; ++i) {
+      const double u0 = ua[i] + du[i] * p / pieces, u1 = ua[i] + du[i] * (p + 1) / pieces;
+      const double from = std::min(u0, u1) - kWiden, to = std::max(u0, u1) + kWiden;
+      if (from < -2 * kWiden || to > n + 2 * kWiden) return false;  // leaves the table's range
+      lo[i] = std::clamp(static_cast<int>(std::floor(from)), 0, n - 1);
+      hi[i] = std::clamp(static_cast<int>(std::floor(to)), 0, n - 1);
+    }
+    for (int z = lo[2]; z <= hi[2]; ++z)
+      for (int y = lo[1]; y <= hi[1]; ++y)
+        for (int x = lo[0]; x <= hi[0]; ++x) {
+          const std::size_t idx = static_cast<std::size_t>(x) |
+                                  (static_cast<std::size_t>(y) << t.bits) |
+                                  (static_cast<std::size_t>(z) << (2 * t.bits));
+          if (!((t.free[idx >> 6] >> (idx & 63)) & 1)) return false;
+        }
+  }
+  return true;
+}
+
+MotionBound motion_bound(const robot::RobotModel& model, int link, double reach, int other,
+                         double other_reach) {
+  // The joints that move the point (against the world: every joint up to the root; against
+  // link `other`: the chains of both links up to their common ancestor).
+  const std::vector<int> ca = joints_to_root(model, link);
+  const std::vector<int> cb = other >= 0 ? joints_to_root(model, other) : std::vector<int>{};
+  std::size_t na = ca.size(), nb = cb.size();
+  if (other >= 0)
+    while (na > 0 && nb > 0 && ca[na - 1] == cb[nb - 1]) --na, --nb;
+  MotionBound out;
+  const double reaches[2] = {reach, other_reach};
+  for (int side = 0; side < 2; ++side) {
+    const std::vector<int>& chain = side == 0 ? ca : cb;
+    const std::size_t n = side == 0 ? na : nb;
+    for (std::size_t k = 0; k < n; ++k) {
+      const int j = chain[k];
+      const robot::Joint& J = model.joints[j];
+      if (J.type == robot::JointType::kFixed) continue;
+      double mul = 1;
+      int src = j;
+      while (model.joints[src].mimic) {
+        mul *= model.joints[src].mimic->multiplier;
+        src = model.joints[src].mimic->joint;
+      }
+      const robot::Joint& S = model.joints[src];
+      if (S.q_index < 0 || S.type == robot::JointType::kFixed) continue;
+      const double r = J.type == robot::JointType::kPrismatic
+                           ? 1.0
+                           : chain_reach(model, chain, k, reaches[side]);
+      const auto it = std::find(out.q.begin(), out.q.end(), S.q_index);
+      if (it == out.q.end()) {
+        out.q.push_back(S.q_index);
+        out.coef.push_back(std::abs(mul) * r);
+      } else {
+        out.coef[it - out.q.begin()] += std::abs(mul) * r;
+      }
+    }
+  }
+  return out;
+}
+
 void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
                      const std::vector<std::pair<int, int>>& link_pairs,
                      const PairTableSettings& st, const RobotBodies* exact) {
@@ -523,45 +592,14 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
           if (b.link == lb) body_b = &b;
         }
     if (exact && (!body_a || !body_b)) continue;
-    // The joints between the two links: the chains up to their common ancestor.
-    const std::vector<int> ca = joints_to_root(model, la), cb = joints_to_root(model, lb);
-    std::size_t na = ca.size(), nb = cb.size();
-    while (na > 0 && nb > 0 && ca[na - 1] == cb[nb - 1]) --na, --nb;
-    std::vector<PathJoint> path;
-    bool ok = true;
-    std::vector<int> qs;
-    std::vector<double> rho;  // per entry of qs
     const double reach[2] = {cover_reach(sm, la), cover_reach(sm, lb)};
-    for (int side = 0; side < 2 && ok; ++side) {
-      const std::vector<int>& chain = side == 0 ? ca : cb;
-      const std::size_t n = side == 0 ? na : nb;
-      for (std::size_t k = 0; k < n; ++k) {
-        int j = chain[k];
-        const robot::Joint& J = model.joints[j];
-        if (J.type == robot::JointType::kFixed) continue;
-        double mul = 1;
-        int src = j;
-        while (model.joints[src].mimic) {
-          mul *= model.joints[src].mimic->multiplier;
-          src = model.joints[src].mimic->joint;
-        }
-        const robot::Joint& S = model.joints[src];
-        if (S.q_index < 0 || S.type == robot::JointType::kFixed) continue;
-        if (!S.has_position_limits || !(S.upper > S.lower)) {
-          ok = false;
-          break;
-        }
-        const double r = J.type == robot::JointType::kPrismatic
-                             ? 1.0
-                             : chain_reach(model, chain, k, reach[side]);
-        const auto it = std::find(qs.begin(), qs.end(), S.q_index);
-        if (it == qs.end()) {
-          qs.push_back(S.q_index);
-          rho.push_back(std::abs(mul) * r);
-        } else {
-          rho[it - qs.begin()] += std::abs(mul) * r;
-        }
-      }
+    const MotionBound bound = motion_bound(model, la, reach[0], lb, reach[1]);
+    const std::vector<int>& qs = bound.q;
+    const std::vector<double>& rho = bound.coef;
+    bool ok = true;
+    for (int q : qs) {
+      const robot::Joint& S = model.joints[model.q_joints[q]];
+      ok = ok && S.has_position_limits && S.upper > S.lower;
     }
     if (!ok || qs.empty() || static_cast<int>(qs.size()) > st.max_joints) continue;
     const int dims = static_cast<int>(qs.size());

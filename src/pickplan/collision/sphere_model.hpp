@@ -104,6 +104,11 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
 /// Whether `table` certifies its links apart at configuration q (false outside its range).
 bool pair_table_free(const PairTable& table, std::span<const double> q);
 
+/// Whether `table` certifies its links apart at every configuration of the straight motion
+/// a → b (every cell the motion passes through is certified; false when it leaves the range).
+bool pair_table_free_along(const PairTable& table, std::span<const double> a,
+                           std::span<const double> b);
+
 struct PairTableSettings {
   int max_joints = 3;  ///< pairs whose relative pose depends on more joints get no table
   int bits_2d = 9;     ///< cells per axis 2^bits for tables over 1 or 2 joints
@@ -146,6 +151,20 @@ double max_cover_overshoot(const geometry::TriangleMesh& mesh, const std::vector
 /// parent link's origin: the origin offset, plus a prismatic joint's largest displacement
 /// (mimics resolved: |multiplier| · stroke + |offset|; +inf without limits).
 double joint_offset_bound(const robot::RobotModel& model, int j);
+
+/// How far a point fixed to link `link`, within `reach` (m) of the link's origin, can move when
+/// the joint values change along a straight joint-space motion by Δq: at most
+/// Σ_k coef[k] · |Δq[q[k]]| (m). Per joint on the way: revolute, |multiplier| times the
+/// distance from its axis, bounded by the joint offsets down the chain plus `reach`;
+/// prismatic, |multiplier|. With `other` ≥ 0 the bound is on the motion relative to a point
+/// within `other_reach` of link `other`'s origin: only the joints of both chains below their
+/// common ancestor count. An unlimited prismatic joint on the way makes coefficients infinite.
+struct MotionBound {
+  std::vector<int> q;        ///< q indices
+  std::vector<double> coef;  ///< m per unit of |Δq[q[k]]|
+};
+MotionBound motion_bound(const robot::RobotModel& model, int link, double reach, int other = -1,
+                         double other_reach = 0);
 
 /// A sphere enclosing all of `spheres` (centred on their bounding box; {} when empty).
 Sphere enclosing_sphere(std::span<const Sphere> spheres);

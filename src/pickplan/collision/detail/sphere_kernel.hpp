@@ -130,11 +130,26 @@ using BatchKernel = void (*)(const KernelData&, KernelScratch&, const double* qs
 /// Only forward kinematics and world sphere centres of every body (for tests).
 using FkKernel = void (*)(const KernelData&, KernelScratch&, const double* qs, int n);
 
+/// Signed clearances of n ≤ kLanes configurations (qs: n·dof doubles). Terms: one per body
+/// (its spheres against the obstacles it can reach), then one per self pair (the two bodies'
+/// spheres against each other), num_bodies + num_pairs in all; out holds one row of terms per
+/// configuration. A term is min(gap, cap) with radii as stored (float margin included), so
+/// never more than the gap; where skip is set (skip may be null): not computed, +inf. cap and
+/// skip: one row of terms per configuration, as out.
+using ClearanceKernel = void (*)(const KernelData&, KernelScratch&, const double* qs, int n,
+                                 const float* cap, const std::uint8_t* skip, float* out);
+
 void batch_generic(const KernelData&, KernelScratch&, const double*, int, std::uint8_t*);
 void fk_generic(const KernelData&, KernelScratch&, const double*, int);
 void batch_avx2(const KernelData&, KernelScratch&, const double*, int, std::uint8_t*);
 void fk_avx2(const KernelData&, KernelScratch&, const double*, int);
 void batch_avx512(const KernelData&, KernelScratch&, const double*, int, std::uint8_t*);
 void fk_avx512(const KernelData&, KernelScratch&, const double*, int);
+void clearance_generic(const KernelData&, KernelScratch&, const double*, int, const float*,
+                       const std::uint8_t*, float*);
+void clearance_avx2(const KernelData&, KernelScratch&, const double*, int, const float*,
+                    const std::uint8_t*, float*);
+void clearance_avx512(const KernelData&, KernelScratch&, const double*, int, const float*,
+                      const std::uint8_t*, float*);
 
 }  // namespace pickplan::collision::detail

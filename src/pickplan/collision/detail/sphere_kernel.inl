@@ -650,4 +650,206 @@ void check(const KernelData& d, KernelScratch& w, const double* qs, int n, std::
   finish();
 }
 
+
+// ---- Clearance: signed gaps, one configuration at a time, vectorised over spheres -------
+// Branch and bound down the same levels as the checks (body bounding sphere → groups →
+// spheres): a sphere inside a bounding sphere is never nearer to anything than the bound
+// (distance to a set is 1-Lipschitz), so a level whose gap is not below the best so far is
+// skipped, and the result is the exact smallest gap (or cap, when none is below it).
+
+inline vf vmin(vf a, vf b) { return a < b ? a : b; }
+inline vf vmaxv(vf a, vf b) { return a > b ? a : b; }
+inline float hmin(vf a, vi valid) {
+  float m = __builtin_huge_valf();
+  for (int l = 0; l < W; ++l)
+    if (valid[l] && a[l] < m) m = a[l];
+  return m;
+}
+
+// Signed distance from the points (px, py, pz) to obstacle o: > 0 outside, < 0 inside.
+inline vf obstacle_sd(vf px, vf py, vf pz, const KObstacle& o) {
+  const vf dx = px - o.c[0], dy = py - o.c[1], dz = pz - o.c[2];
+  if (o.kind == 3) return vsqrt(dx * dx + dy * dy + dz * dz) - o.r;
+  const vf x = o.Rt[0] * dx + o.Rt[1] * dy + o.Rt[2] * dz;
+  const vf y = o.Rt[3] * dx + o.Rt[4] * dy + o.Rt[5] * dz;
+  const vf z = o.Rt[6] * dx + o.Rt[7] * dy + o.Rt[8] * dz;
+  if (o.kind == 0) {
+    const vf ex = vabs(x) - o.h[0], ey = vabs(y) - o.h[1], ez = vabs(z) - o.h[2];
+    const vf ox = vmax0(ex), oy = vmax0(ey), oz = vmax0(ez);
+    return vsqrt(ox * ox + oy * oy + oz * oz) + vmin(vmaxv(ex, vmaxv(ey, ez)), splat(0.0f));
+  }
+  const vf ez = vabs(z) - o.h[2];
+  if (o.kind == 1) {
+    const vf er = vsqrt(x * x + y * y) - o.h[0];
+    const vf orr = vmax0(er), oz = vmax0(ez);
+    return vsqrt(orr * orr + oz * oz) + vmin(vmaxv(er, ez), splat(0.0f));
+  }
+  const vf oz = vmax0(ez);
+  return vsqrt(x * x + y * y + oz * oz) - o.h[0];
+}
+
+// The smallest of the spheres' gaps of group G (pose F) to obstacle O, below `best`.
+inline float group_obstacle_gap(const KernelData& d, const Frame& F, const KGroup& G,
+                                const KObstacle& O, float best) {
+  const P8 s = xf8(F, d.sx, d.sy, d.sz, G.begin);
+  const float low = hmin(obstacle_sd(s.x, s.y, s.z, O) - ld(d.sr + G.begin), below(G.end - G.begin));
+  return low < best ? low : best;
+}
+
+// Smallest gap below `best` of body B (lane pose F) against obstacle O: the nearest group
+// (by its bound) first, so that the rest are mostly cut off by its spheres' gap.
+inline float body_obstacle_gap(const KernelData& d, const Frame& F, const KBody& B,
+                               const KObstacle& O, float best) {
+  float gaps[kMaxGroupsPerBody + W];
+  int nearest = -1;
+  float nearest_gap = best;
+  for (int g = B.begin; g < B.end; g += W) {
+    const P8 p = xf8(F, d.gx, d.gy, d.gz, g);
+    const vf gap = obstacle_sd(p.x, p.y, p.z, O) - ld(d.gr + g);
+    st(gaps + (g - B.begin), gap);
+    const int m = B.end - g < W ? B.end - g : W;
+    for (int k = 0; k < m; ++k)
+      if (gap[k] < nearest_gap) nearest_gap = gap[k], nearest = g + k;
+  }
+  if (nearest < 0) return best;
+  best = group_obstacle_gap(d, F, d.groups[nearest], O, best);
+  for (int g = B.begin; g < B.end; ++g)
+    if (gaps[g - B.begin] < best && g != nearest)
+      best = group_obstacle_gap(d, F, d.groups[g], O, best);
+  return best;
+}
+
+// The smallest of the sphere pairs' gaps of groups G (pose FA) and H (pose FB), below `best`.
+inline float group_pair_gap(const KernelData& d, const Frame& FA, const Frame& FB, const KGroup& G,
+                            const KGroup& H, float best) {
+  const P8 q = xf8(FB, d.sx, d.sy, d.sz, H.begin);
+  const vf rq = ld(d.sr + H.begin);
+  const vi valid = below(H.end - H.begin);
+  const P8 p = xf8(FA, d.sx, d.sy, d.sz, G.begin);
+  const vf rp = ld(d.sr + G.begin);
+  for (int i = 0; i < G.end - G.begin; ++i) {
+    const vf ex = q.x - p.x[i], ey = q.y - p.y[i], ez = q.z - p.z[i];
+    const float low = hmin(vsqrt(ex * ex + ey * ey + ez * ez) - rq - rp[i], valid);
+    if (low < best) best = low;
+  }
+  return best;
+}
+
+// Smallest gap below `best` between the spheres of bodies A (pose FA) and B (pose FB): the
+// nearest group pair (by their bounds) first, then the others its gap does not cut off.
+inline float body_pair_gap(const KernelData& d, const Frame& FA, const Frame& FB, const KBody& A,
+                           const KBody& B, const float* cb, float best) {
+  for (int pass = 0; pass < 2; ++pass) {
+    int na = -1, nb = -1;
+    float nearest = best;
+    for (int ga = A.begin; ga < A.end; ga += W) {
+      const P8 pa = xf8(FA, d.gx, d.gy, d.gz, ga);
+      const vf ra = ld(d.gr + ga);
+      // Groups of A that B's bounding sphere (centre cb) keeps at least `best` away are out.
+      const vf bx = pa.x - cb[0], by = pa.y - cb[1], bz = pa.z - cb[2];
+      const unsigned near = bits((vsqrt(bx * bx + by * by + bz * bz) - ra - B.br < best) &
+                                 below(A.end - ga));
+      for (unsigned mx = near; mx; mx &= mx - 1) {
+        const int x = __builtin_ctz(mx);
+        for (int gb = B.begin; gb < B.end; gb += W) {
+          const P8 pb = xf8(FB, d.gx, d.gy, d.gz, gb);
+          const vf ddx = pb.x - pa.x[x], ddy = pb.y - pa.y[x], ddz = pb.z - pa.z[x];
+          const vf gap = vsqrt(ddx * ddx + ddy * ddy + ddz * ddz) - ld(d.gr + gb) - ra[x];
+          for (unsigned m = bits((gap < best) & below(B.end - gb)); m; m &= m - 1) {
+            const int k = __builtin_ctz(m);
+            if (pass == 0) {
+              if (gap[k] < nearest) nearest = gap[k], na = ga + x, nb = gb + k;
+            } else if (gap[k] < best) {
+              best = group_pair_gap(d, FA, FB, d.groups[ga + x], d.groups[gb + k], best);
+            }
+          }
+        }
+      }
+    }
+    if (pass == 0) {
+      if (na < 0) return best;
+      best = group_pair_gap(d, FA, FB, d.groups[na], d.groups[nb], best);
+    }
+  }
+  return best;
+}
+
+void clearance(const KernelData& d, KernelScratch& w, const double* qs, int n, const float* caps,
+               const std::uint8_t* skips, float* out) {
+  forward_kinematics(d, w, qs, n);
+  for (int b = 0; b < d.num_bodies; ++b) {
+    const KBody& B = d.bodies[b];
+    to_world(w, B.link, B.bc[0], B.bc[1], B.bc[2], w.body_c + b * 3 * W);
+  }
+  const int terms = d.num_bodies + d.num_pairs;
+  const float inf = __builtin_huge_valf();
+  for (int l = 0; l < n; ++l) {
+    float* row = out + l * terms;
+    const float* cap = caps + l * terms;
+    const std::uint8_t* skip = skips ? skips + l * terms : nullptr;
+    for (int b = 0; b < d.num_bodies; ++b) {
+      if (skip && skip[b]) {
+        row[b] = inf;
+        continue;
+      }
+      const KBody& B = d.bodies[b];
+      const float* bc = w.body_c + b * 3 * W;
+      const float x = bc[l], y = bc[W + l], z = bc[2 * W + l];
+      float best = cap[b];
+      // The obstacle nearest to the body's bounding sphere first, then the others that bound
+      // does not cut off (lower bounds of up to kOrdered obstacles kept; any past them are
+      // taken in order).
+      constexpr int kOrdered = 256;
+      float lower[kOrdered];
+      const int k0 = d.body_obstacle_begin[b], k1 = d.body_obstacle_begin[b + 1];
+      int nearest = -1;
+      float nearest_gap = best;
+      for (int k = k0; k < k1 && k - k0 < kOrdered; ++k) {
+        const KObstacle& O = d.obstacles[d.body_obstacles[k]];
+        const float ox = x - O.bc[0], oy = y - O.bc[1], oz = z - O.bc[2];
+        float g = __builtin_sqrtf(ox * ox + oy * oy + oz * oz) - B.br - O.br;
+        if (g < best) g = obstacle_sd(splat(x), splat(y), splat(z), O)[0] - B.br;
+        lower[k - k0] = g;
+        if (g < nearest_gap) nearest_gap = g, nearest = k;
+      }
+      if (nearest >= 0 || k1 - k0 > kOrdered) {
+        const Frame F = lane_frame(w, B.link, l);
+        if (nearest >= 0) best = body_obstacle_gap(d, F, B, d.obstacles[d.body_obstacles[nearest]], best);
+        for (int k = k0; k < k1; ++k) {
+          if (k == nearest) continue;
+          const KObstacle& O = d.obstacles[d.body_obstacles[k]];
+          if (k - k0 < kOrdered) {
+            if (lower[k - k0] >= best) continue;
+          } else {
+            const float ox = x - O.bc[0], oy = y - O.bc[1], oz = z - O.bc[2];
+            if (__builtin_sqrtf(ox * ox + oy * oy + oz * oz) - B.br - O.br >= best) continue;
+            if (obstacle_sd(splat(x), splat(y), splat(z), O)[0] - B.br >= best) continue;
+          }
+          best = body_obstacle_gap(d, F, B, O, best);
+        }
+      }
+      row[b] = best;
+    }
+    for (int p = 0; p < d.num_pairs; ++p) {
+      const int t = d.num_bodies + p;
+      if (skip && skip[t]) {
+        row[t] = inf;
+        continue;
+      }
+      const int a = d.pairs[2 * p], b = d.pairs[2 * p + 1];
+      const KBody& A = d.bodies[a];
+      const KBody& B = d.bodies[b];
+      const float* ca = w.body_c + a * 3 * W;
+      const float* cb = w.body_c + b * 3 * W;
+      const float ex = ca[l] - cb[l], ey = ca[W + l] - cb[W + l], ez = ca[2 * W + l] - cb[2 * W + l];
+      float best = cap[t];
+      if (__builtin_sqrtf(ex * ex + ey * ey + ez * ez) - A.br - B.br < best) {
+        const float c[3] = {cb[l], cb[W + l], cb[2 * W + l]};
+        best = body_pair_gap(d, lane_frame(w, A.link, l), lane_frame(w, B.link, l), A, B, c, best);
+      }
+      row[t] = best;
+    }
+  }
+}
+
 }  // namespace
