@@ -35,6 +35,7 @@ struct PlanOptions {
   std::uint64_t seed = 0;
   double resolution = 1.0 / 32;
   bool no_simplify = false;
+  bool no_certify = false;
 };
 
 json path_json(const std::vector<std::vector<double>>& path) {
@@ -178,11 +179,14 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   ps.seed = o.seed;
   ps.resolution = o.resolution;
   ps.budget_s = budget - watch.seconds();
+  // Certified edges by default; OMPL's planners check at the resolution only.
+  ps.certify_edges = !o.no_certify && !ompl;
   json out;
   out["planner"] = std::string(planner->name());
   out["spheres"] = robot.spheres.num_spheres();
   out["seed"] = o.seed;
   out["budget_s"] = budget;
+  out["certified"] = ps.certify_edges;
   motion::MotionResult r;
   if (ps.budget_s <= 0) {
     r.status = motion::PlanStatus::kTimeout;
@@ -224,6 +228,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
       motion::SimplifySettings ss;
       ss.seed = o.seed;
       ss.resolution = o.resolution;
+      ss.certify_edges = ps.certify_edges;
       ss.budget_s = std::max(0.001, std::min(0.25, budget - watch.seconds()));
       const auto sr = planner->simplify(ctx, mr.active_joints, r.path, ss);
       final_path = sr.path;
@@ -249,7 +254,10 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                   {"iterations", r.stats.iterations},
                   {"edges_checked", r.stats.edges_checked},
                   {"states_checked", r.stats.states_checked},
-                  {"exact_rechecks", r.stats.exact_rechecks}};
+                  {"exact_rechecks", r.stats.exact_rechecks},
+                  {"edges_certified", r.stats.edges_certified},
+                  {"certify_failures", r.stats.certify_failures},
+                  {"certify_states", r.stats.certify_states}};
   if (g.json) {
     std::cout << out.dump(2) << "\n";
   } else {
@@ -292,6 +300,7 @@ struct BenchOptions {
   int lazy_states = 8;
   bool per_problem = false;
   bool exact_checker = false;
+  bool certify = false;
 };
 
 json summary_json(const motion::BenchSummary& s) {
@@ -331,6 +340,9 @@ json run_json(const motion::BenchRun& r, bool per_problem) {
                       {"edges_checked", p.stats.edges_checked},
                       {"states_checked", p.stats.states_checked},
                       {"exact_rechecks", p.stats.exact_rechecks},
+                      {"edges_certified", p.stats.edges_certified},
+                      {"certify_failures", p.stats.certify_failures},
+                      {"certify_states", p.stats.certify_states},
                       {"verified", p.verified}});
     j["problems"] = list;
   }
@@ -368,6 +380,7 @@ int run_bench(const Globals& g, const BenchOptions& o) {
   s.plan.range = o.range;
   s.plan.lazy_states = o.lazy_states;
   s.exact_checker = o.exact_checker;
+  s.certify = o.certify;
   s.max_problems = o.max_problems;
   s.verify_resolution = o.verify;
   if (::isatty(STDERR_FILENO))
@@ -392,6 +405,7 @@ int run_bench(const Globals& g, const BenchOptions& o) {
     const double m = rep.main.overall.median_planning_time_s;
     out["speedup_median"] = m > 0 ? b / m : 0.0;
   }
+  if (o.certify) out["certified"] = run_json(rep.certified, o.per_problem);
   if (g.json) {
     std::cout << out.dump(2) << "\n";
   } else {
@@ -399,12 +413,15 @@ int run_bench(const Globals& g, const BenchOptions& o) {
                 rep.robot.c_str(), robot.spheres.num_spheres(), robot.load_s + robot.spheres_s,
                 o.resolution);
     print_run("planner", rep.main);
+    if (o.certify) print_run("planner, certified edges", rep.certified);
     if (!baseline.empty()) {
       print_run("baseline", rep.baseline);
       std::printf("speedup (median planning time): %.1fx\n", out["speedup_median"].get<double>());
     }
   }
-  return rep.main.overall.solved == rep.main.overall.problems ? 0 : 1;
+  const bool all = rep.main.overall.solved == rep.main.overall.problems &&
+                   (!o.certify || rep.certified.overall.solved == rep.certified.overall.problems);
+  return all ? 0 : 1;
 }
 
 }  // namespace
@@ -441,6 +458,9 @@ void add_motion_commands(CLI::App& app, Globals& g) {
   plan->add_option("--trajectory-out", po->trajectory_out,
                    "write the time-parameterized trajectory (JointTrajectory JSON) here");
   plan->add_flag("--no-simplify", po->no_simplify, "keep the planner's raw path");
+  plan->add_flag("--no-certify", po->no_certify,
+                 "check edges at --resolution only (default: also certify every path edge "
+                 "free along its whole motion; OMPL planners: never)");
   plan->add_flag("--json", g.json, "machine-readable output");
   plan->footer(
       "Example:\n  pickplan plan --robot panda.urdf --srdf panda.srdf --scene scene0001.yaml "
@@ -483,6 +503,9 @@ void add_motion_commands(CLI::App& app, Globals& g) {
   motion->add_option("--log", bo->log, "write OMPL's benchmark log format here (Planner Arena)");
   motion->add_flag("--json", g.json, "machine-readable output");
   motion->add_flag("--per-problem", bo->per_problem, "JSON: also every problem's record");
+  motion->add_flag("--certify", bo->certify,
+                   "also run the planner with certified edges on the same problems (JSON: "
+                   "certified)");
   motion->add_flag("--exact-checker", bo->exact_checker,
                    "plan on the exact FCL checker instead of the sphere checker");
   motion->footer(

@@ -118,6 +118,7 @@ ProblemRecord run_one(const robot::RobotModel& model, Checkers& c, MotionPlanner
   ss.budget_s = s.simplify_budget_s;
   ss.seed = s.plan.seed;
   ss.resolution = s.plan.resolution;
+  ss.certify_edges = s.plan.certify_edges;
   const SimplifyResult sr = planner.simplify(ctx, mr.active_joints, r.path, ss);
   rec.simplify_s = sr.time_s;
   rec.simplify_states = sr.states_checked;
@@ -202,10 +203,18 @@ BenchReport run_motion_benchmark(const PlanningRobot& robot,
   Checkers c{collision::SphereChecker(model, robot.spheres, collision::Scene{}, robot.acm,
                                       sphere_settings),
              collision::FclChecker(model, robot.links, collision::Scene{})};
-  const std::size_t total = chosen.size() * (s.baseline.empty() ? 1 : 2);
+  const std::size_t runs = 1 + (s.baseline.empty() ? 0 : 1) + (s.certify ? 1 : 0);
+  const std::size_t total = chosen.size() * runs;
   rep.main = run_planner(model, c, s.planner, false, chosen, s, 0, total);
+  std::size_t done = chosen.size();
+  if (s.certify) {
+    BenchSettings cs = s;
+    cs.plan.certify_edges = true;
+    rep.certified = run_planner(model, c, s.planner, false, chosen, cs, done, total);
+    done += chosen.size();
+  }
   if (!s.baseline.empty())
-    rep.baseline = run_planner(model, c, s.baseline, true, chosen, s, chosen.size(), total);
+    rep.baseline = run_planner(model, c, s.baseline, true, chosen, s, done, total);
   return rep;
 }
 

@@ -48,6 +48,10 @@ struct BenchSettings {
   /// Re-check every returned path with the exact checker at this Euclidean step (rad);
   /// 0: no re-check.
   double verify_resolution = 0;
+  /// Also run the planner with certified edges (PlannerSettings::certify_edges, and the
+  /// simplifier's) on the same problems: BenchReport::certified. plan.certify_edges itself
+  /// applies to the main run.
+  bool certify = false;
   std::size_t max_problems = 0;  ///< 0: all; else an even sample across the list
   std::function<void(std::size_t done, std::size_t total)> progress;
 };
@@ -85,6 +89,7 @@ struct BenchRun {
 
 struct BenchReport {
   BenchRun main, baseline;  ///< baseline.records empty when none was asked for
+  BenchRun certified;       ///< BenchSettings::certify: the planner with certified edges
   std::string robot;
 };
 

@@ -32,6 +32,7 @@ class ConstraintChecker final : public collision::CollisionChecker {
     const std::string v = owner_.violation(q);
     return v.empty() ? inner_.describe_collision(q) : "orientation constraint: " + v;
   }
+  bool certifies_motions() const override { return inner_.certifies_motions(); }
 
  protected:
   bool do_in_collision(std::span<const double> q) override {
@@ -42,6 +43,12 @@ class ConstraintChecker final : public collision::CollisionChecker {
     const std::size_t n = static_cast<std::size_t>(dof());
     for (std::size_t i = 0; i < out.size(); ++i)
       if (!out[i] && !owner_.satisfied(qs.subspan(i * n, n))) out[i] = 1;
+  }
+  // Collisions only: the constraint between checked states is kept by the margin.
+  collision::CertifyResult do_certify_motion(std::span<const double> a, std::span<const double> b,
+                                             const collision::CertifySettings& settings,
+                                             collision::MotionProver* fallback) override {
+    return inner_.certify_motion(a, b, settings, fallback);
   }
 
  private:

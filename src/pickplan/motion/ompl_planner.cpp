@@ -146,6 +146,12 @@ class OmplPlanner final : public MotionPlanner {
                MotionResult& r) override {
     const Deadline deadline(s.budget_s);
     seed_ompl_once(s.seed);
+    if (s.certify_edges) {
+      r.status = PlanStatus::kInvalidRequest;
+      r.message = "OMPL's planners check edges at the resolution only; certify_edges needs "
+                  "rrtc, ikrrt or grasp-rrt";
+      return;
+    }
     const JointSpace sp(*ctx.model, req.active_joints);
     if (sp.any_wraps) {
       r.status = PlanStatus::kInvalidRequest;

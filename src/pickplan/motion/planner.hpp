@@ -99,6 +99,13 @@ struct PlannerSettings {
   /// IK-RRT: the probability per iteration of drawing a pose goal and adding its collision-
   /// free IK solutions as roots of the goal tree.
   double ik_goal_bias = 0.1;
+  /// Every edge of the returned path is also certified free along its whole motion
+  /// (CollisionChecker::certify_motion: clearances of the primary checker's model against a
+  /// bound on how far the robot moves, the exact checker's near the start and goals); an edge
+  /// that fails is removed with its subtree, as a lazy edge that collides, and the search goes
+  /// on. Needs a primary checker that certifies (the sphere checker): else invalid_request.
+  /// RRT-Connect, IK-RRT and Grasp-RRT; OMPL's planners refuse it.
+  bool certify_edges = false;
 };
 
 /// Where a call's time went and how much work it did.
@@ -110,6 +117,9 @@ struct PlanStats {
   std::size_t states_checked = 0;  ///< primary-checker states, endpoints' checks included
   std::size_t exact_rechecks = 0;  ///< states the exact checker decided
   std::size_t lazy_removed = 0;    ///< tree nodes removed when their lazy edge failed in full
+  std::size_t edges_certified = 0;   ///< certify_edges: path edges proved free
+  std::size_t certify_failures = 0;  ///< certify_edges: path edges that could not be proved
+  std::size_t certify_states = 0;    ///< configurations whose clearance certification computed
   std::size_t ik_calls = 0;        ///< pose goals: IK queries
   std::size_t ik_solutions = 0;    ///< their solutions within the joint limits
   std::size_t ik_goals = 0;        ///< of those, collision-free: the goal configurations

@@ -41,6 +41,7 @@ struct Tree {
   std::vector<int> parent;  // -1 for a root
   std::vector<int> root;    // index of the root (goal) a node descends from
   std::vector<char> verified;  // the edge from the parent was checked in full
+  std::vector<char> certified;  // certify_edges: the edge from the parent was certified
   std::vector<char> dead;      // removed (its edge, or an ancestor's, collides)
   KdTree kd;                   // over the active joints, when none is continuous
   std::vector<double> active;  // scratch: a state's active coordinates
@@ -52,6 +53,7 @@ struct Tree {
     parent.clear();
     root.clear();
     verified.clear();
+    certified.clear();
     dead.clear();
   }
   int size() const { return static_cast<int>(parent.size()); }
@@ -62,6 +64,7 @@ struct Tree {
     parent.push_back(par);
     root.push_back(par < 0 ? size() - 1 : root[par]);
     verified.push_back(full || par < 0);
+    certified.push_back(par < 0);
     dead.push_back(0);
     return size() - 1;
   }
@@ -107,13 +110,19 @@ class RrtConnect final : public MotionPlanner {
     const Deadline deadline(s.budget_s);
     const JointSpace space(*ctx.model, req.active_joints);
     RecheckChecker checker(*ctx.checker, ctx.exact, space, s.exact_recheck_radius);
+    if (s.certify_edges && !checker.certifies_motions()) {
+      r.status = PlanStatus::kInvalidRequest;
+      r.message = "certify_edges needs a primary checker that certifies motions (the sphere checker)";
+      return;
+    }
     checker.add_anchor(req.start);
     for (const auto& g : req.goals) checker.add_anchor(g);
     const int n = space.dof;
     double range = s.range > 0 ? s.range : std::min(kDefaultRange, 0.2 * space.extent());
     // Under a path constraint every step is projected onto it: short steps stay near it.
     if (ctx.constraint && s.range <= 0) range = std::min(range, kConstrainedRange);
-    Run run{space, checker, s.resolution, range, s.lazy_states, r.stats, ctx.constraint};
+    Run run{space, checker, s.resolution, range, s.lazy_states, r.stats, ctx.constraint,
+            s.certify_edges};
     trees_[0].clear(n, space);
     trees_[1].clear(n, space);
     trees_[0].add(space, req.start.data(), -1, true);
@@ -140,7 +149,8 @@ class RrtConnect final : public MotionPlanner {
 
     // A straight line to a goal first: free problems need no tree.
     for (int g = 0; g < trees_[1].size(); ++g)
-      if (run.edge_free(trees_[0].at(0), trees_[1].at(g), true)) {
+      if (run.edge_free(trees_[0].at(0), trees_[1].at(g), true) &&
+          run.edge_certified(trees_[0].at(0), trees_[1].at(g))) {
         finish(space, 0, g, r);
         checker_stats(checker, r);
         return;
@@ -459,6 +469,7 @@ class RrtConnect final : public MotionPlanner {
     int lazy_states;
     PlanStats& stats;
     ConstrainedContext* constraint = nullptr;  // project samples and steps onto it
+    bool certify = false;   // path edges are certified too (PlannerSettings::certify_edges)
     bool complete = false;  // the last edge_free checked every state
     /// Whether the motion a → b is free: in full, or (lazy) at its first lazy_states states.
     bool edge_free(const double* a, const double* b, bool full) {
@@ -470,6 +481,16 @@ class RrtConnect final : public MotionPlanner {
       complete = r.complete();
       return !r.collides;
     }
+    /// With certify set, whether the motion a → b is certified free (else true).
+    bool edge_certified(const double* a, const double* b) {
+      if (!certify) return true;
+      const int n = space.dof;
+      const auto r = checker.certify_motion(std::span<const double>(a, n),
+                                            std::span<const double>(b, n));
+      stats.certify_states += static_cast<std::size_t>(r.states);
+      ++(r.certified ? stats.edges_certified : stats.certify_failures);
+      return r.certified;
+    }
   };
 
   /// One step of tree t from node `from` toward `target` (at most `range`).
@@ -478,6 +499,10 @@ class RrtConnect final : public MotionPlanner {
     const double d = run.space.distance(q, target);
     bool reach = d <= run.range;
     run.space.interpolate(q, target, reach ? 1.0 : run.range / d, step_.data());
+    // With certify_edges a step that reaches the target ends exactly on it (not on q + (target
+    // − q) rounded), so that the path between the trees has no edge of rounding length left.
+    if (reach && run.certify && !run.space.any_wraps && !run.constraint)
+      std::copy(target, target + run.space.dof, step_.begin());
     if (run.constraint) {
       // The step projected onto the path constraint: it reaches the target only when the
       // projection left it there, and a step the projection undid is no progress.
@@ -492,19 +517,37 @@ class RrtConnect final : public MotionPlanner {
   }
 
   /// Checks every lazily checked edge from start-tree node ia and goal-tree node ib to their
-  /// roots in full; removes the node below the first edge that collides (false).
+  /// roots in full (and certifies it, with certify_edges); removes the node below the first
+  /// edge that fails (false).
   bool verify(Run& run, int ia, int ib) {
     for (int t = 0; t < 2; ++t) {
       Tree& tree = trees_[t];
       for (int i = t == 0 ? ia : ib; tree.parent[i] >= 0; i = tree.parent[i]) {
-        if (tree.verified[i]) continue;
+        if (tree.verified[i] && (tree.certified[i] || !run.certify)) continue;
         std::copy(tree.at(i), tree.at(i) + run.space.dof, step_.begin());
         run.space.unwrap_towards(tree.at(tree.parent[i]), step_.data());
-        if (!run.edge_free(tree.at(tree.parent[i]), step_.data(), true)) {
+        if ((!tree.verified[i] && !run.edge_free(tree.at(tree.parent[i]), step_.data(), true)) ||
+            !run.edge_certified(tree.at(tree.parent[i]), step_.data())) {
           tree.kill(i);
           return false;
         }
         tree.verified[i] = 1;
+        tree.certified[i] = 1;
+      }
+    }
+    // The trees meet at states equal up to rounding; with certify_edges the path's (tiny) edge
+    // between the two is certified too.
+    const double* qa = trees_[0].at(ia);
+    if (run.certify && run.space.distance(qa, trees_[1].at(ib)) > 0) {
+      std::copy(trees_[1].at(ib), trees_[1].at(ib) + run.space.dof, step_.begin());
+      run.space.unwrap_towards(qa, step_.data());
+      if (!run.edge_free(qa, step_.data(), true) || !run.edge_certified(qa, step_.data())) {
+        // Remove a node that is not a root (a start or a goal stays).
+        if (trees_[0].parent[ia] >= 0)
+          trees_[0].kill(ia);
+        else if (trees_[1].parent[ib] >= 0)
+          trees_[1].kill(ib);
+        return false;
       }
     }
     return true;

@@ -24,7 +24,13 @@ struct Simplifier {
 
   bool free(const std::vector<double>& a, const std::vector<double>& b) {
     ++r.edges_checked;
-    return !checker.motion_in_collision(a, b, s.resolution, nullptr, StepNorm::kEuclidean);
+    if (checker.motion_in_collision(a, b, s.resolution, nullptr, StepNorm::kEuclidean))
+      return false;
+    if (!s.certify_edges) return true;
+    const collision::CertifyResult c = checker.certify_motion(a, b);
+    r.certify_states += static_cast<std::size_t>(c.states);
+    r.edges_certified += c.certified;
+    return c.certified;
   }
   bool out_of_time() {
     if (deadline.expired()) r.timed_out = true;
@@ -110,7 +116,10 @@ struct Simplifier {
     Path out{p[0]};
     for (std::size_t i = 1; i + 1 < p.size(); ++i) {
       const double via = dist(out.back(), p[i]) + dist(p[i], p[i + 1]);
-      if (via - dist(out.back(), p[i + 1]) > 1e-6 * std::max(1.0, via)) out.push_back(p[i]);
+      // With certify_edges a vertex goes only when the straight edge past it is certified too.
+      if (via - dist(out.back(), p[i + 1]) > 1e-6 * std::max(1.0, via) ||
+          (s.certify_edges && !free(out.back(), p[i + 1])))
+        out.push_back(p[i]);
     }
     out.push_back(p.back());
     p = std::move(out);

@@ -19,6 +19,9 @@ struct SimplifySettings {
   /// with collision-checked blends).
   int smooth_rounds = 0;
   double exact_recheck_radius = 0.3;  ///< as PlannerSettings::exact_recheck_radius
+  /// Every new edge is also certified free along its whole motion (as
+  /// PlannerSettings::certify_edges); the input path's edges are taken as they are.
+  bool certify_edges = false;
 };
 
 struct SimplifyResult {
@@ -28,11 +31,13 @@ struct SimplifyResult {
   std::size_t edges_checked = 0;
   std::size_t states_checked = 0;  ///< by the primary checker
   std::size_t exact_rechecks = 0;
+  std::size_t edges_certified = 0;  ///< certify_edges: new edges proved free
+  std::size_t certify_states = 0;   ///< configurations whose clearance certification computed
   bool timed_out = false;  ///< the budget ended it early (the path is still valid)
 };
 
 /// A shorter, smoother path with the same ends; every edge free at `resolution` for the
-/// context's checker (re-checked exactly near the ends). Throws InputError for a path with
+/// context's checker (re-checked exactly near the ends), and certified with certify_edges. Throws InputError for a path with
 /// fewer than 2 states or states of the wrong size.
 SimplifyResult simplify_path(const PlanningContext& ctx, std::span<const int> active_joints,
                              const std::vector<std::vector<double>>& path,

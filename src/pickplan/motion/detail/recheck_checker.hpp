@@ -35,11 +35,21 @@ class RecheckChecker final : public collision::CollisionChecker {
   std::size_t primary_states() const { return primary_states_; }
   std::size_t exact_states() const { return exact_states_; }
 
+  bool certifies_motions() const override { return primary_.certifies_motions(); }
+
  protected:
   bool do_in_collision(std::span<const double> q) override {
     std::uint8_t out = 0;
     do_in_collision_batch(q, std::span<std::uint8_t>(&out, 1));
     return out != 0;
+  }
+  // The primary checker's certificate; sub-motions it cannot prove near an anchor it calls
+  // colliding go to the exact checker.
+  collision::CertifyResult do_certify_motion(std::span<const double> a, std::span<const double> b,
+                                             const collision::CertifySettings& settings,
+                                             collision::MotionProver*) override {
+    ExactProver prover(*this);
+    return primary_.certify_motion(a, b, settings, &prover);
   }
   void do_in_collision_batch(std::span<const double> qs, std::span<std::uint8_t> out) override {
     primary_.in_collision_batch(qs, out);
@@ -68,6 +78,20 @@ class RecheckChecker final : public collision::CollisionChecker {
     }
     return best > 0 ? best : std::numeric_limits<double>::min();
   }
+
+  static constexpr int kExactStates = 64;
+  struct ExactProver final : collision::MotionProver {
+    explicit ExactProver(RecheckChecker& c) : self(c) {}
+    RecheckChecker& self;
+    bool prove(std::span<const double> u, std::span<const double> v) override {
+      if (!self.exact_ || (self.anchor_distance(u.data()) > self.radius_ &&
+                           self.anchor_distance(v.data()) > self.radius_))
+        return false;
+      // FCL's distances are slow: a short try (kExactStates), and the planner looks elsewhere.
+      return self.exact_->certify_motion(u, v, {.max_depth = 20, .max_states = kExactStates})
+          .certified;
+    }
+  };
 
   collision::CollisionChecker& primary_;
   collision::CollisionChecker* exact_;
