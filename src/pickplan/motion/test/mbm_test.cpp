@@ -59,7 +59,9 @@ std::string first_collision(collision::FclChecker& fcl, collision::SphereChecker
 /// Problems whose paths graze an obstacle between two 1/32 rad states with seed 0 when edges
 /// are not certified (PICKPLAN_MOTION_ALL=1 PICKPLAN_MOTION_SEED=0 on the MbmProblems tests):
 /// the certified tests always run them.
-const std::vector<std::string> kGrazingWithSeed0 = {};
+const std::vector<std::string> kGrazingWithSeed0 = {
+    "panda:table_under_pick/0042", "ur5:bookshelf_small/0047", "ur5:bookshelf_small/0059",
+    "ur5:bookshelf_thin/0034"};
 
 struct Run {
   bool certify = false;  ///< certified edges (planner and simplifier)
