@@ -47,6 +47,10 @@ struct CheckerSettings {
 struct CertifySettings {
   int max_depth = 20;     ///< bisection levels below the whole motion
   int max_states = 1024;  ///< configurations whose clearance is computed, at most
+  /// What the proof covers (each as the checker's own CheckerSettings also enable it): the
+  /// robot against the scene, the self pairs. A fallback prover is asked only for what failed.
+  bool environment = true;
+  bool self_collision = true;
 };
 struct CertifyResult {
   bool supported = false;  ///< this checker can certify motions
@@ -55,11 +59,13 @@ struct CertifyResult {
   int fallbacks = 0;       ///< sub-motions the fallback prover certified
 };
 /// A second prover for sub-motions a checker cannot certify with its own model (one of
-/// their states too close or colliding for it): true when it proves u → v free.
+/// their states too close or colliding for it): true when it proves u → v free for what
+/// `scope` asks (environment, self pairs: what the first checker could not prove).
 class MotionProver {
  public:
   virtual ~MotionProver() = default;
-  virtual bool prove(std::span<const double> u, std::span<const double> v) = 0;
+  virtual bool prove(std::span<const double> u, std::span<const double> v,
+                     const CertifySettings& scope) = 0;
 };
 
 class CollisionChecker {

@@ -230,6 +230,42 @@ struct FclChecker::Impl {
     }
   }
 
+  // Smallest distance over the pairs asked for (environment, self pairs), 0 when touching.
+  DistanceResult distance(std::span<const double> q, bool environment, bool self_collision) {
+    update(q);
+    DistanceResult best;
+    best.distance = std::numeric_limits<double>::infinity();
+    fcl::DistanceRequestd req;
+    fcl::DistanceResultd res;
+    auto consider = [&](fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, const std::string& na,
+                        const std::string& nb) {
+      // The boxes' distance is a lower bound of the objects': a pair whose boxes are no nearer
+      // than the best so far cannot be nearer either.
+      if (a->getAABB().distance(b->getAABB()) >= best.distance) return;
+      res.clear();
+      double d = fcl::distance(a, b, req, res);
+      if (d < 0) d = 0;  // FCL reports -1 for overlapping objects
+      if (d < best.distance) {
+        best.distance = d;
+        best.body_a = na;
+        best.body_b = nb;
+      }
+    };
+    if (environment)
+      for (std::size_t b = 0; b < rb.bodies.size(); ++b)
+        for (auto& o : body_objects[b])
+          for (std::size_t e = 0; e < env_objects.size(); ++e)
+            consider(o.get(), env_objects[e].get(), rb.bodies[b].name, env_names[e]);
+    if (self_collision)
+      for (const auto& [a, b] : rb.self_pairs)
+        for (auto& oa : body_objects[a])
+          for (auto& ob : body_objects[b])
+            consider(oa.get(), ob.get(), rb.bodies[a].name, rb.bodies[b].name);
+    // Distance queries between meshes report > 0 for some touching pairs; trust collide().
+    if (best.distance > 0 && !first_contact().first.empty()) best.distance = 0;
+    return best;
+  }
+
   // After update(): first colliding (body, other) names, or empty.
   std::pair<std::string, std::string> first_contact() {
     if (settings.environment && !env_objects.empty()) {
@@ -335,10 +371,12 @@ CertifyResult FclChecker::do_certify_motion(std::span<const double> a, std::span
   };
   // One term: the smallest distance over every checked pair, which shrinks no faster than the
   // pair that closes in fastest.
+  const bool env = settings.environment && I.settings.environment;
+  const bool self = settings.self_collision && I.settings.self_collision;
   double bound = 0;
-  if (I.settings.environment && !I.env_objects.empty())
+  if (env && !I.env_objects.empty())
     for (const MotionBound& mb : I.env_bounds) bound = std::max(bound, along(mb));
-  if (I.settings.self_collision)
+  if (self)
     for (const MotionBound& mb : I.pair_bounds) bound = std::max(bound, along(mb));
   const std::size_t n = static_cast<std::size_t>(dof());
   return I.bisection.run(
@@ -346,12 +384,15 @@ CertifyResult FclChecker::do_certify_motion(std::span<const double> a, std::span
       [&](const double* qs, int m, const float*, const std::uint8_t*, float* out) {
         for (int i = 0; i < m; ++i) {
           // FCL's distances hold to about its GJK tolerance: 1 µm less, rounded down to float.
-          const double d = distance(std::span<const double>(qs + i * n, n)).distance - 1e-6;
+          const double d = I.distance(std::span<const double>(qs + i * n, n), env, self).distance -
+                           1e-6;
           out[i] = std::nextafter(static_cast<float>(d), -std::numeric_limits<float>::infinity());
         }
       },
-      [&](std::span<const double> u, std::span<const double> v) {
-        return fallback && fallback->prove(u, v);
+      [&](std::span<const double> u, std::span<const double> v, const std::uint8_t*) {
+        CertifySettings scope = settings;
+        scope.environment = env, scope.self_collision = self;
+        return fallback && fallback->prove(u, v, scope);
       });
 }
 
@@ -359,39 +400,7 @@ DistanceResult FclChecker::distance(std::span<const double> q) {
   if (q.size() != static_cast<std::size_t>(dof()))
     throw InputError("distance: got " + std::to_string(q.size()) + " joint values, the robot has " +
                      std::to_string(dof()));
-  Impl& I = *impl_;
-  I.update(q);
-  DistanceResult best;
-  best.distance = std::numeric_limits<double>::infinity();
-  fcl::DistanceRequestd req;
-  fcl::DistanceResultd res;
-  auto consider = [&](fcl::CollisionObjectd* a, fcl::CollisionObjectd* b, const std::string& na,
-                      const std::string& nb) {
-    // The boxes' distance is a lower bound of the objects': a pair whose boxes are no nearer
-    // than the best so far cannot be nearer either.
-    if (a->getAABB().distance(b->getAABB()) >= best.distance) return;
-    res.clear();
-    double d = fcl::distance(a, b, req, res);
-    if (d < 0) d = 0;  // FCL reports -1 for overlapping objects
-    if (d < best.distance) {
-      best.distance = d;
-      best.body_a = na;
-      best.body_b = nb;
-    }
-  };
-  if (I.settings.environment)
-    for (std::size_t b = 0; b < I.rb.bodies.size(); ++b)
-      for (auto& o : I.body_objects[b])
-        for (std::size_t e = 0; e < I.env_objects.size(); ++e)
-          consider(o.get(), I.env_objects[e].get(), I.rb.bodies[b].name, I.env_names[e]);
-  if (I.settings.self_collision)
-    for (const auto& [a, b] : I.rb.self_pairs)
-      for (auto& oa : I.body_objects[a])
-        for (auto& ob : I.body_objects[b])
-          consider(oa.get(), ob.get(), I.rb.bodies[a].name, I.rb.bodies[b].name);
-  // Distance queries between meshes report > 0 for some touching pairs; trust collide().
-  if (best.distance > 0 && !I.first_contact().first.empty()) best.distance = 0;
-  return best;
+  return impl_->distance(q, impl_->settings.environment, impl_->settings.self_collision);
 }
 
 }  // namespace pickplan::collision

@@ -577,16 +577,24 @@ struct SphereChecker::Impl {
       }
       edge_bound[k] = B;
     }
+    for (int k = 0; k < data.num_bodies; ++k) edge_skip[k] = s.environment ? 0 : 1;
     for (int p = 0; p < data.num_pairs; ++p)
-      if (pair_table[p] >= 0 && pair_table_free_along(spheres.pair_tables[pair_table[p]], a, b))
+      if (!s.self_collision ||
+          (pair_table[p] >= 0 && pair_table_free_along(spheres.pair_tables[pair_table[p]], a, b)))
         edge_skip[data.num_bodies + p] = 1;
     return bisection.run(
         a, b, terms, edge_bound.data(), edge_skip.data(), s,
         [&](const double* qs, int n, const float* cap, const std::uint8_t* skip, float* out) {
           run_clearance(qs, n, cap, skip, out);
         },
-        [&](std::span<const double> u, std::span<const double> v) {
-          return fallback && fallback->prove(u, v);
+        [&](std::span<const double> u, std::span<const double> v, const std::uint8_t* failed) {
+          if (!fallback) return false;
+          // Ask only for what failed: the environment (body terms), self pairs (pair terms).
+          CertifySettings scope = s;
+          scope.environment = scope.self_collision = false;
+          for (int k = 0; k < terms; ++k)
+            (k < data.num_bodies ? scope.environment : scope.self_collision) |= failed[k] != 0;
+          return fallback->prove(u, v, scope);
         });
   }
 

@@ -30,9 +30,10 @@ class Bisection {
   /// `bound[k]`: how much term k can shrink along a → b; `skip[k]` (may be null): term k
   /// needs no proof. `clearance(qs, n, cap, skip, out)`: terms of n ≤ 8 states (qs: n·dof)
   /// into out (n rows of `terms`), each at least min(gap, cap) and at most the gap, terms
-  /// with skip set not needed (cap, skip: n rows). `fallback(u, v)`: true when it proves the
-  /// sub-motion u → v free by other means (asked for sub-motions with an end at or below zero
-  /// clearance, kNarrowLevels levels down, or at the depth or state limit).
+  /// with skip set not needed (cap, skip: n rows). `fallback(u, v, failed)`: true when it
+  /// proves the sub-motion u → v free by other means for the terms set in `failed` (asked for
+  /// sub-motions with an end at or below zero clearance, kNarrowLevels levels down, or at the
+  /// depth or state limit).
   template <class Clearance, class Fallback>
   Result run(std::span<const double> a, std::span<const double> b, int terms,
              const double* bound, const std::uint8_t* skip, const CertifySettings& s,
@@ -71,8 +72,9 @@ class Bisection {
         // what the fallback has to decide, for a few levels.
         if ((verdict < 0 && depth >= kNarrowLevels) || depth >= s.max_depth ||
             static_cast<int>(t_.size()) >= s.max_states) {
+          const bool proved = fallback(state(u), state(v), next_masks_.data() + open);
           next_masks_.resize(open);
-          if (!fallback(state(u), state(v))) return r;
+          if (!proved) return r;
           ++r.fallbacks;
           continue;
         }

@@ -4,7 +4,9 @@
 // conservative model's margin (up to ~8 mm) though exactly free: such an anchor would
 // otherwise be walled in. Anchors the fast checker calls free get no exact re-checks (the
 // planner can leave them through space the fast checker calls free). Verdicts stay
-// conservative: a state is free only when one of the checkers proves it.
+// conservative: a state is free only when one of the checkers proves it. Certified motions
+// likewise: the fast checker's proof, with the sub-motions it cannot prove near such an anchor
+// (and only what it could not prove there: the environment, self pairs) left to the exact one.
 #include <algorithm>
 #include <cstddef>
 #include <limits>
@@ -83,13 +85,15 @@ class RecheckChecker final : public collision::CollisionChecker {
   struct ExactProver final : collision::MotionProver {
     explicit ExactProver(RecheckChecker& c) : self(c) {}
     RecheckChecker& self;
-    bool prove(std::span<const double> u, std::span<const double> v) override {
+    bool prove(std::span<const double> u, std::span<const double> v,
+               const collision::CertifySettings& scope) override {
       if (!self.exact_ || (self.anchor_distance(u.data()) > self.radius_ &&
                            self.anchor_distance(v.data()) > self.radius_))
         return false;
       // FCL's distances are slow: a short try (kExactStates), and the planner looks elsewhere.
-      return self.exact_->certify_motion(u, v, {.max_depth = 20, .max_states = kExactStates})
-          .certified;
+      collision::CertifySettings s = scope;
+      s.max_states = kExactStates;
+      return self.exact_->certify_motion(u, v, s).certified;
     }
   };
 

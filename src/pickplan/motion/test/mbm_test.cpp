@@ -115,7 +115,9 @@ void run_robot(const std::string& robot, const std::string& urdf, const std::str
     PlanningContext ctx{&pr.model, &sphere, &fcl};
     MotionRequest mr{req.start, {req.goal}, {}, {}};
     PlannerSettings s;
-    s.budget_s = 10;
+    // Certified: 30 s, for the UR5's goals inside the sphere margin, whose last edges the slow
+    // FCL fallback proves (seconds on a loaded machine).
+    s.budget_s = run.certify ? 30 : 10;
     s.seed = seed ? std::strtoull(seed, nullptr, 10) : run.seed;
     s.certify_edges = run.certify;
     const auto r = planner->plan(ctx, mr, s);
