@@ -186,6 +186,14 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
                                    .out;
   const std::string hand_object = " --hand franka_hand --palm-link panda_hand --object " + bracket +
                                   " --object-pose '0.45 0.3 0.2 0 0 0 1' --json";
+  // A problem folder in the MBM layout for `bench motion`: the shipped scene and request twice.
+  const auto problems = d.path / "problems" / "table_panda";
+  fs::create_directories(problems);
+  for (const char* id : {"0001", "0002"}) {
+    fs::copy_file(kSrc / "data/scenes/panda_table.yaml", problems / ("scene" + std::string(id) + ".yaml"));
+    fs::copy_file(kSrc / "data/scenes/panda_table_request.yaml",
+                  problems / ("request" + std::string(id) + ".yaml"));
+  }
   // In order: later runs use the database the earlier ones wrote.
   const std::vector<std::pair<std::string, std::vector<CliRun>>> outputs = {
       {"plan",
@@ -201,6 +209,9 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
       {"timeout",
        {{"plan " + panda + " --request " + joint_request + " --budget 0.000001 --json", 1},
         {plan + " --budget 0.000001", 1}}},
+      {"bench motion",
+       {{"bench motion " + panda_args() + " --problems " + quote(problems.parent_path()) +
+         " --baseline ompl --certify --per-problem --verify 0.004 --json"}}},
       {"mesh info", {{"mesh info " + bracket + " --json"}}},
       {"mesh repair", {{"mesh repair " + bracket + " " + quote(d.path / "r.stl") + " --json"}}},
       {"sim grasp",

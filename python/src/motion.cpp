@@ -26,8 +26,8 @@ py::array_t<double> path_array(const std::vector<std::vector<double>>& path, int
 
 py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle& goal,
                      const std::optional<std::string>& scene_path, const std::string& planner_name,
-                     double budget_s, std::uint64_t seed, double resolution, bool simplify,
-                     bool time_parameterize) {
+                     double budget_s, std::uint64_t seed, double resolution, bool certify,
+                     bool simplify, bool time_parameterize) {
   const auto& model = rb.model();
   const auto q0 = configuration(rb, start), q1 = configuration(rb, goal);
   auto planner = motion::make_planner(planner_name);
@@ -45,6 +45,7 @@ py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle&
   ps.budget_s = budget_s;
   ps.seed = seed;
   ps.resolution = resolution;
+  ps.certify_edges = certify && !ompl;  // OMPL's planners check at the resolution only
   py::dict d;
   d["planner"] = std::string(planner->name());
   d["seed"] = seed;
@@ -63,6 +64,7 @@ py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle&
     motion::SimplifySettings ss;
     ss.seed = seed;
     ss.resolution = resolution;
+    ss.certify_edges = ps.certify_edges;
     motion::SimplifyResult sr;
     {
       py::gil_scoped_release free;
@@ -96,11 +98,14 @@ void add_motion(py::module_& m) {
         "Names of the motion planners (`pickplan plan --planner`), OMPL's with their prefix.");
   m.def("plan_motion", &plan_motion, py::arg("robot"), py::arg("start"), py::arg("goal"),
         py::arg("scene") = py::none(), py::arg("planner") = "rrtc", py::arg("budget_s") = 1.0,
-        py::arg("seed") = 0, py::arg("resolution") = 1.0 / 32, py::arg("simplify") = true,
+        py::arg("seed") = 0, py::arg("resolution") = 1.0 / 32, py::arg("certify") = true,
+        py::arg("simplify") = true,
         py::arg("time_parameterize") = true,
         "`pickplan plan` with a joint goal: a collision-free path from `start` to `goal` "
         "(dof values each) in `scene` (a MoveIt PlanningScene YAML; None: no obstacles), "
-        "simplified and time-parameterized. A dict with the CLI's JSON keys: status (solved, "
+        "simplified and time-parameterized; with certify (the default, as `pickplan plan`) every "
+        "edge of the path is proved free over its whole motion, not only at the resolution. "
+        "A dict with the CLI's JSON keys: status (solved, "
         "timeout, invalid_start, invalid_goal, ...), message, path ((k, dof) array), "
         "simplified_path, path_length, simplified_length, trajectory (JointTrajectory: "
         "joint_names, points[] with positions, velocities, accelerations, time_from_start), "
