@@ -17,23 +17,7 @@
 #include "pickplan/hand/hand_model.hpp"
 #include "test_support.hpp"
 
-// Counts heap allocations so a test can assert that next() makes none (this binary's only
-// replacement of the global operator new). GCC 12 flags the malloc/free pairing of a replaced
-// operator new as mismatched when it inlines both.
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void* operator new(std::size_t n, const std::nothrow_t&) noexcept {  // std::stable_sort's buffer
-  ++g_allocations;
-  return std::malloc(n == 0 ? 1 : n);
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, const std::nothrow_t&) noexcept { std::free(p); }
+#include "allocation_counter.hpp"
 
 namespace pickplan::grasp {
 namespace {

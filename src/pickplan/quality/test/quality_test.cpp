@@ -10,17 +10,7 @@
 #include "pickplan/core/rng.hpp"
 #include "pickplan/quality/epsilon.hpp"
 
-// Counts heap allocations so a test can assert the hot path makes none. (GCC 12 flags the
-// malloc/free pairing of a replaced operator new as mismatched when it inlines both.)
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-static std::atomic<long> g_allocations{0};
-void* operator new(std::size_t n) {
-  ++g_allocations;
-  if (void* p = std::malloc(n == 0 ? 1 : n)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+#include "allocation_counter.hpp"
 
 namespace pickplan::quality {
 namespace {
