@@ -1,7 +1,7 @@
 # The Python module `pickplan` (pybind11) for Debian's /usr/bin/python3: a package at
 # ${CMAKE_BINARY_DIR}/python/pickplan (__init__.py + the compiled _pickplan), so
 # PYTHONPATH=build/release/python /usr/bin/python3 -c "import pickplan" works; installed by
-# `cmake --install` into the interpreter's site-packages layout under the prefix.
+# `cmake --install` (when it was built) into the interpreter's layout under the prefix.
 set(PYBIND11_FINDPYTHON ON)
 set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "the Python the module is built for")
 find_package(pybind11 CONFIG REQUIRED)
@@ -19,11 +19,12 @@ add_custom_command(TARGET pickplan_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/pickplan/__init__.py
           ${PICKPLAN_PYTHON_DIR}/__init__.py)
 
-execute_process(COMMAND ${Python_EXECUTABLE} -c
-  "import sysconfig; print(sysconfig.get_path('platlib', vars={'base': '', 'platbase': ''}).lstrip('/'))"
-  OUTPUT_VARIABLE PICKPLAN_PYTHON_SITE OUTPUT_STRIP_TRAILING_WHITESPACE)
-install(TARGETS pickplan_python LIBRARY DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan)
-install(FILES pickplan/__init__.py DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan)
+# PREFIX/lib/pythonX.Y/dist-packages: on Debian's sys.path for the prefix /usr/local.
+set(PICKPLAN_PYTHON_SITE lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages)
+# OPTIONAL: a build of the program alone (the `app` preset) installs without the module.
+install(TARGETS pickplan_python LIBRARY DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan OPTIONAL)
+install(FILES ${PICKPLAN_PYTHON_DIR}/__init__.py DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan
+        OPTIONAL)
 
 if(PICKPLAN_BUILD_TESTS)
   add_test(NAME Python.pytest
