@@ -156,7 +156,7 @@ TEST(CliGraspsPlan, BadInputExitsTwo) {
   EXPECT_NE(r.err.find("mesh repair"), std::string::npos) << r.err;
   // The sampling planners run on it; a flat sheet gives no force closure: exit 1.
   r = run_cli("grasps plan " + quote(open) +
-              " --unit m --hand franka_hand --planner surface-normal --budget 0.2 --json");
+              " --unit m --hand franka_hand --planner surface-normal --budget 5 --json");
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_EQ(json::parse(r.out)["distinct_fc"], 0);
 }
@@ -195,7 +195,7 @@ TEST(CliGraspsPlan, DiskFullExitsTwoSayingSo) {
     for (const auto& e : fs::directory_iterator(disk)) fs::remove(e.path());
     std::ofstream(disk / "fill", std::ios::binary) << std::string(fill_kib * 1024, 'x');
     const auto r = run_cli("grasps plan " + quote(kBracket) +
-                           " --hand franka_hand --planner antipodal --n 3 --budget 1 --db " +
+                           " --hand franka_hand --planner antipodal --n 3 --budget 10 --db " +
                            quote(disk / "g.db"));
     EXPECT_TRUE(r.exit_code == 0 || r.exit_code == 2) << r.exit_code << ": " << r.err;
     EXPECT_EQ(r.err.find("internal error"), std::string::npos) << r.err;

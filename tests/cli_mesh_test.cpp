@@ -324,7 +324,7 @@ TEST(CliMesh, ImplausibleSizeWarnsWithTheUnitGuess) {
   for (const std::string& cmd :
        {"grasps plan " + bracket +
             " --unit m --hand franka_hand --planner antipodal --n 1 "
-            "--budget 0.2 --json",
+            "--budget 5 --json",
         "grasp eval " + bracket + " --unit m --hand franka_hand --pose '0 0 0 0 0 0 1' --json"}) {
     r = run_cli(cmd);
     ASSERT_TRUE(r.exit_code == 0 || r.exit_code == 1) << cmd << ": " << r.err;

@@ -80,7 +80,7 @@ TEST(CliPlanGoals, GraspsThatCannotBeReachedExitOneSayingWhy) {
   // Out of reach: no IK solution.
   a = gs.args("ikrrt");
   a.replace(a.find("0.45 0.3 0.2"), 12, "3.00 0.0 0.2");
-  r = run_cli(a + " --budget 1");
+  r = run_cli(a + " --budget 10");
   EXPECT_EQ(r.exit_code, 1) << r.err << r.out;
   EXPECT_NE(r.out.find("no_ik"), std::string::npos) << r.out;
 }

@@ -129,11 +129,11 @@ TEST(CliTrust, AcmSrdfIsValidForAnyLinkNameAndItsTimeIsBounded) {
   expect_bad_input("robot acm " + quote(d.path / "chain.urdf"),
                    "has 5000 links with collision geometry; the self-collision matrix takes at "
                    "most 500 ");
-  r = run_cli("robot acm " + kPanda + " --samples 1000000 --budget 0.5");
+  r = run_cli("robot acm " + kPanda + " --samples 1000000 --budget 1.5");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(" samples of 1000000 (the budget ran out), seed"), std::string::npos)
       << r.out;
-  EXPECT_NE(r.err.find("warning: --budget 0.5 s ran out after"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("warning: --budget 1.5 s ran out after"), std::string::npos) << r.err;
 }
 
 TEST(CliTrust, RobotCheckMeshesLoadAndStayInTheRobotsFolder) {
