@@ -65,6 +65,9 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g);
 /// `pickplan grasps eval` (grasps_eval_command.cpp): re-score a stored grasp.
 void add_grasps_eval_command(CLI::App& grasps, Globals& g);
 
+/// `pickplan db build|merge` (db_commands.cpp).
+void add_db_commands(CLI::App& app, Globals& g);
+
 /// `pickplan plan` and `pickplan bench motion` (motion_commands.cpp).
 void add_motion_commands(CLI::App& app, Globals& g);
 

@@ -10,6 +10,7 @@
 #include "json_output.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/suggest.hpp"
+#include "pickplan/db/build.hpp"
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/generator.hpp"
@@ -110,25 +111,11 @@ int run_plan(const Globals& g, const PlanOptions& o) {
       }
       return stored.empty() ? 1 : 0;
     }
-    s.on_grasp = [&, settings = run_settings.dump()](const grasp::Grasp& gr) {
-      grasp::Grasp stored = gr;
-      stored.planner_settings = settings;  // the run's identity: generator settings, n, budget
-      database->add_grasp(run_id, stored);
-    };
   }
-  const auto r = grasp::plan_grasps(*gen, ctx, h, s);
+  // With --db, every grasp is committed as it is found and the run finished with the summary.
+  const auto r = database ? db::plan_into_run(*database, run_id, run_settings.dump(), *gen, ctx, h, s)
+                          : grasp::plan_grasps(*gen, ctx, h, s);
   if (s.progress) std::fprintf(stderr, "\r\033[K");
-  if (database) {
-    db::RunSummary sum;
-    sum.status = r.status;
-    sum.time_s = r.time_s;
-    sum.timings_json = json{{"prepare_s", r.prepare_s}}.dump();
-    sum.candidates = r.candidates;
-    sum.evaluated = r.candidates - r.collision_rejected;
-    sum.force_closure = r.force_closure;
-    sum.distinct_fc = r.distinct_fc;
-    database->finish_run(run_id, sum);
-  }
   if (g.json) {
     json grasps = json::array();
     const auto links = link_names(h);

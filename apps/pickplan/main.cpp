@@ -155,6 +155,7 @@ int main(int argc, char** argv) {
   cli::add_grasps_commands(app, g);
   cli::add_grasps_plan_command(*cli::grasps_group(app), g);
   cli::add_grasps_eval_command(*cli::grasps_group(app), g);
+  cli::add_db_commands(app, g);
   cli::add_motion_commands(app, g);
   cli::add_sim_commands(app, g);
   cli::add_pick_commands(app, g);
