@@ -194,6 +194,11 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
     fs::copy_file(kSrc / "data/scenes/panda_table_request.yaml",
                   problems / ("request" + std::string(id) + ".yaml"));
   }
+  // A two-object manifest for `db build` (one line names a missing file), two shards to merge.
+  const auto manifest = d.path / "parts.txt";
+  std::ofstream(manifest) << bracket.substr(1, bracket.size() - 2) << " mm\nmissing.stl\n";
+  const std::string build = "db build --manifest " + quote(manifest) +
+                            " --hand franka_hand --planner antipodal --n 3 --json --db ";
   // In order: later runs use the database the earlier ones wrote.
   const std::vector<std::pair<std::string, std::vector<CliRun>>> outputs = {
       {"plan",
@@ -237,6 +242,12 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
       {"grasps export", {{"grasps export --db " + db}}},
       {"grasps export --out",
        {{"grasps export --db " + db + " --out " + quote(d.path / "x.json") + " --json"}}},
+      {"db build",
+       {{build + quote(d.path / "s0.db") + " --shard 0/2"},
+        {build + quote(d.path / "s1.db") + " --shard 1/2", 1}}},
+      {"db merge",
+       {{"db merge " + quote(d.path / "s0.db") + " " + quote(d.path / "s1.db") + " -o " +
+         quote(d.path / "all.db") + " --json"}}},
       {"error",
        {{"grasps lst --json", 2},
         {"grasps show 99 --json --db " + db, 2},

@@ -292,6 +292,10 @@ void build_one(GraspDatabase& db, std::int64_t hand_id, const hand::HandModel& h
     o.seed = object_seed(s.seed, o.id);
     RunRequest req;
     req.object_id = db.upsert_object(record);
+    if (const auto stored = db.object(req.object_id); stored && stored->name != o.id) {
+      o.message = "the same mesh is stored as object '" + stored->name +
+                  "' (the name it was first stored under); its grasps are listed there";
+    }
     req.hand_id = hand_id;
     req.planner = s.planner;
     req.settings_json = build_run_settings(s.n, s.max_candidates, s.preshape, s.seed,

@@ -1,0 +1,74 @@
+#!/usr/bin/env bash
+# Throughput of `pickplan db build` with 1, 2 and 4 shard workers on this machine, and the
+# check that every sharded build, merged, equals the one-worker build.
+#
+#   bench/bench_db_build.sh PICKPLAN SHARED_DATA [PLANNER] [N]
+#
+# The manifest: every mesh of SHARED_DATA/objects (CGAL parts, the bunny, 3DBenchy, YCB) and
+# the shipped bracket, each read in its own unit and as cm and mm (3MF, which declares its unit, once): 55 objects. Prints
+# objects/minute per worker count and the speed-up over one worker (the baseline, run in the
+# same invocation).
+set -euo pipefail
+PICKPLAN=$(realpath "$1")
+DATA=$(realpath "$2")
+PLANNER=${3:-antipodal}
+N=${4:-50}
+SRC=$(cd "$(dirname "$0")/.." && pwd)
+PY=/usr/bin/python3
+T=$(mktemp -d /tmp/pickplan-bench-db.XXXXXX)
+trap '[ "${KEEP:-}" = 1 ] || rm -rf "$T"' EXIT
+
+M=$T/manifest.txt
+{
+  echo "# bench_db_build: shared meshes at three scales"
+  for f in "$DATA"/objects/cgal/*.off "$DATA"/objects/bunny/bunny.obj \
+           "$DATA"/objects/benchy/3DBenchy.3mf "$DATA"/objects/ycb/*/textured_simple_reoriented.obj \
+           "$SRC"/data/objects/bracket.stl; do
+    case $f in
+      */ycb/*) name=$(basename "$(dirname "$f")") ;;
+      *) name=$(basename "${f%.*}") ;;
+    esac
+    units="auto cm mm"
+    case $f in *.3mf) units=auto ;; esac  # 3MF declares its unit: --unit does not rescale it
+    for unit in $units; do echo "\"$f\" $unit $name-$unit"; done
+  done
+} > "$M"
+objects=$(grep -vc '^#' "$M")
+ARGS=(--manifest "$M" --hand franka_hand --planner "$PLANNER" --n "$N" --max-candidates 4000 --seed 1)
+
+canonical() {  # grasps list by object without ids
+  "$PICKPLAN" grasps list --db "$1" --json | $PY -c '
+import json, sys
+by = {}
+for g in json.load(sys.stdin)["grasps"]:
+    g.pop("id"); g.pop("run")
+    by.setdefault(g["object"], []).append(g)
+print(json.dumps(by, sort_keys=True))'
+}
+
+echo "db build: $objects objects, planner $PLANNER, --n $N --max-candidates 4000, $(nproc) cores"
+printf "%-8s %10s %14s %10s %s\n" workers wall_s objects/min speedup merged_equals_one_worker
+base=""
+for w in 1 2 4; do
+  rm -f "$T"/s*.db "$T"/merged.db
+  t0=$(date +%s.%N)
+  for ((i = 0; i < w; i++)); do
+    "$PICKPLAN" db build "${ARGS[@]}" --db "$T/s$i.db" --shard "$i/$w" > "$T/out$i.txt" 2>&1 &
+  done
+  status=0
+  for ((i = 0; i < w; i++)); do wait -n || status=$?; done
+  t1=$(date +%s.%N)
+  [ "$status" -le 1 ] || { cat "$T"/out*.txt; exit 1; }
+  inputs=()
+  for ((i = 0; i < w; i++)); do inputs+=("$T/s$i.db"); done
+  m0=$(date +%s.%N)
+  "$PICKPLAN" db merge "${inputs[@]}" -o "$T/merged.db" > /dev/null
+  m1=$(date +%s.%N)
+  canonical "$T/merged.db" > "$T/w$w.json"
+  wall=$($PY -c "print(f'{$t1 - $t0:.2f}')")
+  [ -n "$base" ] || base=$wall
+  same=$([ "$w" = 1 ] || cmp -s "$T/w1.json" "$T/w$w.json" && echo yes || echo NO)
+  $PY -c "print(f'{$w:<8} {$wall:>10.2f} {$objects * 60 / $wall:>14.1f} {$base / $wall:>10.2f} $same')"
+done
+grasps=$($PY -c 'import json,sys; print(sum(len(v) for v in json.load(open(sys.argv[1])).values()))' "$T/w1.json")
+$PY -c "print(f'grasps stored: $grasps; merging the 4 shards: {$m1 - $m0:.3f} s ({$grasps / ($m1 - $m0):.0f} grasps/s, process start included)')"
