@@ -89,39 +89,18 @@ int run_build(const Globals& g, const BuildOptions& o) {
   }
   const std::string shard = std::to_string(s.shard.index) + "/" + std::to_string(s.shard.count);
   if (g.json) {
-    json objects = json::array();
-    for (const auto& ob : r.objects) {
-      objects.push_back({{"index", ob.entry->index},
-                         {"line", ob.entry->line},
-                         {"path", ob.entry->path.string()},
-                         {"unit", ob.entry->unit},
-                         {"id", ob.id.empty() ? json() : json(ob.id)},
-                         {"status", ob.status},
-                         {"message", ob.message.empty() ? json() : json(ob.message)},
-                         {"seed", ob.seed},
-                         {"run_id", ob.run_id >= 0 ? json(ob.run_id) : json()},
-                         {"grasps", ob.grasps},
-                         {"added", ob.added},
-                         {"candidates", ob.candidates},
-                         {"time_s", ob.time_s}});
-    }
-    std::cout << json{{"manifest", o.manifest},
-                      {"db", path},
-                      {"shard", shard},
-                      {"hand", hand.name},
-                      {"planner", o.planner},
-                      {"n", o.n},
-                      {"max_candidates", o.max_candidates},
-                      {"seed", o.seed},
-                      {"manifest_objects", entries.size()},
-                      {"shard_objects", r.objects.size()},
-                      {"counts", counts},
-                      {"problems", problems.size()},
-                      {"grasps_added", r.grasps_added},
-                      {"time_s", g.elapsed_s()},
-                      {"objects", objects}}
-                     .dump(2)
-              << "\n";
+    json out = {{"manifest", o.manifest},
+                {"db", path},
+                {"shard", shard},
+                {"hand", hand.name},
+                {"planner", o.planner},
+                {"n", o.n},
+                {"max_candidates", o.max_candidates},
+                {"seed", o.seed},
+                {"manifest_objects", entries.size()},
+                {"time_s", g.elapsed_s()}};
+    out.update(json::parse(db::to_json(r)));
+    std::cout << out.dump(2) << "\n";
   } else {
     std::printf("shard %s: %zu of the manifest's %zu objects into %s\n", shard.c_str(),
                 r.objects.size(), entries.size(), path.c_str());
@@ -159,41 +138,33 @@ int run_merge(const Globals& g, const MergeOptions& o) {
     }
     inputs.push_back(db::GraspDatabase::open(database_path(in), db::OpenMode::kReadOnly));
   }
-  auto out = db::GraspDatabase::open(out_path, db::OpenMode::kCreate);
+  auto out_db = db::GraspDatabase::open(out_path, db::OpenMode::kCreate);
   json per_input = json::array();
   db::MergeResult total;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    const auto m = db::merge_database(out, inputs[i]);
+    const auto m = db::merge_database(out_db, inputs[i]);
     total.runs_added += m.runs_added;
     total.runs_completed += m.runs_completed;
     total.runs_present += m.runs_present;
     total.runs_unfinished += m.runs_unfinished;
     total.grasps_added += m.grasps_added;
-    per_input.push_back({{"db", o.inputs[i]},
-                         {"runs_added", m.runs_added},
-                         {"runs_completed", m.runs_completed},
-                         {"runs_present", m.runs_present},
-                         {"runs_unfinished", m.runs_unfinished},
-                         {"grasps_added", m.grasps_added}});
+    json one = {{"db", o.inputs[i]}};
+    one.update(json::parse(db::to_json(m)));
+    per_input.push_back(one);
   }
   if (g.json) {
-    std::cout << json{{"out", out_path},
-                      {"inputs", per_input},
-                      {"runs_added", total.runs_added},
-                      {"runs_completed", total.runs_completed},
-                      {"runs_present", total.runs_present},
-                      {"runs_unfinished", total.runs_unfinished},
-                      {"grasps_added", total.grasps_added},
-                      {"grasps", out.count_grasps()},
-                      {"time_s", g.elapsed_s()}}
-                     .dump(2)
-              << "\n";
+    json out = {{"out", out_path},
+                {"inputs", per_input},
+                {"grasps", out_db.count_grasps()},
+                {"time_s", g.elapsed_s()}};
+    out.update(json::parse(db::to_json(total)));
+    std::cout << out.dump(2) << "\n";
   } else {
     std::printf("merged %zu databases into %s: %ld runs added, %ld completed, %ld already there, "
                 "%ld unfinished; %ld grasps added (%lld in all)\n",
                 inputs.size(), out_path.c_str(), total.runs_added, total.runs_completed,
                 total.runs_present, total.runs_unfinished, total.grasps_added,
-                static_cast<long long>(out.count_grasps()));
+                static_cast<long long>(out_db.count_grasps()));
     if (total.runs_unfinished > 0) {
       std::fprintf(stderr,
                    "warning: %ld runs are unfinished (a shard was stopped); run its db build "

@@ -7,6 +7,7 @@
 
 #include "bindings.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/db/build.hpp"
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
@@ -118,9 +119,87 @@ class Database {
   std::map<std::int64_t, std::vector<std::string>> links_;
 };
 
+py::object json_loads(const std::string& text) {
+  return py::module_::import("json").attr("loads")(text);
+}
+
+py::dict build_database(const std::string& manifest, const Hand& hand, const std::string& planner,
+                        const std::string& db_path, int n, long max_candidates,
+                        std::uint64_t seed, const std::string& preshape,
+                        const std::string& shard, double object_budget_s, double budget_s,
+                        bool retry_incomplete) {
+  db::BuildSettings s;
+  s.planner = planner;
+  s.n = n;
+  s.max_candidates = max_candidates;
+  s.seed = seed;
+  s.preshape = preshape;
+  s.shard = db::parse_shard(shard, "shard");
+  s.object_budget_s = object_budget_s;
+  if (!(budget_s > 0)) throw InputError("budget_s: must be a positive number of seconds");
+  s.deadline = Deadline(budget_s);
+  s.retry_incomplete = retry_incomplete;
+  std::string text;
+  {
+    py::gil_scoped_release free;
+    const auto entries = db::read_manifest(manifest);
+    (void)grasp::make_generator(planner);
+    auto database = db::GraspDatabase::open(db_path, db::OpenMode::kCreate);
+    const auto r = db::build_database(database, entries, *hand.h, s);
+    text = db::to_json(r);
+  }
+  py::dict out = json_loads(text);
+  out["shard"] = std::to_string(s.shard.index) + "/" + std::to_string(s.shard.count);
+  out["db"] = db_path;
+  return out;
+}
+
+py::dict merge_databases(const std::vector<std::string>& inputs, const std::string& out_path) {
+  std::string text;
+  {
+    py::gil_scoped_release free;
+    std::vector<db::GraspDatabase> in;
+    for (const auto& p : inputs) {
+      std::error_code ec;
+      if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(p, out_path, ec)) {
+        throw InputError(p + " is both an input and the output; merge into another file");
+      }
+      in.push_back(db::GraspDatabase::open(p, db::OpenMode::kReadOnly));
+    }
+    auto out = db::GraspDatabase::open(out_path, db::OpenMode::kCreate);
+    db::MergeResult total;
+    for (const auto& d : in) {
+      const auto m = db::merge_database(out, d);
+      total.runs_added += m.runs_added;
+      total.runs_completed += m.runs_completed;
+      total.runs_present += m.runs_present;
+      total.runs_unfinished += m.runs_unfinished;
+      total.grasps_added += m.grasps_added;
+    }
+    text = db::to_json(total);
+  }
+  py::dict out = json_loads(text);
+  out["out"] = out_path;
+  return out;
+}
+
 }  // namespace
 
 void add_database(py::module_& m) {
+  m.def("build_database", &build_database, py::arg("manifest"), py::arg("hand"),
+        py::arg("planner"), py::arg("db"), py::arg("n") = 20, py::arg("max_candidates") = 2000,
+        py::arg("seed") = 0, py::arg("preshape") = "", py::arg("shard") = "0/1",
+        py::arg("object_budget_s") = 600.0, py::arg("budget_s") = 86400.0,
+        py::arg("retry_incomplete") = false,
+        "`pickplan db build`: plans every object of the manifest's shard ('I/N') into the "
+        "database file `db` (docs/scale.md). Returns the CLI's JSON keys: shard_objects, counts, "
+        "problems, grasps_added, objects [{index, line, path, id, status, ...}].\n\n"
+        ">>> r = pickplan.build_database('parts.txt', pickplan.Hand('franka_hand'), 'antipodal',"
+        " 'parts.db', n=20)");
+  m.def("merge_databases", &merge_databases, py::arg("inputs"), py::arg("out"),
+        "`pickplan db merge`: adds every run of `inputs` to `out` (created if missing); runs "
+        "already complete there are not copied again. Returns runs_added, runs_completed, "
+        "runs_present, runs_unfinished, grasps_added.");
   py::class_<Database>(m, "GraspDatabase", "The grasp database (SQLite), docs/database.md.")
       .def(py::init<const std::string&, const std::string&>(), py::arg("path"),
            py::arg("mode") = "read",

@@ -40,3 +40,38 @@ def test_refuses_what_is_not_a_database(tmp_path):
     assert not (tmp_path / "missing.db").exists()
     with pytest.raises(ValueError, match="mode 'rw'"):
         pickplan.GraspDatabase(str(tmp_path / "x.db"), mode="rw")
+
+
+def _by_object(path):
+    out = {}
+    for g in pickplan.GraspDatabase(path).grasps():
+        out.setdefault(g["object"], []).append((g["candidate_index"], g["epsilon"], g["pose"].tobytes()))
+    return out
+
+
+def test_sharded_build_and_merge_equal_the_cli_build(src, tmp_path):
+    pickplan.save_mesh(pickplan.make_box([0.04, 0.03, 0.05]), str(tmp_path / "box.stl"))
+    (tmp_path / "bracket.stl").write_bytes((src / "data/objects/bracket.stl").read_bytes())
+    manifest = tmp_path / "parts.txt"
+    manifest.write_text("bracket.stl mm\nbox.stl\nbracket.stl cm bracket_cm\n")
+    franka = pickplan.Hand("franka_hand")
+    shards = []
+    for i in range(2):
+        path = str(tmp_path / f"s{i}.db")
+        r = pickplan.build_database(str(manifest), franka, "antipodal", path, n=8, seed=4, shard=f"{i}/2")
+        assert r["shard"] == f"{i}/2" and r["problems"] == 0
+        assert all(o["index"] % 2 == i and o["status"] == "planned" for o in r["objects"])
+        shards.append(path)
+    merged = str(tmp_path / "merged.db")
+    m = pickplan.merge_databases(shards, merged)
+    assert m["runs_added"] == 3 and m["runs_unfinished"] == 0
+    one = str(tmp_path / "one.db")
+    j = cli_json(src, "db", "build", "--manifest", str(manifest), "--hand", "franka_hand", "--planner",
+                 "antipodal", "--n", "8", "--seed", "4", "--db", one)
+    assert j["counts"] == {"planned": 3}
+    assert _by_object(merged) == _by_object(one)
+    assert pickplan.merge_databases(shards, merged)["runs_present"] == 3
+    with pytest.raises(pickplan.InputError, match="shard 2/2: the shard index must be 0 ... 1"):
+        pickplan.build_database(str(manifest), franka, "antipodal", one, shard="2/2")
+    with pytest.raises(pickplan.InputError, match="is both an input and the output"):
+        pickplan.merge_databases([merged], merged)

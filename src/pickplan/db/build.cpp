@@ -398,6 +398,44 @@ BuildResult build_database(GraspDatabase& db, std::span<const ManifestEntry> ent
   return result;
 }
 
+std::string to_json(const BuildResult& r) {
+  std::map<std::string, long> counts;
+  long problems = 0;
+  json objects = json::array();
+  for (const auto& ob : r.objects) {
+    ++counts[ob.status];
+    problems += ob.is_problem();
+    objects.push_back({{"index", ob.entry->index},
+                       {"line", ob.entry->line},
+                       {"path", ob.entry->path.string()},
+                       {"unit", ob.entry->unit},
+                       {"id", ob.id.empty() ? json() : json(ob.id)},
+                       {"status", ob.status},
+                       {"message", ob.message.empty() ? json() : json(ob.message)},
+                       {"seed", ob.seed},
+                       {"run_id", ob.run_id >= 0 ? json(ob.run_id) : json()},
+                       {"grasps", ob.grasps},
+                       {"added", ob.added},
+                       {"candidates", ob.candidates},
+                       {"time_s", ob.time_s}});
+  }
+  return json{{"shard_objects", r.objects.size()},
+              {"counts", counts},
+              {"problems", problems},
+              {"grasps_added", r.grasps_added},
+              {"objects", objects}}
+      .dump();
+}
+
+std::string to_json(const MergeResult& m) {
+  return json{{"runs_added", m.runs_added},
+              {"runs_completed", m.runs_completed},
+              {"runs_present", m.runs_present},
+              {"runs_unfinished", m.runs_unfinished},
+              {"grasps_added", m.grasps_added}}
+      .dump();
+}
+
 MergeResult merge_database(GraspDatabase& out, const GraspDatabase& in) {
   MergeResult m;
   std::map<std::int64_t, std::int64_t> objects, hands;  // input id → output id

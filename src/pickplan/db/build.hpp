@@ -145,6 +145,11 @@ struct BuildResult {
   double time_s = 0;
 };
 
+/// The result as JSON text: shard_objects, counts (per status), problems, grasps_added and
+/// objects [{index, line, path, unit, id, status, message, seed, run_id, grasps, added,
+/// candidates, time_s}] (docs/scale.md, `pickplan db build --json`).
+std::string to_json(const BuildResult& result);
+
 /// Plans every object of `settings.shard` into `db` (see the header comment). Objects already
 /// complete in `db` are skipped, unfinished ones resumed. A missing or unusable file is
 /// reported in its outcome and the build goes on. Throws InputError for an unknown planner or
@@ -159,6 +164,9 @@ struct MergeResult {
   long runs_unfinished = 0; ///< runs unfinished in the input (copied, still unfinished)
   long grasps_added = 0;
 };
+
+/// {runs_added, runs_completed, runs_present, runs_unfinished, grasps_added} as JSON text.
+std::string to_json(const MergeResult& result);
 
 /// Adds every run of `in` (with its object, hand and grasps, in the input's id order) to `out`:
 /// a run is identified as in begin_run (object hash, hand, planner, settings, seed), so one
