@@ -10,6 +10,7 @@
 
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/hand/hand_model.hpp"
 #include "pickplan/robot/robot_model.hpp"
 
 namespace pickplan::cli {
@@ -117,10 +118,12 @@ struct GraspCase {
 };
 /// Grasps from `pickplan grasps plan --json` or `grasps show --json` output: an object with a
 /// "grasps" array, an array, or one grasp object (each with "pose" and "preshape_q", the
-/// latter of `hand_dof` values). `only`: just that index. InputError naming the file, the
+/// latter of the hand's dof values); or, for a .h5/.hdf5 file, an ACRONYM-style HDF5 file
+/// (db/acronym.hpp: its TCP poses, else its gripper frames moved to the hand's TCP, opened to
+/// the hand's default preshape). `only`: just that index. InputError naming the file, the
 /// grasp and what is wrong.
 std::vector<GraspCase> read_grasp_cases(const std::string& path, std::optional<long> only,
-                                        int hand_dof);
+                                        const hand::HandModel& hand);
 
 /// Runs `body`, mapping pickplan::InputError to exit code 2 with a one-line message
 /// (and {"error": ...} on stdout when --json).

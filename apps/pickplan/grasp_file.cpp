@@ -4,7 +4,9 @@
 
 #include "commands.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/core/log.hpp"
 #include "pickplan/core/input_file.hpp"
+#include "pickplan/db/acronym.hpp"
 
 namespace pickplan::cli {
 
@@ -34,7 +36,54 @@ Eigen::Isometry3d pose_from_json(const json& j, const std::string& where) {
 
 }  // namespace
 
-std::vector<GraspCase> read_grasp_cases(const std::string& path, std::optional<long> only, int dof) {
+namespace {
+
+/// An ACRONYM-style HDF5 file: the TCP poses it records (pickplan's), else its gripper frames
+/// (the palm link) moved to the hand's TCP; every grasp opens to the hand's default preshape.
+std::vector<GraspCase> read_acronym_cases(const std::string& path, std::optional<long> only,
+                                          const hand::HandModel& hand) {
+  db::AcronymFile f;
+  try {
+    f = db::read_acronym(path);
+  } catch (const InputError& e) {
+    throw InputError(std::string("--grasps ") + e.what());
+  }
+  if (!f.gripper.empty() && f.gripper != hand.name) {
+    log::warn("--grasps " + path + ": grasps of gripper '" + f.gripper + "', used with hand '" +
+              hand.name + "' (its palm link frame and TCP)");
+  }
+  std::vector<GraspCase> out;
+  for (std::size_t i = 0; i < f.transforms.size(); ++i) {
+    if (only && static_cast<long>(i) != *only) continue;
+    GraspCase c;
+    c.index = static_cast<long>(i);
+    const Eigen::Matrix4d m = f.tcp_transforms.empty() ? Eigen::Matrix4d(f.transforms[i] * hand.tcp.matrix())
+                                                       : f.tcp_transforms[i];
+    c.pose.matrix() = m;
+    c.preshape_q = hand.preshape(hand.default_preshape);
+    out.push_back(std::move(c));
+  }
+  if (only && out.empty()) {
+    throw InputError("--index " + std::to_string(*only) + ": " + path + " holds " +
+                     std::to_string(f.transforms.size()) + " grasp(s)");
+  }
+  return out;
+}
+
+bool is_hdf5_name(const std::string& path) {
+  for (const char* ext : {".h5", ".hdf5"}) {
+    const std::string e(ext);
+    if (path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::vector<GraspCase> read_grasp_cases(const std::string& path, std::optional<long> only,
+                                        const hand::HandModel& hand) {
+  if (is_hdf5_name(path)) return read_acronym_cases(path, only, hand);
+  const int dof = hand.dof();
   std::string text;
   try {
     text = read_regular_file(path, "grasps JSON");

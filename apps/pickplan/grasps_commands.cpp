@@ -20,6 +20,7 @@
 #include "json_output.hpp"
 #include "moveit_export.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/db/acronym.hpp"
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/geometry/rotation.hpp"
 #include "stored_grasp.hpp"
@@ -273,10 +274,68 @@ void write_file_atomically(const std::string& out, const std::string& text) {
   }
 }
 
+/// `--format acronym`: the selection (one object, one hand) as an ACRONYM-style HDF5 file.
+int export_acronym(const Globals& g, const ExportOptions& o) {
+  if (o.out.empty()) {
+    throw InputError("--format acronym writes an HDF5 file: give --out FILE.h5");
+  }
+  refuse_output_over_input(o.out, default_db_path(o.filter.db));
+  const auto d = open_db(o.filter.db);
+  const auto gs = d.query_grasps(to_query(o.filter));
+  if (gs.empty()) {
+    std::cerr << "no grasps match in " << d.path().string() << "; nothing exported\n";
+    if (g.json) std::cout << json{{"count", 0}}.dump(2) << "\n";
+    return 1;
+  }
+  std::set<std::string> objects, hands_used;
+  for (const auto& s : gs) {
+    objects.insert(s.object_hash);
+    hands_used.insert(s.grasp.hand);
+  }
+  if (objects.size() > 1 || hands_used.size() > 1) {
+    throw InputError("--format acronym: the selection holds " + std::to_string(objects.size()) +
+                     " objects and " + std::to_string(hands_used.size()) +
+                     " hands; an ACRONYM file holds one object and one gripper — add --object "
+                     "NAME|HASH and --hand H (pickplan grasps list shows them)");
+  }
+  StoredHands hands(d);
+  const auto& h = hands.require(gs.front().hand_id, "the ACRONYM export (its palm link frame)");
+  const auto obj = d.object(gs.front().object_id);
+  db::AcronymFile f;
+  f.object_file = obj->source_path;
+  f.object_scale = geometry::metres_per_unit(geometry::parse_length_unit(obj->unit));
+  if (obj->has_mass_properties) {
+    f.object_mass = obj->mass;
+    f.object_volume = obj->volume;
+    f.object_density = obj->density;
+    f.object_com = obj->center_of_mass;
+    f.object_inertia = obj->inertia;
+  }
+  f.object_hash = obj->hash;
+  f.gripper = h.name;
+  for (const auto& s : gs) {
+    f.transforms.push_back((s.grasp.pose * h.tcp.inverse()).matrix());
+    f.tcp_transforms.push_back(s.grasp.pose.matrix());
+    f.epsilon.push_back(s.grasp.quality.epsilon);
+    f.force_closure.push_back(s.grasp.quality.force_closure ? 1 : 0);
+    f.volume.push_back(s.grasp.quality.volume);
+    f.ids.push_back(s.grasp.id);
+  }
+  db::write_acronym(o.out, f);
+  if (g.json) {
+    std::cout << json{{"count", gs.size()}, {"out", o.out}}.dump(2) << "\n";
+  } else {
+    std::cout << "exported " << gs.size() << " grasp" << (gs.size() == 1 ? "" : "s") << " of "
+              << obj->name << " (" << h.name << ") to " << o.out << " (ACRONYM HDF5)\n";
+  }
+  return 0;
+}
+
 int run_export(const Globals& g, const ExportOptions& o) {
+  if (o.format == "acronym") return export_acronym(g, o);
   if (o.format != "json") {
     throw InputError("--format " + o.format +
-                     ": only json (moveit_msgs/Grasp-shaped) is supported");
+                     ": use json (moveit_msgs/Grasp-shaped) or acronym (HDF5, --out FILE.h5)");
   }
   const auto& m = o.moveit;
   if (!(m.approach_distance >= 0) || !(m.min_distance >= 0) ||
@@ -374,7 +433,7 @@ void add_grasps_commands(CLI::App& app, Globals& g) {
   auto* ex = grasps->add_subcommand(
       "export", "export grasps as moveit_msgs/Grasp-shaped JSON (with pickplan's extras)");
   ex->add_option("--db", eo->filter.db, kDbHelp);
-  ex->add_option("--format", eo->format, "output format: json")->capture_default_str();
+  ex->add_option("--format", eo->format, "output format: json (moveit_msgs/Grasp), acronym (HDF5)")->capture_default_str();
   add_filter_options(ex, eo->filter);
   ex->add_option("--out", eo->out, "write to this file (default: stdout)");
   ex->add_option("--object-name", eo->moveit.object_name,

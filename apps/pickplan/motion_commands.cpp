@@ -100,7 +100,7 @@ struct GraspGoals {
 
 GraspGoals grasp_goals(const PlanOptions& o, const HandAndObject& ho) {
   GraspGoals out;
-  for (const auto& c : read_grasp_cases(o.grasps, std::nullopt, ho.hand.dof())) {
+  for (const auto& c : read_grasp_cases(o.grasps, std::nullopt, ho.hand)) {
     out.poses.push_back(ho.object_pose * c.pose);
     out.index.push_back(c.index);
   }

@@ -54,7 +54,7 @@ int run_sim_grasp(const Globals& g, const SimGraspOptions& o) {
   const auto h = hand::load_hand_by_name(o.hand);
   std::vector<GraspCase> cases;
   if (!o.grasps.empty()) {
-    cases = read_grasp_cases(o.grasps, o.index, h.dof());
+    cases = read_grasp_cases(o.grasps, o.index, h);
   } else {
     GraspCase c;
     c.pose = parse_pose_flag(o.pose);

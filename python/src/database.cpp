@@ -1,5 +1,6 @@
 // The grasp database: what `pickplan grasps list|show` read, from Python.
 #include <pybind11/eigen.h>
+#include <pybind11/numpy.h>
 #include <pybind11/stl.h>
 
 #include <map>
@@ -7,6 +8,7 @@
 
 #include "bindings.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/db/acronym.hpp"
 #include "pickplan/db/build.hpp"
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/hand/hand_model.hpp"
@@ -183,9 +185,43 @@ py::dict merge_databases(const std::vector<std::string>& inputs, const std::stri
   return out;
 }
 
+py::dict read_acronym(const std::string& path) {
+  db::AcronymFile f;
+  {
+    py::gil_scoped_release free;
+    f = db::read_acronym(path);
+  }
+  const auto stack = [](const std::vector<Eigen::Matrix4d>& ms) {
+    py::array_t<double> a({static_cast<py::ssize_t>(ms.size()), py::ssize_t{4}, py::ssize_t{4}});
+    auto v = a.mutable_unchecked<3>();
+    for (std::size_t i = 0; i < ms.size(); ++i) {
+      for (int r = 0; r < 4; ++r) {
+        for (int c = 0; c < 4; ++c) v(static_cast<py::ssize_t>(i), r, c) = ms[i](r, c);
+      }
+    }
+    return a;
+  };
+  py::dict d;
+  d["object_file"] = f.object_file;
+  d["object_scale"] = f.object_scale;
+  d["object_mass"] = number_or_none(f.object_mass);
+  d["object_hash"] = f.object_hash;
+  d["gripper"] = f.gripper;
+  d["transforms"] = stack(f.transforms);
+  d["tcp_transforms"] = f.tcp_transforms.empty() ? py::object(py::none()) : py::object(stack(f.tcp_transforms));
+  d["epsilon"] = f.epsilon.empty() ? py::object(py::none()) : py::object(py::array_t<double>(static_cast<py::ssize_t>(f.epsilon.size()), f.epsilon.data()));
+  d["ids"] = f.ids.empty() ? py::object(py::none()) : py::object(py::array_t<std::int64_t>(static_cast<py::ssize_t>(f.ids.size()), f.ids.data()));
+  return d;
+}
+
 }  // namespace
 
 void add_database(py::module_& m) {
+  m.def("read_acronym", &read_acronym, py::arg("path"),
+        "An ACRONYM-style HDF5 grasp file (`pickplan grasps export --format acronym`, or "
+        "ACRONYM's own): object_file, object_scale, object_mass, object_hash, gripper, "
+        "transforms (N, 4, 4) gripper frames, tcp_transforms, epsilon, ids (None when absent).\n\n"
+        ">>> f = pickplan.read_acronym('bracket.h5'); f['transforms'].shape");
   m.def("build_database", &build_database, py::arg("manifest"), py::arg("hand"),
         py::arg("planner"), py::arg("db"), py::arg("n") = 20, py::arg("max_candidates") = 2000,
         py::arg("seed") = 0, py::arg("preshape") = "", py::arg("shard") = "0/1",

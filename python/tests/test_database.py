@@ -75,3 +75,21 @@ def test_sharded_build_and_merge_equal_the_cli_build(src, tmp_path):
         pickplan.build_database(str(manifest), franka, "antipodal", one, shard="2/2")
     with pytest.raises(pickplan.InputError, match="is both an input and the output"):
         pickplan.merge_databases([merged], merged)
+
+
+def test_reads_the_acronym_file_the_cli_exports(src, tmp_path):
+    db_path = str(tmp_path / "g.db")
+    cli_json(src, "grasps", "plan", str(src / "data/objects/bracket.stl"), "--hand", "franka_hand",
+             "--planner", "antipodal", "--n", "5", "--seed", "2", "--db", db_path)
+    out = str(tmp_path / "g.h5")
+    assert cli_json(src, "grasps", "export", "--db", db_path, "--format", "acronym", "--out", out)["count"] == 5
+    f = pickplan.read_acronym(out)
+    assert f["transforms"].shape == (5, 4, 4) and f["gripper"] == "franka_hand"
+    stored = pickplan.GraspDatabase(db_path).grasps()
+    assert list(f["ids"]) == [g["id"] for g in stored]
+    for T, tcp, g in zip(f["transforms"], f["tcp_transforms"], stored):
+        assert np.allclose(tcp, g["pose"], atol=1e-12)
+        assert np.allclose(np.linalg.inv(T) @ tcp, pickplan.Hand("franka_hand").tcp, atol=1e-12)
+    with pytest.raises(pickplan.InputError, match="not an HDF5 file"):
+        (tmp_path / "x.h5").write_text("text")
+        pickplan.read_acronym(str(tmp_path / "x.h5"))
