@@ -10,6 +10,7 @@
 #include "commands.hpp"
 #include "json_output.hpp"
 #include "pickplan/core/error.hpp"
+#include "pickplan/core/log.hpp"
 #include "pickplan/pipeline/bench_pick.hpp"
 #include "pickplan/pipeline/pick.hpp"
 
@@ -19,7 +20,7 @@ namespace {
 using nlohmann::json;
 
 struct PickOptions {
-  std::string scenario, object, out, position, gripper;
+  std::string scenario, object, out, position, gripper, mjcf_out;
   pipeline::PickSettings settings;
 };
 
@@ -92,6 +93,7 @@ int run_pick(const Globals& g, const PickOptions& o) {
   const std::string part = o.object.empty() ? scenario.parts.front().name : o.object;
   // --budget covers the whole command: what starting and reading the scenario took is spent.
   auto settings = o.settings;
+  settings.keep_mjcf = !o.mjcf_out.empty();
   settings.budget_s -= g.elapsed_s();
   if (!(settings.budget_s > 0))
     throw BudgetExceeded(o.scenario + ": the budget ran out reading the scenario; give a larger "
@@ -106,6 +108,16 @@ int run_pick(const Globals& g, const PickOptions& o) {
     std::ofstream f(o.out);
     f << full.dump(2) << "\n";
     if (!f) throw InputError("--out " + o.out + ": cannot write the file");
+  }
+  if (!o.mjcf_out.empty()) {
+    if (r.mjcf.empty()) {
+      log::warn("--mjcf-out " + o.mjcf_out + ": the pick stopped before its model was built; "
+                "nothing written");
+    } else {
+      std::ofstream f(o.mjcf_out);
+      f << r.mjcf;
+      if (!f) throw InputError("--mjcf-out " + o.mjcf_out + ": cannot write the file");
+    }
   }
   if (g.json) {
     std::cout << j.dump(2) << "\n";
@@ -300,6 +312,8 @@ void add_pick_commands(CLI::App& app, Globals& g) {
   c->add_option("--grasps", o->settings.grasps, "force-closure grasps to plan (default 100)")
       ->check(CLI::PositiveNumber);
   c->add_option("--out", o->out, "write the plan (grasp, configurations, trajectories) as JSON");
+  c->add_option("--mjcf-out", o->mjcf_out,
+                "write the MuJoCo model of the scene (arm, hand, part, fixtures) as MJCF");
   c->add_flag("--json", g.json, "print JSON for machines");
   c->footer(
       "Statuses: success (the simulation lifted the part), ungraspable, unreachable, failed,\n"

@@ -405,6 +405,7 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
   object.decomposition.budget_s = std::max(0.05, 0.25 * deadline.remaining_s());
   sim::PickRobot pick_robot{u.robot.model, s.flange_link, s.tcp_link, s.base};
   sim::PickSimulator simulator(u.hand, pick_robot, object, s.fixtures);
+  if (settings.keep_mjcf) r.mjcf = simulator.mjcf();
   r.timings.load_s = clock.seconds();
 
   // Grasps, ranked best first (grasp::physics_score), planned with the support as an obstacle for the opened hand.

@@ -38,6 +38,9 @@ struct PickSettings {
   double pregrasp_distance = 0.08;  ///< m back along the approach axis
   double lift_height = 0.10;        ///< m straight up after closing
   double approach_speed = 0.25;     ///< velocity scaling of the approach and the lift
+  /// Keep the MuJoCo model (MJCF text: arm, hand, part, fixtures, self-contained) of the
+  /// attempt reported in PickResult::mjcf.
+  bool keep_mjcf = false;
 };
 
 enum class PickStatus {
@@ -81,6 +84,9 @@ struct PickResult {
   /// The part's turn about the vertical (0, 90, 180, 270°) of the attempt reported; the
   /// scenario's orientation is 0.
   int part_turn_deg = 0;
+  /// With PickSettings::keep_mjcf: the simulation's model of that attempt (empty when the pick
+  /// stopped before the model was built).
+  std::string mjcf;
 };
 
 /// A part's mesh as the scenario places it: loaded in its unit, scaled to `size` when given.

@@ -12,6 +12,8 @@
 #include <sstream>
 #include <unistd.h>
 
+#include <mujoco/mujoco.h>
+
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/pipeline/bench_pick.hpp"
@@ -63,6 +65,33 @@ TEST(Pick, PandaPicksTheBracketFromTheTable) {
   EXPECT_EQ(again.status, r.status);
   EXPECT_EQ(again.grasp_rank, r.grasp_rank);
   EXPECT_EQ(again.grasp_q, r.grasp_q);
+}
+
+// The scene's model, exported: MuJoCo itself compiles the file (no other file needed) with
+// the arm's joints, the hand's, and the part as a free body.
+TEST(Pick, ExportedSceneMjcfCompilesInMuJoCo) {
+  const auto s = load_scenario(kScenario);
+  PickSettings ps;
+  ps.seed = 1;
+  ps.keep_mjcf = true;
+  const auto r = plan_pick(s, "bracket", ps);
+  ASSERT_FALSE(r.mjcf.empty()) << r.message;
+  const fs::path file = fs::temp_directory_path() / ("pickplan_scene_" + std::to_string(::getpid()) + ".xml");
+  std::ofstream(file) << r.mjcf;
+  char error[1000] = "";
+  mjModel* m = mj_loadXML(file.c_str(), nullptr, error, sizeof error);
+  fs::remove(file);
+  ASSERT_NE(m, nullptr) << error;
+  EXPECT_GE(mj_name2id(m, mjOBJ_BODY, "object"), 0);
+  int free_joints = 0;
+  for (int j = 0; j < m->njnt; ++j) free_joints += m->jnt_type[j] == mjJNT_FREE;
+  EXPECT_EQ(free_joints, 1);
+  EXPECT_GE(m->njnt, 7 + 2 + 1);  // the Panda's 7 joints, the hand's 2 fingers, the part
+  EXPECT_GT(m->ngeom, 10);
+  mj_deleteModel(m);
+  PickSettings plain = ps;
+  plain.keep_mjcf = false;
+  EXPECT_TRUE(plan_pick(s, "bracket", plain).mjcf.empty());
 }
 
 TEST(Pick, PartOutOfReachIsUnreachable) {
