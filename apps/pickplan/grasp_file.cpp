@@ -7,6 +7,7 @@
 #include "pickplan/core/log.hpp"
 #include "pickplan/core/input_file.hpp"
 #include "pickplan/db/acronym.hpp"
+#include "pickplan/db/graspit.hpp"
 
 namespace pickplan::cli {
 
@@ -70,8 +71,30 @@ std::vector<GraspCase> read_acronym_cases(const std::string& path, std::optional
   return out;
 }
 
-bool is_hdf5_name(const std::string& path) {
-  for (const char* ext : {".h5", ".hdf5"}) {
+/// A GraspIt! world file: its robot pose (the hand's base, its palm link) moved to the TCP; the
+/// hand opened to its default preshape.
+std::vector<GraspCase> read_graspit_case(const std::string& path, std::optional<long> only,
+                                         const hand::HandModel& hand) {
+  std::string text;
+  try {
+    text = read_regular_file(path, "GraspIt! world file", 64u << 20);
+  } catch (const InputError& e) {
+    throw InputError(std::string("--grasps ") + e.what());
+  }
+  const auto w = db::parse_graspit_world(text, "--grasps " + path);
+  if (only && *only != 0) {
+    throw InputError("--index " + std::to_string(*only) + ": " + path +
+                     " is a GraspIt! world file, which holds one grasp (index 0)");
+  }
+  GraspCase c;
+  c.index = 0;
+  c.pose = w.object_pose.inverse() * w.robot_pose * hand.tcp;
+  c.preshape_q = hand.preshape(hand.default_preshape);
+  return {c};
+}
+
+bool has_extension(const std::string& path, std::initializer_list<const char*> exts) {
+  for (const char* ext : exts) {
     const std::string e(ext);
     if (path.size() >= e.size() && path.compare(path.size() - e.size(), e.size(), e) == 0) return true;
   }
@@ -82,7 +105,8 @@ bool is_hdf5_name(const std::string& path) {
 
 std::vector<GraspCase> read_grasp_cases(const std::string& path, std::optional<long> only,
                                         const hand::HandModel& hand) {
-  if (is_hdf5_name(path)) return read_acronym_cases(path, only, hand);
+  if (has_extension(path, {".h5", ".hdf5"})) return read_acronym_cases(path, only, hand);
+  if (has_extension(path, {".xml"})) return read_graspit_case(path, only, hand);
   const int dof = hand.dof();
   std::string text;
   try {

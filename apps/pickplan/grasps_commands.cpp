@@ -22,6 +22,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/db/acronym.hpp"
 #include "pickplan/db/grasp_db.hpp"
+#include "pickplan/db/graspit.hpp"
 #include "pickplan/geometry/rotation.hpp"
 #include "stored_grasp.hpp"
 
@@ -197,6 +198,7 @@ struct ExportOptions {
   Filter filter;
   std::string format = "json";
   std::string out;
+  std::string graspit_robot;
   MoveItExportOptions moveit;
 };
 
@@ -331,11 +333,58 @@ int export_acronym(const Globals& g, const ExportOptions& o) {
   return 0;
 }
 
+/// `--format graspit`: one GraspIt! world file per grasp in the folder --out.
+int export_graspit(const Globals& g, const ExportOptions& o) {
+  if (o.out.empty()) {
+    throw InputError("--format graspit writes one world file per grasp: give --out FOLDER");
+  }
+  std::error_code ec;
+  if (fs::exists(o.out, ec) && !fs::is_directory(o.out, ec)) {
+    throw InputError("--out " + o.out + " is a file; --format graspit writes into a folder");
+  }
+  const auto d = open_db(o.filter.db);
+  const auto gs = d.query_grasps(to_query(o.filter));
+  if (gs.empty()) {
+    std::cerr << "no grasps match in " << d.path().string() << "; nothing exported\n";
+    if (g.json) std::cout << json{{"count", 0}}.dump(2) << "\n";
+    return 1;
+  }
+  fs::create_directories(o.out, ec);
+  if (ec) throw InputError("--out " + o.out + ": cannot create the folder (" + ec.message() + ")");
+  StoredHands hands(d);
+  for (const auto& s : gs) {
+    const auto& h = hands.require(s.hand_id, "the GraspIt! export (its palm link frame)");
+    const auto obj = d.object(s.object_id);
+    db::GraspitWorld w;
+    w.object_file = obj->source_path;
+    w.robot_file = o.graspit_robot.empty()
+                       ? "models/robots/" + h.name + "/" + h.name + ".xml"
+                       : o.graspit_robot;
+    w.robot_pose = s.grasp.pose * h.tcp.inverse();
+    for (int i = 0; i < h.dof(); ++i) {
+      const auto& joint = h.kinematics.joints[h.kinematics.q_joints[i]];
+      const double q = s.grasp.final_q.at(i);
+      w.dof_values.push_back(joint.type == robot::JointType::kPrismatic ? 1000.0 * q : q);
+    }
+    write_file_atomically((fs::path(o.out) / (s.object_name + "_" + std::to_string(s.grasp.id) + ".xml")).string(),
+                          db::write_graspit_world(w));
+  }
+  if (g.json) {
+    std::cout << json{{"count", gs.size()}, {"out", o.out}}.dump(2) << "\n";
+  } else {
+    std::cout << "exported " << gs.size() << " GraspIt! world file" << (gs.size() == 1 ? "" : "s")
+              << " to " << o.out << "/\n";
+  }
+  return 0;
+}
+
 int run_export(const Globals& g, const ExportOptions& o) {
   if (o.format == "acronym") return export_acronym(g, o);
+  if (o.format == "graspit") return export_graspit(g, o);
   if (o.format != "json") {
     throw InputError("--format " + o.format +
-                     ": use json (moveit_msgs/Grasp-shaped) or acronym (HDF5, --out FILE.h5)");
+                     ": use json (moveit_msgs/Grasp-shaped), acronym (HDF5, --out FILE.h5) or graspit "
+                     "(world files, --out FOLDER)");
   }
   const auto& m = o.moveit;
   if (!(m.approach_distance >= 0) || !(m.min_distance >= 0) ||
@@ -433,7 +482,11 @@ void add_grasps_commands(CLI::App& app, Globals& g) {
   auto* ex = grasps->add_subcommand(
       "export", "export grasps as moveit_msgs/Grasp-shaped JSON (with pickplan's extras)");
   ex->add_option("--db", eo->filter.db, kDbHelp);
-  ex->add_option("--format", eo->format, "output format: json (moveit_msgs/Grasp), acronym (HDF5)")->capture_default_str();
+  ex->add_option("--format", eo->format, "output format: json (moveit_msgs/Grasp), acronym (HDF5), graspit (world XML)")
+      ->capture_default_str();
+  ex->add_option("--graspit-robot", eo->graspit_robot,
+                 "with --format graspit: the GraspIt! robot file the worlds name (default "
+                 "models/robots/HAND/HAND.xml)");
   add_filter_options(ex, eo->filter);
   ex->add_option("--out", eo->out, "write to this file (default: stdout)");
   ex->add_option("--object-name", eo->moveit.object_name,

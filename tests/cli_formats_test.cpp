@@ -1,6 +1,7 @@
-// ACRONYM-style HDF5 grasp files: `grasps export --format acronym` writes what h5py (the
-// other side's reader) reads with ACRONYM's keys and shapes, and `sim grasp --grasps F.h5`
-// reads it back to the same grasp.
+// Grasp file formats of other tools. ACRONYM-style HDF5: `grasps export --format acronym`
+// writes what h5py (the other side's reader) reads with ACRONYM's keys and shapes, and
+// `sim grasp --grasps F.h5` reads it back to the same grasp. GraspIt! world files: written,
+// parsed back, and simulated as the stored grasp.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -8,6 +9,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "pickplan/db/graspit.hpp"
 #include "test_support.hpp"
 
 namespace pickplan::testing {
@@ -169,6 +171,87 @@ TEST(CliAcronym, BadFilesAndSelectionsExitTwo) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no object/file; not an ACRONYM-style grasp file"), std::string::npos)
       << r.err;
+}
+
+TEST(CliGraspit, WorldFilesRoundTripAndSimulateAsTheStoredGrasp) {
+  ScopedTempDir d;
+  const auto db = d.path / "g.db";
+  const auto bracket = kSrc / "data/objects/bracket.stl";
+  ASSERT_EQ(run_cli("grasps plan " + quote(bracket) +
+                    " --hand franka_hand --planner antipodal --n 3 --seed 1 --db " + quote(db))
+                .exit_code,
+            0);
+  const auto out = d.path / "worlds";
+  auto r = run_cli("grasps export --db " + quote(db) + " --format graspit --out " + quote(out) +
+                   " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["count"], 3);
+  const auto listed = json::parse(run_cli("grasps list --json --db " + quote(db)).out)["grasps"];
+  for (const auto& g : listed) {
+    const auto id = g["id"].get<long>();
+    const auto file = out / ("bracket_" + std::to_string(id) + ".xml");
+    std::ifstream in(file);
+    ASSERT_TRUE(in) << file;
+    const std::string xml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const auto w = db::parse_graspit_world(xml, file.string());
+    EXPECT_EQ(w.object_file, bracket.string());
+    EXPECT_EQ(w.robot_file, "models/robots/franka_hand/franka_hand.xml");
+    const auto shown = json::parse(
+        run_cli("grasps show " + std::to_string(id) + " --json --db " + quote(db)).out);
+    // franka_hand: one prismatic finger joint, in mm; the TCP 0.1034 m along the palm's z.
+    ASSERT_EQ(w.dof_values.size(), 1u);
+    EXPECT_NEAR(w.dof_values[0], 1000 * shown["final_q"][0].get<double>(), 1e-9);
+    const Eigen::Vector3d tcp = w.robot_pose * Eigen::Vector3d(0, 0, 0.1034);
+    const auto& p = shown["pose"]["position"];
+    EXPECT_NEAR(tcp.x(), p["x"].get<double>(), 1e-12);
+    EXPECT_NEAR(tcp.y(), p["y"].get<double>(), 1e-12);
+    EXPECT_NEAR(tcp.z(), p["z"].get<double>(), 1e-12);
+    // Written again from what was read and parsed: the same world.
+    const auto again = db::parse_graspit_world(db::write_graspit_world(w), "again");
+    EXPECT_EQ(again.dof_values, w.dof_values);
+    EXPECT_TRUE(again.robot_pose.isApprox(w.robot_pose, 1e-14));
+    EXPECT_EQ(again.object_file, w.object_file);
+  }
+  // Simulated from the world file: the same outcome as the stored grasp's pose.
+  const auto id = listed[0]["id"].get<long>();
+  const auto shown =
+      json::parse(run_cli("grasps show " + std::to_string(id) + " --json --db " + quote(db)).out);
+  const auto& p = shown["pose"];
+  char pose[256];
+  std::snprintf(pose, sizeof pose, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g",
+                p["position"]["x"].get<double>(), p["position"]["y"].get<double>(),
+                p["position"]["z"].get<double>(), p["orientation"]["x"].get<double>(),
+                p["orientation"]["y"].get<double>(), p["orientation"]["z"].get<double>(),
+                p["orientation"]["w"].get<double>());
+  const auto a = json::parse(run_cli("sim grasp " + quote(bracket) + " --hand franka_hand --grasps " +
+                                     quote(out / ("bracket_" + std::to_string(id) + ".xml")) + " --json")
+                                 .out)["results"][0];
+  const auto b = json::parse(run_cli("sim grasp " + quote(bracket) + " --hand franka_hand --pose '" +
+                                     pose + "' --json")
+                                 .out)["results"][0];
+  EXPECT_EQ(a["holds"], b["holds"]);
+  EXPECT_EQ(a["fingers_gripping"], b["fingers_gripping"]);
+  EXPECT_NEAR(a["closed_q"][0].get<double>(), b["closed_q"][0].get<double>(), 1e-9);
+
+  // Bad world files are exit 2 naming what is wrong.
+  const auto bad = [&](const std::string& text, const std::string& message) {
+    std::ofstream(d.path / "w.xml") << text;
+    const auto res = run_cli("sim grasp " + quote(bracket) + " --hand franka_hand --grasps " +
+                             quote(d.path / "w.xml"));
+    EXPECT_EQ(res.exit_code, 2) << text;
+    EXPECT_NE(res.err.find(message), std::string::npos) << text << "\n" << res.err;
+  };
+  bad("<robot/>", "no <world> element; not a GraspIt! world file");
+  bad("<world><robot><filename>r.xml</filename></robot></world>", "needs a <graspableBody> and a <robot>");
+  bad("<world><graspableBody><filename>o</filename></graspableBody><robot><filename>r</filename>"
+      "<transform><fullTransform>(2 0 0 0)[0 0 0]</fullTransform></transform></robot></world>",
+      "fullTransform's quaternion is not unit");
+  bad("<world><graspableBody><filename>o</filename></graspableBody><robot><filename>r</filename>"
+      "<transform><translation>0 0 1</translation></transform></robot></world>",
+      "<transform> without <fullTransform>");
+  r = run_cli("grasps export --db " + quote(db) + " --format graspit");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("give --out FOLDER"), std::string::npos) << r.err;
 }
 
 }  // namespace
