@@ -5,7 +5,7 @@
 #   bench/bench_db_build.sh PICKPLAN SHARED_DATA [PLANNER] [N]
 #
 # The manifest: every mesh of SHARED_DATA/objects (CGAL parts, the bunny, 3DBenchy, YCB) and
-# the shipped bracket, each read in its own unit and as cm and mm (3MF, which declares its unit, once): 55 objects. Prints
+# the shipped bracket, each at three scales (the unit auto picks and the other two of m, cm, mm; 3MF, which declares its unit, once): 55 objects. Prints
 # objects/minute per worker count and the speed-up over one worker (the baseline, run in the
 # same invocation).
 set -euo pipefail
@@ -28,8 +28,15 @@ M=$T/manifest.txt
       */ycb/*) name=$(basename "$(dirname "$f")") ;;
       *) name=$(basename "${f%.*}") ;;
     esac
-    units="auto cm mm"
-    case $f in *.3mf) units=auto ;; esac  # 3MF declares its unit: --unit does not rescale it
+    # Three scales: the unit auto picks and the two others of m, cm, mm (an entry whose unit
+    # equals auto's would be the same mesh: one object under two names). 3MF declares its
+    # unit, which --unit does not override: one scale.
+    auto_unit=$("$PICKPLAN" mesh info "$f" --json | $PY -c 'import json,sys; print(json.load(sys.stdin)["unit"])')
+    units="auto"
+    case $f in
+      *.3mf) ;;
+      *) for u in m cm mm; do [ "$u" = "$auto_unit" ] || units="$units $u"; done ;;
+    esac
     for unit in $units; do echo "\"$f\" $unit $name-$unit"; done
   done
 } > "$M"

@@ -480,7 +480,7 @@ void add_grasps_commands(CLI::App& app, Globals& g) {
 
   auto eo = std::make_shared<ExportOptions>();
   auto* ex = grasps->add_subcommand(
-      "export", "export grasps as moveit_msgs/Grasp-shaped JSON (with pickplan's extras)");
+      "export", "export grasps: moveit_msgs/Grasp-shaped JSON (with pickplan's extras), ACRONYM HDF5, GraspIt! worlds");
   ex->add_option("--db", eo->filter.db, kDbHelp);
   ex->add_option("--format", eo->format, "output format: json (moveit_msgs/Grasp), acronym (HDF5), graspit (world XML)")
       ->capture_default_str();

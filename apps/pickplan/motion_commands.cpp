@@ -313,52 +313,6 @@ struct BenchOptions {
   bool certify = false;
 };
 
-json summary_json(const motion::BenchSummary& s) {
-  return {{"problems", s.problems},
-          {"solved", s.solved},
-          {"success_rate", s.success_rate},
-          {"median_planning_time_s", s.median_planning_time_s},
-          {"p95_planning_time_s", s.p95_planning_time_s},
-          {"max_planning_time_s", s.max_planning_time_s},
-          {"median_setup_time_s", s.median_setup_time_s},
-          {"median_simplify_time_s", s.median_simplify_time_s},
-          {"median_total_time_s", s.median_total_time_s},
-          {"median_path_length_before", s.median_path_length_before},
-          {"median_path_length_after", s.median_path_length_after},
-          {"verify_failures", s.verify_failures}};
-}
-
-json run_json(const motion::BenchRun& r, bool per_problem) {
-  json scenes = json::object();
-  for (const auto& [name, s] : r.scenes) scenes[name] = summary_json(s);
-  json j = {{"planner", r.planner}, {"overall", summary_json(r.overall)}, {"scenes", scenes}};
-  if (per_problem) {
-    json list = json::array();
-    for (const auto& p : r.records)
-      list.push_back({{"scene", p.scene},
-                      {"id", p.id},
-                      {"status", std::string(motion::to_string(p.status))},
-                      {"setup_s", p.setup_s},
-                      {"planning_time_s", p.plan_s},
-                      {"simplify_time_s", p.simplify_s},
-                      {"simplify_states_checked", p.simplify_states},
-                      {"time_parameterize_s", p.time_param_s},
-                      {"path_length_before", p.length_before},
-                      {"path_length_after", p.length_after},
-                      {"nodes", p.stats.nodes},
-                      {"iterations", p.stats.iterations},
-                      {"edges_checked", p.stats.edges_checked},
-                      {"states_checked", p.stats.states_checked},
-                      {"exact_rechecks", p.stats.exact_rechecks},
-                      {"edges_certified", p.stats.edges_certified},
-                      {"certify_failures", p.stats.certify_failures},
-                      {"certify_states", p.stats.certify_states},
-                      {"verified", p.verified}});
-    j["problems"] = list;
-  }
-  return j;
-}
-
 void print_run(const char* title, const motion::BenchRun& r) {
   std::printf("%s: %s\n", title, r.planner.c_str());
   std::printf("  %-18s %8s %8s %12s %12s %12s %10s %10s\n", "scene", "solved", "of", "median ms",
@@ -400,7 +354,7 @@ int run_bench(const Globals& g, const BenchOptions& o) {
     };
   const auto rep = motion::run_motion_benchmark(robot, problems, s);
   if (!o.log.empty()) motion::write_ompl_benchmark_log(o.log, rep, s);
-  json out = run_json(rep.main, o.per_problem);
+  json out = json::parse(motion::to_json(rep.main, o.per_problem));
   out["robot"] = rep.robot;
   out["sphere_model"] = {{"spheres", robot.spheres.num_spheres()},
                          {"from_cache", robot.spheres_from_cache},
@@ -410,12 +364,12 @@ int run_bench(const Globals& g, const BenchOptions& o) {
   out["budget_s"] = o.budget;
   out["seed"] = o.seed;
   if (!baseline.empty()) {
-    out["baseline"] = run_json(rep.baseline, o.per_problem);
+    out["baseline"] = json::parse(motion::to_json(rep.baseline, o.per_problem));
     const double b = rep.baseline.overall.median_planning_time_s;
     const double m = rep.main.overall.median_planning_time_s;
     out["speedup_median"] = m > 0 ? b / m : 0.0;
   }
-  if (o.certify) out["certified"] = run_json(rep.certified, o.per_problem);
+  if (o.certify) out["certified"] = json::parse(motion::to_json(rep.certified, o.per_problem));
   if (g.json) {
     std::cout << out.dump(2) << "\n";
   } else {

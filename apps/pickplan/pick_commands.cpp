@@ -217,65 +217,12 @@ void print_tables(const pipeline::PickBenchResult& r) {
 int run_bench_pick(const Globals& g, const BenchPickOptions& o) {
   const auto scenario = pipeline::load_scenario(o.scenario);
   const auto r = pipeline::run_pick_benchmark(scenario, o.settings);
-  json cells = json::array();
-  for (const auto& c : r.cells) {
-    json j = {{"object", c.part},
-              {"position", c.position},
-              {"gripper", c.gripper},
-              {"feasible", c.feasible < 0 ? json(nullptr) : json(c.feasible == 1)},
-              {"reason", c.reason},
-              {"runs", c.runs},
-              {"successes", c.successes},
-              {"esp", c.esp},
-              {"ert_s", c.ert_s < 0 ? json(nullptr) : json(c.ert_s)},
-              {"rotated", c.turned_successes > 0},
-              {"rotated_successes", c.turned_successes},
-              {"mean_time",
-               {{"load_s", c.mean.load_s},
-                {"grasp_s", c.mean.grasp_s},
-                {"ik_s", c.mean.ik_s},
-                {"motion_s", c.mean.motion_s},
-                {"sim_s", c.mean.sim_s},
-                {"total_s", c.mean.total_s}}}};
-    if (c.checked) {
-      json per = json::array();
-      for (const auto& f : c.feasibility.checked) {
-        json e = {{"planner", f.planner}, {"turn_deg", f.turn_deg}};
-        if (!f.skipped.empty()) {
-          e["skipped"] = f.skipped;
-        } else {
-          e.update({{"candidates", f.candidates},
-                    {"grasps", f.grasps},
-                    {"below_support", f.below_support},
-                    {"no_ik", f.no_ik},
-                    {"collides", f.collides},
-                    {"reachable", f.reachable}});
-        }
-        per.push_back(e);
-      }
-      j["feasibility_check"] = {{"result", c.feasibility.feasible == 1   ? "feasible"
-                                           : c.feasibility.feasible == 0 ? "infeasible"
-                                                                         : "undecided"},
-                                {"reason", c.feasibility.reason},
-                                {"grasps", c.feasibility.grasps},
-                                {"reachable", c.feasibility.reachable},
-                                {"time_s", c.feasibility.time_s},
-                                {"checked", per}};
-    }
-    cells.push_back(j);
-  }
-  json prepared = json::array();
-  for (const auto& p : r.prepared) prepared.push_back({{"object", p.part}, {"time_s", p.time_s}});
   if (g.json) {
-    std::cout << json{{"scenario", r.scenario},
-                      {"prepared", prepared},
-                      {"runs", o.settings.runs},
-                      {"budget_s", o.settings.pick.budget_s},
-                      {"seed", o.settings.seed},
-                      {"cells", cells},
-                      {"time_s", r.time_s}}
-                     .dump(2)
-              << "\n";
+    json out = json::parse(pipeline::to_json(r));
+    out.update({{"runs", o.settings.runs},
+                {"budget_s", o.settings.pick.budget_s},
+                {"seed", o.settings.seed}});
+    std::cout << out.dump(2) << "\n";
   } else {
     std::printf("%s: %zu cells x %d runs, budget %.1f s per run, %.1f s in all\n",
                 r.scenario.c_str(), r.cells.size(), o.settings.runs, o.settings.pick.budget_s,

@@ -8,6 +8,7 @@
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/mbm.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
+#include "pickplan/motion/benchmark.hpp"
 #include "pickplan/motion/planner.hpp"
 #include "pickplan/motion/simplify.hpp"
 #include "pickplan/motion/time_parameterize.hpp"
@@ -94,6 +95,59 @@ py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle&
 }  // namespace
 
 void add_motion(py::module_& m) {
+  m.def(
+      "bench_motion",
+      [](const Robot& robot, const std::string& problems, const std::string& planner,
+         const std::string& baseline, double budget_s, std::uint64_t seed, std::size_t max_problems,
+         double verify, double resolution, bool certify, bool exact_checker, bool per_problem) {
+        if (!(budget_s > 0)) throw py::value_error("budget_s: must be > 0 s per problem");
+        motion::make_planner(planner);
+        const std::string base = baseline == "ompl" ? "ompl:RRTConnect" : baseline;
+        if (!base.empty()) motion::make_planner(base);
+        motion::BenchSettings s;
+        s.planner = planner;
+        s.baseline = base;
+        s.plan.budget_s = budget_s;
+        s.plan.seed = seed;
+        s.plan.resolution = resolution;
+        s.certify = certify;
+        s.exact_checker = exact_checker;
+        s.max_problems = max_problems;
+        s.verify_resolution = verify;
+        std::string main, baseline_json, certified;
+        {
+          py::gil_scoped_release free;
+          const auto list = motion::find_bench_problems(problems, robot.model().name);
+          const auto rep = motion::run_motion_benchmark(*robot.r, list, s);
+          main = motion::to_json(rep.main, per_problem);
+          if (!base.empty()) baseline_json = motion::to_json(rep.baseline, per_problem);
+          if (certify) certified = motion::to_json(rep.certified, per_problem);
+        }
+        const auto loads = py::module_::import("json").attr("loads");
+        py::dict d = loads(main);
+        d["robot"] = robot.model().name;
+        d["resolution"] = resolution;
+        d["budget_s"] = budget_s;
+        d["seed"] = seed;
+        if (!base.empty()) {
+          py::dict b = loads(baseline_json);
+          d["baseline"] = b;
+          const double bm = b["overall"]["median_planning_time_s"].cast<double>();
+          const double mm = d["overall"]["median_planning_time_s"].cast<double>();
+          d["speedup_median"] = mm > 0 ? bm / mm : 0.0;
+        }
+        if (certify) d["certified"] = loads(certified);
+        return d;
+      },
+      py::arg("robot"), py::arg("problems"), py::arg("planner") = "rrtc", py::arg("baseline") = "",
+      py::arg("budget_s") = 10.0, py::arg("seed") = 0, py::arg("max_problems") = 0,
+      py::arg("verify") = 0.0, py::arg("resolution") = 1.0 / 32, py::arg("certify") = false,
+      py::arg("exact_checker") = false, py::arg("per_problem") = false,
+      "`pickplan bench motion`: every problem of a MotionBenchMaker-style folder planned, "
+      "simplified and time-parameterized; per-scene statistics (the CLI's JSON keys: planner, "
+      "overall, scenes, problems with per_problem, baseline and speedup_median with a baseline "
+      "such as 'ompl', certified with certify). GIL released.\n\n"
+      ">>> r = pickplan.bench_motion(panda, 'problems/', baseline='ompl', max_problems=20)");
   m.def("motion_planner_names", &motion::planner_names,
         "Names of the motion planners (`pickplan plan --planner`), OMPL's with their prefix.");
   m.def("plan_motion", &plan_motion, py::arg("robot"), py::arg("start"), py::arg("goal"),

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "bindings.hpp"
+#include "pickplan/pipeline/bench_pick.hpp"
 #include "pickplan/pipeline/pick.hpp"
 #include "pickplan/pipeline/scenario.hpp"
 #include "pickplan/robot/trajectory.hpp"
@@ -72,9 +73,51 @@ py::dict pick(const std::string& scenario_path, const std::optional<std::string>
   return d;
 }
 
+py::dict bench_pick(const std::string& scenario_path, int runs, double budget_s, std::uint64_t seed,
+                    const std::vector<std::string>& objects, const std::vector<std::string>& positions,
+                    const std::vector<std::string>& grippers, bool check_infeasible,
+                    int check_grasps, double check_budget_s) {
+  if (check_grasps < 1) throw py::value_error("check_grasps: must be at least 1");
+  if (!(check_budget_s > 0)) throw py::value_error("check_budget_s: must be a positive number of seconds");
+  if (runs < 1) throw py::value_error("runs: must be at least 1");
+  if (!(budget_s > 0)) throw py::value_error("budget_s: must be a positive number of seconds");
+  const auto scenario = pipeline::load_scenario(scenario_path);
+  pipeline::PickBenchSettings s;
+  s.runs = runs;
+  s.seed = seed;
+  s.pick.budget_s = budget_s;
+  s.parts = objects;
+  s.positions = positions;
+  s.grippers = grippers;
+  s.check_infeasible = check_infeasible;
+  s.feasibility.grasps_per_planner = check_grasps;
+  s.feasibility.budget_s = check_budget_s;
+  std::string text;
+  {
+    py::gil_scoped_release free;
+    text = pipeline::to_json(pipeline::run_pick_benchmark(scenario, s));
+  }
+  py::dict d = py::module_::import("json").attr("loads")(text);
+  d["runs"] = runs;
+  d["budget_s"] = budget_s;
+  d["seed"] = seed;
+  return d;
+}
+
 }  // namespace
 
 void add_pick(py::module_& m) {
+  m.def("bench_pick", &bench_pick, py::arg("scenario"), py::arg("runs") = 30,
+        py::arg("budget_s") = 20.0, py::arg("seed") = 0,
+        py::arg("objects") = std::vector<std::string>{},
+        py::arg("positions") = std::vector<std::string>{},
+        py::arg("grippers") = std::vector<std::string>{}, py::arg("check_infeasible") = true,
+        py::arg("check_grasps") = 1000, py::arg("check_budget_s") = 600.0,
+        "`pickplan bench pick`: budgeted pick runs over every cell (part x arm position x "
+        "gripper) of a scenario: ESP, ERT, per-component times and, for cells no run picked, "
+        "the exhaustive reachability check. The CLI's JSON keys (scenario, prepared, cells, "
+        "runs, budget_s, seed, time_s). GIL released.\n\n"
+        ">>> r = pickplan.bench_pick('data/scenarios/fdm_unloading.yaml', runs=3)");
   m.def("pick", &pick, py::arg("scenario"), py::arg("object") = py::none(),
         py::arg("position") = py::none(), py::arg("gripper") = py::none(),
         py::arg("budget_s") = 20.0, py::arg("seed") = 0, py::arg("grasp_planner") = "auto",

@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -15,6 +16,7 @@
 #include "pickplan/collision/sphere_checker.hpp"
 #include "pickplan/motion/planning_robot.hpp"
 #include "pickplan/robot/analytic_ik.hpp"
+#include "pickplan/robot/check.hpp"
 #include "pickplan/robot/ik.hpp"
 
 namespace pickplan::python {
@@ -163,6 +165,26 @@ std::vector<double> configuration(const Robot& rb, const py::handle& q) {
 }
 
 void add_robot(py::module_& m) {
+  m.def(
+      "check_robot",
+      [](const std::string& urdf, const std::optional<std::string>& srdf,
+         const std::map<std::string, std::string>& packages) {
+        robot::UrdfLoadSettings ls;
+        for (const auto& [name, dir] : packages) ls.packages[name] = dir;
+        ls.package_path = robot::ros_package_path();
+        std::string text;
+        {
+          py::gil_scoped_release free;
+          text = robot::check_robot(urdf, srdf.value_or(""), ls).json;
+        }
+        return py::module_::import("json").attr("loads")(text);
+      },
+      py::arg("urdf"), py::arg("srdf") = py::none(),
+      py::arg("packages") = std::map<std::string, std::string>{},
+      "`pickplan robot check`: what is wrong with a URDF (and its SRDF): the CLI's JSON keys "
+      "(robot, dof, links, joints, root, frames, missing_meshes, unreadable_meshes, issues, "
+      "warnings, srdf). packages: {'name': 'dir'} for package:// URIs.\n\n"
+      ">>> pickplan.check_robot('data/robots/panda/panda.urdf')['issues']");
   py::class_<Robot>(m, "Robot", "A robot from a URDF (+ SRDF), with its generated sphere model.")
       .def(py::init([](const std::string& urdf, const std::optional<std::string>& srdf) {
              py::gil_scoped_release free;

@@ -6,6 +6,8 @@ pickplan_module(motion
           benchmark.cpp planning_robot.cpp ompl_log.cpp
   PUBLIC_DEPS pickplan::collision pickplan::robot pickplan::grasp
   PRIVATE_DEPS ${PICKPLAN_OMPL_LIBRARY})
+# benchmark.cpp uses nlohmann-json (header-only, in /usr/include): its CMake target is not linked
+# here, as its -isystem /usr/include would break the OMPL sources' include order.
 # OMPL's headers (and Boost's) stay private to ompl_planner.cpp.
 set_source_files_properties(ompl_planner.cpp PROPERTIES INCLUDE_DIRECTORIES "${OMPL_INCLUDE_DIRS}")
 target_compile_definitions(pickplan_motion PRIVATE PICKPLAN_MOTION_VERSION="${PROJECT_VERSION}")

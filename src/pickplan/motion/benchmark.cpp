@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <nlohmann/json.hpp>
 #include <string_view>
 
 #include "pickplan/collision/fcl_checker.hpp"
@@ -217,5 +218,59 @@ BenchReport run_motion_benchmark(const PlanningRobot& robot,
     rep.baseline = run_planner(model, c, s.baseline, true, chosen, s, done, total);
   return rep;
 }
+
+namespace {
+
+using nlohmann::json;
+
+json summary_json(const BenchSummary& s) {
+  return {{"problems", s.problems},
+          {"solved", s.solved},
+          {"success_rate", s.success_rate},
+          {"median_planning_time_s", s.median_planning_time_s},
+          {"p95_planning_time_s", s.p95_planning_time_s},
+          {"max_planning_time_s", s.max_planning_time_s},
+          {"median_setup_time_s", s.median_setup_time_s},
+          {"median_simplify_time_s", s.median_simplify_time_s},
+          {"median_total_time_s", s.median_total_time_s},
+          {"median_path_length_before", s.median_path_length_before},
+          {"median_path_length_after", s.median_path_length_after},
+          {"verify_failures", s.verify_failures}};
+}
+
+json run_json(const BenchRun& r, bool per_problem) {
+  json scenes = json::object();
+  for (const auto& [name, s] : r.scenes) scenes[name] = summary_json(s);
+  json j = {{"planner", r.planner}, {"overall", summary_json(r.overall)}, {"scenes", scenes}};
+  if (per_problem) {
+    json list = json::array();
+    for (const auto& p : r.records)
+      list.push_back({{"scene", p.scene},
+                      {"id", p.id},
+                      {"status", std::string(to_string(p.status))},
+                      {"setup_s", p.setup_s},
+                      {"planning_time_s", p.plan_s},
+                      {"simplify_time_s", p.simplify_s},
+                      {"simplify_states_checked", p.simplify_states},
+                      {"time_parameterize_s", p.time_param_s},
+                      {"path_length_before", p.length_before},
+                      {"path_length_after", p.length_after},
+                      {"nodes", p.stats.nodes},
+                      {"iterations", p.stats.iterations},
+                      {"edges_checked", p.stats.edges_checked},
+                      {"states_checked", p.stats.states_checked},
+                      {"exact_rechecks", p.stats.exact_rechecks},
+                      {"edges_certified", p.stats.edges_certified},
+                      {"certify_failures", p.stats.certify_failures},
+                      {"certify_states", p.stats.certify_states},
+                      {"verified", p.verified}});
+    j["problems"] = list;
+  }
+  return j;
+}
+
+}  // namespace
+
+std::string to_json(const BenchRun& run, bool per_problem) { return run_json(run, per_problem).dump(); }
 
 }  // namespace pickplan::motion

@@ -99,6 +99,10 @@ BenchReport run_motion_benchmark(const PlanningRobot& robot,
                                  const std::vector<BenchProblem>& problems,
                                  const BenchSettings& settings);
 
+/// One run of the report as `pickplan bench motion --json` prints it (docs/motion.md): planner,
+/// overall, scenes, and with `per_problem` problems[] (JSON text).
+std::string to_json(const BenchRun& run, bool per_problem);
+
 /// Summary statistics of a set of records.
 BenchSummary summarize(const std::vector<const ProblemRecord*>& records);
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "pickplan/core/deadline.hpp"
 
@@ -88,6 +89,61 @@ PickBenchResult run_pick_benchmark(const Scenario& scenario, const PickBenchSett
   }
   out.time_s = clock.seconds();
   return out;
+}
+
+std::string to_json(const PickBenchResult& r) {
+  using nlohmann::json;
+  json cells = json::array();
+  for (const auto& c : r.cells) {
+    json j = {{"object", c.part},
+              {"position", c.position},
+              {"gripper", c.gripper},
+              {"feasible", c.feasible < 0 ? json(nullptr) : json(c.feasible == 1)},
+              {"reason", c.reason},
+              {"runs", c.runs},
+              {"successes", c.successes},
+              {"esp", c.esp},
+              {"ert_s", c.ert_s < 0 ? json(nullptr) : json(c.ert_s)},
+              {"rotated", c.turned_successes > 0},
+              {"rotated_successes", c.turned_successes},
+              {"mean_time",
+               {{"load_s", c.mean.load_s},
+                {"grasp_s", c.mean.grasp_s},
+                {"ik_s", c.mean.ik_s},
+                {"motion_s", c.mean.motion_s},
+                {"sim_s", c.mean.sim_s},
+                {"total_s", c.mean.total_s}}}};
+    if (c.checked) {
+      json per = json::array();
+      for (const auto& f : c.feasibility.checked) {
+        json e = {{"planner", f.planner}, {"turn_deg", f.turn_deg}};
+        if (!f.skipped.empty()) {
+          e["skipped"] = f.skipped;
+        } else {
+          e.update({{"candidates", f.candidates},
+                    {"grasps", f.grasps},
+                    {"below_support", f.below_support},
+                    {"no_ik", f.no_ik},
+                    {"collides", f.collides},
+                    {"reachable", f.reachable}});
+        }
+        per.push_back(e);
+      }
+      j["feasibility_check"] = {{"result", c.feasibility.feasible == 1   ? "feasible"
+                                           : c.feasibility.feasible == 0 ? "infeasible"
+                                                                         : "undecided"},
+                                {"reason", c.feasibility.reason},
+                                {"grasps", c.feasibility.grasps},
+                                {"reachable", c.feasibility.reachable},
+                                {"time_s", c.feasibility.time_s},
+                                {"checked", per}};
+    }
+    cells.push_back(j);
+  }
+  json prepared = json::array();
+  for (const auto& p : r.prepared) prepared.push_back({{"object", p.part}, {"time_s", p.time_s}});
+  return json{{"scenario", r.scenario}, {"prepared", prepared}, {"cells", cells}, {"time_s", r.time_s}}
+      .dump();
 }
 
 }  // namespace pickplan::pipeline

@@ -51,4 +51,8 @@ struct PickBenchResult {
 /// Throws InputError for names the scenario lacks.
 PickBenchResult run_pick_benchmark(const Scenario& scenario, const PickBenchSettings& settings);
 
+/// The result as `pickplan bench pick --json` prints it (docs/pick.md): scenario, prepared,
+/// cells, time_s (JSON text; the CLI adds runs, budget_s and seed).
+std::string to_json(const PickBenchResult& result);
+
 }  // namespace pickplan::pipeline
