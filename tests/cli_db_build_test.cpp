@@ -139,6 +139,25 @@ TEST(CliDbBuild, FourShardsMergedEqualOneProcessAndAMissingFileIsReported) {
   EXPECT_EQ(j["grasps_added"], 0);
 }
 
+// Four shards writing into one SQLite file at once: nothing lost, nothing twice, no "database
+// is locked" reaching the user.
+TEST(CliDbBuild, FourShardsIntoOneFileAtOnce) {
+  ScopedTempDir d;
+  const auto manifest = write_manifest(d.path);
+  const auto one = d.path / "one.db";
+  (void)run_cli(build(manifest, one));
+  const auto shared = d.path / "shared.db";
+  std::vector<std::string> shards;
+  for (int i = 0; i < 4; ++i) {
+    shards.push_back(cli(build(manifest, shared, " --shard " + std::to_string(i) + "/4")));
+  }
+  for (const auto& r : run_parallel(shards)) {
+    EXPECT_LE(r.exit_code, 1) << r.err;  // 1: the shard with the missing file
+    EXPECT_EQ(r.err.find("locked"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(grasps_by_object(shared), grasps_by_object(one));
+}
+
 TEST(CliDbBuild, ArrayJobEnvironmentsPickTheShard) {
   ScopedTempDir d;
   const auto manifest = write_manifest(d.path);
