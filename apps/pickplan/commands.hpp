@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <Eigen/Geometry>
 #include <cstdint>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -72,6 +73,8 @@ void add_motion_commands(CLI::App& app, Globals& g);
 void add_sim_commands(CLI::App& app, Globals& g);
 /// `pickplan pick` (pick_commands.cpp).
 void add_pick_commands(CLI::App& app, Globals& g);
+/// `pickplan view` (view_command.cpp): the browser viewer.
+void add_view_command(CLI::App& app, Globals& g);
 
 /// A --pose flag: "x y z qx qy qz qw" (metres, unit quaternion). Throws InputError naming the
 /// flag and what is wrong.
@@ -111,6 +114,7 @@ struct GraspCase {
   long index = -1;  ///< position in the file
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   std::vector<double> preshape_q;
+  nlohmann::json record;  ///< the grasp's whole object as the file holds it (ε, contacts, ...)
 };
 /// Grasps from `pickplan grasps plan --json` or `grasps show --json` output: an object with a
 /// "grasps" array, an array, or one grasp object (each with "pose" and "preshape_q", the

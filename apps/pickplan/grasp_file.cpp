@@ -61,6 +61,7 @@ std::vector<GraspCase> read_grasp_cases(const std::string& path, std::optional<l
     }
     GraspCase c;
     c.index = static_cast<long>(i);
+    c.record = g;
     c.pose = pose_from_json(g["pose"], where + " pose");
     try {
       c.preshape_q = g["preshape_q"].get<std::vector<double>>();

@@ -140,6 +140,7 @@ int main(int argc, char** argv) {
       "  pickplan plan --robot panda.urdf --srdf panda.srdf --scene s.yaml --request r.yaml\n"
       "  pickplan sim grasp part.stl --hand franka_hand --grasps grasps.json --json\n"
       "  pickplan pick data/scenarios/panda_table_pick.yaml --json --out plan.json\n"
+      "  pickplan view part.stl --grasps grasps.json --robot panda.urdf --scene s.yaml\n"
       "data/ is the source folder's, or PREFIX/share/pickplan after `cmake --install`.\n"
       "Run `pickplan COMMAND --help` for a command's options.\n"
       "Exit codes: 0 ok, 1 no result, 2 bad input or usage (a mistyped command or option\n"
@@ -158,6 +159,7 @@ int main(int argc, char** argv) {
   cli::add_motion_commands(app, g);
   cli::add_sim_commands(app, g);
   cli::add_pick_commands(app, g);
+  cli::add_view_command(app, g);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

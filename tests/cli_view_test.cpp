@@ -1,0 +1,170 @@
+// `pickplan view` end to end: bad input exits 2 saying what and how to fix it, the server binds
+// loopback only unless --host says otherwise, a port in use moves it to another (said on
+// stderr), the export is a page that needs no server, a missing page build says how to get it.
+#include <arpa/inet.h>
+#include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+
+#include "pickplan/viewer/glb.hpp"
+#include "test_support.hpp"
+
+namespace pickplan::testing {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path kBracket = kSrc / "data/objects/bracket.stl";
+
+// The page is built when node and the viewer's packages were there at configure time; without
+// it the tests that serve or export skip, and fail under CI=true.
+#define REQUIRE_VIEWER_PAGE()                                                                  \
+  do {                                                                                         \
+    if (!fs::exists(fs::path(PICKPLAN_BUILD_DIR) / "viewer/bundle.js")) {                      \
+      const char* ci = std::getenv("CI");                                                      \
+      if (ci != nullptr && std::string(ci) == "true") FAIL() << "CI=true but the viewer page " \
+                                                                "is not built";                \
+      GTEST_SKIP() << "the viewer page is not built (needs node and npm ci in viewer/)";       \
+    }                                                                                          \
+  } while (0)
+
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+TEST(ViewCli, BadInputExitsTwoSayingWhatAndHow) {
+  ScopedTempDir d;
+  std::ofstream(d.path / "bad.json") << "{not json";
+  std::ofstream(d.path / "traj.json")
+      << R"({"joint_names": ["elbow"], "points": [{"positions": [0], "velocities": [0], "accelerations": [0], "time_from_start": 0}]})";
+  const std::string panda = quote(kSrc / "data/robots/panda/panda.urdf");
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"view", "nothing to show"},
+      {"view --q '0 0'", "give it with --robot URDF"},
+      {"view --grasps " + quote(d.path / "missing.json"), "missing.json"},
+      {"view --grasps " + quote(d.path / "bad.json"), "not JSON"},
+      {"view --robot " + panda + " --q '0 1'", "2 joint values for 'panda', which has 8"},
+      {"view --robot " + panda + " --q '0 x'", "'x' is not a finite number"},
+      {"view --robot " + panda + " --trajectory " + quote(d.path / "traj.json"),
+       "joint 'elbow' is not a moving joint of robot 'panda'"},
+      {"view " + quote(kBracket) + " --port 70000", "--port 70000: give 0 ... 65535"},
+      {"view " + quote(kBracket) + " --host example.com", "not an IPv4 address"},
+      {"view --db " + quote(d.path / "none.db"), "none.db"},
+      {"view --object bracket", "give the database (--db F)"},
+      {"view " + quote(kBracket) + " --grasps " + quote(d.path / "bad.json") + " --db x.db",
+       "drop one"},
+  };
+  for (const auto& [args, says] : cases) {
+    const auto r = run_cli(args + " --serve-for 0.1");
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err << r.out;
+    EXPECT_NE(r.err.find(says), std::string::npos) << args << "\n" << r.err;
+  }
+}
+
+TEST(ViewCli, WithoutThePageSaysHowToGetIt) {
+  ScopedTempDir d;
+  const auto r = run_cli("view " + quote(kBracket) + " --serve-for 0.1",
+                         "PICKPLAN_VIEWER_DIR=" + quote(d.path));
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("scripts/install-deps"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("npm ci"), std::string::npos) << r.err;
+}
+
+TEST(ViewCli, PortInUseTakesAnotherAndSaysWhich) {
+  REQUIRE_VIEWER_PAGE();
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in sa{};
+  sa.sin_family = AF_INET;
+  ::inet_pton(AF_INET, "127.0.0.1", &sa.sin_addr);
+  ASSERT_EQ(::bind(fd, reinterpret_cast<sockaddr*>(&sa), sizeof sa), 0);
+  ASSERT_EQ(::listen(fd, 1), 0);
+  socklen_t len = sizeof sa;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len);
+  const int taken = ntohs(sa.sin_port);
+  const auto r = run_cli("view " + quote(kBracket) + " --port " + std::to_string(taken) +
+                         " --serve-for 0.2");
+  ::close(fd);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.err, m, std::regex("port (\\d+) is in use; serving on port (\\d+)")))
+      << r.err;
+  EXPECT_EQ(std::stoi(m[1]), taken);
+  const int moved = std::stoi(m[2]);
+  EXPECT_NE(moved, taken);
+  EXPECT_NE(r.out.find("http://127.0.0.1:" + std::to_string(moved) + "/"), std::string::npos) << r.out;
+}
+
+// The address the server listening on `port` is bound to, as /proc/net/tcp has it (hex).
+std::string listening_address(int port) {
+  std::ifstream f("/proc/net/tcp");
+  std::string line;
+  char want[8];
+  std::snprintf(want, sizeof want, ":%04X", port);
+  while (std::getline(f, line)) {
+    std::istringstream in(line);
+    std::string slot, local, remote, state;
+    in >> slot >> local >> remote >> state;
+    if (state == "0A" && local.size() > 5 && local.substr(local.size() - 5) == want)
+      return local.substr(0, local.size() - 5);
+  }
+  return "(not listening)";
+}
+
+// Starts `pickplan view ARGS --port 0`, reads the URL it prints, returns the bound address.
+std::string bound_address(const std::string& args) {
+  const std::string cmd = "'" + std::string(PICKPLAN_CLI) + "' view " + args +
+                          " --port 0 --serve-for 1 2>/dev/null";
+  FILE* p = ::popen(cmd.c_str(), "r");
+  char line[256] = {};
+  std::string address = "(no URL)";
+  if (std::fgets(line, sizeof line, p) != nullptr) {
+    std::smatch m;
+    const std::string text = line;
+    if (std::regex_search(text, m, std::regex(":(\\d+)/"))) address = listening_address(std::stoi(m[1]));
+  }
+  ::pclose(p);
+  return address;
+}
+
+TEST(ViewCli, ServesOnLoopbackUnlessHostIsGiven) {
+  REQUIRE_VIEWER_PAGE();
+  EXPECT_EQ(bound_address(quote(kBracket)), "0100007F");  // 127.0.0.1
+  EXPECT_EQ(bound_address(quote(kBracket) + " --host 0.0.0.0"), "00000000");
+}
+
+TEST(ViewCli, ExportIsAPageThatNeedsNoServer) {
+  REQUIRE_VIEWER_PAGE();
+  ScopedTempDir d;
+  const auto plan = run_cli("grasps plan " + quote(kBracket) +
+                            " --hand franka_hand --planner antipodal --n 10 --seed 2 --json");
+  ASSERT_EQ(plan.exit_code, 0) << plan.err;
+  std::ofstream(d.path / "g.json") << plan.out;
+  const auto r = run_cli("view --grasps " + quote(d.path / "g.json") + " --export " +
+                         quote(d.path / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string html = slurp(d.path / "out/index.html"), glb = slurp(d.path / "out/scene.glb");
+  EXPECT_EQ(html.find("src=\"bundle.js\""), std::string::npos);
+  EXPECT_EQ(html.find("fetch('http"), std::string::npos);
+  EXPECT_NE(html.find("<script id=\"pickplan-glb\" type=\"application/octet-stream\">" +
+                      viewer::base64(glb) + "</script>"),
+            std::string::npos);
+  const auto parsed = viewer::parse_glb(glb);
+  const auto& meta = parsed.gltf["scenes"][0]["extras"]["pickplan"];
+  const auto planned = nlohmann::json::parse(plan.out);
+  ASSERT_EQ(meta["grasps"].size(), planned["grasps"].size());
+  for (std::size_t i = 0; i < meta["grasps"].size(); ++i)
+    EXPECT_EQ(meta["grasps"][i]["epsilon"], planned["grasps"][i]["epsilon"]) << i;
+  EXPECT_EQ(meta["hand"]["name"], "franka_hand");
+}
+
+}  // namespace
+}  // namespace pickplan::testing
