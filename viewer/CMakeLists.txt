@@ -7,7 +7,7 @@ find_program(PICKPLAN_NPM npm)
 set(esbuild "${CMAKE_CURRENT_SOURCE_DIR}/node_modules/.bin/esbuild")
 set(three "${CMAKE_CURRENT_SOURCE_DIR}/node_modules/three/package.json")
 set(out "${PICKPLAN_VIEWER_BUILD_DIR}")
-if(PICKPLAN_NODE AND PICKPLAN_NPM AND EXISTS "${esbuild}" AND EXISTS "${three}")
+if(EXISTS "${PICKPLAN_NODE}" AND EXISTS "${PICKPLAN_NPM}" AND EXISTS "${esbuild}" AND EXISTS "${three}")
   set(PICKPLAN_VIEWER_PAGE ON PARENT_SCOPE)
   add_custom_command(
     OUTPUT "${out}/bundle.js" "${out}/index.html"
