@@ -9,12 +9,12 @@ find_package(pybind11 CONFIG REQUIRED)
 set(PICKPLAN_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/pickplan)
 pybind11_add_module(pickplan_python MODULE src/module.cpp src/common.cpp src/mesh.cpp src/robot.cpp
   src/grasp.cpp src/database.cpp src/sim.cpp
-  src/motion.cpp src/pick.cpp src/settings.cpp)
+  src/motion.cpp src/pick.cpp src/settings.cpp src/view.cpp)
 set_target_properties(pickplan_python PROPERTIES OUTPUT_NAME _pickplan
   LIBRARY_OUTPUT_DIRECTORY ${PICKPLAN_PYTHON_DIR})
 target_include_directories(pickplan_python PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(pickplan_python PRIVATE pickplan::geometry pickplan::collision
-  pickplan::motion pickplan::robot pickplan::hand pickplan::grasp pickplan::db pickplan::sim pickplan::pipeline)
+  pickplan::motion pickplan::robot pickplan::hand pickplan::grasp pickplan::db pickplan::sim pickplan::pipeline pickplan::viewer)
 add_custom_command(TARGET pickplan_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/pickplan/__init__.py
           ${PICKPLAN_PYTHON_DIR}/__init__.py)

@@ -17,6 +17,7 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/input_file.hpp"
 #include "pickplan/db/grasp_db.hpp"
+#include "pickplan/viewer/grasp_record.hpp"
 #include "pickplan/viewer/page.hpp"
 #include "pickplan/viewer/server.hpp"
 #include "pickplan/viewer/view_scene.hpp"
@@ -58,55 +59,6 @@ json parse_json_file(const std::string& flag, const std::string& path, const std
   }
 }
 
-// A number, null, or absent → NaN for the two latter.
-double optional_number(const json& j, const char* key) {
-  return j.contains(key) && j[key].is_number() ? j[key].get<double>()
-                                               : std::numeric_limits<double>::quiet_NaN();
-}
-
-std::vector<hand::HandContact> contacts_from(const json& record, const std::string& where) {
-  std::vector<hand::HandContact> out;
-  if (!record.contains("contacts") || !record["contacts"].is_array()) return out;
-  for (const auto& c : record["contacts"]) {
-    try {
-      hand::HandContact h;
-      const auto p = c.at("point_m").get<std::vector<double>>();
-      const auto n = c.at("normal").get<std::vector<double>>();
-      if (p.size() != 3 || n.size() != 3) throw InputError("");
-      h.point = Eigen::Vector3d(p[0], p[1], p[2]);
-      h.normal = Eigen::Vector3d(n[0], n[1], n[2]);
-      if (!h.point.allFinite() || !(h.normal.norm() > 0)) throw InputError("");
-      h.normal.normalize();
-      h.finger = c.value("finger", -1);
-      out.push_back(h);
-    } catch (const std::exception&) {
-      throw InputError(where + ": contact " + std::to_string(out.size()) +
-                       " needs \"point_m\": [x, y, z] and a non-zero \"normal\": [x, y, z]");
-    }
-  }
-  return out;
-}
-
-viewer::ViewGrasp grasp_from_case(const GraspCase& c, int dof, const std::string& where) {
-  const json& r = c.record;
-  const json& quality = r.contains("quality") && r["quality"].is_object() ? r["quality"] : r;
-  viewer::ViewGrasp g;
-  g.index = r.contains("id") && r["id"].is_number_integer() ? r["id"].get<long>() : c.index;
-  g.pose = c.pose;
-  g.q = c.preshape_q;
-  if (r.contains("final_q") && r["final_q"].is_array() &&
-      static_cast<int>(r["final_q"].size()) == dof)
-    g.q = r["final_q"].get<std::vector<double>>();
-  g.epsilon = optional_number(quality, "epsilon");
-  g.force_closure = quality.value("force_closure", false);
-  g.contacts = contacts_from(r, where);
-  for (const auto& [k, v] : r.items())
-    if (v.is_primitive() && k != "epsilon") g.numbers[k] = v;
-  for (const auto& [k, v] : quality.items())
-    if (v.is_primitive() && k != "epsilon" && k != "force_closure") g.numbers[k] = v;
-  return g;
-}
-
 GraspSource grasps_from_file(const Globals& g, const ViewOptions& o, const Deadline& deadline) {
   const json doc = parse_json_file("--grasps", o.grasps, "grasps JSON");
   std::string hand = o.hand;
@@ -125,8 +77,9 @@ GraspSource grasps_from_file(const Globals& g, const ViewOptions& o, const Deadl
   GraspSource s;
   s.hand = hand::load_hand_by_name(hand);
   for (const auto& c : read_grasp_cases(o.grasps, std::nullopt, s.hand->dof()))
-    s.grasps.push_back(grasp_from_case(c, s.hand->dof(),
-                                       "--grasps " + o.grasps + ": grasp " + std::to_string(c.index)));
+    s.grasps.push_back(viewer::grasp_from_record(
+        c.record, c.index, c.pose, c.preshape_q, s.hand->dof(),
+        "--grasps " + o.grasps + ": grasp " + std::to_string(c.index)));
   if (s.grasps.empty()) throw InputError("--grasps " + o.grasps + ": holds no grasp");
   s.object = o.object;
   if (s.object.empty() && doc.is_object() && doc.contains("object") && doc["object"].is_string())

@@ -42,6 +42,8 @@ from ._pickplan import (  # noqa: F401
     repair_mesh,
     sample_surface,
     save_mesh,
+    export_view,
+    view_glb,
 )
 
 __all__ = [
@@ -81,4 +83,6 @@ __all__ = [
     "repair_mesh",
     "sample_surface",
     "save_mesh",
+    "export_view",
+    "view_glb",
 ]

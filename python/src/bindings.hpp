@@ -56,5 +56,7 @@ void add_settings(py::module_& m);
 std::any generator_settings(const py::object& settings);
 void add_grasp(py::module_& m);
 void add_robot(py::module_& m);
+/// pickplan.view_glb, pickplan.export_view (view.cpp).
+void add_view(py::module_& m);
 
 }  // namespace pickplan::python

@@ -30,4 +30,5 @@ PYBIND11_MODULE(_pickplan, m) {
   pickplan::python::add_sim(m);
   pickplan::python::add_motion(m);
   pickplan::python::add_pick(m);
+  pickplan::python::add_view(m);
 }
