@@ -166,5 +166,78 @@ TEST(ViewCli, ExportIsAPageThatNeedsNoServer) {
   EXPECT_EQ(meta["hand"]["name"], "franka_hand");
 }
 
+nlohmann::json glb_meta(const fs::path& glb) {
+  return viewer::parse_glb(slurp(glb)).gltf["scenes"][0]["extras"]["pickplan"];
+}
+
+TEST(ViewCli, ShowsTheGraspsOfADatabase) {
+  REQUIRE_VIEWER_PAGE();
+  ScopedTempDir d;
+  const std::string db = quote(d.path / "g.db");
+  ASSERT_EQ(run_cli("grasps plan " + quote(kBracket) + " --hand franka_hand --planner antipodal "
+                    "--n 8 --seed 4 --db " + db).exit_code, 0);
+  const auto listed = run_cli("grasps list --db " + db + " --json");
+  ASSERT_EQ(listed.exit_code, 0) << listed.err;
+  const auto r = run_cli("view --db " + db + " --export " + quote(d.path / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto meta = glb_meta(d.path / "out/scene.glb");
+  const auto grasps = nlohmann::json::parse(listed.out)["grasps"];
+  ASSERT_EQ(meta["grasps"].size(), grasps.size());
+  for (std::size_t i = 0; i < grasps.size(); ++i) {
+    EXPECT_EQ(meta["grasps"][i]["index"], grasps[i]["id"]);
+    EXPECT_EQ(meta["grasps"][i]["epsilon"], grasps[i]["epsilon"]);
+  }
+  EXPECT_EQ(meta["object"]["name"], "bracket");
+  // Another object's name finds nothing, and says how to look.
+  const auto none = run_cli("view --db " + db + " --object nosuch --export " + quote(d.path / "x"));
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("pickplan grasps list --db"), std::string::npos) << none.err;
+}
+
+TEST(ViewCli, PlaysAPickPlanApproachThenLift) {
+  REQUIRE_VIEWER_PAGE();
+  ScopedTempDir d;
+  // A plan shaped as `pickplan pick --out` writes it: the approach and the lift trajectories.
+  const std::string names = R"(["panda_joint1", "panda_joint2"])";
+  auto traj = [&](double q0, double q1, double t) {
+    return R"({"joint_names": )" + names + R"(, "points": [{"positions": [)" + std::to_string(q0) +
+           R"(, 0], "velocities": [0, 0], "accelerations": [0, 0], "time_from_start": 0}, {"positions": [)" +
+           std::to_string(q1) + R"(, 0.5], "velocities": [0, 0], "accelerations": [0, 0], "time_from_start": )" +
+           std::to_string(t) + "}]}";
+  };
+  std::ofstream(d.path / "plan.json") << R"({"status": "success", "approach": )" << traj(0, 1, 2)
+                                      << R"(, "lift": )" << traj(1, 1.2, 0.5) << "}";
+  const auto r = run_cli("view --robot " + quote(kSrc / "data/robots/panda/panda.urdf") +
+                         " --trajectory " + quote(d.path / "plan.json") + " --export " +
+                         quote(d.path / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto meta = glb_meta(d.path / "out/scene.glb");
+  EXPECT_DOUBLE_EQ(meta["trajectory"]["duration_s"].get<double>(), 2.5);
+  EXPECT_EQ(meta["trajectory"]["points"], 3);  // the lift starts where the approach ends
+  EXPECT_DOUBLE_EQ(meta["robot"]["q"][0].get<double>(), 0.0);  // standing at the start
+  // `pickplan pick --json` alone holds no trajectory: the error says where to get one.
+  std::ofstream(d.path / "pick.json") << R"({"status": "success", "trajectory": {"approach_s": 2}})";
+  const auto bad = run_cli("view --robot " + quote(kSrc / "data/robots/panda/panda.urdf") +
+                           " --trajectory " + quote(d.path / "pick.json") + " --serve-for 0.1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--trajectory"), std::string::npos) << bad.err;
+}
+
+TEST(ViewCli, InstalledProgramUsesItsInstalledPage) {
+  REQUIRE_VIEWER_PAGE();
+  ScopedTempDir d;
+  const fs::path prefix = d.path / "prefix";
+  const std::string install = "cmake --install " + quote(PICKPLAN_BUILD_DIR) + " --prefix " +
+                              quote(prefix) + " >" + quote(d.path / "install.log") + " 2>&1";
+  ASSERT_EQ(std::system(install.c_str()), 0) << slurp(d.path / "install.log");
+  const fs::path page = prefix / "share/pickplan/viewer";
+  EXPECT_TRUE(fs::is_regular_file(page / "index.html"));
+  EXPECT_TRUE(fs::is_regular_file(page / "bundle.js"));
+  const auto r = run_shell("cd / && env -u PICKPLAN_VIEWER_DIR " + quote(prefix / "bin/pickplan") +
+                           " view " + quote(kBracket) + " --export " + quote(d.path / "out"));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("the page from " + page.string()), std::string::npos) << r.out;
+}
+
 }  // namespace
 }  // namespace pickplan::testing

@@ -262,7 +262,7 @@ int run_view(const Globals& g, const ViewOptions& o) {
     viewer::export_view(o.export_dir, page, c.title, glb);
     std::cout << "wrote " << (fs::path(o.export_dir) / "index.html").string() << " and "
               << (fs::path(o.export_dir) / "scene.glb").string() << " (" << glb.size()
-              << " bytes)\n";
+              << " bytes; the page from " << page.dir.string() << ")\n";
     return 0;
   }
   return serve(o, page, c.title, glb);
