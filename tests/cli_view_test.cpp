@@ -166,6 +166,14 @@ TEST(ViewCli, ExportIsAPageThatNeedsNoServer) {
   EXPECT_EQ(meta["hand"]["name"], "franka_hand");
 }
 
+TEST(ViewCli, ServesUntilSigterm) {
+  REQUIRE_VIEWER_PAGE();
+  const auto r = run_shell("{ '" + std::string(PICKPLAN_CLI) + "' view " + quote(kBracket) +
+                           " --port 0 & p=$!; sleep 0.5; kill -TERM $p; wait $p; echo rc=$?; }");
+  EXPECT_NE(r.out.find("http://127.0.0.1:"), std::string::npos) << r.out << r.err;
+  EXPECT_NE(r.out.find("rc=0"), std::string::npos) << r.out << r.err;
+}
+
 nlohmann::json glb_meta(const fs::path& glb) {
   return viewer::parse_glb(slurp(glb)).gltf["scenes"][0]["extras"]["pickplan"];
 }

@@ -186,8 +186,9 @@ async function testExport(browser) {
   cli(['view', '--grasps', GRASPS, '--export', dir], 'exporting');
   const glbBytes = fs.readFileSync(path.join(dir, 'scene.glb'));
   const html = fs.readFileSync(path.join(dir, 'index.html'), 'utf8');
-  check(!/src=|href="http|fetch\(\s*['"]http/.test(html.replace(/<script id="pickplan-glb"[^]*?<\/script>/, '')) || !html.includes('src="bundle.js"'),
-        'the exported page loads no script file');
+  const scripts = html.match(/<script[^>]*>/g) || [];
+  check(scripts.length === 2 && scripts.every((t) => !/\ssrc=/.test(t)),
+        `the exported page's ${scripts.length} script elements are inline (${scripts.join(' ')})`);
   const glb = parseGlb(glbBytes);
   const { page, errors } = await openPage(browser, pathToFileURL(path.join(dir, 'index.html')).href);
   const n = await page.evaluate(() => window.pickplanView.state.meta.grasps.length);
