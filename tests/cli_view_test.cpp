@@ -24,14 +24,15 @@ const fs::path kBracket = kSrc / "data/objects/bracket.stl";
 
 // The page is built when node and the viewer's packages were there at configure time; without
 // it the tests that serve or export skip, and fail under CI=true.
-#define REQUIRE_VIEWER_PAGE()                                                                  \
-  do {                                                                                         \
-    if (!fs::exists(fs::path(PICKPLAN_BUILD_DIR) / "viewer/bundle.js")) {                      \
-      const char* ci = std::getenv("CI");                                                      \
-      if (ci != nullptr && std::string(ci) == "true") FAIL() << "CI=true but the viewer page " \
-                                                                "is not built";                \
-      GTEST_SKIP() << "the viewer page is not built (needs node and npm ci in viewer/)";       \
-    }                                                                                          \
+#define REQUIRE_VIEWER_PAGE()                                                            \
+  do {                                                                                   \
+    if (!fs::exists(fs::path(PICKPLAN_BUILD_DIR) / "viewer/bundle.js")) {                \
+      const char* ci = std::getenv("CI");                                                \
+      if (ci != nullptr && std::string(ci) == "true")                                    \
+        FAIL() << "CI=true but the viewer page "                                         \
+                  "is not built";                                                        \
+      GTEST_SKIP() << "the viewer page is not built (needs node and npm ci in viewer/)"; \
+    }                                                                                    \
   } while (0)
 
 std::string slurp(const fs::path& p) {
@@ -90,17 +91,19 @@ TEST(ViewCli, PortInUseTakesAnotherAndSaysWhich) {
   socklen_t len = sizeof sa;
   ::getsockname(fd, reinterpret_cast<sockaddr*>(&sa), &len);
   const int taken = ntohs(sa.sin_port);
-  const auto r = run_cli("view " + quote(kBracket) + " --port " + std::to_string(taken) +
-                         " --serve-for 0.2");
+  const auto r =
+      run_cli("view " + quote(kBracket) + " --port " + std::to_string(taken) + " --serve-for 0.2");
   ::close(fd);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   std::smatch m;
-  ASSERT_TRUE(std::regex_search(r.err, m, std::regex("port (\\d+) is in use; serving on port (\\d+)")))
+  ASSERT_TRUE(
+      std::regex_search(r.err, m, std::regex("port (\\d+) is in use; serving on port (\\d+)")))
       << r.err;
   EXPECT_EQ(std::stoi(m[1]), taken);
   const int moved = std::stoi(m[2]);
   EXPECT_NE(moved, taken);
-  EXPECT_NE(r.out.find("http://127.0.0.1:" + std::to_string(moved) + "/"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("http://127.0.0.1:" + std::to_string(moved) + "/"), std::string::npos)
+      << r.out;
 }
 
 // The address the server listening on `port` is bound to, as /proc/net/tcp has it (hex).
@@ -121,15 +124,16 @@ std::string listening_address(int port) {
 
 // Starts `pickplan view ARGS --port 0`, reads the URL it prints, returns the bound address.
 std::string bound_address(const std::string& args) {
-  const std::string cmd = "'" + std::string(PICKPLAN_CLI) + "' view " + args +
-                          " --port 0 --serve-for 1 2>/dev/null";
+  const std::string cmd =
+      "'" + std::string(PICKPLAN_CLI) + "' view " + args + " --port 0 --serve-for 1 2>/dev/null";
   FILE* p = ::popen(cmd.c_str(), "r");
   char line[256] = {};
   std::string address = "(no URL)";
   if (std::fgets(line, sizeof line, p) != nullptr) {
     std::smatch m;
     const std::string text = line;
-    if (std::regex_search(text, m, std::regex(":(\\d+)/"))) address = listening_address(std::stoi(m[1]));
+    if (std::regex_search(text, m, std::regex(":(\\d+)/")))
+      address = listening_address(std::stoi(m[1]));
   }
   ::pclose(p);
   return address;
@@ -148,8 +152,8 @@ TEST(ViewCli, ExportIsAPageThatNeedsNoServer) {
                             " --hand franka_hand --planner antipodal --n 10 --seed 2 --json");
   ASSERT_EQ(plan.exit_code, 0) << plan.err;
   std::ofstream(d.path / "g.json") << plan.out;
-  const auto r = run_cli("view --grasps " + quote(d.path / "g.json") + " --export " +
-                         quote(d.path / "out"));
+  const auto r =
+      run_cli("view --grasps " + quote(d.path / "g.json") + " --export " + quote(d.path / "out"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string html = slurp(d.path / "out/index.html"), glb = slurp(d.path / "out/scene.glb");
   EXPECT_EQ(html.find("src=\"bundle.js\""), std::string::npos);
@@ -182,8 +186,12 @@ TEST(ViewCli, ShowsTheGraspsOfADatabase) {
   REQUIRE_VIEWER_PAGE();
   ScopedTempDir d;
   const std::string db = quote(d.path / "g.db");
-  ASSERT_EQ(run_cli("grasps plan " + quote(kBracket) + " --hand franka_hand --planner antipodal "
-                    "--n 8 --seed 4 --db " + db).exit_code, 0);
+  ASSERT_EQ(run_cli("grasps plan " + quote(kBracket) +
+                    " --hand franka_hand --planner antipodal "
+                    "--n 8 --seed 4 --db " +
+                    db)
+                .exit_code,
+            0);
   const auto listed = run_cli("grasps list --db " + db + " --json");
   ASSERT_EQ(listed.exit_code, 0) << listed.err;
   const auto r = run_cli("view --db " + db + " --export " + quote(d.path / "out"));
@@ -210,21 +218,23 @@ TEST(ViewCli, PlaysAPickPlanApproachThenLift) {
   auto traj = [&](double q0, double q1, double t) {
     return R"({"joint_names": )" + names + R"(, "points": [{"positions": [)" + std::to_string(q0) +
            R"(, 0], "velocities": [0, 0], "accelerations": [0, 0], "time_from_start": 0}, {"positions": [)" +
-           std::to_string(q1) + R"(, 0.5], "velocities": [0, 0], "accelerations": [0, 0], "time_from_start": )" +
+           std::to_string(q1) +
+           R"(, 0.5], "velocities": [0, 0], "accelerations": [0, 0], "time_from_start": )" +
            std::to_string(t) + "}]}";
   };
   std::ofstream(d.path / "plan.json") << R"({"status": "success", "approach": )" << traj(0, 1, 2)
                                       << R"(, "lift": )" << traj(1, 1.2, 0.5) << "}";
-  const auto r = run_cli("view --robot " + quote(kSrc / "data/robots/panda/panda.urdf") +
-                         " --trajectory " + quote(d.path / "plan.json") + " --export " +
-                         quote(d.path / "out"));
+  const auto r =
+      run_cli("view --robot " + quote(kSrc / "data/robots/panda/panda.urdf") + " --trajectory " +
+              quote(d.path / "plan.json") + " --export " + quote(d.path / "out"));
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto meta = glb_meta(d.path / "out/scene.glb");
   EXPECT_DOUBLE_EQ(meta["trajectory"]["duration_s"].get<double>(), 2.5);
   EXPECT_EQ(meta["trajectory"]["points"], 3);  // the lift starts where the approach ends
   EXPECT_DOUBLE_EQ(meta["robot"]["q"][0].get<double>(), 0.0);  // standing at the start
   // `pickplan pick --json` alone holds no trajectory: the error says where to get one.
-  std::ofstream(d.path / "pick.json") << R"({"status": "success", "trajectory": {"approach_s": 2}})";
+  std::ofstream(d.path / "pick.json")
+      << R"({"status": "success", "trajectory": {"approach_s": 2}})";
   const auto bad = run_cli("view --robot " + quote(kSrc / "data/robots/panda/panda.urdf") +
                            " --trajectory " + quote(d.path / "pick.json") + " --serve-for 0.1");
   EXPECT_EQ(bad.exit_code, 2);

@@ -72,20 +72,22 @@ GraspSource grasps_from_file(const Globals& g, const ViewOptions& o, const Deadl
   if (hand.empty() && first->is_object() && first->contains("hand") && (*first)["hand"].is_string())
     hand = (*first)["hand"];
   if (hand.empty())
-    throw InputError("--grasps " + o.grasps + ": names no hand; give the hand the grasps were "
+    throw InputError("--grasps " + o.grasps +
+                     ": names no hand; give the hand the grasps were "
                      "planned with (--hand NAME)");
   GraspSource s;
   s.hand = hand::load_hand_by_name(hand);
   for (const auto& c : read_grasp_cases(o.grasps, std::nullopt, s.hand->dof()))
-    s.grasps.push_back(viewer::grasp_from_record(
-        c.record, c.index, c.pose, c.preshape_q, s.hand->dof(),
-        "--grasps " + o.grasps + ": grasp " + std::to_string(c.index)));
+    s.grasps.push_back(
+        viewer::grasp_from_record(c.record, c.index, c.pose, c.preshape_q, s.hand->dof(),
+                                  "--grasps " + o.grasps + ": grasp " + std::to_string(c.index)));
   if (s.grasps.empty()) throw InputError("--grasps " + o.grasps + ": holds no grasp");
   s.object = o.object;
   if (s.object.empty() && doc.is_object() && doc.contains("object") && doc["object"].is_string())
     s.object = doc["object"];
   if (s.object.empty())
-    throw InputError("--grasps " + o.grasps + ": names no object; give its mesh (pickplan view "
+    throw InputError("--grasps " + o.grasps +
+                     ": names no object; give its mesh (pickplan view "
                      "OBJECT --grasps FILE)");
   s.mesh = load_object_mesh(g, s.object, o.unit, deadline);
   return s;
@@ -96,12 +98,17 @@ viewer::ViewGrasp grasp_from_db(const db::StoredGrasp& s) {
   viewer::ViewGrasp v;
   v.index = gr.id;
   v.pose = gr.pose;
-  v.q = gr.final_q.size() == gr.preshape_q.size() && !gr.final_q.empty() ? gr.final_q : gr.preshape_q;
+  v.q =
+      gr.final_q.size() == gr.preshape_q.size() && !gr.final_q.empty() ? gr.final_q : gr.preshape_q;
   v.epsilon = gr.quality.epsilon;
   v.force_closure = gr.quality.force_closure;
   v.contacts = gr.contacts;
-  v.numbers = {{"id", gr.id}, {"planner", gr.planner}, {"grasp_type", gr.grasp_type},
-               {"preshape", gr.preshape}, {"run", s.run_id}, {"seed", gr.seed}};
+  v.numbers = {{"id", gr.id},
+               {"planner", gr.planner},
+               {"grasp_type", gr.grasp_type},
+               {"preshape", gr.preshape},
+               {"run", s.run_id},
+               {"seed", gr.seed}};
   for (auto [k, x] : {std::pair{"volume", gr.quality.volume},
                       std::pair{"robust_epsilon", gr.quality.robust_epsilon}})
     v.numbers[k] = std::isfinite(x) ? json(x) : json(nullptr);
@@ -126,7 +133,8 @@ GraspSource grasps_from_db(const Globals& g, const ViewOptions& o) {
   }
   if (objects.size() > 1 || hands.size() > 1) {
     std::string names;
-    for (const auto& n : objects.size() > 1 ? objects : hands) names += (names.empty() ? "" : ", ") + n;
+    for (const auto& n : objects.size() > 1 ? objects : hands)
+      names += (names.empty() ? "" : ", ") + n;
     throw InputError("--db " + o.db + ": holds grasps of several " +
                      (objects.size() > 1 ? "objects (" + names + "); choose one with --object NAME"
                                          : "hands (" + names + "); choose one with --hand NAME"));
@@ -156,8 +164,10 @@ std::vector<double> parse_q(const std::string& text) {
       used = 0;
     }
     if (used != word.size() || !std::isfinite(x))
-      throw InputError("--q '" + text + "': '" + word + "' is not a finite number (give the "
-                       "robot's joint values in radians or metres, e.g. --q \"0 -0.78 0 -2.36 0 1.57 0.78\")");
+      throw InputError(
+          "--q '" + text + "': '" + word +
+          "' is not a finite number (give the "
+          "robot's joint values in radians or metres, e.g. --q \"0 -0.78 0 -2.36 0 1.57 0.78\")");
     q.push_back(x);
   }
   return q;
@@ -224,12 +234,15 @@ int run_view(const Globals& g, const ViewOptions& o) {
     throw InputError(std::string(o.q.empty() ? "--trajectory" : "--q") +
                      " poses a robot; give it with --robot URDF");
   if (o.object.empty() && o.grasps.empty() && o.db.empty() && o.robot.empty() && o.scene.empty())
-    throw InputError("nothing to show: give an OBJECT mesh, --grasps FILE, --db F, --robot URDF "
-                     "or --scene S.yaml (pickplan view --help)");
+    throw InputError(
+        "nothing to show: give an OBJECT mesh, --grasps FILE, --db F, --robot URDF "
+        "or --scene S.yaml (pickplan view --help)");
   const Deadline deadline = g.deadline(o.budget);
   GraspSource src;
-  if (!o.grasps.empty()) src = grasps_from_file(g, o, deadline);
-  else if (!o.db.empty()) src = grasps_from_db(g, o);
+  if (!o.grasps.empty())
+    src = grasps_from_file(g, o, deadline);
+  else if (!o.db.empty())
+    src = grasps_from_db(g, o);
   else if (!o.object.empty()) {
     src.object = o.object;
     src.mesh = load_object_mesh(g, o.object, o.unit, deadline);
@@ -255,7 +268,7 @@ int run_view(const Globals& g, const ViewOptions& o) {
   if (trajectory) c.trajectory = &*trajectory;
   if (scene) c.scene = &*scene;
   c.title = "pickplan view: " + (src.object.empty() ? (robot ? robot->name : o.scene)
-                                                     : fs::path(src.object).filename().string());
+                                                    : fs::path(src.object).filename().string());
   const std::string glb = viewer::build_view_glb(c);
   const viewer::PageAssets page = viewer::load_page_assets();  // says how to build it if missing
   if (!o.export_dir.empty()) {
@@ -276,7 +289,8 @@ void add_view_command(CLI::App& app, Globals& g) {
       "view", "show an object, its grasps, a robot and a scene in the browser (docs/viewer.md)");
   c->add_option("object", o->object, "object mesh (default: the one the grasps file names)");
   c->add_option("--mesh", o->object, "the same as OBJECT (the mesh of --db grasps)");
-  c->add_option("--unit", o->unit, "unit of the object mesh: auto, m, mm, cm, in")->capture_default_str();
+  c->add_option("--unit", o->unit, "unit of the object mesh: auto, m, mm, cm, in")
+      ->capture_default_str();
   c->add_option("--grasps", o->grasps,
                 "grasps JSON: `pickplan grasps plan --json` or `grasps show --json` output");
   c->add_option("--db", o->db, "grasp database: show its grasps (of --object NAME)");
@@ -284,7 +298,8 @@ void add_view_command(CLI::App& app, Globals& g) {
   c->add_option("--hand", o->hand, "the grasps' hand (default: the one the grasps name)");
   c->add_option("--robot", o->robot, "robot URDF to show");
   add_package_option(c, o->packages);
-  c->add_option("--q", o->q, "robot joint values, \"q1 q2 ...\" in the URDF's joint order (default: zeros)");
+  c->add_option("--q", o->q,
+                "robot joint values, \"q1 q2 ...\" in the URDF's joint order (default: zeros)");
   c->add_option("--trajectory", o->trajectory,
                 "animate the robot: a trajectory JSON, `pickplan plan --json` output or a "
                 "`pickplan pick --out` plan");

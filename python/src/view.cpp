@@ -39,7 +39,8 @@ std::vector<viewer::ViewGrasp> view_grasps(const py::iterable& grasps, const han
   for (const auto& g : grasps) {
     const std::string where = "grasps[" + std::to_string(position) + "]";
     if (!py::isinstance<py::dict>(g) || !g.contains("pose") || !g.contains("preshape_q"))
-      throw py::value_error(where + ": expected a grasp dict with 'pose' (4 x 4) and "
+      throw py::value_error(where +
+                            ": expected a grasp dict with 'pose' (4 x 4) and "
                             "'preshape_q' (as pickplan.plan_grasps returns)");
     const Eigen::Isometry3d pose =
         rigid_pose(g["pose"].cast<Eigen::Matrix4d>(), (where + "['pose']").c_str());
@@ -137,8 +138,8 @@ void add_view(py::module_& m) {
       },
       py::arg("directory"), py::arg("mesh") = nullptr, py::arg("name") = "object",
       py::arg("hand") = nullptr, py::arg("grasps") = py::none(), py::arg("robot") = nullptr,
-      py::arg("q") = py::none(), py::arg("trajectory") = py::none(),
-      py::arg("scene") = py::none(), py::arg("object_pose") = py::none(),
+      py::arg("q") = py::none(), py::arg("trajectory") = py::none(), py::arg("scene") = py::none(),
+      py::arg("object_pose") = py::none(),
       (std::string("`pickplan view --export DIRECTORY`: writes DIRECTORY/index.html (opens from "
                    "file://) and DIRECTORY/scene.glb; returns {index_html, glb, bytes}. ") +
        args_doc +

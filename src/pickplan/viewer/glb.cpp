@@ -88,9 +88,11 @@ int GltfBuilder::add_mesh(const std::string& name, const MeshArrays& a, int mate
   const std::size_t n = a.num_vertices();
   if (a.positions.size() != 3 * n || a.normals.size() != a.positions.size() ||
       a.indices.size() % 3 != 0 || a.indices.empty())
-    throw InputError(name + ": a mesh needs xyz positions, one normal per vertex and whole "
-                            "triangles (got " + std::to_string(a.positions.size()) +
-                     " position and " + std::to_string(a.normals.size()) + " normal floats, " +
+    throw InputError(name +
+                     ": a mesh needs xyz positions, one normal per vertex and whole "
+                     "triangles (got " +
+                     std::to_string(a.positions.size()) + " position and " +
+                     std::to_string(a.normals.size()) + " normal floats, " +
                      std::to_string(a.indices.size()) + " indices)");
   for (auto i : a.indices)
     if (i >= n)
@@ -108,11 +110,10 @@ int GltfBuilder::add_mesh(const std::string& name, const MeshArrays& a, int mate
                                kUnsignedInt, "SCALAR", kElementArrayBuffer, nullptr);
   meshes_.push_back(
       {{"name", name},
-       {"primitives",
-        json::array({{{"attributes", {{"POSITION", pos}, {"NORMAL", nor}}},
-                      {"indices", idx},
-                      {"material", material},
-                      {"mode", 4}}})}});
+       {"primitives", json::array({{{"attributes", {{"POSITION", pos}, {"NORMAL", nor}}},
+                                    {"indices", idx},
+                                    {"material", material},
+                                    {"mode", 4}}})}});
   return static_cast<int>(meshes_.size()) - 1;
 }
 
@@ -130,8 +131,8 @@ int GltfBuilder::add_mesh_variant(int mesh, int material) {
 int GltfBuilder::add_node(const NodeSpec& n) {
   const double qn = std::hypot(std::hypot(n.rotation[0], n.rotation[1]),
                                std::hypot(n.rotation[2], n.rotation[3]));
-  if (!(std::abs(qn - 1) < 1e-6) || !std::isfinite(n.translation[0] + n.translation[1] +
-                                                   n.translation[2]))
+  if (!(std::abs(qn - 1) < 1e-6) ||
+      !std::isfinite(n.translation[0] + n.translation[1] + n.translation[2]))
     throw InputError(n.name + ": a glTF node needs a finite translation and a unit rotation");
   json j = {{"name", n.name}};
   if (n.mesh >= 0) j["mesh"] = n.mesh;
@@ -163,8 +164,9 @@ void GltfBuilder::add_animation(const std::string& name, const std::vector<NodeT
     if (t.times.empty() || t.translations.size() != t.times.size() ||
         t.rotations.size() != t.times.size() || t.node < 0 ||
         t.node >= static_cast<int>(nodes_.size()))
-      throw InputError(name + ": an animation track needs a node and one translation and "
-                              "rotation per time");
+      throw InputError(name +
+                       ": an animation track needs a node and one translation and "
+                       "rotation per time");
     const int in = add_accessor(t.times.data(), t.times.size() * 4, t.times.size(), kFloat,
                                 "SCALAR", 0, vec_min_max(t.times, 1));
     const int tr = add_accessor(t.translations.data(), t.translations.size() * 12,
@@ -245,14 +247,14 @@ ParsedGlb parse_glb(std::string_view s, std::string_view name) {
   ParsedGlb out;
   std::size_t at = 12;
   for (int chunk = 0; at < s.size(); ++chunk) {
-    if (at + 8 > s.size()) throw InputError(where + ": truncated chunk header at " + std::to_string(at));
+    if (at + 8 > s.size())
+      throw InputError(where + ": truncated chunk header at " + std::to_string(at));
     const std::uint32_t len = get_u32(s, at), type = get_u32(s, at + 4);
     if (len % 4 != 0 || at + 8 + len > s.size())
       throw InputError(where + ": chunk " + std::to_string(chunk) + " has length " +
                        std::to_string(len) + " (not a multiple of 4, or past the end)");
     const std::string_view body = s.substr(at + 8, len);
-    if (chunk == 0 && type != kJsonChunk)
-      throw InputError(where + ": the first chunk is not JSON");
+    if (chunk == 0 && type != kJsonChunk) throw InputError(where + ": the first chunk is not JSON");
     if (chunk == 0) {
       try {
         out.gltf = nlohmann::json::parse(body);

@@ -22,18 +22,18 @@ struct MeshArrays {
 struct MaterialSpec {
   std::string name;
   std::array<float, 4> rgba{0.8f, 0.8f, 0.8f, 1.f};  ///< linear RGB + alpha (glTF factors)
-  bool unlit = false;   ///< KHR_materials_unlit: the colour as is, no lighting
-  bool blend = false;   ///< alphaMode BLEND (else OPAQUE)
+  bool unlit = false;  ///< KHR_materials_unlit: the colour as is, no lighting
+  bool blend = false;  ///< alphaMode BLEND (else OPAQUE)
   bool double_sided = false;
   float metallic = 0.f, roughness = 0.7f;
 };
 
 struct NodeSpec {
   std::string name;
-  int mesh = -1;                              ///< -1: no mesh
+  int mesh = -1;  ///< -1: no mesh
   std::array<double, 3> translation{0, 0, 0};
   std::array<double, 4> rotation{0, 0, 0, 1};  ///< unit quaternion x, y, z, w
-  nlohmann::json extras;                      ///< null: none
+  nlohmann::json extras;                       ///< null: none
 };
 
 /// A node's pose over time: times (s, increasing), then one translation and one rotation

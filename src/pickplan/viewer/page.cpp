@@ -43,11 +43,20 @@ std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -93,9 +102,9 @@ std::string served_page(const PageAssets& a, const std::string& title) {
 
 std::string export_page(const PageAssets& a, const std::string& title, const std::string& glb) {
   std::string page = replaced(a.html, "<!--PICKPLAN_TITLE-->", html_escape(title));
-  page = replaced(page, "<!--PICKPLAN_DATA-->",
-                  "<script id=\"pickplan-glb\" type=\"application/octet-stream\">" + base64(glb) +
-                      "</script>");
+  page = replaced(
+      page, "<!--PICKPLAN_DATA-->",
+      "<script id=\"pickplan-glb\" type=\"application/octet-stream\">" + base64(glb) + "</script>");
   return replaced(page, "<!--PICKPLAN_SCRIPT-->", "<script>" + script_safe(a.script) + "</script>");
 }
 
@@ -104,7 +113,8 @@ void export_view(const fs::path& dir, const PageAssets& assets, const std::strin
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec || !fs::is_directory(dir))
-    throw InputError("--export " + dir.string() + ": cannot create the folder (" + ec.message() + ")");
+    throw InputError("--export " + dir.string() + ": cannot create the folder (" + ec.message() +
+                     ")");
   for (const auto& [name, body] :
        {std::pair<std::string, std::string>{"index.html", export_page(assets, title, glb)},
         {"scene.glb", glb}}) {

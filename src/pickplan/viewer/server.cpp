@@ -47,7 +47,8 @@ HttpServer::HttpServer(const ServeSettings& s, std::map<std::string, ServedFile>
   const std::string host = s.host == "localhost" ? "127.0.0.1" : s.host;
   in_addr addr{};
   if (::inet_pton(AF_INET, host.c_str(), &addr) != 1)
-    throw InputError("--host " + s.host + ": not an IPv4 address (e.g. 127.0.0.1, the default, "
+    throw InputError("--host " + s.host +
+                     ": not an IPv4 address (e.g. 127.0.0.1, the default, "
                      "or 0.0.0.0 for every interface)");
   if (s.port < 0 || s.port > 65535)
     throw InputError("--port " + std::to_string(s.port) + ": give 0 ... 65535 (0: any free port)");

@@ -20,8 +20,8 @@ std::array<float, 3> epsilon_color(double epsilon, double epsilon_max) {
   const double t = std::clamp(epsilon_max > 0 ? epsilon / epsilon_max : 0.0, 0.0, 1.0);
   // Red #d6301f → yellow #ffd933 → green #1a9950 (the page's legend).
   const std::array<std::array<double, 3>, 3> stops{{{214 / 255., 48 / 255., 31 / 255.},
-                                                     {255 / 255., 217 / 255., 51 / 255.},
-                                                     {26 / 255., 153 / 255., 80 / 255.}}};
+                                                    {255 / 255., 217 / 255., 51 / 255.},
+                                                    {26 / 255., 153 / 255., 80 / 255.}}};
   const int k = t < 0.5 ? 0 : 1;
   const double u = t < 0.5 ? 2 * t : 2 * t - 1;
   std::array<float, 3> c{};
@@ -148,8 +148,8 @@ int SceneWriter::add_object() {
   b_.add_child(node, shown);
   extend(object_bounds_, a, c_.object_pose);
   bounds_.extend(object_bounds_);
-  meta_["object"] = {{"name", c_.object_name}, {"node", "object-mesh"},
-                     {"triangles", c_.object->num_triangles()}};
+  meta_["object"] = {
+      {"name", c_.object_name}, {"node", "object-mesh"}, {"triangles", c_.object->num_triangles()}};
   return node;
 }
 
@@ -168,10 +168,10 @@ int SceneWriter::add_contacts(const ViewGrasp& g, int object_node) {
   b_.add_child(object_node, node);
   if (g.contacts.empty()) return node;
   const std::string tag = std::to_string(g.index);
-  const int dn = b_.add_node(
-      node_at("contact-points-" + tag, Pose::Identity(), b_.add_mesh("contacts-" + tag, dots, contact_material_)));
-  const int cn = b_.add_node(
-      node_at("friction-cones-" + tag, Pose::Identity(), b_.add_mesh("cones-" + tag, cones, cone_material_)));
+  const int dn = b_.add_node(node_at("contact-points-" + tag, Pose::Identity(),
+                                     b_.add_mesh("contacts-" + tag, dots, contact_material_)));
+  const int cn = b_.add_node(node_at("friction-cones-" + tag, Pose::Identity(),
+                                     b_.add_mesh("cones-" + tag, cones, cone_material_)));
   b_.add_child(node, dn);
   b_.add_child(node, cn);
   return node;
@@ -186,18 +186,19 @@ json SceneWriter::grasp_meta(const ViewGrasp& g, const std::string& color, int n
                         {"finger", ct.finger}});
   const double span = contact_span(g.contacts);
   const Eigen::Quaterniond q = geometry::output_quaternion(g.pose.linear());
-  return {{"index", g.index},
-          {"node", node},
-          {"contacts_node", contacts_node},
-          {"epsilon", std::isfinite(g.epsilon) ? json(g.epsilon) : json(nullptr)},
-          {"force_closure", g.force_closure},
-          {"width_m", std::isfinite(span) ? json(span) : json(nullptr)},
-          {"color", color},
-          {"position", {g.pose.translation().x(), g.pose.translation().y(), g.pose.translation().z()}},
-          {"orientation", {q.x(), q.y(), q.z(), q.w()}},
-          {"q", g.q},
-          {"numbers", g.numbers},
-          {"contacts", contacts}};
+  return {
+      {"index", g.index},
+      {"node", node},
+      {"contacts_node", contacts_node},
+      {"epsilon", std::isfinite(g.epsilon) ? json(g.epsilon) : json(nullptr)},
+      {"force_closure", g.force_closure},
+      {"width_m", std::isfinite(span) ? json(span) : json(nullptr)},
+      {"color", color},
+      {"position", {g.pose.translation().x(), g.pose.translation().y(), g.pose.translation().z()}},
+      {"orientation", {q.x(), q.y(), q.z(), q.w()}},
+      {"q", g.q},
+      {"numbers", g.numbers},
+      {"contacts", contacts}};
 }
 
 void SceneWriter::add_grasps(int object_node) {
@@ -226,9 +227,10 @@ void SceneWriter::add_grasps(int object_node) {
     const int node = b_.add_node(gn);
     b_.add_child(object_node, node);
     for (std::size_t k = 0; k < links.arrays.size(); ++k) {
-      const int mesh = base_mesh[k] < 0
-                           ? (base_mesh[k] = b_.add_mesh("hand-" + links.name[k], links.arrays[k], mat))
-                           : b_.add_mesh_variant(base_mesh[k], mat);
+      const int mesh =
+          base_mesh[k] < 0
+              ? (base_mesh[k] = b_.add_mesh("hand-" + links.name[k], links.arrays[k], mat))
+              : b_.add_mesh_variant(base_mesh[k], mat);
       const Pose lp = data.link_poses[static_cast<std::size_t>(links.link[k])];
       NodeSpec ln = node_at("grasp-" + std::to_string(g.index) + "-" + links.name[k], lp, mesh);
       ln.extras = {{"grasp", list.size()}};
@@ -319,8 +321,8 @@ void SceneWriter::add_trajectory(const LinkMeshes& links, const std::vector<int>
     }
   }
   b_.add_animation("trajectory", tracks);
-  meta_["trajectory"] = {{"duration_s", T}, {"points", t.points.size()},
-                         {"joint_names", t.joint_names}};
+  meta_["trajectory"] = {
+      {"duration_s", T}, {"points", t.points.size()}, {"joint_names", t.joint_names}};
 }
 
 void SceneWriter::add_scene() {
@@ -332,8 +334,8 @@ void SceneWriter::add_scene() {
     MeshArrays a;
     for (const auto& s : o.shapes) append(a, shape_arrays(s));
     if (a.indices.empty()) continue;
-    const int node = b_.add_node(node_at("scene-" + o.name, Pose::Identity(),
-                                         b_.add_mesh("scene-" + o.name, a, mat)));
+    const int node = b_.add_node(
+        node_at("scene-" + o.name, Pose::Identity(), b_.add_mesh("scene-" + o.name, a, mat)));
     b_.add_child(root, node);
     extend(bounds_, a, Pose::Identity());
     names.push_back(o.name);
@@ -346,7 +348,8 @@ std::string SceneWriter::write() {
   add_grasps(object);
   add_robot();
   add_scene();
-  if (bounds_.empty()) throw InputError("nothing to show: give an object, grasps, a robot or a scene");
+  if (bounds_.empty())
+    throw InputError("nothing to show: give an object, grasps, a robot or a scene");
   meta_["title"] = c_.title;
   meta_["bounds"] = bounds_json(bounds_);
   meta_["object_bounds"] = bounds_json(object_bounds_);

@@ -18,21 +18,21 @@ namespace pickplan::viewer {
 
 /// One grasp to draw: the hand's TCP at `pose` (object frame) with joint values `q`.
 struct ViewGrasp {
-  long index = 0;                 ///< its number in the input (file position or database id)
+  long index = 0;  ///< its number in the input (file position or database id)
   robot::Pose pose = robot::Pose::Identity();
-  std::vector<double> q;          ///< hand joints (the closed hand when known, else the preshape)
+  std::vector<double> q;  ///< hand joints (the closed hand when known, else the preshape)
   double epsilon = std::numeric_limits<double>::quiet_NaN();  ///< NaN: not computed
   bool force_closure = false;
-  std::vector<hand::HandContact> contacts;  ///< object frame, normals into the object
+  std::vector<hand::HandContact> contacts;            ///< object frame, normals into the object
   nlohmann::json numbers = nlohmann::json::object();  ///< shown as is beside ε in the page
 };
 
 struct ViewContent {
   std::string title;
   std::string object_name;
-  const geometry::TriangleMesh* object = nullptr;       ///< metres, object frame
-  robot::Pose object_pose = robot::Pose::Identity();   ///< the object in the world frame
-  const hand::HandModel* hand = nullptr;               ///< required when there are grasps
+  const geometry::TriangleMesh* object = nullptr;     ///< metres, object frame
+  robot::Pose object_pose = robot::Pose::Identity();  ///< the object in the world frame
+  const hand::HandModel* hand = nullptr;              ///< required when there are grasps
   std::vector<ViewGrasp> grasps;
   const robot::RobotModel* robot = nullptr;            ///< its root link at the world origin
   std::vector<double> q;                               ///< robot joints, size dof()

@@ -1,12 +1,13 @@
 // The GLB writer: a valid glTF 2.0 binary (header, chunk lengths and alignment, accessor
 // counts and bounds), read back by an independent parse; the viewer's scene content.
+#include "pickplan/viewer/glb.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cstring>
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/primitives.hpp"
-#include "pickplan/viewer/glb.hpp"
 #include "pickplan/viewer/shapes.hpp"
 #include "pickplan/viewer/view_scene.hpp"
 
@@ -85,7 +86,9 @@ TEST(ViewGlb, RoundTripsAccessorsAndBounds) {
 TEST(ViewGlb, AnimationTracksHaveOneKeyPerTime) {
   GltfBuilder b;
   const int n = b.add_node({"n", -1, {0, 0, 0}, {0, 0, 0, 1}, {}});
-  b.add_animation("a", {{n, {0, 0.5f, 1}, {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}},
+  b.add_animation("a", {{n,
+                         {0, 0.5f, 1},
+                         {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}},
                          {{0, 0, 0, 1}, {0, 0, 0, 1}, {0, 0, 0, 1}}}});
   const ParsedGlb p = parse_glb(b.glb());
   const auto& a = p.gltf["animations"][0];
@@ -134,8 +137,8 @@ TEST(ViewScene, ColourRampRunsRedYellowGreenAndGreyForNull) {
 TEST(ViewScene, ObjectAndSceneAreMeshesWithTheirBounds) {
   const auto mesh = geometry::make_box({0.1, 0.2, 0.3});
   collision::Scene scene;
-  scene.objects.push_back({"table", {collision::Shape::box({1, 1, 0.1},
-                                                           robot::Pose(Eigen::Translation3d(0, 0, -1)))}});
+  scene.objects.push_back(
+      {"table", {collision::Shape::box({1, 1, 0.1}, robot::Pose(Eigen::Translation3d(0, 0, -1)))}});
   ViewContent c;
   c.object = &mesh;
   c.object_name = "box";

@@ -1,5 +1,7 @@
 // The viewer's HTTP server: loopback by default, the next port when the asked one is taken,
 // the files it was given (and 404 for others), bad host and port values.
+#include "pickplan/viewer/server.hpp"
+
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
 #include <netinet/in.h>
@@ -10,7 +12,6 @@
 #include <thread>
 
 #include "pickplan/core/error.hpp"
-#include "pickplan/viewer/server.hpp"
 
 namespace pickplan::viewer {
 namespace {
@@ -30,13 +31,15 @@ std::string http_get(int port, const std::string& path) {
   ::send(fd, req.data(), req.size(), 0);
   std::string out;
   char buf[4096];
-  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;) out.append(buf, static_cast<std::size_t>(n));
+  for (ssize_t n; (n = ::recv(fd, buf, sizeof buf, 0)) > 0;)
+    out.append(buf, static_cast<std::size_t>(n));
   ::close(fd);
   return out;
 }
 
 std::map<std::string, ServedFile> files() {
-  return {{"/index.html", {"text/html", "<p>hi</p>"}}, {"/scene.glb", {"model/gltf-binary", "GLB"}}};
+  return {{"/index.html", {"text/html", "<p>hi</p>"}},
+          {"/scene.glb", {"model/gltf-binary", "GLB"}}};
 }
 
 TEST(ViewServer, BindsLoopbackOnlyByDefault) {
