@@ -205,6 +205,23 @@ TEST(ViewCli, ShowsTheGraspsOfADatabase) {
   }
   EXPECT_EQ(meta["object"]["name"], "bracket");
   // Another object's name finds nothing, and says how to look.
+  // One grasp as `grasps show --json` prints it: drawn on the mesh given.
+  const auto shown = run_cli("grasps show " + std::to_string(grasps[0]["id"].get<long>()) +
+                             " --db " + db + " --json");
+  ASSERT_EQ(shown.exit_code, 0) << shown.err;
+  std::ofstream(d.path / "one.json") << shown.out;
+  const auto no_mesh = run_cli("view --grasps " + quote(d.path / "one.json") + " --serve-for 0.1");
+  EXPECT_EQ(no_mesh.exit_code, 2);
+  EXPECT_NE(no_mesh.err.find("is not a mesh file here; give the mesh"), std::string::npos)
+      << no_mesh.err;
+  ASSERT_EQ(run_cli("view " + quote(kBracket) + " --grasps " + quote(d.path / "one.json") +
+                    " --export " + quote(d.path / "one"))
+                .exit_code,
+            0);
+  const auto one = glb_meta(d.path / "one/scene.glb");
+  ASSERT_EQ(one["grasps"].size(), 1u);
+  EXPECT_EQ(one["grasps"][0]["index"], grasps[0]["id"]);
+  EXPECT_EQ(one["grasps"][0]["epsilon"], grasps[0]["epsilon"]);
   const auto none = run_cli("view --db " + db + " --object nosuch --export " + quote(d.path / "x"));
   EXPECT_EQ(none.exit_code, 2);
   EXPECT_NE(none.err.find("pickplan grasps list --db"), std::string::npos) << none.err;

@@ -83,8 +83,14 @@ GraspSource grasps_from_file(const Globals& g, const ViewOptions& o, const Deadl
                                   "--grasps " + o.grasps + ": grasp " + std::to_string(c.index)));
   if (s.grasps.empty()) throw InputError("--grasps " + o.grasps + ": holds no grasp");
   s.object = o.object;
-  if (s.object.empty() && doc.is_object() && doc.contains("object") && doc["object"].is_string())
+  if (s.object.empty() && doc.is_object() && doc.contains("object") && doc["object"].is_string()) {
     s.object = doc["object"];
+    std::error_code ec;
+    if (!fs::is_regular_file(s.object, ec))  // `grasps show` names the object, not its file
+      throw InputError("--grasps " + o.grasps + ": its object '" + s.object +
+                       "' is not a mesh file here; give the mesh (pickplan view OBJECT --grasps "
+                       "FILE)");
+  }
   if (s.object.empty())
     throw InputError("--grasps " + o.grasps +
                      ": names no object; give its mesh (pickplan view "

@@ -270,8 +270,10 @@ function loop() {
 function setAnimationTime(t) {
   if (!state.mixer) return;
   state.playing = false;
+  $('play').textContent = 'play';
   state.action.time = t;
   state.mixer.update(0);
+  $('time').textContent = state.action.time.toFixed(2);
   render();
 }
 
