@@ -1,5 +1,6 @@
 // Grasp files: the JSON `pickplan grasps plan --json` and `grasps show --json` write, read
 // back by the commands that act on planned grasps (sim grasp, plan).
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "commands.hpp"
@@ -62,6 +63,10 @@ std::vector<GraspCase> read_acronym_cases(const std::string& path, std::optional
                                                        : f.tcp_transforms[i];
     c.pose.matrix() = m;
     c.preshape_q = hand.preshape(hand.default_preshape);
+    c.record = json::object();
+    if (!f.epsilon.empty()) c.record["epsilon"] = std::isfinite(f.epsilon[i]) ? json(f.epsilon[i]) : json();
+    if (!f.force_closure.empty()) c.record["force_closure"] = f.force_closure[i] != 0;
+    if (!f.ids.empty()) c.record["id"] = f.ids[i];
     out.push_back(std::move(c));
   }
   if (only && out.empty()) {
@@ -88,6 +93,7 @@ std::vector<GraspCase> read_graspit_case(const std::string& path, std::optional<
   }
   GraspCase c;
   c.index = 0;
+  c.record = json::object();
   c.pose = w.object_pose.inverse() * w.robot_pose * hand.tcp;
   c.preshape_q = hand.preshape(hand.default_preshape);
   return {c};
@@ -134,6 +140,7 @@ std::vector<GraspCase> read_grasp_cases(const std::string& path, std::optional<l
     }
     GraspCase c;
     c.index = static_cast<long>(i);
+    c.record = g;
     c.pose = pose_from_json(g["pose"], where + " pose");
     try {
       c.preshape_q = g["preshape_q"].get<std::vector<double>>();

@@ -27,6 +27,7 @@ COUNTERPARTS = {
     "bench pick": "bench_pick",
     "sim grasp": "GraspSimulator",
     "pick": "pick",
+    "view": "export_view",  # and view_glb: the page or the GLB the viewer serves
 }
 # Subcommands whose Python counterpart does not exist yet. Listed here so that the gap is
 # visible; the test fails when a listed one gains a counterpart (then move it up) or when a
