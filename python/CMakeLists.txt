@@ -17,14 +17,18 @@ target_link_libraries(pickplan_python PRIVATE pickplan::geometry pickplan::colli
   pickplan::motion pickplan::robot pickplan::hand pickplan::grasp pickplan::db pickplan::sim pickplan::pipeline pickplan::viewer)
 add_custom_command(TARGET pickplan_python POST_BUILD
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/pickplan/__init__.py
-          ${PICKPLAN_PYTHON_DIR}/__init__.py)
+          ${PICKPLAN_PYTHON_DIR}/__init__.py
+  # The type stub (_pickplan.pyi, py.typed) from the signatures the module records.
+  COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/stubgen.py ${PICKPLAN_PYTHON_DIR}
+  VERBATIM)
 
 # PREFIX/lib/pythonX.Y/dist-packages: on Debian's sys.path for the prefix /usr/local.
 set(PICKPLAN_PYTHON_SITE lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages)
 # OPTIONAL: a build of the program alone (the `app` preset) installs without the module.
 install(TARGETS pickplan_python LIBRARY DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan OPTIONAL)
-install(FILES ${PICKPLAN_PYTHON_DIR}/__init__.py DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan
-        OPTIONAL)
+install(FILES ${PICKPLAN_PYTHON_DIR}/__init__.py ${PICKPLAN_PYTHON_DIR}/_pickplan.pyi
+              ${PICKPLAN_PYTHON_DIR}/py.typed
+        DESTINATION ${PICKPLAN_PYTHON_SITE}/pickplan OPTIONAL)
 
 if(PICKPLAN_BUILD_TESTS)
   add_test(NAME Python.pytest

@@ -114,3 +114,24 @@ def test_bench_pick_is_bench_pick(src):
     assert [(x["object"], x["successes"], x["runs"]) for x in r["cells"]] == \
         [(x["object"], x["successes"], x["runs"]) for x in c["cells"]]
     assert r["cells"][0]["successes"] == 1
+
+
+def test_the_type_stub_declares_every_public_name():
+    import ast
+
+    stub = pathlib.Path(pickplan.__file__).with_name("_pickplan.pyi")
+    assert stub.with_name("py.typed").exists()
+    tree = ast.parse(stub.read_text())
+    declared = {n.name for n in tree.body if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+    missing = [n for n in pickplan.__all__ if n not in declared]
+    assert not missing, f"not in {stub.name}: {missing}"
+    funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    expected = {
+        "load_mesh": ["path", "unit", "timeout_s"],
+        "merge_databases": ["inputs", "out"],
+        "check_robot": ["urdf", "srdf", "packages"],
+    }
+    for name, params in expected.items():
+        assert [a.arg for a in funcs[name].args.args] == params, name
+    robot = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Robot")
+    assert {"fk", "jacobian", "ik", "dof"} <= {getattr(b, "name", getattr(getattr(b, "target", None), "id", None)) for b in robot.body}
