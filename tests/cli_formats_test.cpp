@@ -18,6 +18,28 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
+/// A grasp database in `dir` holding n antipodal Franka-hand grasps on the shipped bracket.
+fs::path planned_bracket_db(const fs::path& dir, int n, int seed) {
+  const auto db = dir / "g.db";
+  EXPECT_EQ(run_cli("grasps plan " + quote(kSrc / "data/objects/bracket.stl") +
+                    " --hand franka_hand --planner antipodal --n " + std::to_string(n) +
+                    " --seed " + std::to_string(seed) + " --db " + quote(db))
+                .exit_code,
+            0);
+  return db;
+}
+
+/// A `--pose` argument ("x y z qx qy qz qw", 17 digits) from a JSON pose.
+std::string pose_arg(const json& p) {
+  char pose[256];
+  std::snprintf(pose, sizeof pose, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g",
+                p["position"]["x"].get<double>(), p["position"]["y"].get<double>(),
+                p["position"]["z"].get<double>(), p["orientation"]["x"].get<double>(),
+                p["orientation"]["y"].get<double>(), p["orientation"]["z"].get<double>(),
+                p["orientation"]["w"].get<double>());
+  return pose;
+}
+
 /// Runs a Python script with Debian's interpreter (h5py, numpy); its stdout.
 CommandResult python(const fs::path& dir, const std::string& script) {
   const auto file = dir / "script.py";
@@ -27,12 +49,8 @@ CommandResult python(const fs::path& dir, const std::string& script) {
 
 TEST(CliAcronym, H5pyReadsTheKeysShapesAndValuesAndSimGraspReadsItBack) {
   ScopedTempDir d;
-  const auto db = d.path / "g.db";
+  const auto db = planned_bracket_db(d.path, 8, 3);
   const auto bracket = kSrc / "data/objects/bracket.stl";
-  ASSERT_EQ(run_cli("grasps plan " + quote(bracket) +
-                    " --hand franka_hand --planner antipodal --n 8 --seed 3 --db " + quote(db))
-                .exit_code,
-            0);
   const auto h5 = d.path / "bracket.h5";
   auto r = run_cli("grasps export --db " + quote(db) + " --format acronym --out " + quote(h5) +
                    " --json");
@@ -79,13 +97,7 @@ TEST(CliAcronym, H5pyReadsTheKeysShapesAndValuesAndSimGraspReadsItBack) {
   // Read back: simulating grasp 0 of the HDF5 file is simulating the stored grasp's pose.
   const auto shown = json::parse(
       run_cli("grasps show " + std::to_string(listed[0]["id"].get<long>()) + " --json --db " + quote(db)).out);
-  const auto& p = shown["pose"];
-  char pose[256];
-  std::snprintf(pose, sizeof pose, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g",
-                p["position"]["x"].get<double>(), p["position"]["y"].get<double>(),
-                p["position"]["z"].get<double>(), p["orientation"]["x"].get<double>(),
-                p["orientation"]["y"].get<double>(), p["orientation"]["z"].get<double>(),
-                p["orientation"]["w"].get<double>());
+  const std::string pose = pose_arg(shown["pose"]);
   auto from_file = json::parse(run_cli("sim grasp " + quote(bracket) + " --hand franka_hand --grasps " +
                                        quote(h5) + " --index 0 --json")
                                    .out)["results"][0];
@@ -175,12 +187,8 @@ TEST(CliAcronym, BadFilesAndSelectionsExitTwo) {
 
 TEST(CliGraspit, WorldFilesRoundTripAndSimulateAsTheStoredGrasp) {
   ScopedTempDir d;
-  const auto db = d.path / "g.db";
+  const auto db = planned_bracket_db(d.path, 3, 1);
   const auto bracket = kSrc / "data/objects/bracket.stl";
-  ASSERT_EQ(run_cli("grasps plan " + quote(bracket) +
-                    " --hand franka_hand --planner antipodal --n 3 --seed 1 --db " + quote(db))
-                .exit_code,
-            0);
   const auto out = d.path / "worlds";
   auto r = run_cli("grasps export --db " + quote(db) + " --format graspit --out " + quote(out) +
                    " --json");
@@ -216,13 +224,7 @@ TEST(CliGraspit, WorldFilesRoundTripAndSimulateAsTheStoredGrasp) {
   const auto id = listed[0]["id"].get<long>();
   const auto shown =
       json::parse(run_cli("grasps show " + std::to_string(id) + " --json --db " + quote(db)).out);
-  const auto& p = shown["pose"];
-  char pose[256];
-  std::snprintf(pose, sizeof pose, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g",
-                p["position"]["x"].get<double>(), p["position"]["y"].get<double>(),
-                p["position"]["z"].get<double>(), p["orientation"]["x"].get<double>(),
-                p["orientation"]["y"].get<double>(), p["orientation"]["z"].get<double>(),
-                p["orientation"]["w"].get<double>());
+  const std::string pose = pose_arg(shown["pose"]);
   const auto a = json::parse(run_cli("sim grasp " + quote(bracket) + " --hand franka_hand --grasps " +
                                      quote(out / ("bracket_" + std::to_string(id) + ".xml")) + " --json")
                                  .out)["results"][0];

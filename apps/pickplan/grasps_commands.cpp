@@ -276,6 +276,18 @@ void write_file_atomically(const std::string& out, const std::string& text) {
   }
 }
 
+/// The grasps an export writes; empty (after saying so, and {"count": 0} under --json) when
+/// none match.
+std::vector<db::StoredGrasp> export_selection(const Globals& g, const db::GraspDatabase& d,
+                                              const Filter& f) {
+  auto gs = d.query_grasps(to_query(f));
+  if (gs.empty()) {
+    std::cerr << "no grasps match in " << d.path().string() << "; nothing exported\n";
+    if (g.json) std::cout << json{{"count", 0}}.dump(2) << "\n";
+  }
+  return gs;
+}
+
 /// `--format acronym`: the selection (one object, one hand) as an ACRONYM-style HDF5 file.
 int export_acronym(const Globals& g, const ExportOptions& o) {
   if (o.out.empty()) {
@@ -283,12 +295,8 @@ int export_acronym(const Globals& g, const ExportOptions& o) {
   }
   refuse_output_over_input(o.out, default_db_path(o.filter.db));
   const auto d = open_db(o.filter.db);
-  const auto gs = d.query_grasps(to_query(o.filter));
-  if (gs.empty()) {
-    std::cerr << "no grasps match in " << d.path().string() << "; nothing exported\n";
-    if (g.json) std::cout << json{{"count", 0}}.dump(2) << "\n";
-    return 1;
-  }
+  const auto gs = export_selection(g, d, o.filter);
+  if (gs.empty()) return 1;
   std::set<std::string> objects, hands_used;
   for (const auto& s : gs) {
     objects.insert(s.object_hash);
@@ -343,12 +351,8 @@ int export_graspit(const Globals& g, const ExportOptions& o) {
     throw InputError("--out " + o.out + " is a file; --format graspit writes into a folder");
   }
   const auto d = open_db(o.filter.db);
-  const auto gs = d.query_grasps(to_query(o.filter));
-  if (gs.empty()) {
-    std::cerr << "no grasps match in " << d.path().string() << "; nothing exported\n";
-    if (g.json) std::cout << json{{"count", 0}}.dump(2) << "\n";
-    return 1;
-  }
+  const auto gs = export_selection(g, d, o.filter);
+  if (gs.empty()) return 1;
   fs::create_directories(o.out, ec);
   if (ec) throw InputError("--out " + o.out + ": cannot create the folder (" + ec.message() + ")");
   StoredHands hands(d);
@@ -394,7 +398,8 @@ int run_export(const Globals& g, const ExportOptions& o) {
   }
   if (!o.out.empty()) refuse_output_over_input(o.out, default_db_path(o.filter.db));
   const auto d = open_db(o.filter.db);
-  const auto gs = d.query_grasps(to_query(o.filter));
+  const auto gs = export_selection(g, d, o.filter);
+  if (gs.empty()) return 1;
   json a = json::array();
   StoredHands hands(d);
   std::set<std::int64_t> unmounted;
@@ -415,11 +420,6 @@ int run_export(const Globals& g, const ExportOptions& o) {
                     {"db", d.path().string()},
                     {"count", gs.size()},
                     {"grasps", a}};
-  if (gs.empty()) {
-    std::cerr << "no grasps match in " << d.path().string() << "; nothing exported\n";
-    if (g.json) std::cout << json{{"count", 0}}.dump(2) << "\n";
-    return 1;
-  }
   if (o.out.empty()) {
     std::cout << doc.dump(2) << "\n";
     return 0;
