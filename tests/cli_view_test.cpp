@@ -3,13 +3,14 @@
 // stderr), the export is a page that needs no server, a missing page build says how to get it.
 #include <arpa/inet.h>
 #include <gtest/gtest.h>
+
+#include <cstring>
 #include <netinet/in.h>
 #include <sys/socket.h>
 
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
-#include <regex>
 #include <sstream>
 
 #include "pickplan/viewer/glb.hpp"
@@ -95,12 +96,12 @@ TEST(ViewCli, PortInUseTakesAnotherAndSaysWhich) {
       run_cli("view " + quote(kBracket) + " --port " + std::to_string(taken) + " --serve-for 0.2");
   ::close(fd);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  std::smatch m;
-  ASSERT_TRUE(
-      std::regex_search(r.err, m, std::regex("port (\\d+) is in use; serving on port (\\d+)")))
+  const auto at = r.err.find("port ");
+  int was = -1, moved = -1;
+  ASSERT_NE(at, std::string::npos) << r.err;
+  ASSERT_EQ(std::sscanf(r.err.c_str() + at, "port %d is in use; serving on port %d", &was, &moved), 2)
       << r.err;
-  EXPECT_EQ(std::stoi(m[1]), taken);
-  const int moved = std::stoi(m[2]);
+  EXPECT_EQ(was, taken);
   EXPECT_NE(moved, taken);
   EXPECT_NE(r.out.find("http://127.0.0.1:" + std::to_string(moved) + "/"), std::string::npos)
       << r.out;
@@ -129,11 +130,10 @@ std::string bound_address(const std::string& args) {
   FILE* p = ::popen(cmd.c_str(), "r");
   char line[256] = {};
   std::string address = "(no URL)";
+  int port = -1;
   if (std::fgets(line, sizeof line, p) != nullptr) {
-    std::smatch m;
-    const std::string text = line;
-    if (std::regex_search(text, m, std::regex(":(\\d+)/")))
-      address = listening_address(std::stoi(m[1]));
+    const char* colon = std::strrchr(line, ':');  // http://HOST:PORT/
+    if (colon != nullptr && std::sscanf(colon, ":%d/", &port) == 1) address = listening_address(port);
   }
   ::pclose(p);
   return address;
