@@ -103,7 +103,7 @@ TEST(CliDbBuild, FourShardsMergedEqualOneProcessAndAMissingFileIsReported) {
   EXPECT_TRUE(single.contains("bracket_cm") && single.contains("sphere") &&
               single.contains("box_b"));
 
-  // Four shards at once, each object k in shard k mod 4, merged.
+  // Four shards at once, the objects dealt among them (each exactly once), merged.
   std::vector<std::string> shards;
   for (int i = 0; i < 4; ++i) {
     shards.push_back(cli(build(manifest, d.path / ("s" + std::to_string(i) + ".db"),
@@ -111,12 +111,16 @@ TEST(CliDbBuild, FourShardsMergedEqualOneProcessAndAMissingFileIsReported) {
   }
   const auto results = run_parallel(shards);
   std::string inputs;
+  std::map<int, int> times_dealt;  // manifest line → shards that planned it
   for (int i = 0; i < 4; ++i) {
     const auto sj = json::parse(results[i].out);
     EXPECT_EQ(sj["shard"], std::to_string(i) + "/4");
-    for (const auto& o : sj["objects"]) EXPECT_EQ(o["index"].get<int>() % 4, i) << o.dump();
+    EXPECT_GE(sj["shard_objects"].get<int>(), 1) << "every shard gets work";
+    for (const auto& o : sj["objects"]) ++times_dealt[o["line"].get<int>()];
     inputs += quote(d.path / ("s" + std::to_string(i) + ".db")) + " ";
   }
+  EXPECT_EQ(times_dealt.size(), 9u);
+  for (const auto& [line, n] : times_dealt) EXPECT_EQ(n, 1) << "line " << line;
   const auto merged = d.path / "merged.db";
   r = run_cli("db merge " + inputs + "-o " + quote(merged) + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;

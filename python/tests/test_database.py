@@ -55,13 +55,15 @@ def test_sharded_build_and_merge_equal_the_cli_build(src, tmp_path):
     manifest = tmp_path / "parts.txt"
     manifest.write_text("bracket.stl mm\nbox.stl\nbracket.stl cm bracket_cm\n")
     franka = pickplan.Hand("franka_hand")
-    shards = []
+    shards, dealt = [], []
     for i in range(2):
         path = str(tmp_path / f"s{i}.db")
         r = pickplan.build_database(str(manifest), franka, "antipodal", path, n=8, seed=4, shard=f"{i}/2")
         assert r["shard"] == f"{i}/2" and r["problems"] == 0
-        assert all(o["index"] % 2 == i and o["status"] == "planned" for o in r["objects"])
+        assert all(o["status"] == "planned" for o in r["objects"])
+        dealt += [o["index"] for o in r["objects"]]
         shards.append(path)
+    assert sorted(dealt) == [0, 1, 2]
     merged = str(tmp_path / "merged.db")
     m = pickplan.merge_databases(shards, merged)
     assert m["runs_added"] == 3 and m["runs_unfinished"] == 0

@@ -205,6 +205,27 @@ Shard shard_from_environment(int count) {
   return {};
 }
 
+std::vector<int> assign_shards(std::span<const ManifestEntry> entries, int count) {
+  if (count < 1) throw InputError("the shard count must be at least 1");
+  std::vector<std::uintmax_t> size(entries.size(), 0);
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const auto f = try_check_regular_file(entries[i].path, kMaxInputFileBytes);
+    if (f.problem == FileProblem::kNone || f.problem == FileProblem::kTooLarge) size[i] = f.size;
+  }
+  std::vector<std::size_t> order(entries.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::size_t a, std::size_t b) { return size[a] > size[b]; });
+  std::vector<std::uintmax_t> load(static_cast<std::size_t>(count), 0);
+  std::vector<int> out(entries.size(), 0);
+  for (const std::size_t i : order) {
+    const auto k = static_cast<std::size_t>(std::min_element(load.begin(), load.end()) - load.begin());
+    out[i] = static_cast<int>(k);
+    load[k] += size[i];
+  }
+  return out;
+}
+
 std::uint64_t object_seed(std::uint64_t seed, std::string_view id) {
   std::uint64_t h = 0xcbf29ce484222325ULL;  // FNV-1a 64
   for (const unsigned char c : id) {
@@ -375,8 +396,9 @@ BuildResult build_database(GraspDatabase& db, std::span<const ManifestEntry> ent
   BuildResult result;
   const std::int64_t hand_id = db.upsert_hand(make_hand_record(hand));
   std::vector<const ManifestEntry*> mine;
-  for (const auto& e : entries) {
-    if (s.shard.contains(e)) mine.push_back(&e);
+  const auto shard_of = assign_shards(entries, s.shard.count);
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    if (shard_of[i] == s.shard.index) mine.push_back(&entries[i]);
   }
   for (const ManifestEntry* e : mine) {
     BuildOutcome o;

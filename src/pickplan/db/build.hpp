@@ -12,10 +12,10 @@
 //   auto out = db::GraspDatabase::open("all.db", db::OpenMode::kCreate);
 //   db::merge_database(out, db::GraspDatabase::open("shard1.db", db::OpenMode::kReadOnly));
 //
-// What a build stores does not depend on the shard layout, the machine or its load: object k
-// of the manifest (comments and blank lines not counted) belongs to shard k mod N, its seed is
-// object_seed(seed, id), and planning stops after n distinct force-closure grasps or
-// max_candidates candidates. The wall budget per object is only a safety net: an object it
+// What a build stores does not depend on the shard layout, the machine or its load: every
+// shard process deals the manifest's objects to the N shards the same way (assign_shards, by
+// file size), an object's seed is object_seed(seed, id), and planning stops after n distinct
+// force-closure grasps or max_candidates candidates. The wall budget per object is only a safety net: an object it
 // stops is stored as incomplete (run status "timeout"). Format and rules: docs/scale.md.
 #include <cstdint>
 #include <filesystem>
@@ -34,7 +34,7 @@ namespace pickplan::db {
 /// One object line of a manifest: `PATH [UNIT] [ID]`.
 struct ManifestEntry {
   int line = 0;                  ///< 1-based line in the manifest file
-  std::size_t index = 0;         ///< position among the object lines (0-based): the shard key
+  std::size_t index = 0;         ///< position among the object lines (0-based)
   std::filesystem::path path{};  ///< as written, resolved against the manifest's folder
   std::string unit = "auto";     ///< auto, m, cm, mm, in (as --unit)
   std::string id{};              ///< empty: the file stem + "-" + 8 hex digits of the mesh hash
@@ -60,10 +60,13 @@ std::vector<ManifestEntry> read_manifest(const std::filesystem::path& file,
 struct Shard {
   int index = 0;
   int count = 1;
-  bool contains(const ManifestEntry& e) const {
-    return e.index % static_cast<std::size_t>(count) == static_cast<std::size_t>(index);
-  }
 };
+
+/// The shard of every entry, for `count` shards: largest file first (ties in manifest order),
+/// each to the shard with the fewest bytes so far (the lowest index among equals) — so shards
+/// get similar amounts of work, and every process that reads the same manifest and files deals
+/// them the same way. A missing file counts 0 bytes. The files must not change during a build.
+std::vector<int> assign_shards(std::span<const ManifestEntry> entries, int count);
 
 /// "I/N" with I counted from 0, e.g. "0/4" ... "3/4". InputError naming `what` otherwise.
 Shard parse_shard(std::string_view text, std::string_view what = "--shard");
