@@ -81,10 +81,8 @@ int run_build(const Globals& g, const BuildOptions& o) {
     };
   }
   const auto r = db::build_database(database, entries, hand, s);
-  std::map<std::string, long> counts;
   std::vector<const db::BuildOutcome*> problems;
   for (const auto& ob : r.objects) {
-    ++counts[ob.status];
     if (ob.is_problem()) problems.push_back(&ob);
   }
   const std::string shard = std::to_string(s.shard.index) + "/" + std::to_string(s.shard.count);
@@ -112,7 +110,7 @@ int run_build(const Globals& g, const BuildOptions& o) {
                   ob.status.c_str(), ob.grasps, ob.candidates, ob.time_s);
     }
     std::string summary;
-    for (const auto& [k, v] : counts) summary += (summary.empty() ? "" : ", ") + k + " " + std::to_string(v);
+    for (const auto& [k, v] : r.counts()) summary += (summary.empty() ? "" : ", ") + k + " " + std::to_string(v);
     std::printf("%s; %ld grasps added in %.1f s\n", summary.c_str(), r.grasps_added, g.elapsed_s());
   }
   for (const auto* p : problems) {
@@ -129,33 +127,20 @@ struct MergeOptions {
 
 int run_merge(const Globals& g, const MergeOptions& o) {
   const std::string out_path = database_path(o.out);
-  std::error_code ec;
-  const bool out_exists = fs::exists(out_path, ec);
-  std::vector<db::GraspDatabase> inputs;
-  for (const auto& in : o.inputs) {
-    if (out_exists && fs::equivalent(in, out_path, ec)) {
-      throw InputError(in + " is both an input and the output (-o); merge into another file");
-    }
-    inputs.push_back(db::GraspDatabase::open(database_path(in), db::OpenMode::kReadOnly));
-  }
-  auto out_db = db::GraspDatabase::open(out_path, db::OpenMode::kCreate);
+  std::vector<fs::path> inputs;
+  for (const auto& in : o.inputs) inputs.push_back(database_path(in));
+  const auto r = db::merge_database_files(inputs, out_path);
+  const auto& total = r.total;
   json per_input = json::array();
-  db::MergeResult total;
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    const auto m = db::merge_database(out_db, inputs[i]);
-    total.runs_added += m.runs_added;
-    total.runs_completed += m.runs_completed;
-    total.runs_present += m.runs_present;
-    total.runs_unfinished += m.runs_unfinished;
-    total.grasps_added += m.grasps_added;
     json one = {{"db", o.inputs[i]}};
-    one.update(json::parse(db::to_json(m)));
+    one.update(json::parse(db::to_json(r.per_input[i])));
     per_input.push_back(one);
   }
   if (g.json) {
     json out = {{"out", out_path},
                 {"inputs", per_input},
-                {"grasps", out_db.count_grasps()},
+                {"grasps", r.grasps},
                 {"time_s", g.elapsed_s()}};
     out.update(json::parse(db::to_json(total)));
     std::cout << out.dump(2) << "\n";
@@ -164,7 +149,7 @@ int run_merge(const Globals& g, const MergeOptions& o) {
                 "%ld unfinished; %ld grasps added (%lld in all)\n",
                 inputs.size(), out_path.c_str(), total.runs_added, total.runs_completed,
                 total.runs_present, total.runs_unfinished, total.grasps_added,
-                static_cast<long long>(out_db.count_grasps()));
+                static_cast<long long>(r.grasps));
     if (total.runs_unfinished > 0) {
       std::fprintf(stderr,
                    "warning: %ld runs are unfinished (a shard was stopped); run its db build "

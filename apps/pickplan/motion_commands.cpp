@@ -354,8 +354,7 @@ int run_bench(const Globals& g, const BenchOptions& o) {
     };
   const auto rep = motion::run_motion_benchmark(robot, problems, s);
   if (!o.log.empty()) motion::write_ompl_benchmark_log(o.log, rep, s);
-  json out = json::parse(motion::to_json(rep.main, o.per_problem));
-  out["robot"] = rep.robot;
+  json out = json::parse(motion::to_json(rep, s, o.per_problem));
   out["sphere_model"] = {{"spheres", robot.spheres.num_spheres()},
                          {"from_cache", robot.spheres_from_cache},
                          {"seconds", robot.spheres_s}};
@@ -363,13 +362,6 @@ int run_bench(const Globals& g, const BenchOptions& o) {
   out["resolution"] = o.resolution;
   out["budget_s"] = o.budget;
   out["seed"] = o.seed;
-  if (!baseline.empty()) {
-    out["baseline"] = json::parse(motion::to_json(rep.baseline, o.per_problem));
-    const double b = rep.baseline.overall.median_planning_time_s;
-    const double m = rep.main.overall.median_planning_time_s;
-    out["speedup_median"] = m > 0 ? b / m : 0.0;
-  }
-  if (o.certify) out["certified"] = json::parse(motion::to_json(rep.certified, o.per_problem));
   if (g.json) {
     std::cout << out.dump(2) << "\n";
   } else {

@@ -160,25 +160,8 @@ py::dict merge_databases(const std::vector<std::string>& inputs, const std::stri
   std::string text;
   {
     py::gil_scoped_release free;
-    std::vector<db::GraspDatabase> in;
-    for (const auto& p : inputs) {
-      std::error_code ec;
-      if (std::filesystem::exists(out_path, ec) && std::filesystem::equivalent(p, out_path, ec)) {
-        throw InputError(p + " is both an input and the output; merge into another file");
-      }
-      in.push_back(db::GraspDatabase::open(p, db::OpenMode::kReadOnly));
-    }
-    auto out = db::GraspDatabase::open(out_path, db::OpenMode::kCreate);
-    db::MergeResult total;
-    for (const auto& d : in) {
-      const auto m = db::merge_database(out, d);
-      total.runs_added += m.runs_added;
-      total.runs_completed += m.runs_completed;
-      total.runs_present += m.runs_present;
-      total.runs_unfinished += m.runs_unfinished;
-      total.grasps_added += m.grasps_added;
-    }
-    text = db::to_json(total);
+    const std::vector<std::filesystem::path> paths(inputs.begin(), inputs.end());
+    text = db::to_json(db::merge_database_files(paths, out_path).total);
   }
   py::dict out = json_loads(text);
   out["out"] = out_path;

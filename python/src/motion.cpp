@@ -114,29 +114,16 @@ void add_motion(py::module_& m) {
         s.exact_checker = exact_checker;
         s.max_problems = max_problems;
         s.verify_resolution = verify;
-        std::string main, baseline_json, certified;
+        std::string text;
         {
           py::gil_scoped_release free;
           const auto list = motion::find_bench_problems(problems, robot.model().name);
-          const auto rep = motion::run_motion_benchmark(*robot.r, list, s);
-          main = motion::to_json(rep.main, per_problem);
-          if (!base.empty()) baseline_json = motion::to_json(rep.baseline, per_problem);
-          if (certify) certified = motion::to_json(rep.certified, per_problem);
+          text = motion::to_json(motion::run_motion_benchmark(*robot.r, list, s), s, per_problem);
         }
-        const auto loads = py::module_::import("json").attr("loads");
-        py::dict d = loads(main);
-        d["robot"] = robot.model().name;
+        py::dict d = py::module_::import("json").attr("loads")(text);
         d["resolution"] = resolution;
         d["budget_s"] = budget_s;
         d["seed"] = seed;
-        if (!base.empty()) {
-          py::dict b = loads(baseline_json);
-          d["baseline"] = b;
-          const double bm = b["overall"]["median_planning_time_s"].cast<double>();
-          const double mm = d["overall"]["median_planning_time_s"].cast<double>();
-          d["speedup_median"] = mm > 0 ? bm / mm : 0.0;
-        }
-        if (certify) d["certified"] = loads(certified);
         return d;
       },
       py::arg("robot"), py::arg("problems"), py::arg("planner") = "rrtc", py::arg("baseline") = "",

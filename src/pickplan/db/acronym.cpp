@@ -51,33 +51,14 @@ class Writer {
   }
 
   void doubles(const char* name, const std::vector<hsize_t>& dims, const double* data) {
-    const Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
-                       H5Sclose);
-    const Handle d(H5Dcreate2(file_, name, H5T_IEEE_F64LE, space.get(), lcpl_.get(), H5P_DEFAULT,
-                              H5P_DEFAULT),
-                   H5Dclose);
-    check(d.ok() && H5Dwrite(d.get(), H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0,
-          name);
+    dataset(name, dims, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, data);
   }
   void scalar(const char* name, double v) { doubles(name, {}, &v); }
   void ints(const char* name, const std::vector<int>& v) {
-    const hsize_t n = v.size();
-    const Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-    const Handle d(H5Dcreate2(file_, name, H5T_STD_I32LE, space.get(), lcpl_.get(), H5P_DEFAULT,
-                              H5P_DEFAULT),
-                   H5Dclose);
-    check(d.ok() && H5Dwrite(d.get(), H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0,
-          name);
+    dataset(name, {v.size()}, H5T_STD_I32LE, H5T_NATIVE_INT, v.data());
   }
   void int64s(const char* name, const std::vector<std::int64_t>& v) {
-    const hsize_t n = v.size();
-    const Handle space(H5Screate_simple(1, &n, nullptr), H5Sclose);
-    const Handle d(H5Dcreate2(file_, name, H5T_STD_I64LE, space.get(), lcpl_.get(), H5P_DEFAULT,
-                              H5P_DEFAULT),
-                   H5Dclose);
-    check(d.ok() &&
-              H5Dwrite(d.get(), H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) >= 0,
-          name);
+    dataset(name, {v.size()}, H5T_STD_I64LE, H5T_NATIVE_INT64, v.data());
   }
   void string(const char* name, const std::string& s) {
     const Handle type(H5Tcopy(H5T_C_S1), H5Tclose);
@@ -101,6 +82,18 @@ class Writer {
   }
 
  private:
+  /// A dataset of `dims` (empty: a scalar) stored as `file_type`, written from `data` in
+  /// `memory_type`.
+  void dataset(const char* name, const std::vector<hsize_t>& dims, hid_t file_type,
+               hid_t memory_type, const void* data) {
+    const Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
+                       H5Sclose);
+    const Handle d(H5Dcreate2(file_, name, file_type, space.get(), lcpl_.get(), H5P_DEFAULT,
+                              H5P_DEFAULT),
+                   H5Dclose);
+    check(d.ok() && H5Dwrite(d.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0,
+          name);
+  }
   void check(bool ok, const char* name) const {
     if (!ok) throw InputError(what_ + ": cannot write " + name + " (disk full?)");
   }

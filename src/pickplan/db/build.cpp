@@ -420,12 +420,16 @@ BuildResult build_database(GraspDatabase& db, std::span<const ManifestEntry> ent
   return result;
 }
 
+std::map<std::string, long> BuildResult::counts() const {
+  std::map<std::string, long> out;
+  for (const auto& ob : objects) ++out[ob.status];
+  return out;
+}
+
 std::string to_json(const BuildResult& r) {
-  std::map<std::string, long> counts;
   long problems = 0;
   json objects = json::array();
   for (const auto& ob : r.objects) {
-    ++counts[ob.status];
     problems += ob.is_problem();
     objects.push_back({{"index", ob.entry->index},
                        {"line", ob.entry->line},
@@ -442,7 +446,7 @@ std::string to_json(const BuildResult& r) {
                        {"time_s", ob.time_s}});
   }
   return json{{"shard_objects", r.objects.size()},
-              {"counts", counts},
+              {"counts", r.counts()},
               {"problems", problems},
               {"grasps_added", r.grasps_added},
               {"objects", objects}}
@@ -506,6 +510,26 @@ MergeResult merge_database(GraspDatabase& out, const GraspDatabase& in) {
     ++(begun.state == RunState::kNew ? m.runs_added : m.runs_completed);
   }
   return m;
+}
+
+FileMergeResult merge_database_files(const std::vector<fs::path>& inputs, const fs::path& out) {
+  std::error_code ec;
+  const bool out_exists = fs::exists(out, ec);
+  std::vector<GraspDatabase> in;
+  for (const auto& p : inputs) {
+    if (out_exists && fs::equivalent(p, out, ec)) {
+      throw InputError(p.string() + " is both an input and the output (-o); merge into another file");
+    }
+    in.push_back(GraspDatabase::open(p, OpenMode::kReadOnly));
+  }
+  auto out_db = GraspDatabase::open(out, OpenMode::kCreate);
+  FileMergeResult r;
+  for (const auto& d : in) {
+    r.per_input.push_back(merge_database(out_db, d));
+    r.total += r.per_input.back();
+  }
+  r.grasps = out_db.count_grasps();
+  return r;
 }
 
 }  // namespace pickplan::db

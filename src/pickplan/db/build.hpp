@@ -20,6 +20,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <span>
 #include <string>
 #include <string_view>
@@ -146,6 +147,8 @@ struct BuildResult {
   std::vector<BuildOutcome> objects{};  ///< the shard's objects, in manifest order
   long grasps_added = 0;                ///< grasps this build stored
   double time_s = 0;
+  /// How many objects ended with each status.
+  std::map<std::string, long> counts() const;
 };
 
 /// The result as JSON text: shard_objects, counts (per status), problems, grasps_added and
@@ -166,6 +169,14 @@ struct MergeResult {
   long runs_present = 0;    ///< runs the output already held complete (deduplicated)
   long runs_unfinished = 0; ///< runs unfinished in the input (copied, still unfinished)
   long grasps_added = 0;
+  MergeResult& operator+=(const MergeResult& o) {
+    runs_added += o.runs_added;
+    runs_completed += o.runs_completed;
+    runs_present += o.runs_present;
+    runs_unfinished += o.runs_unfinished;
+    grasps_added += o.grasps_added;
+    return *this;
+  }
 };
 
 /// {runs_added, runs_completed, runs_present, runs_unfinished, grasps_added} as JSON text.
@@ -177,5 +188,17 @@ std::string to_json(const MergeResult& result);
 /// run's grasps are added in one transaction; a merge killed midway is completed by running it
 /// again.
 MergeResult merge_database(GraspDatabase& out, const GraspDatabase& in);
+
+/// The database files `inputs` merged into the file `out` (created if missing), in order: one
+/// MergeResult per input, and the output's grasp count afterwards. Every input is opened
+/// read-only (InputError for one that is not a grasp database, or that is `out` itself) before
+/// `out` is opened, so bad input writes nothing.
+struct FileMergeResult {
+  std::vector<MergeResult> per_input{};
+  MergeResult total{};
+  std::int64_t grasps = 0;
+};
+FileMergeResult merge_database_files(const std::vector<std::filesystem::path>& inputs,
+                                     const std::filesystem::path& out);
 
 }  // namespace pickplan::db

@@ -273,4 +273,17 @@ json run_json(const BenchRun& r, bool per_problem) {
 
 std::string to_json(const BenchRun& run, bool per_problem) { return run_json(run, per_problem).dump(); }
 
+std::string to_json(const BenchReport& rep, const BenchSettings& s, bool per_problem) {
+  json out = run_json(rep.main, per_problem);
+  out["robot"] = rep.robot;
+  if (!s.baseline.empty()) {
+    out["baseline"] = run_json(rep.baseline, per_problem);
+    const double b = rep.baseline.overall.median_planning_time_s;
+    const double m = rep.main.overall.median_planning_time_s;
+    out["speedup_median"] = m > 0 ? b / m : 0.0;
+  }
+  if (s.certify) out["certified"] = run_json(rep.certified, per_problem);
+  return out.dump();
+}
+
 }  // namespace pickplan::motion

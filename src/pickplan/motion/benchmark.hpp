@@ -103,6 +103,11 @@ BenchReport run_motion_benchmark(const PlanningRobot& robot,
 /// overall, scenes, and with `per_problem` problems[] (JSON text).
 std::string to_json(const BenchRun& run, bool per_problem);
 
+/// The whole report as `pickplan bench motion --json` prints it: the main run's keys, robot,
+/// and with a baseline `baseline` and `speedup_median` (baseline median / main median), with
+/// settings.certify `certified` (JSON text; the CLI adds the model and settings echoes).
+std::string to_json(const BenchReport& report, const BenchSettings& settings, bool per_problem);
+
 /// Summary statistics of a set of records.
 BenchSummary summarize(const std::vector<const ProblemRecord*>& records);
 
