@@ -356,11 +356,15 @@ int export_graspit(const Globals& g, const ExportOptions& o) {
   fs::create_directories(o.out, ec);
   if (ec) throw InputError("--out " + o.out + ": cannot create the folder (" + ec.message() + ")");
   StoredHands hands(d);
+  std::map<std::int64_t, std::string> object_files;  // object id → its source mesh file
   for (const auto& s : gs) {
     const auto& h = hands.require(s.hand_id, "the GraspIt! export (its palm link frame)");
-    const auto obj = d.object(s.object_id);
+    auto file = object_files.find(s.object_id);
+    if (file == object_files.end()) {
+      file = object_files.emplace(s.object_id, d.object(s.object_id)->source_path).first;
+    }
     db::GraspitWorld w;
-    w.object_file = obj->source_path;
+    w.object_file = file->second;
     w.robot_file = o.graspit_robot.empty()
                        ? "models/robots/" + h.name + "/" + h.name + ".xml"
                        : o.graspit_robot;
