@@ -224,8 +224,22 @@ struct GraspDatabase::Impl {
   /// meanwhile (two identical plans at once), which add_grasps and finish_run then accept.
   std::set<std::int64_t> own_runs;
 
+  /// The file was accepted (open() returned) on a connection that may write the folder: the
+  /// close then makes sure no -wal/-shm is left behind by a close race.
+  bool tidy_on_close = false;
+
   Impl(const fs::path& p, int flags, bool immutable, bool ro)
       : conn(p, flags, immutable), read_only(ro) {}
+  ~Impl() {
+    insert_grasp.reset();
+    find_grasp.reset();
+    run_info.reset();
+    const fs::path p = conn.path();
+    conn.close();
+    if (tidy_on_close) Connection::remove_wal_left_by_a_close_race(p);
+  }
+  Impl(const Impl&) = delete;
+  Impl& operator=(const Impl&) = delete;
 
   struct RunInfo {
     std::int64_t object_id, hand_id;
@@ -433,6 +447,7 @@ GraspDatabase GraspDatabase::open(const fs::path& path, OpenMode mode,
   }
   sqlite3_db_config(c.get(), SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, 0, nullptr);
   c.exec("PRAGMA temp_store = MEMORY; PRAGMA cache_size = -32768");  // 32 MiB
+  impl->tidy_on_close = (flags & SQLITE_OPEN_READWRITE) != 0;
   return GraspDatabase(std::move(impl));
 }
 

@@ -9,6 +9,8 @@
 #include <ctime>
 #include <thread>
 
+#include <unistd.h>
+
 #include "pickplan/db/grasp_db.hpp"
 
 namespace pickplan::db::detail {
@@ -60,8 +62,31 @@ Connection::Connection(const std::filesystem::path& path, int flags, bool immuta
   sqlite3_extended_result_codes(db_, 1);
 }
 
-Connection::~Connection() {
+Connection::~Connection() { close(); }
+
+void Connection::close() {
   if (db_) sqlite3_close_v2(db_);
+  db_ = nullptr;
+}
+
+void Connection::remove_wal_left_by_a_close_race(const std::filesystem::path& path) {
+  std::error_code ec;
+  const std::filesystem::path wal = path.string() + "-wal";
+  // Each process waits a different time so that two closers do not collide again.
+  const unsigned jitter = static_cast<unsigned>(::getpid()) * 2654435761u;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    if (!std::filesystem::exists(wal, ec)) return;
+    std::this_thread::sleep_for(std::chrono::microseconds(500 + (jitter >> (attempt * 8)) % 4000));
+    sqlite3* db = nullptr;
+    if (sqlite3_open_v2(path.string().c_str(), &db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_NOMUTEX,
+                        nullptr) == SQLITE_OK) {
+      // A read opens the WAL; closing then checkpoints and removes it if this is the last
+      // connection.
+      sqlite3_exec(db, "PRAGMA query_only = 1; SELECT count(*) FROM sqlite_master", nullptr,
+                   nullptr, nullptr);
+    }
+    sqlite3_close_v2(db);
+  }
 }
 
 void Connection::fail(int rc, std::string_view what) const {

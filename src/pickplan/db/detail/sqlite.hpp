@@ -26,6 +26,14 @@ class Connection {
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
 
+  /// Finalizes nothing: every Statement on this connection must be gone. Idempotent.
+  void close();
+  /// After close(): where this connection could write and the file's -wal is still there,
+  /// opens the file again a few times (a few milliseconds apart) and reads it, so the last
+  /// connection to close removes -wal/-shm even when two closed at the same moment (each then
+  /// saw the other's lock and left the files). Never throws.
+  static void remove_wal_left_by_a_close_race(const std::filesystem::path& path);
+
   sqlite3* get() const { return db_; }
   const std::filesystem::path& path() const { return path_; }
   /// Runs one or more statements without results.
