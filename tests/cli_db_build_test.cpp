@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <thread>
 
+#include "db_build_support.hpp"
 #include "test_support.hpp"
 
 namespace pickplan::testing {
@@ -16,72 +17,6 @@ namespace {
 
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-const std::string kBuildArgs = " --hand franka_hand --planner antipodal --n 12 --seed 5";
-
-/// Objects the project ships or generates: the bracket at two scales, analytic shapes at
-/// several sizes, and one line (7) naming a file that does not exist. 9 object lines.
-fs::path write_manifest(const fs::path& dir) {
-  const std::vector<std::pair<std::string, std::string>> shapes = {
-      {"a.stl", "box --size-x 0.04 --size-y 0.03 --size-z 0.05"},
-      {"b.stl", "box --size-x 0.02 --size-y 0.06 --size-z 0.03"},
-      {"c.stl", "cylinder --radius 0.02 --height 0.08"},
-      {"d.stl", "cylinder --radius 0.03 --height 0.05"},
-      {"e.stl", "sphere --radius 0.025"},
-      {"f.stl", "torus --radius 0.03 --minor 0.012"},
-  };
-  for (const auto& [file, shape] : shapes) {
-    const auto space = shape.find(' ');
-    const auto r = run_cli("mesh generate " + shape.substr(0, space) + " " + quote(dir / file) +
-                           shape.substr(space));
-    EXPECT_EQ(r.exit_code, 0) << shape << ": " << r.err;
-  }
-  fs::copy_file(kSrc / "data/objects/bracket.stl", dir / "bracket.stl");
-  const auto m = dir / "parts.txt";
-  std::ofstream(m) << "# shipped and generated parts\n"
-                      "bracket.stl mm\n"
-                      "bracket.stl cm bracket_cm\n"
-                      "a.stl\n\n"
-                      "b.stl m box_b   # a comment after the columns\n"
-                      "c.stl\n"
-                      "missing.stl\n"
-                      "d.stl auto\n"
-                      "\"e.stl\" m sphere\n"
-                      "f.stl\n";
-  return m;
-}
-
-/// `grasps list --json` of a database object by object, without what differs between
-/// databases that hold the same grasps (grasp and run ids).
-std::map<std::string, json> grasps_by_object(const fs::path& db) {
-  const auto r = run_cli("grasps list --json --db " + quote(db));
-  EXPECT_EQ(r.exit_code, 0) << r.err;
-  std::map<std::string, json> out;
-  const json list = json::parse(r.out);
-  for (auto g : list["grasps"]) {
-    g.erase("id");
-    g.erase("run");
-    out[g["object"].get<std::string>()].push_back(g);
-  }
-  return out;
-}
-
-std::string build(const fs::path& manifest, const fs::path& db, const std::string& more = "") {
-  return "db build --manifest " + quote(manifest) + kBuildArgs + " --db " + quote(db) + more;
-}
-
-/// Runs `commands` at once, one thread each.
-std::vector<CommandResult> run_parallel(const std::vector<std::string>& commands) {
-  std::vector<CommandResult> results(commands.size());
-  std::vector<std::thread> workers;
-  for (std::size_t i = 0; i < commands.size(); ++i) {
-    workers.emplace_back([&, i] { results[i] = run_shell(commands[i]); });
-  }
-  for (auto& w : workers) w.join();
-  return results;
-}
-
-std::string cli(const std::string& args) { return std::string("'") + PICKPLAN_CLI + "' " + args; }
 
 TEST(CliDbBuild, FourShardsMergedEqualOneProcessAndAMissingFileIsReported) {
   ScopedTempDir d;
@@ -268,10 +203,11 @@ TEST(CliDbBuild, BadInputExitsTwoNamingTheLine) {
   expect_bad("bracket.stl\n", "--shard 4/4: the shard index must be 0 ... 3", " --shard 4/4");
   expect_bad("bracket.stl\n", "--shard 1/0: the shard count N must be at least 1", " --shard 1/0");
   expect_bad("bracket.stl\n", "--shard x: give I/N", " --shard x");
+  // A PostgreSQL server that does not answer (port 1): exit 2 naming it.
   auto r = run_cli("db build --manifest " + quote(m) + kBuildArgs +
-                   " --db postgresql://localhost/grasps");
+                   " --db postgresql://127.0.0.1:1/grasps");
   EXPECT_EQ(r.exit_code, 2);
-  EXPECT_NE(r.err.find("this build of pickplan stores grasp databases in SQLite files"),
+  EXPECT_NE(r.err.find("postgresql://127.0.0.1:1/grasps: cannot connect to the PostgreSQL server"),
             std::string::npos)
       << r.err;
   r = run_cli(build(d.path / "none.txt", db));

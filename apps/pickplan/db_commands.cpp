@@ -29,15 +29,6 @@ struct BuildOptions {
   bool retry_incomplete = false;
 };
 
-std::string database_path(const std::string& flag) {
-  const std::string p = default_db_path(flag);
-  if (p.rfind("postgresql://", 0) == 0 || p.rfind("postgres://", 0) == 0) {
-    throw InputError("--db " + p +
-                     ": this build of pickplan stores grasp databases in SQLite files only; "
-                     "give a file path (one per shard, then pickplan db merge)");
-  }
-  return p;
-}
 
 std::string minutes_seconds(double s) {
   const long t = static_cast<long>(s + 0.5);
@@ -67,7 +58,7 @@ int run_build(const Globals& g, const BuildOptions& o) {
   s.deadline = deadline;
   s.retry_incomplete = o.retry_incomplete;
   (void)grasp::make_generator(o.planner);  // unknown planner → exit 2 before the database
-  const std::string path = database_path(o.db);
+  const std::string path = default_db_path(o.db);
   auto database = db::GraspDatabase::open(path, db::OpenMode::kCreate);
   ProgressLine line;
   if (line.enabled()) {
@@ -126,9 +117,9 @@ struct MergeOptions {
 };
 
 int run_merge(const Globals& g, const MergeOptions& o) {
-  const std::string out_path = database_path(o.out);
+  const std::string out_path = default_db_path(o.out);
   std::vector<fs::path> inputs;
-  for (const auto& in : o.inputs) inputs.push_back(database_path(in));
+  for (const auto& in : o.inputs) inputs.push_back(default_db_path(in));
   const auto r = db::merge_database_files(inputs, out_path);
   const auto& total = r.total;
   json per_input = json::array();
@@ -184,8 +175,9 @@ void add_db_commands(CLI::App& app, Globals& g) {
       ->capture_default_str()
       ->check(kUnsignedInteger);
   build->add_option("--preshape", b->preshape, "open every candidate to this preshape");
-  build->add_option("--db", b->db, "SQLite database file (created if missing; default $PICKPLAN_DB, "
-                                   "else pickplan.db)");
+  build->add_option("--db", b->db,
+                    "grasp database: a SQLite file (created if missing) or a postgresql:// URL "
+                    "(shards may share one; default $PICKPLAN_DB, else pickplan.db)");
   build->add_option("--shard", b->shard,
                     "I/N: plan objects k with k mod N = I (default: from SLURM_ARRAY_TASK_ID / "
                     "JOB_COMPLETION_INDEX, else 0/1)");
@@ -206,15 +198,19 @@ void add_db_commands(CLI::App& app, Globals& g) {
       "  for i in 0 1 2 3; do pickplan db build --manifest parts.txt --hand franka_hand \\\n"
       "      --planner antipodal --n 20 --db shard$i.db --shard $i/4 & done; wait\n"
       "  pickplan db merge shard0.db shard1.db shard2.db shard3.db -o parts.db\n"
+      "Shards on many machines may also write to one PostgreSQL database at once:\n"
+      "  pickplan db build ... --shard $i/4 --db postgresql://user@dbhost/grasps\n"
       "Exit codes: 0 every object of the shard complete, 1 some missing, failed, incomplete or\n"
       "not reached (listed on stderr), 2 bad input (manifest syntax, --shard, hand, planner).");
   build->callback([&g, b] { g.exit_code = guarded(g, [&] { return run_build(g, *b); }); });
 
   auto m = std::make_shared<MergeOptions>();
   auto* merge = dbg->add_subcommand("merge", "merge grasp databases (shards) into one");
-  merge->add_option("INPUTS", m->inputs, "databases to merge")->required();
-  merge->add_option("-o,--out", m->out, "output database (created if missing; kept and added to "
-                                        "if it exists)")
+  merge->add_option("INPUTS", m->inputs, "databases to merge (SQLite files or postgresql:// URLs)")
+      ->required();
+  merge->add_option("-o,--out", m->out,
+                    "output database, a SQLite file or a postgresql:// URL (created if missing; "
+                    "kept and added to if it exists)")
       ->required();
   merge->add_flag("--json", g.json, "print JSON for machines");
   merge->footer(

@@ -449,7 +449,8 @@ void add_filter_options(CLI::App* c, Filter& f) {
 }
 
 constexpr const char* kDbHelp =
-    "grasp database file (default: $PICKPLAN_DB, else pickplan.db in the working directory)";
+    "grasp database: a SQLite file or a postgresql:// URL (default: $PICKPLAN_DB, else "
+    "pickplan.db in the working directory)";
 
 }  // namespace
 

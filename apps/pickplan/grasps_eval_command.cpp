@@ -53,8 +53,8 @@ void add_grasps_eval_command(CLI::App& grasps, Globals& g) {
       "eval", "re-score a stored grasp: close the hand at its pose and score it as grasp eval");
   ev->add_option("--id", o->id, "grasp id (from `grasps list`)")->required()->check(kDatabaseId);
   ev->add_option("--db", o->db,
-                 "grasp database file (default: $PICKPLAN_DB, else pickplan.db in the working "
-                 "directory)");
+                 "grasp database: a SQLite file or a postgresql:// URL (default: $PICKPLAN_DB, "
+                 "else pickplan.db in the working directory)");
   ev->add_option("--mesh", o->mesh,
                  "the object's mesh file (default: the file recorded when the grasp was planned; "
                  "its triangles must be the stored object's)");

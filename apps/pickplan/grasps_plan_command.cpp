@@ -214,8 +214,9 @@ void add_grasps_plan_command(CLI::App& grasps, Globals& g) {
       ->capture_default_str()
       ->check(kUnsignedInteger);
   plan->add_option("--db", o->db,
-                   "store the run and its grasps in this grasp database (created if missing; an "
-                   "identical finished run is not planned again)");
+                   "store the run and its grasps in this grasp database: a SQLite file (created "
+                   "if missing) or a postgresql:// URL (an identical finished run is not planned "
+                   "again)");
   plan->add_flag("--json", g.json, "print JSON for machines");
   plan->footer(
       "Example:\n"

@@ -517,7 +517,7 @@ FileMergeResult merge_database_files(const std::vector<fs::path>& inputs, const 
   const bool out_exists = fs::exists(out, ec);
   std::vector<GraspDatabase> in;
   for (const auto& p : inputs) {
-    if (out_exists && fs::equivalent(p, out, ec)) {
+    if (p == out || (out_exists && fs::equivalent(p, out, ec))) {
       throw InputError(p.string() + " is both an input and the output (-o); merge into another file");
     }
     in.push_back(GraspDatabase::open(p, OpenMode::kReadOnly));

@@ -230,6 +230,7 @@ struct GraspDatabase::Impl {
 
   Impl(const fs::path& p, int flags, bool immutable, bool ro)
       : conn(p, flags, immutable), read_only(ro) {}
+  Impl(const detail::PostgresTarget& t, bool ro) : conn(t), read_only(ro) {}
   ~Impl() {
     insert_grasp.reset();
     find_grasp.reset();
@@ -357,9 +358,73 @@ GraspDatabase::~GraspDatabase() = default;
 GraspDatabase::GraspDatabase(GraspDatabase&&) noexcept = default;
 GraspDatabase& GraspDatabase::operator=(GraspDatabase&&) noexcept = default;
 
+namespace {
+
+/// The tables of schema version 1: a database holding any of them without pickplan's mark is
+/// another application's.
+constexpr const char* kOurTables =
+    "('schema_version', 'pickplan_meta', 'objects', 'hands', 'runs', 'grasps')";
+
+}  // namespace
+
+GraspDatabase GraspDatabase::open_postgres(const std::string& url, OpenMode mode,
+                                           const OpenSettings& settings) {
+  detail::PostgresTarget t;
+  t.url = url;
+  t.lock_timeout_ms = settings.busy_timeout_ms;
+  auto impl = std::make_unique<Impl>(t, mode == OpenMode::kReadOnly);
+  auto& c = impl->conn;
+  const std::string where = c.path().string();
+  std::int64_t ours = 0, marked = 0;
+  {
+    Statement s(c, std::string("SELECT COUNT(*) FROM information_schema.tables WHERE "
+                               "table_schema = current_schema() AND table_name IN ") +
+                       kOurTables);
+    s.step();
+    ours = s.int64(0);
+  }
+  if (ours > 0) {
+    Statement s(c, "SELECT COUNT(*) FROM information_schema.tables WHERE table_schema = "
+                   "current_schema() AND table_name = 'pickplan_meta'");
+    s.step();
+    if (s.int64(0) > 0) {
+      Statement m(c, "SELECT value FROM pickplan_meta WHERE key = 'application_id'");
+      marked = m.step() && m.text(0) == std::to_string(kApplicationId) ? 1 : 0;
+    }
+    if (marked == 0) {
+      throw InputError(where + ": the database holds tables named like pickplan's (objects, "
+                       "hands, runs, grasps) of another application; give pickplan a database "
+                       "of its own (`createdb grasps`) or another schema (?options=-csearch_path=NAME)");
+    }
+  }
+  const int found = ours > 0 ? detail::read_schema_version(c) : 0;
+  if (found == 0 && mode != OpenMode::kCreate) {
+    throw InputError(where + ": no pickplan grasp database in this PostgreSQL database yet; "
+                     "create one by planning with --db " + where);
+  }
+  if (mode == OpenMode::kReadOnly) {
+    if (found < kSchemaVersion) {
+      throw InputError(where + ": schema version " + std::to_string(found) +
+                       " is older than this pickplan's (" + std::to_string(kSchemaVersion) +
+                       "); open it once with a writing command to upgrade it");
+    }
+    if (found > kSchemaVersion) {
+      throw InputError(where + ": the database has schema version " + std::to_string(found) +
+                       ", newer than this pickplan knows (" + std::to_string(kSchemaVersion) +
+                       "); upgrade pickplan to read it");
+    }
+    c.exec("SET default_transaction_read_only = on");
+    impl->version = found;
+  } else {
+    impl->version = detail::migrate(c, detail::builtin_migrations());
+  }
+  return GraspDatabase(std::move(impl));
+}
+
 GraspDatabase GraspDatabase::open(const fs::path& path, OpenMode mode,
                                   const OpenSettings& settings) {
   const std::string p = path.string();
+  if (detail::is_postgres_url(p)) return open_postgres(p, mode, settings);
   std::error_code ec;
   const bool exists = fs::exists(path, ec);
   if (exists && !fs::is_regular_file(path, ec)) {
@@ -454,7 +519,20 @@ GraspDatabase GraspDatabase::open(const fs::path& path, OpenMode mode,
 const fs::path& GraspDatabase::path() const { return impl_->conn.path(); }
 int GraspDatabase::schema_version() const { return impl_->version; }
 
+bool GraspDatabase::is_postgres() const { return impl_->conn.is_postgres(); }
+
 std::string GraspDatabase::integrity_check() const {
+  if (impl_->conn.is_postgres()) {
+    // The server keeps pages and constraints intact; what is left to check is that every
+    // grasp's object and hand are its run's.
+    Statement s(impl_->conn,
+                "SELECT COUNT(*) FROM grasps g JOIN runs r ON r.id = g.run_id "
+                "WHERE g.object_id <> r.object_id OR g.hand_id <> r.hand_id");
+    s.step();
+    const auto bad = s.int64(0);
+    return bad == 0 ? "ok"
+                    : std::to_string(bad) + " grasps whose object or hand is not their run's";
+  }
   Statement s(impl_->conn, "PRAGMA integrity_check");
   std::string out;
   while (s.step()) out += (out.empty() ? "" : "\n") + s.text(0);
@@ -842,7 +920,7 @@ std::string in_list(const std::vector<std::int64_t>& ids) {
 std::vector<StoredGrasp> GraspDatabase::query_grasps(const GraspQuery& q) const {
   const auto& c = impl_->conn;
   // Resolve names to ids first so the (object_id, quality) index serves the query.
-  std::string where = " WHERE 1";
+  std::string where = " WHERE 1 = 1";
   if (!q.object.empty()) {
     const auto ids = ids_of(c,
                             "SELECT id FROM objects WHERE name = ?1 OR hash = lower(?1) OR "
@@ -856,15 +934,17 @@ std::vector<StoredGrasp> GraspDatabase::query_grasps(const GraspQuery& q) const 
     if (ids.empty()) return {};
     where += " AND g.hand_id IN " + in_list(ids);
   }
-  if (!q.planner.empty()) where += " AND r.planner = ?1";
-  if (q.run_id >= 0) where += " AND g.run_id = ?2";
+  if (!q.planner.empty()) where += " AND r.planner = ?";
+  if (q.run_id >= 0) where += " AND g.run_id = ?";
   if (q.force_closure_only) where += " AND g.force_closure = 1";
-  Statement s(c, std::string(kGraspCols) + where +
-                     " ORDER BY g.force_closure DESC, g.epsilon DESC, g.volume DESC, g.id "
-                     "LIMIT ?3");
-  if (!q.planner.empty()) s.bind(1, q.planner);
-  if (q.run_id >= 0) s.bind(2, q.run_id);
-  s.bind(3, q.limit);
+  // NULL ε and volume sort last (SQLite's DESC does so by itself).
+  const char* nulls_last = c.is_postgres() ? " NULLS LAST" : "";
+  Statement s(c, std::string(kGraspCols) + where + " ORDER BY g.force_closure DESC, g.epsilon DESC" +
+                     nulls_last + ", g.volume DESC" + nulls_last + ", g.id" +
+                     (q.limit >= 0 ? " LIMIT " + std::to_string(q.limit) : std::string()));
+  int k = 0;
+  if (!q.planner.empty()) s.bind(++k, q.planner);
+  if (q.run_id >= 0) s.bind(++k, q.run_id);
   std::vector<StoredGrasp> out;
   JointNameCache names;
   while (s.step()) out.push_back(read_grasp(s, names));

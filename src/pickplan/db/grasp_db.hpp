@@ -191,14 +191,24 @@ class GraspDatabase {
   /// or missing (kReadOnly / kReadWrite). Any number of processes and threads (one handle
   /// each) may open the same file at once; kReadOnly works in folders that cannot be written
   /// and leaves no -wal/-shm files behind when it refuses a file.
+  ///
+  /// `path` may also be a PostgreSQL URL (postgresql://user@host:port/dbname, libpq's
+  /// format): the grasp database then lives in that server's database (current schema), which
+  /// must exist; kCreate creates the tables. Any number of processes on any machines may use
+  /// it at once: writers take turns (a transaction-level advisory lock, waiting up to
+  /// busy_timeout_ms), readers never wait. A server that cannot be reached is an InputError
+  /// within 5 s (the URL's connect_timeout overrides).
   static GraspDatabase open(const std::filesystem::path& path, OpenMode mode,
                             const OpenSettings& settings = {});
   ~GraspDatabase();
   GraspDatabase(GraspDatabase&&) noexcept;
   GraspDatabase& operator=(GraspDatabase&&) noexcept;
 
+  /// The file, or the PostgreSQL URL without its password.
   const std::filesystem::path& path() const;
   int schema_version() const;
+  /// True when the database is on a PostgreSQL server.
+  bool is_postgres() const;
 
   /// Inserts the object or, when its hash is known, returns the existing id (name, source
   /// and mass properties of the first insert are kept).
@@ -235,13 +245,17 @@ class GraspDatabase {
   std::optional<StoredGrasp> get_grasp(std::int64_t id) const;
   std::int64_t count_grasps() const;
 
-  /// PRAGMA integrity_check: "ok" or the problems found.
+  /// "ok" or the problems found: PRAGMA integrity_check on SQLite; on PostgreSQL (whose
+  /// server keeps pages and constraints intact) that every grasp belongs to its run's object
+  /// and hand.
   std::string integrity_check() const;
 
   struct Impl;
 
  private:
   explicit GraspDatabase(std::unique_ptr<Impl> impl);
+  static GraspDatabase open_postgres(const std::string& url, OpenMode mode,
+                                     const OpenSettings& settings);
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,6 +1,7 @@
 #include "pickplan/db/detail/sqlite.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cctype>
 #include <cerrno>
 #include <chrono>
@@ -67,6 +68,8 @@ Connection::~Connection() { close(); }
 void Connection::close() {
   if (db_) sqlite3_close_v2(db_);
   db_ = nullptr;
+  if (pg_) pg::finish(pg_);
+  pg_ = nullptr;
 }
 
 void Connection::remove_wal_left_by_a_close_race(const std::filesystem::path& path) {
@@ -175,6 +178,7 @@ std::size_t Connection::read_file(void* buf, std::size_t n, std::int64_t offset)
 }
 
 void Connection::exec(const std::string& sql) {
+  if (pg_) return pg::exec(*this, sql);
   char* err = nullptr;
   const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
   sqlite3_free(err);
@@ -182,38 +186,54 @@ void Connection::exec(const std::string& sql) {
 }
 
 Statement::Statement(const Connection& c, std::string_view sql) : c_(c) {
+  if (c.is_postgres()) {
+    pg_sql_ = pg::placeholders(sql);
+    return;
+  }
   const int rc =
       sqlite3_prepare_v2(c.get(), sql.data(), static_cast<int>(sql.size()), &s_, nullptr);
   if (rc != SQLITE_OK) c.fail(rc, "prepare " + std::string(sql.substr(0, 60)));
 }
 
-Statement::~Statement() { sqlite3_finalize(s_); }
+Statement::~Statement() {
+  if (s_) sqlite3_finalize(s_);
+  if (pg_result_) pg::clear(pg_result_);
+}
 
 Statement& Statement::bind(int i, std::int64_t v) {
+  if (c_.is_postgres()) return bind_pg(i, std::to_string(v), 20 /* int8 */, false);
   const int rc = sqlite3_bind_int64(s_, i, v);
   if (rc != SQLITE_OK) c_.fail(rc, "bind");
   return *this;
 }
 
 Statement& Statement::bind(int i, double v) {
+  if (c_.is_postgres()) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, v);  // shortest round-trip
+    return bind_pg(i, std::string(buf, r.ptr), 701 /* float8 */, std::isnan(v));
+  }
   const int rc = std::isnan(v) ? sqlite3_bind_null(s_, i) : sqlite3_bind_double(s_, i, v);
   if (rc != SQLITE_OK) c_.fail(rc, "bind");
   return *this;
 }
 
 Statement& Statement::bind(int i, std::string_view v) {
+  if (c_.is_postgres()) return bind_pg(i, std::string(v), 25 /* text */, false);
   const int rc = sqlite3_bind_text(s_, i, v.data(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
   if (rc != SQLITE_OK) c_.fail(rc, "bind");
   return *this;
 }
 
 Statement& Statement::bind_null(int i) {
+  if (c_.is_postgres()) return bind_pg(i, {}, 0, true);
   const int rc = sqlite3_bind_null(s_, i);
   if (rc != SQLITE_OK) c_.fail(rc, "bind");
   return *this;
 }
 
 bool Statement::step() {
+  if (c_.is_postgres()) return step_pg();
   const int rc = sqlite3_step(s_);
   if (rc == SQLITE_ROW) return true;
   if (rc == SQLITE_DONE) return false;
@@ -223,26 +243,66 @@ bool Statement::step() {
 }
 
 void Statement::reset() {
+  if (c_.is_postgres()) return reset_pg();
   sqlite3_reset(s_);
   sqlite3_clear_bindings(s_);
 }
 
-bool Statement::is_null(int col) const { return sqlite3_column_type(s_, col) == SQLITE_NULL; }
-std::int64_t Statement::int64(int col) const { return sqlite3_column_int64(s_, col); }
+bool Statement::is_null(int col) const {
+  if (c_.is_postgres()) return pg_value(col) == nullptr;
+  return sqlite3_column_type(s_, col) == SQLITE_NULL;
+}
+std::int64_t Statement::int64(int col) const {
+  if (c_.is_postgres()) {
+    const char* v = pg_value(col);
+    std::int64_t x = 0;
+    if (v) std::from_chars(v, v + std::strlen(v), x);
+    return x;
+  }
+  return sqlite3_column_int64(s_, col);
+}
 double Statement::real(int col) const {
+  if (c_.is_postgres()) {
+    const char* v = pg_value(col);
+    if (!v) return std::nan("");
+    double x = std::nan("");
+    std::from_chars(v, v + std::strlen(v), x);
+    return x;
+  }
   return is_null(col) ? std::nan("") : sqlite3_column_double(s_, col);
 }
 std::string Statement::text(int col) const {
+  if (c_.is_postgres()) {
+    const char* v = pg_value(col);
+    return v ? std::string(v) : std::string();
+  }
   const auto* p = sqlite3_column_text(s_, col);
   const int n = sqlite3_column_bytes(s_, col);
   return p ? std::string(reinterpret_cast<const char*>(p), static_cast<std::size_t>(n))
            : std::string();
 }
 
-Transaction::Transaction(Connection& c) : c_(c) { c_.exec("BEGIN IMMEDIATE"); }
+Transaction::Transaction(Connection& c) : c_(c) {
+  if (c_.is_postgres()) {
+    c_.exec("BEGIN");
+    try {
+      c_.exec("SELECT pg_advisory_xact_lock(" + std::to_string(kApplicationId) + ")");
+    } catch (...) {
+      pg::rollback_quietly(c_);
+      throw;
+    }
+    return;
+  }
+  c_.exec("BEGIN IMMEDIATE");
+}
 
 Transaction::~Transaction() {
-  if (open_) sqlite3_exec(c_.get(), "ROLLBACK", nullptr, nullptr, nullptr);
+  if (!open_) return;
+  if (c_.is_postgres()) {
+    pg::rollback_quietly(c_);
+  } else {
+    sqlite3_exec(c_.get(), "ROLLBACK", nullptr, nullptr, nullptr);
+  }
 }
 
 void Transaction::commit() {
@@ -264,7 +324,10 @@ std::string utc_now() {
 }
 
 int read_schema_version(const Connection& c) {
-  Statement has(c, "SELECT 1 FROM sqlite_schema WHERE type='table' AND name='schema_version'");
+  Statement has(c, c.is_postgres()
+                       ? "SELECT 1 FROM information_schema.tables WHERE table_schema = "
+                         "current_schema() AND table_name = 'schema_version'"
+                       : "SELECT 1 FROM sqlite_schema WHERE type='table' AND name='schema_version'");
   if (!has.step()) return 0;
   Statement v(c, "SELECT MAX(version) FROM schema_version");
   if (!v.step() || v.is_null(0)) return 0;
@@ -295,7 +358,7 @@ int migrate(Connection& c, std::span<const Migration> migrations) {
     m.apply(c);
     Statement ins(c, "INSERT INTO schema_version(version, applied_at, description) VALUES(?,?,?)");
     ins.bind(1, m.to_version).bind(2, utc_now()).bind(3, m.description).run();
-    c.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
+    if (!c.is_postgres()) c.exec("PRAGMA application_id = " + std::to_string(kApplicationId));
     tx.commit();
     version = m.to_version;
   }
@@ -378,11 +441,96 @@ CREATE INDEX grasps_object_quality ON grasps(object_id, force_closure DESC, epsi
 CREATE INDEX grasps_hand ON grasps(hand_id);
 )sql";
 
+// The same schema on PostgreSQL: identity ids, doubles as double precision (its text form
+// round-trips bit-exactly, -0 included), NULL for NaN as on SQLite. pickplan_meta marks the
+// database as pickplan's (SQLite's PRAGMA application_id).
+constexpr const char* kSchemaV1Postgres = R"sql(
+CREATE TABLE schema_version(
+  version BIGINT NOT NULL PRIMARY KEY,
+  applied_at TEXT NOT NULL,
+  description TEXT NOT NULL);
+CREATE TABLE pickplan_meta(
+  key TEXT NOT NULL PRIMARY KEY,
+  value TEXT NOT NULL);
+CREATE TABLE objects(
+  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
+  hash TEXT NOT NULL UNIQUE,
+  name TEXT NOT NULL,
+  source_path TEXT NOT NULL,
+  unit TEXT NOT NULL,
+  triangles BIGINT NOT NULL,
+  has_mass_properties BIGINT NOT NULL,
+  volume DOUBLE PRECISION, density DOUBLE PRECISION, mass DOUBLE PRECISION,
+  center_of_mass TEXT NOT NULL,
+  inertia TEXT NOT NULL,
+  created_at TEXT NOT NULL);
+CREATE INDEX objects_name ON objects(name);
+CREATE TABLE hands(
+  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
+  name TEXT NOT NULL,
+  file_hash TEXT NOT NULL,
+  file_path TEXT NOT NULL,
+  joint_names TEXT NOT NULL,
+  created_at TEXT NOT NULL,
+  UNIQUE(name, file_hash));
+CREATE TABLE runs(
+  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
+  object_id BIGINT NOT NULL REFERENCES objects(id),
+  hand_id BIGINT NOT NULL REFERENCES hands(id),
+  planner TEXT NOT NULL,
+  settings TEXT NOT NULL,
+  seed BIGINT NOT NULL,
+  status TEXT NOT NULL CHECK(status IN ('running', 'ok', 'timeout', 'no_result')),
+  started_at TEXT NOT NULL,
+  finished_at TEXT,
+  attempts BIGINT NOT NULL DEFAULT 1,
+  time_s DOUBLE PRECISION,
+  timings TEXT NOT NULL DEFAULT '{}',
+  candidates BIGINT NOT NULL DEFAULT 0,
+  evaluated BIGINT NOT NULL DEFAULT 0,
+  force_closure BIGINT NOT NULL DEFAULT 0,
+  distinct_fc BIGINT NOT NULL DEFAULT 0,
+  UNIQUE(object_id, hand_id, planner, settings, seed));
+CREATE TABLE grasps(
+  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
+  run_id BIGINT NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  object_id BIGINT NOT NULL REFERENCES objects(id),
+  hand_id BIGINT NOT NULL REFERENCES hands(id),
+  candidate_index BIGINT NOT NULL,
+  grasp_type TEXT NOT NULL,
+  start_point TEXT NOT NULL,
+  approach TEXT NOT NULL,
+  roll DOUBLE PRECISION,
+  preshape TEXT NOT NULL,
+  preshape_q TEXT NOT NULL,
+  final_q TEXT NOT NULL,
+  pose TEXT NOT NULL,
+  contacts TEXT NOT NULL,
+  force_closure BIGINT NOT NULL,
+  epsilon DOUBLE PRECISION,
+  norm TEXT NOT NULL,
+  volume DOUBLE PRECISION,
+  robust_epsilon DOUBLE PRECISION,
+  robust_samples BIGINT NOT NULL,
+  created_at TEXT NOT NULL,
+  UNIQUE(run_id, candidate_index, pose));
+CREATE INDEX grasps_object_quality
+  ON grasps(object_id, force_closure DESC, epsilon DESC NULLS LAST, volume DESC NULLS LAST, id);
+CREATE INDEX grasps_hand ON grasps(hand_id);
+CREATE INDEX grasps_run ON grasps(run_id);
+)sql";
+
 }  // namespace
 
 const std::vector<Migration>& builtin_migrations() {
   static const std::vector<Migration> m = {
-      {1, "objects, hands, runs, grasps", [](Connection& c) { c.exec(kSchemaV1); }},
+      {1, "objects, hands, runs, grasps",
+       [](Connection& c) {
+         if (!c.is_postgres()) return c.exec(kSchemaV1);
+         c.exec(kSchemaV1Postgres);
+         c.exec("INSERT INTO pickplan_meta(key, value) VALUES('application_id', '" +
+                std::to_string(kApplicationId) + "')");
+       }},
   };
   return m;
 }

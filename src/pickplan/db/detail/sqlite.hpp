@@ -1,7 +1,10 @@
 #pragma once
-// Thin RAII over the SQLite C API (private to the db module and its tests: it includes
-// sqlite3.h). Every failure throws: corruption and "not a database" as InputError naming the
-// file, everything else as pickplan::Error with SQLite's message.
+// Thin RAII over the SQL databases the grasp database lives in (private to the db module and
+// its tests: it includes sqlite3.h): a SQLite file, or a PostgreSQL server through libpq
+// (postgres.cpp). Statements are written once, with `?` / `?N` placeholders; on PostgreSQL
+// they become `$N`. Every failure throws: bad input and environment (corruption, "not a
+// database", an unreachable server, a lock held too long) as InputError naming the database,
+// everything else as pickplan::Error with the server's message.
 #include <sqlite3.h>
 
 #include <cstdint>
@@ -14,7 +17,25 @@
 
 #include "pickplan/core/error.hpp"
 
+// libpq's handle types (PGconn, PGresult), declared here so only postgres.cpp includes libpq.
+extern "C" {
+struct pg_conn;
+struct pg_result;
+}
+
 namespace pickplan::db::detail {
+
+/// True for a postgresql:// or postgres:// URL.
+bool is_postgres_url(std::string_view s);
+/// The URL with its password (user:PASSWORD@ or password=...) replaced by ***, for messages.
+std::string redact_url(std::string_view url);
+
+/// A PostgreSQL server to connect to.
+struct PostgresTarget {
+  std::string url;             ///< postgresql://[user[:password]@][host][:port][/db][?param=...]
+  int connect_timeout_s = 4;   ///< unless the URL sets connect_timeout (libpq's minimum is 2)
+  int lock_timeout_ms = 30000;  ///< how long a writer waits for another writer's transaction
+};
 
 class Connection {
  public:
@@ -22,6 +43,9 @@ class Connection {
   /// open read-only as an immutable file (no locks, no -wal/-shm files; for folders that
   /// cannot be written).
   Connection(const std::filesystem::path& path, int flags, bool immutable = false);
+  /// A PostgreSQL server: connects (InputError naming the server and what to check when it
+  /// cannot, within the connect timeout) and sets the lock timeout.
+  explicit Connection(const PostgresTarget& target);
   ~Connection();
   Connection(const Connection&) = delete;
   Connection& operator=(const Connection&) = delete;
@@ -35,11 +59,16 @@ class Connection {
   static void remove_wal_left_by_a_close_race(const std::filesystem::path& path);
 
   sqlite3* get() const { return db_; }
+  pg_conn* pg() const { return pg_; }
+  bool is_postgres() const { return pg_ != nullptr; }
+  /// The file, or the server's URL without its password.
   const std::filesystem::path& path() const { return path_; }
   /// Runs one or more statements without results.
   void exec(const std::string& sql);
   /// Throws for rc (not SQLITE_OK/ROW/DONE) with `what` as context.
   [[noreturn]] void fail(int rc, std::string_view what) const;
+  /// Throws for a failed PostgreSQL result (`r` may be null: the connection failed); frees r.
+  [[noreturn]] void fail_pg(pg_result* r, std::string_view what) const;
   /// Runs `attempt` (returning a SQLite result code) until it returns something other than
   /// SQLITE_BUSY/SQLITE_LOCKED or `timeout_ms` have passed, sleeping a few milliseconds
   /// between tries; returns the last code. For the steps SQLite's busy handler does not cover.
@@ -53,6 +82,7 @@ class Connection {
 
  private:
   sqlite3* db_ = nullptr;
+  pg_conn* pg_ = nullptr;
   std::filesystem::path path_;
 };
 
@@ -87,11 +117,26 @@ class Statement {
   std::string text(int col) const;
 
  private:
+  Statement& bind_pg(int i, std::string value, unsigned type_oid, bool null);
+  const char* pg_value(int col) const;
+  bool step_pg();
+  void reset_pg();
+
   const Connection& c_;
   sqlite3_stmt* s_ = nullptr;
+  // PostgreSQL: the statement with $N placeholders, its parameters as text (type OIDs given,
+  // so the server need not guess), and the result of the last execution.
+  std::string pg_sql_;
+  std::vector<std::string> pg_params_;
+  std::vector<unsigned> pg_types_;
+  std::vector<char> pg_null_;
+  pg_result* pg_result_ = nullptr;
+  int pg_row_ = -1, pg_rows_ = 0;
 };
 
-/// BEGIN IMMEDIATE ... COMMIT; rolls back when destroyed uncommitted (an exception).
+/// A write transaction: BEGIN IMMEDIATE ... COMMIT on SQLite; on PostgreSQL BEGIN plus a
+/// transaction-level advisory lock, so writers take turns as on SQLite (readers never wait).
+/// Rolls back when destroyed uncommitted (an exception).
 class Transaction {
  public:
   explicit Transaction(Connection& c);
@@ -104,6 +149,19 @@ class Transaction {
   Connection& c_;
   bool open_ = true;
 };
+
+/// The PostgreSQL pieces the backend-neutral code above calls (postgres.cpp).
+namespace pg {
+void finish(pg_conn* c);
+void clear(pg_result* r);
+/// Runs statements without parameters or results (several may be given, `;`-separated).
+void exec(const Connection& c, const std::string& sql);
+/// Rolls back an open transaction, never throws (for destructors).
+void rollback_quietly(const Connection& c);
+/// `?` and `?N` placeholders (outside quoted text) as `$N`; a bare `?` numbers one more than
+/// the largest so far, as in SQLite.
+std::string placeholders(std::string_view sql);
+}  // namespace pg
 
 /// One forward schema step: from version to_version - 1 to to_version.
 struct Migration {
