@@ -135,51 +135,7 @@ TEST(CliDbBuild, ArrayJobEnvironmentsPickTheShard) {
 
 TEST(CliDbBuild, AKilledShardResumesWithoutLossOrDuplicates) {
   ScopedTempDir d;
-  // Enough work that a kill lands inside an object: the bracket at several scales with many
-  // grasps each.
-  fs::copy_file(kSrc / "data/objects/bracket.stl", d.path / "bracket.stl");
-  const auto manifest = d.path / "m.txt";
-  {
-    std::ofstream m(manifest);
-    for (int i = 0; i < 6; ++i) m << "bracket.stl mm b" << i << "\n";
-  }
-  const std::string args = " --hand franka_hand --planner antipodal --n 150 --seed 2";
-  const auto whole = d.path / "whole.db";
-  const auto cut = d.path / "cut.db";
-  ASSERT_EQ(run_cli("db build --manifest " + quote(manifest) + args + " --db " + quote(whole))
-                .exit_code,
-            0);
-  const auto expected = grasps_by_object(whole);
-  long total = 0;
-  for (const auto& [k, v] : expected) total += static_cast<long>(v.size());
-  // Start the build, kill -9 it once some grasps are stored but not all.
-  const auto started = run_shell(
-      cli("db build --manifest " + quote(manifest) + args + " --db " + quote(cut)) +
-      " >/dev/null 2>&1 & echo $!");
-  ASSERT_EQ(started.exit_code, 0);
-  const long pid = std::stol(started.out);
-  ASSERT_GT(pid, 0);
-  bool killed = false;
-  for (int tries = 0; tries < 4000 && !killed; ++tries) {
-    const auto r = run_cli("grasps list --json --db " + quote(cut));
-    if (r.exit_code == 0) {
-      const auto n = static_cast<long>(json::parse(r.out)["grasps"].size());
-      if (n > 0 && n < total) {
-        ::kill(static_cast<pid_t>(pid), SIGKILL);
-        killed = true;
-      }
-    }
-  }
-  ASSERT_TRUE(killed) << "the build ended before it could be killed";
-  for (int i = 0; i < 200 && ::kill(static_cast<pid_t>(pid), 0) == 0; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-  }
-  const auto r = run_cli("db build --manifest " + quote(manifest) + args + " --db " + quote(cut) +
-                         " --json");
-  ASSERT_EQ(r.exit_code, 0) << r.err;
-  const auto j = json::parse(r.out);
-  EXPECT_GE(j["counts"].value("resumed", 0) + j["counts"].value("present", 0), 1) << j.dump(1);
-  EXPECT_EQ(grasps_by_object(cut), expected);
+  expect_a_killed_build_resumes(d.path, (d.path / "cut.db").string());
 }
 
 TEST(CliDbBuild, BadInputExitsTwoNamingTheLine) {

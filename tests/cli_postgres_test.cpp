@@ -115,6 +115,15 @@ TEST(Postgres, FourShardsAtOnceEqualOneProcess) {
   EXPECT_EQ(grasps_by_object(url), grasps_by_object(one));
 }
 
+// A build into PostgreSQL killed with SIGKILL mid-object resumes without loss or duplicates.
+TEST(Postgres, AKilledShardResumesWithoutLossOrDuplicates) {
+  PostgresServer pg;
+  PICKPLAN_REQUIRE_POSTGRES(pg);
+  ASSERT_TRUE(pg.createdb("cut"));
+  ScopedTempDir d;
+  expect_a_killed_build_resumes(d.path, pg.url("cut"));
+}
+
 // Four library writers (each its own connection, identical runs racing) and four readers on
 // one database: every grasp stored exactly once, values bit-identical to what was written.
 TEST(Postgres, FourWritersFourReadersLoseAndDuplicateNothing) {

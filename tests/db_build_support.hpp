@@ -5,6 +5,8 @@
 #include <fstream>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <signal.h>
+#include <chrono>
 #include <string>
 #include <thread>
 #include <vector>
@@ -78,5 +80,55 @@ inline std::vector<CommandResult> run_parallel(const std::vector<std::string>& c
 }
 
 inline std::string cli(const std::string& args) { return std::string("'") + PICKPLAN_CLI + "' " + args; }
+
+/// Builds a manifest of 6 objects into `whole`, then into `cut` (a file or a URL) killing the
+/// build with SIGKILL once some but not all grasps are stored, and builds again: the result
+/// reports resumed work and equals the uninterrupted build.
+inline void expect_a_killed_build_resumes(const std::filesystem::path& dir, const std::string& cut) {
+  // Enough work that a kill lands inside an object: the bracket at several scales with many
+  // grasps each.
+  std::filesystem::copy_file(kSrc / "data/objects/bracket.stl", dir / "bracket.stl");
+  const auto manifest = dir / "m.txt";
+  {
+    std::ofstream m(manifest);
+    for (int i = 0; i < 6; ++i) m << "bracket.stl mm b" << i << "\n";
+  }
+  const std::string args = " --hand franka_hand --planner antipodal --n 150 --seed 2";
+  const auto whole = dir / "whole.db";
+  ASSERT_EQ(run_cli("db build --manifest " + quote(manifest) + args + " --db " + quote(whole))
+                .exit_code,
+            0);
+  const auto expected = grasps_by_object(whole);
+  long total = 0;
+  for (const auto& [k, v] : expected) total += static_cast<long>(v.size());
+  // Start the build, kill -9 it once some grasps are stored but not all.
+  const auto started = run_shell(
+      cli("db build --manifest " + quote(manifest) + args + " --db " + quote(cut)) +
+      " >/dev/null 2>&1 & echo $!");
+  ASSERT_EQ(started.exit_code, 0);
+  const long pid = std::stol(started.out);
+  ASSERT_GT(pid, 0);
+  bool killed = false;
+  for (int tries = 0; tries < 4000 && !killed; ++tries) {
+    const auto r = run_cli("grasps list --json --db " + quote(cut));
+    if (r.exit_code == 0) {
+      const auto n = static_cast<long>(nlohmann::json::parse(r.out)["grasps"].size());
+      if (n > 0 && n < total) {
+        ::kill(static_cast<pid_t>(pid), SIGKILL);
+        killed = true;
+      }
+    }
+  }
+  ASSERT_TRUE(killed) << "the build ended before it could be killed";
+  for (int i = 0; i < 200 && ::kill(static_cast<pid_t>(pid), 0) == 0; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  const auto r = run_cli("db build --manifest " + quote(manifest) + args + " --db " + quote(cut) +
+                         " --json");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_GE(j["counts"].value("resumed", 0) + j["counts"].value("present", 0), 1) << j.dump(1);
+  EXPECT_EQ(grasps_by_object(cut), expected);
+}
 
 }  // namespace pickplan::testing
