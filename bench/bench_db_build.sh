@@ -79,3 +79,36 @@ for w in 1 2 4; do
 done
 grasps=$($PY -c 'import json,sys; print(sum(len(v) for v in json.load(open(sys.argv[1])).values()))' "$T/w1.json")
 $PY -c "print(f'grasps stored: $grasps; merging the 4 shards: {$m1 - $m0:.3f} s ({$grasps / ($m1 - $m0):.0f} grasps/s, process start included)')"
+
+# The same builds with every worker writing one PostgreSQL database at once (a server of its
+# own on loopback, started here; skipped when PostgreSQL is not installed). The baseline is
+# the one-worker SQLite build above.
+PGBIN=$(ls -d /usr/lib/postgresql/*/bin 2>/dev/null | sort -V | tail -1)
+if [ -z "$PGBIN" ] || [ ! -x "$PGBIN/initdb" ]; then
+  echo "PostgreSQL: not installed, skipped"
+  exit 0
+fi
+AS=()
+if [ "$(id -u)" = 0 ]; then AS=(runuser -u postgres --); chown postgres "$T"; fi
+PORT=$($PY -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+"${AS[@]}" "$PGBIN/initdb" -D "$T/pg" -U pickplan --auth=trust -E UTF8 --no-sync --no-instructions > /dev/null
+"${AS[@]}" "$PGBIN/pg_ctl" -D "$T/pg" -l "$T/pg.log" -w -o "-c listen_addresses=127.0.0.1 -p $PORT -k $T" start > /dev/null
+trap '"${AS[@]}" "$PGBIN/pg_ctl" -D "$T/pg" -m immediate -w stop > /dev/null; [ "${KEEP:-}" = 1 ] || rm -rf "$T"' EXIT
+echo "PostgreSQL $("$PGBIN/postgres" --version | awk '{print $3}') on loopback, every worker writing one database (fsync on)"
+printf "%-8s %10s %14s %14s %s\n" workers wall_s objects/min vs_sqlite_1 equals_one_worker
+for w in 1 2 4; do
+  "$PGBIN/createdb" -h 127.0.0.1 -p "$PORT" -U pickplan "b$w"
+  URL="postgresql://pickplan@127.0.0.1:$PORT/b$w"
+  t0=$(date +%s.%N)
+  for ((i = 0; i < w; i++)); do
+    "$PICKPLAN" db build "${ARGS[@]}" --db "$URL" --shard "$i/$w" > "$T/pg$i.txt" 2>&1 &
+  done
+  status=0
+  for ((i = 0; i < w; i++)); do wait -n || status=$?; done
+  t1=$(date +%s.%N)
+  [ "$status" -le 1 ] || { cat "$T"/pg*.txt; exit 1; }
+  canonical "$URL" > "$T/pg_w$w.json"
+  wall=$($PY -c "print(f'{$t1 - $t0:.2f}')")
+  same=$(cmp -s "$T/w1.json" "$T/pg_w$w.json" && echo yes || echo NO)
+  $PY -c "print(f'{$w:<8} {$wall:>10.2f} {$objects * 60 / $wall:>14.1f} {$base / $wall:>14.2f} $same')"
+done

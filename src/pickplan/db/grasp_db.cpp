@@ -374,6 +374,11 @@ GraspDatabase GraspDatabase::open_postgres(const std::string& url, OpenMode mode
   t.lock_timeout_ms = settings.busy_timeout_ms;
   auto impl = std::make_unique<Impl>(t, mode == OpenMode::kReadOnly);
   auto& c = impl->conn;
+  // kNormal as on SQLite's WAL: a commit is durable against the client dying at once, and
+  // against the server's machine failing after a fraction of a second; kFull waits for the
+  // flush to disk at every commit.
+  c.exec(settings.synchronous == Synchronous::kFull ? "SET synchronous_commit = on"
+                                                    : "SET synchronous_commit = off");
   const std::string where = c.path().string();
   std::int64_t ours = 0, marked = 0;
   {

@@ -51,9 +51,12 @@ enum class OpenMode {
 
 enum class Synchronous {
   /// WAL + synchronous=NORMAL: a killed process loses no committed transaction; an OS crash
-  /// or power cut may drop the last few commits but never corrupts the file.
+  /// or power cut may drop the last few commits but never corrupts the file. On PostgreSQL
+  /// synchronous_commit=off: the same for the client, and a crash of the server's machine may
+  /// drop the commits of its last fraction of a second, never corrupting the database.
   kNormal,
-  /// synchronous=FULL: every commit is on disk when add_grasp returns (an fsync each).
+  /// synchronous=FULL (PostgreSQL: synchronous_commit=on): every commit is on disk when
+  /// add_grasp returns (an fsync each).
   kFull,
 };
 
