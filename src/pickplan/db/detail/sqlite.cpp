@@ -367,29 +367,35 @@ int migrate(Connection& c, std::span<const Migration> migrations) {
 
 namespace {
 
-// Schema version 1. Doubles that must round-trip bit-exactly (including -0.0) are in columns
-// declared without a type: SQLite stores integral values of REAL-affinity columns as integers
-// and -0.0 would come back as +0.0. Vectors are JSON arrays (shortest round-trip decimal).
+// Schema version 1, written once for both databases: @ID@ is the row id, @INT@ an integer,
+// @REAL@ a double, @DESC@ a descending index key whose NULLs come last, @PG@ a line only
+// PostgreSQL gets. On SQLite, doubles that must round-trip bit-exactly (including -0.0) are
+// in columns declared without a type: SQLite stores integral values of REAL-affinity columns
+// as integers and -0.0 would come back as +0.0. On PostgreSQL ids are identity columns and
+// doubles double precision (its text form round-trips bit-exactly, -0 included); NaN is
+// NULL on both. Vectors are JSON arrays (shortest round-trip decimal). pickplan_meta marks a
+// PostgreSQL database as pickplan's (SQLite: PRAGMA application_id).
 constexpr const char* kSchemaV1 = R"sql(
 CREATE TABLE schema_version(
-  version INTEGER NOT NULL PRIMARY KEY,
+  version @INT@ NOT NULL PRIMARY KEY,
   applied_at TEXT NOT NULL,
   description TEXT NOT NULL);
+@PG@CREATE TABLE pickplan_meta(key TEXT NOT NULL PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE objects(
-  id INTEGER PRIMARY KEY,
+  id @ID@,
   hash TEXT NOT NULL UNIQUE,
   name TEXT NOT NULL,
   source_path TEXT NOT NULL,
   unit TEXT NOT NULL,
-  triangles INTEGER NOT NULL,
-  has_mass_properties INTEGER NOT NULL,
-  volume, density, mass,
+  triangles @INT@ NOT NULL,
+  has_mass_properties @INT@ NOT NULL,
+  volume @REAL@, density @REAL@, mass @REAL@,
   center_of_mass TEXT NOT NULL,
   inertia TEXT NOT NULL,
   created_at TEXT NOT NULL);
 CREATE INDEX objects_name ON objects(name);
 CREATE TABLE hands(
-  id INTEGER PRIMARY KEY,
+  id @ID@,
   name TEXT NOT NULL,
   file_hash TEXT NOT NULL,
   file_path TEXT NOT NULL,
@@ -397,128 +403,87 @@ CREATE TABLE hands(
   created_at TEXT NOT NULL,
   UNIQUE(name, file_hash));
 CREATE TABLE runs(
-  id INTEGER PRIMARY KEY,
-  object_id INTEGER NOT NULL REFERENCES objects(id),
-  hand_id INTEGER NOT NULL REFERENCES hands(id),
+  id @ID@,
+  object_id @INT@ NOT NULL REFERENCES objects(id),
+  hand_id @INT@ NOT NULL REFERENCES hands(id),
   planner TEXT NOT NULL,
   settings TEXT NOT NULL,
-  seed INTEGER NOT NULL,
+  seed @INT@ NOT NULL,
   status TEXT NOT NULL CHECK(status IN ('running', 'ok', 'timeout', 'no_result')),
   started_at TEXT NOT NULL,
   finished_at TEXT,
-  attempts INTEGER NOT NULL DEFAULT 1,
-  time_s,
+  attempts @INT@ NOT NULL DEFAULT 1,
+  time_s @REAL@,
   timings TEXT NOT NULL DEFAULT '{}',
-  candidates INTEGER NOT NULL DEFAULT 0,
-  evaluated INTEGER NOT NULL DEFAULT 0,
-  force_closure INTEGER NOT NULL DEFAULT 0,
-  distinct_fc INTEGER NOT NULL DEFAULT 0,
+  candidates @INT@ NOT NULL DEFAULT 0,
+  evaluated @INT@ NOT NULL DEFAULT 0,
+  force_closure @INT@ NOT NULL DEFAULT 0,
+  distinct_fc @INT@ NOT NULL DEFAULT 0,
   UNIQUE(object_id, hand_id, planner, settings, seed));
 CREATE TABLE grasps(
-  id INTEGER PRIMARY KEY,
-  run_id INTEGER NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  object_id INTEGER NOT NULL REFERENCES objects(id),
-  hand_id INTEGER NOT NULL REFERENCES hands(id),
-  candidate_index INTEGER NOT NULL,
+  id @ID@,
+  run_id @INT@ NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
+  object_id @INT@ NOT NULL REFERENCES objects(id),
+  hand_id @INT@ NOT NULL REFERENCES hands(id),
+  candidate_index @INT@ NOT NULL,
   grasp_type TEXT NOT NULL,
   start_point TEXT NOT NULL,
   approach TEXT NOT NULL,
-  roll,
+  roll @REAL@,
   preshape TEXT NOT NULL,
   preshape_q TEXT NOT NULL,
   final_q TEXT NOT NULL,
   pose TEXT NOT NULL,
   contacts TEXT NOT NULL,
-  force_closure INTEGER NOT NULL,
-  epsilon,
+  force_closure @INT@ NOT NULL,
+  epsilon @REAL@,
   norm TEXT NOT NULL,
-  volume,
-  robust_epsilon,
-  robust_samples INTEGER NOT NULL,
+  volume @REAL@,
+  robust_epsilon @REAL@,
+  robust_samples @INT@ NOT NULL,
   created_at TEXT NOT NULL,
   UNIQUE(run_id, candidate_index, pose));
-CREATE INDEX grasps_object_quality ON grasps(object_id, force_closure DESC, epsilon DESC);
+CREATE INDEX grasps_object_quality ON grasps(object_id, force_closure DESC, epsilon @DESC@);
 CREATE INDEX grasps_hand ON grasps(hand_id);
+@PG@CREATE INDEX grasps_run ON grasps(run_id);
 )sql";
 
-// The same schema on PostgreSQL: identity ids, doubles as double precision (its text form
-// round-trips bit-exactly, -0 included), NULL for NaN as on SQLite. pickplan_meta marks the
-// database as pickplan's (SQLite's PRAGMA application_id).
-constexpr const char* kSchemaV1Postgres = R"sql(
-CREATE TABLE schema_version(
-  version BIGINT NOT NULL PRIMARY KEY,
-  applied_at TEXT NOT NULL,
-  description TEXT NOT NULL);
-CREATE TABLE pickplan_meta(
-  key TEXT NOT NULL PRIMARY KEY,
-  value TEXT NOT NULL);
-CREATE TABLE objects(
-  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
-  hash TEXT NOT NULL UNIQUE,
-  name TEXT NOT NULL,
-  source_path TEXT NOT NULL,
-  unit TEXT NOT NULL,
-  triangles BIGINT NOT NULL,
-  has_mass_properties BIGINT NOT NULL,
-  volume DOUBLE PRECISION, density DOUBLE PRECISION, mass DOUBLE PRECISION,
-  center_of_mass TEXT NOT NULL,
-  inertia TEXT NOT NULL,
-  created_at TEXT NOT NULL);
-CREATE INDEX objects_name ON objects(name);
-CREATE TABLE hands(
-  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
-  name TEXT NOT NULL,
-  file_hash TEXT NOT NULL,
-  file_path TEXT NOT NULL,
-  joint_names TEXT NOT NULL,
-  created_at TEXT NOT NULL,
-  UNIQUE(name, file_hash));
-CREATE TABLE runs(
-  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
-  object_id BIGINT NOT NULL REFERENCES objects(id),
-  hand_id BIGINT NOT NULL REFERENCES hands(id),
-  planner TEXT NOT NULL,
-  settings TEXT NOT NULL,
-  seed BIGINT NOT NULL,
-  status TEXT NOT NULL CHECK(status IN ('running', 'ok', 'timeout', 'no_result')),
-  started_at TEXT NOT NULL,
-  finished_at TEXT,
-  attempts BIGINT NOT NULL DEFAULT 1,
-  time_s DOUBLE PRECISION,
-  timings TEXT NOT NULL DEFAULT '{}',
-  candidates BIGINT NOT NULL DEFAULT 0,
-  evaluated BIGINT NOT NULL DEFAULT 0,
-  force_closure BIGINT NOT NULL DEFAULT 0,
-  distinct_fc BIGINT NOT NULL DEFAULT 0,
-  UNIQUE(object_id, hand_id, planner, settings, seed));
-CREATE TABLE grasps(
-  id BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY,
-  run_id BIGINT NOT NULL REFERENCES runs(id) ON DELETE CASCADE,
-  object_id BIGINT NOT NULL REFERENCES objects(id),
-  hand_id BIGINT NOT NULL REFERENCES hands(id),
-  candidate_index BIGINT NOT NULL,
-  grasp_type TEXT NOT NULL,
-  start_point TEXT NOT NULL,
-  approach TEXT NOT NULL,
-  roll DOUBLE PRECISION,
-  preshape TEXT NOT NULL,
-  preshape_q TEXT NOT NULL,
-  final_q TEXT NOT NULL,
-  pose TEXT NOT NULL,
-  contacts TEXT NOT NULL,
-  force_closure BIGINT NOT NULL,
-  epsilon DOUBLE PRECISION,
-  norm TEXT NOT NULL,
-  volume DOUBLE PRECISION,
-  robust_epsilon DOUBLE PRECISION,
-  robust_samples BIGINT NOT NULL,
-  created_at TEXT NOT NULL,
-  UNIQUE(run_id, candidate_index, pose));
-CREATE INDEX grasps_object_quality
-  ON grasps(object_id, force_closure DESC, epsilon DESC NULLS LAST, volume DESC NULLS LAST, id);
-CREATE INDEX grasps_hand ON grasps(hand_id);
-CREATE INDEX grasps_run ON grasps(run_id);
-)sql";
+/// kSchemaV1 for one database.
+std::string schema_v1(bool postgres) {
+  std::string out;
+  std::string_view in = kSchemaV1;
+  const std::pair<std::string_view, std::string_view> words[] = {
+      {"@ID@", postgres ? "BIGINT GENERATED BY DEFAULT AS IDENTITY PRIMARY KEY"
+                        : "INTEGER PRIMARY KEY"},
+      {"@INT@", postgres ? "BIGINT" : "INTEGER"},
+      {" @REAL@", postgres ? " DOUBLE PRECISION" : ""},
+      {"@DESC@", postgres ? "DESC NULLS LAST" : "DESC"},
+      {"@PG@", ""},
+  };
+  bool skip_line = false;  // an @PG@ line on SQLite
+  for (std::size_t i = 0; i < in.size();) {
+    if (in[i] == '\n') {
+      if (!skip_line) out += '\n';
+      skip_line = false;
+      ++i;
+      continue;
+    }
+    bool replaced = false;
+    for (const auto& [token, value] : words) {
+      if (in.substr(i, token.size()) != token) continue;
+      if (token == "@PG@" && !postgres) skip_line = true;
+      if (!skip_line) out += value;
+      i += token.size();
+      replaced = true;
+      break;
+    }
+    if (!replaced) {
+      if (!skip_line) out += in[i];
+      ++i;
+    }
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -526,8 +491,8 @@ const std::vector<Migration>& builtin_migrations() {
   static const std::vector<Migration> m = {
       {1, "objects, hands, runs, grasps",
        [](Connection& c) {
-         if (!c.is_postgres()) return c.exec(kSchemaV1);
-         c.exec(kSchemaV1Postgres);
+         c.exec(schema_v1(c.is_postgres()));
+         if (!c.is_postgres()) return;
          c.exec("INSERT INTO pickplan_meta(key, value) VALUES('application_id', '" +
                 std::to_string(kApplicationId) + "')");
        }},
