@@ -238,6 +238,14 @@ TEST(Postgres, FourWritersFourReadersLoseAndDuplicateNothing) {
   }
 }
 
+// Starting the program and loading what it loads before it connects, several times slower
+// under the sanitizers.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr double kStartSlack = 2.5;
+#else
+constexpr double kStartSlack = 0.0;
+#endif
+
 // A server that refuses, and one that accepts the connection but never answers: exit 2 within
 // 5 s, naming the URL without its password. Another application's tables: exit 2, untouched.
 TEST(Postgres, UnreachableServerAndForeignTablesAreClearErrors) {
@@ -264,7 +272,7 @@ TEST(Postgres, UnreachableServerAndForeignTablesAreClearErrors) {
       const auto r = run_cli(cmd);
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       EXPECT_EQ(r.exit_code, 2) << cmd << "\n" << r.err;
-      EXPECT_LT(s, 5.0) << cmd;
+      EXPECT_LT(s, 5.0 + kStartSlack) << cmd;
       EXPECT_NE(r.err.find("cannot connect to the PostgreSQL server"), std::string::npos) << r.err;
       EXPECT_EQ(r.err.find("s3cret"), std::string::npos) << r.err;
       EXPECT_NE(r.err.find("pickplan:***@127.0.0.1"), std::string::npos) << r.err;

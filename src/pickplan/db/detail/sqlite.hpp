@@ -33,7 +33,7 @@ std::string redact_url(std::string_view url);
 /// A PostgreSQL server to connect to.
 struct PostgresTarget {
   std::string url;             ///< postgresql://[user[:password]@][host][:port][/db][?param=...]
-  int connect_timeout_s = 4;   ///< unless the URL sets connect_timeout (libpq's minimum is 2)
+  int connect_timeout_s = 3;   ///< unless the URL sets connect_timeout (libpq's minimum is 2)
   int lock_timeout_ms = 30000;  ///< how long a writer waits for another writer's transaction
 };
 
