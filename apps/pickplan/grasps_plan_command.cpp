@@ -12,6 +12,7 @@
 #include "pickplan/core/suggest.hpp"
 #include "pickplan/db/build.hpp"
 #include "pickplan/db/grasp_db.hpp"
+#include "pickplan/db/plan_run.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/grasp/generator.hpp"
 #include "pickplan/hand/hand_model.hpp"
@@ -61,19 +62,12 @@ int run_plan(const Globals& g, const PlanOptions& o) {
   std::optional<db::GraspDatabase> database;
   std::int64_t run_id = -1;
   db::RunState state = db::RunState::kNew;
-  const json run_settings = {{"n", o.n},
-                             {"budget_s", o.budget},
-                             {"preshape", o.preshape},
-                             {"generator", json::parse(gen->settings_json())}};
+  const std::string run_settings =
+      db::plan_run_settings(o.n, o.budget, o.preshape, gen->settings_json());
   if (!o.db.empty()) {
     database.emplace(db::GraspDatabase::open(o.db, db::OpenMode::kCreate));
-    db::RunRequest req;
-    req.object_id = database->upsert_object(db::make_object_record(loaded, o.object));
-    req.hand_id = database->upsert_hand(db::make_hand_record(h));
-    req.planner = o.planner;
-    req.settings_json = run_settings.dump();
-    req.seed = o.seed;
-    const auto begun = database->begin_run(req);
+    const auto begun = db::begin_plan_run(*database, db::make_object_record(loaded, o.object), h,
+                                          o.planner, run_settings, o.seed);
     run_id = begun.run.id;
     state = begun.state;
     if (state == db::RunState::kFinished) {
@@ -113,7 +107,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
     }
   }
   // With --db, every grasp is committed as it is found and the run finished with the summary.
-  const auto r = database ? db::plan_into_run(*database, run_id, run_settings.dump(), *gen, ctx, h, s)
+  const auto r = database ? db::plan_into_run(*database, run_id, run_settings, *gen, ctx, h, s)
                           : grasp::plan_grasps(*gen, ctx, h, s);
   if (s.progress) std::fprintf(stderr, "\r\033[K");
   if (g.json) {
@@ -166,7 +160,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
     if (database) {
       out["db"] = o.db;
       out["run_id"] = run_id;
-      out["run_state"] = state == db::RunState::kResumed ? "resumed" : "new";
+      out["run_state"] = db::to_string(state);
     }
     std::cout << out.dump(2) << "\n";
   } else {

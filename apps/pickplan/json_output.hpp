@@ -1,30 +1,15 @@
 #pragma once
-// The JSON pieces every command writes the same way: vectors, poses (ROS field names,
-// quaternion w >= 0), contacts (the link by name), values not computed as null.
-#include <Eigen/Geometry>
-#include <nlohmann/json.hpp>
-#include <string>
-#include <vector>
-
-#include "pickplan/hand/closing.hpp"
+// The JSON pieces every command writes the same way (pickplan/db/json_pieces.hpp).
+#include "pickplan/db/json_pieces.hpp"
 
 namespace pickplan::cli {
 
-/// [x, y, z]
-nlohmann::json vec_json(const Eigen::Vector3d& v);
-/// {"x", "y", "z"}
-nlohmann::json xyz_json(const Eigen::Vector3d& v);
-/// {"position": {x, y, z}, "orientation": {x, y, z, w}} with w >= 0.
-nlohmann::json pose_json(const Eigen::Isometry3d& p);
-/// The number, or null when it is NaN/Inf (not computed).
-nlohmann::json number_or_null(double x);
-/// [{point_m, normal, link, finger, model}]: `link` is link_names[c.link], null when the
-/// index is outside link_names (the hand's links are unknown).
-nlohmann::json contacts_json(const std::vector<hand::HandContact>& contacts,
-                             const std::vector<std::string>& link_names);
-/// `text` parsed as JSON, or the text itself when it is not JSON (stored settings).
-nlohmann::json json_or_text(const std::string& text);
-/// The link names of a hand model, by link index.
-std::vector<std::string> link_names(const hand::HandModel& hand);
+using db::contacts_json;
+using db::json_or_text;
+using db::link_names;
+using db::number_or_null;
+using db::pose_json;
+using db::vec_json;
+using db::xyz_json;
 
 }  // namespace pickplan::cli

@@ -1,6 +1,7 @@
 #pragma once
 // What the grasp commands need beyond a stored grasp's own fields: the hand it was planned
-// with and the object mesh, found again from the database's hand and object records.
+// with (db::StoredHands, warnings on stderr) and the object mesh, found again from the
+// database's hand and object records.
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -8,35 +9,15 @@
 
 #include "commands.hpp"
 #include "pickplan/db/grasp_db.hpp"
+#include "pickplan/db/stored_hands.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
 namespace pickplan::cli {
 
-/// The hand of a stored grasp: loaded from the hand file the database names when it still
-/// exists, else the shipped hand of that name. `problem` says why there is no model (the file
-/// is gone and no shipped hand has the name, or it does not load) or, with a model, that the
-/// file changed since the grasps were stored (its hash differs).
-struct StoredHand {
-  std::optional<hand::HandModel> model;
-  std::string problem;
-};
-
-/// Loads each hand of a database once (by hand id).
-class StoredHands {
+/// db::StoredHands that warns on stderr ("warning: ...").
+class StoredHands : public db::StoredHands {
  public:
-  explicit StoredHands(const db::GraspDatabase& d) : db_(d) {}
-  const StoredHand& get(std::int64_t hand_id);
-  /// The model, or InputError naming the hand, the problem and the fix (`what` says what it
-  /// is needed for). A changed hand file is a warning on stderr, once per hand.
-  const hand::HandModel& require(std::int64_t hand_id, const std::string& what);
-  /// The hand's link names by index (empty when the hand cannot be loaded; a warning on
-  /// stderr once per hand then, or when its file changed).
-  const std::vector<std::string>& link_names(std::int64_t hand_id);
-
- private:
-  const db::GraspDatabase& db_;
-  std::map<std::int64_t, StoredHand> hands_;
-  std::map<std::int64_t, std::vector<std::string>> links_;
+  explicit StoredHands(const db::GraspDatabase& d);
 };
 
 /// The object mesh of a stored grasp: `mesh_flag` when given, else the file the database

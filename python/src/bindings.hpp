@@ -46,6 +46,9 @@ py::dict grasp_dict(const grasp::Grasp& g, const std::vector<std::string>& links
 /// A number, or None for NaN (not computed).
 py::object number_or_none(double x);
 
+/// The grasps of run `run_id` in the database file `db_path`, as GraspDatabase.grasps.
+py::list stored_grasps(const std::string& db_path, std::int64_t run_id);
+
 void add_mesh(py::module_& m);
 void add_database(py::module_& m);
 void add_sim(py::module_& m);

@@ -5,12 +5,15 @@
 
 #include <map>
 #include <optional>
+#include <type_traits>
 
 #include "bindings.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/db/acronym.hpp"
 #include "pickplan/db/build.hpp"
+#include "pickplan/db/export.hpp"
 #include "pickplan/db/grasp_db.hpp"
+#include "pickplan/db/stored_hands.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
 namespace pickplan::python {
@@ -19,7 +22,10 @@ namespace {
 class Database {
  public:
   Database(const std::string& path, const std::string& mode)
-      : db_(db::GraspDatabase::open(path, open_mode(mode))) {}
+      : db_(db::GraspDatabase::open(path, open_mode(mode))), hands_(db_) {}
+  Database(Database&&) = delete;  // hands_ refers to db_
+
+  const db::GraspDatabase& database() const { return db_; }
 
   py::list objects() const {
     py::list out;
@@ -102,23 +108,12 @@ class Database {
     return d;
   }
 
-  /// The stored hand's link names (its file reloaded once); empty when it cannot be.
-  const std::vector<std::string>& links(std::int64_t hand_id) {
-    auto [it, fresh] = links_.try_emplace(hand_id);
-    if (fresh) {
-      if (const auto rec = db_.hand(hand_id)) {
-        try {
-          for (const auto& l : hand::load_hand(rec->file_path).kinematics.links)
-            it->second.push_back(l.name);
-        } catch (const Error&) {
-        }
-      }
-    }
-    return it->second;
-  }
+  /// The stored hand's link names (db::StoredHands: its file, else the shipped hand of that
+  /// name); empty when it cannot be loaded.
+  const std::vector<std::string>& links(std::int64_t hand_id) { return hands_.link_names(hand_id); }
 
   db::GraspDatabase db_;
-  std::map<std::int64_t, std::vector<std::string>> links_;
+  db::StoredHands hands_;
 };
 
 py::object json_loads(const std::string& text) {
@@ -197,7 +192,117 @@ py::dict read_acronym(const std::string& path) {
   return d;
 }
 
+/// export_grasps' settings as named arguments.
+struct ExportArgs {
+  std::string format;
+  std::optional<std::string> out;
+  std::string object, hand, planner;
+  std::int64_t run;
+  bool fc_only;
+  std::int64_t limit;
+  std::string object_name;
+  double approach_distance, min_distance, max_contact_force;
+  std::string graspit_robot;
+
+  db::ExportSettings settings(std::vector<std::string>& warnings) const {
+    if (out && out->empty()) throw py::value_error("out: give a path, or None");
+    db::ExportSettings s;
+    s.format = format;
+    s.out = out.value_or("");
+    s.query.object = object;
+    s.query.hand = hand;
+    s.query.planner = planner;
+    s.query.run_id = run;
+    s.query.force_closure_only = fc_only;
+    s.query.limit = limit;
+    s.object_name = object_name;
+    s.approach_distance = approach_distance;
+    s.min_distance = min_distance;
+    s.max_contact_force = max_contact_force;
+    s.graspit_robot = graspit_robot;
+    s.names = db::SettingNames::kPython;
+    s.warn = [&warnings](const std::string& w) { warnings.push_back(w); };
+    return s;
+  }
+};
+
+/// The export of an open database, or of the file `path` (checked before it is opened, as
+/// `pickplan grasps export` does).
+py::dict export_grasps(const Database* open, const std::string& path, const ExportArgs& a) {
+  std::vector<std::string> warnings;
+  const auto s = a.settings(warnings);
+  db::ExportResult r;
+  {
+    py::gil_scoped_release free;
+    if (open != nullptr) {
+      r = db::export_grasps(open->database(), s);
+    } else {
+      db::check_export_settings(s, path);
+      r = db::export_grasps(db::GraspDatabase::open(path, db::OpenMode::kReadOnly), s);
+    }
+  }
+  py::dict d;
+  d["count"] = r.count;
+  d["format"] = s.format;
+  d["out"] = a.out ? py::object(py::str(*a.out)) : py::object(py::none());
+  d["text"] = s.format == "json" && r.count > 0 ? py::object(py::str(r.text)) : py::object(py::none());
+  py::list files;
+  for (const auto& f : r.files) files.append(f.string());
+  d["files"] = files;
+  d["warnings"] = warnings;
+  return d;
+}
+
+/// export_grasps with its settings as named arguments; `db` an open Database or a file path.
+template <typename Db>
+py::dict export_named(const Db& db, const std::string& format,
+                      const std::optional<std::string>& out, const std::string& object,
+                      const std::string& hand, const std::string& planner, std::int64_t run,
+                      bool fc_only, std::int64_t limit, const std::string& object_name,
+                      double approach_distance, double min_distance, double max_contact_force,
+                      const std::string& graspit_robot) {
+  const ExportArgs a{format,      out,         object,        hand,
+                     planner,     run,         fc_only,       limit,
+                     object_name, approach_distance, min_distance, max_contact_force,
+                     graspit_robot};
+  if constexpr (std::is_same_v<Db, Database>) {
+    return export_grasps(&db, "", a);
+  } else {
+    return export_grasps(nullptr, db, a);
+  }
+}
+
+template <typename Db>
+void def_export(py::module_& m, const char* doc) {
+  m.def("export_grasps", &export_named<Db>, py::arg("db"), py::kw_only(),
+        py::arg("format") = "json", py::arg("out") = py::none(), py::arg("object") = "",
+        py::arg("hand") = "", py::arg("planner") = "", py::arg("run") = -1,
+        py::arg("fc_only") = false, py::arg("limit") = -1, py::arg("object_name") = "",
+        py::arg("approach_distance") = 0.10, py::arg("min_distance") = 0.05,
+        py::arg("max_contact_force") = 0.0, py::arg("graspit_robot") = "", doc);
+}
+
+void add_export(py::module_& m) {
+  const char* doc =
+      "`pickplan grasps export`: the grasps of `db` (a GraspDatabase, or a database file opened "
+      "read-only) that object, hand, planner, run, fc_only and limit select (as "
+      "GraspDatabase.grasps), written in `format`: 'json' (moveit_msgs/Grasp-shaped, to `out` "
+      "when given), 'acronym' (ACRONYM HDF5 file `out`; one object and one hand) or 'graspit' "
+      "(one GraspIt! world file per grasp in the folder `out`). The same bytes as the CLI. "
+      "Returns {count, format, out, text (json: the document, as the CLI prints it), files "
+      "(written), warnings}; count 0 when none match (nothing written).\n\n"
+      ">>> pickplan.export_grasps(pickplan.GraspDatabase('g.db'), format='acronym', "
+      "out='g.h5', object='bracket')";
+  def_export<Database>(m, doc);
+  def_export<std::string>(m, doc);
+}
+
 }  // namespace
+
+py::list stored_grasps(const std::string& db_path, std::int64_t run_id) {
+  Database d(db_path, "read");
+  return d.grasps("", "", "", run_id, false, -1);
+}
 
 void add_database(py::module_& m) {
   m.def("read_acronym", &read_acronym, py::arg("path"),
@@ -236,6 +341,7 @@ void add_database(py::module_& m) {
       .def("grasp", &Database::grasp, py::arg("id"), "`pickplan grasps show ID`; KeyError if absent")
       .def("count_grasps", &Database::count)
       .def("integrity_check", &Database::integrity_check, "SQLite's integrity_check: 'ok' when sound");
+  add_export(m);
 }
 
 }  // namespace pickplan::python

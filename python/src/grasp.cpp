@@ -9,6 +9,9 @@
 #include <optional>
 
 #include "bindings.hpp"
+#include "pickplan/db/build.hpp"
+#include "pickplan/db/grasp_db.hpp"
+#include "pickplan/db/plan_run.hpp"
 #include "pickplan/geometry/mesh_bvh.hpp"
 #include "pickplan/grasp/evaluate.hpp"
 #include "pickplan/grasp/generator.hpp"
@@ -100,9 +103,41 @@ py::dict evaluate(const geometry::TriangleMesh& mesh, const Hand& hand, const Ei
 
 std::vector<std::string> link_names(const hand::HandModel& h);
 
+/// Where plan_grasps stores its run (db: a database file, as `grasps plan --db`).
+struct StoreIn {
+  std::optional<std::string> db;
+  std::string object_name, source_path, unit;
+};
+
+/// The run planned before, as `grasps plan --db --json` reports a finished run, with its
+/// stored grasps.
+py::dict finished_run(const db::PlannerRun& run, const Hand& hand, const std::string& db_path) {
+  py::dict d;
+  d["hand"] = hand.h->name;
+  d["planner"] = run.planner;
+  d["seed"] = run.seed;
+  d["db"] = db_path;
+  d["run_id"] = run.id;
+  d["run_state"] = "finished";
+  d["status"] = run.status;
+  d["candidates"] = run.summary.candidates;
+  d["force_closure"] = run.summary.force_closure;
+  d["fc_ratio"] = run.summary.candidates > 0 ? static_cast<double>(run.summary.force_closure) /
+                                                   static_cast<double>(run.summary.candidates)
+                                             : 0.0;
+  d["distinct_fc"] = run.summary.distinct_fc;
+  d["time_s"] = number_or_none(run.summary.time_s);
+  const py::list grasps = stored_grasps(db_path, run.id);
+  py::list ids;
+  for (const auto& g : grasps) ids.append(g["id"]);
+  d["grasp_ids"] = ids;
+  d["grasps"] = grasps;
+  return d;
+}
+
 py::dict plan(const py::object& object, const Hand& hand, const std::string& planner, int n,
               double budget_s, std::uint64_t seed, const std::optional<std::string>& preshape,
-              long max_candidates, const py::object& settings) {
+              long max_candidates, const py::object& settings, const StoreIn& store) {
   if (n < 1) throw py::value_error("n: must be at least 1 (grasps to find)");
   if (!(budget_s > 0)) throw py::value_error("budget_s: must be a positive number of seconds");
   if (max_candidates < 1) throw py::value_error("max_candidates: must be at least 1");
@@ -117,7 +152,34 @@ py::dict plan(const py::object& object, const Hand& hand, const std::string& pla
   s.max_candidates = max_candidates;
   s.preshape = preshape.value_or("");
   grasp::PlanResult r;
-  {
+  std::int64_t run_id = -1;
+  db::RunState state = db::RunState::kNew;
+  if (store.db) {
+    // As `grasps plan --db`: the run and each grasp as it is found committed to the file; an
+    // identical finished run is not planned again.
+    if (store.unit != "m" && store.unit != "cm" && store.unit != "mm" && store.unit != "in")
+      throw py::value_error("unit: '" + store.unit + "': give the unit the mesh was read in: m, cm, mm or in");
+    if (store.object_name.empty()) throw py::value_error("object_name: give the object's name");
+    const std::string run_settings =
+        db::plan_run_settings(n, budget_s, s.preshape, gen->settings_json());
+    std::optional<db::PlannerRun> finished;
+    {
+      py::gil_scoped_release free;
+      auto database = db::GraspDatabase::open(*store.db, db::OpenMode::kCreate);
+      const auto begun = db::begin_plan_run(
+          database,
+          db::make_object_record(obj.ctx->mesh, store.object_name, store.source_path, store.unit),
+          *hand.h, planner, run_settings, seed);
+      run_id = begun.run.id;
+      state = begun.state;
+      if (state == db::RunState::kFinished) {
+        finished = begun.run;
+      } else {
+        r = db::plan_into_run(database, run_id, run_settings, *gen, *obj.ctx, *hand.h, s);
+      }
+    }
+    if (finished) return finished_run(*finished, hand, *store.db);
+  } else {
     py::gil_scoped_release free;
     r = grasp::plan_grasps(*gen, *obj.ctx, *hand.h, s);
   }
@@ -146,6 +208,11 @@ py::dict plan(const py::object& object, const Hand& hand, const std::string& pla
     grasps.append(gd);
   }
   d["grasps"] = grasps;
+  if (store.db) {
+    d["db"] = *store.db;
+    d["run_id"] = run_id;
+    d["run_state"] = db::to_string(state);
+  }
   return d;
 }
 
@@ -220,18 +287,33 @@ void add_grasp(py::module_& m) {
 
   m.def("planner_names", &grasp::generator_names,
         "Names of the grasp planners (`pickplan grasps plan --planner`).");
-  m.def("plan_grasps", &plan, py::arg("object"), py::arg("hand"), py::arg("planner"),
-        py::arg("n") = 100, py::arg("budget_s") = 10.0, py::arg("seed") = 0,
-        py::arg("preshape") = py::none(), py::arg("max_candidates") = 1000000,
-        py::arg("settings") = py::none(),
-        "`pickplan grasps plan`: candidates from `planner` on `object` (a Mesh or a "
-        "GraspObject) with `settings` (the planner's settings object, e.g. "
-        "pickplan.MedialGridSettings(); None: its defaults), the hand closed and scored on each, until n distinct force-closure "
-        "grasps or the budget ends (GIL released). A dict with the CLI's JSON keys: status "
-        "(ok, timeout, no_result), candidates, collision_rejected, missed, force_closure, "
-        "fc_ratio, distinct_fc, time_s, prepare_s, settings, stats, grasps (ranked, best "
-        "first). Same seed, same grasps.\n\n"
-        ">>> r = pickplan.plan_grasps(bracket, pickplan.Hand('franka_hand'), 'medial-grid', n=50)");
+  m.def(
+      "plan_grasps",
+      [](const py::object& object, const Hand& hand, const std::string& planner, int n,
+         double budget_s, std::uint64_t seed, const std::optional<std::string>& preshape,
+         long max_candidates, const py::object& settings, const std::optional<std::string>& db,
+         const std::string& object_name, const std::string& source_path, const std::string& unit) {
+        return plan(object, hand, planner, n, budget_s, seed, preshape, max_candidates, settings,
+                    {db, object_name, source_path, unit});
+      },
+      py::arg("object"), py::arg("hand"), py::arg("planner"), py::arg("n") = 100,
+      py::arg("budget_s") = 10.0, py::arg("seed") = 0, py::arg("preshape") = py::none(),
+      py::arg("max_candidates") = 1000000, py::arg("settings") = py::none(),
+      py::arg("db") = py::none(), py::arg("object_name") = "object", py::arg("source_path") = "",
+      py::arg("unit") = "m",
+      "`pickplan grasps plan`: candidates from `planner` on `object` (a Mesh or a "
+      "GraspObject) with `settings` (the planner's settings object, e.g. "
+      "pickplan.MedialGridSettings(); None: its defaults), the hand closed and scored on each, "
+      "until n distinct force-closure grasps or the budget ends (GIL released). A dict with the "
+      "CLI's JSON keys: status (ok, timeout, no_result), candidates, collision_rejected, missed, "
+      "force_closure, fc_ratio, distinct_fc, time_s, prepare_s, settings, stats, grasps (ranked, "
+      "best first). Same seed, same grasps.\n\n"
+      "With db (a grasp database file, created if missing), as `grasps plan --db`: the object "
+      "(recorded as object_name, source_path, read in unit), the hand and the run are stored and "
+      "each grasp committed as it is found; adds db, run_id and run_state (new, resumed). An "
+      "identical finished run is not planned again: run_state 'finished', its stored summary, "
+      "grasp_ids and grasps (as GraspDatabase.grasps).\n\n"
+      ">>> r = pickplan.plan_grasps(bracket, pickplan.Hand('franka_hand'), 'medial-grid', n=50)");
 
   m.def("evaluate_grasp", &evaluate, py::arg("mesh"), py::arg("hand"), py::arg("pose"),
         py::arg("preshape") = py::none(), py::arg("approach") = false,

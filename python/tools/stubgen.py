@@ -63,8 +63,10 @@ def signatures(obj, name):
     out = []
     if doc.startswith(f"{name}("):
         out.append(full_signature(doc, 0)[0])
-    for m in re.finditer(r"^\d+\. (?=" + re.escape(name) + r"\()", doc, re.M):
-        out.append(full_signature(doc, m.end())[0])
+    overloads = [full_signature(doc, m.end())[0]
+                 for m in re.finditer(r"^\d+\. (?=" + re.escape(name) + r"\()", doc, re.M)]
+    if overloads:  # pybind11's first line is then the catch-all name(*args, **kwargs)
+        out = overloads
     return [clean(s) for s in out]
 
 

@@ -1,8 +1,8 @@
-#include "moveit_export.hpp"
+#include "pickplan/db/detail/moveit_grasp.hpp"
 
-#include "json_output.hpp"
+#include "pickplan/db/json_pieces.hpp"
 
-namespace pickplan::cli {
+namespace pickplan::db::detail {
 namespace {
 
 using nlohmann::json;
@@ -15,7 +15,7 @@ json header(const std::string& frame_id) {
 // joints the mount names, each under the robot's name when the mount maps it. When the stored
 // values do not fit the hand's joints (its file changed since), the values as stored under the
 // stored joint names (joint_i when those do not fit either).
-json posture(const db::StoredGrasp& s, const hand::HandModel& hand, const std::vector<double>& q) {
+json posture(const StoredGrasp& s, const hand::HandModel& hand, const std::vector<double>& q) {
   const auto& K = hand.kinematics;
   std::vector<std::string> names;
   std::vector<double> values;
@@ -55,7 +55,7 @@ json posture(const db::StoredGrasp& s, const hand::HandModel& hand, const std::v
   return point();
 }
 
-json motion(const json& head, const Eigen::Vector3d& direction, const MoveItExportOptions& o) {
+json motion(const json& head, const Eigen::Vector3d& direction, const MoveItGraspOptions& o) {
   return {{"direction", {{"header", head}, {"vector", xyz_json(direction)}}},
           {"desired_distance", o.approach_distance},
           {"min_distance", o.min_distance}};
@@ -67,8 +67,8 @@ Eigen::Isometry3d parent_link_pose(const hand::HandModel& hand, const Eigen::Iso
   return tcp * hand.tcp.inverse() * hand.mount.pose;
 }
 
-json moveit_grasp(const db::StoredGrasp& s, const hand::HandModel& hand,
-                  const MoveItExportOptions& o) {
+json moveit_grasp(const StoredGrasp& s, const hand::HandModel& hand,
+                  const MoveItGraspOptions& o) {
   const auto& g = s.grasp;
   const std::string frame = o.object_name.empty() ? s.object_name : o.object_name;
   const json head = header(frame);
@@ -110,4 +110,4 @@ json moveit_grasp(const db::StoredGrasp& s, const hand::HandModel& hand,
             {"candidate_index", g.candidate_index}}}};
 }
 
-}  // namespace pickplan::cli
+}  // namespace pickplan::db::detail

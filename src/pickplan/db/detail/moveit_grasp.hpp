@@ -1,15 +1,15 @@
 #pragma once
-// `grasps export`: stored grasps as moveit_msgs/Grasp-shaped JSON, in the frames and joint
-// names of the robot the hand is mounted on (the hand file's `mount:`).
+// export_grasps' json format: stored grasps as moveit_msgs/Grasp-shaped JSON, in the frames
+// and joint names of the robot the hand is mounted on (the hand file's `mount:`).
 #include <nlohmann/json.hpp>
 #include <string>
 
 #include "pickplan/db/grasp_db.hpp"
 #include "pickplan/hand/hand_model.hpp"
 
-namespace pickplan::cli {
+namespace pickplan::db::detail {
 
-struct MoveItExportOptions {
+struct MoveItGraspOptions {
   std::string object_name;  ///< header.frame_id and allowed_touch_objects; empty: the stored name
   double approach_distance = 0.10;
   double min_distance = 0.05;
@@ -21,7 +21,7 @@ struct MoveItExportOptions {
 Eigen::Isometry3d parent_link_pose(const hand::HandModel& hand, const Eigen::Isometry3d& tcp);
 
 /// One grasp.
-nlohmann::json moveit_grasp(const db::StoredGrasp& s, const hand::HandModel& hand,
-                            const MoveItExportOptions& o);
+nlohmann::json moveit_grasp(const StoredGrasp& s, const hand::HandModel& hand,
+                            const MoveItGraspOptions& o);
 
-}  // namespace pickplan::cli
+}  // namespace pickplan::db::detail

@@ -1,10 +1,10 @@
-#include "json_output.hpp"
+#include "pickplan/db/json_pieces.hpp"
 
 #include <cmath>
 
 #include "pickplan/geometry/rotation.hpp"
 
-namespace pickplan::cli {
+namespace pickplan::db {
 
 using nlohmann::json;
 
@@ -48,4 +48,4 @@ std::vector<std::string> link_names(const hand::HandModel& hand) {
   return names;
 }
 
-}  // namespace pickplan::cli
+}  // namespace pickplan::db
