@@ -19,6 +19,7 @@ COUNTERPARTS = {
     "grasps list": "GraspDatabase.grasps",
     "grasps show": "GraspDatabase.grasp",
     "grasps plan": "plan_grasps",
+    "grasps export": "export_grasps",
     "grasps eval": "evaluate_grasp",  # a stored grasp's pose (GraspDatabase.grasp) re-scored
     "db build": "build_database",
     "db merge": "merge_databases",
@@ -32,9 +33,7 @@ COUNTERPARTS = {
 # Subcommands whose Python counterpart does not exist yet. Listed here so that the gap is
 # visible; the test fails when a listed one gains a counterpart (then move it up) or when a
 # subcommand is in neither list.
-NOT_YET = {
-    "grasps export": "the export builders (moveit_msgs JSON, ACRONYM, GraspIt!) live in the CLI",
-}
+NOT_YET = {}
 
 
 def cli():
