@@ -1,5 +1,7 @@
-// Motion planning from Python: `pickplan plan` for a joint goal — plan, simplify and
-// time-parameterize on the sphere checker with exact FCL re-checks near the start and goal.
+// Motion planning from Python: `pickplan plan` for joint, pose and grasp-set goals and
+// Grasp-RRT — plan, simplify and time-parameterize on the sphere checker with exact FCL
+// re-checks near the start and goal.
+#include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
 #include <optional>
@@ -9,6 +11,8 @@
 #include "pickplan/collision/mbm.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
 #include "pickplan/motion/benchmark.hpp"
+#include "pickplan/motion/grasp_rrt.hpp"
+#include "pickplan/motion/planning_robot.hpp"
 #include "pickplan/motion/planner.hpp"
 #include "pickplan/motion/simplify.hpp"
 #include "pickplan/motion/time_parameterize.hpp"
@@ -25,23 +29,165 @@ py::array_t<double> path_array(const std::vector<std::vector<double>>& path, int
   return a;
 }
 
+/// The goals of plan_motion besides a joint goal: poses of a link, a grasp set on an object, or
+/// (Grasp-RRT) the object alone.
+struct GoalArgs {
+  py::object pose_goals, grasps;
+  std::string link;
+  std::optional<Eigen::Matrix4d> tip_offset;
+  std::optional<Hand> hand;
+  std::optional<geometry::TriangleMesh> object;
+  std::optional<Eigen::Matrix4d> object_pose;
+  std::string palm_link, group;
+};
+
+/// A list of 4 × 4 poses (`pose_goals`, a (k, 4, 4) array, or grasp dicts with their "pose").
+std::vector<robot::Pose> pose_list(const py::object& items, const char* arg, bool dicts) {
+  std::vector<robot::Pose> out;
+  if (!py::isinstance<py::iterable>(items))
+    throw py::type_error(std::string(arg) + ": expected a sequence of 4 x 4 poses");
+  std::size_t i = 0;
+  for (const auto& item : items) {
+    const std::string where = std::string(arg) + "[" + std::to_string(i++) + "]";
+    py::object m = py::reinterpret_borrow<py::object>(item);
+    if (dicts && py::isinstance<py::dict>(item)) {
+      if (!item.cast<py::dict>().contains("pose"))
+        throw py::value_error(where + ": a grasp dict without 'pose' (plan_grasps or "
+                              "GraspDatabase.grasps give them)");
+      m = item.cast<py::dict>()["pose"];
+    }
+    Eigen::Matrix4d pose;
+    try {
+      pose = m.cast<Eigen::Matrix4d>();
+    } catch (const py::cast_error&) {
+      throw py::value_error(where + ": expected a 4 x 4 pose");
+    }
+    out.push_back(rigid_pose(pose, where.c_str()));
+  }
+  if (out.empty()) throw py::value_error(std::string(arg) + ": holds no pose");
+  return out;
+}
+
+/// The robot link carrying the hand's palm frame (palm_link, else the hand's palm link name).
+int palm_link(const robot::RobotModel& model, const hand::HandModel& h, const std::string& given) {
+  const std::string palm = h.kinematics.links[h.palm_link].name;
+  const int link = model.find_link(given.empty() ? palm : given);
+  if (link >= 0) return link;
+  if (given.empty())
+    throw py::value_error("palm_link: the hand's palm link '" + palm + "' is not a link of robot '" +
+                          model.name + "'; give the robot's link that carries the hand's palm "
+                          "frame (e.g. panda_hand)");
+  throw py::value_error("palm_link: '" + given + "' is not a link of robot '" + model.name + "'");
+}
+
+/// What plan_motion plans: the request, the scene (with the object as an obstacle) and the
+/// Grasp-RRT target, from the arguments.
+struct Query {
+  motion::MotionRequest req;
+  collision::Scene scene;
+  std::optional<grasp::ObjectContext> object;
+  motion::GraspTarget target;
+  std::vector<std::string> hand_links;
+  bool grasp_rrt = false, from_grasps = false;
+  int goal_link = -1;
+
+  Query(const Robot& rb, const py::handle& start, const py::handle& goal,
+        const std::optional<std::string>& scene_path, const motion::MotionPlanner& planner,
+        const GoalArgs& a) {
+    const auto& model = rb.model();
+    grasp_rrt = planner.plans_grasps();
+    from_grasps = !a.grasps.is_none();
+    const bool poses = !a.pose_goals.is_none();
+    const int kinds = !goal.is_none() + poses + from_grasps + grasp_rrt;
+    if (kinds != 1)
+      throw py::value_error(std::string(kinds == 0 ? "no goal: " : "more than one goal: ") +
+                            "give goal (joints), pose_goals (with link), grasps (with hand, "
+                            "object, object_pose) or planner='grasp-rrt' (with hand, object, "
+                            "object_pose), one of them");
+    req.start = configuration(rb, start);
+    req.active_joints = motion::group_active_joints(*rb.r, a.group);
+    scene = scene_path ? collision::load_planning_scene(*scene_path) : collision::Scene{};
+    if (!goal.is_none()) req.goals = {configuration(rb, goal)};
+    if (poses) {
+      goal_link = model.find_link(a.link);
+      if (goal_link < 0)
+        throw py::value_error("link: '" + a.link + "' is not a link of robot '" + model.name +
+                              "' (pose_goals are poses of this link)");
+      req.pose_goals = {goal_link,
+                        a.tip_offset ? rigid_pose(*a.tip_offset, "tip_offset") : robot::Pose::Identity(),
+                        pose_list(a.pose_goals, "pose_goals", false)};
+    }
+    if (from_grasps || grasp_rrt) add_object(model, a);
+  }
+
+  void add_object(const robot::RobotModel& model, const GoalArgs& a) {
+    const char* needs = grasp_rrt ? "planner='grasp-rrt'" : "grasps";
+    if (!a.hand || !a.object || !a.object_pose)
+      throw py::value_error(std::string(needs) + " needs hand (the hand the robot carries), "
+                            "object (its Mesh) and object_pose (4 x 4, in the robot's root frame)");
+    const auto& h = *a.hand->h;
+    for (const auto& l : h.kinematics.links) hand_links.push_back(l.name);
+    goal_link = palm_link(model, h, a.palm_link);
+    const robot::Pose object_pose = rigid_pose(*a.object_pose, "object_pose");
+    scene.objects.push_back(
+        {"object", {collision::Shape::triangle_mesh(
+                       std::make_shared<const geometry::TriangleMesh>(*a.object), object_pose)}});
+    if (from_grasps) {
+      auto poses = pose_list(a.grasps, "grasps", true);
+      for (auto& p : poses) p = object_pose * p;
+      req.pose_goals = {goal_link, h.tcp, std::move(poses)};
+      return;
+    }
+    object.emplace(*a.object);
+    target.object = &*object;
+    target.hand = &h;
+    target.object_pose = object_pose;
+    target.tcp_link = goal_link;
+    target.tcp_offset = h.tcp;
+    req.grasp_target = &target;
+  }
+};
+
+/// The goal keys of `pickplan plan --json` for pose, grasp-set and Grasp-RRT goals.
+void goal_keys(py::dict& d, const Query& q, const motion::MotionResult& r,
+               const robot::RobotModel& model) {
+  if (q.goal_link < 0) return;
+  if (!q.grasp_rrt) d["pose_goals"] = q.req.pose_goals.poses.size();
+  d["goal_link"] = model.links[q.goal_link].name;
+  if (r.status == motion::PlanStatus::kSolved) {
+    d["goal_index"] = r.goal_index;
+    if (q.from_grasps) d["grasp_index"] = r.goal_index;
+    if (r.grasp) d["grasp"] = grasp_dict(*r.grasp, q.hand_links);
+  }
+  if (q.grasp_rrt) {
+    py::dict gs;
+    gs["hypotheses"] = r.stats.grasp_hypotheses;
+    gs["kept"] = r.stats.grasps_kept;
+    gs["time_s"] = r.stats.grasp_s;
+    d["grasp_search"] = gs;
+  }
+  py::dict ik;
+  ik["analytic"] = r.stats.analytic_ik;
+  ik["calls"] = r.stats.ik_calls;
+  ik["solutions"] = r.stats.ik_solutions;
+  ik["goals"] = r.stats.ik_goals;
+  ik["time_s"] = r.stats.ik_s;
+  d["ik"] = ik;
+}
+
 py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle& goal,
                      const std::optional<std::string>& scene_path, const std::string& planner_name,
                      double budget_s, std::uint64_t seed, double resolution, bool certify,
-                     bool simplify, bool time_parameterize) {
+                     bool simplify, bool time_parameterize, const GoalArgs& goals) {
   const auto& model = rb.model();
-  const auto q0 = configuration(rb, start), q1 = configuration(rb, goal);
   auto planner = motion::make_planner(planner_name);
-  const collision::Scene scene =
-      scene_path ? collision::load_planning_scene(*scene_path) : collision::Scene{};
-  collision::SphereChecker sphere(model, rb.r->spheres, scene, rb.r->acm);
-  collision::FclChecker fcl(model, rb.r->links, scene);
+  Query q(rb, start, goal, scene_path, *planner, goals);
+  collision::SphereChecker sphere(model, rb.r->spheres, q.scene, rb.r->acm);
+  collision::FclChecker fcl(model, rb.r->links, q.scene);
   const bool ompl = planner_name.starts_with("ompl:");
   const motion::PlanningContext ctx{&model, ompl ? static_cast<collision::CollisionChecker*>(&fcl) : &sphere,
                                     ompl ? nullptr : &fcl};
-  motion::MotionRequest req;
-  req.start = q0;
-  req.goals = {q1};
+  const auto& active = q.req.active_joints;
   motion::PlannerSettings ps;
   ps.budget_s = budget_s;
   ps.seed = seed;
@@ -53,13 +199,15 @@ py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle&
   motion::MotionResult r;
   {
     py::gil_scoped_release free;
-    r = planner->plan(ctx, req, ps);
+    r = planner->plan(ctx, q.req, ps);
   }
   d["status"] = std::string(motion::to_string(r.status));
   d["message"] = r.message;
   d["plan_s"] = r.stats.total_s;
+  goal_keys(d, q, r, model);
   if (r.status != motion::PlanStatus::kSolved) return d;
   d["path"] = path_array(r.path, model.dof());
+  d["path_length"] = motion::path_length(model, r.path, active);
   auto final_path = r.path;
   if (simplify) {
     motion::SimplifySettings ss;
@@ -69,11 +217,10 @@ py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle&
     motion::SimplifyResult sr;
     {
       py::gil_scoped_release free;
-      sr = planner->simplify(ctx, {}, r.path, ss);
+      sr = planner->simplify(ctx, active, r.path, ss);
     }
     final_path = sr.path;
     d["simplified_path"] = path_array(sr.path, model.dof());
-    d["path_length"] = sr.length_before;
     d["simplified_length"] = sr.length_after;
     d["simplify_s"] = sr.time_s;
   }
@@ -83,7 +230,7 @@ py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle&
     motion::TimeParameterizeResult tr;
     {
       py::gil_scoped_release free;
-      tr = motion::time_parameterize(ctx, {}, final_path, ts);
+      tr = motion::time_parameterize(ctx, active, final_path, ts);
     }
     d["trajectory"] = py::module_::import("json").attr("loads")(robot::to_json(tr.trajectory));
     d["duration_s"] = tr.trajectory.duration();
@@ -137,20 +284,47 @@ void add_motion(py::module_& m) {
       ">>> r = pickplan.bench_motion(panda, 'problems/', baseline='ompl', max_problems=20)");
   m.def("motion_planner_names", &motion::planner_names,
         "Names of the motion planners (`pickplan plan --planner`), OMPL's with their prefix.");
-  m.def("plan_motion", &plan_motion, py::arg("robot"), py::arg("start"), py::arg("goal"),
-        py::arg("scene") = py::none(), py::arg("planner") = "rrtc", py::arg("budget_s") = 1.0,
-        py::arg("seed") = 0, py::arg("resolution") = 1.0 / 32, py::arg("certify") = true,
-        py::arg("simplify") = true,
-        py::arg("time_parameterize") = true,
-        "`pickplan plan` with a joint goal: a collision-free path from `start` to `goal` "
-        "(dof values each) in `scene` (a MoveIt PlanningScene YAML; None: no obstacles), "
-        "simplified and time-parameterized; with certify (the default, as `pickplan plan`) every "
-        "edge of the path is proved free over its whole motion, not only at the resolution. "
-        "A dict with the CLI's JSON keys: status (solved, "
-        "timeout, invalid_start, invalid_goal, ...), message, path ((k, dof) array), "
-        "simplified_path, path_length, simplified_length, trajectory (JointTrajectory: "
-        "joint_names, points[] with positions, velocities, accelerations, time_from_start), "
-        "duration_s, plan_s, simplify_s, time_parameterize_s. GIL released while planning.");
+  m.def(
+      "plan_motion",
+      [](const Robot& robot, const py::handle& start, const py::handle& goal,
+         const std::optional<std::string>& scene, const std::string& planner, double budget_s,
+         std::uint64_t seed, double resolution, bool certify, bool simplify,
+         bool time_parameterize, const py::object& pose_goals, const std::string& link,
+         const std::optional<Eigen::Matrix4d>& tip_offset, const py::object& grasps,
+         const std::optional<Hand>& hand, const std::optional<geometry::TriangleMesh>& object,
+         const std::optional<Eigen::Matrix4d>& object_pose, const std::string& palm_link,
+         const std::string& group) {
+        return plan_motion(robot, start, goal, scene, planner, budget_s, seed, resolution, certify,
+                           simplify, time_parameterize,
+                           {pose_goals, grasps, link, tip_offset, hand, object, object_pose,
+                            palm_link, group});
+      },
+      py::arg("robot"), py::arg("start"), py::arg("goal") = py::none(),
+      py::arg("scene") = py::none(), py::arg("planner") = "rrtc", py::arg("budget_s") = 1.0,
+      py::arg("seed") = 0, py::arg("resolution") = 1.0 / 32, py::arg("certify") = true,
+      py::arg("simplify") = true, py::arg("time_parameterize") = true, py::kw_only(),
+      py::arg("pose_goals") = py::none(), py::arg("link") = "", py::arg("tip_offset") = py::none(),
+      py::arg("grasps") = py::none(), py::arg("hand") = py::none(),
+      py::arg("object") = py::none(), py::arg("object_pose") = py::none(),
+      py::arg("palm_link") = "", py::arg("group") = "",
+      "`pickplan plan`: a collision-free path from `start` (dof values) to one goal, in `scene` "
+      "(a MoveIt PlanningScene YAML; None: no obstacles), simplified and time-parameterized. "
+      "The goal is one of: `goal` (dof values); `pose_goals` (4 x 4 poses of the robot's `link`, "
+      "its frame `tip_offset` in it, in the root frame: the planner reaches any one); `grasps` "
+      "(grasp dicts as plan_grasps or GraspDatabase.grasps give them, or 4 x 4 TCP poses, in "
+      "the object frame) of `hand` on `object` (a Mesh, an obstacle) at `object_pose`, the "
+      "hand's palm frame at the robot's `palm_link` (default: the hand's palm link name); or "
+      "planner='grasp-rrt' with hand, object and object_pose (it finds the grasp). Pose and "
+      "grasp goals: planner 'ikrrt' (IK-RRT) samples IK solutions while it plans, others plan "
+      "to the IK solutions. `group`: the SRDF group whose joints move (default: all). With "
+      "certify (the default, as `pickplan plan`) every edge of the path is proved free over its "
+      "whole motion, not only at the resolution. A dict with the CLI's JSON keys: status "
+      "(solved, timeout, no_ik, invalid_start, invalid_goal, ...), message, path ((k, dof) "
+      "array), simplified_path, path_length, simplified_length, trajectory (JointTrajectory: "
+      "joint_names, points[] with positions, velocities, accelerations, time_from_start), "
+      "duration_s, plan_s, simplify_s, time_parameterize_s; with pose or grasp goals also "
+      "pose_goals, goal_link, goal_index, grasp_index, grasp (Grasp-RRT's, a grasp dict), "
+      "grasp_search, ik. GIL released while planning.");
 }
 
 }  // namespace pickplan::python
