@@ -198,13 +198,21 @@ RobotBodies make_robot_bodies(const robot::RobotModel& model, const AllowedColli
     body_of_link[l] = static_cast<int>(rb.bodies.size());
     rb.bodies.push_back(std::move(b));
   }
+  rb.self_pairs = link_self_pairs(model, acm, rb.bodies);
+  return rb;
+}
+
+std::vector<std::pair<int, int>> link_self_pairs(const robot::RobotModel& model,
+                                                 const AllowedCollisionMatrix& acm,
+                                                 const std::vector<Body>& bodies) {
   AllowedCollisionMatrix skip = acm;
   for (const auto& [a, b] : adjacent_link_pairs(model)) skip.allow(a, b);
-  const int n = static_cast<int>(rb.bodies.size());
+  std::vector<std::pair<int, int>> out;
+  const int n = static_cast<int>(bodies.size());
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j)
-      if (!skip.allowed(rb.bodies[i].link, rb.bodies[j].link)) rb.self_pairs.emplace_back(i, j);
-  return rb;
+      if (!skip.allowed(bodies[i].link, bodies[j].link)) out.emplace_back(i, j);
+  return out;
 }
 
 RobotBodies add_attached_bodies(const RobotBodies& links, const robot::RobotModel& model,

@@ -33,6 +33,12 @@ struct RobotBodies {
 /// pairs allowed by `acm`. Throws InputError on a missing or broken mesh.
 RobotBodies make_robot_bodies(const robot::RobotModel& model, const AllowedCollisionMatrix& acm);
 
+/// The self-collision pairs of link bodies (body indices, first < second, in order): every
+/// pair except adjacent links (adjacent_link_pairs) and pairs allowed by `acm`.
+std::vector<std::pair<int, int>> link_self_pairs(const robot::RobotModel& model,
+                                                 const AllowedCollisionMatrix& acm,
+                                                 const std::vector<Body>& bodies);
+
 /// `links` plus the scene's attached objects as further bodies, paired with every body
 /// except their own link, their touch links and other objects on the same link.
 RobotBodies add_attached_bodies(const RobotBodies& links, const robot::RobotModel& model,

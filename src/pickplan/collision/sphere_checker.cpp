@@ -403,6 +403,18 @@ struct SphereChecker::Impl {
     cx.clear(), cy.clear(), cz.clear(), cr.clear();
     pairs.clear();
     pair_table.clear();
+    set_kernel_tables();
+    const RobotBodies rb = add_attached_bodies(link_bodies(), model, scene);
+    add_bodies(rb);
+    if (settings.checks.self_collision) add_self_pairs(rb);
+    order_exact_pairs_first();
+    pad_and_size_scratch();
+    bind_robot_data();
+    build_term_bounds();
+  }
+
+  // The kernel's view of the sphere model's pair tables (same order).
+  void set_kernel_tables() {
     tables.clear();
     for (const PairTable& t : spheres.pair_tables) {
       detail::KTable k;
@@ -417,7 +429,11 @@ struct SphereChecker::Impl {
       k.free = t.free.data();
       tables.push_back(k);
     }
-    // Link bodies, then attached objects (covered by spheres).
+  }
+
+  // One body per link with spheres (no shapes: the spheres stand for them), with the link
+  // self pairs.
+  RobotBodies link_bodies() const {
     RobotBodies rb;
     for (std::size_t l = 0; l < model.links.size(); ++l)
       if (!spheres.link_spheres[l].empty()) {
@@ -426,13 +442,12 @@ struct SphereChecker::Impl {
         b.link = static_cast<int>(l);
         rb.bodies.push_back(b);
       }
-    AllowedCollisionMatrix skip = acm;
-    for (const auto& [a, b] : adjacent_link_pairs(model)) skip.allow(a, b);
-    for (std::size_t i = 0; i < rb.bodies.size(); ++i)
-      for (std::size_t j = i + 1; j < rb.bodies.size(); ++j)
-        if (!skip.allowed(rb.bodies[i].link, rb.bodies[j].link))
-          rb.self_pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
-    rb = add_attached_bodies(rb, model, scene);
+    rb.self_pairs = link_self_pairs(model, acm, rb.bodies);
+    return rb;
+  }
+
+  // Link bodies with their sphere covers, attached objects covered by spheres of their shapes.
+  void add_bodies(const RobotBodies& rb) {
     for (const Body& b : rb.bodies) {
       if (b.attached < 0) {
         add_body(b.link, spheres.link_spheres[b.link],
@@ -447,40 +462,49 @@ struct SphereChecker::Impl {
         if (cover.empty()) throw InputError("attached object '" + b.name + "' has no shapes");
       }
     }
-    if (settings.checks.self_collision)
-      for (const auto& [a, b] : rb.self_pairs) {
-        pairs.push_back(a);
-        pairs.push_back(b);
-        int table = -1;
-        const Body& A = rb.bodies[a];
-        const Body& B = rb.bodies[b];
-        if (A.attached < 0 && B.attached < 0)
-          for (std::size_t t = 0; t < spheres.pair_tables.size(); ++t) {
-            const PairTable& T = spheres.pair_tables[t];
-            if ((T.link_a == A.link && T.link_b == B.link) ||
-                (T.link_a == B.link && T.link_b == A.link))
-              table = static_cast<int>(t);
-          }
-        pair_table.push_back(table);
-      }
-    {
-      // Pairs with an exact table first: their uncertified lanes collide at once and leave
-      // every later pair (same verdicts, any order).
-      std::vector<int> order(pair_table.size());
-      for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-      auto exact = [&](int p) {
-        return pair_table[p] >= 0 && spheres.pair_tables[pair_table[p]].exact;
-      };
-      std::stable_partition(order.begin(), order.end(), exact);
-      std::vector<int> p2, t2;
-      for (int i : order)
-        p2.push_back(pairs[2 * i]), p2.push_back(pairs[2 * i + 1]), t2.push_back(pair_table[i]);
-      pairs = std::move(p2);
-      pair_table = std::move(t2);
-      merge_exact_tables(static_cast<int>(std::count_if(order.begin(), order.end(), exact)));
+  }
+
+  // The self pairs, each with the pair table of its two links (-1: none; attached objects
+  // have none).
+  void add_self_pairs(const RobotBodies& rb) {
+    for (const auto& [a, b] : rb.self_pairs) {
+      pairs.push_back(a);
+      pairs.push_back(b);
+      int table = -1;
+      const Body& A = rb.bodies[a];
+      const Body& B = rb.bodies[b];
+      if (A.attached < 0 && B.attached < 0)
+        for (std::size_t t = 0; t < spheres.pair_tables.size(); ++t) {
+          const PairTable& T = spheres.pair_tables[t];
+          if ((T.link_a == A.link && T.link_b == B.link) ||
+              (T.link_a == B.link && T.link_b == A.link))
+            table = static_cast<int>(t);
+        }
+      pair_table.push_back(table);
     }
+  }
+
+  // Pairs with an exact table first: their uncertified lanes collide at once and leave
+  // every later pair (same verdicts, any order).
+  void order_exact_pairs_first() {
+    std::vector<int> order(pair_table.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    auto exact = [&](int p) {
+      return pair_table[p] >= 0 && spheres.pair_tables[pair_table[p]].exact;
+    };
+    std::stable_partition(order.begin(), order.end(), exact);
+    std::vector<int> p2, t2;
+    for (int i : order)
+      p2.push_back(pairs[2 * i]), p2.push_back(pairs[2 * i + 1]), t2.push_back(pair_table[i]);
+    pairs = std::move(p2);
+    pair_table = std::move(t2);
+    merge_exact_tables(static_cast<int>(std::count_if(order.begin(), order.end(), exact)));
+  }
+
+  // Group bounds as arrays, kLanes floats of padding after every sphere, coarse sphere and
+  // group array (the kernel loads eight floats from any index), and the kernel's scratch.
+  void pad_and_size_scratch() {
     constexpr int W = detail::kLanes;
-    // The kernel loads eight floats from any sphere, coarse sphere or group index: pad.
     num_fine = sr.size();
     gx.clear(), gy.clear(), gz.clear(), gr.clear();
     for (const detail::KGroup& g : groups)
@@ -497,6 +521,11 @@ struct SphereChecker::Impl {
     body_ready.assign(bodies.size(), 0);
     pair_mask.assign(pairs.size() / 2, 0);
     group_ready.assign(groups.size(), 0);
+  }
+
+  // The kernel's pointers into the robot side and its scratch.
+  void bind_robot_data() {
+    constexpr int W = detail::kLanes;
     data.joints = joints.data();
     data.num_joints = static_cast<int>(joints.size());
     data.num_links = static_cast<int>(model.links.size());
@@ -529,7 +558,6 @@ struct SphereChecker::Impl {
     scratch.coarse_w = coarse_w.data();
     scratch.coarse_ready = coarse_ready.data();
     scratch.group_ready = group_ready.data();
-    build_term_bounds();
   }
 
   // Per body: how far its sphere centres can move against the world; per self pair: how far
