@@ -7,6 +7,7 @@
 #include <memory>
 #include <numbers>
 #include <numeric>
+#include <optional>
 #include <queue>
 
 #include "pickplan/collision/fcl_checker.hpp"
@@ -219,43 +220,39 @@ bool square_meets_disc(const Vec3& lo, const Vec3& hi, double R) {
   return x * x + y * y <= R * R;
 }
 
-// Inner covers of a mesh shape (in the frame its pose is given in; see cover_shape), one per
-// overshoot in `eps` (the candidate centres are found once and serve every overshoot). Returns
-// false (and adds nothing) when the mesh encloses no volume, so the caller falls back to the
-// cluster cover.
-bool inner_covers(const Shape& shape, double piece_edge, const std::vector<double>& eps,
-                  std::vector<std::vector<Sphere>>& out) {
-  std::vector<Vec3> verts;
-  verts.reserve(shape.mesh->num_vertices());
-  for (const Vec3& v : shape.mesh->vertices()) verts.push_back(shape.pose * v);
-  const geometry::TriangleMesh mesh(std::move(verts), shape.mesh->triangles());
-  if (mesh.num_triangles() < 4 || !(mesh.total_area() > 0) || eps.empty()) return false;
-  const geometry::MeshBvh bvh(mesh);
-  const double eps_min = *std::min_element(eps.begin(), eps.end());
-  // Surface pieces (for the coverage test) with the outward normal of their face.
-  std::vector<Triangle> pieces;
-  std::vector<Vec3> piece_normal;
+// Surface pieces of a mesh (its triangles cut to edges of at most piece_edge), each with the
+// outward normal of its face.
+void surface_pieces(const geometry::TriangleMesh& mesh, double piece_edge,
+                    std::vector<Triangle>& pieces, std::vector<Vec3>& piece_normal) {
   for (std::size_t f = 0; f < mesh.num_triangles(); ++f) {
     subdivide({mesh.corner(f, 0), mesh.corner(f, 1), mesh.corner(f, 2)}, piece_edge, pieces);
     piece_normal.resize(pieces.size(), mesh.face_normal(f));
   }
-  const std::size_t np = pieces.size();
-  // A BVH over the pieces finds those near a candidate ball.
+}
+
+// The pieces as a triangle mesh of their own (a BVH over it finds those near a ball).
+geometry::TriangleMesh piece_mesh(const std::vector<Triangle>& pieces) {
   std::vector<Vec3> pv;
   std::vector<geometry::Tri> pf;
-  pv.reserve(3 * np);
-  pf.reserve(np);
-  for (std::size_t i = 0; i < np; ++i) {
+  pv.reserve(3 * pieces.size());
+  pf.reserve(pieces.size());
+  for (const Triangle& piece : pieces) {
     const auto b = static_cast<std::uint32_t>(pv.size());
-    pv.insert(pv.end(), pieces[i].begin(), pieces[i].end());
+    pv.insert(pv.end(), piece.begin(), piece.end());
     pf.push_back({b, b + 1, b + 2});
   }
-  const geometry::TriangleMesh piece_mesh(std::move(pv), std::move(pf));
-  const geometry::MeshBvh piece_bvh(piece_mesh);
-  // Candidate centres: under the centroid of each piece (at most ~800 origins), at the medial
-  // depth and halves of it down to ε/2 (thin walls: the medial depth only), with their exact
-  // distance to the surface.
-  std::vector<Sphere> centres;  // radius = distance to the surface
+  return geometry::TriangleMesh(std::move(pv), std::move(pf));
+}
+
+// Candidate centres: under the centroid of each piece (at most ~800 origins), at the medial
+// depth and halves of it down to ε/2 (thin walls: the medial depth only), with their exact
+// distance to the surface as radius.
+std::vector<Sphere> candidate_centres(const geometry::TriangleMesh& mesh,
+                                      const geometry::MeshBvh& bvh,
+                                      const std::vector<Triangle>& pieces,
+                                      const std::vector<Vec3>& piece_normal, double eps_min) {
+  std::vector<Sphere> centres;
+  const std::size_t np = pieces.size();
   const std::size_t stride = std::max<std::size_t>(1, np / 800);
   const double max_depth = mesh.bounds().diagonal();
   for (std::size_t i = 0; i < np; i += stride) {
@@ -275,71 +272,119 @@ bool inner_covers(const Shape& shape, double piece_edge, const std::vector<doubl
     for (double t = lo; t >= std::min(lo, 0.5 * eps_min); t *= 0.5)
       centres.push_back({p - t * n, dist(t)});
   }
-  if (centres.empty()) return false;
+  return centres;
+}
+
+// Balls that may serve an overshoot: candidate centres grown by it, each with the pieces it
+// holds whole (ball k holds flat[begin[k], begin[k + 1])); balls holding none are left out.
+struct CandidateBalls {
+  std::vector<Sphere> balls;
   std::vector<std::uint32_t> flat;  // coverage lists, concatenated
   std::vector<std::size_t> begin;
-  for (const double e : eps) {
-    auto& cover = out.emplace_back();
-    flat.clear();
-    begin.assign(1, 0);
-    std::vector<Sphere> balls;
-    // Larger overshoots need few balls: a subset of the centres serves (coverage lists of big
-    // balls are long, and computing them is most of the work).
-    const std::size_t step =
-        e > 2 * eps_min ? std::max<std::size_t>(1, centres.size() / 400) : std::size_t{1};
-    for (std::size_t ci = 0; ci < centres.size(); ci += step) {
-      const Sphere& c = centres[ci];
-      const double R = c.radius + e, r2 = R * R;
-      geometry::Aabb box;
-      box.extend(c.center - Vec3::Constant(R));
-      box.extend(c.center + Vec3::Constant(R));
-      const std::size_t before = flat.size();
-      piece_bvh.for_each_overlap(box, [&](std::uint32_t k) {
-        const Triangle& T = pieces[k];
-        if ((T[0] - c.center).squaredNorm() <= r2 && (T[1] - c.center).squaredNorm() <= r2 &&
-            (T[2] - c.center).squaredNorm() <= r2)
-          flat.push_back(k);
-      });
-      if (flat.size() > before) {
-        balls.push_back({c.center, R});
-        begin.push_back(flat.size());
-      }
+};
+
+void candidate_balls(const std::vector<Sphere>& centres, double e, double eps_min,
+                     const std::vector<Triangle>& pieces, const geometry::MeshBvh& piece_bvh,
+                     CandidateBalls& out) {
+  out.flat.clear();
+  out.begin.assign(1, 0);
+  // Larger overshoots need few balls: a subset of the centres serves (coverage lists of big
+  // balls are long, and computing them is most of the work).
+  const std::size_t step =
+      e > 2 * eps_min ? std::max<std::size_t>(1, centres.size() / 400) : std::size_t{1};
+  for (std::size_t ci = 0; ci < centres.size(); ci += step) {
+    const Sphere& c = centres[ci];
+    const double R = c.radius + e, r2 = R * R;
+    geometry::Aabb box;
+    box.extend(c.center - Vec3::Constant(R));
+    box.extend(c.center + Vec3::Constant(R));
+    const std::size_t before = out.flat.size();
+    piece_bvh.for_each_overlap(box, [&](std::uint32_t k) {
+      const Triangle& T = pieces[k];
+      if ((T[0] - c.center).squaredNorm() <= r2 && (T[1] - c.center).squaredNorm() <= r2 &&
+          (T[2] - c.center).squaredNorm() <= r2)
+        out.flat.push_back(k);
+    });
+    if (out.flat.size() > before) {
+      out.balls.push_back({c.center, R});
+      out.begin.push_back(out.flat.size());
     }
-    // Greedy set cover with lazy gains (gains only shrink).
-    std::vector<char> covered(np, 0);
-    std::vector<int> owner(np, -1);
-    std::priority_queue<std::pair<std::size_t, std::size_t>> heap;  // (gain, ball)
-    for (std::size_t k = 0; k < balls.size(); ++k) heap.push({begin[k + 1] - begin[k], k});
-    std::vector<Sphere> chosen;
-    while (!heap.empty()) {
-      const auto [gain, k] = heap.top();
-      heap.pop();
-      std::size_t now = 0;
-      for (std::size_t j = begin[k]; j < begin[k + 1]; ++j) now += !covered[flat[j]];
-      if (now == 0) continue;
-      if (now < gain) {
-        heap.push({now, k});
-        continue;
-      }
-      for (std::size_t j = begin[k]; j < begin[k + 1]; ++j)
-        if (!covered[flat[j]])
-          covered[flat[j]] = 1, owner[flat[j]] = static_cast<int>(chosen.size());
-      chosen.push_back(balls[k]);
-    }
-    // Shrink each ball to the pieces it holds.
-    std::vector<double> need(chosen.size(), 0);
-    for (std::size_t i = 0; i < np; ++i)
-      if (owner[i] >= 0)
-        for (const Vec3& v : pieces[i])
-          need[owner[i]] = std::max(need[owner[i]], (v - chosen[owner[i]].center).squaredNorm());
-    for (std::size_t k = 0; k < chosen.size(); ++k)
-      cover.push_back({chosen[k].center, std::sqrt(need[k]) * (1 + 1e-12) + 1e-9});
-    // Pieces no interior ball holds (thin fins, sharp tips): their own bounding spheres.
-    std::vector<Triangle> rest;
-    for (std::size_t i = 0; i < np; ++i)
-      if (!covered[i]) rest.push_back(pieces[i]);
-    if (!rest.empty()) cluster(rest, 0, rest.size(), 2 * e, cover);
   }
+}
+
+// Greedy set cover of the pieces by the candidate balls, with lazy gains (gains only shrink):
+// the chosen balls, and per piece the index of the chosen ball that holds it (-1: none).
+std::vector<Sphere> greedy_cover(const CandidateBalls& cb, std::size_t np,
+                                 std::vector<int>& owner) {
+  std::vector<char> covered(np, 0);
+  owner.assign(np, -1);
+  std::priority_queue<std::pair<std::size_t, std::size_t>> heap;  // (gain, ball)
+  for (std::size_t k = 0; k < cb.balls.size(); ++k)
+    heap.push({cb.begin[k + 1] - cb.begin[k], k});
+  std::vector<Sphere> chosen;
+  while (!heap.empty()) {
+    const auto [gain, k] = heap.top();
+    heap.pop();
+    std::size_t now = 0;
+    for (std::size_t j = cb.begin[k]; j < cb.begin[k + 1]; ++j) now += !covered[cb.flat[j]];
+    if (now == 0) continue;
+    if (now < gain) {
+      heap.push({now, k});
+      continue;
+    }
+    for (std::size_t j = cb.begin[k]; j < cb.begin[k + 1]; ++j)
+      if (!covered[cb.flat[j]])
+        covered[cb.flat[j]] = 1, owner[cb.flat[j]] = static_cast<int>(chosen.size());
+    chosen.push_back(cb.balls[k]);
+  }
+  return chosen;
+}
+
+// One inner cover with overshoot e: the greedy cover's balls shrunk to the pieces they hold,
+// then bounding spheres of the pieces no interior ball holds (thin fins, sharp tips).
+void inner_cover(const std::vector<Sphere>& centres, double e, double eps_min,
+                 const std::vector<Triangle>& pieces, const geometry::MeshBvh& piece_bvh,
+                 std::vector<Sphere>& cover) {
+  const std::size_t np = pieces.size();
+  CandidateBalls cb;
+  candidate_balls(centres, e, eps_min, pieces, piece_bvh, cb);
+  std::vector<int> owner;
+  const std::vector<Sphere> chosen = greedy_cover(cb, np, owner);
+  std::vector<double> need(chosen.size(), 0);
+  for (std::size_t i = 0; i < np; ++i)
+    if (owner[i] >= 0)
+      for (const Vec3& v : pieces[i])
+        need[owner[i]] = std::max(need[owner[i]], (v - chosen[owner[i]].center).squaredNorm());
+  for (std::size_t k = 0; k < chosen.size(); ++k)
+    cover.push_back({chosen[k].center, std::sqrt(need[k]) * (1 + 1e-12) + 1e-9});
+  std::vector<Triangle> rest;
+  for (std::size_t i = 0; i < np; ++i)
+    if (owner[i] < 0) rest.push_back(pieces[i]);
+  if (!rest.empty()) cluster(rest, 0, rest.size(), 2 * e, cover);
+}
+
+// Inner covers of a mesh shape (in the frame its pose is given in; see cover_shape), one per
+// overshoot in `eps` (the candidate centres are found once and serve every overshoot). Returns
+// false (and adds nothing) when the mesh encloses no volume, so the caller falls back to the
+// cluster cover.
+bool inner_covers(const Shape& shape, double piece_edge, const std::vector<double>& eps,
+                  std::vector<std::vector<Sphere>>& out) {
+  std::vector<Vec3> verts;
+  verts.reserve(shape.mesh->num_vertices());
+  for (const Vec3& v : shape.mesh->vertices()) verts.push_back(shape.pose * v);
+  const geometry::TriangleMesh mesh(std::move(verts), shape.mesh->triangles());
+  if (mesh.num_triangles() < 4 || !(mesh.total_area() > 0) || eps.empty()) return false;
+  const geometry::MeshBvh bvh(mesh);
+  const double eps_min = *std::min_element(eps.begin(), eps.end());
+  std::vector<Triangle> pieces;
+  std::vector<Vec3> piece_normal;
+  surface_pieces(mesh, piece_edge, pieces, piece_normal);
+  const geometry::TriangleMesh pieces_mesh = piece_mesh(pieces);
+  const geometry::MeshBvh piece_bvh(pieces_mesh);
+  const std::vector<Sphere> centres = candidate_centres(mesh, bvh, pieces, piece_normal, eps_min);
+  if (centres.empty()) return false;
+  for (const double e : eps)
+    inner_cover(centres, e, eps_min, pieces, piece_bvh, out.emplace_back());
   return true;
 }
 
@@ -572,6 +617,174 @@ MotionBound motion_bound(const robot::RobotModel& model, int link, double reach,
   return out;
 }
 
+namespace {
+
+// The exact-geometry bodies of links la and lb in `exact` (nullptr where a link has none).
+std::pair<const Body*, const Body*> exact_bodies(const RobotBodies& exact, int la, int lb) {
+  const Body* body_a = nullptr;
+  const Body* body_b = nullptr;
+  for (const Body& b : exact.bodies)
+    if (b.attached < 0) {
+      if (b.link == la) body_a = &b;
+      if (b.link == lb) body_b = &b;
+    }
+  return {body_a, body_b};
+}
+
+// A table over the joints `qs` (each with position limits, lower < upper): their ranges and
+// an empty bit grid, or nothing when some joint lacks a range or there are none or too many.
+std::optional<PairTable> empty_pair_table(const robot::RobotModel& model, int la, int lb,
+                                          const std::vector<int>& qs,
+                                          const PairTableSettings& st) {
+  bool ok = true;
+  for (int q : qs) {
+    const robot::Joint& S = model.joints[model.q_joints[q]];
+    ok = ok && S.has_position_limits && S.upper > S.lower;
+  }
+  if (!ok || qs.empty() || static_cast<int>(qs.size()) > st.max_joints) return std::nullopt;
+  const int dims = static_cast<int>(qs.size());
+  PairTable t;
+  t.link_a = la, t.link_b = lb;
+  t.q = qs;
+  for (int q : qs) {
+    const robot::Joint& S = model.joints[model.q_joints[q]];
+    t.lo.push_back(S.lower);
+    t.hi.push_back(S.upper);
+  }
+  t.bits = dims == 3 ? st.bits_3d : st.bits_2d;
+  const std::size_t cells = std::size_t{1} << (t.bits * dims);
+  t.free.assign((cells + 63) / 64, 0);
+  return t;
+}
+
+// The middle of every joint's range (zero for joints without limits).
+std::vector<double> mid_range_configuration(const robot::RobotModel& model) {
+  std::vector<double> q0(model.dof(), 0.0);
+  for (int i = 0; i < model.dof(); ++i) {
+    const robot::Joint& J = model.joints[model.q_joints[i]];
+    if (J.has_position_limits) q0[i] = 0.5 * (J.lower + J.upper);
+  }
+  return q0;
+}
+
+// Fills one pair table by depth-first refinement of cell blocks: a block whose centre
+// configuration keeps the two links' covers (or exact bodies) apart by more than the block's
+// motion bound is certified free in every finest cell; others are split down to single cells.
+struct PairTableFill {
+  // A block of cells: its level, and its integer corner in finest cells.
+  struct Block {
+    int level;
+    int c[3];
+  };
+
+  const SphereModel& sm;
+  const robot::RobotModel& model;
+  const PairTableSettings& st;
+  const int la, lb;
+  const std::vector<double>& rho;  // motion bound per table joint
+  PairTable& t;
+  const int dims, n;
+  std::vector<double> q0;  // the configuration (the pair does not depend on the others)
+  robot::RobotData data;
+  const bool coarse;
+  const Sphere bound_b, bound_b_coarse;
+  std::unique_ptr<BodyPairDistance> distance;
+  std::size_t certified = 0;
+  std::vector<Block> stack{{0, {0, 0, 0}}};
+
+  PairTableFill(const SphereModel& sm_, const robot::RobotModel& model_,
+                const PairTableSettings& st_, const std::vector<double>& rho_, PairTable& t_,
+                const Body* body_a, const Body* body_b)
+      : sm(sm_), model(model_), st(st_), la(t_.link_a), lb(t_.link_b), rho(rho_), t(t_),
+        dims(static_cast<int>(t_.q.size())), n(1 << t_.bits),
+        q0(mid_range_configuration(model_)), data(model_),
+        coarse(!sm_.link_coarse.empty() && !sm_.link_coarse[la].empty() &&
+               !sm_.link_coarse[lb].empty()),
+        bound_b(enclosing_sphere(sm_.link_spheres[lb])),
+        bound_b_coarse(coarse ? enclosing_sphere(sm_.link_coarse[lb]) : Sphere{}) {
+    if (body_a && dims <= st.exact_max_joints)
+      distance = std::make_unique<BodyPairDistance>(*body_a, *body_b);
+    t.exact = distance != nullptr;
+  }
+
+  // Refines blocks until none is left or a budget (evaluations, wall clock, stop) ends it.
+  void run() {
+    const Deadline deadline(st.max_seconds);
+    while (!stack.empty() && t.evaluations < st.max_evaluations && !deadline.expired() &&
+           !st.stop.expired()) {
+      const Block b = stack.back();
+      stack.pop_back();
+      visit(b);
+    }
+  }
+
+  void visit(const Block& b) {
+    const int size = n >> b.level;  // finest cells per axis in this block
+    double slack = 0;
+    for (int i = 0; i < dims; ++i) {
+      const double step = (t.hi[i] - t.lo[i]) / n;
+      q0[t.q[i]] = t.lo[i] + (b.c[i] + 0.5 * size) * step;
+      slack += rho[i] * 0.5 * size * step;
+    }
+    robot::forward_kinematics(model, data, q0);
+    bool touching = false;
+    const int verdict = compare(data.link_poses[la], data.link_poses[lb], slack, touching);
+    if (verdict == 1) {
+      certify(b, size);
+      return;
+    }
+    // Finest; covers overlapping throughout (cover tables); touching at the centre of a
+    // small block (exact tables: left colliding).
+    if (size == 1 || (!distance && verdict < 0) || (touching && size <= (1 << st.stop_levels)))
+      return;
+    const int half = size / 2;
+    for (int k = 0; k < (1 << dims); ++k) {
+      Block c{b.level + 1, {b.c[0], b.c[1], b.c[2]}};
+      for (int i = 0; i < dims; ++i)
+        if (k >> i & 1) c.c[i] += half;
+      stack.push_back(c);
+    }
+  }
+
+  // 1: apart by more than `slack` (coarse covers, fine covers, then the exact distance); -1:
+  // the fine covers overlap by more; else 0. `touching`: the exact bodies meet.
+  int compare(const Pose& Ta, const Pose& Tb, double slack, bool& touching) {
+    int verdict = 0;
+    if (coarse) {
+      verdict = compare_covers(sm.link_coarse[la], Ta, sm.link_coarse[lb], Tb, bound_b_coarse,
+                               slack) == 1;
+      ++t.evaluations;
+    }
+    if (verdict != 1) {
+      verdict = compare_covers(sm.link_spheres[la], Ta, sm.link_spheres[lb], Tb, bound_b, slack);
+      ++t.evaluations;
+    }
+    if (verdict != 1 && distance) {
+      const double dist = (*distance)(Ta, Tb);
+      ++t.evaluations;
+      if (dist > slack) verdict = 1;
+      touching = dist <= 0;
+    }
+    return verdict;
+  }
+
+  // Every finest cell of the block certified free.
+  void certify(const Block& b, int size) {
+    const int z1 = dims > 2 ? size : 1, y1 = dims > 1 ? size : 1;
+    for (int z = 0; z < z1; ++z)
+      for (int y = 0; y < y1; ++y)
+        for (int x = 0; x < size; ++x) {
+          std::size_t idx = static_cast<std::size_t>(b.c[0] + x);
+          if (dims > 1) idx += static_cast<std::size_t>(b.c[1] + y) << t.bits;
+          if (dims > 2) idx += static_cast<std::size_t>(b.c[2] + z) << (2 * t.bits);
+          t.free[idx >> 6] |= std::uint64_t{1} << (idx & 63);
+        }
+    certified += static_cast<std::size_t>(size) * y1 * z1;
+  }
+};
+
+}  // namespace
+
 void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
                      const std::vector<std::pair<int, int>>& link_pairs,
                      const PairTableSettings& st, const RobotBodies* exact) {
@@ -583,124 +796,21 @@ void add_pair_tables(SphereModel& sm, const robot::RobotModel& model,
         lb >= static_cast<int>(model.links.size()) || la == lb)
       throw InputError("add_pair_tables: bad link pair");
     if (sm.link_spheres[la].empty() || sm.link_spheres[lb].empty()) continue;
-    const Body* body_a = nullptr;
-    const Body* body_b = nullptr;
-    if (exact)
-      for (const Body& b : exact->bodies)
-        if (b.attached < 0) {
-          if (b.link == la) body_a = &b;
-          if (b.link == lb) body_b = &b;
-        }
+    const auto [body_a, body_b] =
+        exact ? exact_bodies(*exact, la, lb) : std::pair<const Body*, const Body*>{};
     if (exact && (!body_a || !body_b)) continue;
-    const double reach[2] = {cover_reach(sm, la), cover_reach(sm, lb)};
-    const MotionBound bound = motion_bound(model, la, reach[0], lb, reach[1]);
-    const std::vector<int>& qs = bound.q;
-    const std::vector<double>& rho = bound.coef;
-    bool ok = true;
-    for (int q : qs) {
-      const robot::Joint& S = model.joints[model.q_joints[q]];
-      ok = ok && S.has_position_limits && S.upper > S.lower;
-    }
-    if (!ok || qs.empty() || static_cast<int>(qs.size()) > st.max_joints) continue;
-    const int dims = static_cast<int>(qs.size());
-    PairTable t;
-    t.link_a = la, t.link_b = lb;
-    t.q = qs;
-    for (int q : qs) {
-      const robot::Joint& S = model.joints[model.q_joints[q]];
-      t.lo.push_back(S.lower);
-      t.hi.push_back(S.upper);
-    }
-    t.bits = dims == 3 ? st.bits_3d : st.bits_2d;
-    const std::size_t cells = std::size_t{1} << (t.bits * dims);
-    t.free.assign((cells + 63) / 64, 0);
-    // Base configuration: the middle of every joint's range (the pair does not depend on it).
-    std::vector<double> q0(model.dof(), 0.0);
-    for (int i = 0; i < model.dof(); ++i) {
-      const robot::Joint& J = model.joints[model.q_joints[i]];
-      if (J.has_position_limits) q0[i] = 0.5 * (J.lower + J.upper);
-    }
-    robot::RobotData data(model);
-    const bool coarse =
-        !sm.link_coarse.empty() && !sm.link_coarse[la].empty() && !sm.link_coarse[lb].empty();
-    const Sphere bound_b = enclosing_sphere(sm.link_spheres[lb]);
-    const Sphere bound_b_coarse = coarse ? enclosing_sphere(sm.link_coarse[lb]) : Sphere{};
-    std::unique_ptr<BodyPairDistance> distance;
-    if (exact && dims <= st.exact_max_joints)
-      distance = std::make_unique<BodyPairDistance>(*body_a, *body_b);
-    t.exact = distance != nullptr;
-    const Deadline deadline(st.max_seconds);
-    std::size_t certified = 0;
-    const int n = 1 << t.bits;
-    // Depth-first refinement of cell blocks: (level, integer corner in finest cells).
-    struct Block {
-      int level;
-      int c[3];
-    };
-    std::vector<Block> stack{{0, {0, 0, 0}}};
-    while (!stack.empty() && t.evaluations < st.max_evaluations && !deadline.expired() &&
-           !st.stop.expired()) {
-      const Block b = stack.back();
-      stack.pop_back();
-      const int size = n >> b.level;  // finest cells per axis in this block
-      double slack = 0;
-      for (int i = 0; i < dims; ++i) {
-        const double step = (t.hi[i] - t.lo[i]) / n;
-        q0[qs[i]] = t.lo[i] + (b.c[i] + 0.5 * size) * step;
-        slack += rho[i] * 0.5 * size * step;
-      }
-      robot::forward_kinematics(model, data, q0);
-      const Pose& Ta = data.link_poses[la];
-      const Pose& Tb = data.link_poses[lb];
-      int verdict = 0;
-      if (coarse) {
-        verdict = compare_covers(sm.link_coarse[la], Ta, sm.link_coarse[lb], Tb, bound_b_coarse,
-                                 slack) == 1;
-        ++t.evaluations;
-      }
-      if (verdict != 1) {
-        verdict = compare_covers(sm.link_spheres[la], Ta, sm.link_spheres[lb], Tb, bound_b, slack);
-        ++t.evaluations;
-      }
-      bool touching = false;
-      if (verdict != 1 && distance) {
-        const double dist = (*distance)(Ta, Tb);
-        ++t.evaluations;
-        if (dist > slack) verdict = 1;
-        touching = dist <= 0;
-      }
-      const bool apart = verdict == 1;
-      if (apart) {
-        // Certified: every finest cell of the block.
-        const int z1 = dims > 2 ? size : 1, y1 = dims > 1 ? size : 1;
-        for (int z = 0; z < z1; ++z)
-          for (int y = 0; y < y1; ++y)
-            for (int x = 0; x < size; ++x) {
-              std::size_t idx = static_cast<std::size_t>(b.c[0] + x);
-              if (dims > 1) idx += static_cast<std::size_t>(b.c[1] + y) << t.bits;
-              if (dims > 2) idx += static_cast<std::size_t>(b.c[2] + z) << (2 * t.bits);
-              t.free[idx >> 6] |= std::uint64_t{1} << (idx & 63);
-            }
-        certified += static_cast<std::size_t>(size) * y1 * z1;
-        continue;
-      }
-      // Finest; covers overlapping throughout (cover tables); touching at the centre of a
-      // small block (exact tables: left colliding).
-      if (size == 1 || (!distance && verdict < 0) || (touching && size <= (1 << st.stop_levels)))
-        continue;
-      const int half = size / 2;
-      for (int k = 0; k < (1 << dims); ++k) {
-        Block c{b.level + 1, {b.c[0], b.c[1], b.c[2]}};
-        for (int i = 0; i < dims; ++i)
-          if (k >> i & 1) c.c[i] += half;
-        stack.push_back(c);
-      }
-    }
+    const MotionBound bound = motion_bound(model, la, cover_reach(sm, la), lb, cover_reach(sm, lb));
+    std::optional<PairTable> table = empty_pair_table(model, la, lb, bound.q, st);
+    if (!table) continue;
+    PairTable& t = *table;
+    PairTableFill fill(sm, model, st, bound.coef, t, body_a, body_b);
+    fill.run();
     // A table its budget cut short leaves blocks open: no longer exact, those cells go on to
     // the (conservative) sphere test instead of counting as colliding.
-    if (!stack.empty()) t.exact = false;
-    t.wall_clock_cut = !stack.empty() && t.evaluations < st.max_evaluations;
-    t.certified = static_cast<double>(certified) / static_cast<double>(cells);
+    if (!fill.stack.empty()) t.exact = false;
+    t.wall_clock_cut = !fill.stack.empty() && t.evaluations < st.max_evaluations;
+    const std::size_t cells = std::size_t{1} << (t.bits * fill.dims);
+    t.certified = static_cast<double>(fill.certified) / static_cast<double>(cells);
     std::erase_if(sm.pair_tables, [&](const PairTable& x) {
       return (x.link_a == la && x.link_b == lb) || (x.link_a == lb && x.link_b == la);
     });
