@@ -165,10 +165,37 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
       throw BudgetExceeded(std::string("the budget ran out building the mesh's BVH (") + step +
                            "); give a larger budget");
   };
-  const auto& verts = mesh.vertices();
   std::vector<std::uint32_t> order;
-  std::vector<Aabb> boxes(mesh.num_triangles());
-  std::vector<Vec3> centroids(mesh.num_triangles());
+  std::vector<Aabb> boxes;
+  std::vector<Vec3> centroids;
+  triangle_boxes(mesh, order, boxes, centroids);
+  if (order.empty()) {
+    build_seconds_ = watch.seconds();
+    return;
+  }
+  // Planar components of at least kMinPatchTriangles triangles are built into subtrees of
+  // their own (see build), which become planar patches.
+  const std::vector<Vec3> own = centroids;  // each triangle's own
+  const std::vector<std::uint32_t> component = planar_components(mesh, order, boxes, centroids);
+  check("planar components");
+  nodes_.reserve(order.size());
+  depth_ = build(order, boxes, centroids, own, component, 0,
+                 static_cast<std::uint32_t>(order.size()), 0);
+  check("tree");
+  bounds_.min = Vec3(nodes_[0].lo[0], nodes_[0].lo[1], nodes_[0].lo[2]);
+  bounds_.max = Vec3(nodes_[0].hi[0], nodes_[0].hi[1], nodes_[0].hi[2]);
+  store_triangles(mesh, order);
+  build_vertex_normals(mesh.vertices().size());
+  build_edge_normals();
+  check("normals");
+  build_planar_patches();
+  build_seconds_ = watch.seconds();
+}
+
+void MeshBvh::triangle_boxes(const TriangleMesh& mesh, std::vector<std::uint32_t>& order,
+                             std::vector<Aabb>& boxes, std::vector<Vec3>& centroids) {
+  boxes.resize(mesh.num_triangles());
+  centroids.resize(mesh.num_triangles());
   order.reserve(mesh.num_triangles());
   for (std::size_t f = 0; f < mesh.num_triangles(); ++f) {
     const Vec3& a = mesh.corner(f, 0);
@@ -181,72 +208,62 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
     centroids[f] = (a + b + c) / 3.0;
     order.push_back(static_cast<std::uint32_t>(f));
   }
-  if (order.empty()) {
-    build_seconds_ = watch.seconds();
-    return;
-  }
-  // Planar components: triangles joined across shared edges when they lie in one plane with
-  // one normal (union-find); a component of at least kMinPatchTriangles triangles is built
-  // into subtrees of its own (see build), which become planar patches.
+}
+
+std::vector<std::uint32_t> MeshBvh::planar_components(const TriangleMesh& mesh,
+                                                      const std::vector<std::uint32_t>& order,
+                                                      const std::vector<Aabb>& boxes,
+                                                      std::vector<Vec3>& centroids) {
   Aabb all;
   for (std::uint32_t f : order) all.extend(boxes[f]);
   const double scale = std::max(1e-300, (all.max - all.min).norm());
-  const std::vector<Vec3> own = centroids;  // each triangle's own
   std::vector<std::uint32_t> component(mesh.num_triangles(), kNoPatch);
-  {
-    detail::UnionFind sets(mesh.num_triangles());
-    std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> by_edge;
-    by_edge.reserve(3 * order.size());
-    for (std::uint32_t f : order) {
-      const Tri& t = mesh.triangle(f);
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t i = t[k], j = t[(k + 1) % 3];
-        by_edge.emplace_back(std::min(i, j), std::max(i, j), f);
-      }
+  detail::UnionFind sets(mesh.num_triangles());
+  std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> by_edge;
+  by_edge.reserve(3 * order.size());
+  for (std::uint32_t f : order) {
+    const Tri& t = mesh.triangle(f);
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t i = t[k], j = t[(k + 1) % 3];
+      by_edge.emplace_back(std::min(i, j), std::max(i, j), f);
     }
-    std::sort(by_edge.begin(), by_edge.end());
-    const double cos_max = std::cos(1e-6), max_offset = 1e-9 * scale;
-    auto coplanar = [&](std::uint32_t f, std::uint32_t g) {
-      const Vec3 nf = mesh.face_normal(f), ng = mesh.face_normal(g);
-      if (nf.squaredNorm() == 0 || ng.squaredNorm() == 0 || nf.dot(ng) < cos_max) return false;
-      for (int k = 0; k < 3; ++k)
-        if (std::abs((mesh.corner(g, k) - mesh.corner(f, 0)).dot(nf)) > max_offset) return false;
-      return true;
-    };
-    for (std::size_t e = 0; e + 1 < by_edge.size(); ++e) {
-      const auto& [a0, b0, f] = by_edge[e];
-      const auto& [a1, b1, g] = by_edge[e + 1];
-      if (a0 == a1 && b0 == b1 && f != g && coplanar(f, g)) sets.unite(f, g);
-    }
-    std::vector<std::uint32_t> size(mesh.num_triangles(), 0);
-    for (std::uint32_t f : order) ++size[sets.find(f)];
-    std::vector<Vec3> centre(mesh.num_triangles(), Vec3::Zero());
-    for (std::uint32_t f : order) {
-      const std::uint32_t r = sets.find(f);
-      if (size[r] < kMinPatchTriangles) continue;
-      component[f] = r;
-      centre[r] += centroids[f] / size[r];
-    }
-    for (std::uint32_t f : order)
-      if (component[f] != kNoPatch) centroids[f] = centre[component[f]];
   }
-  check("planar components");
-  nodes_.reserve(order.size());
-  depth_ = build(order, boxes, centroids, own, component, 0,
-                 static_cast<std::uint32_t>(order.size()), 0);
-  check("tree");
-  bounds_.min = Vec3(nodes_[0].lo[0], nodes_[0].lo[1], nodes_[0].lo[2]);
-  bounds_.max = Vec3(nodes_[0].hi[0], nodes_[0].hi[1], nodes_[0].hi[2]);
+  std::sort(by_edge.begin(), by_edge.end());
+  const double cos_max = std::cos(1e-6), max_offset = 1e-9 * scale;
+  auto coplanar = [&](std::uint32_t f, std::uint32_t g) {
+    const Vec3 nf = mesh.face_normal(f), ng = mesh.face_normal(g);
+    if (nf.squaredNorm() == 0 || ng.squaredNorm() == 0 || nf.dot(ng) < cos_max) return false;
+    for (int k = 0; k < 3; ++k)
+      if (std::abs((mesh.corner(g, k) - mesh.corner(f, 0)).dot(nf)) > max_offset) return false;
+    return true;
+  };
+  for (std::size_t e = 0; e + 1 < by_edge.size(); ++e) {
+    const auto& [a0, b0, f] = by_edge[e];
+    const auto& [a1, b1, g] = by_edge[e + 1];
+    if (a0 == a1 && b0 == b1 && f != g && coplanar(f, g)) sets.unite(f, g);
+  }
+  std::vector<std::uint32_t> size(mesh.num_triangles(), 0);
+  for (std::uint32_t f : order) ++size[sets.find(f)];
+  std::vector<Vec3> centre(mesh.num_triangles(), Vec3::Zero());
+  for (std::uint32_t f : order) {
+    const std::uint32_t r = sets.find(f);
+    if (size[r] < kMinPatchTriangles) continue;
+    component[f] = r;
+    centre[r] += centroids[f] / size[r];
+  }
+  for (std::uint32_t f : order)
+    if (component[f] != kNoPatch) centroids[f] = centre[component[f]];
+  return component;
+}
 
-  // Triangle data in tree order.
+void MeshBvh::store_triangles(const TriangleMesh& mesh, const std::vector<std::uint32_t>& order) {
+  const auto& verts = mesh.vertices();
   const std::size_t n = order.size();
   corners_.resize(n);
   tri_ids_ = order;
   face_normals_.resize(n);
   spheres_.resize(n);
   vertex_ids_.resize(n);
-  edge_normals_.resize(n);
-  vertex_normals_.assign(verts.size(), Vec3::Zero());
   for (std::size_t s = 0; s < n; ++s) {
     const std::uint32_t f = order[s];
     const Tri& t = mesh.triangle(f);
@@ -259,9 +276,11 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
         m,
         std::sqrt(std::max({(a - m).squaredNorm(), (b - m).squaredNorm(), (c - m).squaredNorm()}))};
   }
+}
 
-  // Angle-weighted vertex pseudo-normals.
-  for (std::size_t s = 0; s < n; ++s) {
+void MeshBvh::build_vertex_normals(std::size_t num_vertices) {
+  vertex_normals_.assign(num_vertices, Vec3::Zero());
+  for (std::size_t s = 0; s < corners_.size(); ++s) {
     const Vec3& nf = face_normals_[s];
     if (nf.squaredNorm() == 0) continue;
     for (int k = 0; k < 3; ++k) {
@@ -275,8 +294,11 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
     const double len = v.norm();
     if (len > 0) v /= len;
   }
+}
 
-  // Edge pseudo-normals: the (equally weighted) normals of all faces sharing the edge.
+void MeshBvh::build_edge_normals() {
+  const std::size_t n = corners_.size();
+  edge_normals_.resize(n);
   std::vector<std::tuple<std::uint32_t, std::uint32_t, std::uint32_t>> edges;  // lo, hi, slot*3+k
   edges.reserve(3 * n);
   for (std::size_t s = 0; s < n; ++s) {
@@ -303,9 +325,6 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
     }
     g = h;
   }
-  check("normals");
-  build_planar_patches();
-  build_seconds_ = watch.seconds();
 }
 
 namespace {

@@ -328,6 +328,22 @@ class MeshBvh {
             std::vector<Vec3>& centroids, const std::vector<Vec3>& own,
             const std::vector<std::uint32_t>& component, std::uint32_t begin, std::uint32_t end,
             int depth);
+  // Per finite triangle (the others are left out of `order`): its box and centroid.
+  static void triangle_boxes(const TriangleMesh& mesh, std::vector<std::uint32_t>& order,
+                             std::vector<Aabb>& boxes, std::vector<Vec3>& centroids);
+  // Planar components: triangles joined across shared edges when they lie in one plane with
+  // one normal; per triangle its component (kNoPatch below kMinPatchTriangles triangles), and
+  // the split key of a component's triangles set to the component's centroid.
+  static std::vector<std::uint32_t> planar_components(const TriangleMesh& mesh,
+                                                      const std::vector<std::uint32_t>& order,
+                                                      const std::vector<Aabb>& boxes,
+                                                      std::vector<Vec3>& centroids);
+  // Triangle data in tree order (corners, ids, face normals, centroid spheres).
+  void store_triangles(const TriangleMesh& mesh, const std::vector<std::uint32_t>& order);
+  // Angle-weighted vertex pseudo-normals.
+  void build_vertex_normals(std::size_t num_vertices);
+  // Edge pseudo-normals: the (equally weighted) normals of all faces sharing the edge.
+  void build_edge_normals();
   // Closest point within squared distance max_d2; returns the slot or kNoSlot.
   std::uint32_t closest(const Vec3& p, double max_d2, ClosestPoint& out) const;
   Vec3 pseudo_normal(std::uint32_t slot, const ClosestPoint& c) const;
