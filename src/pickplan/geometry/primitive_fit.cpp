@@ -505,9 +505,9 @@ Eigen::Matrix3d dominant_normal_frame(std::span<const SurfaceSample> s) {
   return right_handed(f);
 }
 
-PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
-                                                 const PrimitiveFitSettings& st, std::uint64_t seed,
-                                                 const Deadline& deadline) {
+namespace {
+
+void check_decomposition_settings(const PrimitiveFitSettings& st) {
   if (st.samples < 16) throw InputError("primitive fit: samples must be at least 16");
   if (st.max_primitives < 1) throw InputError("primitive fit: max_primitives must be at least 1");
   if (st.max_depth < 0) throw InputError("primitive fit: max_depth must be >= 0");
@@ -518,6 +518,170 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
         "primitive fit: max_error and min_part_size must be >= 0, split_gain and cone_gain > 0, "
         "min_split_fraction in [0, 0.5)");
   }
+}
+
+// One part of the decomposition: its samples, its best primitive, its split depth, and
+// whether it is final (no split helps).
+struct Part {
+  std::vector<SurfaceSample> s;
+  FittedPrimitive fit;
+  int depth = 0;
+  bool final = false;
+};
+
+constexpr std::size_t kMinPartSamples = 16;
+
+// The split of one part by the best plane: the planes across the axes of its box (and its
+// longest point axis when that differs by more than 10°) at split_planes even cuts, the best
+// cut refined by halving steps; the children scored by their quick fits.
+struct PlaneSplitter {
+  const PrimitiveFitSettings& st;
+  std::span<const Eigen::Matrix3d> frames;
+  const Deadline& deadline;
+
+  PlaneSplitter(const PrimitiveFitSettings& settings, std::span<const Eigen::Matrix3d> f,
+                const Deadline& d)
+      : st(settings), frames(f), deadline(d) {}
+
+  const Part* p = nullptr;
+  std::size_t n = 0, min_child = 0;
+  std::vector<Vec3> axes;
+  std::vector<SurfaceSample> lo, hi;
+  std::vector<double> t;  // per sample: its coordinate along the axis being cut
+  double best_score = kInf, best_t = 0;
+  int best_axis = -1;
+
+  // The best split of part `part` into lo_part and hi_part, or false.
+  bool split(const Part& part, Part& lo_part, Part& hi_part) {
+    p = &part;
+    n = part.s.size();
+    min_child =
+        std::max(kMinPartSamples, static_cast<std::size_t>(std::ceil(st.min_split_fraction * n)));
+    if (n < 2 * min_child) return false;
+    set_axes();
+    lo.reserve(n);
+    hi.reserve(n);
+    t.resize(n);
+    if (!search_even_cuts()) return false;
+    if (best_axis < 0) return false;
+    refine_best_cut();
+    if (!(best_score < st.split_gain * part.fit.mean_distance)) return false;
+    lo_part.s.clear();
+    hi_part.s.clear();
+    for (std::size_t i = 0; i < n; ++i) {
+      (part.s[i].point.dot(axes[static_cast<std::size_t>(best_axis)]) < best_t ? lo_part.s
+                                                                              : hi_part.s)
+          .push_back(part.s[i]);
+    }
+    lo_part.depth = hi_part.depth = part.depth + 1;
+    lo_part.fit = best_fit(lo_part.s, st, frames, false);
+    hi_part.fit = best_fit(hi_part.s, st, frames, false);
+    return true;
+  }
+
+  void set_axes() {
+    const FittedPrimitive box =
+        p->fit.kind == PrimitiveKind::kBox ? p->fit : box_in_frames(p->s, frames, false);
+    axes = {box.axes.col(0), box.axes.col(1), box.axes.col(2)};
+    const Vec3 m = centroid(p->s);
+    const Vec3 longest = point_axes(p->s, m, nullptr).col(0);
+    bool dup = false;
+    for (const auto& a : axes) dup |= std::abs(a.dot(longest)) > std::cos(10.0 * M_PI / 180.0);
+    if (!dup) axes.push_back(longest);
+  }
+
+  std::vector<double> tmins, tmaxs;  // per axis: the samples' range along it
+
+  // split_planes even cuts across each axis; false when the deadline ends the search.
+  bool search_even_cuts() {
+    tmins.resize(axes.size());
+    tmaxs.resize(axes.size());
+    for (std::size_t ax = 0; ax < axes.size(); ++ax) {
+      if (deadline.expired()) return false;
+      double tmin = kInf, tmax = -kInf;
+      for (std::size_t i = 0; i < n; ++i) {
+        t[i] = p->s[i].point.dot(axes[ax]);
+        tmin = std::min(tmin, t[i]);
+        tmax = std::max(tmax, t[i]);
+      }
+      tmins[ax] = tmin;
+      tmaxs[ax] = tmax;
+      for (int k = 1; k <= st.split_planes; ++k) {
+        evaluate(static_cast<int>(ax), tmin + (tmax - tmin) * k / (st.split_planes + 1.0));
+      }
+    }
+    return true;
+  }
+
+  // Three halving steps about the best cut.
+  void refine_best_cut() {
+    const std::size_t ax = static_cast<std::size_t>(best_axis);
+    for (std::size_t i = 0; i < n; ++i) t[i] = p->s[i].point.dot(axes[ax]);
+    double step = (tmaxs[ax] - tmins[ax]) / (st.split_planes + 1.0);
+    for (int r = 0; r < 3 && !deadline.expired(); ++r) {
+      step *= 0.5;
+      const double centre = best_t;
+      evaluate(best_axis, centre - step);
+      evaluate(best_axis, centre + step);
+    }
+  }
+
+  // The cut at `cut` along axis `ax` (t holds the coordinates along it): scored when both
+  // children are big enough and neither is a peel.
+  void evaluate(int ax, double cut) {
+    lo.clear();
+    hi.clear();
+    Aabb lo_box, hi_box;
+    double lo_n = 0, hi_n = 0;  // Σ n·axis per child
+    for (std::size_t i = 0; i < n; ++i) {
+      const double na = p->s[i].normal.dot(axes[static_cast<std::size_t>(ax)]);
+      if (t[i] < cut) {
+        lo.push_back(p->s[i]);
+        lo_box.extend(p->s[i].point);
+        lo_n += na;
+      } else {
+        hi.push_back(p->s[i]);
+        hi_box.extend(p->s[i].point);
+        hi_n += na;
+      }
+    }
+    if (lo.size() < min_child || hi.size() < min_child) return;
+    if (lo_box.extent().maxCoeff() < st.min_part_size ||
+        hi_box.extent().maxCoeff() < st.min_part_size)
+      return;
+    // A child whose normals mostly point one way along the cut axis is a peel (one face of
+    // the part sliced off with its skin), not a part.
+    if (std::abs(lo_n) > kMaxPeel * static_cast<double>(lo.size()) ||
+        std::abs(hi_n) > kMaxPeel * static_cast<double>(hi.size()))
+      return;
+    const FittedPrimitive a = best_fit(lo, st, frames, true);
+    const FittedPrimitive b = best_fit(hi, st, frames, true);
+    const double sc = (a.mean_distance * static_cast<double>(lo.size()) +
+                       b.mean_distance * static_cast<double>(hi.size())) /
+                      static_cast<double>(n);
+    if (sc < best_score) best_score = sc, best_t = cut, best_axis = ax;
+  }
+};
+
+// The open part with the largest total misfit (-1: none is left to split).
+int worst_open_part(const std::vector<Part>& parts, const PrimitiveFitSettings& st) {
+  int pick = -1;
+  double worst = 0;
+  for (std::size_t i = 0; i < parts.size(); ++i) {
+    const Part& p = parts[i];
+    if (p.final || p.depth >= st.max_depth || !(p.fit.fit_error > st.max_error)) continue;
+    const double misfit = p.fit.mean_distance * static_cast<double>(p.s.size());
+    if (pick < 0 || misfit > worst) pick = static_cast<int>(i), worst = misfit;
+  }
+  return pick;
+}
+
+}  // namespace
+
+PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
+                                                 const PrimitiveFitSettings& st, std::uint64_t seed,
+                                                 const Deadline& deadline) {
+  check_decomposition_settings(st);
   if (!(mesh.total_area() > 0)) {
     throw InputError("primitive fit: the mesh has no surface area (no non-degenerate triangle)");
   }
@@ -531,130 +695,20 @@ PrimitiveDecomposition decompose_into_primitives(const TriangleMesh& mesh,
   const Eigen::Matrix3d global = dominant_normal_frame(all);
   const std::span<const Eigen::Matrix3d> frames(&global, 1);
 
-  struct Part {
-    std::vector<SurfaceSample> s;
-    FittedPrimitive fit;
-    int depth = 0;
-    bool final = false;
-  };
   std::vector<Part> parts;
   parts.push_back({all, best_fit(all, st, frames, false), 0, false});
   out.whole = parts.front().fit;
   out.whole.area = mesh.total_area();
-  const std::size_t min_samples = 16;
-
-  // Split attempt: the best plane, or false.
-  auto try_split = [&](const Part& p, Part& lo_part, Part& hi_part) {
-    const std::size_t n = p.s.size();
-    const std::size_t min_child =
-        std::max(min_samples, static_cast<std::size_t>(std::ceil(st.min_split_fraction * n)));
-    if (n < 2 * min_child) return false;
-    const FittedPrimitive box =
-        p.fit.kind == PrimitiveKind::kBox ? p.fit : box_in_frames(p.s, frames, false);
-    std::vector<Vec3> axes = {box.axes.col(0), box.axes.col(1), box.axes.col(2)};
-    {
-      const Vec3 m = centroid(p.s);
-      const Vec3 longest = point_axes(p.s, m, nullptr).col(0);
-      bool dup = false;
-      for (const auto& a : axes) dup |= std::abs(a.dot(longest)) > std::cos(10.0 * M_PI / 180.0);
-      if (!dup) axes.push_back(longest);
-    }
-    std::vector<SurfaceSample> lo, hi;
-    lo.reserve(n);
-    hi.reserve(n);
-    std::vector<double> t(n);
-    double best_score = kInf, best_t = 0;
-    int best_axis = -1;
-    auto evaluate = [&](int ax, double cut) {
-      lo.clear();
-      hi.clear();
-      Aabb lo_box, hi_box;
-      double lo_n = 0, hi_n = 0;  // Σ n·axis per child
-      for (std::size_t i = 0; i < n; ++i) {
-        const double na = p.s[i].normal.dot(axes[static_cast<std::size_t>(ax)]);
-        if (t[i] < cut) {
-          lo.push_back(p.s[i]);
-          lo_box.extend(p.s[i].point);
-          lo_n += na;
-        } else {
-          hi.push_back(p.s[i]);
-          hi_box.extend(p.s[i].point);
-          hi_n += na;
-        }
-      }
-      if (lo.size() < min_child || hi.size() < min_child) return;
-      if (lo_box.extent().maxCoeff() < st.min_part_size ||
-          hi_box.extent().maxCoeff() < st.min_part_size)
-        return;
-      // A child whose normals mostly point one way along the cut axis is a peel (one face of
-      // the part sliced off with its skin), not a part.
-      if (std::abs(lo_n) > kMaxPeel * static_cast<double>(lo.size()) ||
-          std::abs(hi_n) > kMaxPeel * static_cast<double>(hi.size()))
-        return;
-      const FittedPrimitive a = best_fit(lo, st, frames, true);
-      const FittedPrimitive b = best_fit(hi, st, frames, true);
-      const double sc = (a.mean_distance * static_cast<double>(lo.size()) +
-                         b.mean_distance * static_cast<double>(hi.size())) /
-                        static_cast<double>(n);
-      if (sc < best_score) best_score = sc, best_t = cut, best_axis = ax;
-    };
-    std::vector<double> tmins(axes.size()), tmaxs(axes.size());
-    for (std::size_t ax = 0; ax < axes.size(); ++ax) {
-      if (deadline.expired()) return false;
-      double tmin = kInf, tmax = -kInf;
-      for (std::size_t i = 0; i < n; ++i) {
-        t[i] = p.s[i].point.dot(axes[ax]);
-        tmin = std::min(tmin, t[i]);
-        tmax = std::max(tmax, t[i]);
-      }
-      tmins[ax] = tmin;
-      tmaxs[ax] = tmax;
-      for (int k = 1; k <= st.split_planes; ++k) {
-        evaluate(static_cast<int>(ax), tmin + (tmax - tmin) * k / (st.split_planes + 1.0));
-      }
-    }
-    if (best_axis < 0) return false;
-    {
-      const std::size_t ax = static_cast<std::size_t>(best_axis);
-      for (std::size_t i = 0; i < n; ++i) t[i] = p.s[i].point.dot(axes[ax]);
-      double step = (tmaxs[ax] - tmins[ax]) / (st.split_planes + 1.0);
-      for (int r = 0; r < 3 && !deadline.expired(); ++r) {
-        step *= 0.5;
-        const double centre = best_t;
-        evaluate(best_axis, centre - step);
-        evaluate(best_axis, centre + step);
-      }
-    }
-    if (!(best_score < st.split_gain * p.fit.mean_distance)) return false;
-    lo_part.s.clear();
-    hi_part.s.clear();
-    for (std::size_t i = 0; i < n; ++i) {
-      (p.s[i].point.dot(axes[static_cast<std::size_t>(best_axis)]) < best_t ? lo_part.s : hi_part.s)
-          .push_back(p.s[i]);
-    }
-    lo_part.depth = hi_part.depth = p.depth + 1;
-    lo_part.fit = best_fit(lo_part.s, st, frames, false);
-    hi_part.fit = best_fit(hi_part.s, st, frames, false);
-    return true;
-  };
-
   while (static_cast<int>(parts.size()) < st.max_primitives) {
-    // The open part with the largest total misfit.
-    int pick = -1;
-    double worst = 0;
-    for (std::size_t i = 0; i < parts.size(); ++i) {
-      const Part& p = parts[i];
-      if (p.final || p.depth >= st.max_depth || !(p.fit.fit_error > st.max_error)) continue;
-      const double misfit = p.fit.mean_distance * static_cast<double>(p.s.size());
-      if (pick < 0 || misfit > worst) pick = static_cast<int>(i), worst = misfit;
-    }
+    const int pick = worst_open_part(parts, st);
     if (pick < 0) break;
     if (deadline.expired()) {
       out.complete = false;
       break;
     }
     Part lo, hi;
-    if (!try_split(parts[static_cast<std::size_t>(pick)], lo, hi)) {
+    PlaneSplitter splitter(st, frames, deadline);
+    if (!splitter.split(parts[static_cast<std::size_t>(pick)], lo, hi)) {
       parts[static_cast<std::size_t>(pick)].final = true;
       if (deadline.expired()) {
         out.complete = false;
