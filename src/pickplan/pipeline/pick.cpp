@@ -375,6 +375,150 @@ Reached reach_grasp(Cell& c, const grasp::Grasp& g, const PickSettings& settings
   return out;
 }
 
+/// The result with its status, message and total time.
+PickResult finished(PickResult& r, const Stopwatch& clock, PickStatus st, std::string msg) {
+  r.status = st;
+  r.message = std::move(msg);
+  r.timings.total_s = clock.seconds();
+  return r;
+}
+
+/// The physics simulation of the cell: the part (decomposed within a quarter of the budget
+/// left) with the scenario's arm, hand and fixtures.
+std::unique_ptr<sim::PickSimulator> make_simulator(const Scenario& s, const ScenarioPart& part,
+                                                   const Setup& u, const Deadline& deadline) {
+  sim::SimObject object;
+  object.name = part.name;
+  object.mesh = u.mesh;
+  object.mass = part.mass;
+  object.decomposition.budget_s = std::max(0.05, 0.25 * deadline.remaining_s());
+  sim::PickRobot pick_robot{u.robot.model, s.flange_link, s.tcp_link, s.base};
+  return std::make_unique<sim::PickSimulator>(u.hand, pick_robot, object, s.fixtures);
+}
+
+/// The grasp planner of each batch. "auto": the medial-grid planner's grasps first; when none
+/// of them makes a pick, the antipodal planner's (it also finds features thinner than the
+/// medial balls, such as what the youBot gripper's 16 mm smallest opening needs). Then fresh
+/// batches (the next seeds) of the last planner, up to grasp_rounds batches.
+std::vector<std::string> grasp_planner_rounds(const PickSettings& settings) {
+  std::vector<std::string> planners = {settings.grasp_planner};
+  if (settings.grasp_planner == "auto") planners = {"medial-grid", "antipodal"};
+  while (static_cast<int>(planners.size()) < settings.grasp_rounds) {
+    planners.push_back(planners.back());
+  }
+  return planners;
+}
+
+/// The arm's motions of one reached grasp: to the pre-grasp (planned, simplified and timed),
+/// then the straight approach and lift (slower).
+struct PickMotions {
+  robot::JointTrajectory approach, lift;
+};
+
+/// One pick attempt's grasps tried in turn: reach, plan the motion, simulate; the counts,
+/// timings and the last simulated grasp go into the result.
+struct GraspTrials {
+  const Scenario& s;
+  const PickSettings& settings;
+  const Deadline& deadline;
+  Cell& cell;
+  const motion::PlanningContext ctx, lift_ctx;
+  const std::unique_ptr<motion::MotionPlanner> planner;
+  sim::PickSimulator& simulator;
+  PickResult& r;
+  int reachable = 0;
+
+  GraspTrials(const Scenario& s_, const PickSettings& st, const Deadline& d, Cell& c,
+              sim::PickSimulator& sim, PickResult& res)
+      : s(s_), settings(st), deadline(d), cell(c),
+        ctx{&c.u.robot.model, c.sphere.get(), c.exact.get()},
+        lift_ctx{&c.u.robot.model, c.exact_lift.get(), nullptr},
+        planner(motion::make_planner(st.motion_planner)), simulator(sim), r(res) {}
+
+  enum class Outcome { kNext, kPicked, kOutOfTime };
+
+  /// Grasp `rank` of a batch: reached, moved to and simulated.
+  Outcome attempt(const grasp::Grasp& g, std::size_t rank) {
+    ++r.counts.tried;
+    const Reached reached =
+        reach_grasp(cell, g, settings, settings.seed + rank, deadline, r.timings.ik_s);
+    if (reached.status != Reach::kOk) {
+      ++(reached.status == Reach::kBelowSupport ? r.counts.below_support
+         : reached.status == Reach::kNoIk       ? r.counts.no_ik
+                                                : r.counts.collides);
+      return Outcome::kNext;
+    }
+    ++reachable;
+    const std::optional<PickMotions> motions = plan_motions(reached, rank);
+    if (!motions) return Outcome::kNext;
+    simulate(g, rank, reached, *motions);
+    if (r.sim.success) return Outcome::kPicked;
+    if (r.sim.timed_out) return Outcome::kOutOfTime;  // the budget ended the simulation
+    ++r.counts.sim_failed;
+    return Outcome::kNext;
+  }
+
+  std::optional<PickMotions> plan_motions(const Reached& reached, std::size_t rank) {
+    const Setup& u = cell.u;
+    Stopwatch motion_clock;
+    motion::PlannerSettings mps;
+    mps.budget_s = std::max(0.01, std::min(settings.motion_budget_s, deadline.remaining_s()));
+    mps.seed = settings.seed + rank;
+    const auto plan = planner->plan(ctx, {u.start, {reached.q_pre}, u.active, {}}, mps);
+    if (plan.status != motion::PlanStatus::kSolved) {
+      r.timings.motion_s += motion_clock.seconds();
+      r.last_motion_failure = std::string(motion::to_string(plan.status)) + ": " + plan.message;
+      ++r.counts.no_motion;
+      return std::nullopt;
+    }
+    motion::SimplifySettings ss;
+    ss.seed = settings.seed + rank;
+    const auto simple = planner->simplify(ctx, u.active, plan.path, ss);
+    const auto to_pre = motion::time_parameterize(ctx, u.active, simple.path);
+    motion::TimeParameterizeSettings slow;
+    slow.velocity_scaling = settings.approach_speed;
+    slow.acceleration_scaling = settings.approach_speed;
+    const auto in = motion::time_parameterize(ctx, u.active, {reached.q_pre, reached.q_g}, slow);
+    const auto out =
+        motion::time_parameterize(lift_ctx, u.active, {reached.q_g, reached.q_l}, slow);
+    r.timings.motion_s += motion_clock.seconds();
+    return PickMotions{concatenate(to_pre.trajectory, in.trajectory), out.trajectory};
+  }
+
+  /// Executes the grasp in physics; the grasp, its configurations and motions go into r.
+  void simulate(const grasp::Grasp& g, std::size_t rank, const Reached& reached,
+                const PickMotions& motions) {
+    sim::PickRequest req;
+    req.approach = motions.approach;
+    req.lift = motions.lift;
+    req.preshape_q = g.preshape_q;
+    req.object_pose = cell.u.part_world;
+    req.budget_s = std::max(1e-3, deadline.remaining_s());
+    Stopwatch sim_clock;
+    r.sim = simulator.simulate(req);
+    r.timings.sim_s += sim_clock.seconds();
+    r.grasp = g;
+    r.grasp_rank = static_cast<int>(rank) + 1;
+    r.grasp_q = reached.q_g;
+    r.pregrasp_q = reached.q_pre;
+    r.lift_q = reached.q_l;
+    r.approach = req.approach;
+    r.lift = req.lift;
+  }
+};
+
+/// What happened to the grasps tried, for the message of a pick that failed.
+std::string tally(const PickResult& r) {
+  return std::to_string(r.counts.tried) + " of " + std::to_string(r.counts.grasps) +
+         " grasps tried: " + std::to_string(r.counts.below_support) +
+         " reaching under the support, " + std::to_string(r.counts.no_ik) + " without IK, " +
+         std::to_string(r.counts.collides) + " colliding, " +
+         std::to_string(r.counts.no_motion) + " without a path, " +
+         std::to_string(r.counts.sim_failed) + " dropped in simulation" +
+         (r.last_motion_failure.empty() ? ""
+                                        : " (last motion failure: " + r.last_motion_failure + ")");
+}
+
 /// One pick attempt with the part as the scenario places it.
 PickResult pick_once(const Scenario& s, const std::string& part_name, const PickSettings& settings) {
   Stopwatch clock;
@@ -383,32 +527,21 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
   r.part = part_name;
   r.seed = settings.seed;
   const ScenarioPart& part = s.part(part_name);
-  auto done = [&](PickStatus st, std::string msg) {
-    r.status = st;
-    r.message = std::move(msg);
-    r.timings.total_s = clock.seconds();
-    return r;
-  };
 
   // Load: robot (sphere model from the cache), hand, part, scene, checkers.
   const auto cell = load_cell(s, part);
   Setup& u = cell->u;
-  const motion::PlanningContext ctx{&u.robot.model, cell->sphere.get(), cell->exact.get()};
-  const motion::PlanningContext lift_ctx{&u.robot.model, cell->exact_lift.get(), nullptr};
   if (cell->exact->in_collision(u.start)) {
-    return done(PickStatus::kFailed, "the start configuration collides: " + cell->exact->describe_collision(u.start));
+    return finished(r, clock, PickStatus::kFailed,
+                    "the start configuration collides: " +
+                        cell->exact->describe_collision(u.start));
   }
-  sim::SimObject object;
-  object.name = part.name;
-  object.mesh = u.mesh;
-  object.mass = part.mass;
-  object.decomposition.budget_s = std::max(0.05, 0.25 * deadline.remaining_s());
-  sim::PickRobot pick_robot{u.robot.model, s.flange_link, s.tcp_link, s.base};
-  sim::PickSimulator simulator(u.hand, pick_robot, object, s.fixtures);
-  if (settings.keep_mjcf) r.mjcf = simulator.mjcf();
+  const auto simulator = make_simulator(s, part, u, deadline);
+  if (settings.keep_mjcf) r.mjcf = simulator->mjcf();
   r.timings.load_s = clock.seconds();
 
-  // Grasps, ranked best first (grasp::physics_score), planned with the support as an obstacle for the opened hand.
+  // Grasps, ranked best first (grasp::physics_score), planned with the support as an obstacle
+  // for the opened hand.
   Stopwatch context_clock;
   const grasp::ObjectContext octx(u.mesh);
   r.timings.grasp_s = context_clock.seconds();
@@ -416,113 +549,45 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
   ps.n = settings.grasps;
   ps.seed = settings.seed;
   ps.max_candidates = settings.max_candidates;  // a deterministic stop (the budget is a safety net)
-  // "auto": the medial-grid planner's grasps first; when none of them makes a pick, the
-  // antipodal planner's (it also finds features thinner than the medial balls, such as what
-  // the youBot gripper's 16 mm smallest opening needs).
-  // Then fresh batches (the next seeds) while grasps keep failing, up to grasp_rounds batches.
-  std::vector<std::string> planners = {settings.grasp_planner};
-  if (settings.grasp_planner == "auto") planners = {"medial-grid", "antipodal"};
-  while (static_cast<int>(planners.size()) < settings.grasp_rounds) {
-    planners.push_back(planners.back());
-  }
-  const auto planner = motion::make_planner(settings.motion_planner);
-  int reachable = 0;
+  const std::vector<std::string> planners = grasp_planner_rounds(settings);
+  GraspTrials trials(s, settings, deadline, *cell, *simulator, r);
   long candidates = 0;
   for (std::size_t round = 0; round < planners.size(); ++round) {
-    const std::string& grasp_planner = planners[round];
     if (deadline.expired()) break;
     Stopwatch grasp_clock;
     ps.budget_s = std::max(0.05, 0.3 * deadline.remaining_s());
     ps.seed = settings.seed + 1000003ull * round;
-    const auto planned = grasp::plan_grasps(grasp_planner, octx, u.hand, ps);
+    const auto planned = grasp::plan_grasps(planners[round], octx, u.hand, ps);
     candidates += planned.candidates;
-    std::vector<int> order(planned.grasps.size());  // ranked best first by plan_grasps
-    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
-    r.counts.grasps += static_cast<int>(order.size());
+    r.counts.grasps += static_cast<int>(planned.grasps.size());  // ranked best first
     r.timings.grasp_s += grasp_clock.seconds();
-    for (std::size_t rank = 0; rank < order.size(); ++rank) {
+    for (std::size_t rank = 0; rank < planned.grasps.size(); ++rank) {
       if (deadline.expired()) break;
-      const grasp::Grasp& g = planned.grasps[order[rank]];
-      ++r.counts.tried;
-      const Reached reached = reach_grasp(*cell, g, settings, settings.seed + rank, deadline, r.timings.ik_s);
-      if (reached.status != Reach::kOk) {
-        ++(reached.status == Reach::kBelowSupport ? r.counts.below_support
-           : reached.status == Reach::kNoIk       ? r.counts.no_ik
-                                                  : r.counts.collides);
-        continue;
+      const auto outcome = trials.attempt(planned.grasps[rank], rank);
+      if (outcome == GraspTrials::Outcome::kPicked) {
+        return finished(r, clock, PickStatus::kSuccess,
+                        "grasp " + std::to_string(r.grasp_rank) + " of " +
+                            std::to_string(planned.grasps.size()) +
+                            " picked the part in simulation");
       }
-      const auto& q_g = reached.q_g;
-      const auto& q_pre = reached.q_pre;
-      const auto& q_l = reached.q_l;
-      ++reachable;
-      // Motion to the pre-grasp, simplified and timed; the straight approach and lift, slower.
-      Stopwatch motion_clock;
-      motion::PlannerSettings mps;
-      mps.budget_s = std::max(0.01, std::min(settings.motion_budget_s, deadline.remaining_s()));
-      mps.seed = settings.seed + rank;
-      const auto plan = planner->plan(ctx, {u.start, {q_pre}, u.active, {}}, mps);
-      if (plan.status != motion::PlanStatus::kSolved) {
-        r.timings.motion_s += motion_clock.seconds();
-        r.last_motion_failure = std::string(motion::to_string(plan.status)) + ": " + plan.message;
-        ++r.counts.no_motion;
-        continue;
-      }
-      motion::SimplifySettings ss;
-      ss.seed = settings.seed + rank;
-      const auto simple = planner->simplify(ctx, u.active, plan.path, ss);
-      const auto to_pre = motion::time_parameterize(ctx, u.active, simple.path);
-      motion::TimeParameterizeSettings slow;
-      slow.velocity_scaling = settings.approach_speed;
-      slow.acceleration_scaling = settings.approach_speed;
-      const auto in = motion::time_parameterize(ctx, u.active, {q_pre, q_g}, slow);
-      const auto out = motion::time_parameterize(lift_ctx, u.active, {q_g, q_l}, slow);
-      r.timings.motion_s += motion_clock.seconds();
-
-      // Execute in physics.
-      sim::PickRequest req;
-      req.approach = concatenate(to_pre.trajectory, in.trajectory);
-      req.lift = out.trajectory;
-      req.preshape_q = g.preshape_q;
-      req.object_pose = u.part_world;
-    req.budget_s = std::max(1e-3, deadline.remaining_s());
-      Stopwatch sim_clock;
-      r.sim = simulator.simulate(req);
-      r.timings.sim_s += sim_clock.seconds();
-      r.grasp = g;
-      r.grasp_rank = static_cast<int>(rank) + 1;
-      r.grasp_q = q_g;
-      r.pregrasp_q = q_pre;
-      r.lift_q = q_l;
-      r.approach = req.approach;
-      r.lift = req.lift;
-      if (r.sim.success) {
-        return done(PickStatus::kSuccess, "grasp " + std::to_string(r.grasp_rank) + " of " +
-                                              std::to_string(order.size()) +
-                                              " picked the part in simulation");
-      }
-      if (r.sim.timed_out) break;  // the budget ended the simulation, not the grasp
-      ++r.counts.sim_failed;
+      if (outcome == GraspTrials::Outcome::kOutOfTime) break;
     }
   }
   if (r.counts.grasps == 0) {
-    return done(deadline.expired() ? PickStatus::kTimeout : PickStatus::kUngraspable,
-                "the " + settings.grasp_planner + " grasp planner found no force-closure grasp of '" +
-                    part.name + "' for hand '" + u.hand.name + "' (" + std::to_string(candidates) +
-                    " candidates)");
+    return finished(r, clock, deadline.expired() ? PickStatus::kTimeout : PickStatus::kUngraspable,
+                    "the " + settings.grasp_planner +
+                        " grasp planner found no force-closure grasp of '" + part.name +
+                        "' for hand '" + u.hand.name + "' (" + std::to_string(candidates) +
+                        " candidates)");
   }
-  const std::string tally = std::to_string(r.counts.tried) + " of " + std::to_string(r.counts.grasps) +
-                            " grasps tried: " + std::to_string(r.counts.below_support) +
-                            " reaching under the support, " + std::to_string(r.counts.no_ik) + " without IK, " +
-                            std::to_string(r.counts.collides) + " colliding, " +
-                            std::to_string(r.counts.no_motion) + " without a path, " +
-                            std::to_string(r.counts.sim_failed) + " dropped in simulation" +
-                            (r.last_motion_failure.empty() ? "" : " (last motion failure: " + r.last_motion_failure + ")");
   if (deadline.expired() && r.counts.tried < r.counts.grasps) {
-    return done(PickStatus::kTimeout, "the " + std::to_string(settings.budget_s) +
-                                          " s budget ran out; " + tally);
+    return finished(r, clock, PickStatus::kTimeout,
+                    "the " + std::to_string(settings.budget_s) + " s budget ran out; " + tally(r));
   }
-  if (reachable == 0) return done(PickStatus::kUnreachable, "no grasp is reachable: " + tally);
-  return done(PickStatus::kFailed, tally);
+  if (trials.reachable == 0) {
+    return finished(r, clock, PickStatus::kUnreachable, "no grasp is reachable: " + tally(r));
+  }
+  return finished(r, clock, PickStatus::kFailed, tally(r));
 }
 
 }  // namespace
