@@ -33,6 +33,40 @@ class Parser {
     RobotModel m;
     m.name = attr(robot, "name", "robot");
     std::unordered_map<std::string, int> link_index;
+    parse_links(robot, m, link_index);
+    std::vector<RawJoint> raw;
+    std::unordered_map<std::string, int> joint_index;
+    for (const XMLElement* e = robot->FirstChildElement("joint"); e;
+         e = e->NextSiblingElement("joint")) {
+      RawJoint r = parse_joint(e, link_index, joint_index);
+      joint_index[r.j.name] = static_cast<int>(raw.size());
+      raw.push_back(std::move(r));
+    }
+    m.root_link = single_root(m, raw);
+    const std::vector<int> order = topological_order(m, raw);
+    add_joints(m, raw, order, joint_index);
+    check_mimic_chains(m, raw, order);
+    for (std::size_t k = 0; k < m.joints.size(); ++k) {
+      Joint& j = m.joints[k];
+      if (j.type != JointType::kFixed && !j.mimic) {
+        j.q_index = m.dof();
+        m.q_joints.push_back(static_cast<int>(k));
+      }
+    }
+    return m;
+  }
+
+ private:
+  // A joint as read, before the joints are put in tree order: the name of the joint it
+  // mimics and its element (for messages).
+  struct RawJoint {
+    Joint j;
+    std::string mimic_of;
+    const XMLElement* elem;
+  };
+
+  void parse_links(const XMLElement* robot, RobotModel& m,
+                   std::unordered_map<std::string, int>& link_index) const {
     for (const XMLElement* e = robot->FirstChildElement("link"); e;
          e = e->NextSiblingElement("link")) {
       Link l;
@@ -47,80 +81,77 @@ class Parser {
       m.links.push_back(std::move(l));
     }
     if (m.links.empty()) throw InputError(name_ + ": the robot has no <link>");
+  }
 
-    struct RawJoint {
-      Joint j;
-      std::string mimic_of;
-      const XMLElement* elem;
+  JointType joint_type(const XMLElement* e, const std::string& joint,
+                       const std::string& type) const {
+    if (type == "fixed") return JointType::kFixed;
+    if (type == "revolute") return JointType::kRevolute;
+    if (type == "continuous") return JointType::kContinuous;
+    if (type == "prismatic") return JointType::kPrismatic;
+    fail(e, "joint '" + joint + "' has type '" + type +
+                "'; pickplan supports fixed, revolute, continuous and prismatic");
+  }
+
+  // One <joint> (its links by name in link_index; joint_index: the joints before it).
+  RawJoint parse_joint(const XMLElement* e, const std::unordered_map<std::string, int>& link_index,
+                       const std::unordered_map<std::string, int>& joint_index) const {
+    RawJoint r{{}, {}, e};
+    Joint& j = r.j;
+    j.name = attr(e, "name", "joint");
+    if (joint_index.count(j.name)) fail(e, "duplicate joint '" + j.name + "'");
+    const std::string type = attr(e, "type", "joint '" + j.name + "'");
+    j.type = joint_type(e, j.name, type);
+    auto link_of = [&](const char* tag) {
+      const XMLElement* x = e->FirstChildElement(tag);
+      if (x == nullptr) fail(e, "joint '" + j.name + "' has no <" + tag + ">");
+      const std::string ln = attr(x, "link", std::string("<") + tag + ">");
+      auto it = link_index.find(ln);
+      if (it == link_index.end()) {
+        fail(x, "joint '" + j.name + "' names " + tag + " link '" + ln + "', which does not exist");
+      }
+      return it->second;
     };
-    std::vector<RawJoint> raw;
-    std::unordered_map<std::string, int> joint_index;
-    for (const XMLElement* e = robot->FirstChildElement("joint"); e;
-         e = e->NextSiblingElement("joint")) {
-      RawJoint r{{}, {}, e};
-      Joint& j = r.j;
-      j.name = attr(e, "name", "joint");
-      if (joint_index.count(j.name)) fail(e, "duplicate joint '" + j.name + "'");
-      const std::string type = attr(e, "type", "joint '" + j.name + "'");
-      if (type == "fixed") {
-        j.type = JointType::kFixed;
-      } else if (type == "revolute") {
-        j.type = JointType::kRevolute;
-      } else if (type == "continuous") {
-        j.type = JointType::kContinuous;
-      } else if (type == "prismatic") {
-        j.type = JointType::kPrismatic;
-      } else {
-        fail(e, "joint '" + j.name + "' has type '" + type +
-                    "'; pickplan supports fixed, revolute, continuous and prismatic");
+    j.parent_link = link_of("parent");
+    j.child_link = link_of("child");
+    if (j.parent_link == j.child_link) fail(e, "joint '" + j.name + "' joins a link to itself");
+    j.origin = origin(e->FirstChildElement("origin"), "joint '" + j.name + "'");
+    if (const XMLElement* a = e->FirstChildElement("axis")) {
+      j.axis = vec(a, "xyz", Vec3::UnitX(), "joint '" + j.name + "' <axis>");
+      if (j.type != JointType::kFixed && j.axis.norm() < 1e-9) {
+        fail(a, "joint '" + j.name + "' has a zero axis");
       }
-      auto link_of = [&](const char* tag) {
-        const XMLElement* x = e->FirstChildElement(tag);
-        if (x == nullptr) fail(e, "joint '" + j.name + "' has no <" + tag + ">");
-        const std::string ln = attr(x, "link", std::string("<") + tag + ">");
-        auto it = link_index.find(ln);
-        if (it == link_index.end()) {
-          fail(x,
-               "joint '" + j.name + "' names " + tag + " link '" + ln + "', which does not exist");
-        }
-        return it->second;
-      };
-      j.parent_link = link_of("parent");
-      j.child_link = link_of("child");
-      if (j.parent_link == j.child_link) fail(e, "joint '" + j.name + "' joins a link to itself");
-      j.origin = origin(e->FirstChildElement("origin"), "joint '" + j.name + "'");
-      if (const XMLElement* a = e->FirstChildElement("axis")) {
-        j.axis = vec(a, "xyz", Vec3::UnitX(), "joint '" + j.name + "' <axis>");
-        if (j.type != JointType::kFixed && j.axis.norm() < 1e-9) {
-          fail(a, "joint '" + j.name + "' has a zero axis");
-        }
-        if (j.axis.norm() > 0) j.axis.normalize();
-      }
-      if (const XMLElement* lim = e->FirstChildElement("limit")) {
-        j.lower = number(lim, "lower", 0, "joint '" + j.name + "' <limit>");
-        j.upper = number(lim, "upper", 0, "joint '" + j.name + "' <limit>");
-        j.velocity = number(lim, "velocity", 0, "joint '" + j.name + "' <limit>");
-        j.effort = number(lim, "effort", 0, "joint '" + j.name + "' <limit>");
-        j.has_position_limits = j.type == JointType::kRevolute || j.type == JointType::kPrismatic;
-        if (j.has_position_limits && j.lower > j.upper) {
-          fail(lim, "joint '" + j.name + "' has lower limit " + std::to_string(j.lower) +
-                        " above upper limit " + std::to_string(j.upper));
-        }
-      } else if (j.type == JointType::kRevolute || j.type == JointType::kPrismatic) {
-        fail(e, "joint '" + j.name + "' (" + type + ") has no <limit>; URDF requires one");
-      }
-      if (const XMLElement* mi = e->FirstChildElement("mimic")) {
-        r.mimic_of = attr(mi, "joint", "joint '" + j.name + "' <mimic>");
-        Mimic mm;
-        mm.multiplier = number(mi, "multiplier", 1, "joint '" + j.name + "' <mimic>");
-        mm.offset = number(mi, "offset", 0, "joint '" + j.name + "' <mimic>");
-        j.mimic = mm;
-      }
-      joint_index[j.name] = static_cast<int>(raw.size());
-      raw.push_back(std::move(r));
+      if (j.axis.norm() > 0) j.axis.normalize();
     }
+    if (const XMLElement* lim = e->FirstChildElement("limit")) {
+      parse_limits(lim, j);
+    } else if (j.type == JointType::kRevolute || j.type == JointType::kPrismatic) {
+      fail(e, "joint '" + j.name + "' (" + type + ") has no <limit>; URDF requires one");
+    }
+    if (const XMLElement* mi = e->FirstChildElement("mimic")) {
+      r.mimic_of = attr(mi, "joint", "joint '" + j.name + "' <mimic>");
+      Mimic mm;
+      mm.multiplier = number(mi, "multiplier", 1, "joint '" + j.name + "' <mimic>");
+      mm.offset = number(mi, "offset", 0, "joint '" + j.name + "' <mimic>");
+      j.mimic = mm;
+    }
+    return r;
+  }
 
-    // Tree: each link has at most one parent joint; exactly one root; no cycles.
+  void parse_limits(const XMLElement* lim, Joint& j) const {
+    j.lower = number(lim, "lower", 0, "joint '" + j.name + "' <limit>");
+    j.upper = number(lim, "upper", 0, "joint '" + j.name + "' <limit>");
+    j.velocity = number(lim, "velocity", 0, "joint '" + j.name + "' <limit>");
+    j.effort = number(lim, "effort", 0, "joint '" + j.name + "' <limit>");
+    j.has_position_limits = j.type == JointType::kRevolute || j.type == JointType::kPrismatic;
+    if (j.has_position_limits && j.lower > j.upper) {
+      fail(lim, "joint '" + j.name + "' has lower limit " + std::to_string(j.lower) +
+                    " above upper limit " + std::to_string(j.upper));
+    }
+  }
+
+  // The tree's root: each link has at most one parent joint; exactly one root; no cycles.
+  int single_root(const RobotModel& m, const std::vector<RawJoint>& raw) const {
     std::vector<int> parent_joint(m.links.size(), -1);
     for (std::size_t i = 0; i < raw.size(); ++i) {
       const int c = raw[i].j.child_link;
@@ -153,8 +184,12 @@ class Parser {
                        m.links[roots[0]].name + "', '" + m.links[roots[1]].name +
                        "', ...): every link but one must be the child of a joint");
     }
-    m.root_link = roots[0];
-    // Topological order by a walk from the root; links not reached sit on a cycle.
+    return roots[0];
+  }
+
+  // The joints (indices into raw) in topological order by a walk from the root; links not
+  // reached sit on a cycle.
+  std::vector<int> topological_order(const RobotModel& m, const std::vector<RawJoint>& raw) const {
     std::vector<std::vector<int>> children(m.links.size());
     for (std::size_t i = 0; i < raw.size(); ++i)
       children[raw[i].j.parent_link].push_back(static_cast<int>(i));
@@ -179,6 +214,13 @@ class Parser {
           fail(raw[i].elem, "joint '" + raw[i].j.name + "' is on a cycle");
       }
     }
+    return order;
+  }
+
+  // The joints into m in tree order, with the links' parent and child joints and the mimic
+  // couplings' joint indices.
+  void add_joints(RobotModel& m, const std::vector<RawJoint>& raw, const std::vector<int>& order,
+                  const std::unordered_map<std::string, int>& joint_index) const {
     std::vector<int> new_index(raw.size());
     for (std::size_t k = 0; k < order.size(); ++k) new_index[order[k]] = static_cast<int>(k);
     for (int oi : order) m.joints.push_back(raw[oi].j);
@@ -196,7 +238,11 @@ class Parser {
         j.mimic->joint = new_index[it->second];
       }
     }
-    // Mimic chains must end at an independent joint.
+  }
+
+  // Mimic chains must end at an independent joint.
+  void check_mimic_chains(const RobotModel& m, const std::vector<RawJoint>& raw,
+                          const std::vector<int>& order) const {
     for (std::size_t k = 0; k < m.joints.size(); ++k) {
       int x = static_cast<int>(k), hops = 0;
       while (m.joints[x].mimic && ++hops <= static_cast<int>(m.joints.size()))
@@ -205,17 +251,8 @@ class Parser {
         fail(raw[order[k]].elem, "joint '" + m.joints[k].name + "' is on a mimic cycle");
       }
     }
-    for (std::size_t k = 0; k < m.joints.size(); ++k) {
-      Joint& j = m.joints[k];
-      if (j.type != JointType::kFixed && !j.mimic) {
-        j.q_index = m.dof();
-        m.q_joints.push_back(static_cast<int>(k));
-      }
-    }
-    return m;
   }
 
- private:
   [[noreturn]] void fail(const XMLElement* e, const std::string& what) const {
     throw InputError(name_ + ":" + std::to_string(e ? e->GetLineNum() : 0) + ": " + what);
   }
