@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <set>
 
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
@@ -92,6 +94,141 @@ const geometry::ConvexDecomposition& PickSimulator::decomposition() const {
 const std::string& PickSimulator::mjcf() const { return impl_->core->xml; }
 const Pose& PickSimulator::flange_to_hand() const { return impl_->mount.flange_to_hand; }
 
+namespace {
+
+/// One simulate() call: the simulation, the arm's joint values, the budget and the result
+/// being filled; each stage returns the result when it ends the run.
+struct PickRun {
+  detail::SimCore& C;
+  const robot::RobotModel& arm;
+  const Deadline deadline;
+  const Stopwatch& clock;
+  const double dt;
+  PickSimResult r;
+  std::vector<double> arm_q;   // by arm joint index
+  std::vector<double> sample;  // one trajectory sample
+
+  PickRun(detail::SimCore& core, const robot::RobotModel& a, const PickRequest& req,
+          const Stopwatch& c)
+      : C(core), arm(a), deadline(req.budget_s > 0 ? req.budget_s : core.s.budget_s), clock(c),
+        dt(core.s.timestep), arm_q(a.joints.size(), 0.0), sample(req.approach.joint_names.size()) {
+    // Unnamed joints at 0 (within their limits).
+    for (std::size_t j = 0; j < arm.joints.size(); ++j) {
+      const auto& J = arm.joints[j];
+      if (J.has_position_limits) arm_q[j] = std::clamp(0.0, J.lower, J.upper);
+    }
+  }
+
+  PickSimResult finish(const char* phase, std::string reason) {
+    r.success = false;
+    r.failed_phase = phase;
+    r.reason = std::move(reason);
+    detail::record_usage(r, C, clock);
+    return r;
+  }
+  PickSimResult out_of_time(const char* phase) {
+    r.timed_out = true;
+    return finish(phase, "the simulation ran out of its budget");
+  }
+  /// One physics step with the arm's feed-forward; false when the budget ran out.
+  bool step() {
+    C.compensate_arm();
+    mj_step(C.m, C.d);
+    ++r.steps;
+    return !(r.steps % 64 == 0 && deadline.expired());
+  }
+  /// The trajectory's joint values at time `at` into arm_q (joints: their arm joint indices).
+  void apply(const robot::JointTrajectory& t, const std::vector<int>& joints, double at) {
+    sample.resize(joints.size());
+    robot::sample_positions(t, at, sample);
+    for (std::size_t k = 0; k < joints.size(); ++k) {
+      if (joints[k] >= 0) arm_q[joints[k]] = sample[k];
+    }
+  }
+
+  /// 0.2 s for the object to settle; its resting pose into `rest`.
+  std::optional<PickSimResult> settle(Pose& rest) {
+    for (int k = 0; k < static_cast<int>(0.2 / dt); ++k) {
+      if (!step()) return out_of_time("settle");
+    }
+    if (C.unstable()) return finish("settle", "the simulation became unstable");
+    rest = C.object_pose();
+    return std::nullopt;
+  }
+
+  /// The approach, then 0.2 s of dwell at its end: the object may not be pushed, and the arm
+  /// must reach the grasp.
+  std::optional<PickSimResult> approach(const robot::JointTrajectory& t,
+                                        const std::vector<int>& joints, const Pose& rest) {
+    const double T = t.duration();
+    const int n_approach = static_cast<int>(std::ceil(T / dt)) + static_cast<int>(0.2 / dt);
+    for (int k = 1; k <= n_approach; ++k) {
+      apply(t, joints, std::min(T, k * dt));
+      C.set_arm(arm_q, false);
+      if (!step()) return out_of_time("approach");
+      const Pose now = C.object_pose();
+      r.disturbance = std::max(r.disturbance, (now.translation() - rest.translation()).norm());
+      const double turned = Eigen::AngleAxisd(rest.linear().transpose() * now.linear()).angle();
+      if (r.disturbance > 0.005 || std::abs(turned) > 5.0 * M_PI / 180.0) {
+        return finish("approach", "the arm or hand pushed the object " +
+                                      std::to_string(r.disturbance * 1000) + " mm / " +
+                                      std::to_string(std::abs(turned) * 180 / M_PI) +
+                                      "° before the fingers closed (at " + std::to_string(k * dt) +
+                                      " s of " + std::to_string(T) + " s)");
+      }
+    }
+    for (int j : joints) {
+      if (j < 0) continue;
+      r.tracking_error =
+          std::max(r.tracking_error, std::abs(C.d->qpos[C.arm_qpos[j]] - arm_q[j]));
+    }
+    if (r.tracking_error > 0.05) {
+      return finish("approach", "the arm stopped " + std::to_string(r.tracking_error) +
+                                    " rad short of the grasp (blocked by a collision?)");
+    }
+    return std::nullopt;
+  }
+
+  /// Closes the hand; the fingers touching the object into `gripping`.
+  std::optional<PickSimResult> close(std::set<int>& gripping) {
+    const auto closing = C.close([this] { return step(); });
+    if (closing == detail::SimCore::CloseEnd::kStopped) return out_of_time("close");
+    if (closing == detail::SimCore::CloseEnd::kUnstable) {
+      return finish("close", "the simulation became unstable while closing");
+    }
+    gripping = C.touching();
+    r.fingers_gripping = static_cast<int>(gripping.size());
+    if (const std::string why = detail::grip_failure(r.fingers_gripping); !why.empty())
+      return finish("close", why);
+    return std::nullopt;
+  }
+
+  /// The lift, then 0.5 s of hold: the object may not slip in the hand (com0: its centre of
+  /// mass in the hand's frame after closing).
+  std::optional<PickSimResult> lift(const robot::JointTrajectory& t,
+                                    const std::vector<int>& joints, const Vec3& com0) {
+    const double L = t.duration();
+    const int n_lift = static_cast<int>(std::ceil(L / dt));
+    const int n_hold = static_cast<int>(0.5 / dt);
+    for (int k = 1; k <= n_lift + n_hold; ++k) {
+      apply(t, joints, std::min(L, k * dt));
+      C.set_arm(arm_q, false);
+      if (!step()) return out_of_time(k <= n_lift ? "lift" : "hold");
+      if (C.unstable()) return finish("lift", "the simulation became unstable");
+      const Pose hand_now = C.hand_pose();
+      const double moved = (hand_now.inverse() * C.object_com() - com0).norm();
+      r.max_translation = std::max(r.max_translation, moved);
+      if (moved > C.s.max_translation) {
+        return finish(k <= n_lift ? "lift" : "hold",
+                      "the object slipped " + std::to_string(moved * 1000) + " mm in the hand");
+      }
+    }
+    return std::nullopt;
+  }
+};
+
+}  // namespace
+
 PickSimResult PickSimulator::simulate(const PickRequest& req) {
   Impl& I = *impl_;
   detail::SimCore& C = *I.core;
@@ -103,135 +240,36 @@ PickSimResult PickSimulator::simulate(const PickRequest& req) {
   const std::vector<int> approach_joints = I.joints_of(req.approach, "approach");
   const std::vector<int> lift_joints = I.joints_of(req.lift, "lift");
   Stopwatch clock;
-  const Deadline deadline(req.budget_s > 0 ? req.budget_s : C.s.budget_s);
-  PickSimResult r;
-  const double dt = C.s.timestep;
+  PickRun run(C, I.arm, req, clock);
+  PickSimResult& r = run.r;
 
-  // Arm joint values by joint index: unnamed joints at 0 (within their limits).
-  std::vector<double> arm_q(I.arm.joints.size(), 0.0);
-  for (std::size_t j = 0; j < I.arm.joints.size(); ++j) {
-    const auto& J = I.arm.joints[j];
-    if (J.has_position_limits) arm_q[j] = std::clamp(0.0, J.lower, J.upper);
-  }
-  std::vector<double> sample(req.approach.joint_names.size());
-  auto apply = [&](const robot::JointTrajectory& t, const std::vector<int>& joints, double at) {
-    sample.resize(joints.size());
-    robot::sample_positions(t, at, sample);
-    for (std::size_t k = 0; k < joints.size(); ++k) {
-      if (joints[k] >= 0) arm_q[joints[k]] = sample[k];
-    }
-  };
-
-  apply(req.approach, approach_joints, 0.0);
+  run.apply(req.approach, approach_joints, 0.0);
   C.place(Pose::Identity(), req.preshape_q, req.object_pose);
-  C.set_arm(arm_q, true);
+  C.set_arm(run.arm_q, true);
   C.set_gravity(true);
   mj_forward(C.m, C.d);
 
-  auto finish = [&](const char* phase, std::string reason) {
-    r.success = false;
-    r.failed_phase = phase;
-    r.reason = std::move(reason);
-    r.sim_time_s = C.d->time;
-    r.max_contacts = C.d->maxuse_con;
-    r.max_constraints = C.d->maxuse_efc;
-    r.time_s = clock.seconds();
-    return r;
-  };
-  // One physics step with the arm's feed-forward; false when the budget ran out.
-  auto step = [&]() {
-    C.compensate_arm();
-    mj_step(C.m, C.d);
-    ++r.steps;
-    return !(r.steps % 64 == 0 && deadline.expired());
-  };
-  auto out_of_time = [&](const char* phase) {
-    r.timed_out = true;
-    return finish(phase, "the simulation ran out of its budget");
-  };
-
-  for (int k = 0; k < static_cast<int>(0.2 / dt); ++k) {
-    if (!step()) return out_of_time("settle");
-  }
-  if (C.unstable()) return finish("settle", "the simulation became unstable");
-  const Pose rest = C.object_pose();
-
-  // Approach, then dwell 0.2 s at the end.
-  const double T = req.approach.duration();
-  const int n_approach = static_cast<int>(std::ceil(T / dt)) + static_cast<int>(0.2 / dt);
-  for (int k = 1; k <= n_approach; ++k) {
-    apply(req.approach, approach_joints, std::min(T, k * dt));
-    C.set_arm(arm_q, false);
-    if (!step()) return out_of_time("approach");
-    const Pose now = C.object_pose();
-    r.disturbance = std::max(r.disturbance, (now.translation() - rest.translation()).norm());
-    const double turned = Eigen::AngleAxisd(rest.linear().transpose() * now.linear()).angle();
-    if (r.disturbance > 0.005 || std::abs(turned) > 5.0 * M_PI / 180.0) {
-      return finish("approach", "the arm or hand pushed the object " +
-                                    std::to_string(r.disturbance * 1000) + " mm / " +
-                                    std::to_string(std::abs(turned) * 180 / M_PI) +
-                                    "° before the fingers closed (at " + std::to_string(k * dt) +
-                                    " s of " + std::to_string(T) + " s)");
-    }
-  }
-  for (int j : approach_joints) {
-    if (j < 0) continue;
-    r.tracking_error =
-        std::max(r.tracking_error, std::abs(C.d->qpos[C.arm_qpos[j]] - arm_q[j]));
-  }
-  if (r.tracking_error > 0.05) {
-    return finish("approach", "the arm stopped " + std::to_string(r.tracking_error) +
-                                  " rad short of the grasp (blocked by a collision?)");
-  }
-
-  // Close.
-  const auto closing = C.close(step);
-  if (closing == detail::SimCore::CloseEnd::kStopped) return out_of_time("close");
-  if (closing == detail::SimCore::CloseEnd::kUnstable) {
-    return finish("close", "the simulation became unstable while closing");
-  }
-  const std::set<int> gripping = C.touching();
-  r.fingers_gripping = static_cast<int>(gripping.size());
-  if (r.fingers_gripping < 2) {
-    return finish("close", std::to_string(r.fingers_gripping) +
-                               " finger(s) touch the object after closing; a grasp needs two");
-  }
+  Pose rest;
+  if (auto end = run.settle(rest)) return *end;
+  if (auto end = run.approach(req.approach, approach_joints, rest)) return *end;
+  std::set<int> gripping;
+  if (auto end = run.close(gripping)) return *end;
   const Pose hand0 = C.hand_pose();
   const Vec3 com_start = C.object_com();
-  const Vec3 com0 = hand0.inverse() * com_start;
-
-  // Lift, then hold 0.5 s.
-  const double L = req.lift.duration();
-  const int n_lift = static_cast<int>(std::ceil(L / dt));
-  const int n_hold = static_cast<int>(0.5 / dt);
-  for (int k = 1; k <= n_lift + n_hold; ++k) {
-    apply(req.lift, lift_joints, std::min(L, k * dt));
-    C.set_arm(arm_q, false);
-    if (!step()) return out_of_time(k <= n_lift ? "lift" : "hold");
-    if (C.unstable()) return finish("lift", "the simulation became unstable");
-    const Pose hand_now = C.hand_pose();
-    const double moved = (hand_now.inverse() * C.object_com() - com0).norm();
-    r.max_translation = std::max(r.max_translation, moved);
-    if (moved > C.s.max_translation) {
-      return finish(k <= n_lift ? "lift" : "hold",
-                    "the object slipped " + std::to_string(moved * 1000) + " mm in the hand");
-    }
-  }
+  if (auto end = run.lift(req.lift, lift_joints, hand0.inverse() * com_start)) return *end;
   r.rise = C.object_com().z() - com_start.z();
   r.hand_rise = C.hand_pose().translation().z() - hand0.translation().z();
   const std::set<int> end = C.touching();
   for (int f : gripping) {
-    if (!end.count(f)) return finish("hold", "a gripping finger lost contact with the object");
+    if (!end.count(f)) return run.finish("hold", "a gripping finger lost contact with the object");
   }
   if (r.hand_rise < 0.01 || r.rise < 0.8 * r.hand_rise) {
-    return finish("hold", "the object rose " + std::to_string(r.rise * 1000) + " mm with the hand's " +
-                              std::to_string(r.hand_rise * 1000) + " mm");
+    return run.finish("hold", "the object rose " + std::to_string(r.rise * 1000) +
+                                  " mm with the hand's " + std::to_string(r.hand_rise * 1000) +
+                                  " mm");
   }
   r.success = true;
-  r.sim_time_s = C.d->time;
-  r.max_contacts = C.d->maxuse_con;
-  r.max_constraints = C.d->maxuse_efc;
-  r.time_s = clock.seconds();
+  detail::record_usage(r, C, clock);
   return r;
 }
 

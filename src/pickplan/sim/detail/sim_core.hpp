@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/mass_properties.hpp"
 #include "pickplan/sim/detail/hand_actuators.hpp"
 #include "pickplan/sim/detail/mjcf.hpp"
@@ -79,5 +80,22 @@ struct SimCore {
  private:
   void compile();
 };
+
+/// The end-of-run measurements both simulators report: simulated time, the most contacts and
+/// constraint rows MuJoCo used, and the wall time on `clock`.
+template <class Result>
+void record_usage(Result& r, const SimCore& core, const Stopwatch& clock) {
+  r.sim_time_s = core.d->time;
+  r.max_contacts = core.d->maxuse_con;
+  r.max_constraints = core.d->maxuse_efc;
+  r.time_s = clock.seconds();
+}
+
+/// Why a closed hand cannot hold ("" when at least two fingers touch the object).
+inline std::string grip_failure(int fingers_gripping) {
+  if (fingers_gripping >= 2) return {};
+  return std::to_string(fingers_gripping) +
+         " finger(s) touch the object after closing; a grasp needs two";
+}
 
 }  // namespace pickplan::sim::detail
