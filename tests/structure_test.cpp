@@ -273,18 +273,7 @@ constexpr int kMaxFunctionLines = 100;
 // Functions over the limit that are not hot kernels and still wait to be split into named
 // pieces (path relative to src/pickplan, then the function's name). The list only shrinks: a
 // function split below the limit must leave it (StaleEntriesFail below).
-const std::set<std::string> kNotYetSplit = {
-    "collision/sphere_checker.cpp:set_robot",
-    "collision/sphere_model.cpp:add_pair_tables",
-    "collision/sphere_model.cpp:inner_covers",
-    "geometry/medial_axis.cpp:compute_medial_balls",
-    "geometry/mesh_bvh.cpp:MeshBvh",
-    "geometry/primitive_fit.cpp:decompose_into_primitives",
-    "pipeline/pick.cpp:pick_once",
-    "robot/urdf_parser.cpp:parse",
-    "sim/grasp_sim.cpp:simulate",
-    "sim/pick_sim.cpp:simulate",
-};
+const std::set<std::string> kNotYetSplit = {};
 
 }  // namespace
 
