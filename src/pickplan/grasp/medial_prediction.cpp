@@ -38,7 +38,7 @@ bool collect_fingers(const HandModel& hand, ClosingModel& m) {
   std::vector<int> path;
   for (std::size_t l = 0; l < K.links.size(); ++l) {
     if (!robot::joint_path(K, hand.palm_link, static_cast<int>(l), path)) continue;
-    const int root = K.joints[path.front()].child_link;  // where the chain leaves the palm
+    const int root = hand::finger_root(K, hand.palm_link, static_cast<int>(l));
     ClosingLink cl;
     for (auto it = path.rbegin(); it != path.rend(); ++it) {  // link → palm
       const int j = *it;
