@@ -286,6 +286,7 @@ struct CandidateBalls {
 void candidate_balls(const std::vector<Sphere>& centres, double e, double eps_min,
                      const std::vector<Triangle>& pieces, const geometry::MeshBvh& piece_bvh,
                      CandidateBalls& out) {
+  out.balls.clear();
   out.flat.clear();
   out.begin.assign(1, 0);
   // Larger overshoots need few balls: a subset of the centres serves (coverage lists of big
@@ -341,12 +342,12 @@ std::vector<Sphere> greedy_cover(const CandidateBalls& cb, std::size_t np,
 }
 
 // One inner cover with overshoot e: the greedy cover's balls shrunk to the pieces they hold,
-// then bounding spheres of the pieces no interior ball holds (thin fins, sharp tips).
+// then bounding spheres of the pieces no interior ball holds (thin fins, sharp tips). `cb`:
+// scratch shared by the covers of one shape.
 void inner_cover(const std::vector<Sphere>& centres, double e, double eps_min,
                  const std::vector<Triangle>& pieces, const geometry::MeshBvh& piece_bvh,
-                 std::vector<Sphere>& cover) {
+                 CandidateBalls& cb, std::vector<Sphere>& cover) {
   const std::size_t np = pieces.size();
-  CandidateBalls cb;
   candidate_balls(centres, e, eps_min, pieces, piece_bvh, cb);
   std::vector<int> owner;
   const std::vector<Sphere> chosen = greedy_cover(cb, np, owner);
@@ -383,8 +384,9 @@ bool inner_covers(const Shape& shape, double piece_edge, const std::vector<doubl
   const geometry::MeshBvh piece_bvh(pieces_mesh);
   const std::vector<Sphere> centres = candidate_centres(mesh, bvh, pieces, piece_normal, eps_min);
   if (centres.empty()) return false;
+  CandidateBalls cb;
   for (const double e : eps)
-    inner_cover(centres, e, eps_min, pieces, piece_bvh, out.emplace_back());
+    inner_cover(centres, e, eps_min, pieces, piece_bvh, cb, out.emplace_back());
   return true;
 }
 
