@@ -9,7 +9,7 @@ find_package(pybind11 CONFIG REQUIRED)
 set(PICKPLAN_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/pickplan)
 pybind11_add_module(pickplan_python MODULE src/module.cpp src/common.cpp src/mesh.cpp src/robot.cpp
   src/grasp.cpp src/database.cpp src/sim.cpp
-  src/motion.cpp src/pick.cpp src/settings.cpp src/view.cpp)
+  src/motion.cpp src/path_constraint.cpp src/pick.cpp src/settings.cpp src/view.cpp)
 set_target_properties(pickplan_python PROPERTIES OUTPUT_NAME _pickplan
   LIBRARY_OUTPUT_DIRECTORY ${PICKPLAN_PYTHON_DIR})
 target_include_directories(pickplan_python PRIVATE ${PROJECT_SOURCE_DIR}/src)

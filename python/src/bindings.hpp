@@ -8,11 +8,13 @@
 
 #include <any>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "pickplan/grasp/grasp.hpp"
 #include "pickplan/hand/hand_model.hpp"
+#include "pickplan/motion/planner.hpp"
 #include "pickplan/motion/planning_robot.hpp"
 
 namespace pickplan::python {
@@ -39,6 +41,11 @@ struct Hand {
 
 /// A 4 × 4 rigid transform as a pose; ValueError naming `arg` for anything else.
 Eigen::Isometry3d rigid_pose(const Eigen::Matrix4d& m, const char* arg);
+
+/// plan_motion's `path_constraints` (None or a list of at most one dict: link, orientation,
+/// tolerance, frame) as the planners take it; ValueError/TypeError naming the field.
+std::optional<motion::OrientationConstraint> path_constraint(const robot::RobotModel& model,
+                                                             const py::handle& items);
 
 /// A grasp as `pickplan grasps plan --json` prints one (pose as a 4 × 4 matrix; contact
 /// links by name from `links`, the hand's link names, None when unknown).

@@ -4,19 +4,46 @@
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
+#include <fstream>
 #include <optional>
 
 #include "bindings.hpp"
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/mbm.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
+#include "pickplan/core/error.hpp"
 #include "pickplan/motion/benchmark.hpp"
+#include "pickplan/motion/constraint.hpp"
 #include "pickplan/motion/grasp_rrt.hpp"
 #include "pickplan/motion/planning_robot.hpp"
 #include "pickplan/motion/planner.hpp"
 #include "pickplan/motion/simplify.hpp"
 #include "pickplan/motion/time_parameterize.hpp"
 #include "pickplan/robot/trajectory.hpp"
+
+namespace pickplan::python {
+/// plan_motion's `path_constraints` as Python passes it; checked by path_constraint() with
+/// messages naming the field (a caster only so that the signature and the stub say its type).
+struct PathConstraintsArg {
+  py::object value;
+};
+}  // namespace pickplan::python
+
+namespace pybind11::detail {
+template <>
+struct type_caster<pickplan::python::PathConstraintsArg> {
+  PYBIND11_TYPE_CASTER(pickplan::python::PathConstraintsArg,
+                       const_name("Optional[List[Dict[str, Any]]]"));
+  bool load(handle src, bool) {
+    value.value = reinterpret_borrow<object>(src);
+    return true;
+  }
+  static handle cast(const pickplan::python::PathConstraintsArg& a, return_value_policy, handle) {
+    return a.value.inc_ref();
+  }
+};
+}  // namespace pybind11::detail
 
 namespace pickplan::python {
 namespace {
@@ -39,6 +66,7 @@ struct GoalArgs {
   std::optional<geometry::TriangleMesh> object;
   std::optional<Eigen::Matrix4d> object_pose;
   std::string palm_link, group;
+  py::object path_constraints;  ///< see path_constraint (bindings.hpp)
 };
 
 /// A list of 4 × 4 poses (`pose_goals`, a (k, 4, 4) array, or grasp dicts with their "pose").
@@ -108,6 +136,7 @@ struct Query {
     req.active_joints = motion::group_active_joints(*rb.r, a.group);
     scene = scene_path ? collision::load_planning_scene(*scene_path) : collision::Scene{};
     if (!goal.is_none()) req.goals = {configuration(rb, goal)};
+    req.path_constraint = path_constraint(model, a.path_constraints);
     if (poses) {
       goal_link = model.find_link(a.link);
       if (goal_link < 0)
@@ -175,27 +204,103 @@ void goal_keys(py::dict& d, const Query& q, const motion::MotionResult& r,
   d["ik"] = ik;
 }
 
+/// plan_motion's settings besides the goals: `pickplan plan`'s flags.
+struct PlanArgs {
+  std::string planner;
+  double budget_s = 1;
+  std::uint64_t seed = 0;
+  double resolution = 1.0 / 32;
+  bool certify = true, simplify = true, time_parameterize = true;
+  std::string trajectory_out;
+};
+
+/// The CLI's "stats" key.
+py::dict stats_dict(const motion::PlanStats& s) {
+  py::dict d;
+  d["nodes"] = s.nodes;
+  d["iterations"] = s.iterations;
+  d["edges_checked"] = s.edges_checked;
+  d["states_checked"] = s.states_checked;
+  d["exact_rechecks"] = s.exact_rechecks;
+  d["edges_certified"] = s.edges_certified;
+  d["certify_failures"] = s.certify_failures;
+  d["certify_states"] = s.certify_states;
+  return d;
+}
+
+/// Simplifies and time-parameterizes a solved path as `pickplan plan` does (the simplifier
+/// gets what is left of the budget, at most 0.25 s), adding their keys to `d`.
+void post_process(py::dict& d, motion::MotionPlanner& planner, const motion::PlanningContext& ctx,
+                  const motion::MotionRequest& req, const motion::MotionResult& r,
+                  const motion::PlannerSettings& ps, const PlanArgs& a) {
+  const auto& model = *ctx.model;
+  auto final_path = r.path;
+  if (a.simplify) {
+    motion::SimplifySettings ss;
+    ss.seed = a.seed;
+    ss.resolution = a.resolution;
+    ss.certify_edges = ps.certify_edges;
+    ss.budget_s = std::max(0.001, std::min(0.25, a.budget_s - r.stats.total_s));
+    motion::SimplifyResult sr;
+    {
+      py::gil_scoped_release free;
+      sr = planner.simplify(ctx, req.active_joints, r.path, ss);
+    }
+    final_path = sr.path;
+    d["simplified_path"] = path_array(sr.path, model.dof());
+    d["simplified_length"] = sr.length_after;
+    d["simplify_s"] = sr.time_s;
+  }
+  if (!a.time_parameterize) return;
+  motion::TimeParameterizeSettings ts;
+  ts.resolution = a.resolution;
+  motion::TimeParameterizeResult tr;
+  {
+    py::gil_scoped_release free;
+    tr = motion::time_parameterize(ctx, req.active_joints, final_path, ts);
+  }
+  d["trajectory"] = py::module_::import("json").attr("loads")(robot::to_json(tr.trajectory));
+  d["duration_s"] = tr.trajectory.duration();
+  d["time_parameterize_s"] = tr.time_s;
+  if (!a.trajectory_out.empty()) {
+    std::ofstream f(a.trajectory_out);
+    f << robot::to_json(tr.trajectory, 2) << "\n";
+    if (!f) throw InputError(a.trajectory_out + ": cannot write the trajectory");
+  }
+}
+
 py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle& goal,
-                     const std::optional<std::string>& scene_path, const std::string& planner_name,
-                     double budget_s, std::uint64_t seed, double resolution, bool certify,
-                     bool simplify, bool time_parameterize, const GoalArgs& goals) {
+                     const std::optional<std::string>& scene_path, const PlanArgs& a,
+                     const GoalArgs& goals) {
   const auto& model = rb.model();
-  auto planner = motion::make_planner(planner_name);
+  auto planner = motion::make_planner(a.planner);
+  if (!a.trajectory_out.empty() && !a.time_parameterize)
+    throw py::value_error("trajectory_out: needs time_parameterize=True (the file holds the "
+                          "time-parameterized trajectory)");
   Query q(rb, start, goal, scene_path, *planner, goals);
   collision::SphereChecker sphere(model, rb.r->spheres, q.scene, rb.r->acm);
   collision::FclChecker fcl(model, rb.r->links, q.scene);
-  const bool ompl = planner_name.starts_with("ompl:");
-  const motion::PlanningContext ctx{&model, ompl ? static_cast<collision::CollisionChecker*>(&fcl) : &sphere,
-                                    ompl ? nullptr : &fcl};
-  const auto& active = q.req.active_joints;
+  const bool ompl = a.planner.starts_with("ompl:");
+  const motion::PlanningContext plain{
+      &model, ompl ? static_cast<collision::CollisionChecker*>(&fcl) : &sphere,
+      ompl ? nullptr : &fcl};
+  // A path constraint: the planner, the simplifier and the time parameterization all check
+  // it through the same constrained checkers (as `pickplan plan`).
+  std::optional<motion::ConstrainedContext> constrained;
+  if (q.req.path_constraint)
+    constrained.emplace(plain, *q.req.path_constraint, q.req.active_joints, a.resolution);
+  const motion::PlanningContext& ctx = constrained ? constrained->context() : plain;
   motion::PlannerSettings ps;
-  ps.budget_s = budget_s;
-  ps.seed = seed;
-  ps.resolution = resolution;
-  ps.certify_edges = certify && !ompl;  // OMPL's planners check at the resolution only
+  ps.budget_s = a.budget_s;
+  ps.seed = a.seed;
+  ps.resolution = a.resolution;
+  ps.certify_edges = a.certify && !ompl;  // OMPL's planners check at the resolution only
   py::dict d;
   d["planner"] = std::string(planner->name());
-  d["seed"] = seed;
+  d["spheres"] = rb.r->spheres.num_spheres();
+  d["seed"] = a.seed;
+  d["budget_s"] = a.budget_s;
+  d["certified"] = ps.certify_edges;
   motion::MotionResult r;
   {
     py::gil_scoped_release free;
@@ -204,38 +309,12 @@ py::dict plan_motion(const Robot& rb, const py::handle& start, const py::handle&
   d["status"] = std::string(motion::to_string(r.status));
   d["message"] = r.message;
   d["plan_s"] = r.stats.total_s;
+  d["stats"] = stats_dict(r.stats);
   goal_keys(d, q, r, model);
   if (r.status != motion::PlanStatus::kSolved) return d;
   d["path"] = path_array(r.path, model.dof());
-  d["path_length"] = motion::path_length(model, r.path, active);
-  auto final_path = r.path;
-  if (simplify) {
-    motion::SimplifySettings ss;
-    ss.seed = seed;
-    ss.resolution = resolution;
-    ss.certify_edges = ps.certify_edges;
-    motion::SimplifyResult sr;
-    {
-      py::gil_scoped_release free;
-      sr = planner->simplify(ctx, active, r.path, ss);
-    }
-    final_path = sr.path;
-    d["simplified_path"] = path_array(sr.path, model.dof());
-    d["simplified_length"] = sr.length_after;
-    d["simplify_s"] = sr.time_s;
-  }
-  if (time_parameterize) {
-    motion::TimeParameterizeSettings ts;
-    ts.resolution = resolution;
-    motion::TimeParameterizeResult tr;
-    {
-      py::gil_scoped_release free;
-      tr = motion::time_parameterize(ctx, active, final_path, ts);
-    }
-    d["trajectory"] = py::module_::import("json").attr("loads")(robot::to_json(tr.trajectory));
-    d["duration_s"] = tr.trajectory.duration();
-    d["time_parameterize_s"] = tr.time_s;
-  }
+  d["path_length"] = motion::path_length(model, r.path, q.req.active_joints);
+  post_process(d, *planner, ctx, q.req, r, ps, a);
   return d;
 }
 
@@ -293,11 +372,13 @@ void add_motion(py::module_& m) {
          const std::optional<Eigen::Matrix4d>& tip_offset, const py::object& grasps,
          const std::optional<Hand>& hand, const std::optional<geometry::TriangleMesh>& object,
          const std::optional<Eigen::Matrix4d>& object_pose, const std::string& palm_link,
-         const std::string& group) {
-        return plan_motion(robot, start, goal, scene, planner, budget_s, seed, resolution, certify,
-                           simplify, time_parameterize,
+         const std::string& group, const PathConstraintsArg& path_constraints,
+         const std::string& trajectory_out) {
+        return plan_motion(robot, start, goal, scene,
+                           {planner, budget_s, seed, resolution, certify, simplify,
+                            time_parameterize, trajectory_out},
                            {pose_goals, grasps, link, tip_offset, hand, object, object_pose,
-                            palm_link, group});
+                            palm_link, group, path_constraints.value});
       },
       py::arg("robot"), py::arg("start"), py::arg("goal") = py::none(),
       py::arg("scene") = py::none(), py::arg("planner") = "rrtc", py::arg("budget_s") = 1.0,
@@ -306,7 +387,8 @@ void add_motion(py::module_& m) {
       py::arg("pose_goals") = py::none(), py::arg("link") = "", py::arg("tip_offset") = py::none(),
       py::arg("grasps") = py::none(), py::arg("hand") = py::none(),
       py::arg("object") = py::none(), py::arg("object_pose") = py::none(),
-      py::arg("palm_link") = "", py::arg("group") = "",
+      py::arg("palm_link") = "", py::arg("group") = "", py::arg("path_constraints") = py::none(),
+      py::arg("trajectory_out") = "",
       "`pickplan plan`: a collision-free path from `start` (dof values) to one goal, in `scene` "
       "(a MoveIt PlanningScene YAML; None: no obstacles), simplified and time-parameterized. "
       "The goal is one of: `goal` (dof values); `pose_goals` (4 x 4 poses of the robot's `link`, "
@@ -316,13 +398,21 @@ void add_motion(py::module_& m) {
       "hand's palm frame at the robot's `palm_link` (default: the hand's palm link name); or "
       "planner='grasp-rrt' with hand, object and object_pose (it finds the grasp). Pose and "
       "grasp goals: planner 'ikrrt' (IK-RRT) samples IK solutions while it plans, others plan "
-      "to the IK solutions. `group`: the SRDF group whose joints move (default: all). With "
+      "to the IK solutions. `group`: the SRDF group whose joints move (default: all). "
+      "`path_constraints`: MoveIt's path_constraints.orientation_constraints, a list of at most "
+      "one dict {link (name), orientation (quaternion [x, y, z, w], 3 x 3 rotation or 4 x 4 "
+      "pose; default identity), tolerance ([rx, ry, rz] rad about the target's axes, >= 0; "
+      "default 3.5 each: free), frame (the robot's root link or empty)}: the rotation vector of "
+      "target^-1 R(link) stays within +-tolerance at every checked state of the path, "
+      "simplified path and trajectory. `trajectory_out`: also write the trajectory there as "
+      "`pickplan plan --trajectory-out` does. With "
       "certify (the default, as `pickplan plan`) every edge of the path is proved free over its "
-      "whole motion, not only at the resolution. A dict with the CLI's JSON keys: status "
+      "whole motion, not only at the resolution. A dict with the CLI's JSON keys: planner, "
+      "spheres, seed, budget_s, certified, status "
       "(solved, timeout, no_ik, invalid_start, invalid_goal, ...), message, path ((k, dof) "
       "array), simplified_path, path_length, simplified_length, trajectory (JointTrajectory: "
       "joint_names, points[] with positions, velocities, accelerations, time_from_start), "
-      "duration_s, plan_s, simplify_s, time_parameterize_s; with pose or grasp goals also "
+      "duration_s, stats, plan_s, simplify_s, time_parameterize_s; with pose or grasp goals also "
       "pose_goals, goal_link, goal_index, grasp_index, grasp (Grasp-RRT's, a grasp dict), "
       "grasp_search, ik. GIL released while planning.");
 }

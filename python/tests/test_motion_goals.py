@@ -1,5 +1,8 @@
 """plan_motion with pose goals, grasp-set goals (IK-RRT) and Grasp-RRT: the CLI's answers."""
 import json
+import os
+import pathlib
+import subprocess
 
 import numpy as np
 import pytest
@@ -151,3 +154,157 @@ def test_bad_goals_name_the_argument(panda, setup):
         pickplan.plan_motion(panda, START, pose_goals=3, link="panda_hand")
     with pytest.raises(pickplan.InputError, match="arms"):
         pickplan.plan_motion(panda, START, START, group="arms")
+
+
+UPRIGHT_GOAL = ("goal_constraints:\n"
+                "  - position_constraints:\n"
+                "      - link_name: panda_hand\n"
+                "        constraint_region:\n"
+                "          primitive_poses:\n"
+                "            - position: {x: 0.5, y: 0.3, z: 0.3}\n"
+                "              orientation: {x: 0, y: 0, z: 0, w: 1}\n"
+                "    orientation_constraints:\n"
+                "      - link_name: panda_hand\n"
+                "        orientation: {x: 1, y: 0, z: 0, w: 0}\n")
+
+
+def upright_yaml(tol):
+    """The request of the CLI's PathConstraintKeepsTheHandPointingDown test."""
+    return (START_YAML + UPRIGHT_GOAL +
+            "path_constraints:\n  orientation_constraints:\n    - link_name: panda_hand\n"
+            "      header: {frame_id: panda_link0}\n"
+            "      orientation: {x: 1, y: 0, z: 0, w: 0}\n"
+            f"      absolute_x_axis_tolerance: {tol}\n      absolute_y_axis_tolerance: {tol}\n"
+            "      absolute_z_axis_tolerance: 3.15\n")
+
+
+def upright(tol):
+    return [{"link": "panda_hand", "orientation": [1, 0, 0, 0], "tolerance": [tol, tol, 3.15],
+             "frame": "panda_link0"}]
+
+
+def rotation_vector(R):
+    """log(R) as a rotation vector, by way of a unit quaternion with w >= 0."""
+    w = np.sqrt(max(0.0, 1 + np.trace(R))) / 2
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if w > 1e-3:
+        v = v / (4 * w)
+    else:  # half-turn: the axis from the diagonal
+        v = np.sqrt(np.maximum(0.0, (1 + np.diag(R)) / 2 - w * w)) * np.sign(v + (v == 0))
+    s = np.linalg.norm(v)
+    return np.zeros(3) if s < 1e-15 else 2 * np.arctan2(s, w) * v / s
+
+
+UPRIGHT_TARGET = np.eye(4)
+UPRIGHT_TARGET[:3, :3] = np.diag([1.0, -1.0, -1.0])
+UPRIGHT_TARGET[:3, 3] = [0.5, 0.3, 0.3]
+
+
+def dense(path, n=64):
+    """The states of a path's straight edges, n + 1 per edge."""
+    return [a + (b - a) * t for a, b in zip(path[:-1], path[1:]) for t in np.linspace(0, 1, n + 1)]
+
+
+def tilt(panda, q):
+    """How far the hand's x and y axes turn away from pointing down (rad, the larger)."""
+    err = rotation_vector(UPRIGHT_TARGET[:3, :3].T @ panda.link_pose(q, "panda_hand")[:3, :3])
+    return max(abs(err[0]), abs(err[1]))
+
+
+@pytest.mark.parametrize("planner", ["rrtc", "ikrrt"])
+def test_a_path_constraint_gives_the_clis_path_and_holds(src, panda, setup, tmp_path, planner):
+    req = tmp_path / "upright.yaml"
+    req.write_text(upright_yaml(0.35))
+    robot = setup["robot"][:-1] + [str(req)]
+    c = cli_json(src, "plan", *robot, "--planner", planner, "--seed", "5")
+    r = pickplan.plan_motion(panda, START, scene=setup["scene"], planner=planner, budget_s=2, seed=5,
+                             pose_goals=[UPRIGHT_TARGET], link="panda_hand", group="arm",
+                             path_constraints=upright(0.35))
+    assert r["status"] == c["status"] == "solved"
+    assert np.allclose(r["path"], np.array(c["path"]), atol=1e-9)
+    assert r["stats"]["nodes"] == c["stats"]["nodes"] and r["certified"] == c["certified"]
+    # Held along every edge of the raw path (64 states each), at every state of the simplified
+    # path and at every point of the trajectory.
+    states = (dense(r["path"]) + list(r["simplified_path"]) +
+              [p["positions"] for p in r["trajectory"]["points"]])
+    assert max(tilt(panda, q) for q in states) <= 0.35 + 1e-9
+    # The same request without the constraint tilts the hand further on its way.
+    free = pickplan.plan_motion(panda, START, scene=setup["scene"], planner=planner, budget_s=2, seed=5,
+                                pose_goals=[UPRIGHT_TARGET], link="panda_hand", group="arm")
+    assert max(tilt(panda, q) for q in dense(free["path"])) > max(tilt(panda, q) for q in dense(r["path"]))
+
+
+def test_a_tight_path_constraint_refuses_the_start_as_the_cli(src, panda, setup, tmp_path):
+    req = tmp_path / "tight.yaml"
+    req.write_text(upright_yaml(0.01))
+    robot = setup["robot"][:-1] + [str(req)]
+    exe = pathlib.Path(os.environ["PYTHONPATH"].split(os.pathsep)[0]).parent / "apps/pickplan/pickplan"
+    cli = subprocess.run([str(exe), "plan", *robot, "--json"], capture_output=True, text=True)
+    assert cli.returncode == 2
+    c = json.loads(cli.stdout)
+    r = pickplan.plan_motion(panda, START, scene=setup["scene"], pose_goals=[UPRIGHT_TARGET], link="panda_hand",
+                             group="arm", path_constraints=upright(0.01))
+    assert r["status"] == c["status"] == "invalid_start"
+    assert r["message"] == c["message"] and "orientation constraint of link panda_hand" in r["message"]
+
+
+def test_trajectory_out_writes_the_clis_file(src, panda, setup, tmp_path):
+    req = tmp_path / "upright.yaml"
+    req.write_text(upright_yaml(0.35))
+    robot = setup["robot"][:-1] + [str(req)]
+    cli_json(src, "plan", *robot, "--seed", "5", "--no-simplify", "--trajectory-out", str(tmp_path / "cli.json"))
+    r = pickplan.plan_motion(panda, START, scene=setup["scene"], budget_s=2, seed=5, simplify=False,
+                             pose_goals=[UPRIGHT_TARGET], link="panda_hand", group="arm",
+                             path_constraints=upright(0.35), trajectory_out=str(tmp_path / "py.json"))
+    assert r["status"] == "solved"
+    assert (tmp_path / "py.json").read_bytes() == (tmp_path / "cli.json").read_bytes()
+    assert json.loads((tmp_path / "py.json").read_text()) == r["trajectory"]
+    with pytest.raises(ValueError, match="trajectory_out: needs time_parameterize=True"):
+        pickplan.plan_motion(panda, START, START, time_parameterize=False, trajectory_out=str(tmp_path / "x.json"))
+    with pytest.raises(pickplan.InputError, match="cannot write the trajectory"):
+        pickplan.plan_motion(panda, START, [-0.5] + START[1:], trajectory_out=str(tmp_path / "no/such/dir/t.json"))
+
+
+def test_path_constraint_defaults_are_the_librarys(panda, setup):
+    # Only the link: identity orientation, every axis free (3.5 rad): as no constraint.
+    args = dict(scene=setup["scene"], budget_s=2, seed=5, pose_goals=[UPRIGHT_TARGET], link="panda_hand",
+                group="arm")
+    r = pickplan.plan_motion(panda, START, path_constraints=[{"link": "panda_hand"}], **args)
+    assert r["status"] == "solved"
+    assert pickplan.plan_motion(panda, START, path_constraints=[], **args)["status"] == "solved"
+    # A 3 x 3 rotation and a 4 x 4 pose are the quaternion's constraint.
+    q = pickplan.plan_motion(panda, START, path_constraints=upright(0.35), **args)
+    for orientation in (UPRIGHT_TARGET[:3, :3], UPRIGHT_TARGET):
+        pc = [dict(upright(0.35)[0], orientation=orientation)]
+        assert np.array_equal(pickplan.plan_motion(panda, START, path_constraints=pc, **args)["path"], q["path"])
+
+
+@pytest.mark.parametrize("pc, error, match", [
+    ({"link": "panda_hand"}, TypeError, r"path_constraints: expected a list of one constraint dict"),
+    ("panda_hand", TypeError, r"path_constraints: expected a list"),
+    (3, TypeError, r"path_constraints: expected a list"),
+    ([3], TypeError, r"path_constraints\[0\]: expected a dict"),
+    ([{"link": "panda_hand"}] * 2, ValueError, r"path_constraints: expected a list of one constraint, got 2"),
+    ([{"orientation": [1, 0, 0, 0]}], ValueError, r"path_constraints\[0\]\.link: missing"),
+    ([{"link": 3}], TypeError, r"path_constraints\[0\]\.link: expected a link name"),
+    ([{"link": "panda_hnd"}], ValueError, r"path_constraints\[0\]\.link: 'panda_hnd' is not a link of robot"),
+    ([{"link": "panda_hand", "tolerances": [1, 1, 1]}], ValueError,
+     r"path_constraints\[0\]\.tolerances: not a field of a path constraint \(link, orientation, tolerance, frame\)"),
+    ([{"link": "panda_hand", "frame": "world"}], ValueError,
+     r"path_constraints\[0\]\.frame: 'world': give the orientation in the robot's root frame 'panda_link0'"),
+    ([{"link": "panda_hand", "frame": 0}], TypeError, r"path_constraints\[0\]\.frame: expected a frame name"),
+    ([{"link": "panda_hand", "orientation": [0, 0, 0, 0]}], ValueError, r"\.orientation: zero quaternion"),
+    ([{"link": "panda_hand", "orientation": [0, 0, np.nan, 1]}], ValueError, r"\.orientation: a quaternion"),
+    ([{"link": "panda_hand", "orientation": [0, 0, 1]}], ValueError,
+     r"path_constraints\[0\]\.orientation: expected a quaternion \[x, y, z, w\], a 3 x 3 rotation or a 4 x 4 pose"),
+    ([{"link": "panda_hand", "orientation": np.ones((3, 3))}], ValueError, r"\.orientation: expected a 3 x 3 rotation"),
+    ([{"link": "panda_hand", "orientation": 2 * np.eye(4)}], ValueError, r"\.orientation: expected a 4 x 4 rigid"),
+    ([{"link": "panda_hand", "orientation": "up"}], ValueError, r"\.orientation: expected an array of numbers"),
+    ([{"link": "panda_hand", "tolerance": [0.1, 0.1]}], ValueError, r"path_constraints\[0\]\.tolerance: expected \[rx, ry, rz\]"),
+    ([{"link": "panda_hand", "tolerance": 0.1}], ValueError, r"\.tolerance: expected \[rx, ry, rz\]"),
+    ([{"link": "panda_hand", "tolerance": [0.1, -0.1, 0.1]}], ValueError, r"\.tolerance: a tolerance is >= 0 \(rad\)"),
+    ([{"link": "panda_hand", "tolerance": [0.1, np.inf, 0.1]}], ValueError, r"\.tolerance: a tolerance is >= 0"),
+])
+def test_bad_path_constraints_name_the_argument(panda, pc, error, match):
+    with pytest.raises(error, match=match):
+        pickplan.plan_motion(panda, START, START, path_constraints=pc)
