@@ -67,6 +67,7 @@ struct GoalArgs {
   std::optional<Eigen::Matrix4d> object_pose;
   std::string palm_link, group;
   py::object path_constraints;  ///< see path_constraint (bindings.hpp)
+  std::optional<std::string> request;  ///< a MotionPlanRequest YAML file
 };
 
 /// A list of 4 × 4 poses (`pose_goals`, a (k, 4, 4) array, or grasp dicts with their "pose").
@@ -126,15 +127,28 @@ struct Query {
     grasp_rrt = planner.plans_grasps();
     from_grasps = !a.grasps.is_none();
     const bool poses = !a.pose_goals.is_none();
+    scene = scene_path ? collision::load_planning_scene(*scene_path) : collision::Scene{};
+    if (a.request) {
+      from_request(rb, *a.request, start, goal, poses, a);
+    } else {
+      from_arguments(rb, start, goal, poses, a);
+    }
+    if (from_grasps || grasp_rrt) add_object(model, a);
+  }
+
+  void from_arguments(const Robot& rb, const py::handle& start, const py::handle& goal, bool poses,
+                      const GoalArgs& a) {
+    const auto& model = rb.model();
     const int kinds = !goal.is_none() + poses + from_grasps + grasp_rrt;
     if (kinds != 1)
       throw py::value_error(std::string(kinds == 0 ? "no goal: " : "more than one goal: ") +
                             "give goal (joints), pose_goals (with link), grasps (with hand, "
                             "object, object_pose) or planner='grasp-rrt' (with hand, object, "
                             "object_pose), one of them");
+    if (start.is_none())
+      throw py::value_error("start: give the start configuration (dof values), or request");
     req.start = configuration(rb, start);
     req.active_joints = motion::group_active_joints(*rb.r, a.group);
-    scene = scene_path ? collision::load_planning_scene(*scene_path) : collision::Scene{};
     if (!goal.is_none()) req.goals = {configuration(rb, goal)};
     req.path_constraint = path_constraint(model, a.path_constraints);
     if (poses) {
@@ -146,7 +160,33 @@ struct Query {
                         a.tip_offset ? rigid_pose(*a.tip_offset, "tip_offset") : robot::Pose::Identity(),
                         pose_list(a.pose_goals, "pose_goals", false)};
     }
-    if (from_grasps || grasp_rrt) add_object(model, a);
+  }
+
+  /// `request`: a MotionPlanRequest YAML read as `pickplan plan --request` reads it (start,
+  /// goals, group, path constraint); the arguments that would say the same again are refused.
+  void from_request(const Robot& rb, const std::string& path, const py::handle& start,
+                    const py::handle& goal, bool poses, const GoalArgs& a) {
+    const auto drop = [](const std::string& arg, const char* field) {
+      return py::value_error(arg + ": the request gives " + field + "; drop one");
+    };
+    if (!start.is_none()) throw drop("start", "the start (start_state)");
+    if (!goal.is_none()) throw drop("goal", "the goals (goal_constraints)");
+    if (poses) throw drop("pose_goals", "the goals (goal_constraints)");
+    if (!a.group.empty()) throw drop("group", "the group (group_name)");
+    const auto& robot = *rb.r;
+    const bool goals_elsewhere = from_grasps || grasp_rrt;
+    const auto mpr = collision::load_motion_plan_request(
+        path, robot.model,
+        goals_elsewhere ? collision::RequestGoal::kOptional : collision::RequestGoal::kRequired);
+    if (goals_elsewhere && mpr.has_goal())
+      throw InputError(path + ": has goal_constraints and " +
+                       (grasp_rrt ? "planner='grasp-rrt'" : "grasps") + " gives goals too; drop one");
+    req = motion::to_motion_request(
+        mpr, motion::group_active_joints(robot, robot.srdf ? mpr.group_name : ""));
+    if (req.path_constraint && !a.path_constraints.is_none())
+      throw drop("path_constraints", "the path constraint (path_constraints)");
+    if (!req.path_constraint) req.path_constraint = path_constraint(robot.model, a.path_constraints);
+    if (!req.pose_goals.empty()) goal_link = req.pose_goals.link;
   }
 
   void add_object(const robot::RobotModel& model, const GoalArgs& a) {
@@ -373,14 +413,14 @@ void add_motion(py::module_& m) {
          const std::optional<Hand>& hand, const std::optional<geometry::TriangleMesh>& object,
          const std::optional<Eigen::Matrix4d>& object_pose, const std::string& palm_link,
          const std::string& group, const PathConstraintsArg& path_constraints,
-         const std::string& trajectory_out) {
+         const std::string& trajectory_out, const std::optional<std::string>& request) {
         return plan_motion(robot, start, goal, scene,
                            {planner, budget_s, seed, resolution, certify, simplify,
                             time_parameterize, trajectory_out},
                            {pose_goals, grasps, link, tip_offset, hand, object, object_pose,
-                            palm_link, group, path_constraints.value});
+                            palm_link, group, path_constraints.value, request});
       },
-      py::arg("robot"), py::arg("start"), py::arg("goal") = py::none(),
+      py::arg("robot"), py::arg("start") = py::none(), py::arg("goal") = py::none(),
       py::arg("scene") = py::none(), py::arg("planner") = "rrtc", py::arg("budget_s") = 1.0,
       py::arg("seed") = 0, py::arg("resolution") = 1.0 / 32, py::arg("certify") = true,
       py::arg("simplify") = true, py::arg("time_parameterize") = true, py::kw_only(),
@@ -388,7 +428,7 @@ void add_motion(py::module_& m) {
       py::arg("grasps") = py::none(), py::arg("hand") = py::none(),
       py::arg("object") = py::none(), py::arg("object_pose") = py::none(),
       py::arg("palm_link") = "", py::arg("group") = "", py::arg("path_constraints") = py::none(),
-      py::arg("trajectory_out") = "",
+      py::arg("trajectory_out") = "", py::arg("request") = py::none(),
       "`pickplan plan`: a collision-free path from `start` (dof values) to one goal, in `scene` "
       "(a MoveIt PlanningScene YAML; None: no obstacles), simplified and time-parameterized. "
       "The goal is one of: `goal` (dof values); `pose_goals` (4 x 4 poses of the robot's `link`, "
@@ -405,7 +445,11 @@ void add_motion(py::module_& m) {
       "default 3.5 each: free), frame (the robot's root link or empty)}: the rotation vector of "
       "target^-1 R(link) stays within +-tolerance at every checked state of the path, "
       "simplified path and trajectory. `trajectory_out`: also write the trajectory there as "
-      "`pickplan plan --trajectory-out` does. With "
+      "`pickplan plan --trajectory-out` does. `request`: a MoveIt MotionPlanRequest YAML as "
+      "`pickplan plan --request` reads it, instead of start, goal, pose_goals, group and "
+      "path_constraints (start_state, goal_constraints, group_name, path_constraints; its "
+      "allowed_planning_time is not used: budget_s is); with grasps or planner='grasp-rrt' it "
+      "gives the start only. With "
       "certify (the default, as `pickplan plan`) every edge of the path is proved free over its "
       "whole motion, not only at the resolution. A dict with the CLI's JSON keys: planner, "
       "spheres, seed, budget_s, certified, status "

@@ -308,3 +308,57 @@ def test_path_constraint_defaults_are_the_librarys(panda, setup):
 def test_bad_path_constraints_name_the_argument(panda, pc, error, match):
     with pytest.raises(error, match=match):
         pickplan.plan_motion(panda, START, START, path_constraints=pc)
+
+
+def test_a_request_file_is_read_as_the_cli_reads_it(src, panda, setup, tmp_path):
+    req = tmp_path / "upright.yaml"
+    req.write_text(upright_yaml(0.35))
+    robot = setup["robot"][:-1] + [str(req)]
+    c = cli_json(src, "plan", *robot, "--seed", "5")
+    r = pickplan.plan_motion(panda, scene=setup["scene"], budget_s=2, seed=5, request=str(req))
+    assert r["status"] == c["status"] == "solved"
+    for k in ("pose_goals", "goal_link", "goal_index"):
+        assert r[k] == c[k], k
+    assert np.allclose(r["path"], np.array(c["path"]), atol=1e-9)
+    kw = pickplan.plan_motion(panda, START, scene=setup["scene"], budget_s=2, seed=5, pose_goals=[UPRIGHT_TARGET],
+                              link="panda_hand", group="arm", path_constraints=upright(0.35))
+    assert np.allclose(r["path"], kw["path"], atol=1e-9)
+    # The start alone, and the grasp set's goals from the arguments.
+    (tmp_path / "start.yaml").write_text(START_YAML)
+    g = pickplan.plan_motion(panda, scene=setup["scene"], planner="ikrrt", budget_s=2, seed=2,
+                             request=str(tmp_path / "start.yaml"),
+                             grasps=[pose_matrix(x["pose"]) for x in setup["grasps"]["grasps"]],
+                             hand=pickplan.Hand("franka_hand"), object=setup["mesh"], object_pose=OBJECT_POSE,
+                             palm_link="panda_hand")
+    c = cli_json(src, "plan", *setup["robot"], "--planner", "ikrrt", "--grasps", str(setup["dir"] / "grasps.json"),
+                 *setup["object"], "--seed", "2")
+    assert g["status"] == c["status"] == "solved" and g["grasp_index"] == c["grasp_index"]
+    assert np.array_equal(g["path"], np.array(c["path"]))
+
+
+def test_a_request_and_the_arguments_it_replaces_are_refused(panda, setup, tmp_path):
+    req = tmp_path / "upright.yaml"
+    req.write_text(upright_yaml(0.35))
+    (tmp_path / "start.yaml").write_text(START_YAML)
+    with pytest.raises(ValueError, match=r"start: the request gives the start \(start_state\); drop one"):
+        pickplan.plan_motion(panda, START, request=str(req))
+    with pytest.raises(ValueError, match=r"goal: the request gives the goals"):
+        pickplan.plan_motion(panda, goal=START, request=str(req))
+    with pytest.raises(ValueError, match=r"pose_goals: the request gives the goals"):
+        pickplan.plan_motion(panda, pose_goals=[UPRIGHT_TARGET], link="panda_hand", request=str(req))
+    with pytest.raises(ValueError, match=r"group: the request gives the group \(group_name\)"):
+        pickplan.plan_motion(panda, group="arm", request=str(req))
+    with pytest.raises(ValueError, match=r"path_constraints: the request gives the path constraint"):
+        pickplan.plan_motion(panda, path_constraints=upright(0.2), request=str(req))
+    with pytest.raises(pickplan.InputError, match="has goal_constraints and planner='grasp-rrt' gives goals too"):
+        pickplan.plan_motion(panda, planner="grasp-rrt", request=str(req), hand=pickplan.Hand("franka_hand"),
+                             object=setup["mesh"], object_pose=OBJECT_POSE, palm_link="panda_hand")
+    with pytest.raises(pickplan.InputError, match="goal_constraints"):
+        pickplan.plan_motion(panda, request=str(tmp_path / "start.yaml"))
+    with pytest.raises(ValueError, match=r"start: give the start configuration"):
+        pickplan.plan_motion(panda, goal=START)
+    # Only the start from the request; the path constraint from the argument.
+    r = pickplan.plan_motion(panda, planner="grasp-rrt", request=str(tmp_path / "start.yaml"), budget_s=2, seed=3,
+                             scene=setup["scene"], hand=pickplan.Hand("franka_hand"), object=setup["mesh"],
+                             object_pose=OBJECT_POSE, palm_link="panda_hand", path_constraints=[])
+    assert r["status"] == "solved"
