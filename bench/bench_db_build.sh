@@ -94,7 +94,7 @@ PORT=$($PY -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1", 0)); print
 "${AS[@]}" "$PGBIN/initdb" -D "$T/pg" -U pickplan --auth=trust -E UTF8 --no-sync --no-instructions > /dev/null
 "${AS[@]}" "$PGBIN/pg_ctl" -D "$T/pg" -l "$T/pg.log" -w -o "-c listen_addresses=127.0.0.1 -p $PORT -k $T" start > /dev/null
 trap '"${AS[@]}" "$PGBIN/pg_ctl" -D "$T/pg" -m immediate -w stop > /dev/null; [ "${KEEP:-}" = 1 ] || rm -rf "$T"' EXIT
-echo "PostgreSQL $("$PGBIN/postgres" --version | awk '{print $3}') on loopback, every worker writing one database (fsync on)"
+echo "PostgreSQL $("$PGBIN/postgres" --version | awk '{print $3}') on loopback, every worker writing one database (server fsync on; the CLI commits with synchronous_commit off)"
 printf "%-8s %10s %14s %14s %s\n" workers wall_s objects/min vs_sqlite_1 equals_one_worker
 for w in 1 2 4; do
   "$PGBIN/createdb" -h 127.0.0.1 -p "$PORT" -U pickplan "b$w"
