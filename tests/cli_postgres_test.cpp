@@ -83,6 +83,25 @@ TEST(Postgres, SameGraspsAsASqliteFileAndMergesBothWays) {
   r = run_cli("db merge " + quote(file) + " -o " + pg.url("second") + " --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(listed(pg.url("second")), from_file);
+  // A password in the URL never reaches the output.
+  const std::string with_password =
+      "postgresql://pickplan:s3cret@127.0.0.1:" + std::to_string(pg.port()) + "/grasps";
+  r = run_cli("grasps plan " + bracket +
+              " --hand franka_hand --planner antipodal --n 15 --seed 4 --json --db " + with_password);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out)["db"], "postgresql://pickplan:***@127.0.0.1:" +
+                                          std::to_string(pg.port()) + "/grasps");
+  for (const std::string& cmd : {"grasps list --json --db " + with_password,
+                                 "db merge " + with_password + " -o " + quote(d.path / "c2.db") +
+                                     " --json",
+                                 "db merge " + with_password + " -o " + quote(d.path / "c3.db")}) {
+    r = run_cli(cmd);
+    ASSERT_EQ(r.exit_code, 0) << cmd << ": " << r.err;
+    EXPECT_EQ(r.out.find("s3cret"), std::string::npos) << cmd << ": " << r.out;
+    if (cmd.find("--json") != std::string::npos) {  // the JSON names the database
+      EXPECT_NE(r.out.find("pickplan:***@"), std::string::npos) << cmd << ": " << r.out;
+    }
+  }
   r = run_cli("db merge " + url + " -o " + url);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("both an input and the output"), std::string::npos) << r.err;

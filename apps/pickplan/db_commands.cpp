@@ -79,7 +79,7 @@ int run_build(const Globals& g, const BuildOptions& o) {
   const std::string shard = std::to_string(s.shard.index) + "/" + std::to_string(s.shard.count);
   if (g.json) {
     json out = {{"manifest", o.manifest},
-                {"db", path},
+                {"db", db::display_name(path)},
                 {"shard", shard},
                 {"hand", hand.name},
                 {"planner", o.planner},
@@ -92,7 +92,7 @@ int run_build(const Globals& g, const BuildOptions& o) {
     std::cout << out.dump(2) << "\n";
   } else {
     std::printf("shard %s: %zu of the manifest's %zu objects into %s\n", shard.c_str(),
-                r.objects.size(), entries.size(), path.c_str());
+                r.objects.size(), entries.size(), db::display_name(path).c_str());
     std::printf("  %-5s %-28s %-12s %7s %10s %8s\n", "line", "id", "status", "grasps",
                 "candidates", "time s");
     for (const auto& ob : r.objects) {
@@ -124,12 +124,12 @@ int run_merge(const Globals& g, const MergeOptions& o) {
   const auto& total = r.total;
   json per_input = json::array();
   for (std::size_t i = 0; i < inputs.size(); ++i) {
-    json one = {{"db", o.inputs[i]}};
+    json one = {{"db", db::display_name(o.inputs[i])}};
     one.update(json::parse(db::to_json(r.per_input[i])));
     per_input.push_back(one);
   }
   if (g.json) {
-    json out = {{"out", out_path},
+    json out = {{"out", db::display_name(out_path)},
                 {"inputs", per_input},
                 {"grasps", r.grasps},
                 {"time_s", g.elapsed_s()}};
@@ -138,7 +138,7 @@ int run_merge(const Globals& g, const MergeOptions& o) {
   } else {
     std::printf("merged %zu databases into %s: %ld runs added, %ld completed, %ld already there, "
                 "%ld unfinished; %ld grasps added (%lld in all)\n",
-                inputs.size(), out_path.c_str(), total.runs_added, total.runs_completed,
+                inputs.size(), db::display_name(out_path).c_str(), total.runs_added, total.runs_completed,
                 total.runs_present, total.runs_unfinished, total.grasps_added,
                 static_cast<long long>(r.grasps));
     if (total.runs_unfinished > 0) {

@@ -82,7 +82,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                           {"hand", h.name},
                           {"planner", o.planner},
                           {"seed", o.seed},
-                          {"db", o.db},
+                          {"db", db::display_name(o.db)},
                           {"run_id", run_id},
                           {"run_state", "finished"},
                           {"status", run.status},
@@ -101,7 +101,8 @@ int run_plan(const Globals& g, const PlanOptions& o) {
         std::printf(
             "already planned: run %lld in %s holds %zu grasps (pickplan grasps list "
             "--db %s)\n",
-            static_cast<long long>(run_id), o.db.c_str(), stored.size(), o.db.c_str());
+            static_cast<long long>(run_id), db::display_name(o.db).c_str(), stored.size(),
+            db::display_name(o.db).c_str());
       }
       return stored.empty() ? 1 : 0;
     }
@@ -158,7 +159,7 @@ int run_plan(const Globals& g, const PlanOptions& o) {
                 {"stats", json::parse(r.stats_json)},
                 {"grasps", grasps}};
     if (database) {
-      out["db"] = o.db;
+      out["db"] = db::display_name(o.db);
       out["run_id"] = run_id;
       out["run_state"] = db::to_string(state);
     }

@@ -147,7 +147,7 @@ py::dict build_database(const std::string& manifest, const Hand& hand, const std
   }
   py::dict out = json_loads(text);
   out["shard"] = std::to_string(s.shard.index) + "/" + std::to_string(s.shard.count);
-  out["db"] = db_path;
+  out["db"] = db::display_name(db_path);
   return out;
 }
 

@@ -116,7 +116,7 @@ py::dict finished_run(const db::PlannerRun& run, const Hand& hand, const std::st
   d["hand"] = hand.h->name;
   d["planner"] = run.planner;
   d["seed"] = run.seed;
-  d["db"] = db_path;
+  d["db"] = db::display_name(db_path);
   d["run_id"] = run.id;
   d["run_state"] = "finished";
   d["status"] = run.status;
@@ -209,7 +209,7 @@ py::dict plan(const py::object& object, const Hand& hand, const std::string& pla
   }
   d["grasps"] = grasps;
   if (store.db) {
-    d["db"] = *store.db;
+    d["db"] = db::display_name(*store.db);
     d["run_id"] = run_id;
     d["run_state"] = db::to_string(state);
   }

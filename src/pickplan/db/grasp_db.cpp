@@ -39,6 +39,10 @@ using detail::Statement;
 using detail::Transaction;
 using nlohmann::json;
 
+std::string display_name(const std::string& db) {
+  return detail::is_postgres_url(db) ? detail::redact_url(db) : db;
+}
+
 // ---------------------------------------------------------------------------------- hashes
 
 std::string sha256_hex(std::string_view bytes) {

@@ -103,6 +103,9 @@ struct HandRecord {
 /// little-endian IEEE doubles, in order (vertex numbering and unused vertices do not matter;
 /// -0 counts as +0).
 std::string mesh_content_hash(const geometry::TriangleMesh& mesh);
+/// How output names a database: the file path as given, or a PostgreSQL URL with its password
+/// replaced by *** (as GraspDatabase::path() gives it).
+std::string display_name(const std::string& db);
 /// SHA-256 (hex) of a byte string.
 std::string sha256_hex(std::string_view bytes);
 
