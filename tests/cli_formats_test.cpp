@@ -5,9 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <nlohmann/json.hpp>
+#include <thread>
 
 #include "pickplan/db/graspit.hpp"
 #include "test_support.hpp"
@@ -129,6 +132,17 @@ TEST(CliAcronym, H5pyReadsTheKeysShapesAndValuesAndSimGraspReadsItBack) {
                                         quote(d.path / "plain.h5") + " --index 0 --json")
                                     .out)["results"][0];
   same_outcome(from_plain, from_pose);
+  // The file holds no times: the same grasps exported again a second later are the same bytes.
+  std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+  const auto again = d.path / "again.h5";
+  ASSERT_EQ(run_cli("grasps export --db " + quote(db) + " --format acronym --out " + quote(again))
+                .exit_code,
+            0);
+  const auto bytes = [](const fs::path& p) {
+    std::ifstream in(p, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
+  EXPECT_EQ(bytes(again), bytes(h5));
 }
 
 TEST(CliAcronym, BadFilesAndSelectionsExitTwo) {

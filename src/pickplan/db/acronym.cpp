@@ -65,7 +65,8 @@ class Writer {
     H5Tset_size(type.get(), H5T_VARIABLE);
     H5Tset_cset(type.get(), H5T_CSET_UTF8);
     const Handle space(H5Screate(H5S_SCALAR), H5Sclose);
-    const Handle d(H5Dcreate2(file_, name, type.get(), space.get(), lcpl_.get(), H5P_DEFAULT,
+    make_parents(name);
+    const Handle d(H5Dcreate2(file_, name, type.get(), space.get(), lcpl_.get(), dcpl_.get(),
                               H5P_DEFAULT),
                    H5Dclose);
     const char* p = s.c_str();
@@ -88,11 +89,28 @@ class Writer {
                hid_t memory_type, const void* data) {
     const Handle space(H5Screate_simple(static_cast<int>(dims.size()), dims.data(), nullptr),
                        H5Sclose);
-    const Handle d(H5Dcreate2(file_, name, file_type, space.get(), lcpl_.get(), H5P_DEFAULT,
+    make_parents(name);
+    const Handle d(H5Dcreate2(file_, name, file_type, space.get(), lcpl_.get(), dcpl_.get(),
                               H5P_DEFAULT),
                    H5Dclose);
     check(d.ok() && H5Dwrite(d.get(), memory_type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) >= 0,
           name);
+  }
+  /// The groups above `name` ("a/b" of "a/b/c"), created without modification times.
+  void make_parents(const char* name) {
+    const std::string path = name;
+    for (auto slash = path.find('/'); slash != std::string::npos; slash = path.find('/', slash + 1)) {
+      const std::string group = path.substr(0, slash);
+      if (H5Lexists(file_, group.c_str(), H5P_DEFAULT) > 0) continue;
+      const Handle g(H5Gcreate2(file_, group.c_str(), H5P_DEFAULT, gcpl_.get(), H5P_DEFAULT),
+                     H5Gclose);
+      check(g.ok(), group.c_str());
+    }
+  }
+  static hid_t untimed(hid_t cls) {
+    const hid_t p = H5Pcreate(cls);
+    if (p >= 0) H5Pset_obj_track_times(p, false);
+    return p;
   }
   void check(bool ok, const char* name) const {
     if (!ok) throw InputError(what_ + ": cannot write " + name + " (disk full?)");
@@ -100,6 +118,10 @@ class Writer {
   hid_t file_;
   std::string what_;
   Handle lcpl_{H5Pcreate(H5P_LINK_CREATE), H5Pclose};
+  // Objects are written without creation/modification times: the same grasps give the same
+  // bytes.
+  Handle dcpl_{untimed(H5P_DATASET_CREATE), H5Pclose};
+  Handle gcpl_{untimed(H5P_GROUP_CREATE), H5Pclose};
 };
 
 void require_rigid(const Eigen::Matrix4d& m, const std::string& where) {
@@ -245,7 +267,9 @@ void write_acronym(const fs::path& path, const AcronymFile& f) {
   ::close(fd);
   try {
     {
-      const Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+      const Handle fcpl(H5Pcreate(H5P_FILE_CREATE), H5Pclose);
+      H5Pset_obj_track_times(fcpl.get(), false);  // the root group without times, as the rest
+      const Handle file(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl.get(), H5P_DEFAULT), H5Fclose);
       if (!file.ok()) throw InputError(what + ": cannot create an HDF5 file here");
       Writer w(file.get(), what);
       w.string("object/file", f.object_file);
