@@ -79,8 +79,11 @@ class PostgresServer {
   }
   ~PostgresServer() {
     if (started_) {
-      (void)run_shell(as_ + bin_ + "pg_ctl -D '" + (dir_.path / "data").string() +
-                      "' -m immediate -w stop");
+      const auto r = run_shell(as_ + bin_ + "pg_ctl -D '" + (dir_.path / "data").string() +
+                               "' -m immediate -w stop");
+      if (r.exit_code != 0) {
+        ADD_FAILURE() << "the test's PostgreSQL server did not stop: " << r.out << r.err;
+      }
     }
   }
   PostgresServer(const PostgresServer&) = delete;

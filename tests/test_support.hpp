@@ -69,13 +69,18 @@ inline std::string panda_args() {
 
 /// A fresh folder under the system temp dir, named after the process and the running test,
 /// removed with everything in it when the object goes out of scope.
+/// A fresh folder for a test, removed with the object. Each instance in a process has its own
+/// (the second of a test gets a "-2" suffix, and so on).
 struct ScopedTempDir {
   std::filesystem::path path;
   ScopedTempDir() {
+    static std::atomic<int> made{0};
+    const int n = ++made;
     const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
     path = std::filesystem::temp_directory_path() /
            ("pickplan-test-" + std::to_string(::getpid()) + "-" +
-            (info ? std::string(info->test_suite_name()) + "." + info->name() : "global"));
+            (info ? std::string(info->test_suite_name()) + "." + info->name() : "global") +
+            (n > 1 ? "-" + std::to_string(n) : std::string()));
     std::filesystem::create_directories(path);
   }
   ~ScopedTempDir() {
