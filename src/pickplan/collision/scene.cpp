@@ -144,8 +144,8 @@ std::vector<std::pair<int, int>> adjacent_link_pairs(const robot::RobotModel& mo
   for (std::size_t l = 0; l < model.links.size(); ++l) {
     if (!has_geom(static_cast<int>(l))) continue;
     int cur = static_cast<int>(l);
-    while (model.links[cur].parent_joint >= 0) {
-      cur = model.joints[model.links[cur].parent_joint].parent_link;
+    for (const int j : robot::joints_to_root(model, static_cast<int>(l))) {
+      cur = model.joints[j].parent_link;
       if (has_geom(cur)) break;
     }
     if (cur != static_cast<int>(l) && has_geom(cur))

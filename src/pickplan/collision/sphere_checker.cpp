@@ -116,19 +116,12 @@ struct SphereChecker::Impl {
       k.type = J.type == robot::JointType::kFixed       ? 0
                : J.type == robot::JointType::kPrismatic ? 2
                                                         : 1;
-      // Resolve mimic chains to one q index: value = multiplier · q[q] + offset.
-      int cur = static_cast<int>(j);
-      double mul = 1, off = 0;
-      while (model.joints[cur].mimic) {
-        const auto& mi = *model.joints[cur].mimic;
-        off = mul * mi.offset + off;
-        mul = mul * mi.multiplier;
-        cur = mi.joint;
-      }
-      k.q = model.joints[cur].q_index;
-      if (model.joints[cur].type == robot::JointType::kFixed || k.q < 0) k.type = 0;
-      k.multiplier = mul;
-      k.offset = off;
+      // Mimic chains resolved to one q index: value = multiplier · q[q] + offset.
+      const robot::JointDriver d = model.driver(static_cast<int>(j));
+      k.q = d.q;
+      if (k.q < 0) k.type = 0;
+      k.multiplier = d.gain;
+      k.offset = d.offset;
       joints.push_back(k);
     }
     fold_fixed_joints();
@@ -644,9 +637,8 @@ struct SphereChecker::Impl {
     std::vector<double> body_reach_m;
     for (const detail::KBody& B : bodies) {
       double reach = Vec3(B.bc[0], B.bc[1], B.bc[2]).norm();
-      for (int l = B.link; model.links[l].parent_joint >= 0;
-           l = model.joints[model.links[l].parent_joint].parent_link)
-        reach += joint_offset_bound(model, model.links[l].parent_joint);
+      for (const int j : robot::joints_to_root(model, B.link))
+        reach += joint_offset_bound(model, j);
       for (std::size_t o = 0; o < obstacles.size(); ++o) {
         const detail::KObstacle& O = obstacles[o];
         const double centre = Vec3(O.bc[0], O.bc[1], O.bc[2]).norm();

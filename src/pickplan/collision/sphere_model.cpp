@@ -62,12 +62,13 @@ double joint_offset_bound(const robot::RobotModel& model, int j) {
   const robot::Joint& J = model.joints[j];
   double r = J.origin.translation().norm();
   if (J.type == robot::JointType::kPrismatic) {
-    const robot::Joint* S = &J;
-    double mul = 1;
-    while (S->mimic) mul *= S->mimic->multiplier, S = &model.joints[S->mimic->joint];
-    const double stroke = S->has_position_limits ? std::max(std::abs(S->lower), std::abs(S->upper))
-                                                 : std::numeric_limits<double>::infinity();
-    r += std::abs(mul) * stroke + (J.mimic ? std::abs(J.mimic->offset) : 0.0);
+    const robot::JointDriver d = model.driver(j);
+    const robot::Joint* S = d.q >= 0 ? &model.joints[model.q_joints[d.q]] : nullptr;
+    const double stroke = S == nullptr ? 0.0
+                          : S->has_position_limits
+                              ? std::max(std::abs(S->lower), std::abs(S->upper))
+                              : std::numeric_limits<double>::infinity();
+    r += std::abs(d.gain) * stroke + std::abs(d.offset);
   }
   return r;
 }
@@ -480,12 +481,9 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
 namespace {
 
 // Joints from `link` up to the root, nearest first.
-std::vector<int> joints_to_root(const robot::RobotModel& m, int link) {
+std::vector<int> chain_to_root(const robot::RobotModel& m, int link) {
   std::vector<int> out;
-  while (link >= 0 && m.links[link].parent_joint >= 0) {
-    out.push_back(m.links[link].parent_joint);
-    link = m.joints[m.links[link].parent_joint].parent_link;
-  }
+  for (const int j : robot::joints_to_root(m, link)) out.push_back(j);
   return out;
 }
 
@@ -582,8 +580,8 @@ MotionBound motion_bound(const robot::RobotModel& model, int link, double reach,
                          double other_reach) {
   // The joints that move the point (against the world: every joint up to the root; against
   // link `other`: the chains of both links up to their common ancestor).
-  const std::vector<int> ca = joints_to_root(model, link);
-  const std::vector<int> cb = other >= 0 ? joints_to_root(model, other) : std::vector<int>{};
+  const std::vector<int> ca = chain_to_root(model, link);
+  const std::vector<int> cb = other >= 0 ? chain_to_root(model, other) : std::vector<int>{};
   std::size_t na = ca.size(), nb = cb.size();
   if (other >= 0)
     while (na > 0 && nb > 0 && ca[na - 1] == cb[nb - 1]) --na, --nb;
@@ -596,20 +594,15 @@ MotionBound motion_bound(const robot::RobotModel& model, int link, double reach,
       const int j = chain[k];
       const robot::Joint& J = model.joints[j];
       if (J.type == robot::JointType::kFixed) continue;
-      double mul = 1;
-      int src = j;
-      while (model.joints[src].mimic) {
-        mul *= model.joints[src].mimic->multiplier;
-        src = model.joints[src].mimic->joint;
-      }
-      const robot::Joint& S = model.joints[src];
-      if (S.q_index < 0 || S.type == robot::JointType::kFixed) continue;
+      const robot::JointDriver d = model.driver(j);
+      if (d.q < 0) continue;
+      const double mul = d.gain;
       const double r = J.type == robot::JointType::kPrismatic
                            ? 1.0
                            : chain_reach(model, chain, k, reaches[side]);
-      const auto it = std::find(out.q.begin(), out.q.end(), S.q_index);
+      const auto it = std::find(out.q.begin(), out.q.end(), d.q);
       if (it == out.q.end()) {
-        out.q.push_back(S.q_index);
+        out.q.push_back(d.q);
         out.coef.push_back(std::abs(mul) * r);
       } else {
         out.coef[it - out.q.begin()] += std::abs(mul) * r;

@@ -1,7 +1,6 @@
 #pragma once
-// The medial planners' closing prediction for articulated hands, for diagnostics and tests
-// (bench_grasps compares it with the driver's closing); the planners' pre-checks run the same
-// code (grasp/medial_prediction.cpp).
+// The medial planners' pre-check for articulated hands (the driver's approach and closing), for
+// diagnostics and tests; the planners run the same code (grasp/medial_prediction.cpp).
 #include <string>
 #include <vector>
 
@@ -10,12 +9,12 @@
 
 namespace pickplan::grasp {
 
-/// What the medial planners' pre-check for articulated hands (ClosingModel in grasp/medial_prediction.cpp)
-/// predicts for one candidate closed from `preshape`: where the approach from behind stops (TCP
+/// What the medial planners' pre-check for articulated hands (grasp/medial_prediction.cpp) finds
+/// for one candidate closed from `preshape`: where the driver's approach from behind stops (TCP
 /// depth along the approach from the start point) and the contacts of the closed hand (inward
 /// normals, the hand's μ). For diagnostics and tests; the generators use the same code.
 struct PredictedClosing {
-  bool modelled = false;  ///< the hand has revolute capsule fingers (else nothing is predicted)
+  bool modelled = false;  ///< the hand closes by revolute joints (parallel jaws: not predicted)
   enum class Fail { kNone, kApproach, kFingers, kNotFc } fail = Fail::kNone;
   double depth = 0;
   std::vector<quality::Contact> contacts;

@@ -55,8 +55,9 @@ struct MedialCommonSettings {
   bool skip_repeats = true;       ///< never emit a pose within 1 cm / 15° of an emitted one
   bool revolution_slices = true;  ///< add circular slices about symmetry axes as axis sites
   double width_factor = 2.0;  ///< the chord along the closing axis ≤ this × the ball diameter
-  /// Articulated hands: the closing predicted (hand::closing_model); off: the virtual jaw or
-  /// the approach line alone decides.
+  /// Articulated hands: each proposal is pre-checked with the driver's approach and closing
+  /// (hand::approach_and_close) and must close to force closure; off: the virtual jaw or the
+  /// approach line alone decides.
   bool predict_closing = true;
   double fc_friction_fraction = 1.0;  ///< μ of the predicted contacts, × the hand's
 };

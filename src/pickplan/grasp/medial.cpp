@@ -106,8 +106,6 @@ class MedialBase : public CandidateGenerator {
   static constexpr int kApproachTries = 8;
   static constexpr int kDeadVisits = 2;
   static constexpr int kBallTries = 2048;
-  static constexpr long kPredictionTrial = 512;
-  static constexpr double kPredictionMinPass = 0.005;
   int ball_fails_ = 0;
   double cone_cos_ = 1;
   double centre_cone_cos_ = 1;  // the full friction cone, for the rays from the site
@@ -128,7 +126,6 @@ class MedialBase : public CandidateGenerator {
     long fail[5] = {0, 0, 0, 0, 0};  // approach (articulated) / retreat, miss, width, cone
     long predicted = 0, flipped = 0, predict_passed = 0;
     double predict_s = 0;
-    bool prediction_off = false;
     long predict_fail[4] = {0, 0, 0, 0};  // -, approach, fingers, not FC
   } stats_;
 
@@ -400,14 +397,6 @@ class MedialBase : public CandidateGenerator {
   // the approach is predicted to stop (the driver starts its standoff behind it).
   bool check_prediction(GraspCandidate& c) {
     if (!prediction_) return true;
-    // A hand whose preshape the prediction almost never finds holding here (a flat open hand
-    // closing from far): after kPredictionTrial proposals with under kPredictionMinPass of
-    // them passing, the geometric checks alone decide (the predictions would only burn time).
-    if (stats_.predicted >= kPredictionTrial &&
-        stats_.predict_passed < kPredictionMinPass * stats_.predicted) {
-      stats_.prediction_off = true;
-      return true;
-    }
     // A proposal within 1 cm / 15° of one whose prediction passed runs down (nearly) the same
     // approach line with the same roll: its prediction would stop at the same depth and give
     // a repeat, so it is skipped before predicting.
@@ -541,7 +530,6 @@ class MedialBase : public CandidateGenerator {
                           {"predicted_flipped", stats_.flipped},
                           {"predictions_passed", stats_.predict_passed},
                           {"predictions_s", stats_.predict_s},
-                          {"predictions_given_up", stats_.prediction_off},
                           {"predict_fail_approach", stats_.predict_fail[1]},
                           {"predict_fail_fingers", stats_.predict_fail[2]},
                           {"predict_fail_not_fc", stats_.predict_fail[3]}}

@@ -91,9 +91,9 @@ void close_articulated(const HandModel& hand, const geometry::TriangleMesh& obje
       ChainJoint c;
       c.joint = j;
       if (J.type != robot::JointType::kFixed) {
-        const int lead = J.mimic ? J.mimic->joint : j;
-        c.q = K.joints[lead].q_index;
-        c.gain = J.mimic ? J.mimic->multiplier : 1.0;
+        const robot::JointDriver d = K.driver(j);
+        c.q = d.q;
+        c.gain = d.gain;
       }
       m.chain.push_back(c);
     }

@@ -109,13 +109,12 @@ std::vector<Finger> closing_fingers(const HandModel& hand, const std::vector<int
   for (std::size_t j = 0; j < K.joints.size(); ++j) {
     const auto& J = K.joints[j];
     if (J.type == robot::JointType::kFixed) continue;
-    const int lead = J.mimic ? J.mimic->joint : static_cast<int>(j);
-    const int qi = K.joints[lead].q_index;
+    const robot::JointDriver d = K.driver(static_cast<int>(j));
+    const int qi = d.q;
     for (int e : entries) {
       const auto& c = hand.closing[e];
       if (c.q_index != qi || qi < 0) continue;
-      fingers.push_back({J.child_link, static_cast<int>(j), qi, J.mimic ? J.mimic->multiplier : 1.0,
-                         c.direction});
+      fingers.push_back({J.child_link, static_cast<int>(j), qi, d.gain, c.direction});
     }
   }
   return fingers;

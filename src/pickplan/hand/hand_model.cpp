@@ -129,14 +129,11 @@ const std::vector<double>& HandModel::preshape(const std::string& n) const {
 }
 
 int finger_root(const robot::RobotModel& K, int palm_link, int link) {
-  int l = link;
-  while (l >= 0) {
-    const int pj = K.links[l].parent_joint;
-    if (pj < 0) return -1;  // reached the root without meeting the palm
-    if (K.joints[pj].parent_link == palm_link) return l;
-    l = K.joints[pj].parent_link;
+  if (link < 0) return -1;
+  for (const int j : robot::joints_to_root(K, link)) {
+    if (K.joints[j].parent_link == palm_link) return K.joints[j].child_link;
   }
-  return -1;
+  return -1;  // reached the root without meeting the palm
 }
 
 namespace {

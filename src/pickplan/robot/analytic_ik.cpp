@@ -99,14 +99,13 @@ std::optional<AnalyticIk> AnalyticIk::make(const RobotModel& model, int tip_link
     return fail("tip link index out of range");
   }
   std::vector<int> chain;  // moving joints, tip to root
-  for (int l = tip_link; model.links[l].parent_joint >= 0;) {
-    const Joint& J = model.joints[model.links[l].parent_joint];
+  for (const int j : joints_to_root(model, tip_link)) {
+    const Joint& J = model.joints[j];
     if (J.type != JointType::kFixed) {
       if (J.type == JointType::kPrismatic) return fail("joint '" + J.name + "' is prismatic");
       if (J.mimic || J.q_index < 0) return fail("joint '" + J.name + "' follows another joint");
-      chain.push_back(model.links[l].parent_joint);
+      chain.push_back(j);
     }
-    l = J.parent_link;
   }
   if (chain.size() < 5 || chain.size() > 7) {
     return fail("the chain to '" + model.links[tip_link].name + "' has " +

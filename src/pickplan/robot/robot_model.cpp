@@ -22,8 +22,7 @@ std::string_view to_string(JointType t) {
 
 bool joint_path(const RobotModel& model, int ancestor, int link, std::vector<int>& out) {
   out.clear();
-  for (int j = model.links[link].parent_joint; j >= 0;
-       j = model.links[model.joints[j].parent_link].parent_joint) {
+  for (const int j : joints_to_root(model, link)) {
     out.push_back(j);
     if (model.joints[j].parent_link == ancestor) {
       std::reverse(out.begin(), out.end());
@@ -51,8 +50,26 @@ int RobotModel::find_joint(std::string_view n) const {
 double RobotModel::joint_value(int j, std::span<const double> q) const {
   const Joint& J = joints[j];
   if (J.type == JointType::kFixed) return 0;
-  if (J.mimic) return J.mimic->multiplier * joint_value(J.mimic->joint, q) + J.mimic->offset;
-  return J.q_index >= 0 ? q[J.q_index] : 0.0;
+  if (!J.mimic) return J.q_index >= 0 ? q[J.q_index] : 0.0;
+  const JointDriver d = driver(j);
+  return d.q >= 0 ? d.gain * q[d.q] + d.offset : d.offset;
+}
+
+JointDriver RobotModel::driver(int j) const {
+  JointDriver d;
+  if (joints[j].type == JointType::kFixed) return d;
+  // value_j = m · value_k + o for each hop j → k: composed as gain · value + offset.
+  d.offset = -0.0;  // so that one hop gives exactly (m, o), -0.0 included
+  int k = j;
+  while (joints[k].mimic) {
+    const Mimic& mi = *joints[k].mimic;
+    d.offset = d.gain * mi.offset + d.offset;
+    d.gain *= mi.multiplier;
+    k = mi.joint;
+  }
+  if (!joints[j].mimic) d.offset = 0;
+  if (joints[k].type != JointType::kFixed) d.q = joints[k].q_index;
+  return d;
 }
 
 std::vector<double> random_configuration(const RobotModel& model, Rng& rng) {
@@ -92,17 +109,12 @@ void jacobian(const RobotModel& model, const RobotData& data, int link, const Ve
               Eigen::Matrix<double, 6, Eigen::Dynamic>& J) {
   J.setZero(6, model.dof());
   const Vec3 p = data.link_poses[link] * point_in_link;
-  // Walk from the link to the root.
-  for (int l = link; model.links[l].parent_joint >= 0;) {
-    const int j = model.links[l].parent_joint;
+  for (const int j : joints_to_root(model, link)) {
     const Joint& jt = model.joints[j];
-    int col = jt.q_index;
-    double gain = 1.0;
-    if (jt.mimic) {
-      col = model.joints[jt.mimic->joint].q_index;
-      gain = jt.mimic->multiplier;
-    }
-    if (col >= 0 && jt.type != JointType::kFixed) {
+    const JointDriver d = model.driver(j);
+    const int col = d.q;
+    const double gain = d.gain;
+    if (col >= 0) {
       const Vec3 axis = data.joint_frames[j].linear() * jt.axis;
       if (jt.type == JointType::kPrismatic) {
         J.block<3, 1>(0, col) += gain * axis;
@@ -112,7 +124,6 @@ void jacobian(const RobotModel& model, const RobotData& data, int link, const Ve
         J.block<3, 1>(3, col) += gain * axis;
       }
     }
-    l = jt.parent_link;
   }
 }
 

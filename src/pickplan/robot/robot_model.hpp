@@ -66,6 +66,14 @@ struct Joint {
   int q_index = -1;  ///< index into q for independent moving joints, else -1
 };
 
+/// Where a joint's value comes from: value = gain · q[q] + offset; q = -1 (value = offset) for a
+/// fixed joint or a mimic chain that ends at one.
+struct JointDriver {
+  int q = -1;  ///< index into q of the independent joint at the end of the mimic chain
+  double gain = 1;
+  double offset = 0;
+};
+
 class RobotModel {
  public:
   std::string name;
@@ -80,7 +88,35 @@ class RobotModel {
   int find_joint(std::string_view name) const;  ///< -1 if absent
   /// Joint value of joint j given q (follows mimic couplings; fixed joints give 0).
   double joint_value(int j, std::span<const double> q) const;
+  /// The mimic walk: the independent joint that drives joint j (itself when it has no mimic)
+  /// through its whole mimic chain, with the composed gain and offset.
+  JointDriver driver(int j) const;
 };
+
+/// The joints from `link` up to the root (the link's parent joint first), allocation-free:
+/// `for (int j : robot::joints_to_root(model, link))`. Stop early with `break`.
+class JointsToRoot {
+ public:
+  JointsToRoot(const RobotModel& m, int link)
+      : m_(&m), first_(link >= 0 ? m.links[link].parent_joint : -1) {}
+  struct Iterator {
+    const RobotModel* m;
+    int j;
+    int operator*() const { return j; }
+    Iterator& operator++() {
+      j = m->links[m->joints[j].parent_link].parent_joint;
+      return *this;
+    }
+    bool operator!=(const Iterator& o) const { return j != o.j; }
+  };
+  Iterator begin() const { return {m_, first_}; }
+  Iterator end() const { return {m_, -1}; }
+
+ private:
+  const RobotModel* m_;
+  int first_;
+};
+inline JointsToRoot joints_to_root(const RobotModel& m, int link) { return {m, link}; }
 
 /// The chain walk: the joints on the path from link `ancestor` down to `link`, root → link, into
 /// `out` (cleared first; no allocation once it has the capacity). True when `ancestor` lies

@@ -207,10 +207,14 @@ class Parser {
         need_link(e, tip, what);
         const int b = m.find_link(base), t = m.find_link(tip);
         if (b >= 0 && t >= 0) {
-          int l = t;
-          while (l != b && m.links[l].parent_joint >= 0)
-            l = m.joints[m.links[l].parent_joint].parent_link;
-          if (l != b) {
+          bool below = false;
+          for (const int j : joints_to_root(m, t)) {
+            if (m.joints[j].parent_link == b) {
+              below = true;
+              break;
+            }
+          }
+          if (!below && t != b) {
             problem(e, what + ": tip link '" + tip + "' is not below base link '" + base +
                            "' in the kinematic tree; swap them or fix the names");
           }
@@ -424,10 +428,11 @@ std::vector<int> group_joints(const Srdf& srdf, const RobotModel& model, std::st
       const int b = model.find_link(c.base_link), t = model.find_link(c.tip_link);
       if (b < 0) unknown("link", c.base_link);
       if (t < 0) unknown("link", c.tip_link);
-      for (int l = t; l != b && model.links[l].parent_joint >= 0;) {
-        const int j = model.links[l].parent_joint;
-        in[j] = 1;
-        l = model.joints[j].parent_link;
+      if (t != b) {
+        for (const int j : joints_to_root(model, t)) {
+          in[j] = 1;
+          if (model.joints[j].parent_link == b) break;
+        }
       }
     }
     for (const auto& jn : g->joints) {

@@ -15,21 +15,18 @@ namespace {
 /// The fixed transform from `from` to `to` (a link below it, joined by fixed joints only).
 Pose fixed_offset(const robot::RobotModel& K, int from, int to, const std::string& what) {
   Pose T = Pose::Identity();
-  for (int l = to; l != from;) {
-    const int j = K.links[l].parent_joint;
-    if (j < 0) {
-      throw InputError("pick simulation: " + what + " link '" + K.links[to].name +
-                       "' is not below the flange link '" + K.links[from].name + "'");
-    }
+  if (to == from) return T;
+  for (const int j : robot::joints_to_root(K, to)) {
     if (K.joints[j].type != robot::JointType::kFixed) {
       throw InputError("pick simulation: joint '" + K.joints[j].name + "' moves between the flange '" +
                        K.links[from].name + "' and the " + what + " link '" + K.links[to].name +
                        "'; the hand must hang rigidly from the flange");
     }
     T = K.joints[j].origin * T;
-    l = K.joints[j].parent_link;
+    if (K.joints[j].parent_link == from) return T;
   }
-  return T;
+  throw InputError("pick simulation: " + what + " link '" + K.links[to].name +
+                   "' is not below the flange link '" + K.links[from].name + "'");
 }
 
 int link_index(const robot::RobotModel& K, const std::string& name, const char* what) {

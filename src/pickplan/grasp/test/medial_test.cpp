@@ -133,27 +133,31 @@ TEST(MedialPrechecksArticulated, BothPlannersProposeAndHoldWithBothArticulatedHa
   }
 }
 
-// Articulated hands with revolute capsule fingers (the Barrett-like hand) are pre-checked by
-// predicting the driver's approach and closing (medial.cpp, ClosingModel): the predicted first
-// touch of the approach is where the driver's approach stops (the candidate's depth), and the
-// predicted contacts are force closure, so the closed hand almost always is (a box, a cylinder
-// and a part smaller than the hand's spread, on which fingers 1 and 2 straddle the part).
+// Articulated hands (the Barrett-like hand) are pre-checked by running the driver's approach
+// and closing (grasp/medial_prediction.cpp): the first touch of that approach is where the
+// driver's approach stops (the candidate's depth), and its contacts are force closure, so the
+// closed hand is too (a box, a cylinder and a part smaller than the hand's spread, on which
+// fingers 1 and 2 straddle the part).
 class MedialBarrett : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(MedialBarrett, PredictedApproachStopsWhereTheDriverStopsAndClosesToForceClosure) {
   static const hand::HandModel barrett = hand::load_hand_by_name("barrett_bh8");
+  static const hand::HandModel armar = hand::load_hand_by_name("armar_hand");
   const std::vector<geometry::TriangleMesh> meshes = {
       geometry::make_box(Vec3(0.05, 0.07, 0.12), 2), geometry::make_cylinder(0.03, 0.1, 48),
       geometry::make_box(Vec3(0.03, 0.04, 0.05), 2)};
-  for (std::size_t m = 0; m < meshes.size(); ++m) {
-    const ObjectContext obj(meshes[m]);
+  for (std::size_t m = 0; m < 2 * meshes.size(); ++m) {
+    // The five-finger hand on the box and the cylinder (the small part is beyond its spread).
+    if (m == 2 * meshes.size() - 1) break;
+    const hand::HandModel& hand = m < meshes.size() ? barrett : armar;
+    const ObjectContext obj(meshes[m % meshes.size()]);
     PlanSettings s;
     s.n = 1000000;
     s.max_candidates = 40;
     s.seed = 3;
     s.preshape = "power_cylindrical";
     s.record_candidates = true;
-    const auto r = plan_grasps(GetParam(), obj, barrett, s);
+    const auto r = plan_grasps(GetParam(), obj, hand, s);
     ASSERT_GE(r.candidates, 20) << "mesh " << m << " " << r.stats_json;
     EXPECT_NE(r.settings_json.find("\"predict_closing\":true"), std::string::npos);
     long stopped_at_prediction = 0;
@@ -163,9 +167,9 @@ TEST_P(MedialBarrett, PredictedApproachStopsWhereTheDriverStopsAndClosesToForceC
       stopped_at_prediction += (rec.pose.translation() - predicted.translation()).norm() < 2e-3;
     }
     // The approach stops where predicted (the capsules' conservative advancement is exact up
-    // to the driver's tolerance).
+    // to the driver's tolerance), and the driver's closing from there is force closure.
     EXPECT_EQ(stopped_at_prediction, r.candidates) << "mesh " << m;
-    EXPECT_GE(r.fc_ratio, 0.95) << "mesh " << m << " " << r.stats_json;
+    EXPECT_EQ(r.force_closure, r.candidates) << "mesh " << m << " " << r.stats_json;
   }
 }
 
@@ -176,23 +180,6 @@ INSTANTIATE_TEST_SUITE_P(MedialPlanners, MedialBarrett, ::testing::Values("media
                              if (ch == '-') ch = '_';
                            return n;
                          });
-
-// The five-finger hand opened flat (`open`) rarely holds from a proposal: the predictions are
-// given up after a trial (the geometric checks alone decide), so the generator keeps proposing
-// quickly instead of predicting in vain.
-TEST(MedialBarrett, PredictionsThatAlmostNeverPassAreGivenUp) {
-  const ObjectContext box(geometry::make_box(Vec3(0.05, 0.07, 0.12), 2));
-  const auto h = hand::load_hand_by_name("armar_hand");
-  auto gen = make_generator("medial-grid");
-  gen->set_closing_preshape("open");  // not the hand's default (power_cylindrical)
-  gen->prepare(box, h, 1, Deadline(30));
-  GraspCandidate c;
-  int n = 0;
-  while (n < 40 && gen->next(c)) ++n;
-  EXPECT_EQ(n, 40);
-  EXPECT_NE(gen->stats_json().find("\"predictions_given_up\":true"), std::string::npos)
-      << gen->stats_json();
-}
 
 // Parallel jaws keep their exact sweeps: no closing prediction.
 TEST(MedialBarrett, ParallelJawsAreNotPredicted) {

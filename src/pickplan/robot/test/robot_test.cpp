@@ -132,6 +132,53 @@ TEST(Urdf, MimicJointsFollowAndShareAJacobianColumn) {
   EXPECT_NEAR(J(1, 0), -1.0, 1e-15);
 }
 
+// A mimic of a mimic: the driver composes the chain (value = 0.5 · (2 q + 0.1) − 0.2), forward
+// kinematics and the Jacobian follow it to the independent joint (checked by finite differences).
+TEST(Kinematics, MimicChainsResolveToTheirIndependentJoint) {
+  const auto m = parse_urdf(R"(<robot name="c">
+    <link name="base"/><link name="a"/><link name="b"/><link name="c"/>
+    <joint name="q" type="revolute"><parent link="base"/><child link="a"/>
+      <axis xyz="0 0 1"/><limit lower="-2" upper="2" velocity="1" effort="1"/></joint>
+    <joint name="m1" type="revolute"><parent link="a"/><child link="b"/><origin xyz="0.1 0 0"/>
+      <axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="1" effort="1"/>
+      <mimic joint="q" multiplier="2" offset="0.1"/></joint>
+    <joint name="m2" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.1 0 0"/>
+      <axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="1" effort="1"/>
+      <mimic joint="m1" multiplier="0.5" offset="-0.2"/></joint>
+  </robot>)",
+                            "c.urdf", ".");
+  ASSERT_EQ(m.dof(), 1);
+  const int m1 = m.find_joint("m1"), m2 = m.find_joint("m2");
+  const JointDriver d1 = m.driver(m1), d2 = m.driver(m2);
+  EXPECT_EQ(d1.q, 0);
+  EXPECT_EQ(d1.gain, 2.0);
+  EXPECT_EQ(d1.offset, 0.1);
+  EXPECT_EQ(d2.q, 0);
+  EXPECT_DOUBLE_EQ(d2.gain, 1.0);
+  EXPECT_DOUBLE_EQ(d2.offset, 0.5 * 0.1 - 0.2);
+  const std::vector<double> q = {0.3};
+  EXPECT_DOUBLE_EQ(m.joint_value(m2, q), 0.5 * (2 * 0.3 + 0.1) - 0.2);
+  RobotData d(m);
+  forward_kinematics(m, d, q);
+  Eigen::Matrix<double, 6, Eigen::Dynamic> J;
+  const Vec3 pt(0.05, 0.02, 0);
+  const int tip = m.find_link("c");
+  jacobian(m, d, tip, pt, J);
+  const double h = 1e-6;
+  RobotData dp(m), dm(m);
+  forward_kinematics(m, dp, std::vector<double>{q[0] + h});
+  forward_kinematics(m, dm, std::vector<double>{q[0] - h});
+  const Vec3 v = (dp.link_poses[tip] * pt - dm.link_poses[tip] * pt) / (2 * h);
+  EXPECT_LT((J.block<3, 1>(0, 0) - v).norm(), 1e-7);
+  EXPECT_NEAR(J(5, 0), 1 + 2 + 1, 1e-12);  // the angular rate: q, then 2 q, then q
+  // The walk to the root, nearest joint first.
+  std::vector<std::string> names;
+  for (const int j : joints_to_root(m, tip)) names.push_back(m.joints[j].name);
+  EXPECT_EQ(names, (std::vector<std::string>{"m2", "m1", "q"}));
+  const auto from_root = joints_to_root(m, m.find_link("base"));
+  EXPECT_FALSE(from_root.begin() != from_root.end());  // nothing above the root
+}
+
 // The chain walk: a finger two joints below the palm, which hangs below a base.
 TEST(Kinematics, JointPathRunsFromTheAncestorDownToTheLink) {
   const auto m = parse_urdf(R"(<robot name="h">

@@ -38,8 +38,9 @@ inline std::vector<HandActuator> hand_actuators(const hand::HandModel& hand,
   for (std::size_t j = 0; j < K.joints.size(); ++j) {
     const auto& J = K.joints[j];
     if (J.type == robot::JointType::kFixed) continue;
-    const int lead = J.mimic ? J.mimic->joint : static_cast<int>(j);
-    const int q = K.joints[lead].q_index;
+    const robot::JointDriver d = K.driver(static_cast<int>(j));
+    const int q = d.q;
+    const int lead = q >= 0 ? K.q_joints[q] : static_cast<int>(j);
     const hand::ClosingJoint* closing = nullptr;
     for (const auto& c : hand.closing) {
       if (c.q_index == q) closing = &c;
@@ -57,8 +58,7 @@ inline std::vector<HandActuator> hand_actuators(const hand::HandModel& hand,
     a.speed = v > 0 ? v : (slide ? 0.1 : 1.0);
     if (closing != nullptr) {
       a.closing = true;
-      const double gain = J.mimic ? J.mimic->multiplier : 1.0;
-      a.closing_sign = (closing->direction * gain) >= 0 ? 1.0 : -1.0;
+      a.closing_sign = (closing->direction * d.gain) >= 0 ? 1.0 : -1.0;
       if (J.has_position_limits) {
         a.closed = a.closing_sign > 0 ? J.upper : J.lower;
       } else {
