@@ -32,6 +32,16 @@ std::vector<Shape> shapes_for(const hand::HandModel& h) {
           {"plate", geometry::make_box(Vec3(0.75 * w, 3 * w, 3 * w), 2)}};
 }
 
+PlanSettings settings(long n, std::uint64_t seed, long max_candidates) {
+  PlanSettings s;
+  s.n = n;
+  s.budget_s = 20;
+  s.seed = seed;
+  s.max_candidates = max_candidates;
+  s.record_candidates = true;
+  return s;
+}
+
 TEST_P(HandConformance, ClosesOnBoxSphereAndPlateWithContactsOnTheSurface) {
   const hand::HandModel h = hand::load_hand_by_name(GetParam());
   ASSERT_GT(h.max_aperture, 0) << GetParam();
@@ -39,12 +49,7 @@ TEST_P(HandConformance, ClosesOnBoxSphereAndPlateWithContactsOnTheSurface) {
   ASSERT_FALSE(h.closing.empty());
   for (const auto& shape : shapes_for(h)) {
     const ObjectContext obj(shape.mesh);
-    PlanSettings s;
-    s.n = 10;
-    s.budget_s = 20;
-    s.seed = 1;
-    s.max_candidates = 400;
-    const auto r = plan_grasps("medial-grid", obj, h, s);
+    const auto r = plan_grasps("medial-grid", obj, h, settings(10, 1, 400));
     EXPECT_GE(r.distinct_fc, 3) << GetParam() << " on the " << shape.name << ": " << r.stats_json;
     // The planner's pre-checks predict the driver: most emitted candidates close to force
     // closure.
@@ -66,12 +71,7 @@ TEST_P(HandConformance, PredictionAgreesWithTheClosing) {
   const hand::HandModel h = hand::load_hand_by_name(GetParam());
   for (const auto& shape : shapes_for(h)) {
     const ObjectContext obj(shape.mesh);
-    PlanSettings s;
-    s.n = 1000000;
-    s.seed = 2;
-    s.max_candidates = 30;
-    s.record_candidates = true;
-    const auto r = plan_grasps("medial", obj, h, s);
+    const auto r = plan_grasps("medial", obj, h, settings(1000000, 2, 30));
     std::size_t compared = 0;
     for (const auto& rec : r.records) {
       const auto p = predict_articulated_closing(obj, h, h.default_preshape, rec.candidate);
