@@ -256,7 +256,7 @@ void add_pick_commands(CLI::App& app, Globals& g) {
   c->add_option("--seed", o->settings.seed, "seed of the grasp and motion planners")
       ->check(kUnsignedInteger);
   c->add_option("--grasp-planner", o->settings.grasp_planner, "grasp planner, or auto (default): medial-grid topped up by antipodal");
-  c->add_option("--grasps", o->settings.grasps, "force-closure grasps to plan (default 100)")
+  c->add_option("--grasps", o->settings.grasps, "reachable force-closure grasps to plan per batch (default 10)")
       ->check(CLI::PositiveNumber);
   c->add_option("--out", o->out, "write the plan (grasp, configurations, trajectories) as JSON");
   c->add_option("--mjcf-out", o->mjcf_out,

@@ -121,7 +121,7 @@ void add_pick(py::module_& m) {
   m.def("pick", &pick, py::arg("scenario"), py::arg("object") = py::none(),
         py::arg("position") = py::none(), py::arg("gripper") = py::none(),
         py::arg("budget_s") = 20.0, py::arg("seed") = 0, py::arg("grasp_planner") = "auto",
-        py::arg("grasps") = 100,
+        py::arg("grasps") = pipeline::PickSettings{}.grasps,
         "`pickplan pick`: plan a pick in a scenario (docs/pick.md) and verify it in physics. A "
         "dict with the CLI's JSON keys (status: success, ungraspable, unreachable, failed, "
         "timeout; message; counts; timing; and once a grasp was simulated grasp, "

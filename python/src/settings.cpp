@@ -36,6 +36,7 @@ void add_settings(py::module_& m) {
       .def(py::init<>())
       PICKPLAN_FIELD(AntipodalSettings, cone_fraction)
       PICKPLAN_FIELD(AntipodalSettings, aperture_fraction)
+      PICKPLAN_FIELD(AntipodalSettings, respect_closed_aperture)
       PICKPLAN_FIELD(AntipodalSettings, max_attempts);
   py::class_<PrimitivesSettings>(m, "PrimitivesSettings", "primitives planner (Miller rules)")
       .def(py::init<>())

@@ -99,7 +99,9 @@ struct SphereCoverSettings {
 ///    circumscribed ball; with max_overshoot = 0: every point of the solid lies inside a
 ///    sphere (grid cells meeting the solid, each covered by its circumscribed sphere); sphere:
 ///    itself.
-/// Radii are rounded up by 1e-9 m against floating-point error in the construction.
+/// Radii are rounded up by 1e-9 m against floating-point error in the construction. A closed
+/// mesh of 5,000 triangles or more gets its inner cover made in the mesh's own frame, kept in
+/// the disk cache (cache::cache_dir(), under the mesh and the settings) and moved to the pose.
 std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& settings = {});
 
 /// Whether `table` certifies its links apart at configuration q (false outside its range).

@@ -258,8 +258,13 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
       g.planner_settings = r.settings_json;
       g.seed = s.seed;
       g.candidate_index = static_cast<int>(index_of_candidate);
-      if (s.on_grasp) s.on_grasp(g);
-      r.grasps.push_back(std::move(g));
+      if (s.accept && !s.accept(g)) {
+        rec.distinct = false;
+        ++r.not_accepted;
+      } else {
+        if (s.on_grasp) s.on_grasp(g);
+        r.grasps.push_back(std::move(g));
+      }
     }
     if (s.record_candidates) r.records.push_back(std::move(rec));
     if (s.progress && deadline.elapsed_s() >= next_progress) {

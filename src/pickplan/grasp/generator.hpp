@@ -166,6 +166,10 @@ struct PlanSettings {
   /// on. Such poses are passed over like poses that intersect the object: kPlace slides the
   /// hand further back, kApproach starts further out. Empty: only the object counts.
   std::function<bool(const Pose& tcp, std::span<const double> q)> hand_blocked;
+  /// Optional: a distinct force-closure grasp is kept only when this returns true (e.g. the
+  /// arm reaches it). A refused grasp counts in PlanResult::not_accepted, not toward `n`; its
+  /// pose stays in the distinct index, so grasps within 1 cm / 15° of it are not tried again.
+  std::function<bool(const Grasp&)> accept;
   bool record_candidates = false;  ///< fill PlanResult::records (tests, debugging)
   RankSettings rank;               ///< how PlanResult::grasps is ranked (grasp.hpp)
   /// Called about every progress_interval_s with (candidates, distinct_fc, elapsed s): the
@@ -200,6 +204,7 @@ struct PlanResult {
   long force_closure = 0;       ///< candidates that gave a valid force-closure grasp
   double fc_ratio = 0;          ///< force_closure / candidates
   long distinct_fc = 0;         ///< = grasps.size()
+  long not_accepted = 0;        ///< distinct force-closure grasps PlanSettings::accept refused
   double time_s = 0;            ///< wall time of the whole run (preparation included)
   double prepare_s = 0;         ///< of which the generator's preparation
   std::string settings_json, stats_json;

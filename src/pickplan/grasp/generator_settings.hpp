@@ -18,6 +18,11 @@ struct SurfaceNormalSettings {
 struct AntipodalSettings {
   double cone_fraction = 0.8;       ///< of the friction cone's half angle
   double aperture_fraction = 0.95;  ///< of the hand's max aperture: the widest pair kept
+  /// Parallel jaws that do not close fully (hand::closed_aperture > 0, e.g. the youBot
+  /// gripper's 16.4 mm): pairs narrower than that are passed over (the fingers stop at their
+  /// limits before both touch them), until max_attempts samples in a row find no wider pair;
+  /// then the narrower pairs come too (stats: narrow_pairs).
+  bool respect_closed_aperture = true;
   int max_attempts = 4096;          ///< samples tried per candidate before the stream ends
 };
 

@@ -125,23 +125,41 @@ class Antipodal final : public CandidateGenerator {
   std::string settings_json() const override {
     return nlohmann::json{{"cone_fraction", s_.cone_fraction},
                           {"aperture_fraction", s_.aperture_fraction},
+                          {"respect_closed_aperture", s_.respect_closed_aperture},
                           {"max_attempts", s_.max_attempts}}
         .dump();
   }
-  std::string stats_json() const override { return "{}"; }
+  std::string stats_json() const override {
+    return nlohmann::json{{"narrow_pairs", narrow_pairs_}}.dump();
+  }
 
  protected:
   void do_prepare(const ObjectContext& object, const hand::HandModel& hand, std::uint64_t seed,
                   const Deadline&) override {
     object_ = &object;
+    narrow_pairs_ = false;
     samples_.reset(&object.mesh, seed);
     rng_.reseed(seed);
     half_angle_ = s_.cone_fraction * std::atan(hand.friction);
     max_width_ = s_.aperture_fraction * hand.max_aperture;
+    min_width_ = s_.respect_closed_aperture ? hand::closed_aperture(hand) : 0.0;
     half_aperture_ = 0.5 * hand.max_aperture;
     clearance_ = hand.max_aperture;
   }
   bool do_next(GraspCandidate& c) override {
+    if (next_pair(c)) return true;
+    // No pair as wide as the closed jaw: the narrower ones after all (the pads may still
+    // close on wider surfaces beside them).
+    if (min_width_ > 0) {
+      min_width_ = 0;
+      narrow_pairs_ = true;
+      return next_pair(c);
+    }
+    return false;
+  }
+
+ private:
+  bool next_pair(GraspCandidate& c) {
     const double eps = 1e-6 * std::max(1e-3, object_->mesh.bounds().diagonal());
     for (int attempt = 0; attempt < s_.max_attempts; ++attempt) {
       const auto& s = samples_.next();
@@ -152,7 +170,7 @@ class Antipodal final : public CandidateGenerator {
       ray.tmin = eps;
       ray.tmax = max_width_;
       const auto hit = object_->rays.intersect(ray);
-      if (!hit.hit || hit.t < 10 * eps) continue;
+      if (!hit.hit || hit.t < std::max(10 * eps, min_width_)) continue;
       // At the exit point the finger pushes along -d; its cone is around the inward normal.
       if (hit.normal.dot(d) < std::cos(half_angle_)) continue;
       c.grasp_type = "precision_pinch";
@@ -170,10 +188,10 @@ class Antipodal final : public CandidateGenerator {
     return false;  // no antipodal pair in max_attempts tries: the object does not fit the hand
   }
 
- private:
   Settings s_;
+  bool narrow_pairs_ = false;  // the closed-aperture filter found nothing and was dropped
   const ObjectContext* object_ = nullptr;
-  double half_angle_ = 0, max_width_ = 0, half_aperture_ = 0, clearance_ = 0;
+  double half_angle_ = 0, max_width_ = 0, min_width_ = 0, half_aperture_ = 0, clearance_ = 0;
   static constexpr int kApproachTries = 8;  // approach directions tried for free space
   SampleStream samples_;
   Rng rng_;

@@ -136,6 +136,26 @@ int finger_root(const robot::RobotModel& K, int palm_link, int link) {
   return -1;  // reached the root without meeting the palm
 }
 
+double closed_aperture(const HandModel& hand) {
+  const auto& K = hand.kinematics;
+  if (hand.closing.empty()) return 0;
+  for (const auto& cj : hand.closing) {
+    if (K.joints[K.q_joints[cj.q_index]].type != robot::JointType::kPrismatic) return 0;
+  }
+  double travel = 0;
+  for (std::size_t j = 0; j < K.joints.size(); ++j) {
+    if (K.joints[j].type != robot::JointType::kPrismatic) continue;
+    const robot::JointDriver d = K.driver(static_cast<int>(j));
+    bool closing = false;
+    for (const auto& cj : hand.closing) closing |= d.q >= 0 && cj.q_index == d.q;
+    if (!closing) continue;
+    const auto& D = K.joints[K.q_joints[d.q]];
+    if (!D.has_position_limits) return 0;
+    travel += std::abs(d.gain) * (D.upper - D.lower);
+  }
+  return std::max(0.0, hand.max_aperture - travel);
+}
+
 namespace {
 
 // One hand file, read section by section into `h` (the URDF first: every later section names

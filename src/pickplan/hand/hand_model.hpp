@@ -80,6 +80,11 @@ struct HandModel {
 /// and links above it.
 int finger_root(const robot::RobotModel& K, int palm_link, int link);
 
+/// Parallel jaws (every closing joint prismatic): the distance between the fingers fully
+/// closed, max_aperture less every finger's travel over its joint range (a pair of surfaces
+/// nearer than this is never touched by both); 0 for other hands and for jaws that close fully.
+double closed_aperture(const HandModel& hand);
+
 /// Loads a hand YAML (which names its URDF relative to itself). Throws InputError naming the
 /// file and the field: missing/unknown keys, a joint the URDF lacks, a closing joint that is
 /// fixed or a mimic, a preshape outside the joint limits or of the wrong size, NaN numbers,

@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 
 #include "pickplan/collision/fcl_checker.hpp"
 #include "pickplan/collision/sphere_checker.hpp"
+#include "pickplan/collision/sphere_model.hpp"
 #include "pickplan/core/cache.hpp"
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
@@ -259,7 +261,12 @@ double prepare_part_cache(const Scenario& scenario, const std::string& part, dou
   if (cache::cache_dir().empty()) return 0;
   geometry::ConvexDecompositionSettings ds;  // the simulation's settings (sim::SimObject)
   ds.budget_s = budget_s;
-  geometry::convex_decomposition(load_part_mesh(scenario.part(part)), ds);
+  auto mesh = std::make_shared<const geometry::TriangleMesh>(load_part_mesh(scenario.part(part)));
+  geometry::convex_decomposition(*mesh, ds);
+  // The sphere checker's cover of the part as a scene mesh (cached in the part's own frame
+  // for large meshes, so every arm position and part turn reads it).
+  collision::cover_shape(collision::Shape::triangle_mesh(mesh),
+                         collision::SphereCheckerSettings{}.cover);
   return clock.seconds();
 }
 
@@ -427,6 +434,7 @@ struct GraspTrials {
   sim::PickSimulator& simulator;
   PickResult& r;
   int reachable = 0;
+  std::map<int, Reached> reached_by_candidate;  ///< this batch's reached grasps
 
   GraspTrials(const Scenario& s_, const PickSettings& st, const Deadline& d, Cell& c,
               sim::PickSimulator& sim, PickResult& res)
@@ -437,18 +445,27 @@ struct GraspTrials {
 
   enum class Outcome { kNext, kPicked, kOutOfTime };
 
-  /// Grasp `rank` of a batch: reached, moved to and simulated.
-  Outcome attempt(const grasp::Grasp& g, std::size_t rank) {
+  /// Reachability of a grasp the planner found (PlanSettings::accept): the planner keeps only
+  /// the grasps the arm reaches, whose configurations wait in reached_by_candidate.
+  bool reach(const grasp::Grasp& g) {
+    if (deadline.expired()) return false;
     ++r.counts.tried;
-    const Reached reached =
-        reach_grasp(cell, g, settings, settings.seed + rank, deadline, r.timings.ik_s);
-    if (reached.status != Reach::kOk) {
-      ++(reached.status == Reach::kBelowSupport ? r.counts.below_support
-         : reached.status == Reach::kNoIk       ? r.counts.no_ik
-                                                : r.counts.collides);
-      return Outcome::kNext;
+    Reached out = reach_grasp(cell, g, settings, settings.seed + g.candidate_index, deadline,
+                              r.timings.ik_s);
+    if (out.status != Reach::kOk) {
+      ++(out.status == Reach::kBelowSupport ? r.counts.below_support
+         : out.status == Reach::kNoIk       ? r.counts.no_ik
+                                            : r.counts.collides);
+      return false;
     }
     ++reachable;
+    reached_by_candidate[g.candidate_index] = std::move(out);
+    return true;
+  }
+
+  /// Grasp `rank` of a batch (reached while planning): moved to and simulated.
+  Outcome attempt(const grasp::Grasp& g, std::size_t rank) {
+    const Reached& reached = reached_by_candidate.at(g.candidate_index);
     const std::optional<PickMotions> motions = plan_motions(reached, rank);
     if (!motions) return Outcome::kNext;
     simulate(g, rank, reached, *motions);
@@ -551,16 +568,20 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
   ps.max_candidates = settings.max_candidates;  // a deterministic stop (the budget is a safety net)
   const std::vector<std::string> planners = grasp_planner_rounds(settings);
   GraspTrials trials(s, settings, deadline, *cell, *simulator, r);
+  ps.accept = [&trials](const grasp::Grasp& g) { return trials.reach(g); };
   long candidates = 0;
   for (std::size_t round = 0; round < planners.size(); ++round) {
     if (deadline.expired()) break;
     Stopwatch grasp_clock;
+    const double ik_before = r.timings.ik_s;
+    trials.reached_by_candidate.clear();
     ps.budget_s = std::max(0.05, 0.3 * deadline.remaining_s());
     ps.seed = settings.seed + 1000003ull * round;
     const auto planned = grasp::plan_grasps(planners[round], octx, u.hand, ps);
     candidates += planned.candidates;
-    r.counts.grasps += static_cast<int>(planned.grasps.size());  // ranked best first
-    r.timings.grasp_s += grasp_clock.seconds();
+    // Planned: the reached grasps (ranked best first) and those the arm does not reach.
+    r.counts.grasps += static_cast<int>(planned.grasps.size() + planned.not_accepted);
+    r.timings.grasp_s += grasp_clock.seconds() - (r.timings.ik_s - ik_before);
     for (std::size_t rank = 0; rank < planned.grasps.size(); ++rank) {
       if (deadline.expired()) break;
       const auto outcome = trials.attempt(planned.grasps[rank], rank);
@@ -580,7 +601,7 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
                         "' for hand '" + u.hand.name + "' (" + std::to_string(candidates) +
                         " candidates)");
   }
-  if (deadline.expired() && r.counts.tried < r.counts.grasps) {
+  if (deadline.expired()) {
     return finished(r, clock, PickStatus::kTimeout,
                     "the " + std::to_string(settings.budget_s) + " s budget ran out; " + tally(r));
   }

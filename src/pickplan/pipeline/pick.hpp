@@ -22,7 +22,9 @@ struct PickSettings {
   /// A grasp planner's name, or "auto": a medial-grid batch, then antipodal batches (see
   /// grasp_rounds).
   std::string grasp_planner = "auto";
-  int grasps = 100;                 ///< distinct force-closure grasps planned per part
+  /// Distinct force-closure grasps the arm reaches (IK, free approach and lift, checked while
+  /// planning) per grasp batch: the planner goes on past the grasps out of reach.
+  int grasps = 10;
   long max_candidates = 100000;     ///< per grasp planner: where it stops short of `grasps`
   /// Grasp batches at most: when every grasp of a batch fails, the next batch comes from the
   /// last planner with the next seed (seed + 1000003 × batch).
@@ -59,8 +61,8 @@ struct PickTimings {
 
 /// How the grasps fared, in order of elimination.
 struct PickCounts {
-  int grasps = 0;         ///< planned
-  int tried = 0;          ///< examined
+  int grasps = 0;         ///< planned (distinct force closure)
+  int tried = 0;          ///< examined for reach
   int below_support = 0;  ///< the opened hand would reach under the part's support
   int no_ik = 0;          ///< no IK solution for the grasp, pre-grasp or lift
   int collides = 0;       ///< the arm or opened hand hits the scene there or on the way in/out
@@ -98,8 +100,9 @@ geometry::TriangleMesh load_part_mesh(const ScenarioPart& part);
 grasp::PlanSettings support_plan_settings(const Scenario& scenario, const ScenarioPart& part,
                                           const hand::HandModel& hand, const Pose& part_world);
 
-/// Computes what is per part and deterministic — its convex decomposition for the simulation —
-/// with up to `budget_s` seconds and stores it in the disk cache (cache::cache_dir()), so
+/// Computes what is per part and deterministic — its convex decomposition for the simulation
+/// (with up to `budget_s` seconds) and the sphere checker's cover of a large part mesh — and
+/// stores it in the disk cache (cache::cache_dir()), so
 /// picks of that part read it instead of computing it inside their own budgets. Returns the
 /// seconds it took (a cache hit: milliseconds); a no-op without a cache folder.
 double prepare_part_cache(const Scenario& scenario, const std::string& part, double budget_s = 120);

@@ -2,9 +2,13 @@
 // are refused; the key follows every input that changes the model.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
 #include <fstream>
+#include <memory>
 
 #include "pickplan/collision/sphere_cache.hpp"
+#include "pickplan/collision/sphere_model.hpp"
+#include "pickplan/geometry/primitives.hpp"
 #include "pickplan/robot/robot_model.hpp"
 #include "test_support.hpp"
 
@@ -77,6 +81,58 @@ TEST(SphereCache, KeyFollowsTheInputs) {
   AllowedCollisionMatrix acm;
   acm.allow(0, 2);
   EXPECT_NE(key, sphere_model_key(model, make_robot_bodies(model, acm), {}, {}));
+}
+
+// A large mesh's inner cover is kept in the disk cache under its mesh and settings: read back
+// bit-identical, refused when damaged (computed again), and moved rigidly to another pose.
+TEST(SphereCache, LargeMeshCoversComeBackFromTheDiskCache) {
+  ::pickplan::testing::ScopedTempDir d;
+  const char* old = std::getenv("PICKPLAN_CACHE_DIR");
+  const std::string saved = old ? old : "";
+  ::setenv("PICKPLAN_CACHE_DIR", d.path.c_str(), 1);
+  const auto mesh = std::make_shared<geometry::TriangleMesh>(geometry::make_icosphere(0.03, 4));
+  ASSERT_GE(mesh->num_triangles(), 5000u);
+  Pose at = Pose::Identity();
+  at.translation() = Vec3(0.1, 0.2, 0.3);
+  const Shape shape = Shape::triangle_mesh(mesh, at);
+  const auto first = cover_shape(shape, {});
+  const auto dir = d.path / "covers";
+  ASSERT_TRUE(std::filesystem::exists(dir));
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) files.push_back(e.path());
+  ASSERT_EQ(files.size(), 1u);
+  auto same = [&](const std::vector<Sphere>& a) {
+    if (a.size() != first.size()) return false;
+    for (std::size_t i = 0; i < a.size(); ++i)
+      if (a[i].center != first[i].center || a[i].radius != first[i].radius) return false;
+    return true;
+  };
+  EXPECT_TRUE(same(cover_shape(shape, {})));
+  std::filesystem::resize_file(files[0], std::filesystem::file_size(files[0]) - 3);
+  EXPECT_TRUE(same(cover_shape(shape, {})));  // the damaged file was ignored and replaced
+  Pose turned = at;
+  turned.linear() = Eigen::AngleAxisd(0.7, Vec3::UnitZ()).toRotationMatrix();
+  const auto moved = cover_shape(Shape::triangle_mesh(mesh, turned), {});
+  ASSERT_EQ(moved.size(), first.size());
+  for (std::size_t i = 0; i < moved.size(); ++i) {
+    EXPECT_LT((moved[i].center - turned * (at.inverse() * first[i].center)).norm(), 1e-12);
+    EXPECT_EQ(moved[i].radius, first[i].radius);
+  }
+  std::size_t n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir)) n += e.is_regular_file();
+  EXPECT_EQ(n, 1u);
+  // Every vertex of the posed mesh lies in a sphere of the moved cover.
+  for (const Vec3& v : mesh->vertices()) {
+    const Vec3 p = turned * v;
+    bool in = false;
+    for (const auto& s : moved) in = in || (p - s.center).norm() <= s.radius;
+    ASSERT_TRUE(in);
+  }
+  if (old) {
+    ::setenv("PICKPLAN_CACHE_DIR", saved.c_str(), 1);
+  } else {
+    ::unsetenv("PICKPLAN_CACHE_DIR");
+  }
 }
 
 }  // namespace

@@ -246,6 +246,62 @@ TEST(PlanGrasps, DuplicatesAreCountedOnceWithTheSpatialHash) {
   }
 }
 
+// PlanSettings::accept: refused grasps count in not_accepted, never among the grasps nor toward
+// n, and the run goes on until n accepted ones.
+TEST(PlanGrasps, AcceptRefusesGraspsWithoutCountingThem) {
+  PlanSettings s;
+  s.n = 10;
+  s.seed = 4;
+  long asked = 0;
+  s.accept = [&asked](const Grasp& g) { return ++asked % 2 == 0 && g.quality.force_closure; };
+  const auto r = plan_grasps("medial-grid", ball_object(), franka(), s);
+  EXPECT_EQ(r.status, Status::kOk);
+  EXPECT_EQ(r.distinct_fc, 10);
+  EXPECT_EQ(r.not_accepted, 10);
+  EXPECT_EQ(asked, 20);
+  s.accept = [](const Grasp&) { return false; };
+  s.max_candidates = 300;
+  const auto none = plan_grasps("medial-grid", ball_object(), franka(), s);
+  EXPECT_EQ(none.distinct_fc, 0);
+  EXPECT_GT(none.not_accepted, 0);
+  EXPECT_NE(none.status, Status::kOk);
+}
+
+// The youBot gripper does not close below 16.4 mm: on a 10 mm plate the antipodal planner
+// pairs only the 30 mm sides (its pairs through the thickness would never be touched by both).
+TEST(Antipodal, PairsNarrowerThanTheClosedJawAreDropped) {
+  const hand::HandModel youbot = hand::load_hand_by_name("youbot_gripper");
+  EXPECT_NEAR(hand::closed_aperture(youbot), 0.0394 - 2 * 0.0115, 1e-9);
+  EXPECT_EQ(hand::closed_aperture(franka()), 0.0);
+  const ObjectContext plate(geometry::make_box(Vec3(0.01, 0.03, 0.03), 2));
+  PlanSettings s;
+  s.n = 1000000;
+  s.max_candidates = 200;
+  s.record_candidates = true;
+  auto count_across = [&](bool respect) {
+    AntipodalSettings a;
+    a.respect_closed_aperture = respect;
+    auto gen = make_generator("antipodal", a);
+    const auto r = plan_grasps(*gen, plate, youbot, s);
+    long across = 0;
+    for (const auto& rec : r.records)
+      across += std::abs(candidate_tcp_pose(rec.candidate, 0).linear().col(1).x()) > 0.9;
+    return std::pair{across, r.records.size()};
+  };
+  const auto [kept_across, kept_n] = count_across(true);
+  const auto [all_across, all_n] = count_across(false);
+  EXPECT_EQ(kept_n, 200u);
+  EXPECT_EQ(kept_across, 0);
+  EXPECT_GT(all_across, 20);
+  // An 8 mm cube has no pair as wide as the closed jaw: the narrower pairs come after all.
+  const ObjectContext cube(geometry::make_box(Vec3(0.008, 0.008, 0.008), 2));
+  auto gen = make_generator("antipodal");
+  s.max_candidates = 20;
+  const auto r = plan_grasps(*gen, cube, youbot, s);
+  EXPECT_EQ(r.candidates, 20);
+  EXPECT_NE(r.stats_json.find("\"narrow_pairs\":true"), std::string::npos) << r.stats_json;
+}
+
 // Medial balls against analytic medial axes. Tolerance: 2 % of the shape's smallest size
 // (faceting of the generated meshes and the denoising angle).
 TEST(MedialBalls, SphereBallsAreTheSphere) {
