@@ -238,6 +238,7 @@ PlanResult plan_grasps(CandidateGenerator& gen, const ObjectContext& object,
       break;
     }
     if (r.candidates >= s.max_candidates) break;
+    if (s.max_not_accepted >= 0 && r.not_accepted >= s.max_not_accepted) break;
     if (!gen.next(c)) break;
     const long index_of_candidate = r.candidates++;
     CandidateRecord rec;

@@ -170,6 +170,8 @@ struct PlanSettings {
   /// arm reaches it). A refused grasp counts in PlanResult::not_accepted, not toward `n`; its
   /// pose stays in the distinct index, so grasps within 1 cm / 15° of it are not tried again.
   std::function<bool(const Grasp&)> accept;
+  /// With accept: stop (status no_result) once this many grasps were refused; < 0: no bound.
+  long max_not_accepted = -1;
   bool record_candidates = false;  ///< fill PlanResult::records (tests, debugging)
   RankSettings rank;               ///< how PlanResult::grasps is ranked (grasp.hpp)
   /// Called about every progress_interval_s with (candidates, distinct_fc, elapsed s): the

@@ -470,7 +470,7 @@ struct GraspTrials {
     if (!motions) return Outcome::kNext;
     simulate(g, rank, reached, *motions);
     if (r.sim.success) return Outcome::kPicked;
-    if (r.sim.timed_out) return Outcome::kOutOfTime;  // the budget ended the simulation
+    if (r.sim.timed_out && deadline.expired()) return Outcome::kOutOfTime;  // the pick's budget
     ++r.counts.sim_failed;
     return Outcome::kNext;
   }
@@ -510,7 +510,7 @@ struct GraspTrials {
     req.lift = motions.lift;
     req.preshape_q = g.preshape_q;
     req.object_pose = cell.u.part_world;
-    req.budget_s = std::max(1e-3, deadline.remaining_s());
+    req.budget_s = std::max(1e-3, std::min(settings.sim_budget_s, deadline.remaining_s()));
     Stopwatch sim_clock;
     r.sim = simulator.simulate(req);
     r.timings.sim_s += sim_clock.seconds();
@@ -569,6 +569,7 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
   const std::vector<std::string> planners = grasp_planner_rounds(settings);
   GraspTrials trials(s, settings, deadline, *cell, *simulator, r);
   ps.accept = [&trials](const grasp::Grasp& g) { return trials.reach(g); };
+  ps.max_not_accepted = settings.unreachable_per_batch;
   long candidates = 0;
   for (std::size_t round = 0; round < planners.size(); ++round) {
     if (deadline.expired()) break;

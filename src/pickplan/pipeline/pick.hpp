@@ -25,6 +25,8 @@ struct PickSettings {
   /// Distinct force-closure grasps the arm reaches (IK, free approach and lift, checked while
   /// planning) per grasp batch: the planner goes on past the grasps out of reach.
   int grasps = 10;
+  /// A batch also ends after this many distinct force-closure grasps out of the arm's reach.
+  int unreachable_per_batch = 100;
   long max_candidates = 100000;     ///< per grasp planner: where it stops short of `grasps`
   /// Grasp batches at most: when every grasp of a batch fails, the next batch comes from the
   /// last planner with the next seed (seed + 1000003 × batch).
@@ -37,6 +39,9 @@ struct PickSettings {
   /// s per grasp for the path to its pre-grasp (RRT-Connect needs milliseconds where a path
   /// exists; a pre-grasp it cannot reach in this time gives way to the next grasp)
   double motion_budget_s = 0.25;
+  /// s of wall time per simulated grasp (a pick's simulation takes 0.2–0.5 s; one whose
+  /// contacts make MuJoCo crawl gives way to the next grasp instead of eating the budget)
+  double sim_budget_s = 3.0;
   double pregrasp_distance = 0.08;  ///< m back along the approach axis
   double lift_height = 0.10;        ///< m straight up after closing
   double approach_speed = 0.25;     ///< velocity scaling of the approach and the lift

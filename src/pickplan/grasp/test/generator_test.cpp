@@ -265,6 +265,10 @@ TEST(PlanGrasps, AcceptRefusesGraspsWithoutCountingThem) {
   EXPECT_EQ(none.distinct_fc, 0);
   EXPECT_GT(none.not_accepted, 0);
   EXPECT_NE(none.status, Status::kOk);
+  s.max_not_accepted = 3;
+  const auto three = plan_grasps("medial-grid", ball_object(), franka(), s);
+  EXPECT_EQ(three.not_accepted, 3);
+  EXPECT_EQ(three.status, Status::kNoResult);
 }
 
 // The youBot gripper does not close below 16.4 mm: on a 10 mm plate the antipodal planner
