@@ -13,6 +13,7 @@
 #include "pickplan/grasp/generator_settings.hpp"
 #include "pickplan/grasp/medial.hpp"
 #include "pickplan/hand/hand_model.hpp"
+#include "bounded_settings.hpp"
 
 namespace pickplan::grasp {
 namespace {
@@ -53,15 +54,7 @@ geometry::TriangleMesh make_mug() {
 
 class GeneratorConformance : public ::testing::TestWithParam<std::string> {};
 
-PlanSettings bounded(std::uint64_t seed, long max_candidates) {
-  PlanSettings s;
-  s.n = 1000000;
-  s.budget_s = 30;
-  s.seed = seed;
-  s.max_candidates = max_candidates;
-  s.record_candidates = true;
-  return s;
-}
+using testing::bounded;
 
 TEST_P(GeneratorConformance, SameSeedSameCandidatesAndGrasps) {
   const auto& obj = ball_object();

@@ -10,6 +10,7 @@
 #include "pickplan/grasp/closing_prediction.hpp"
 #include "pickplan/grasp/generator.hpp"
 #include "pickplan/hand/hand_model.hpp"
+#include "bounded_settings.hpp"
 
 namespace pickplan::grasp {
 namespace {
@@ -32,15 +33,6 @@ std::vector<Shape> shapes_for(const hand::HandModel& h) {
           {"plate", geometry::make_box(Vec3(0.75 * w, 3 * w, 3 * w), 2)}};
 }
 
-PlanSettings settings(long n, std::uint64_t seed, long max_candidates) {
-  PlanSettings s;
-  s.n = n;
-  s.budget_s = 20;
-  s.seed = seed;
-  s.max_candidates = max_candidates;
-  s.record_candidates = true;
-  return s;
-}
 
 TEST_P(HandConformance, ClosesOnBoxSphereAndPlateWithContactsOnTheSurface) {
   const hand::HandModel h = hand::load_hand_by_name(GetParam());
@@ -49,7 +41,7 @@ TEST_P(HandConformance, ClosesOnBoxSphereAndPlateWithContactsOnTheSurface) {
   ASSERT_FALSE(h.closing.empty());
   for (const auto& shape : shapes_for(h)) {
     const ObjectContext obj(shape.mesh);
-    const auto r = plan_grasps("medial-grid", obj, h, settings(10, 1, 400));
+    const auto r = plan_grasps("medial-grid", obj, h, testing::bounded(1, 400, 10));
     EXPECT_GE(r.distinct_fc, 3) << GetParam() << " on the " << shape.name << ": " << r.stats_json;
     // The planner's pre-checks predict the driver: most emitted candidates close to force
     // closure.
@@ -71,7 +63,7 @@ TEST_P(HandConformance, PredictionAgreesWithTheClosing) {
   const hand::HandModel h = hand::load_hand_by_name(GetParam());
   for (const auto& shape : shapes_for(h)) {
     const ObjectContext obj(shape.mesh);
-    const auto r = plan_grasps("medial", obj, h, settings(1000000, 2, 30));
+    const auto r = plan_grasps("medial", obj, h, testing::bounded(2, 30));
     std::size_t compared = 0;
     for (const auto& rec : r.records) {
       const auto p = predict_articulated_closing(obj, h, h.default_preshape, rec.candidate);
