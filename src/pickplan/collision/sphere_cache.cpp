@@ -1,9 +1,11 @@
 #include "pickplan/collision/sphere_cache.hpp"
 
+#include <cmath>
 #include <string_view>
 #include <vector>
 
 #include "pickplan/core/cache.hpp"
+#include "pickplan/geometry/mesh_hash.hpp"
 
 namespace pickplan::collision {
 namespace {
@@ -22,12 +24,7 @@ void hash_shape(Hasher& h, const Shape& s) {
   h.vec(s.size);
   h.pod(s.radius);
   h.pod(s.length);
-  if (s.mesh) {
-    h.pod(s.mesh->vertices().size());
-    for (const auto& v : s.mesh->vertices()) h.vec(v);
-    h.pod(s.mesh->triangles().size());
-    h.bytes(s.mesh->triangles().data(), s.mesh->triangles().size() * sizeof(s.mesh->triangles()[0]));
-  }
+  if (s.mesh) geometry::hash_mesh(h, *s.mesh);
 }
 
 void write_spheres(cache::Writer& w, const std::vector<std::vector<Sphere>>& lists) {
@@ -84,6 +81,40 @@ std::string sphere_model_key(const robot::RobotModel& model, const RobotBodies& 
 }
 
 std::filesystem::path sphere_cache_dir() { return cache::cache_dir(); }
+
+namespace {
+constexpr std::string_view kCoverMagic("PPCOVER2", 8);
+}
+
+std::filesystem::path mesh_cover_path(const geometry::TriangleMesh& mesh,
+                                      const SphereCoverSettings& cover) {
+  const auto dir = cache::cache_dir();
+  if (dir.empty()) return {};
+  Hasher h;
+  h.bytes(kCoverMagic.data(), kCoverMagic.size());
+  geometry::hash_mesh(h, mesh);
+  h.pod(cover.max_overshoot), h.pod(cover.piece_edge);
+  return dir / "covers" / (h.hex() + ".bin");
+}
+
+bool save_mesh_cover(const std::vector<Sphere>& spheres, const std::filesystem::path& path) {
+  cache::Writer w;
+  write_spheres(w, {spheres});
+  return cache::write_file(path, kCoverMagic, w.out);
+}
+
+std::optional<std::vector<Sphere>> read_mesh_cover(const std::filesystem::path& path) {
+  const auto bytes = cache::read_file(path, kCoverMagic);
+  if (!bytes) return std::nullopt;
+  cache::Reader r{*bytes};
+  std::vector<std::vector<Sphere>> lists;
+  read_spheres(r, lists);
+  if (!r.done() || lists.size() != 1 || lists[0].empty()) return std::nullopt;
+  for (const auto& s : lists[0]) {
+    if (!s.center.allFinite() || !std::isfinite(s.radius) || !(s.radius > 0)) return std::nullopt;
+  }
+  return std::move(lists[0]);
+}
 
 bool save_sphere_model(const SphereModel& m, const std::filesystem::path& path) {
   cache::Writer w;

@@ -33,4 +33,13 @@ bool save_sphere_model(const SphereModel& model, const std::filesystem::path& pa
 std::optional<SphereModel> read_sphere_model(const std::filesystem::path& path,
                                              std::size_t links);
 
+/// The disk-cache file of a mesh's inner cover in the mesh's own frame (cover_shape, for large
+/// meshes): keyed by the mesh and the settings that shape it; empty without a cache folder.
+std::filesystem::path mesh_cover_path(const geometry::TriangleMesh& mesh,
+                                      const SphereCoverSettings& cover);
+/// Writes a mesh cover as save_sphere_model writes spheres; false when it cannot be written.
+bool save_mesh_cover(const std::vector<Sphere>& spheres, const std::filesystem::path& path);
+/// Reads what save_mesh_cover wrote; nullopt when missing, damaged, empty or not finite.
+std::optional<std::vector<Sphere>> read_mesh_cover(const std::filesystem::path& path);
+
 }  // namespace pickplan::collision

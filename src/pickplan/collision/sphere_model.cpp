@@ -11,7 +11,7 @@
 #include <queue>
 
 #include "pickplan/collision/fcl_checker.hpp"
-#include "pickplan/core/cache.hpp"
+#include "pickplan/collision/sphere_cache.hpp"
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_bvh.hpp"
@@ -373,49 +373,13 @@ void inner_cover(const std::vector<Sphere>& centres, double e, double eps_min,
 bool inner_covers(const Shape& shape, double piece_edge, const std::vector<double>& eps,
                   std::vector<std::vector<Sphere>>& out);
 
-constexpr std::string_view kCoverMagic = "PPCOVER1";
 constexpr std::size_t kCachedCoverMinTriangles = 5000;
 
 // The cache file of a mesh's inner cover in its own frame (empty: not cached: small meshes,
 // no cache folder).
 std::filesystem::path mesh_cover_file(const Shape& shape, const SphereCoverSettings& s) {
-  const auto& m = *shape.mesh;
-  if (m.num_triangles() < kCachedCoverMinTriangles) return {};
-  const auto dir = cache::cache_dir();
-  if (dir.empty()) return {};
-  cache::Hasher h;
-  h.bytes(kCoverMagic.data(), kCoverMagic.size());
-  h.pod(m.num_vertices());
-  h.bytes(m.vertices().data(), m.num_vertices() * sizeof(Vec3));
-  h.pod(m.num_triangles());
-  h.bytes(m.triangles().data(), m.num_triangles() * sizeof(geometry::Tri));
-  h.pod(s.max_overshoot), h.pod(s.piece_edge);
-  return dir / "covers" / (h.hex() + ".bin");
-}
-
-std::optional<std::vector<Sphere>> read_cover(const std::filesystem::path& file) {
-  auto bytes = cache::read_file(file, kCoverMagic);
-  if (!bytes) return std::nullopt;
-  cache::Reader r{*bytes};
-  std::vector<double> v;
-  r.vec(v);
-  if (!r.done() || v.empty() || v.size() % 4 != 0) return std::nullopt;
-  std::vector<Sphere> out;
-  for (std::size_t i = 0; i < v.size(); i += 4) {
-    if (!(v[i + 3] > 0) || !std::isfinite(v[i]) || !std::isfinite(v[i + 1]) ||
-        !std::isfinite(v[i + 2]) || !std::isfinite(v[i + 3]))
-      return std::nullopt;
-    out.push_back({Vec3(v[i], v[i + 1], v[i + 2]), v[i + 3]});
-  }
-  return out;
-}
-
-void write_cover(const std::filesystem::path& file, const std::vector<Sphere>& spheres) {
-  std::vector<double> v;
-  for (const auto& s : spheres) v.insert(v.end(), {s.center.x(), s.center.y(), s.center.z(), s.radius});
-  cache::Writer w;
-  w.vec(v);
-  cache::write_file(file, kCoverMagic, w.out);
+  if (shape.mesh->num_triangles() < kCachedCoverMinTriangles) return {};
+  return mesh_cover_path(*shape.mesh, s);
 }
 
 bool inner_covers(const Shape& shape, double piece_edge, const std::vector<double>& eps,
@@ -515,13 +479,13 @@ std::vector<Sphere> cover_shape(const Shape& shape, const SphereCoverSettings& s
         // to the shape's pose (a rigid motion keeps it a cover).
         const std::filesystem::path file = mesh_cover_file(shape, settings);
         if (!file.empty()) {
-          std::optional<std::vector<Sphere>> local = read_cover(file);
+          std::optional<std::vector<Sphere>> local = read_mesh_cover(file);
           if (!local) {
             std::vector<std::vector<Sphere>> covers;
             const Shape at_origin = Shape::triangle_mesh(shape.mesh);
             if (inner_covers(at_origin, settings.piece_edge, {settings.max_overshoot}, covers)) {
               local = std::move(covers[0]);
-              write_cover(file, *local);
+              save_mesh_cover(*local, file);
             }
           }
           if (local) {

@@ -12,6 +12,7 @@
 #include <unordered_map>
 
 #include "pickplan/core/cache.hpp"
+#include "pickplan/geometry/mesh_hash.hpp"
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/bounding.hpp"
@@ -688,10 +689,7 @@ std::string convex_decomposition_key(const TriangleMesh& mesh,
                                      const ConvexDecompositionSettings& settings) {
   cache::Hasher h;
   h.pod(kFormat);
-  h.pod(mesh.num_vertices());
-  h.bytes(mesh.vertices().data(), mesh.num_vertices() * sizeof(Vec3));
-  h.pod(mesh.num_triangles());
-  h.bytes(mesh.triangles().data(), mesh.num_triangles() * sizeof(Tri));
+  hash_mesh(h, mesh);
   h.pod(settings.max_volume_error), h.pod(settings.max_pieces), h.pod(settings.cuts_per_axis);
   h.pod(settings.oblique_cuts);
   h.pod(settings.acceptable_volume_error), h.pod(settings.hard_max_pieces);

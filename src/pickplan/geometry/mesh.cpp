@@ -1,4 +1,5 @@
 #include "pickplan/geometry/mesh.hpp"
+#include "pickplan/geometry/mesh_hash.hpp"
 
 #include <cmath>
 #include <string>
@@ -67,6 +68,13 @@ TriangleMesh TriangleMesh::transformed(const Eigen::Matrix3d& R, const Vec3& t) 
   std::vector<Vec3> v = vertices_;
   for (auto& p : v) p = R * p + t;
   return TriangleMesh(std::move(v), triangles_);
+}
+
+void hash_mesh(cache::Hasher& h, const TriangleMesh& mesh) {
+  h.pod(mesh.num_vertices());
+  h.bytes(mesh.vertices().data(), mesh.num_vertices() * sizeof(Vec3));
+  h.pod(mesh.num_triangles());
+  h.bytes(mesh.triangles().data(), mesh.num_triangles() * sizeof(Tri));
 }
 
 }  // namespace pickplan::geometry
