@@ -204,6 +204,9 @@ BenchReport run_motion_benchmark(const PlanningRobot& robot,
   Checkers c{collision::SphereChecker(model, robot.spheres, collision::Scene{}, robot.acm,
                                       sphere_settings),
              collision::FclChecker(model, robot.links, collision::Scene{})};
+  // The exact checker builds its robot geometry (BVHs of the collision meshes) on first use:
+  // part of loading the robot, not of the first problem that needs an exact check.
+  c.fcl.in_collision(std::vector<double>(static_cast<std::size_t>(model.dof()), 0.0));
   const std::size_t runs = 1 + (s.baseline.empty() ? 0 : 1) + (s.certify ? 1 : 0);
   const std::size_t total = chosen.size() * runs;
   rep.main = run_planner(model, c, s.planner, false, chosen, s, 0, total);

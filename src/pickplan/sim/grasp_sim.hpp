@@ -89,6 +89,11 @@ struct SimSettings {
   /// N (or N·m) each closing joint pushes with when its URDF gives no effort.
   double default_effort = 20;
   double budget_s = 10;  ///< wall-clock budget of one simulate() call; non-positive: unlimited
+  /// Hands with compliant pads (hand::HandModel::pad_compliance > 0, the soft gripper): each
+  /// closing finger's pad rides on a sprung slide that yields up to the compliance under the
+  /// grip (docs/simulation.md). false: the pads are as rigid as every other finger. Off by
+  /// default: the extra joints make the FDM picks' simulations slower.
+  bool compliant_pads = false;
 };
 
 struct GraspSimResult {

@@ -191,12 +191,43 @@ class Writer {
       joint_element(out, in, "hj" + std::to_string(j), J, armature);
     }
     Vec3 closing_dir = Vec3::Zero();  // link frame
+    double effort = 0;
     for (const auto& a : actuators_) {
       if (a.closing && a.joint == j && J.type == robot::JointType::kPrismatic)
-        closing_dir = a.closing_sign * J.axis.normalized();
+        closing_dir = a.closing_sign * J.axis.normalized(), effort = a.effort;
     }
-    link_geoms(J.child_link, out, in, closing_dir);
+    if (closing_dir.squaredNorm() > 0 && s_.compliant_pads && hand_.pad_compliance > 0) {
+      sprung_pad(J.child_link, closing_dir, effort, out, in);
+    } else {
+      link_geoms(J.child_link, out, in, closing_dir);
+    }
     for (int c : K.links[J.child_link].child_joints) child_body(c, out, in);
+    out << indent << "</body>\n";
+  }
+
+  /// A compliant pad (hand::HandModel::pad_compliance c > 0): the finger link's shapes ride on
+  /// a body of their own that slides back along the closing direction by up to c against a
+  /// spring, stiff enough that the finger's rated force compresses it by 2/3 c (critically
+  /// damped); the finger's carriage keeps a small mass of its own. Contacts stay as stiff as
+  /// every other's: MuJoCo 2.2.2 has no deformable bodies, and soft contacts would let a pad
+  /// sink through a thin wall instead of yielding.
+  void sprung_pad(int link, const Vec3& closing_dir, double effort, std::ostringstream& out,
+                  const std::string& indent) {
+    const double c = hand_.pad_compliance;
+    const double k = 1.5 * effort / c;
+    constexpr double kCarriageMass = 0.01, kPadArmature = 0.005;
+    double pad_mass = kPadArmature;
+    for (const auto& g : hand_.kinematics.links[link].collision)
+      if (g.kind == robot::Geometry::Kind::kBox) pad_mass += 1000 * g.size.prod();
+    out << indent << "<inertial pos=\"0 0 0\" mass=\"" << num(kCarriageMass)
+        << "\" diaginertia=\"1e-6 1e-6 1e-6\"/>\n";
+    out << indent << "<body name=\"hp" << link << "\">\n";
+    const std::string in = indent + "  ";
+    out << in << "<joint name=\"hp" << link << "\" type=\"slide\" axis=\"" << vec(-closing_dir)
+        << "\" limited=\"true\" range=\"0 " << num(c) << "\" stiffness=\"" << num(k)
+        << "\" damping=\"" << num(2 * std::sqrt(k * pad_mass)) << "\" armature=\""
+        << num(kPadArmature) << "\"" << kStiffLimit << "/>\n";
+    link_geoms(link, out, in, closing_dir);
     out << indent << "</body>\n";
   }
 

@@ -124,6 +124,9 @@ void SimCore::compile() {
     if (id < 0 || root < 0) continue;
     const auto it = std::find(roots.begin(), roots.end(), K.links[root].name);
     finger_of_body[id] = static_cast<int>(it - roots.begin());
+    // A compliant pad's own body (mjcf: "hp<link>") belongs to the same finger.
+    const int pad = mj_name2id(m, mjOBJ_BODY, ("hp" + std::to_string(l)).c_str());
+    if (pad >= 0) finger_of_body[pad] = finger_of_body[id];
     if (it == roots.end()) roots.push_back(K.links[root].name);
   }
   num_fingers = static_cast<int>(roots.size());

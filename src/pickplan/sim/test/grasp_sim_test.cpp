@@ -98,6 +98,31 @@ TEST(GraspSim, HeavyObjectSlipsOutOfAWeakGrip) {
   EXPECT_NE(r.failed_phase, "close");
 }
 
+TEST(GraspSim, SoftPadsYieldByTheirComplianceRigidFingersDoNot) {
+  // Closing on the 40 mm sides of a box: a finger face touches at q = 20 mm + the 0.5 mm its
+  // pad spheres stand proud; how far each finger went past that is how far its pad yielded
+  // under the grip (most of its compliance, never more; rigid fingers: none).
+  const auto obj = testing::box_object(Vec3(0.05, 0.04, 0.04), 0.1);
+  const double touch = 0.02 + 0.0005;
+  const hand::HandModel soft = hand::load_hand_by_name("soft_gripper");
+  ASSERT_GT(soft.pad_compliance, 0);
+  SimSettings compliant;
+  compliant.compliant_pads = true;
+  const auto s =
+      GraspSimulator(soft, obj, {}, compliant).simulate(top_down(Vec3::Zero()), soft.preshape("open"));
+  ASSERT_TRUE(s.holds) << s.failed_phase << ": " << s.reason;
+  // The same pads held rigid (the default) do not yield.
+  const auto r = GraspSimulator(soft, obj).simulate(top_down(Vec3::Zero()), soft.preshape("open"));
+  ASSERT_TRUE(r.holds) << r.failed_phase << ": " << r.reason;
+  EXPECT_LT(std::abs(touch - r.closed_q[0]), 1e-4);
+  EXPECT_GT(touch - s.closed_q[0], 0.5 * soft.pad_compliance);
+  EXPECT_LT(touch - s.closed_q[0], soft.pad_compliance + 1e-4);
+  const auto f =
+      GraspSimulator(franka(), obj, {}, compliant).simulate(top_down(Vec3::Zero()), franka().preshape("open"));
+  ASSERT_TRUE(f.holds) << f.failed_phase << ": " << f.reason;
+  EXPECT_LT(std::abs(touch - f.closed_q[0]), 1e-4);
+}
+
 TEST(GraspSim, PartsStandStillOnTheirMostStableFaceAndToppleAsGiven) {
   // geometry::stable_placements against physics: the CGAL rotor and spool, scaled to 60 mm,
   // on a bed with their lowest point on it. As their meshes are oriented they topple; turned
