@@ -31,6 +31,10 @@ namespace {
 using StepNorm = collision::CollisionChecker::StepNorm;
 constexpr double kDefaultRange = 1.0;  // rad; see PlannerSettings::range
 constexpr double kConstrainedRange = 0.3;  // rad: the default range under a path constraint
+// Exact re-checks near the anchors: the first radius (rad), doubled every kRecheckWiden
+// iterations up to PlannerSettings::exact_recheck_radius.
+constexpr double kFirstRecheckRadius = 0.1;
+constexpr std::size_t kRecheckWiden = 512;
 // IK-RRT with closed-form IK and a free joint: draws of one pose (each a value of the free
 // joint) before it counts as tried.
 constexpr int kFreeJointDraws = 16;
@@ -109,7 +113,11 @@ class RrtConnect final : public MotionPlanner {
                MotionResult& r) override {
     const Deadline deadline(s.budget_s);
     const JointSpace space(*ctx.model, req.active_joints);
-    RecheckChecker checker(*ctx.checker, ctx.exact, space, s.exact_recheck_radius);
+    // Exact re-checks start close to the anchors and widen while the search goes on
+    // (widen_rechecks): a start or goal in the sphere margin usually needs them only for its
+    // first steps, and each costs an exact (FCL) check.
+    RecheckChecker checker(*ctx.checker, ctx.exact, space,
+                           std::min(s.exact_recheck_radius, kFirstRecheckRadius));
     if (s.certify_edges && !checker.certifies_motions()) {
       r.status = PlanStatus::kInvalidRequest;
       r.message = "certify_edges needs a primary checker that certifies motions (the sphere checker)";
@@ -174,7 +182,8 @@ class RrtConnect final : public MotionPlanner {
         r.message = "no path within " + std::to_string(s.max_nodes) + " tree nodes";
         return;
       }
-      ++r.stats.iterations;
+      if (++r.stats.iterations % kRecheckWiden == 0 && run.checker.radius() < s.exact_recheck_radius)
+        run.checker.set_radius(std::min(2 * run.checker.radius(), s.exact_recheck_radius));
       if (ik && (ik->live_roots == 0 || rng.uniform() < s.ik_goal_bias)) {
         if (grasps_ ? grasp_goal(run, rng, deadline, *ik, r) : add_ik_goals(run, rng, deadline, *ik, r))
           return;

@@ -34,6 +34,10 @@ class RecheckChecker final : public collision::CollisionChecker {
     anchors_.insert(anchors_.end(), q.begin(), q.end());
     margin_.push_back(exact_ && primary_.in_collision(q) ? 1 : 0);
   }
+  /// States farther than this from every anchor get no exact re-check (a planner may start
+  /// small and widen it; what was proven free stays free).
+  void set_radius(double radius) { radius_ = radius; }
+  double radius() const { return radius_; }
   std::size_t primary_states() const { return primary_states_; }
   std::size_t exact_states() const { return exact_states_; }
 
