@@ -113,9 +113,9 @@ class RrtConnect final : public MotionPlanner {
                MotionResult& r) override {
     const Deadline deadline(s.budget_s);
     const JointSpace space(*ctx.model, req.active_joints);
-    // Exact re-checks start close to the anchors and widen while the search goes on
-    // (widen_rechecks): a start or goal in the sphere margin usually needs them only for its
-    // first steps, and each costs an exact (FCL) check.
+    // Exact re-checks start close to the anchors and widen while the search goes on (grow):
+    // a start or goal in the sphere margin usually needs them only for its first steps, and
+    // each costs an exact (FCL) check.
     RecheckChecker checker(*ctx.checker, ctx.exact, space,
                            std::min(s.exact_recheck_radius, kFirstRecheckRadius));
     if (s.certify_edges && !checker.certifies_motions()) {

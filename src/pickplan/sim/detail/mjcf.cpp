@@ -207,8 +207,9 @@ class Writer {
 
   /// A compliant pad (hand::HandModel::pad_compliance c > 0): the finger link's shapes ride on
   /// a body of their own that slides back along the closing direction by up to c against a
-  /// spring, stiff enough that the finger's rated force compresses it by 2/3 c (critically
-  /// damped); the finger's carriage keeps a small mass of its own. Contacts stay as stiff as
+  /// critically damped spring of 1.5 × the finger's rated force / c (the rated force alone
+  /// compresses it by 2/3 c; the closing servo's grip in the simulation by about 0.9 c); the
+  /// finger's carriage keeps a small mass of its own. Contacts stay as stiff as
   /// every other's: MuJoCo 2.2.2 has no deformable bodies, and soft contacts would let a pad
   /// sink through a thin wall instead of yielding.
   void sprung_pad(int link, const Vec3& closing_dir, double effort, std::ostringstream& out,
