@@ -66,6 +66,8 @@ json result_json(const pipeline::PickResult& r, const std::string& scenario,
     j["grasp"] = {{"rank", r.grasp_rank},
                   {"pose", pose_json(r.grasp.pose)},
                   {"epsilon", r.grasp.quality.epsilon},
+                  {"force_closure", r.grasp.quality.force_closure},
+                  {"turn_deg", r.grasp_turn_deg},
                   {"preshape", r.grasp.preshape},
                   {"planner", r.grasp.planner}};
     j["configurations"] = {{"grasp", r.grasp_q}, {"pregrasp", r.pregrasp_q}, {"lift", r.lift_q}};

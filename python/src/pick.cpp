@@ -56,6 +56,8 @@ py::dict pick(const std::string& scenario_path, const std::optional<std::string>
     d["grasp"] = py::dict(py::arg("rank") = r.grasp_rank,
                           py::arg("pose") = Eigen::Matrix4d(r.grasp.pose.matrix()),
                           py::arg("epsilon") = r.grasp.quality.epsilon,
+                          py::arg("force_closure") = r.grasp.quality.force_closure,
+                          py::arg("turn_deg") = r.grasp_turn_deg,
                           py::arg("preshape") = r.grasp.preshape,
                           py::arg("planner") = r.grasp.planner);
     d["configurations"] = py::dict(py::arg("grasp") = r.grasp_q, py::arg("pregrasp") = r.pregrasp_q,

@@ -13,6 +13,8 @@ def test_pick_matches_the_cli(src):
     assert r["part"] == cli["part"] and r["counts"] == cli["counts"]
     assert r["grasp"]["rank"] == cli["grasp"]["rank"]
     assert r["grasp"]["epsilon"] == pytest.approx(cli["grasp"]["epsilon"], rel=1e-12)
+    assert r["grasp"]["force_closure"] == cli["grasp"]["force_closure"]
+    assert r["grasp"]["turn_deg"] == pytest.approx(cli["grasp"]["turn_deg"], abs=1e-9)
     assert r["simulation"]["success"]
     assert r["approach"]["points"] and r["lift"]["points"]
     with pytest.raises(pickplan.InputError, match="gear"):

@@ -17,6 +17,7 @@
 #include "pickplan/geometry/mass_properties.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
 #include "pickplan/geometry/resting.hpp"
+#include "pickplan/grasp/evaluate.hpp"
 #include "pickplan/grasp/generator.hpp"
 #include "pickplan/motion/planner.hpp"
 #include "pickplan/motion/planning_robot.hpp"
@@ -291,6 +292,8 @@ struct Cell {
   std::unique_ptr<collision::FclChecker> exact, exact_lift;
   double top = 0;  ///< world height of the support's top face
   std::unique_ptr<HandExtent> hand_extent;
+  std::unique_ptr<grasp::ObjectContext> object;  ///< the part's BVH, ray caster and frame
+  quality::QualityWorkspace quality_ws;
 };
 
 std::unique_ptr<Cell> load_cell(const Scenario& s, const ScenarioPart& part) {
@@ -319,6 +322,7 @@ std::unique_ptr<Cell> load_cell(const Scenario& s, const ScenarioPart& part) {
   c->exact_lift = std::make_unique<collision::FclChecker>(u.robot.model, u.robot.links, u.scene_without_part);
   c->top = support_top(s, part);
   c->hand_extent = std::make_unique<HandExtent>(u.hand);
+  c->object = std::make_unique<grasp::ObjectContext>(u.mesh);
   return c;
 }
 
@@ -379,6 +383,27 @@ Reached reach_grasp(Cell& c, const grasp::Grasp& g, const PickSettings& settings
                        c.exact_lift->motion_in_collision(out.q_g, out.q_l, 1.0 / 64, nullptr, kNorm);
   out.status = blocked ? Reach::kCollides : Reach::kOk;
   ik_s += clock.seconds();
+  return out;
+}
+
+/// The grasp as the arm executes it with its TCP at `tcp` (object frame): `g` itself, or for a
+/// turn of it (arms with fewer than 6 joints reach a grasp turned about its closing axis,
+/// in_plane_turns) the hand closed and scored there with the planners' closing; when that
+/// closing is not force closure the grasp says so (no contacts, ε 0).
+grasp::Grasp executed_grasp(Cell& c, const grasp::Grasp& g, const Pose& tcp) {
+  const double turn = Eigen::AngleAxisd(g.pose.linear().transpose() * tcp.linear()).angle();
+  if (turn < 1e-4 && (g.pose.translation() - tcp.translation()).norm() < 1e-6) return g;
+  grasp::GraspEvalSettings es;
+  es.compute_volume = false;
+  es.closing.preshape = g.preshape;
+  const grasp::GraspEvaluation e = grasp::evaluate_grasp(c.u.hand, c.object->mesh, c.object->bvh,
+                                                         c.object->info, tcp, es, c.quality_ws);
+  grasp::Grasp out = g;
+  out.pose = tcp;
+  out.final_q = e.closing.q;
+  out.contacts = e.valid ? e.closing.contacts : std::vector<hand::HandContact>{};
+  out.quality.force_closure = e.valid;
+  out.quality.epsilon = e.valid ? e.quality.epsilon : 0.0;
   return out;
 }
 
@@ -514,7 +539,10 @@ struct GraspTrials {
     Stopwatch sim_clock;
     r.sim = simulator.simulate(req);
     r.timings.sim_s += sim_clock.seconds();
-    r.grasp = g;
+    const Pose object_to_base = cell.u.world_to_base * cell.u.part_world;
+    r.grasp = executed_grasp(cell, g, object_to_base.inverse() * tcp_pose(cell.u, reached.q_g));
+    r.grasp_turn_deg =
+        Eigen::AngleAxisd(g.pose.linear().transpose() * r.grasp.pose.linear()).angle() * 180 / M_PI;
     r.grasp_rank = static_cast<int>(rank) + 1;
     r.grasp_q = reached.q_g;
     r.pregrasp_q = reached.q_pre;
@@ -559,9 +587,7 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
 
   // Grasps, ranked best first (grasp::physics_score), planned with the support as an obstacle
   // for the opened hand.
-  Stopwatch context_clock;
-  const grasp::ObjectContext octx(u.mesh);
-  r.timings.grasp_s = context_clock.seconds();
+  const grasp::ObjectContext& octx = *cell->object;
   grasp::PlanSettings ps = cell_plan_settings(*cell);
   ps.n = settings.grasps;
   ps.seed = settings.seed;
@@ -666,7 +692,7 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
                         p.pose.linear();
     }
     const auto cell = load_cell(turned, turned.part(part_name));
-    const grasp::ObjectContext octx(cell->u.mesh);
+    const grasp::ObjectContext& octx = *cell->object;
     for (const auto& name : grasp::generator_names()) {
       FeasibilityPlanner fp;
       fp.planner = name;

@@ -79,7 +79,11 @@ struct PickResult {
   PickStatus status = PickStatus::kFailed;
   std::string message;  ///< why, for every status but kSuccess; what was done otherwise
   std::string part;
-  grasp::Grasp grasp;   ///< the grasp used (object frame), when one was simulated
+  /// The grasp executed (object frame), when one was simulated: the planned grasp, or the turn
+  /// of it that the arm reaches (arms with fewer than 6 joints), closed and scored again there
+  /// (quality.force_closure false when that closing is not force closure).
+  grasp::Grasp grasp;
+  double grasp_turn_deg = 0;  ///< how far that turn is from the planned grasp (0: as planned)
   int grasp_rank = -1;  ///< its place among its batch's grasps (1 = ranked first)
   std::vector<double> grasp_q, pregrasp_q, lift_q;
   robot::JointTrajectory approach, lift;

@@ -1,7 +1,8 @@
 // The pick pipeline on the shipped scenarios: the Panda picks the bracket from the table and
 // the simulation confirms it; a part out of reach is `unreachable` within the budget; bad
 // scenario files name the problem; on the FDM printer bed every cell (youBot left / front /
-// right × youBot gripper / soft gripper) picks the bracket.
+// right × youBot gripper / soft gripper) picks the bracket; the youBot reports the grasp it
+// executes.
 #include "pickplan/pipeline/pick.hpp"
 
 #include <gtest/gtest.h>
@@ -17,6 +18,7 @@
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
 #include "pickplan/pipeline/bench_pick.hpp"
+#include "pickplan/robot/robot_model.hpp"
 
 namespace pickplan::pipeline {
 namespace {
@@ -184,6 +186,32 @@ TEST(Feasibility, ExhaustiveCheckFindsAReachableGraspOrProvesNone) {
   FeasibilitySettings hurried = fs;
   hurried.budget_s = 0.05;
   EXPECT_EQ(check_feasibility(far, "bracket", hurried).feasible, -1);
+}
+
+// The 5-DoF youBot reaches a grasp only turned into its approach plane: the pick reports the
+// grasp as executed, its TCP where the arm's forward kinematics puts it (part frame), closed
+// and scored there.
+TEST(Pick, YoubotReportsTheGraspAsTheArmExecutesIt) {
+  const auto s = load_scenario(fs::path(PICKPLAN_SOURCE_DIR) / "data/scenarios/fdm_unloading.yaml")
+                     .with_position("left")
+                     .with_hand("youbot_gripper");
+  const auto r = plan_pick(s, "bracket", PickSettings{});
+  ASSERT_EQ(r.status, PickStatus::kSuccess) << r.message;
+  const robot::RobotModel K = robot::load_urdf(s.urdf);
+  robot::RobotData data(K);
+  robot::forward_kinematics(K, data, r.grasp_q);
+  const auto& part = s.part("bracket");
+  const Pose part_world = resting_pose(s, part, load_part_mesh(part));
+  const Pose tcp = part_world.inverse() * s.base * data.link_poses[K.find_link(s.tcp_link)];
+  EXPECT_LT((tcp.translation() - r.grasp.pose.translation()).norm(), 1e-6);
+  EXPECT_LT(Eigen::AngleAxisd(tcp.linear().transpose() * r.grasp.pose.linear()).angle(), 1e-6);
+  // This cell's grasp is turned (the antipodal planner's approach is not in the arm's plane).
+  EXPECT_GT(r.grasp_turn_deg, 1.0);
+  EXPECT_LE(r.grasp_turn_deg, 180.0 + 1e-9);
+  if (r.grasp.quality.force_closure) {
+    EXPECT_GT(r.grasp.quality.epsilon, 0);
+    EXPECT_GE(r.grasp.contacts.size(), 2u);
+  }
 }
 
 TEST(PickBench, FdmUnloadingEveryCellPicksTheBracket) {
