@@ -35,7 +35,7 @@ struct ConvexDecompositionSettings {
   int max_pieces = 64;
   /// ... else keep cutting until it is, up to `hard_max_pieces` pieces.
   double acceptable_volume_error = 0.05;
-  int hard_max_pieces = 128;
+  int hard_max_pieces = 256;
   /// Candidate axis-aligned cut planes per axis, evenly spaced across a piece's hull.
   int cuts_per_axis = 7;
   /// Also try oblique planes (face planes at reflex edges, planes through concavity points,
@@ -43,7 +43,7 @@ struct ConvexDecompositionSettings {
   bool oblique_cuts = true;
   /// Budget in seconds for the whole decomposition (the best result so far is returned, with
   /// `budget_exhausted` set, when it runs out). Non-positive: unlimited.
-  double budget_s = 30;
+  double budget_s = 60;
   /// Read and write the disk cache (cache::cache_dir()/convex/KEY.bin, KEY hashed from the
   /// mesh's vertices and triangles and the settings above but the budget). A decomposition cut
   /// short by the budget is never stored.

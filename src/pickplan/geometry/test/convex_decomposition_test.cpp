@@ -178,8 +178,7 @@ struct Part {
 
 /// The shipped bracket and the shared parts of bench/scenarios/fdm_unloading_parts.yaml, as the
 /// scenario uses them. Without PICKPLAN_DECOMP_ALL=1 a sample (the bracket, the parts that need
-/// oblique cuts most); 3DBenchy (225k triangles, about a minute) only with it. 3DBenchy stays
-/// above 5 % at hard_max_pieces (its hollow cabin, windows and bulwarks are thin walls).
+/// oblique cuts most); 3DBenchy (225k triangles, about 30 s) only with it.
 std::vector<Part> parts_to_check(bool* missing_shared) {
   const std::filesystem::path cgal = std::filesystem::path(PICKPLAN_SHARED_DATA) / "objects/cgal";
   const std::filesystem::path benchy =
@@ -197,7 +196,7 @@ std::vector<Part> parts_to_check(bool* missing_shared) {
     parts.push_back({cgal / (name + ".off"), LengthUnit::kMetre, 0.06});
   }
   if (all && std::filesystem::exists(benchy)) {
-    parts.push_back({benchy, LengthUnit::kMillimetre, 0, 0.08});
+    parts.push_back({benchy, LengthUnit::kMillimetre, 0});
   }
   return parts;
 }
