@@ -184,6 +184,9 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
   std::ofstream(grasp_file) << run_cli("grasps plan " + bracket +
                                        " --hand franka_hand --planner medial-grid --n 20 --json")
                                    .out;
+  // A pick plan for `sim grasp --plan`.
+  const auto pick_plan = d.path / "pick_plan.json";
+  run_cli("pick " + quote(kSrc / "data/scenarios/fdm_unloading.yaml") + " --out " + quote(pick_plan));
   const std::string hand_object = " --hand franka_hand --palm-link panda_hand --object " + bracket +
                                   " --object-pose '0.45 0.3 0.2 0 0 0 1' --json";
   // A problem folder in the MBM layout for `bench motion`: the shipped scene and request twice.
@@ -223,6 +226,7 @@ TEST(CliJsonKeys, DocumentedKeysMatchTheOutput) {
        {{"sim grasp " + bracket + " --hand franka_hand --grasps " + quote(grasp_file) +
              " --index 0 --mass 0.02 --json",
          kZeroOrOne}}},
+      {"sim grasp --plan", {{"sim grasp --plan " + quote(pick_plan) + " --json"}}},
       {"pick", {{"pick " + quote(kSrc / "data/scenarios/panda_table_pick.yaml") + " --seed 2 --json"}}},
       {"bench pick",
        {{"bench pick " + quote(far_pick_scenario(d.path)) +

@@ -142,9 +142,15 @@ int run_pick(const Globals& g, const PickOptions& o) {
         }
         return l;
       };
-      std::printf("  grasp rank %d (%s, ε %.4f, score %.4f), part turned %d°, part rose %.1f mm\n",
-                  r.grasp_rank, r.grasp.planner.c_str(), r.grasp.quality.epsilon,
-                  r.grasp.quality.score, r.part_turn_deg, 1000 * r.sim.rise);
+      char quality[96];
+      if (r.grasp.quality.force_closure) {
+        std::snprintf(quality, sizeof quality, "ε %.4f", r.grasp.quality.epsilon);
+      } else {
+        std::snprintf(quality, sizeof quality, "not force closure as the arm turns it");
+      }
+      std::printf("  grasp rank %d (%s, %s, arm's turn %.0f°), part turned %d°, part rose %.1f mm\n",
+                  r.grasp_rank, r.grasp.planner.c_str(), quality, r.grasp_turn_deg,
+                  r.part_turn_deg, 1000 * r.sim.rise);
       std::printf("  trajectory: approach %.2f s (%zu points, %.2f rad), lift %.2f s (%zu points, "
                   "%.2f rad)\n",
                   r.approach.duration(), r.approach.points.size(), length(r.approach),

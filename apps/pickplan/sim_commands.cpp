@@ -1,4 +1,5 @@
-// `pickplan sim grasp`: judge grasps in physics (MuJoCo) with a free-floating hand.
+// `pickplan sim grasp`: judge grasps in physics (MuJoCo) with a free-floating hand, or a pick
+// plan's grasp (`--plan`, from `pickplan pick --out`) with the arm in its scenario.
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -11,6 +12,9 @@
 #include "pickplan/core/error.hpp"
 #include "pickplan/core/input_file.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/pipeline/pick.hpp"
+#include "pickplan/pipeline/scenario.hpp"
+#include "pickplan/robot/trajectory.hpp"
 #include "pickplan/sim/grasp_sim.hpp"
 
 namespace pickplan::cli {
@@ -19,7 +23,7 @@ namespace {
 using nlohmann::json;
 
 struct SimGraspOptions {
-  std::string object, unit = "auto", hand, pose, preshape, grasps, mjcf_out;
+  std::string object, unit = "auto", hand, pose, preshape, grasps, mjcf_out, plan;
   std::optional<long> index;
   double mass = 0, density = 1000, budget = 60;
   sim::SimSettings sim;
@@ -44,7 +48,95 @@ json result_json(const GraspCase& c, const sim::GraspSimResult& r) {
   return j;
 }
 
+/// `key` of the plan's JSON object `j`, or an InputError naming the file and the key.
+const json& plan_field(const json& j, const char* key, const std::string& file) {
+  if (!j.is_object() || !j.contains(key)) {
+    throw InputError(file + ": the plan has no '" + key +
+                     "' (write it with `pickplan pick SCENARIO --out FILE`; a pick that "
+                     "simulated no grasp has nothing to replay)");
+  }
+  return j[key];
+}
+
+/// --plan: the pick plan's simulated attempt run again in its scenario (pipeline::replay_pick).
+int run_sim_plan(const Globals& g, const SimGraspOptions& o) {
+  if (!o.object.empty() || !o.hand.empty() || !o.pose.empty() || !o.grasps.empty()) {
+    throw InputError("--plan replays a pick plan in its scenario: give no object, --hand, --pose "
+                     "or --grasps with it");
+  }
+  const Deadline deadline = g.deadline(o.budget);
+  std::ifstream in(o.plan);
+  if (!in) throw InputError("--plan " + o.plan + ": cannot read the file");
+  json plan;
+  try {
+    plan = json::parse(in);
+  } catch (const json::exception& e) {
+    throw InputError("--plan " + o.plan + ": not JSON (" + e.what() + ")");
+  }
+  const std::string& file = o.plan;
+  try {
+    std::filesystem::path scenario_path = plan_field(plan, "scenario", file).get<std::string>();
+    // As `pickplan pick` was given it: from here, else beside the plan.
+    if (scenario_path.is_relative() && !std::filesystem::exists(scenario_path)) {
+      scenario_path = std::filesystem::path(file).parent_path() / scenario_path;
+    }
+    auto scenario = pipeline::load_scenario(scenario_path);
+    scenario = scenario.with_position(plan_field(plan, "position", file).get<std::string>());
+    scenario = scenario.with_hand(plan_field(plan, "gripper", file).get<std::string>());
+    const std::string part = plan_field(plan, "part", file).get<std::string>();
+    pipeline::PickReplay replay;
+    replay.part_turn_deg = plan_field(plan, "part_turn_deg", file).get<int>();
+    replay.preshape = plan_field(plan_field(plan, "grasp", file), "preshape", file).get<std::string>();
+    replay.approach =
+        robot::parse_trajectory_json(plan_field(plan, "approach", file).dump(), file + ": approach");
+    replay.lift = robot::parse_trajectory_json(plan_field(plan, "lift", file).dump(), file + ": lift");
+    replay.budget_s = deadline.remaining_s();
+    if (!(replay.budget_s > 0)) throw BudgetExceeded("--budget ran out reading the plan");
+    const json& recorded = plan_field(plan, "simulation", file);
+    const bool recorded_success = plan_field(recorded, "success", file).get<bool>();
+    const std::string recorded_phase = plan_field(recorded, "failed_phase", file).get<std::string>();
+    const sim::PickSimResult r = pipeline::replay_pick(scenario, part, replay);
+    const bool same = r.success == recorded_success && r.failed_phase == recorded_phase;
+    if (g.json) {
+      json out = {{"plan", file},
+                  {"scenario", scenario_path.string()},
+                  {"part", part},
+                  {"position", scenario.position},
+                  {"gripper", plan["gripper"]},
+                  {"part_turn_deg", replay.part_turn_deg},
+                  {"success", r.success},
+                  {"timed_out", r.timed_out},
+                  {"failed_phase", r.failed_phase},
+                  {"reason", r.reason},
+                  {"fingers_gripping", r.fingers_gripping},
+                  {"rise_m", r.rise},
+                  {"disturbance_m", r.disturbance},
+                  {"max_translation_m", r.max_translation},
+                  {"sim_time_s", r.sim_time_s},
+                  {"steps", r.steps},
+                  {"time_s", r.time_s},
+                  {"pipeline", {{"success", recorded_success}, {"failed_phase", recorded_phase}}},
+                  {"same_verdict", same}};
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::printf("%s%s%s%s (the pipeline: %s%s%s; %s)\n", r.success ? "picked" : "failed",
+                  r.failed_phase.empty() ? "" : (" at " + r.failed_phase).c_str(),
+                  r.reason.empty() ? "" : ": ", r.reason.c_str(),
+                  recorded_success ? "picked" : "failed",
+                  recorded_phase.empty() ? "" : " at ", recorded_phase.c_str(),
+                  same ? "same verdict" : "a different verdict");
+    }
+    return r.success ? 0 : 1;
+  } catch (const json::exception& e) {
+    throw InputError(file + ": " + e.what());
+  }
+}
+
 int run_sim_grasp(const Globals& g, const SimGraspOptions& o) {
+  if (!o.plan.empty()) return run_sim_plan(g, o);
+  if (o.object.empty() || o.hand.empty()) {
+    throw InputError("give the object mesh and --hand (or --plan PLAN.json)");
+  }
   const Deadline deadline = g.deadline(o.budget);  // the whole command, loading included
   if (o.grasps.empty() == o.pose.empty()) {
     throw InputError("give the grasp as --pose \"x y z qx qy qz qw\" or as --grasps FILE.json");
@@ -128,9 +220,12 @@ void add_sim_commands(CLI::App& app, Globals& g) {
   auto* c = simg->add_subcommand(
       "grasp",
       "close a free-floating hand on a free object, lift and shake it: does the grasp hold?");
-  c->add_option("object", o->object, "object mesh (STL, OBJ, PLY, OFF, 3MF, ...)")->required();
+  c->add_option("object", o->object, "object mesh (STL, OBJ, PLY, OFF, 3MF, ...); not with --plan");
   c->add_option("--unit", o->unit, "unit of the mesh file (auto, m, mm, cm, in)");
-  c->add_option("--hand", o->hand, hand_option_help())->required();
+  c->add_option("--hand", o->hand, hand_option_help());
+  c->add_option("--plan", o->plan,
+                "a pick plan (`pickplan pick SCENARIO --out PLAN.json`): run its simulated "
+                "attempt again with the arm in its scenario; the verdict is the pipeline's");
   c->add_option("--pose", o->pose, "TCP pose in the object frame: \"x y z qx qy qz qw\" (m)");
   c->add_option("--preshape", o->preshape, "preshape the hand opens to (with --pose; default: the hand's default_preshape)");
   c->add_option("--grasps", o->grasps,
@@ -157,11 +252,15 @@ void add_sim_commands(CLI::App& app, Globals& g) {
       "Holds: the object's centre of mass stays within 2 cm and 20° in the hand and the\n"
       "gripping fingers still touch it. Exit 0 all hold, 1 some drop (or the budget ran out),\n"
       "2 bad input.\n"
+      "With --plan: the pick plan's approach, close, lift and hold with the arm in its\n"
+      "scenario (docs/pick.md), the verdict beside the pipeline's; exit 0 picked, 1 failed.\n"
       "Examples:\n"
       "  pickplan sim grasp data/objects/bracket.stl --hand franka_hand \\\n"
       "      --pose \"0 0.01 0.002 1 0 0 0\" --mass 0.05 --json\n"
       "  pickplan grasps plan part.stl --hand franka_hand --json > g.json\n"
-      "  pickplan sim grasp part.stl --hand franka_hand --grasps g.json --json");
+      "  pickplan sim grasp part.stl --hand franka_hand --grasps g.json --json\n"
+      "  pickplan pick data/scenarios/fdm_unloading.yaml --out plan.json\n"
+      "  pickplan sim grasp --plan plan.json --json");
   c->callback([o, &g] { g.exit_code = guarded(g, [&] { return run_sim_grasp(g, *o); }); });
 }
 

@@ -415,17 +415,20 @@ PickResult finished(PickResult& r, const Stopwatch& clock, PickStatus st, std::s
   return r;
 }
 
-/// The physics simulation of the cell: the part (decomposed within a quarter of the budget
-/// left) with the scenario's arm, hand and fixtures.
+/// The physics simulation of a cell: the part (decomposed within `decomposition_budget_s`, or
+/// read from the disk cache) with the scenario's arm, hand and fixtures.
 std::unique_ptr<sim::PickSimulator> make_simulator(const Scenario& s, const ScenarioPart& part,
-                                                   const Setup& u, const Deadline& deadline) {
+                                                   const robot::RobotModel& arm,
+                                                   const hand::HandModel& hand,
+                                                   const geometry::TriangleMesh& mesh,
+                                                   double decomposition_budget_s) {
   sim::SimObject object;
   object.name = part.name;
-  object.mesh = u.mesh;
+  object.mesh = mesh;
   object.mass = part.mass;
-  object.decomposition.budget_s = std::max(0.05, 0.25 * deadline.remaining_s());
-  sim::PickRobot pick_robot{u.robot.model, s.flange_link, s.tcp_link, s.base};
-  return std::make_unique<sim::PickSimulator>(u.hand, pick_robot, object, s.fixtures);
+  object.decomposition.budget_s = decomposition_budget_s;
+  sim::PickRobot pick_robot{arm, s.flange_link, s.tcp_link, s.base};
+  return std::make_unique<sim::PickSimulator>(hand, pick_robot, object, s.fixtures);
 }
 
 /// The grasp planner of each batch. "auto": the medial-grid planner's grasps first; when none
@@ -581,7 +584,9 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
                     "the start configuration collides: " +
                         cell->exact->describe_collision(u.start));
   }
-  const auto simulator = make_simulator(s, part, u, deadline);
+  // The part decomposed within a quarter of the budget left (or read from the cache).
+  const auto simulator = make_simulator(s, part, u.robot.model, u.hand, u.mesh,
+                                        std::max(0.05, 0.25 * deadline.remaining_s()));
   if (settings.keep_mjcf) r.mjcf = simulator->mjcf();
   r.timings.load_s = clock.seconds();
 
@@ -640,6 +645,35 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
 
 }  // namespace
 
+Scenario turned_part(const Scenario& s, const std::string& part_name, int turn_deg) {
+  Scenario turned = s;
+  for (auto& p : turned.parts) {
+    if (p.name != part_name) continue;
+    p.pose.linear() = Eigen::AngleAxisd(turn_deg * M_PI / 180, Vec3::UnitZ()).toRotationMatrix() *
+                      p.pose.linear();
+  }
+  return turned;
+}
+
+sim::PickSimResult replay_pick(const Scenario& scenario, const std::string& part_name,
+                               const PickReplay& plan) {
+  const Deadline deadline(plan.budget_s);
+  const Scenario s = turned_part(scenario, part_name, plan.part_turn_deg);
+  const ScenarioPart& part = s.part(part_name);
+  const robot::RobotModel arm = robot::load_urdf(s.urdf);
+  const hand::HandModel hand = hand::load_hand_by_name(s.hand);
+  const geometry::TriangleMesh mesh = load_part_mesh(part);
+  const auto simulator =
+      make_simulator(s, part, arm, hand, mesh, std::max(0.05, 0.5 * deadline.remaining_s()));
+  sim::PickRequest req;
+  req.approach = plan.approach;
+  req.lift = plan.lift;
+  req.preshape_q = hand.preshape(plan.preshape);
+  req.object_pose = resting_pose(s, part, mesh);
+  req.budget_s = std::max(1e-3, deadline.remaining_s());
+  return simulator->simulate(req);
+}
+
 PickResult plan_pick(const Scenario& s, const std::string& part_name, const PickSettings& settings) {
   Stopwatch clock;
   const Deadline deadline(settings.budget_s);
@@ -649,12 +683,7 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
   const int turns = std::clamp(settings.part_turns, 1, 4);
   for (int k = 0; k < turns; ++k) {
     // The part turned k × 90° about the vertical on its support (CAROL: print it that way).
-    Scenario turned = s;
-    for (auto& p : turned.parts) {
-      if (p.name != part_name) continue;
-      p.pose.linear() = Eigen::AngleAxisd(k * M_PI / 2, Vec3::UnitZ()).toRotationMatrix() *
-                        p.pose.linear();
-    }
+    const Scenario turned = turned_part(s, part_name, 90 * k);
     PickSettings ps = settings;
     ps.budget_s = deadline.remaining_s();
     if (k > 0 && !(ps.budget_s > 0.05)) break;
@@ -685,12 +714,7 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
   FeasibilityReport rep;
   bool complete = true;
   for (int k = 0; k < 4 && complete; ++k) {
-    Scenario turned = s;
-    for (auto& p : turned.parts) {
-      if (p.name != part_name) continue;
-      p.pose.linear() = Eigen::AngleAxisd(k * M_PI / 2, Vec3::UnitZ()).toRotationMatrix() *
-                        p.pose.linear();
-    }
+    const Scenario turned = turned_part(s, part_name, 90 * k);
     const auto cell = load_cell(turned, turned.part(part_name));
     const grasp::ObjectContext& octx = *cell->object;
     for (const auto& name : grasp::generator_names()) {

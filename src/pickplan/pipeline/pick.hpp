@@ -121,6 +121,28 @@ double prepare_part_cache(const Scenario& scenario, const std::string& part, dou
 PickResult plan_pick(const Scenario& scenario, const std::string& part,
                      const PickSettings& settings = {});
 
+/// `scenario` with `part` turned `turn_deg` about the vertical on its support (plan_pick's part
+/// turns: 0, 90, 180, 270).
+Scenario turned_part(const Scenario& scenario, const std::string& part, int turn_deg);
+
+/// What a pick plan records of its simulated attempt (PickResult, `pickplan pick --out`).
+struct PickReplay {
+  int part_turn_deg = 0;
+  robot::JointTrajectory approach, lift;
+  std::string preshape;  ///< the hand's preshape name while approaching
+  double budget_s = 60;  ///< the whole replay, loading included
+};
+
+/// The physics simulation of a pick plan run again: the cell built as plan_pick builds it (the
+/// scenario's arm position and hand, the part turned, its convex decomposition from the disk
+/// cache or computed within half the budget) executing the plan's approach and lift. The
+/// verdict and measurements are the pipeline's for the same plan (MuJoCo is deterministic on
+/// the same model) whenever both use the same decomposition: the cached one, or one that
+/// finished within its budget. Throws InputError for an unknown part or preshape and what
+/// the simulator throws for trajectories that do not fit the arm.
+sim::PickSimResult replay_pick(const Scenario& scenario, const std::string& part,
+                               const PickReplay& plan);
+
 /// The exhaustive reachability check behind a "feasible: false" verdict: every distinct
 /// force-closure grasp of every grasp planner that takes the hand (up to
 /// `grasps_per_planner` each), at each of the 4 turns of the part on its support, examined by

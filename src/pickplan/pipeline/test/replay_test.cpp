@@ -1,0 +1,79 @@
+// A pick plan's simulated attempt run again (replay_pick, `pickplan sim grasp --plan`) gives the
+// pipeline's verdict and measurements: for picks that succeed (the bracket in every FDM cell)
+// and for an attempt that fails (a youBot-gripper grasp of the pinion, which slips or misses).
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+
+#include "pickplan/pipeline/pick.hpp"
+
+namespace pickplan::pipeline {
+namespace {
+
+namespace fs = std::filesystem;
+
+PickReplay replay_of(const PickResult& r) {
+  PickReplay p;
+  p.part_turn_deg = r.part_turn_deg;
+  p.approach = r.approach;
+  p.lift = r.lift;
+  p.preshape = r.grasp.preshape;
+  return p;
+}
+
+void expect_same(const sim::PickSimResult& a, const sim::PickSimResult& b, const std::string& what) {
+  EXPECT_EQ(a.success, b.success) << what;
+  EXPECT_EQ(a.failed_phase, b.failed_phase) << what;
+  EXPECT_EQ(a.reason, b.reason) << what;
+  EXPECT_EQ(a.fingers_gripping, b.fingers_gripping) << what;
+  EXPECT_EQ(a.steps, b.steps) << what;
+  EXPECT_DOUBLE_EQ(a.rise, b.rise) << what;
+  EXPECT_DOUBLE_EQ(a.max_translation, b.max_translation) << what;
+  EXPECT_DOUBLE_EQ(a.disturbance, b.disturbance) << what;
+}
+
+TEST(PickReplay, SuccessfulPicksReplayWithThePipelinesVerdict) {
+  const auto s = load_scenario(fs::path(PICKPLAN_SOURCE_DIR) / "data/scenarios/fdm_unloading.yaml");
+  for (const auto& position : {"left", "front", "right"}) {
+    for (const auto& hand : s.hands) {
+      const auto cell = s.with_position(position).with_hand(hand);
+      const auto r = plan_pick(cell, "bracket", PickSettings{});
+      ASSERT_EQ(r.status, PickStatus::kSuccess) << position << " " << hand << ": " << r.message;
+      expect_same(replay_pick(cell, "bracket", replay_of(r)), r.sim,
+                  std::string(position) + " " + hand);
+    }
+  }
+}
+
+TEST(PickReplay, AFailedAttemptReplaysAsFailed) {
+  const fs::path file = fs::path(PICKPLAN_SOURCE_DIR) / "bench/scenarios/fdm_unloading_parts.yaml";
+  const fs::path pinion = fs::path(PICKPLAN_SHARED_DATA) / "objects/cgal/pinion.off";
+  if (!fs::exists(pinion)) {
+    if (std::getenv("CI")) FAIL() << pinion << " is missing";
+    GTEST_SKIP() << pinion << " not present";
+  }
+  const auto cell = load_scenario(file).with_position("front").with_hand("youbot_gripper");
+  PickSettings ps;
+  ps.grasps = 1;  // the first reached grasp only, no retries, no part turns
+  ps.grasp_rounds = 1;
+  ps.part_turns = 1;
+  ps.grasp_planner = "antipodal";
+  const auto r = plan_pick(cell, "pinion", ps);
+  ASSERT_GE(r.grasp_rank, 1) << r.message;  // a grasp was simulated
+  ASSERT_FALSE(r.sim.success) << "the first antipodal grasp of the pinion held: pick a failing case";
+  EXPECT_EQ(r.status, PickStatus::kFailed) << r.message;
+  expect_same(replay_pick(cell, "pinion", replay_of(r)), r.sim, "pinion front youbot_gripper");
+}
+
+TEST(PickReplay, BadPlansAreInputErrors) {
+  const auto s = load_scenario(fs::path(PICKPLAN_SOURCE_DIR) / "data/scenarios/fdm_unloading.yaml");
+  PickReplay p;
+  p.preshape = "open";
+  EXPECT_THROW(replay_pick(s, "gear", p), InputError);
+  p.preshape = "clenched";
+  EXPECT_THROW(replay_pick(s, "bracket", p), InputError);
+}
+
+}  // namespace
+}  // namespace pickplan::pipeline
