@@ -37,8 +37,9 @@ struct PickSettings {
   int part_turns = 4;
   std::string motion_planner = "rrtc";
   /// s per grasp for the path to its pre-grasp (RRT-Connect needs milliseconds where a path
-  /// exists; a pre-grasp it cannot reach in this time gives way to the next grasp)
-  double motion_budget_s = 0.25;
+  /// exists; a pre-grasp it cannot reach in this time gives way to the next grasp: on the Panda
+  /// table some side pre-grasps of the soup can get no path in 3 s either)
+  double motion_budget_s = 0.05;
   /// s of wall time per simulated grasp (a pick's simulation takes 0.2–0.5 s; one whose
   /// contacts make MuJoCo crawl gives way to the next grasp instead of eating the budget)
   double sim_budget_s = 3.0;
