@@ -106,9 +106,57 @@ py::dict bench_pick(const std::string& scenario_path, int runs, double budget_s,
   return d;
 }
 
+/// A pick's simulated attempt run again (pipeline::replay_pick): `plan` is what pick() returns.
+py::dict replay_pick(const py::dict& plan, double budget_s) {
+  if (!(budget_s > 0)) throw py::value_error("budget_s: must be a positive number of seconds");
+  for (const char* key : {"scenario", "part", "position", "gripper", "part_turn_deg", "grasp",
+                          "approach", "lift", "simulation"}) {
+    if (!plan.contains(key))
+      throw py::value_error(std::string("plan: no '") + key +
+                            "' (pass what pickplan.pick returns once it simulated a grasp)");
+  }
+  const auto dumps = py::module_::import("json").attr("dumps");
+  auto scenario = pipeline::load_scenario(plan["scenario"].cast<std::string>())
+                      .with_position(plan["position"].cast<std::string>())
+                      .with_hand(plan["gripper"].cast<std::string>());
+  pipeline::PickReplay p;
+  p.part_turn_deg = plan["part_turn_deg"].cast<int>();
+  p.preshape = plan["grasp"].cast<py::dict>()["preshape"].cast<std::string>();
+  p.approach = robot::parse_trajectory_json(dumps(plan["approach"]).cast<std::string>(), "approach");
+  p.lift = robot::parse_trajectory_json(dumps(plan["lift"]).cast<std::string>(), "lift");
+  p.budget_s = budget_s;
+  const std::string part = plan["part"].cast<std::string>();
+  sim::PickSimResult r;
+  {
+    py::gil_scoped_release free;
+    r = pipeline::replay_pick(scenario, part, p);
+  }
+  const py::dict recorded = plan["simulation"].cast<py::dict>();
+  py::dict d;
+  d["success"] = r.success;
+  d["timed_out"] = r.timed_out;
+  d["failed_phase"] = r.failed_phase;
+  d["reason"] = r.reason;
+  d["fingers_gripping"] = r.fingers_gripping;
+  d["rise_m"] = r.rise;
+  d["disturbance_m"] = r.disturbance;
+  d["max_translation_m"] = r.max_translation;
+  d["sim_time_s"] = r.sim_time_s;
+  d["steps"] = r.steps;
+  d["time_s"] = r.time_s;
+  d["same_verdict"] = r.success == recorded["success"].cast<bool>() &&
+                      r.failed_phase == recorded["failed_phase"].cast<std::string>();
+  return d;
+}
+
 }  // namespace
 
 void add_pick(py::module_& m) {
+  m.def("replay_pick", &replay_pick, py::arg("plan"), py::arg("budget_s") = 60.0,
+        "`pickplan sim grasp --plan`: run the simulated attempt of a pick (the dict pick() "
+        "returns) again with the arm in its scenario; the verdict and measurements are the "
+        "pipeline's (`same_verdict`). GIL released while simulating.\n\n"
+        ">>> r = pickplan.replay_pick(pickplan.pick('data/scenarios/fdm_unloading.yaml'))");
   m.def("bench_pick", &bench_pick, py::arg("scenario"), py::arg("runs") = 30,
         py::arg("budget_s") = 20.0, py::arg("seed") = 0,
         py::arg("objects") = std::vector<std::string>{},

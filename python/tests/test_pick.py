@@ -19,3 +19,15 @@ def test_pick_matches_the_cli(src):
     assert r["approach"]["points"] and r["lift"]["points"]
     with pytest.raises(pickplan.InputError, match="gear"):
         pickplan.pick(scenario, object="gear")
+
+
+def test_replay_gives_the_pipelines_verdict(src):
+    plan = pickplan.pick(str(src / "data/scenarios/fdm_unloading.yaml"), position="left",
+                         gripper="soft_gripper")
+    assert plan["status"] == "success", plan["message"]
+    r = pickplan.replay_pick(plan)
+    assert r["same_verdict"] and r["success"]
+    assert r["rise_m"] == plan["simulation"]["rise_m"]
+    assert r["max_translation_m"] == plan["simulation"]["max_translation_m"]
+    with pytest.raises(ValueError, match="approach"):
+        pickplan.replay_pick({k: v for k, v in plan.items() if k != "approach"})
