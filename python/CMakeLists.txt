@@ -15,9 +15,11 @@ set_target_properties(pickplan_python PROPERTIES OUTPUT_NAME _pickplan
 target_include_directories(pickplan_python PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(pickplan_python PRIVATE pickplan::geometry pickplan::collision
   pickplan::motion pickplan::robot pickplan::hand pickplan::grasp pickplan::db pickplan::sim pickplan::pipeline pickplan::viewer)
+# The package's __init__.py, copied again whenever it changes (configure_file's input is a
+# configure dependency).
+configure_file(${CMAKE_CURRENT_SOURCE_DIR}/pickplan/__init__.py ${PICKPLAN_PYTHON_DIR}/__init__.py
+               COPYONLY)
 add_custom_command(TARGET pickplan_python POST_BUILD
-  COMMAND ${CMAKE_COMMAND} -E copy_if_different ${CMAKE_CURRENT_SOURCE_DIR}/pickplan/__init__.py
-          ${PICKPLAN_PYTHON_DIR}/__init__.py
   # The type stub (_pickplan.pyi, py.typed) from the signatures the module records.
   COMMAND ${Python_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tools/stubgen.py ${PICKPLAN_PYTHON_DIR}
   VERBATIM)
