@@ -48,16 +48,6 @@ json result_json(const GraspCase& c, const sim::GraspSimResult& r) {
   return j;
 }
 
-/// `key` of the plan's JSON object `j`, or an InputError naming the file and the key.
-const json& plan_field(const json& j, const char* key, const std::string& file) {
-  if (!j.is_object() || !j.contains(key)) {
-    throw InputError(file + ": the plan has no '" + key +
-                     "' (write it with `pickplan pick SCENARIO --out FILE`; a pick that "
-                     "simulated no grasp has nothing to replay)");
-  }
-  return j[key];
-}
-
 /// --plan: the pick plan's simulated attempt run again in its scenario (pipeline::replay_pick).
 int run_sim_plan(const Globals& g, const SimGraspOptions& o) {
   if (!o.object.empty() || !o.hand.empty() || !o.pose.empty() || !o.grasps.empty()) {
@@ -65,71 +55,49 @@ int run_sim_plan(const Globals& g, const SimGraspOptions& o) {
                      "or --grasps with it");
   }
   const Deadline deadline = g.deadline(o.budget);
-  std::ifstream in(o.plan);
-  if (!in) throw InputError("--plan " + o.plan + ": cannot read the file");
-  json plan;
-  try {
-    plan = json::parse(in);
-  } catch (const json::exception& e) {
-    throw InputError("--plan " + o.plan + ": not JSON (" + e.what() + ")");
-  }
   const std::string& file = o.plan;
-  try {
-    std::filesystem::path scenario_path = plan_field(plan, "scenario", file).get<std::string>();
-    // As `pickplan pick` was given it: from here, else beside the plan.
-    if (scenario_path.is_relative() && !std::filesystem::exists(scenario_path)) {
-      scenario_path = std::filesystem::path(file).parent_path() / scenario_path;
-    }
-    auto scenario = pipeline::load_scenario(scenario_path);
-    scenario = scenario.with_position(plan_field(plan, "position", file).get<std::string>());
-    scenario = scenario.with_hand(plan_field(plan, "gripper", file).get<std::string>());
-    const std::string part = plan_field(plan, "part", file).get<std::string>();
-    pipeline::PickReplay replay;
-    replay.part_turn_deg = plan_field(plan, "part_turn_deg", file).get<int>();
-    replay.preshape = plan_field(plan_field(plan, "grasp", file), "preshape", file).get<std::string>();
-    replay.approach =
-        robot::parse_trajectory_json(plan_field(plan, "approach", file).dump(), file + ": approach");
-    replay.lift = robot::parse_trajectory_json(plan_field(plan, "lift", file).dump(), file + ": lift");
-    replay.budget_s = deadline.remaining_s();
-    if (!(replay.budget_s > 0)) throw BudgetExceeded("--budget ran out reading the plan");
-    const json& recorded = plan_field(plan, "simulation", file);
-    const bool recorded_success = plan_field(recorded, "success", file).get<bool>();
-    const std::string recorded_phase = plan_field(recorded, "failed_phase", file).get<std::string>();
-    const sim::PickSimResult r = pipeline::replay_pick(scenario, part, replay);
-    const bool same = r.success == recorded_success && r.failed_phase == recorded_phase;
-    if (g.json) {
-      json out = {{"plan", file},
-                  {"scenario", scenario_path.string()},
-                  {"part", part},
-                  {"position", scenario.position},
-                  {"gripper", plan["gripper"]},
-                  {"part_turn_deg", replay.part_turn_deg},
-                  {"success", r.success},
-                  {"timed_out", r.timed_out},
-                  {"failed_phase", r.failed_phase},
-                  {"reason", r.reason},
-                  {"fingers_gripping", r.fingers_gripping},
-                  {"rise_m", r.rise},
-                  {"disturbance_m", r.disturbance},
-                  {"max_translation_m", r.max_translation},
-                  {"sim_time_s", r.sim_time_s},
-                  {"steps", r.steps},
-                  {"time_s", r.time_s},
-                  {"pipeline", {{"success", recorded_success}, {"failed_phase", recorded_phase}}},
-                  {"same_verdict", same}};
-      std::cout << out.dump(2) << "\n";
-    } else {
-      std::printf("%s%s%s%s (the pipeline: %s%s%s; %s)\n", r.success ? "picked" : "failed",
-                  r.failed_phase.empty() ? "" : (" at " + r.failed_phase).c_str(),
-                  r.reason.empty() ? "" : ": ", r.reason.c_str(),
-                  recorded_success ? "picked" : "failed",
-                  recorded_phase.empty() ? "" : " at ", recorded_phase.c_str(),
-                  same ? "same verdict" : "a different verdict");
-    }
-    return r.success ? 0 : 1;
-  } catch (const json::exception& e) {
-    throw InputError(file + ": " + e.what());
+  pipeline::PickPlan plan = pipeline::parse_pick_plan(read_regular_file(file, "pick plan"), file);
+  // The scenario as `pickplan pick` was given it: from here, else beside the plan.
+  std::filesystem::path scenario_path = plan.scenario;
+  if (scenario_path.is_relative() && !std::filesystem::exists(scenario_path)) {
+    scenario_path = std::filesystem::path(file).parent_path() / scenario_path;
   }
+  const auto scenario = pipeline::load_scenario(scenario_path)
+                            .with_position(plan.position)
+                            .with_hand(plan.gripper);
+  plan.replay.budget_s = deadline.remaining_s();
+  if (!(plan.replay.budget_s > 0)) throw BudgetExceeded("--budget ran out reading the plan");
+  const sim::PickSimResult r = pipeline::replay_pick(scenario, plan.part, plan.replay);
+  const bool same = r.success == plan.success && r.failed_phase == plan.failed_phase;
+  if (g.json) {
+    json out = {{"plan", file},
+                {"scenario", scenario_path.string()},
+                {"part", plan.part},
+                {"position", scenario.position},
+                {"gripper", plan.gripper},
+                {"part_turn_deg", plan.replay.part_turn_deg},
+                {"success", r.success},
+                {"timed_out", r.timed_out},
+                {"failed_phase", r.failed_phase},
+                {"reason", r.reason},
+                {"fingers_gripping", r.fingers_gripping},
+                {"rise_m", r.rise},
+                {"disturbance_m", r.disturbance},
+                {"max_translation_m", r.max_translation},
+                {"sim_time_s", r.sim_time_s},
+                {"steps", r.steps},
+                {"time_s", r.time_s},
+                {"pipeline", {{"success", plan.success}, {"failed_phase", plan.failed_phase}}},
+                {"same_verdict", same}};
+    std::cout << out.dump(2) << "\n";
+  } else {
+    std::printf("%s%s%s%s (the pipeline: %s%s%s; %s)\n", r.success ? "picked" : "failed",
+                r.failed_phase.empty() ? "" : (" at " + r.failed_phase).c_str(),
+                r.reason.empty() ? "" : ": ", r.reason.c_str(), plan.success ? "picked" : "failed",
+                plan.failed_phase.empty() ? "" : " at ", plan.failed_phase.c_str(),
+                same ? "same verdict" : "a different verdict");
+  }
+  return r.success ? 0 : 1;
 }
 
 int run_sim_grasp(const Globals& g, const SimGraspOptions& o) {

@@ -106,32 +106,31 @@ py::dict bench_pick(const std::string& scenario_path, int runs, double budget_s,
   return d;
 }
 
-/// A pick's simulated attempt run again (pipeline::replay_pick): `plan` is what pick() returns.
+/// A pick's simulated attempt run again (pipeline::replay_pick): `plan` is what pick() returns,
+/// read as `pickplan sim grasp --plan` reads the CLI's plan file.
 py::dict replay_pick(const py::dict& plan, double budget_s) {
   if (!(budget_s > 0)) throw py::value_error("budget_s: must be a positive number of seconds");
-  for (const char* key : {"scenario", "part", "position", "gripper", "part_turn_deg", "grasp",
-                          "approach", "lift", "simulation"}) {
-    if (!plan.contains(key))
-      throw py::value_error(std::string("plan: no '") + key +
-                            "' (pass what pickplan.pick returns once it simulated a grasp)");
+  // The keys the plan reader takes (the pose arrays of `grasp` are not JSON).
+  py::dict keys;
+  for (const char* k : {"scenario", "part", "position", "gripper", "part_turn_deg", "approach",
+                        "lift", "simulation"}) {
+    if (plan.contains(k)) keys[k] = plan[k];
   }
-  const auto dumps = py::module_::import("json").attr("dumps");
-  auto scenario = pipeline::load_scenario(plan["scenario"].cast<std::string>())
-                      .with_position(plan["position"].cast<std::string>())
-                      .with_hand(plan["gripper"].cast<std::string>());
-  pipeline::PickReplay p;
-  p.part_turn_deg = plan["part_turn_deg"].cast<int>();
-  p.preshape = plan["grasp"].cast<py::dict>()["preshape"].cast<std::string>();
-  p.approach = robot::parse_trajectory_json(dumps(plan["approach"]).cast<std::string>(), "approach");
-  p.lift = robot::parse_trajectory_json(dumps(plan["lift"]).cast<std::string>(), "lift");
-  p.budget_s = budget_s;
-  const std::string part = plan["part"].cast<std::string>();
+  if (plan.contains("grasp") && py::isinstance<py::dict>(plan["grasp"])) {
+    const py::dict grasp = plan["grasp"].cast<py::dict>();
+    keys["grasp"] = grasp.contains("preshape") ? py::dict(py::arg("preshape") = grasp["preshape"])
+                                               : py::dict();
+  }
+  const std::string text = py::module_::import("json").attr("dumps")(keys).cast<std::string>();
+  pipeline::PickPlan p = pipeline::parse_pick_plan(text, "plan");  // InputError: a ValueError
+  const auto scenario =
+      pipeline::load_scenario(p.scenario).with_position(p.position).with_hand(p.gripper);
+  p.replay.budget_s = budget_s;
   sim::PickSimResult r;
   {
     py::gil_scoped_release free;
-    r = pipeline::replay_pick(scenario, part, p);
+    r = pipeline::replay_pick(scenario, p.part, p.replay);
   }
-  const py::dict recorded = plan["simulation"].cast<py::dict>();
   py::dict d;
   d["success"] = r.success;
   d["timed_out"] = r.timed_out;
@@ -144,8 +143,7 @@ py::dict replay_pick(const py::dict& plan, double budget_s) {
   d["sim_time_s"] = r.sim_time_s;
   d["steps"] = r.steps;
   d["time_s"] = r.time_s;
-  d["same_verdict"] = r.success == recorded["success"].cast<bool>() &&
-                      r.failed_phase == recorded["failed_phase"].cast<std::string>();
+  d["same_verdict"] = r.success == p.success && r.failed_phase == p.failed_phase;
   return d;
 }
 

@@ -5,6 +5,7 @@
 #include <limits>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 
 #include "pickplan/collision/fcl_checker.hpp"
@@ -391,8 +392,8 @@ Reached reach_grasp(Cell& c, const grasp::Grasp& g, const PickSettings& settings
 /// in_plane_turns) the hand closed and scored there with the planners' closing; when that
 /// closing is not force closure the grasp says so (no contacts, ε 0).
 grasp::Grasp executed_grasp(Cell& c, const grasp::Grasp& g, const Pose& tcp) {
-  const double turn = Eigen::AngleAxisd(g.pose.linear().transpose() * tcp.linear()).angle();
-  if (turn < 1e-4 && (g.pose.translation() - tcp.translation()).norm() < 1e-6) return g;
+  const grasp::PoseDistance moved = grasp::pose_distance(g.pose, tcp);
+  if (moved.rotation < 1e-4 && moved.translation < 1e-6) return g;
   grasp::GraspEvalSettings es;
   es.compute_volume = false;
   es.closing.preshape = g.preshape;
@@ -544,8 +545,7 @@ struct GraspTrials {
     r.timings.sim_s += sim_clock.seconds();
     const Pose object_to_base = cell.u.world_to_base * cell.u.part_world;
     r.grasp = executed_grasp(cell, g, object_to_base.inverse() * tcp_pose(cell.u, reached.q_g));
-    r.grasp_turn_deg =
-        Eigen::AngleAxisd(g.pose.linear().transpose() * r.grasp.pose.linear()).angle() * 180 / M_PI;
+    r.grasp_turn_deg = grasp::pose_distance(g.pose, r.grasp.pose).rotation * 180 / M_PI;
     r.grasp_rank = static_cast<int>(rank) + 1;
     r.grasp_q = reached.q_g;
     r.pregrasp_q = reached.q_pre;
@@ -653,6 +653,47 @@ Scenario turned_part(const Scenario& s, const std::string& part_name, int turn_d
                       p.pose.linear();
   }
   return turned;
+}
+
+namespace {
+
+/// `key` of the plan's JSON object `j`, or an InputError naming the plan and the key.
+const nlohmann::json& plan_field(const nlohmann::json& j, const char* key, const std::string& name) {
+  if (!j.is_object() || !j.contains(key)) {
+    throw InputError(name + ": the plan has no '" + key +
+                     "' (write it with `pickplan pick SCENARIO --out FILE`; a pick that "
+                     "simulated no grasp has nothing to replay)");
+  }
+  return j[key];
+}
+
+}  // namespace
+
+PickPlan parse_pick_plan(const std::string& text, const std::string& name) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(name + ": not JSON (" + e.what() + ")");
+  }
+  try {
+    PickPlan p;
+    p.scenario = plan_field(j, "scenario", name).get<std::string>();
+    p.part = plan_field(j, "part", name).get<std::string>();
+    p.position = plan_field(j, "position", name).get<std::string>();
+    p.gripper = plan_field(j, "gripper", name).get<std::string>();
+    p.replay.part_turn_deg = plan_field(j, "part_turn_deg", name).get<int>();
+    p.replay.preshape = plan_field(plan_field(j, "grasp", name), "preshape", name).get<std::string>();
+    p.replay.approach =
+        robot::parse_trajectory_json(plan_field(j, "approach", name).dump(), name + ": approach");
+    p.replay.lift = robot::parse_trajectory_json(plan_field(j, "lift", name).dump(), name + ": lift");
+    const auto& sim = plan_field(j, "simulation", name);
+    p.success = plan_field(sim, "success", name).get<bool>();
+    p.failed_phase = plan_field(sim, "failed_phase", name).get<std::string>();
+    return p;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(name + ": " + e.what());
+  }
 }
 
 sim::PickSimResult replay_pick(const Scenario& scenario, const std::string& part_name,

@@ -134,6 +134,20 @@ struct PickReplay {
   double budget_s = 60;  ///< the whole replay, loading included
 };
 
+/// A pick plan as `pickplan pick --out` writes it (and Python's pick() returns it), read back:
+/// the cell it was planned in, its simulated attempt and the pipeline's verdict on that.
+struct PickPlan {
+  std::string scenario;  ///< the scenario file as the pick was given it
+  std::string part, position, gripper;
+  PickReplay replay;      ///< budget_s left at its default
+  bool success = false;   ///< the pipeline's verdict
+  std::string failed_phase;
+};
+
+/// Parses a plan's JSON text; throws InputError naming `name` and the key that is missing or
+/// malformed (a pick that simulated no grasp has no attempt to replay).
+PickPlan parse_pick_plan(const std::string& text, const std::string& name);
+
 /// The physics simulation of a pick plan run again: the cell built as plan_pick builds it (the
 /// scenario's arm position and hand, the part turned, its convex decomposition from the disk
 /// cache or computed within half the budget) executing the plan's approach and lift. The
