@@ -96,6 +96,9 @@ namespace {
 /// One simulate() call: the simulation, the arm's joint values, the budget and the result
 /// being filled; each stage returns the result when it ends the run.
 struct PickRun {
+  /// A geom of the arm or hand this close (m) to the sleeping object's bounding sphere wakes
+  /// it: 10 steps of motion at 1 m/s, more than any arm moves during an approach.
+  static constexpr double kWakeMargin = 0.02;
   detail::SimCore& C;
   const robot::RobotModel& arm;
   const Deadline deadline;
@@ -154,15 +157,18 @@ struct PickRun {
   }
 
   /// The approach, then 0.2 s of dwell at its end: the object may not be pushed, and the arm
-  /// must reach the grasp.
+  /// must reach the grasp. The settled object sleeps until the arm or hand comes within
+  /// kWakeMargin of it (SimCore::sleep_object).
   std::optional<PickSimResult> approach(const robot::JointTrajectory& t,
                                         const std::vector<int>& joints, const Pose& rest) {
     const double T = t.duration();
     const int n_approach = static_cast<int>(std::ceil(T / dt)) + static_cast<int>(0.2 / dt);
+    C.sleep_object();
     for (int k = 1; k <= n_approach; ++k) {
       apply(t, joints, std::min(T, k * dt));
       C.set_arm(arm_q, false);
       if (!step()) return out_of_time("approach");
+      if (C.hold_or_wake(kWakeMargin)) continue;
       const Pose now = C.object_pose();
       r.disturbance = std::max(r.disturbance, (now.translation() - rest.translation()).norm());
       const double turned = Eigen::AngleAxisd(rest.linear().transpose() * now.linear()).angle();
@@ -174,6 +180,7 @@ struct PickRun {
                                       " s of " + std::to_string(T) + " s)");
       }
     }
+    C.wake_object();
     for (int j : joints) {
       if (j < 0) continue;
       r.tracking_error =
@@ -246,9 +253,13 @@ PickSimResult PickSimulator::simulate(const PickRequest& req) {
   C.set_gravity(true);
   mj_forward(C.m, C.d);
 
+  // Noslip post-processing (its dense constraint projection is most of a step's cost with the
+  // part's pieces on the bed) from the close on, where it keeps the grip from creeping.
+  C.set_noslip(false);
   Pose rest;
   if (auto end = run.settle(rest)) return *end;
   if (auto end = run.approach(req.approach, approach_joints, rest)) return *end;
+  C.set_noslip(true);
   std::set<int> gripping;
   if (auto end = run.close(gripping)) return *end;
   const Pose hand0 = C.hand_pose();

@@ -134,6 +134,16 @@ void SimCore::compile() {
     actuator_id.push_back(
         mj_name2id(m, mjOBJ_ACTUATOR, ("ha" + std::to_string(a.joint)).c_str()));
   }
+  // Geoms that can come to the object: those on bodies not welded to the world (the hand,
+  // the arm, mocap-driven ones), the object's own excepted.
+  for (int g = 0; g < m->ngeom; ++g) {
+    const int b = m->geom_bodyid[g];
+    if (b == object_body) {
+      object_geoms_.push_back(g);
+    } else if (m->body_weldid[b] != 0 || m->body_mocapid[m->body_weldid[b]] >= 0) {
+      moving_geoms_.push_back(g);
+    }
+  }
 }
 
 std::set<int> SimCore::touching() const {
@@ -158,6 +168,8 @@ bool SimCore::unstable() const {
 }
 
 void SimCore::place(const Pose& root, std::span<const double> q, const Pose& object) {
+  wake_object();
+  set_noslip(true);
   mj_resetData(m, d);
   if (hand_qpos >= 0) write_pose(root, d->qpos + hand_qpos, d->qpos + hand_qpos + 3);
   if (mocap >= 0) write_pose(root, d->mocap_pos + 3 * mocap, d->mocap_quat + 4 * mocap);
@@ -220,6 +232,53 @@ void SimCore::set_arm(std::span<const double> joint_values, bool also_state) {
     }
     if (arm_actuator[j] >= 0) d->ctrl[arm_actuator[j]] = joint_values[j];
   }
+}
+
+void SimCore::sleep_object() {
+  if (asleep_) return;
+  asleep_ = true;
+  const int nq = 7, nv = 6;
+  const int dof = m->jnt_dofadr[m->body_jntadr[object_body]];
+  held_qpos_.assign(d->qpos + object_qpos, d->qpos + object_qpos + nq);
+  held_warmstart_.assign(d->qacc_warmstart + dof, d->qacc_warmstart + dof + nv);
+  saved_contype_.clear();
+  saved_conaffinity_.clear();
+  sleep_centre_ = object_com();
+  sleep_radius_ = 0;
+  for (const int g : object_geoms_) {
+    saved_contype_.push_back(m->geom_contype[g]);
+    saved_conaffinity_.push_back(m->geom_conaffinity[g]);
+    m->geom_contype[g] = m->geom_conaffinity[g] = 0;
+    const Vec3 c(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+    sleep_radius_ = std::max(sleep_radius_, (c - sleep_centre_).norm() + m->geom_rbound[g] +
+                                                m->geom_margin[g]);
+  }
+}
+
+void SimCore::wake_object() {
+  if (!asleep_) return;
+  for (std::size_t k = 0; k < object_geoms_.size(); ++k) {
+    m->geom_contype[object_geoms_[k]] = saved_contype_[k];
+    m->geom_conaffinity[object_geoms_[k]] = saved_conaffinity_[k];
+  }
+  asleep_ = false;
+}
+
+bool SimCore::hold_or_wake(double margin) {
+  if (!asleep_) return false;
+  const int dof = m->jnt_dofadr[m->body_jntadr[object_body]];
+  std::copy(held_qpos_.begin(), held_qpos_.end(), d->qpos + object_qpos);
+  std::copy(held_warmstart_.begin(), held_warmstart_.end(), d->qacc_warmstart + dof);
+  std::fill(d->qvel + dof, d->qvel + dof + 6, 0.0);
+  for (const int g : moving_geoms_) {
+    const Vec3 c(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
+    const double reach = sleep_radius_ + m->geom_rbound[g] + m->geom_margin[g] + margin;
+    if ((c - sleep_centre_).squaredNorm() <= reach * reach) {
+      wake_object();
+      return false;
+    }
+  }
+  return true;
 }
 
 void SimCore::compensate_arm() {

@@ -59,9 +59,11 @@ struct SimCore {
     return Vec3(c[0], c[1], c[2]);
   }
   void set_gravity(bool on);
+  /// Noslip post-processing on (SimSettings::noslip_iterations) or off.
+  void set_noslip(bool on) { m->opt.noslip_iterations = on ? s.noslip_iterations : 0; }
   bool unstable() const;
   /// Resets the state: the hand's joints at q, its root at `root` (free-floating hands), the
-  /// object at `object`.
+  /// object at `object` (awake), noslip iterations as the settings say.
   void place(const Pose& root, std::span<const double> q, const Pose& object);
   /// Moves the closing servos' targets `t` seconds into the closing; true once every target
   /// has reached its closed limit.
@@ -77,8 +79,28 @@ struct SimCore {
   /// Cancels gravity and velocity-product forces on the arm (applied forces = last bias).
   void compensate_arm();
 
+  /// The resting object asleep, as physics engines put resting bodies to sleep: its geoms
+  /// collide with nothing and its state is held where it fell asleep (pose, zero velocity,
+  /// the solver's warm start), so a step costs what the arm costs. Call after a step has
+  /// computed the positions (mj_forward or mj_step).
+  void sleep_object();
+  /// After each step while asleep: holds the object's state, or wakes it for good (its
+  /// contacts back, the held state kept) once the bounding sphere of a geom on a moving body
+  /// comes within `margin` (m) of the object's bounding sphere. True while it sleeps on.
+  bool hold_or_wake(double margin);
+  bool object_asleep() const { return asleep_; }
+  /// Its contacts back (no-op when awake).
+  void wake_object();
+
  private:
   void compile();
+
+  bool asleep_ = false;
+  std::vector<int> object_geoms_, moving_geoms_;        ///< found by compile()
+  std::vector<int> saved_contype_, saved_conaffinity_;  ///< per object geom, while asleep
+  std::vector<mjtNum> held_qpos_, held_warmstart_;      ///< the object's, while asleep
+  Vec3 sleep_centre_ = Vec3::Zero();
+  double sleep_radius_ = 0;
 };
 
 /// The end-of-run measurements both simulators report: simulated time, the most contacts and
