@@ -567,8 +567,52 @@ std::string tally(const PickResult& r) {
                                         : " (last motion failure: " + r.last_motion_failure + ")");
 }
 
-/// One pick attempt with the part as the scenario places it.
-PickResult pick_once(const Scenario& s, const std::string& part_name, const PickSettings& settings) {
+/// The distinct force-closure grasps one grasp round's planner found, in the order it found
+/// them, the arm's reach aside: the planner's stream does not depend on what its accept hook
+/// answers (a refused grasp stays in its distinct index), and a turn of the part about the
+/// vertical changes neither the part nor the support's clearance below the opened hand. So a
+/// round planned at one part turn is the same round at another: replayed through that turn's
+/// reach, it gives what planning again would.
+struct RoundStream {
+  std::vector<grasp::Grasp> grasps;
+  long candidates = 0;
+  /// The planner's whole round: it ended at max_candidates or ran dry, not at a rule that
+  /// depends on the reach (n accepted, max_not_accepted) or at its budget.
+  bool complete = false;
+};
+
+/// A round's grasps through `accept` by the planner's own stopping rules (n accepted, at most
+/// max_not_accepted refused), ranked as the planner ranks them; nullopt when the stream ends
+/// before those rules stop it and it is not the whole round (the planner must run again).
+std::optional<grasp::PlanResult> replay_round(const RoundStream& stream, const grasp::PlanSettings& ps,
+                                              const grasp::ObjectContext& octx) {
+  grasp::PlanResult r;
+  bool stopped = false;
+  for (const grasp::Grasp& g : stream.grasps) {
+    if (ps.max_not_accepted >= 0 && r.not_accepted >= ps.max_not_accepted) {
+      stopped = true;
+      break;
+    }
+    if (ps.accept(g)) {
+      r.grasps.push_back(g);
+    } else {
+      ++r.not_accepted;
+    }
+    if (static_cast<long>(r.grasps.size()) >= ps.n) {
+      stopped = true;
+      break;
+    }
+  }
+  if (!stopped && !stream.complete) return std::nullopt;
+  r.candidates = stream.candidates;
+  grasp::rank_grasps(r.grasps, octx.info.center_of_mass, ps.rank);
+  return r;
+}
+
+/// One pick attempt with the part as the scenario places it. `streams`: the grasp rounds
+/// planned at an earlier part turn (replayed here; rounds planned here are added).
+PickResult pick_once(const Scenario& s, const std::string& part_name, const PickSettings& settings,
+                     std::vector<RoundStream>& streams) {
   Stopwatch clock;
   const Deadline deadline(settings.budget_s);
   PickResult r;
@@ -609,7 +653,25 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
     trials.reached_by_candidate.clear();
     ps.budget_s = std::max(0.05, 0.3 * deadline.remaining_s());
     ps.seed = settings.seed + 1000003ull * round;
-    const auto planned = grasp::plan_grasps(planners[round], octx, u.hand, ps);
+    std::optional<grasp::PlanResult> replayed;
+    if (round < streams.size() && !settings.replan_each_turn) {
+      replayed = replay_round(streams[round], ps, octx);
+    }
+    if (!replayed) {
+      if (streams.size() <= round) streams.resize(round + 1);
+      RoundStream& stream = streams[round];
+      stream = {};
+      grasp::PlanSettings recording = ps;
+      recording.accept = [&](const grasp::Grasp& g) {
+        stream.grasps.push_back(g);
+        return ps.accept(g);
+      };
+      replayed = grasp::plan_grasps(planners[round], octx, u.hand, recording);
+      stream.candidates = replayed->candidates;
+      stream.complete = replayed->status == Status::kNoResult &&
+                        (ps.max_not_accepted < 0 || replayed->not_accepted < ps.max_not_accepted);
+    }
+    const grasp::PlanResult& planned = *replayed;
     candidates += planned.candidates;
     // Planned: the reached grasps (ranked best first) and those the arm does not reach.
     r.counts.grasps += static_cast<int>(planned.grasps.size() + planned.not_accepted);
@@ -721,6 +783,7 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
   s.part(part_name);  // throws for an unknown part
   PickResult best;
   PickTimings spent;
+  std::vector<RoundStream> streams;  // the grasp rounds, planned once for every turn
   const int turns = std::clamp(settings.part_turns, 1, 4);
   for (int k = 0; k < turns; ++k) {
     // The part turned k × 90° about the vertical on its support (CAROL: print it that way).
@@ -728,7 +791,7 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
     PickSettings ps = settings;
     ps.budget_s = deadline.remaining_s();
     if (k > 0 && !(ps.budget_s > 0.05)) break;
-    PickResult r = pick_once(turned, part_name, ps);
+    PickResult r = pick_once(turned, part_name, ps, streams);
     for (auto [total, part] : {std::pair{&spent.load_s, r.timings.load_s},
                                std::pair{&spent.grasp_s, r.timings.grasp_s},
                                std::pair{&spent.ik_s, r.timings.ik_s},
@@ -754,28 +817,34 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
   s.part(part_name);  // throws for an unknown part
   FeasibilityReport rep;
   bool complete = true;
-  for (int k = 0; k < 4 && complete; ++k) {
+  // The 4 turns' cells; each planner's grasps planned once (on the unturned part: a turn about
+  // the vertical changes neither the part nor the support's clearance, see RoundStream) and
+  // examined at every turn.
+  std::vector<std::unique_ptr<Cell>> cells;
+  for (int k = 0; k < 4; ++k) {
     const Scenario turned = turned_part(s, part_name, 90 * k);
-    const auto cell = load_cell(turned, turned.part(part_name));
-    const grasp::ObjectContext& octx = *cell->object;
-    for (const auto& name : grasp::generator_names()) {
+    cells.push_back(load_cell(turned, turned.part(part_name)));
+  }
+  const grasp::ObjectContext& octx = *cells[0]->object;
+  for (const auto& name : grasp::generator_names()) {
+    grasp::PlanSettings ps = cell_plan_settings(*cells[0]);
+    ps.n = settings.grasps_per_planner;
+    ps.seed = settings.seed;
+    ps.max_candidates = settings.max_candidates;
+    ps.budget_s = std::max(1e-3, deadline.remaining_s());
+    grasp::PlanResult planned;
+    std::string skipped;
+    try {
+      planned = grasp::plan_grasps(name, octx, cells[0]->u.hand, ps);
+    } catch (const InputError& e) {
+      skipped = e.what();  // the planner does not take this hand
+    }
+    if (skipped.empty() && planned.status == Status::kTimeout) complete = false;
+    for (int k = 0; k < 4; ++k) {
       FeasibilityPlanner fp;
       fp.planner = name;
       fp.turn_deg = 90 * k;
-      grasp::PlanSettings ps = cell_plan_settings(*cell);
-      ps.n = settings.grasps_per_planner;
-      ps.seed = settings.seed;
-      ps.max_candidates = settings.max_candidates;
-      ps.budget_s = std::max(1e-3, deadline.remaining_s());
-      grasp::PlanResult planned;
-      try {
-        planned = grasp::plan_grasps(name, octx, cell->u.hand, ps);
-      } catch (const InputError& e) {
-        fp.skipped = e.what();  // the planner does not take this hand
-        rep.checked.push_back(std::move(fp));
-        continue;
-      }
-      if (planned.status == Status::kTimeout) complete = false;
+      fp.skipped = skipped;
       fp.candidates = planned.candidates;
       fp.grasps = static_cast<int>(planned.grasps.size());
       double ik_s = 0;
@@ -784,8 +853,8 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
           complete = false;
           break;
         }
-        const Reached r = reach_grasp(*cell, planned.grasps[i], settings.pick, settings.seed + i,
-                                      deadline, ik_s);
+        const Reached r = reach_grasp(*cells[k], planned.grasps[i], settings.pick,
+                                      settings.seed + i, deadline, ik_s);
         switch (r.status) {
           case Reach::kOk: ++fp.reachable; break;
           case Reach::kBelowSupport: ++fp.below_support; break;
@@ -798,12 +867,12 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
       rep.reachable += fp.reachable;
       rep.checked.push_back(std::move(fp));
       if (rep.reachable > 0 && settings.stop_at_first) break;
-      if (deadline.expired()) {
-        complete = false;
-        break;
-      }
     }
     if (rep.reachable > 0 && settings.stop_at_first) break;
+    if (deadline.expired()) {
+      complete = false;
+      break;
+    }
   }
   rep.time_s = clock.seconds();
   if (rep.reachable > 0) {

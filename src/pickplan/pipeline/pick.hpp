@@ -35,6 +35,11 @@ struct PickSettings {
   /// vertical on its support, up to this many orientations in all (1: as placed only; at most
   /// 4). CAROL found failing cells picked once the part was printed turned.
   int part_turns = 4;
+  /// The grasp rounds are planned at the first turn and replayed through each later turn's
+  /// reach (a turn about the vertical changes neither the part nor the support's clearance, so
+  /// the planners find the same grasps); true: every turn plans them again (same result,
+  /// slower: the reference the replay is tested against).
+  bool replan_each_turn = false;
   std::string motion_planner = "rrtc";
   /// s per grasp for the path to its pre-grasp (RRT-Connect needs milliseconds where a path
   /// exists; a pre-grasp it cannot reach in this time gives way to the next grasp: on the Panda
@@ -166,7 +171,7 @@ sim::PickSimResult replay_pick(const Scenario& scenario, const std::string& part
 /// the arm free there and along the straight approach and lift).
 struct FeasibilitySettings {
   int grasps_per_planner = 1000;
-  long max_candidates = 1000000;  ///< per planner and turn
+  long max_candidates = 1000000;  ///< per planner (its grasps are examined at every turn)
   std::uint64_t seed = 0;
   double budget_s = 600;          ///< the whole check
   /// Stop at the first reachable grasp (enough for "feasible"); false: count every grasp.
@@ -187,7 +192,7 @@ struct FeasibilityReport {
   /// 1: a grasp is reachable; 0: none of the grasps at any turn is (infeasible, by the
   /// exhaustive check); -1: undecided (the budget ran out first).
   int feasible = -1;
-  std::vector<FeasibilityPlanner> checked;  ///< per turn and planner, in the order run
+  std::vector<FeasibilityPlanner> checked;  ///< per planner and turn, in the order run
   int grasps = 0, reachable = 0;            ///< totals
   double time_s = 0;
   std::string reason;  ///< what was found, in words

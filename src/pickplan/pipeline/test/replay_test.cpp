@@ -66,6 +66,35 @@ TEST(PickReplay, AFailedAttemptReplaysAsFailed) {
   expect_same(replay_pick(cell, "pinion", replay_of(r)), r.sim, "pinion front youbot_gripper");
 }
 
+// A cell the part turn rescues (rotor, youBot gripper, front: picked at 90°): the grasp rounds
+// planned at 0° and replayed at the later turns give the pick that planning them again gives.
+TEST(PickReplay, GraspRoundsReplayedAtALaterTurnPickAsPlanningAgain) {
+  const fs::path file = fs::path(PICKPLAN_SOURCE_DIR) / "bench/scenarios/fdm_unloading_parts.yaml";
+  const fs::path rotor = fs::path(PICKPLAN_SHARED_DATA) / "objects/cgal/rotor.off";
+  if (!fs::exists(rotor)) {
+    if (std::getenv("CI")) FAIL() << rotor << " is missing";
+    GTEST_SKIP() << rotor << " not present";
+  }
+  const auto cell = load_scenario(file).with_position("front").with_hand("youbot_gripper");
+  PickSettings ps;
+  const auto replayed = plan_pick(cell, "rotor", ps);
+  ps.replan_each_turn = true;
+  const auto planned = plan_pick(cell, "rotor", ps);
+  ASSERT_EQ(planned.status, PickStatus::kSuccess) << planned.message;
+  EXPECT_GT(planned.part_turn_deg, 0) << "picked unturned: pick a cell the turn rescues";
+  EXPECT_EQ(replayed.status, planned.status) << replayed.message;
+  EXPECT_EQ(replayed.part_turn_deg, planned.part_turn_deg);
+  EXPECT_EQ(replayed.grasp_rank, planned.grasp_rank);
+  EXPECT_EQ(replayed.grasp_q, planned.grasp_q);
+  EXPECT_EQ(replayed.counts.grasps, planned.counts.grasps);
+  EXPECT_EQ(replayed.counts.tried, planned.counts.tried);
+  EXPECT_EQ(replayed.counts.no_ik, planned.counts.no_ik);
+  EXPECT_EQ(replayed.counts.sim_failed, planned.counts.sim_failed);
+  expect_same(replayed.sim, planned.sim, "rotor front youbot_gripper");
+  // Planning once is the point: the later turns cost reach checks, not planning.
+  EXPECT_LT(replayed.timings.grasp_s, 0.75 * planned.timings.grasp_s);
+}
+
 TEST(PickReplay, BadPlansAreInputErrors) {
   const auto s = load_scenario(fs::path(PICKPLAN_SOURCE_DIR) / "data/scenarios/fdm_unloading.yaml");
   PickReplay p;
