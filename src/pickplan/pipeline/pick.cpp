@@ -609,48 +609,61 @@ std::optional<grasp::PlanResult> replay_round(const RoundStream& stream, const g
   return r;
 }
 
-/// One pick attempt with the part as the scenario places it. `streams`: the grasp rounds
-/// planned at an earlier part turn (replayed here; rounds planned here are added).
-PickResult pick_once(const Scenario& s, const std::string& part_name, const PickSettings& settings,
-                     std::vector<RoundStream>& streams) {
+/// The pick at one turn of the part on its support: its cell, simulator and grasp trials,
+/// loaded when first needed and kept while the grasp rounds go on; `r` collects what happened
+/// at this turn.
+struct TurnAttempt {
+  const Scenario scenario;  ///< the part turned
+  const ScenarioPart& part;
+  const PickSettings& settings;
+  const Deadline& deadline;
   Stopwatch clock;
-  const Deadline deadline(settings.budget_s);
   PickResult r;
-  r.part = part_name;
-  r.seed = settings.seed;
-  const ScenarioPart& part = s.part(part_name);
-
-  // Load: robot (sphere model from the cache), hand, part, scene, checkers.
-  const auto cell = load_cell(s, part);
-  Setup& u = cell->u;
-  if (cell->exact->in_collision(u.start)) {
-    return finished(r, clock, PickStatus::kFailed,
-                    "the start configuration collides: " +
-                        cell->exact->describe_collision(u.start));
-  }
-  // The part decomposed within a quarter of the budget left (or read from the cache).
-  const auto simulator = make_simulator(s, part, u.robot.model, u.hand, u.mesh,
-                                        std::max(0.05, 0.25 * deadline.remaining_s()));
-  if (settings.keep_mjcf) r.mjcf = simulator->mjcf();
-  r.timings.load_s = clock.seconds();
-
-  // Grasps, ranked best first (grasp::physics_score), planned with the support as an obstacle
-  // for the opened hand.
-  const grasp::ObjectContext& octx = *cell->object;
-  grasp::PlanSettings ps = cell_plan_settings(*cell);
-  ps.n = settings.grasps;
-  ps.seed = settings.seed;
-  ps.max_candidates = settings.max_candidates;  // a deterministic stop (the budget is a safety net)
-  const std::vector<std::string> planners = grasp_planner_rounds(settings);
-  GraspTrials trials(s, settings, deadline, *cell, *simulator, r);
-  ps.accept = [&trials](const grasp::Grasp& g) { return trials.reach(g); };
-  ps.max_not_accepted = settings.unreachable_per_batch;
+  std::unique_ptr<Cell> cell;
+  std::unique_ptr<sim::PickSimulator> simulator;
+  std::unique_ptr<GraspTrials> trials;
+  grasp::PlanSettings ps;
   long candidates = 0;
-  for (std::size_t round = 0; round < planners.size(); ++round) {
-    if (deadline.expired()) break;
+  bool start_collides = false;
+
+  TurnAttempt(Scenario turned, const std::string& part_name, int turn_deg,
+              const PickSettings& st, const Deadline& d)
+      : scenario(std::move(turned)), part(scenario.part(part_name)), settings(st), deadline(d) {
+    r.part = part_name;
+    r.seed = settings.seed;
+    r.part_turn_deg = turn_deg;
+    // Load: robot (sphere model from the cache), hand, part, scene, checkers.
+    cell = load_cell(scenario, part);
+    Setup& u = cell->u;
+    if (cell->exact->in_collision(u.start)) {
+      start_collides = true;
+      finished(r, clock, PickStatus::kFailed,
+               "the start configuration collides: " + cell->exact->describe_collision(u.start));
+      return;
+    }
+    // The part decomposed within a quarter of the budget left (or read from the cache).
+    simulator = make_simulator(scenario, part, u.robot.model, u.hand, u.mesh,
+                               std::max(0.05, 0.25 * deadline.remaining_s()));
+    if (settings.keep_mjcf) r.mjcf = simulator->mjcf();
+    r.timings.load_s = clock.seconds();
+    // Grasps, ranked best first (grasp::rank_grasps), planned with the support as an obstacle
+    // for the opened hand; the planner keeps those the arm reaches.
+    ps = cell_plan_settings(*cell);
+    ps.n = settings.grasps;
+    ps.max_candidates = settings.max_candidates;  // a deterministic stop (the budget is a safety net)
+    trials = std::make_unique<GraspTrials>(scenario, settings, deadline, *cell, *simulator, r);
+    ps.accept = [this](const grasp::Grasp& g) { return trials->reach(g); };
+    ps.max_not_accepted = settings.unreachable_per_batch;
+  }
+
+  /// Grasp round `round` (planner `planner`) at this turn: planned, or replayed from `streams`
+  /// when an earlier turn planned it; its reached grasps simulated best first.
+  GraspTrials::Outcome run_round(std::size_t round, const std::string& planner,
+                                 std::vector<RoundStream>& streams) {
     Stopwatch grasp_clock;
     const double ik_before = r.timings.ik_s;
-    trials.reached_by_candidate.clear();
+    const grasp::ObjectContext& octx = *cell->object;
+    trials->reached_by_candidate.clear();
     ps.budget_s = std::max(0.05, 0.3 * deadline.remaining_s());
     ps.seed = settings.seed + 1000003ull * round;
     std::optional<grasp::PlanResult> replayed;
@@ -666,7 +679,7 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
         stream.grasps.push_back(g);
         return ps.accept(g);
       };
-      replayed = grasp::plan_grasps(planners[round], octx, u.hand, recording);
+      replayed = grasp::plan_grasps(planner, octx, cell->u.hand, recording);
       stream.candidates = replayed->candidates;
       stream.complete = replayed->status == Status::kNoResult &&
                         (ps.max_not_accepted < 0 || replayed->not_accepted < ps.max_not_accepted);
@@ -677,33 +690,36 @@ PickResult pick_once(const Scenario& s, const std::string& part_name, const Pick
     r.counts.grasps += static_cast<int>(planned.grasps.size() + planned.not_accepted);
     r.timings.grasp_s += grasp_clock.seconds() - (r.timings.ik_s - ik_before);
     for (std::size_t rank = 0; rank < planned.grasps.size(); ++rank) {
-      if (deadline.expired()) break;
-      const auto outcome = trials.attempt(planned.grasps[rank], rank);
+      if (deadline.expired()) return GraspTrials::Outcome::kOutOfTime;
+      const auto outcome = trials->attempt(planned.grasps[rank], rank);
       if (outcome == GraspTrials::Outcome::kPicked) {
-        return finished(r, clock, PickStatus::kSuccess,
-                        "grasp " + std::to_string(r.grasp_rank) + " of " +
-                            std::to_string(planned.grasps.size()) +
-                            " picked the part in simulation");
+        finished(r, clock, PickStatus::kSuccess,
+                 "grasp " + std::to_string(r.grasp_rank) + " of " +
+                     std::to_string(planned.grasps.size()) + " picked the part in simulation");
       }
-      if (outcome == GraspTrials::Outcome::kOutOfTime) break;
+      if (outcome != GraspTrials::Outcome::kNext) return outcome;
+    }
+    return deadline.expired() ? GraspTrials::Outcome::kOutOfTime : GraspTrials::Outcome::kNext;
+  }
+
+  /// The status of this turn when no grasp picked the part.
+  void conclude() {
+    if (start_collides) return;
+    if (r.counts.grasps == 0) {
+      finished(r, clock, deadline.expired() ? PickStatus::kTimeout : PickStatus::kUngraspable,
+               "the " + settings.grasp_planner + " grasp planner found no force-closure grasp of '" +
+                   part.name + "' for hand '" + cell->u.hand.name + "' (" +
+                   std::to_string(candidates) + " candidates)");
+    } else if (deadline.expired()) {
+      finished(r, clock, PickStatus::kTimeout,
+               "the " + std::to_string(settings.budget_s) + " s budget ran out; " + tally(r));
+    } else if (trials->reachable == 0) {
+      finished(r, clock, PickStatus::kUnreachable, "no grasp is reachable: " + tally(r));
+    } else {
+      finished(r, clock, PickStatus::kFailed, tally(r));
     }
   }
-  if (r.counts.grasps == 0) {
-    return finished(r, clock, deadline.expired() ? PickStatus::kTimeout : PickStatus::kUngraspable,
-                    "the " + settings.grasp_planner +
-                        " grasp planner found no force-closure grasp of '" + part.name +
-                        "' for hand '" + u.hand.name + "' (" + std::to_string(candidates) +
-                        " candidates)");
-  }
-  if (deadline.expired()) {
-    return finished(r, clock, PickStatus::kTimeout,
-                    "the " + std::to_string(settings.budget_s) + " s budget ran out; " + tally(r));
-  }
-  if (trials.reachable == 0) {
-    return finished(r, clock, PickStatus::kUnreachable, "no grasp is reachable: " + tally(r));
-  }
-  return finished(r, clock, PickStatus::kFailed, tally(r));
-}
+};
 
 }  // namespace
 
@@ -781,29 +797,70 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
   Stopwatch clock;
   const Deadline deadline(settings.budget_s);
   s.part(part_name);  // throws for an unknown part
-  PickResult best;
-  PickTimings spent;
-  std::vector<RoundStream> streams;  // the grasp rounds, planned once for every turn
   const int turns = std::clamp(settings.part_turns, 1, 4);
-  for (int k = 0; k < turns; ++k) {
-    // The part turned k × 90° about the vertical on its support (CAROL: print it that way).
-    const Scenario turned = turned_part(s, part_name, 90 * k);
-    PickSettings ps = settings;
-    ps.budget_s = deadline.remaining_s();
-    if (k > 0 && !(ps.budget_s > 0.05)) break;
-    PickResult r = pick_once(turned, part_name, ps, streams);
-    for (auto [total, part] : {std::pair{&spent.load_s, r.timings.load_s},
-                               std::pair{&spent.grasp_s, r.timings.grasp_s},
-                               std::pair{&spent.ik_s, r.timings.ik_s},
-                               std::pair{&spent.motion_s, r.timings.motion_s},
-                               std::pair{&spent.sim_s, r.timings.sim_s}}) {
+  const std::vector<std::string> planners = grasp_planner_rounds(settings);
+  std::vector<RoundStream> streams;  // the grasp rounds, planned once for every turn
+  std::vector<std::unique_ptr<TurnAttempt>> at(turns);
+  const TurnAttempt* picked = nullptr;
+  // The first rounds_before_turning grasp rounds at the part as placed; when none of their
+  // grasps picked it, the same rounds at the part turned 90°, 180°, 270° about the vertical
+  // (CAROL: print it that way); then each later round at every turn in turn.
+  const int rounds = static_cast<int>(planners.size());
+  const int first = std::clamp(settings.rounds_before_turning, 1, rounds);
+  std::vector<std::pair<int, int>> schedule;  // (round, turn)
+  for (int k = 0; k < turns; ++k)
+    for (int round = 0; round < first; ++round) schedule.emplace_back(round, k);
+  for (int round = first; round < rounds; ++round)
+    for (int k = 0; k < turns; ++k) schedule.emplace_back(round, k);
+  for (const auto& [round, k] : schedule) {
+    if (deadline.expired()) break;
+    // A round whose planner found nothing has nothing to try at another turn.
+    const auto r = static_cast<std::size_t>(round);
+    if (k > 0 && r < streams.size() && streams[r].complete && streams[r].grasps.empty() &&
+        !settings.replan_each_turn) {
+      continue;
+    }
+    if (!at[k]) {
+      at[k] = std::make_unique<TurnAttempt>(turned_part(s, part_name, 90 * k), part_name, 90 * k,
+                                            settings, deadline);
+    }
+    if (at[k]->start_collides) continue;
+    const auto outcome = at[k]->run_round(r, planners[r], streams);
+    if (outcome == GraspTrials::Outcome::kPicked) {
+      picked = at[k].get();
+      break;
+    }
+    if (outcome == GraspTrials::Outcome::kOutOfTime) break;
+  }
+  PickTimings spent;
+  for (const auto& t : at) {
+    if (!t) continue;
+    if (!picked) t->conclude();
+    for (auto [total, part] : {std::pair{&spent.load_s, t->r.timings.load_s},
+                               std::pair{&spent.grasp_s, t->r.timings.grasp_s},
+                               std::pair{&spent.ik_s, t->r.timings.ik_s},
+                               std::pair{&spent.motion_s, t->r.timings.motion_s},
+                               std::pair{&spent.sim_s, t->r.timings.sim_s}}) {
       *total += part;
     }
-    r.part_turn_deg = 90 * k;
-    const bool first = k == 0;
-    if (first || r.status == PickStatus::kSuccess) best = std::move(r);
-    if (best.status == PickStatus::kSuccess || best.status == PickStatus::kTimeout) break;
-    if (k + 1 < turns) best.message += "; turning the part 90°";
+  }
+  PickResult best;
+  if (picked) {
+    best = picked->r;
+  } else if (!at[0]) {
+    best.part = part_name;
+    best.seed = settings.seed;
+    best.status = PickStatus::kTimeout;
+    best.message = "the " + std::to_string(settings.budget_s) + " s budget ran out before loading";
+  } else {
+    // The part as placed, with what the turns tried after it met.
+    best = at[0]->r;
+    for (int k = 1; k < turns; ++k) {
+      if (at[k]) {
+        best.message += "; part turned " + std::to_string(90 * k) + "°: " +
+                        std::string(to_string(at[k]->r.status));
+      }
+    }
   }
   best.timings = spent;
   best.timings.total_s = clock.seconds();
@@ -863,7 +920,7 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
         }
         if (fp.reachable > 0 && settings.stop_at_first) break;
       }
-      rep.grasps += fp.grasps;
+      if (k == 0) rep.grasps += fp.grasps;  // the same grasps at every turn
       rep.reachable += fp.reachable;
       rep.checked.push_back(std::move(fp));
       if (rep.reachable > 0 && settings.stop_at_first) break;
@@ -881,8 +938,8 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
   } else if (complete) {
     rep.feasible = 0;
     rep.reason = "none of " + std::to_string(rep.grasps) +
-                 " distinct force-closure grasps (every planner, 4 turns of the part) has a "
-                 "collision-free IK solution with a free approach and lift";
+                 " distinct force-closure grasps (every planner) has, at any of the 4 turns of "
+                 "the part, a collision-free IK solution with a free approach and lift";
   } else {
     rep.reason = "undecided: the " + std::to_string(settings.budget_s) +
                  " s budget ran out after " + std::to_string(rep.grasps) + " grasps, none reachable";

@@ -31,10 +31,13 @@ struct PickSettings {
   /// Grasp batches at most: when every grasp of a batch fails, the next batch comes from the
   /// last planner with the next seed (seed + 1000003 × batch).
   int grasp_rounds = 4;
-  /// When a pick fails (not for a timeout), try again with the part turned 90° about the
-  /// vertical on its support, up to this many orientations in all (1: as placed only; at most
-  /// 4). CAROL found failing cells picked once the part was printed turned.
+  /// When grasp rounds fail (not for a timeout), try them again with the part turned 90° about
+  /// the vertical on its support, up to this many orientations in all (1: as placed only; at
+  /// most 4). CAROL found failing cells picked once the part was printed turned.
   int part_turns = 4;
+  /// Grasp rounds tried at the part as placed before the part is turned; then those rounds at
+  /// each further turn, and every later round at each turn in turn (docs/pick.md, step 6).
+  int rounds_before_turning = 2;
   /// The grasp rounds are planned at the first turn and replayed through each later turn's
   /// reach (a turn about the vertical changes neither the part nor the support's clearance, so
   /// the planners find the same grasps); true: every turn plans them again (same result,

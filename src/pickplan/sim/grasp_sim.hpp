@@ -94,6 +94,9 @@ struct SimSettings {
   /// grip (docs/simulation.md). false: the pads are as rigid as every other finger. Off by
   /// default: the extra joints make the FDM picks' simulations slower.
   bool compliant_pads = false;
+  /// Picks (PickSimulator): the settled part sleeps through the approach until the hand or arm
+  /// touches it (SimCore::sleep_object; docs/simulation.md#picks). false: simulated throughout.
+  bool sleep_resting_object = true;
 };
 
 struct GraspSimResult {

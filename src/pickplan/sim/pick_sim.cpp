@@ -96,9 +96,6 @@ namespace {
 /// One simulate() call: the simulation, the arm's joint values, the budget and the result
 /// being filled; each stage returns the result when it ends the run.
 struct PickRun {
-  /// A geom of the arm or hand this close (m) to the sleeping object's bounding sphere wakes
-  /// it: 10 steps of motion at 1 m/s, more than any arm moves during an approach.
-  static constexpr double kWakeMargin = 0.02;
   detail::SimCore& C;
   const robot::RobotModel& arm;
   const Deadline deadline;
@@ -130,10 +127,13 @@ struct PickRun {
     r.timed_out = true;
     return finish(phase, "the simulation ran out of its budget");
   }
-  /// One physics step with the arm's feed-forward; false when the budget ran out.
+  /// One physics step with the arm's feed-forward (taken again in full when it touched the
+  /// sleeping object); false when the budget ran out.
   bool step() {
     C.compensate_arm();
+    C.before_step();
     mj_step(C.m, C.d);
+    if (!C.after_step()) mj_step(C.m, C.d);
     ++r.steps;
     return !(r.steps % 64 == 0 && deadline.expired());
   }
@@ -157,18 +157,18 @@ struct PickRun {
   }
 
   /// The approach, then 0.2 s of dwell at its end: the object may not be pushed, and the arm
-  /// must reach the grasp. The settled object sleeps until the arm or hand comes within
-  /// kWakeMargin of it (SimCore::sleep_object).
+  /// must reach the grasp. The settled object sleeps until the arm or hand touches it
+  /// (SimCore::sleep_object), at the latest until the close.
   std::optional<PickSimResult> approach(const robot::JointTrajectory& t,
                                         const std::vector<int>& joints, const Pose& rest) {
     const double T = t.duration();
     const int n_approach = static_cast<int>(std::ceil(T / dt)) + static_cast<int>(0.2 / dt);
-    C.sleep_object();
+    if (C.s.sleep_resting_object) C.sleep_object();
     for (int k = 1; k <= n_approach; ++k) {
       apply(t, joints, std::min(T, k * dt));
       C.set_arm(arm_q, false);
       if (!step()) return out_of_time("approach");
-      if (C.hold_or_wake(kWakeMargin)) continue;
+      if (C.object_asleep()) continue;
       const Pose now = C.object_pose();
       r.disturbance = std::max(r.disturbance, (now.translation() - rest.translation()).norm());
       const double turned = Eigen::AngleAxisd(rest.linear().transpose() * now.linear()).angle();

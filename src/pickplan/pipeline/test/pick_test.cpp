@@ -117,7 +117,7 @@ TEST(Pick, PartOutOfReachIsUnreachable) {
                             std::to_string(t.sim_s) + " total " + std::to_string(t.total_s);
   EXPECT_EQ(r.status, PickStatus::kUnreachable) << r.message << "\n" << times;
   EXPECT_GT(r.counts.no_ik, 0);
-  EXPECT_NE(r.message.find("turning the part"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("part turned 90°: unreachable"), std::string::npos) << r.message;
   EXPECT_LT(r.timings.total_s, ps.budget_s + 0.05) << times;
   EXPECT_LT(clock.seconds(), ps.budget_s + 0.5) << times;  // teardown included
   EXPECT_FALSE(r.message.empty());

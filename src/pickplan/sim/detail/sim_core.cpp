@@ -134,15 +134,8 @@ void SimCore::compile() {
     actuator_id.push_back(
         mj_name2id(m, mjOBJ_ACTUATOR, ("ha" + std::to_string(a.joint)).c_str()));
   }
-  // Geoms that can come to the object: those on bodies not welded to the world (the hand,
-  // the arm, mocap-driven ones), the object's own excepted.
   for (int g = 0; g < m->ngeom; ++g) {
-    const int b = m->geom_bodyid[g];
-    if (b == object_body) {
-      object_geoms_.push_back(g);
-    } else if (m->body_weldid[b] != 0 || m->body_mocapid[m->body_weldid[b]] >= 0) {
-      moving_geoms_.push_back(g);
-    }
+    if (m->geom_bodyid[g] == object_body) object_geoms_.push_back(g);
   }
 }
 
@@ -237,21 +230,17 @@ void SimCore::set_arm(std::span<const double> joint_values, bool also_state) {
 void SimCore::sleep_object() {
   if (asleep_) return;
   asleep_ = true;
-  const int nq = 7, nv = 6;
   const int dof = m->jnt_dofadr[m->body_jntadr[object_body]];
-  held_qpos_.assign(d->qpos + object_qpos, d->qpos + object_qpos + nq);
-  held_warmstart_.assign(d->qacc_warmstart + dof, d->qacc_warmstart + dof + nv);
+  held_qpos_.assign(d->qpos + object_qpos, d->qpos + object_qpos + 7);
+  held_warmstart_.assign(d->qacc_warmstart + dof, d->qacc_warmstart + dof + 6);
   saved_contype_.clear();
   saved_conaffinity_.clear();
-  sleep_centre_ = object_com();
-  sleep_radius_ = 0;
   for (const int g : object_geoms_) {
     saved_contype_.push_back(m->geom_contype[g]);
     saved_conaffinity_.push_back(m->geom_conaffinity[g]);
-    m->geom_contype[g] = m->geom_conaffinity[g] = 0;
-    const Vec3 c(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
-    sleep_radius_ = std::max(sleep_radius_, (c - sleep_centre_).norm() + m->geom_rbound[g] +
-                                                m->geom_margin[g]);
+    // Asleep it meets the hand and arm only (their contype), not its support or the fixtures.
+    m->geom_contype[g] = 0;
+    m->geom_conaffinity[g] = kHandType;
   }
 }
 
@@ -264,20 +253,35 @@ void SimCore::wake_object() {
   asleep_ = false;
 }
 
-bool SimCore::hold_or_wake(double margin) {
-  if (!asleep_) return false;
+void SimCore::before_step() {
+  if (!asleep_) return;
+  before_.time = d->time;
+  before_.qpos.assign(d->qpos, d->qpos + m->nq);
+  before_.qvel.assign(d->qvel, d->qvel + m->nv);
+  before_.act.assign(d->act, d->act + m->na);
+  before_.warmstart.assign(d->qacc_warmstart, d->qacc_warmstart + m->nv);
+}
+
+bool SimCore::after_step() {
+  if (!asleep_) return true;
+  bool touched = false;
+  for (int i = 0; i < d->ncon && !touched; ++i) {
+    touched = m->geom_bodyid[d->contact[i].geom1] == object_body ||
+              m->geom_bodyid[d->contact[i].geom2] == object_body;
+  }
+  if (touched) {
+    d->time = before_.time;
+    std::copy(before_.qpos.begin(), before_.qpos.end(), d->qpos);
+    std::copy(before_.qvel.begin(), before_.qvel.end(), d->qvel);
+    std::copy(before_.act.begin(), before_.act.end(), d->act);
+    std::copy(before_.warmstart.begin(), before_.warmstart.end(), d->qacc_warmstart);
+    wake_object();
+    return false;
+  }
   const int dof = m->jnt_dofadr[m->body_jntadr[object_body]];
   std::copy(held_qpos_.begin(), held_qpos_.end(), d->qpos + object_qpos);
   std::copy(held_warmstart_.begin(), held_warmstart_.end(), d->qacc_warmstart + dof);
   std::fill(d->qvel + dof, d->qvel + dof + 6, 0.0);
-  for (const int g : moving_geoms_) {
-    const Vec3 c(d->geom_xpos[3 * g], d->geom_xpos[3 * g + 1], d->geom_xpos[3 * g + 2]);
-    const double reach = sleep_radius_ + m->geom_rbound[g] + m->geom_margin[g] + margin;
-    if ((c - sleep_centre_).squaredNorm() <= reach * reach) {
-      wake_object();
-      return false;
-    }
-  }
   return true;
 }
 

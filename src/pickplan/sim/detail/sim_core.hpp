@@ -79,15 +79,17 @@ struct SimCore {
   /// Cancels gravity and velocity-product forces on the arm (applied forces = last bias).
   void compensate_arm();
 
-  /// The resting object asleep, as physics engines put resting bodies to sleep: its geoms
-  /// collide with nothing and its state is held where it fell asleep (pose, zero velocity,
-  /// the solver's warm start), so a step costs what the arm costs. Call after a step has
-  /// computed the positions (mj_forward or mj_step).
+  /// The resting object asleep, as physics engines put resting bodies to sleep: it meets only
+  /// the hand and arm (no contacts with its support or the fixtures) and its state is held
+  /// where it fell asleep (pose, zero velocity, the solver's warm start), so a step costs what
+  /// the arm costs. Call after a step has computed the positions (mj_forward or mj_step).
   void sleep_object();
-  /// After each step while asleep: holds the object's state, or wakes it for good (its
-  /// contacts back, the held state kept) once the bounding sphere of a geom on a moving body
-  /// comes within `margin` (m) of the object's bounding sphere. True while it sleeps on.
-  bool hold_or_wake(double margin);
+  /// While asleep, before each step: remembers the state.
+  void before_step();
+  /// After each step: true when the step stands (awake; or asleep and untouched, the object's
+  /// state held); false when the hand or arm touched the sleeping object in it: the state is
+  /// back to before the step and the object awake, so the step is taken again in full.
+  bool after_step();
   bool object_asleep() const { return asleep_; }
   /// Its contacts back (no-op when awake).
   void wake_object();
@@ -96,11 +98,13 @@ struct SimCore {
   void compile();
 
   bool asleep_ = false;
-  std::vector<int> object_geoms_, moving_geoms_;        ///< found by compile()
+  std::vector<int> object_geoms_;                       ///< found by compile()
   std::vector<int> saved_contype_, saved_conaffinity_;  ///< per object geom, while asleep
   std::vector<mjtNum> held_qpos_, held_warmstart_;      ///< the object's, while asleep
-  Vec3 sleep_centre_ = Vec3::Zero();
-  double sleep_radius_ = 0;
+  struct State {
+    mjtNum time = 0;
+    std::vector<mjtNum> qpos, qvel, act, warmstart;
+  } before_;  ///< before the step under way, while asleep
 };
 
 /// The end-of-run measurements both simulators report: simulated time, the most contacts and

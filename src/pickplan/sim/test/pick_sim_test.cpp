@@ -133,6 +133,36 @@ TEST(PickSim, TooHeavyABoxStaysOnTheTable) {
   EXPECT_TRUE(r.failed_phase == "lift" || r.failed_phase == "hold") << r.failed_phase;
 }
 
+// The part asleep during the approach (the default) and simulated throughout judge alike: a
+// box held, a box too wide that the fingers land on and push (it wakes when touched), a box
+// too heavy to lift.
+TEST(PickSim, ASleepingPartJudgesAsOneSimulatedThroughout) {
+  const auto s = panda();
+  const auto hand = hand::load_hand_by_name("franka_hand");
+  auto sc = table_pick(s, 0.05, 0.035);
+  sc.request.preshape_q = hand.preshape("open");
+  struct Case {
+    Vec3 size;
+    double mass;
+  };
+  for (const Case& c : {Case{Vec3(0.05, 0.04, 0.05), 0.3}, Case{Vec3(0.05, 0.10, 0.05), 0.3},
+                        Case{Vec3(0.05, 0.04, 0.05), 15.0}}) {
+    SimSettings awake;
+    awake.sleep_resting_object = false;
+    PickSimulator asleep_sim(hand, s.robot, testing::box_object(c.size, c.mass), sc.fixtures);
+    PickSimulator awake_sim(hand, s.robot, testing::box_object(c.size, c.mass), sc.fixtures, awake);
+    const auto a = asleep_sim.simulate(sc.request);
+    const auto b = awake_sim.simulate(sc.request);
+    const std::string what = "box " + std::to_string(c.size.y()) + " m wide, " +
+                             std::to_string(c.mass) + " kg";
+    EXPECT_EQ(a.success, b.success) << what;
+    EXPECT_EQ(a.failed_phase, b.failed_phase) << what << ": " << a.reason << " / " << b.reason;
+    EXPECT_EQ(a.fingers_gripping, b.fingers_gripping) << what;
+    EXPECT_NEAR(a.rise, b.rise, 2e-3) << what;
+    EXPECT_NEAR(a.disturbance, b.disturbance, 2e-3) << what;
+  }
+}
+
 TEST(PickSim, RefusesBadInput) {
   auto s = panda();
   const auto hand = hand::load_hand_by_name("franka_hand");
