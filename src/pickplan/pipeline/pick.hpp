@@ -48,7 +48,7 @@ struct PickSettings {
   /// exists; a pre-grasp it cannot reach in this time gives way to the next grasp: on the Panda
   /// table some side pre-grasps of the soup can get no path in 3 s either)
   double motion_budget_s = 0.05;
-  /// s of wall time per simulated grasp (a pick's simulation takes 0.2–0.5 s; one whose
+  /// s of wall time per simulated grasp (a pick's simulation takes 0.05–0.4 s; one whose
   /// contacts make MuJoCo crawl gives way to the next grasp instead of eating the budget)
   double sim_budget_s = 3.0;
   double pregrasp_distance = 0.08;  ///< m back along the approach axis

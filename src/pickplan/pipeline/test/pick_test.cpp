@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 const fs::path kScenario = fs::path(PICKPLAN_SOURCE_DIR) / "data/scenarios/panda_table_pick.yaml";
 
 /// The shipped scenario with `from` replaced by `to`, written next to it is not allowed (the
-/// source tree), so into a temp folder with absolute paths.
+/// source tree), so into a temp folder (removed at exit) with absolute paths.
 fs::path variant(const std::string& from, const std::string& to) {
   std::ifstream in(kScenario);
   std::stringstream ss;
@@ -42,7 +42,15 @@ fs::path variant(const std::string& from, const std::string& to) {
     EXPECT_NE(at, std::string::npos) << from;
     if (at != std::string::npos) text.replace(at, from.size(), to);
   }
-  const fs::path dir = fs::temp_directory_path() / ("pickplan_pick_" + std::to_string(::getpid()));
+  // One folder per test process, removed when the process ends.
+  static const struct TempDir {
+    fs::path path = fs::temp_directory_path() / ("pickplan_pick_" + std::to_string(::getpid()));
+    ~TempDir() {
+      std::error_code ec;
+      fs::remove_all(path, ec);
+    }
+  } temp;
+  const fs::path& dir = temp.path;
   fs::create_directories(dir);
   const fs::path out = dir / ("s" + std::to_string(std::hash<std::string>{}(text)) + ".yaml");
   std::ofstream(out) << text;
