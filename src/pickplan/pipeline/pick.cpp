@@ -603,6 +603,8 @@ std::optional<grasp::PlanResult> replay_round(const RoundStream& stream, const g
       break;
     }
   }
+  // The planner checks the refusal bound before every candidate, after the last one too.
+  stopped = stopped || (ps.max_not_accepted >= 0 && r.not_accepted >= ps.max_not_accepted);
   if (!stopped && !stream.complete) return std::nullopt;
   r.candidates = stream.candidates;
   grasp::rank_grasps(r.grasps, octx.info.center_of_mass, ps.rank);
@@ -668,7 +670,14 @@ struct TurnAttempt {
     ps.seed = settings.seed + 1000003ull * round;
     std::optional<grasp::PlanResult> replayed;
     if (round < streams.size() && !settings.replan_each_turn) {
+      const PickCounts counts = r.counts;
+      const int reachable = trials->reachable;
       replayed = replay_round(streams[round], ps, octx);
+      if (!replayed) {  // planned again below: what the replay counted is counted again there
+        r.counts = counts;
+        trials->reachable = reachable;
+        trials->reached_by_candidate.clear();
+      }
     }
     if (!replayed) {
       if (streams.size() <= round) streams.resize(round + 1);
@@ -821,6 +830,7 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
       continue;
     }
     if (!at[k]) {
+      if (k > 0 && !(deadline.remaining_s() > 0.05)) continue;  // too little left to load it
       at[k] = std::make_unique<TurnAttempt>(turned_part(s, part_name, 90 * k), part_name, 90 * k,
                                             settings, deadline);
     }
@@ -877,12 +887,15 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
   // The 4 turns' cells; each planner's grasps planned once (on the unturned part: a turn about
   // the vertical changes neither the part nor the support's clearance, see RoundStream) and
   // examined at every turn.
-  std::vector<std::unique_ptr<Cell>> cells;
-  for (int k = 0; k < 4; ++k) {
-    const Scenario turned = turned_part(s, part_name, 90 * k);
-    cells.push_back(load_cell(turned, turned.part(part_name)));
-  }
-  const grasp::ObjectContext& octx = *cells[0]->object;
+  std::vector<std::unique_ptr<Cell>> cells(4);  // loaded when first needed
+  auto cell_at = [&](int k) -> Cell& {
+    if (!cells[k]) {
+      const Scenario turned = turned_part(s, part_name, 90 * k);
+      cells[k] = load_cell(turned, turned.part(part_name));
+    }
+    return *cells[k];
+  };
+  const grasp::ObjectContext& octx = *cell_at(0).object;
   for (const auto& name : grasp::generator_names()) {
     grasp::PlanSettings ps = cell_plan_settings(*cells[0]);
     ps.n = settings.grasps_per_planner;
@@ -910,7 +923,7 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
           complete = false;
           break;
         }
-        const Reached r = reach_grasp(*cells[k], planned.grasps[i], settings.pick,
+        const Reached r = reach_grasp(cell_at(k), planned.grasps[i], settings.pick,
                                       settings.seed + i, deadline, ik_s);
         switch (r.status) {
           case Reach::kOk: ++fp.reachable; break;

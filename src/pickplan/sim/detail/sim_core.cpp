@@ -227,10 +227,13 @@ void SimCore::set_arm(std::span<const double> joint_values, bool also_state) {
   }
 }
 
-void SimCore::sleep_object() {
-  if (asleep_) return;
-  asleep_ = true;
+bool SimCore::sleep_object() {
+  if (asleep_) return true;
   const int dof = m->jnt_dofadr[m->body_jntadr[object_body]];
+  const double v = Vec3(d->qvel[dof], d->qvel[dof + 1], d->qvel[dof + 2]).norm();
+  const double w = Vec3(d->qvel[dof + 3], d->qvel[dof + 4], d->qvel[dof + 5]).norm();
+  if (!(v <= kRestSpeed) || !(w <= kRestTurnRate)) return false;  // still moving: stays awake
+  asleep_ = true;
   held_qpos_.assign(d->qpos + object_qpos, d->qpos + object_qpos + 7);
   held_warmstart_.assign(d->qacc_warmstart + dof, d->qacc_warmstart + dof + 6);
   saved_contype_.clear();
@@ -242,6 +245,7 @@ void SimCore::sleep_object() {
     m->geom_contype[g] = 0;
     m->geom_conaffinity[g] = kHandType;
   }
+  return true;
 }
 
 void SimCore::wake_object() {

@@ -82,8 +82,12 @@ struct SimCore {
   /// The resting object asleep, as physics engines put resting bodies to sleep: it meets only
   /// the hand and arm (no contacts with its support or the fixtures) and its state is held
   /// where it fell asleep (pose, zero velocity, the solver's warm start), so a step costs what
-  /// the arm costs. Call after a step has computed the positions (mj_forward or mj_step).
-  void sleep_object();
+  /// the arm costs. Call after a step has computed the positions (mj_forward or mj_step). Only
+  /// an object at rest falls asleep (below kRestSpeed and kRestTurnRate: over a 5 s approach
+  /// it would drift less than the 5 mm / 5° a push may move it); false: it stays awake.
+  bool sleep_object();
+  static constexpr double kRestSpeed = 1e-3;     ///< m/s
+  static constexpr double kRestTurnRate = 0.01;  ///< rad/s
   /// While asleep, before each step: remembers the state.
   void before_step();
   /// After each step: true when the step stands (awake; or asleep and untouched, the object's
