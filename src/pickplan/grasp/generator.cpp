@@ -170,6 +170,11 @@ CandidateEvaluator::Outcome CandidateEvaluator::evaluate(GraspCandidate c, const
   for (double back = 0; !approach && back <= s.max_retreat + 1e-12; back += s.retreat_step) {
     pose = candidate_tcp_pose(c, c.depth - back);
     if (blocked(pose)) continue;
+    // Most steps of a candidate that collides collide: test that before closing there.
+    if (hand::opened_hand_collides(hand, object.mesh, object.bvh, pose, c.preshape)) {
+      if (deadline.expired()) break;
+      continue;
+    }
     closing = hand::close_hand(hand, object.mesh, object.bvh, pose, es.closing);
     if (!closing.collision) {
       placed = true;

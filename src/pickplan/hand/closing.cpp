@@ -635,6 +635,12 @@ void add_box_contacts(int link, const std::vector<Touch>& touches, const Vec3& u
 
 }  // namespace
 
+bool opened_hand_collides(const HandModel& hand, const geometry::TriangleMesh& object,
+                          const geometry::MeshBvh& bvh, const Pose& tcp_in_object,
+                          const std::string& preshape) {
+  return first_collision(hand, place(hand, preshape, tcp_in_object), object, bvh) >= 0;
+}
+
 ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& object,
                          const geometry::MeshBvh& bvh, const Pose& tcp_in_object,
                          const ClosingSettings& s) {

@@ -85,6 +85,13 @@ struct ClosingResult {
   double time_s = 0;
 };
 
+/// Whether the hand opened to `preshape` with its TCP at `tcp_in_object` already intersects
+/// `object`: close_hand's ClosingResult::collision, without the closing. Throws InputError for
+/// an unknown preshape.
+bool opened_hand_collides(const HandModel& hand, const geometry::TriangleMesh& object,
+                          const geometry::MeshBvh& bvh, const Pose& tcp_in_object,
+                          const std::string& preshape);
+
 /// Closes `hand` with its TCP at `tcp_in_object` (object frame) on `object` (with its
 /// `bvh`). Throws InputError for an unknown preshape or a hand it cannot simulate.
 ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& object,

@@ -582,14 +582,21 @@ struct RoundStream {
 };
 
 /// A round's grasps through `accept` by the planner's own stopping rules (n accepted, at most
-/// max_not_accepted refused), ranked as the planner ranks them; nullopt when the stream ends
-/// before those rules stop it and it is not the whole round (the planner must run again).
+/// max_not_accepted refused, its budget), ranked as the planner ranks them; nullopt when the
+/// stream ends before those rules stop it and it is not the whole round (the planner must run
+/// again).
 std::optional<grasp::PlanResult> replay_round(const RoundStream& stream, const grasp::PlanSettings& ps,
                                               const grasp::ObjectContext& octx) {
   grasp::PlanResult r;
   bool stopped = false;
+  const Deadline budget(ps.budget_s);  // the planner's budget, which a replay keeps too
   for (const grasp::Grasp& g : stream.grasps) {
     if (ps.max_not_accepted >= 0 && r.not_accepted >= ps.max_not_accepted) {
+      stopped = true;
+      break;
+    }
+    if (budget.expired()) {
+      r.status = Status::kTimeout;
       stopped = true;
       break;
     }

@@ -77,6 +77,7 @@ TEST(PickReplay, GraspRoundsReplayedAtALaterTurnPickAsPlanningAgain) {
   }
   const auto cell = load_scenario(file).with_position("front").with_hand("youbot_gripper");
   PickSettings ps;
+  ps.budget_s = 600;  // the rounds end at max_candidates, also under the sanitizers
   const auto replayed = plan_pick(cell, "rotor", ps);
   ps.replan_each_turn = true;
   const auto planned = plan_pick(cell, "rotor", ps);
