@@ -5,6 +5,7 @@
 
 #include <cstdlib>
 #include <filesystem>
+#include <optional>
 
 #include "pickplan/pipeline/pick.hpp"
 
@@ -46,14 +47,22 @@ TEST(PickReplay, SuccessfulPicksReplayWithThePipelinesVerdict) {
   }
 }
 
-TEST(PickReplay, AFailedAttemptReplaysAsFailed) {
-  const fs::path file = fs::path(PICKPLAN_SOURCE_DIR) / "bench/scenarios/fdm_unloading_parts.yaml";
-  const fs::path pinion = fs::path(PICKPLAN_SHARED_DATA) / "objects/cgal/pinion.off";
-  if (!fs::exists(pinion)) {
-    if (std::getenv("CI")) FAIL() << pinion << " is missing";
-    GTEST_SKIP() << pinion << " not present";
+/// bench/scenarios/fdm_unloading_parts.yaml with the arm in front and the youBot gripper;
+/// empty (a test failure when CI is set) when the shared part `off` is missing.
+std::optional<Scenario> front_youbot_cell(const std::string& off) {
+  const fs::path part = fs::path(PICKPLAN_SHARED_DATA) / "objects/cgal" / off;
+  if (!fs::exists(part)) {
+    if (std::getenv("CI")) ADD_FAILURE() << part << " is missing";
+    return std::nullopt;
   }
-  const auto cell = load_scenario(file).with_position("front").with_hand("youbot_gripper");
+  const fs::path file = fs::path(PICKPLAN_SOURCE_DIR) / "bench/scenarios/fdm_unloading_parts.yaml";
+  return load_scenario(file).with_position("front").with_hand("youbot_gripper");
+}
+
+TEST(PickReplay, AFailedAttemptReplaysAsFailed) {
+  const auto front = front_youbot_cell("pinion.off");
+  if (!front) GTEST_SKIP() << "the shared pinion is not present";
+  const Scenario& cell = *front;
   PickSettings ps;
   ps.grasps = 1;  // the first reached grasp only, no retries, no part turns
   ps.grasp_rounds = 1;
@@ -69,13 +78,9 @@ TEST(PickReplay, AFailedAttemptReplaysAsFailed) {
 // A cell the part turn rescues (rotor, youBot gripper, front: picked at 90°): the grasp rounds
 // planned at 0° and replayed at the later turns give the pick that planning them again gives.
 TEST(PickReplay, GraspRoundsReplayedAtALaterTurnPickAsPlanningAgain) {
-  const fs::path file = fs::path(PICKPLAN_SOURCE_DIR) / "bench/scenarios/fdm_unloading_parts.yaml";
-  const fs::path rotor = fs::path(PICKPLAN_SHARED_DATA) / "objects/cgal/rotor.off";
-  if (!fs::exists(rotor)) {
-    if (std::getenv("CI")) FAIL() << rotor << " is missing";
-    GTEST_SKIP() << rotor << " not present";
-  }
-  const auto cell = load_scenario(file).with_position("front").with_hand("youbot_gripper");
+  const auto front = front_youbot_cell("rotor.off");
+  if (!front) GTEST_SKIP() << "the shared rotor is not present";
+  const Scenario& cell = *front;
   PickSettings ps;
   ps.budget_s = 600;  // the rounds end at max_candidates, also under the sanitizers
   const auto replayed = plan_pick(cell, "rotor", ps);
