@@ -618,9 +618,10 @@ std::optional<grasp::PlanResult> replay_round(const RoundStream& stream, const g
   return r;
 }
 
-/// The pick at one turn of the part on its support: its cell, simulator and grasp trials,
-/// loaded when first needed and kept while the grasp rounds go on; `r` collects what happened
-/// at this turn.
+/// The pick at one turn of the part on its support: its cell and grasp trials, loaded when
+/// first needed and kept while the grasp rounds go on; `r` collects what happened at this turn.
+/// The simulation is the same at every turn (the part's pose comes with each request): made by
+/// the first turn into `shared_simulator`, used by the others.
 struct TurnAttempt {
   const Scenario scenario;  ///< the part turned
   const ScenarioPart& part;
@@ -629,14 +630,14 @@ struct TurnAttempt {
   Stopwatch clock;
   PickResult r;
   std::unique_ptr<Cell> cell;
-  std::unique_ptr<sim::PickSimulator> simulator;
   std::unique_ptr<GraspTrials> trials;
   grasp::PlanSettings ps;
   long candidates = 0;
   bool start_collides = false;
 
   TurnAttempt(Scenario turned, const std::string& part_name, int turn_deg,
-              const PickSettings& st, const Deadline& d)
+              const PickSettings& st, const Deadline& d,
+              std::unique_ptr<sim::PickSimulator>& shared_simulator)
       : scenario(std::move(turned)), part(scenario.part(part_name)), settings(st), deadline(d) {
     r.part = part_name;
     r.seed = settings.seed;
@@ -651,16 +652,18 @@ struct TurnAttempt {
       return;
     }
     // The part decomposed within a quarter of the budget left (or read from the cache).
-    simulator = make_simulator(scenario, part, u.robot.model, u.hand, u.mesh,
-                               std::max(0.05, 0.25 * deadline.remaining_s()));
-    if (settings.keep_mjcf) r.mjcf = simulator->mjcf();
+    if (!shared_simulator) {
+      shared_simulator = make_simulator(scenario, part, u.robot.model, u.hand, u.mesh,
+                                        std::max(0.05, 0.25 * deadline.remaining_s()));
+    }
+    if (settings.keep_mjcf) r.mjcf = shared_simulator->mjcf();
     r.timings.load_s = clock.seconds();
     // Grasps, ranked best first (grasp::rank_grasps), planned with the support as an obstacle
     // for the opened hand; the planner keeps those the arm reaches.
     ps = cell_plan_settings(*cell);
     ps.n = settings.grasps;
     ps.max_candidates = settings.max_candidates;  // a deterministic stop (the budget is a safety net)
-    trials = std::make_unique<GraspTrials>(scenario, settings, deadline, *cell, *simulator, r);
+    trials = std::make_unique<GraspTrials>(scenario, settings, deadline, *cell, *shared_simulator, r);
     ps.accept = [this](const grasp::Grasp& g) { return trials->reach(g); };
     ps.max_not_accepted = settings.unreachable_per_batch;
   }
@@ -816,6 +819,7 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
   const int turns = std::clamp(settings.part_turns, 1, 4);
   const std::vector<std::string> planners = grasp_planner_rounds(settings);
   std::vector<RoundStream> streams;  // the grasp rounds, planned once for every turn
+  std::unique_ptr<sim::PickSimulator> simulator;  // one for every turn, before `at`: outlives it
   std::vector<std::unique_ptr<TurnAttempt>> at(turns);
   const TurnAttempt* picked = nullptr;
   // The first rounds_before_turning grasp rounds at the part as placed; when none of their
@@ -839,7 +843,7 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
     if (!at[k]) {
       if (k > 0 && !(deadline.remaining_s() > 0.05)) continue;  // too little left to load it
       at[k] = std::make_unique<TurnAttempt>(turned_part(s, part_name, 90 * k), part_name, 90 * k,
-                                            settings, deadline);
+                                            settings, deadline, simulator);
     }
     if (at[k]->start_collides) continue;
     const auto outcome = at[k]->run_round(r, planners[r], streams);
