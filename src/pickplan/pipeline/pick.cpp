@@ -874,12 +874,17 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
     best.status = PickStatus::kTimeout;
     best.message = "the " + std::to_string(settings.budget_s) + " s budget ran out before loading";
   } else {
-    // The part as placed, with what the turns tried after it met.
+    // The part as placed, with what the turns tried after it met; reachable grasps at some
+    // turn make the pick `failed`, not `unreachable` or `ungraspable`.
     best = at[0]->r;
     for (int k = 1; k < turns; ++k) {
       if (at[k]) {
         best.message += "; part turned " + std::to_string(90 * k) + "°: " +
                         std::string(to_string(at[k]->r.status));
+        if (at[k]->r.status == PickStatus::kFailed &&
+            (best.status == PickStatus::kUnreachable || best.status == PickStatus::kUngraspable)) {
+          best.status = PickStatus::kFailed;
+        }
       }
     }
   }
