@@ -46,6 +46,13 @@ TEST(CliPick, BadInputExitsTwo) {
   EXPECT_NE(r.err.find("bracket"), std::string::npos) << r.err;
   r = run_cli("pick " + quote(kScenario) + " --budget 0");
   EXPECT_EQ(r.exit_code, 2);
+  for (const char* bad : {"nan", "inf", "-1", "1s"}) {
+    r = run_cli("pick " + quote(kScenario) + " --budget " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
+    EXPECT_NE(r.err.find("seconds"), std::string::npos) << r.err;
+    r = run_cli("bench pick " + quote(kScenario) + " --check-budget " + bad);
+    EXPECT_EQ(r.exit_code, 2) << bad << ": " << r.err;
+  }
 }
 
 }  // namespace

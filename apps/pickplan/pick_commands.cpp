@@ -260,7 +260,7 @@ void add_pick_commands(CLI::App& app, Globals& g) {
                 "where the arm stands: one of the scenario's robot.positions (default: the first)");
   c->add_option("--gripper", o->gripper, "hand to mount: one of the scenario's hands (default: the first)");
   c->add_option("--budget", o->settings.budget_s, "wall-clock budget for the whole pick, s")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveSeconds);
   c->add_option("--seed", o->settings.seed, "seed of the grasp and motion planners")
       ->check(kUnsignedInteger);
   c->add_option("--grasp-planner", o->settings.grasp_planner, "grasp planner, or auto (default): medial-grid topped up by antipodal");
@@ -284,7 +284,7 @@ void add_pick_commands(CLI::App& app, Globals& g) {
   bp->add_option("scenario", b->scenario, "scenario YAML")->required();
   bp->add_option("--runs", b->settings.runs, "runs per cell (default 30)")->check(CLI::PositiveNumber);
   bp->add_option("--budget", b->settings.pick.budget_s, "budget per run, s (default 20)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveSeconds);
   bp->add_option("--seed", b->settings.seed, "seed of the first run (run k uses seed + k)")
       ->check(kUnsignedInteger);
   bp->add_option("--object", b->settings.parts, "only these parts (repeatable)");
@@ -293,12 +293,12 @@ void add_pick_commands(CLI::App& app, Globals& g) {
   bp->add_flag("!--no-feasibility-check", b->settings.check_infeasible,
                "skip the exhaustive reachability check on cells where no run succeeded");
   bp->add_option("--check-grasps", b->settings.feasibility.grasps_per_planner,
-                 "distinct force-closure grasps per planner and part turn in the exhaustive check "
-                 "(default 1000)")
+                 "distinct force-closure grasps per planner in the exhaustive check, each examined "
+                 "at every part turn (default 1000)")
       ->check(CLI::PositiveNumber);
   bp->add_option("--check-budget", b->settings.feasibility.budget_s,
                  "budget of the exhaustive check per cell, s (default 600)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveSeconds);
   bp->add_flag("--json", g.json, "print JSON for machines");
   bp->footer(
       "ESP = successful runs / runs; ERT = mean wall time of the successful runs, each timed\n"
