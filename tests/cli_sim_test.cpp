@@ -79,6 +79,13 @@ TEST(CliSim, BadInputExitsTwoWithAMessage) {
   EXPECT_NE(r.err.find("another hand"), std::string::npos) << r.err;
   r = run_cli(base + " --pose \"0 0 0 0 0 0 1\" --mass -1");
   EXPECT_EQ(r.exit_code, 2);
+  for (const char* flag : {"--mass", "--density", "--budget"}) {
+    for (const char* bad : {"nan", "inf"}) {
+      r = run_cli(base + " --pose \"0 0 0 0 0 0 1\" " + flag + " " + bad);
+      EXPECT_EQ(r.exit_code, 2) << flag << " " << bad << ": " << r.err;
+      EXPECT_NE(r.err.find("must be a finite number"), std::string::npos) << r.err;
+    }
+  }
   r = run_cli("sim grasp " + quote(d.path / "nothing.stl") + " --hand franka_hand --pose \"0 0 0 0 0 0 1\"");
   EXPECT_EQ(r.exit_code, 2);
 }

@@ -91,7 +91,9 @@ CLI::Validator integer_in(std::uint64_t lo, std::uint64_t hi);
 extern const CLI::Validator kUnsignedInteger;
 /// A grasp database id (--run, grasp ID): 1 ... 2^63-1.
 extern const CLI::Validator kDatabaseId;
-/// A budget in seconds: a finite number > 0 (CLI::PositiveNumber lets NaN and inf through).
+/// A finite number > 0 of `unit` (CLI::PositiveNumber lets NaN and inf through).
+CLI::Validator finite_positive(const std::string& unit);
+/// A budget: finite_positive("seconds").
 extern const CLI::Validator kPositiveSeconds;
 
 /// --package NAME=DIR (repeatable) on a command that loads a URDF.

@@ -35,15 +35,19 @@ CLI::Validator integer_in(std::uint64_t lo, std::uint64_t hi) {
 
 const CLI::Validator kUnsignedInteger = integer_in(0, UINT64_MAX);
 const CLI::Validator kDatabaseId = integer_in(1, INT64_MAX);
-const CLI::Validator kPositiveSeconds(
-    [](std::string& v) -> std::string {
-      char* end = nullptr;
-      const double x = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !std::isfinite(x) || !(x > 0))
-        return "'" + v + "' must be a finite number of seconds > 0";
-      return {};
-    },
-    "SECONDS > 0");
+CLI::Validator finite_positive(const std::string& unit) {
+  return CLI::Validator(
+      [unit](std::string& v) -> std::string {
+        char* end = nullptr;
+        const double x = std::strtod(v.c_str(), &end);
+        if (v.empty() || *end != '\0' || !std::isfinite(x) || !(x > 0))
+          return "'" + v + "' must be a finite number of " + unit + " > 0";
+        return {};
+      },
+      "NUMBER > 0");
+}
+
+const CLI::Validator kPositiveSeconds = finite_positive("seconds");
 
 Eigen::Isometry3d parse_pose_flag(const std::string& text) {
   std::istringstream in(text);

@@ -202,11 +202,11 @@ void add_sim_commands(CLI::App& app, Globals& g) {
   c->add_option("--index", o->index, "only this grasp of --grasps (0-based)")
       ->check(CLI::NonNegativeNumber);
   c->add_option("--mass", o->mass, "object mass in kg (default: density × mesh volume)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive("kg"));
   c->add_option("--density", o->density, "object density in kg/m³ (default 1000)")
-      ->check(CLI::PositiveNumber);
+      ->check(finite_positive("kg/m³"));
   c->add_option("--budget", o->budget, "wall-clock budget for the whole command, s (default 60)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveSeconds);
   c->add_option("--noslip-iterations", o->sim.noslip_iterations,
                 "MuJoCo noslip solver iterations (default 10; 0 is faster, contacts creep more)")
       ->check(CLI::Range(0, 1000));

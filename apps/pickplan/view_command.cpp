@@ -320,7 +320,7 @@ void add_view_command(CLI::App& app, Globals& g) {
   c->add_option("--export", o->export_dir,
                 "write DIR/index.html (opens from file://) and DIR/scene.glb instead of serving");
   c->add_option("--serve-for", o->serve_for, "stop serving after S seconds (default: until Ctrl-C)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositiveSeconds);
   c->add_option("--budget", o->budget, "wall-clock budget for loading, s")->capture_default_str();
   c->footer(
       "Serves on http://127.0.0.1:PORT/ until Ctrl-C; the URL is printed on stdout.\n"
