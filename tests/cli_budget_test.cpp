@@ -42,11 +42,12 @@ constexpr double kSlack = 0.5;
 
 TEST(CliBudget, GraspsPlanBudgetCoversLoadingTheMesh) {
   PICKPLAN_REQUIRE_SHARED_DATA();
-  // 3DBenchy (3MF, 225k triangles) takes over a second to read and prepare.
+  // 3DBenchy (3MF, 225k triangles): 0.2 s ends while it is read or prepared for planning; with
+  // more grasps asked for than it has, 1 s ends while planning.
   const auto benchy = quote(shared_data() / "objects/benchy/3DBenchy.3mf");
   for (double budget : {0.2, 1.0}) {
     const auto t = timed_cli("grasps plan " + benchy + " --hand franka_hand --planner antipodal " +
-                             "--budget " + std::to_string(budget) + " --json");
+                             "--n 1000000 --budget " + std::to_string(budget) + " --json");
     EXPECT_EQ(t.r.exit_code, 1) << t.r.err;
     EXPECT_LE(t.seconds, budget + kSlack) << "budget " << budget;
     const auto j = json::parse(t.r.out);
@@ -108,16 +109,20 @@ TEST(CliBudget, SimGraspBudgetCoversEveryGrasp) {
 }
 
 TEST(CliBudget, LongLoadsShowAProgressLineOnATerminal) {
-  PICKPLAN_REQUIRE_SHARED_DATA();
-  const auto benchy = quote(shared_data() / "objects/benchy/3DBenchy.3mf");
+  // A 360,000-triangle torus as OBJ: assimp imports it in about 1 s.
+  ScopedTempDir d;
+  const auto torus = quote(d.path / "torus.obj");
+  ASSERT_EQ(run_cli("mesh generate torus " + torus + " --radius 0.05 --minor 0.02 --segments 600")
+                .exit_code,
+            0);
   // script(1) runs the command on a pseudo-terminal; its output is the terminal's.
-  const std::string cmd = std::string("'") + PICKPLAN_CLI + "' mesh info " + benchy;
+  const std::string cmd = std::string("'") + PICKPLAN_CLI + "' mesh info " + torus;
   const auto r = run_shell("script -qec \"" + cmd + "\" /dev/null");
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_NE(r.out.find("loading "), std::string::npos) << r.out;
-  EXPECT_NE(r.out.find("3DBenchy.3mf: "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("torus.obj: "), std::string::npos) << r.out;
   // Not a terminal: no progress line.
-  const auto plain = run_cli("mesh info " + benchy);
+  const auto plain = run_cli("mesh info " + torus);
   EXPECT_EQ(plain.exit_code, 0);
   EXPECT_EQ(plain.err.find("loading "), std::string::npos) << plain.err;
 }

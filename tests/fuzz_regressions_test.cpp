@@ -17,7 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 TEST(FuzzRegressions, EveryFoundInputEndsCleanly) {
-  static const char* kFormats[] = {"stl", "obj", "off", "ply", "stl", "dae", "gltf", "glb"};
+  static const char* kFormats[] = {"stl", "obj", "off", "ply", "3mf", "dae", "gltf", "glb"};
   const fs::path dir = fs::path(PICKPLAN_SOURCE_DIR) / "tests/fuzz/regressions";
   int n = 0;
   for (const auto& e : fs::directory_iterator(dir)) {

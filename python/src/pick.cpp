@@ -45,7 +45,8 @@ py::dict pick(const std::string& scenario_path, const std::optional<std::string>
   d["part_turn_deg"] = r.part_turn_deg;
   const auto& C = r.counts;
   d["counts"] = py::dict(py::arg("grasps") = C.grasps, py::arg("tried") = C.tried,
-                         py::arg("below_support") = C.below_support, py::arg("no_ik") = C.no_ik,
+                         py::arg("below_support") = C.below_support,
+                         py::arg("turned_miss") = C.turned_miss, py::arg("no_ik") = C.no_ik,
                          py::arg("collides") = C.collides, py::arg("no_motion") = C.no_motion,
                          py::arg("sim_failed") = C.sim_failed);
   const auto& T = r.timings;

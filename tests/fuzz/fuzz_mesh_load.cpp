@@ -13,7 +13,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace pickplan::geometry;
-  static const char* kFormats[] = {"stl", "obj", "off", "ply", "stl", "dae", "gltf", "glb"};
+  static const char* kFormats[] = {"stl", "obj", "off", "ply", "3mf", "dae", "gltf", "glb"};
   if (size < 1) return 0;
   const char* format = kFormats[data[0] % 8];
   const std::span<const std::uint8_t> bytes(data + 1, size - 1);

@@ -6,6 +6,7 @@ pickplan_module(geometry
     detail/stl_reader.cpp
     detail/off_reader.cpp
     detail/format_probe.cpp
+    detail/threemf_reader.cpp
     detail/assimp_reader.cpp
     detail/mesh_writers.cpp
     validate.cpp

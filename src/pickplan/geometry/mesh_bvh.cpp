@@ -158,8 +158,16 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
   return r;
 }
 
+void MeshBvh::poll(std::size_t i, const char* step) const {
+  if ((i & 0xfff) == 0 && stop_ != nullptr && stop_->expired()) {
+    throw BudgetExceeded(std::string("the budget ran out building the mesh's BVH (") + step +
+                         "); give a larger budget");
+  }
+}
+
 MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
   const Stopwatch watch;
+  stop_ = &stop;
   const auto check = [&](const char* step) {
     if (stop.expired())
       throw BudgetExceeded(std::string("the budget ran out building the mesh's BVH (") + step +
@@ -169,7 +177,9 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
   std::vector<Aabb> boxes;
   std::vector<Vec3> centroids;
   triangle_boxes(mesh, order, boxes, centroids);
+  check("triangle boxes");
   if (order.empty()) {
+    stop_ = nullptr;
     build_seconds_ = watch.seconds();
     return;
   }
@@ -185,10 +195,13 @@ MeshBvh::MeshBvh(const TriangleMesh& mesh, const Deadline& stop) {
   bounds_.min = Vec3(nodes_[0].lo[0], nodes_[0].lo[1], nodes_[0].lo[2]);
   bounds_.max = Vec3(nodes_[0].hi[0], nodes_[0].hi[1], nodes_[0].hi[2]);
   store_triangles(mesh, order);
+  check("triangles");
   build_vertex_normals(mesh.vertices().size());
+  check("vertex normals");
   build_edge_normals();
   check("normals");
   build_planar_patches();
+  stop_ = nullptr;
   build_seconds_ = watch.seconds();
 }
 
@@ -213,7 +226,7 @@ void MeshBvh::triangle_boxes(const TriangleMesh& mesh, std::vector<std::uint32_t
 std::vector<std::uint32_t> MeshBvh::planar_components(const TriangleMesh& mesh,
                                                       const std::vector<std::uint32_t>& order,
                                                       const std::vector<Aabb>& boxes,
-                                                      std::vector<Vec3>& centroids) {
+                                                      std::vector<Vec3>& centroids) const {
   Aabb all;
   for (std::uint32_t f : order) all.extend(boxes[f]);
   const double scale = std::max(1e-300, (all.max - all.min).norm());
@@ -228,7 +241,9 @@ std::vector<std::uint32_t> MeshBvh::planar_components(const TriangleMesh& mesh,
       by_edge.emplace_back(std::min(i, j), std::max(i, j), f);
     }
   }
+  poll(0, "planar components");
   std::sort(by_edge.begin(), by_edge.end());
+  poll(0, "planar components");
   const double cos_max = std::cos(1e-6), max_offset = 1e-9 * scale;
   auto coplanar = [&](std::uint32_t f, std::uint32_t g) {
     const Vec3 nf = mesh.face_normal(f), ng = mesh.face_normal(g);
@@ -238,6 +253,7 @@ std::vector<std::uint32_t> MeshBvh::planar_components(const TriangleMesh& mesh,
     return true;
   };
   for (std::size_t e = 0; e + 1 < by_edge.size(); ++e) {
+    poll(e + 1, "planar components");
     const auto& [a0, b0, f] = by_edge[e];
     const auto& [a1, b1, g] = by_edge[e + 1];
     if (a0 == a1 && b0 == b1 && f != g && coplanar(f, g)) sets.unite(f, g);
@@ -265,6 +281,7 @@ void MeshBvh::store_triangles(const TriangleMesh& mesh, const std::vector<std::u
   spheres_.resize(n);
   vertex_ids_.resize(n);
   for (std::size_t s = 0; s < n; ++s) {
+    poll(s, "triangles");
     const std::uint32_t f = order[s];
     const Tri& t = mesh.triangle(f);
     for (int k = 0; k < 3; ++k) corners_[s].p[k] = verts[t[k]];
@@ -281,6 +298,7 @@ void MeshBvh::store_triangles(const TriangleMesh& mesh, const std::vector<std::u
 void MeshBvh::build_vertex_normals(std::size_t num_vertices) {
   vertex_normals_.assign(num_vertices, Vec3::Zero());
   for (std::size_t s = 0; s < corners_.size(); ++s) {
+    poll(s, "vertex normals");
     const Vec3& nf = face_normals_[s];
     if (nf.squaredNorm() == 0) continue;
     for (int k = 0; k < 3; ++k) {
@@ -308,7 +326,9 @@ void MeshBvh::build_edge_normals() {
       edges.emplace_back(std::min(i, j), std::max(i, j), static_cast<std::uint32_t>(3 * s + k));
     }
   }
+  poll(0, "edges");
   std::sort(edges.begin(), edges.end());
+  poll(0, "edge normals");
   for (std::size_t g = 0; g < edges.size();) {
     std::size_t h = g;
     Vec3 sum = Vec3::Zero();
@@ -483,6 +503,7 @@ int MeshBvh::build(std::vector<std::uint32_t>& order, std::vector<Aabb>& boxes,
                    const std::vector<std::uint32_t>& component, std::uint32_t begin,
                    std::uint32_t end, int depth) {
   const auto node = static_cast<std::uint32_t>(nodes_.size());
+  poll(node, "tree");
   nodes_.emplace_back();
   // A range that is one planar component alone splits by its triangles' own centroids.
   if (const std::uint32_t c = component[order[begin]]; c != kNoPatch) {

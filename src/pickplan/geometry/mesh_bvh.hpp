@@ -334,10 +334,14 @@ class MeshBvh {
   // Planar components: triangles joined across shared edges when they lie in one plane with
   // one normal; per triangle its component (kNoPatch below kMinPatchTriangles triangles), and
   // the split key of a component's triangles set to the component's centroid.
-  static std::vector<std::uint32_t> planar_components(const TriangleMesh& mesh,
-                                                      const std::vector<std::uint32_t>& order,
-                                                      const std::vector<Aabb>& boxes,
-                                                      std::vector<Vec3>& centroids);
+  std::vector<std::uint32_t> planar_components(const TriangleMesh& mesh,
+                                               const std::vector<std::uint32_t>& order,
+                                               const std::vector<Aabb>& boxes,
+                                               std::vector<Vec3>& centroids) const;
+  // During construction: throws BudgetExceeded every 4096th `i` once the build's deadline
+  // has passed (stop_ is set only while the constructor runs).
+  void poll(std::size_t i, const char* step) const;
+  const Deadline* stop_ = nullptr;
   // Triangle data in tree order (corners, ids, face normals, centroid spheres).
   void store_triangles(const TriangleMesh& mesh, const std::vector<std::uint32_t>& order);
   // Angle-weighted vertex pseudo-normals.

@@ -1,11 +1,11 @@
 #include "pickplan/geometry/mesh_io.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
-#include <unordered_map>
 
 #include "pickplan/core/deadline.hpp"
 #include "pickplan/core/error.hpp"
@@ -44,7 +44,9 @@ struct PositionHash {
 std::uint64_t bits(double d) { return std::bit_cast<std::uint64_t>(d == 0.0 ? 0.0 : d); }
 
 // Merges vertices with bit-identical coordinates (after folding -0 into +0) and drops
-// vertices no triangle uses. Non-finite vertices are kept apart (NaN != NaN).
+// vertices no triangle uses. Non-finite vertices are kept apart (NaN != NaN). The first of
+// identical points is kept, in the order of the file. An open-addressing table of indices
+// into the kept points (no allocation per point).
 std::size_t merge_identical(detail::RawMesh& raw) {
   const std::size_t n = raw.vertices.size();
   std::vector<std::uint32_t> remap(n, UINT32_MAX);
@@ -52,24 +54,37 @@ std::size_t merge_identical(detail::RawMesh& raw) {
   for (const auto& t : raw.triangles) {
     for (auto i : t) used[i] = 1;
   }
-  std::unordered_map<PositionKey, std::uint32_t, PositionHash> index;
-  index.reserve(n);
-  std::vector<Vec3> out;
-  out.reserve(n);
   std::size_t referenced = 0;
+  for (std::size_t i = 0; i < n; ++i) referenced += used[i];
+  const std::size_t slots = std::bit_ceil(std::max<std::size_t>(16, 2 * referenced));
+  constexpr std::uint32_t kEmpty = UINT32_MAX;
+  std::vector<std::uint32_t> table(slots, kEmpty);
+  const PositionHash hash;
+  std::vector<Vec3> out;
+  out.reserve(referenced);
   for (std::size_t i = 0; i < n; ++i) {
     if (!used[i]) continue;
-    ++referenced;
     const Vec3& p = raw.vertices[i];
     if (!p.allFinite()) {
       remap[i] = static_cast<std::uint32_t>(out.size());
       out.push_back(p);
       continue;
     }
-    auto [it, inserted] = index.try_emplace(PositionKey{bits(p.x()), bits(p.y()), bits(p.z())},
-                                            static_cast<std::uint32_t>(out.size()));
-    if (inserted) out.push_back(p);
-    remap[i] = it->second;
+    const PositionKey key{bits(p.x()), bits(p.y()), bits(p.z())};
+    for (std::size_t h = hash(key) & (slots - 1);; h = (h + 1) & (slots - 1)) {
+      const std::uint32_t k = table[h];
+      if (k == kEmpty) {
+        table[h] = static_cast<std::uint32_t>(out.size());
+        remap[i] = table[h];
+        out.push_back(p);
+        break;
+      }
+      const Vec3& q = out[k];
+      if (PositionKey{bits(q.x()), bits(q.y()), bits(q.z())} == key) {
+        remap[i] = k;
+        break;
+      }
+    }
   }
   for (auto& t : raw.triangles) {
     for (auto& i : t) i = remap[i];
@@ -296,6 +311,7 @@ MeshLoadResult load_mesh_from_memory(std::span<const std::uint8_t> bytes, std::s
   const auto limits = load_limits(settings, bytes.size());
   if (ext == "stl") return finish(detail::read_stl(bytes, name, limits), settings, name, clock);
   if (ext == "off") return finish(detail::read_off(bytes, name, limits), settings, name, clock);
+  if (ext == "3mf") return finish(detail::read_3mf(bytes, name, limits), settings, name, clock);
   if (!detail::assimp_supports(ext)) {
     throw InputError(std::string(name) + ": unknown mesh format '." + ext +
                      "'; pickplan reads .stl .obj .ply .off .3mf .dae .gltf .glb");
@@ -314,13 +330,14 @@ MeshLoadResult load_mesh(const std::filesystem::path& path, const MeshLoadSettin
                      ": no file extension; name the file .stl .obj .ply .off .3mf .dae "
                      ".gltf or .glb so the format is known");
   }
-  if (ext == "stl" || ext == "off") {
+  if (ext == "stl" || ext == "off" || ext == "3mf") {  // pickplan's own readers
     const std::string content = read_regular_file(path, "mesh", settings.max_file_bytes);
     const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(content.data()),
                                               content.size());
     const auto limits = load_limits(settings, bytes.size());
-    return finish(ext == "stl" ? detail::read_stl(bytes, name, limits)
-                               : detail::read_off(bytes, name, limits),
+    return finish(ext == "stl"   ? detail::read_stl(bytes, name, limits)
+                  : ext == "off" ? detail::read_off(bytes, name, limits)
+                                 : detail::read_3mf(bytes, name, limits),
                   settings, name, clock);
   }
   if (!detail::assimp_supports(ext)) {

@@ -1,11 +1,12 @@
 #pragma once
 // Mesh files in and out.
 //
-// Reading: binary and ASCII STL and ASCII OFF through pickplan's own strict readers
+// Reading: binary and ASCII STL, ASCII OFF and 3MF through pickplan's own strict readers
 // (assimp accepts malformed STL silently — a facet with four vertices, a missing
-// `endsolid` — and drops OFF faces after comment lines), everything else (OBJ, PLY, 3MF,
-// DAE, glTF/GLB and the other formats assimp knows) through assimp, with the declared unit
-// and the face indices of 3MF, COLLADA and ASCII PLY read by pickplan itself. Points with
+// `endsolid` — drops OFF faces after comment lines, and in 3MF ignores the unit and wraps
+// face indices), everything else (OBJ, PLY, DAE, glTF/GLB and the other formats assimp
+// knows) through assimp, with the declared unit and the face indices of COLLADA and ASCII
+// PLY read by pickplan itself. Points with
 // identical coordinates are merged so that triangle soups (STL, OBJ) get their topology;
 // nothing else is changed — repair is a separate, explicit step.
 // Writing: STL (binary), OBJ, PLY (binary little-endian), OFF.

@@ -138,7 +138,8 @@ struct RayCaster::Impl {
   void trace_packets(std::span<const Ray> rays, std::span<RayHit> hits) const;
 };
 
-RayCaster::RayCaster(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
+RayCaster::RayCaster(const TriangleMesh& mesh, const Deadline& deadline)
+    : impl_(std::make_unique<Impl>()) {
   const Stopwatch watch;
   Impl& m = *impl_;
   m.num_triangles = mesh.num_triangles();
@@ -202,8 +203,21 @@ RayCaster::RayCaster(const TriangleMesh& mesh) : impl_(std::make_unique<Impl>())
     rtcAttachGeometry(m.scene, geom);
     rtcReleaseGeometry(geom);
   }
+  // The build reports its progress; answering false there cancels it.
+  Deadline limit = deadline;
+  if (limit.limited()) {
+    rtcSetSceneProgressMonitorFunction(
+        m.scene, [](void* d, double) { return !static_cast<const Deadline*>(d)->expired(); },
+        &limit);
+  }
   rtcCommitScene(m.scene);
-  if (rtcGetDeviceError(m.device) != RTC_ERROR_NONE) m.fail("build the scene");
+  const RTCError built = rtcGetDeviceError(m.device);
+  if (built == RTC_ERROR_CANCELLED || (built == RTC_ERROR_NONE && limit.limited() && limit.expired())) {
+    throw BudgetExceeded("the budget ran out building the ray caster of the mesh (" +
+                         std::to_string(mesh.num_triangles()) +
+                         " triangles); give a larger budget");
+  }
+  if (built != RTC_ERROR_NONE) m.fail("build the scene");
   m.build_seconds = watch.seconds();
 }
 

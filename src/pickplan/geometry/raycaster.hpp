@@ -16,6 +16,7 @@
 #include <memory>
 #include <span>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/mesh.hpp"
 
 namespace pickplan::geometry {
@@ -46,8 +47,9 @@ struct RayHit {
 class RayCaster {
  public:
   /// Builds the Embree scene (RTC_BUILD_QUALITY_HIGH, robust mode, one build thread).
-  /// Throws pickplan::Error when Embree cannot create its device or scene.
-  explicit RayCaster(const TriangleMesh& mesh);
+  /// Throws pickplan::Error when Embree cannot create its device or scene, BudgetExceeded when
+  /// `deadline` passes during the build (Embree's progress monitor cancels it).
+  explicit RayCaster(const TriangleMesh& mesh, const Deadline& deadline = {});
   ~RayCaster();
   RayCaster(RayCaster&&) noexcept;
   RayCaster& operator=(RayCaster&&) noexcept;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <unordered_map>
 
+#include "pickplan/core/error.hpp"
 #include "pickplan/geometry/detail/kernels.hpp"
 #include "pickplan/geometry/grid_cell.hpp"
 #include "pickplan/geometry/detail/topology.hpp"
@@ -246,14 +247,24 @@ MeshReport validate_mesh(const TriangleMesh& mesh, const MeshValidationSettings&
   const auto& T = mesh.triangles();
   r.vertices = mesh.vertices().size();
   r.triangles = T.size();
+  const auto check = [&](const char* step) {
+    if (settings.deadline.expired()) {
+      throw BudgetExceeded(std::string("the budget ran out checking the mesh (") + step +
+                           "); give a larger budget");
+    }
+  };
   const std::size_t first_out_of_range = count_vertices(mesh, r);
+  check("vertices");
   count_duplicates(mesh, settings, r);
+  check("duplicate vertices");
   count_edges(T, r);
+  check("edges");
   r.watertight =
       r.degenerate_triangles < T.size() && r.boundary_edges == 0 && r.nonmanifold_edges == 0;
   r.consistently_oriented = r.inconsistent_edges == 0;
 
   count_components(mesh, r);
+  check("components");
   r.solid =
       r.finite && r.in_range && r.watertight && r.consistently_oriented && r.signed_volume > 0;
 

@@ -3,6 +3,7 @@
 #include <string>
 #include <vector>
 
+#include "pickplan/core/deadline.hpp"
 #include "pickplan/geometry/mesh.hpp"
 
 namespace pickplan::geometry {
@@ -19,6 +20,8 @@ struct MeshValidationSettings {
   /// A triangle is degenerate if it repeats a vertex or its area is below
   /// `degenerate_area_ratio` × (longest edge)².
   double degenerate_area_ratio = 1e-12;
+  /// Checked between the steps: BudgetExceeded once it passes (none by default).
+  Deadline deadline;
 };
 
 struct MeshReport {

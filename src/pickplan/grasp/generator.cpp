@@ -49,7 +49,7 @@ geometry::TriangleMesh checked_mesh(geometry::TriangleMesh m) {
 }  // namespace
 
 ObjectContext::ObjectContext(geometry::TriangleMesh m, const Deadline& deadline)
-    : mesh(checked_mesh(std::move(m))), bvh(), rays(mesh) {
+    : mesh(checked_mesh(std::move(m))), bvh(), rays(mesh, deadline) {
   Stopwatch sw;
   const auto check = [&](const char* step) {
     if (deadline.expired()) {
@@ -59,7 +59,9 @@ ObjectContext::ObjectContext(geometry::TriangleMesh m, const Deadline& deadline)
   };
   check("ray caster");
   bvh = geometry::MeshBvh(mesh, deadline);
-  const auto report = geometry::validate_mesh(mesh);
+  geometry::MeshValidationSettings vs;
+  vs.deadline = deadline;
+  const auto report = geometry::validate_mesh(mesh, vs);
   check("validation");
   solid = report.solid;
   info = object_frame_info(mesh, solid);
@@ -127,12 +129,19 @@ struct CandidateEvaluator::State {
   detail::DistinctIndex index;
   quality::QualityWorkspace ws;
   GraspEvalSettings es;
+  std::vector<hand::OpenedHand> opened;  // one per preshape met (kPlace's retreat steps)
+
+  hand::OpenedHand& opened_to(const std::string& preshape) {
+    for (auto& o : opened)
+      if (o.preshape() == preshape) return o;
+    return opened.emplace_back(hand, preshape);
+  }
 };
 
 CandidateEvaluator::CandidateEvaluator(const ObjectContext& object, const hand::HandModel& hand,
                                        const PlanSettings& s)
     : s_(std::make_unique<State>(State{object, hand, s, false, detail::DistinctIndex(s.distinct),
-                                       {}, s.eval})) {
+                                       {}, s.eval, {}})) {
   if (!s.preshape.empty()) (void)hand.preshape(s.preshape);  // unknown → InputError up front
   s_->approach = s.placement == PlanSettings::Placement::kApproach ||
                  (s.placement == PlanSettings::Placement::kAuto && places_by_approach(hand));
@@ -167,15 +176,19 @@ CandidateEvaluator::Outcome CandidateEvaluator::evaluate(GraspCandidate c, const
     placed = !closing.collision && !blocked(closing.tcp);
     pose = closing.tcp;
   }
+  hand::OpenedHand* opened = approach ? nullptr : &s_->opened_to(c.preshape);
+  const Pose turned = candidate_tcp_pose(c, 0);  // the orientation of every step
+  const Vec3 z = turned.linear().col(2);
   for (double back = 0; !approach && back <= s.max_retreat + 1e-12; back += s.retreat_step) {
-    pose = candidate_tcp_pose(c, c.depth - back);
+    pose = turned;  // candidate_tcp_pose(c, c.depth - back)
+    pose.translation() = c.start_point + (c.depth - back) * z;
     if (blocked(pose)) continue;
     // Most steps of a candidate that collides collide: test that before closing there.
-    if (hand::opened_hand_collides(hand, object.mesh, object.bvh, pose, c.preshape)) {
+    if (opened->collides(object.mesh, object.bvh, pose)) {
       if (deadline.expired()) break;
       continue;
     }
-    closing = hand::close_hand(hand, object.mesh, object.bvh, pose, es.closing);
+    closing = opened->close(object.mesh, object.bvh, pose, es.closing);
     if (!closing.collision) {
       placed = true;
       break;

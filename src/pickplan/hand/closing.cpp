@@ -535,11 +535,16 @@ struct Placed {
   Pose base_in_object;
 };
 
+/// The hand base in the TCP's frame: (palm_in_base * tcp)⁻¹ of an opened hand.
+Pose tcp_to_base(const HandModel& hand, const Placed& p) {
+  return (p.data.link_poses[hand.palm_link] * hand.tcp).inverse();
+}
+
 Placed place(const HandModel& hand, const std::string& preshape, const Pose& tcp_in_object) {
   Placed p{hand.preshape(preshape), robot::RobotData(hand.kinematics), Pose::Identity()};
   robot::forward_kinematics(hand.kinematics, p.data, p.q);
   // Object frame ← hand base frame: tcp_in_object = base_in_object * palm_in_base * tcp.
-  p.base_in_object = tcp_in_object * (p.data.link_poses[hand.palm_link] * hand.tcp).inverse();
+  p.base_in_object = tcp_in_object * tcp_to_base(hand, p);
   return p;
 }
 
@@ -639,6 +644,61 @@ bool opened_hand_collides(const HandModel& hand, const geometry::TriangleMesh& o
                           const geometry::MeshBvh& bvh, const Pose& tcp_in_object,
                           const std::string& preshape) {
   return first_collision(hand, place(hand, preshape, tcp_in_object), object, bvh) >= 0;
+}
+
+struct OpenedHand::State {
+  const HandModel& hand;
+  std::string preshape;
+  Placed placed;     // base_in_object set per pose
+  Pose to_base;      // tcp_to_base
+  Pose last_tcp;     // the pose collides() last tested, and what it found
+  int last_collision = -1;
+  bool tested = false;
+};
+
+OpenedHand::OpenedHand(const HandModel& hand, const std::string& preshape)
+    : s_(std::make_unique<State>(State{hand, preshape, place(hand, preshape, Pose::Identity()),
+                                       Pose::Identity(), Pose::Identity()})) {
+  s_->to_base = tcp_to_base(hand, s_->placed);
+}
+OpenedHand::~OpenedHand() = default;
+OpenedHand::OpenedHand(OpenedHand&&) noexcept = default;
+OpenedHand& OpenedHand::operator=(OpenedHand&&) noexcept = default;
+const std::string& OpenedHand::preshape() const { return s_->preshape; }
+
+bool OpenedHand::collides(const geometry::TriangleMesh& object, const geometry::MeshBvh& bvh,
+                          const Pose& tcp_in_object) {
+  State& S = *s_;
+  S.placed.base_in_object = tcp_in_object * S.to_base;
+  S.last_collision = first_collision(S.hand, S.placed, object, bvh);
+  S.last_tcp = tcp_in_object;
+  S.tested = true;
+  return S.last_collision >= 0;
+}
+
+ClosingResult OpenedHand::close(const geometry::TriangleMesh& object, const geometry::MeshBvh& bvh,
+                                const Pose& tcp_in_object, const ClosingSettings& settings) {
+  Stopwatch clock;
+  State& S = *s_;
+  const ClosingSettings* s = &settings;
+  ClosingSettings own;
+  if (settings.preshape != S.preshape) {
+    own = settings;
+    own.preshape = S.preshape;
+    s = &own;
+  }
+  // The pose collides() just tested: its answer stands.
+  const bool known = S.tested && S.last_tcp.matrix() == tcp_in_object.matrix();
+  if (!known) {
+    S.placed.base_in_object = tcp_in_object * S.to_base;
+    S.last_collision = first_collision(S.hand, S.placed, object, bvh);
+    S.last_tcp = tcp_in_object;
+    S.tested = true;
+  }
+  ClosingResult r =
+      close_placed(S.hand, object, bvh, S.placed, tcp_in_object, *s, S.last_collision);
+  r.time_s = clock.seconds();
+  return r;
 }
 
 ClosingResult close_hand(const HandModel& hand, const geometry::TriangleMesh& object,

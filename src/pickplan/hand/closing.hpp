@@ -22,6 +22,7 @@
 // approach_and_close adds the approach: the opened hand moves along the TCP's z axis until a
 // link touches (boxes: exact prism sweep; capsules: conservative advancement), then closes;
 // with too few fingers touching it backs off (power) or steps forward (precision) and retries.
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -91,6 +92,28 @@ struct ClosingResult {
 bool opened_hand_collides(const HandModel& hand, const geometry::TriangleMesh& object,
                           const geometry::MeshBvh& bvh, const Pose& tcp_in_object,
                           const std::string& preshape);
+
+/// The hand opened to one preshape, placed at many poses (a planner's retreat steps): its
+/// forward kinematics done once, each test allocation-free. collides() answers as
+/// opened_hand_collides, close() as close_hand with this preshape. Not thread-safe.
+class OpenedHand {
+ public:
+  /// Throws InputError for an unknown preshape.
+  OpenedHand(const HandModel& hand, const std::string& preshape);
+  ~OpenedHand();
+  OpenedHand(OpenedHand&&) noexcept;
+  OpenedHand& operator=(OpenedHand&&) noexcept;
+  const std::string& preshape() const;
+  bool collides(const geometry::TriangleMesh& object, const geometry::MeshBvh& bvh,
+                const Pose& tcp_in_object);
+  /// close_hand at `tcp_in_object` with `settings` (whose preshape is ignored: this one).
+  ClosingResult close(const geometry::TriangleMesh& object, const geometry::MeshBvh& bvh,
+                      const Pose& tcp_in_object, const ClosingSettings& settings);
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
 
 /// Closes `hand` with its TCP at `tcp_in_object` (object frame) on `object` (with its
 /// `bvh`). Throws InputError for an unknown preshape or a hand it cannot simulate.

@@ -123,6 +123,7 @@ std::string to_json(const PickBenchResult& r) {
           e.update({{"candidates", f.candidates},
                     {"grasps", f.grasps},
                     {"below_support", f.below_support},
+                    {"turned_miss", f.turned_miss},
                     {"no_ik", f.no_ik},
                     {"collides", f.collides},
                     {"reachable", f.reachable}});

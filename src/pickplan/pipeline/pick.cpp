@@ -1,11 +1,12 @@
 #include "pickplan/pipeline/pick.hpp"
 
+#include "pickplan/pipeline/detail/pick_simulation.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <map>
 #include <memory>
-#include <nlohmann/json.hpp>
 #include <optional>
 
 #include "pickplan/collision/fcl_checker.hpp"
@@ -183,12 +184,14 @@ class HandExtent {
 
   double lowest(const Pose& tcp, std::span<const double> q) {
     if (!ready_ || !std::equal(q.begin(), q.end(), q_.begin(), q_.end())) shapes_for(q);
+    // Only the world z row of each shape's pose matters: tcp's last row times the shape's pose.
+    const Eigen::RowVector3d r2 = tcp.linear().row(2);
+    const double tz = tcp.translation().z();
     double low = std::numeric_limits<double>::infinity();
     for (const auto& [T, half] : shapes_) {
-      const Pose W = tcp * T;
+      const Eigen::RowVector3d w = r2 * T.linear();
       // Lowest z of the oriented box with these half extents.
-      low = std::min(low, W.translation().z() -
-                              W.linear().row(2).cwiseAbs().transpose().cwiseProduct(half).sum());
+      low = std::min(low, (r2.dot(T.translation()) + tz) - w.cwiseAbs().dot(half.transpose()));
     }
     return low;
   }
@@ -283,6 +286,20 @@ std::string_view to_string(PickStatus s) {
   return "?";
 }
 
+std::unique_ptr<sim::PickSimulator> detail::make_simulator(const Scenario& s, const ScenarioPart& part,
+                                                   const robot::RobotModel& arm,
+                                                   const hand::HandModel& hand,
+                                                   const geometry::TriangleMesh& mesh,
+                                                   double decomposition_budget_s) {
+  sim::SimObject object;
+  object.name = part.name;
+  object.mesh = mesh;
+  object.mass = part.mass;
+  object.decomposition.budget_s = decomposition_budget_s;
+  sim::PickRobot pick_robot{arm, s.flange_link, s.tcp_link, s.base};
+  return std::make_unique<sim::PickSimulator>(hand, pick_robot, object, s.fixtures);
+}
+
 namespace {
 
 /// What a pick of one part in one scenario cell needs, loaded once: the robot, hand, part,
@@ -336,15 +353,43 @@ grasp::PlanSettings cell_plan_settings(Cell& c) {
   return ps;
 }
 
-enum class Reach { kOk, kBelowSupport, kNoIk, kCollides };
+/// The grasp as the arm executes it with its TCP at `tcp` (object frame): `g` itself, or for a
+/// turn of it (arms with fewer than 6 joints reach a grasp turned about its closing axis,
+/// in_plane_turns) the hand closed and scored there with the planners' closing; when that
+/// closing is not force closure the grasp says so (no contacts, ε 0).
+/// `*misses` (when given): that closing met no collision of the opened hand and fewer than two
+/// fingers touched (the hand closes on nothing there).
+grasp::Grasp executed_grasp(Cell& c, const grasp::Grasp& g, const Pose& tcp, bool* misses = nullptr) {
+  if (misses) *misses = false;
+  const grasp::PoseDistance moved = grasp::pose_distance(g.pose, tcp);
+  if (moved.rotation < 1e-4 && moved.translation < 1e-6) return g;
+  grasp::GraspEvalSettings es;
+  es.compute_volume = false;
+  es.closing.preshape = g.preshape;
+  const grasp::GraspEvaluation e = grasp::evaluate_grasp(c.u.hand, c.object->mesh, c.object->bvh,
+                                                         c.object->info, tcp, es, c.quality_ws);
+  if (misses) *misses = !e.closing.collision && e.closing.status != Status::kOk;
+  grasp::Grasp out = g;
+  out.pose = tcp;
+  out.final_q = e.closing.q;
+  out.contacts = e.valid ? e.closing.contacts : std::vector<hand::HandContact>{};
+  out.quality.force_closure = e.valid;
+  out.quality.epsilon = e.valid ? e.quality.epsilon : 0.0;
+  return out;
+}
+
+enum class Reach { kOk, kBelowSupport, kTurnedMiss, kNoIk, kCollides };
 
 struct Reached {
   Reach status = Reach::kNoIk;
   std::vector<double> q_g, q_pre, q_l;  ///< grasp, pre-grasp, lift (kOk)
+  grasp::Grasp executed;  ///< the grasp as the arm executes it at q_g (executed_grasp)
+  Pose planned = Pose::Identity();  ///< the planned grasp's TCP (object frame)
 };
 
 /// Reachability of one grasp: grasp, pre-grasp and lift by IK, each free, with free straight
-/// motions between them; `ik_s` gets the time.
+/// motions between them; `ik_s` gets the time. A turn of the grasp (arms with fewer than 6
+/// joints) whose fingers close on nothing is not executed: the next turn is tried.
 Reached reach_grasp(Cell& c, const grasp::Grasp& g, const PickSettings& settings, std::uint64_t seed,
                     const Deadline& deadline, double& ik_s) {
   Setup& u = c.u;
@@ -357,11 +402,24 @@ Reached reach_grasp(Cell& c, const grasp::Grasp& g, const PickSettings& settings
     return out;
   }
   const Vec3 up = u.world_to_base.linear() * Vec3::UnitZ();
-  const Pose target = u.world_to_base * u.part_world * g.pose;
+  const Pose base_from_object = u.world_to_base * u.part_world;
+  const Pose target = base_from_object * g.pose;
+  bool missed = false;
   for (const Pose& t : reachable_turns(u, target)) {
     out.q_g = ik(u, t, u.start, seed, deadline);
-    if (!out.q_g.empty()) break;
+    if (out.q_g.empty()) continue;
+    bool misses = false;
+    out.executed = executed_grasp(c, g, base_from_object.inverse() * tcp_pose(u, out.q_g), &misses);
+    if (!misses || u.active.size() >= 6) break;
+    missed = true;
+    out.q_g.clear();
   }
+  if (out.q_g.empty() && missed) {
+    out.status = Reach::kTurnedMiss;
+    ik_s += clock.seconds();
+    return out;
+  }
+  out.planned = g.pose;
   if (!out.q_g.empty()) {
     // Pre-grasp and lift from the TCP the arm reached (turned about the closing axis on arms
     // with fewer than 6 joints; the simulation executes the turned grasp).
@@ -387,49 +445,12 @@ Reached reach_grasp(Cell& c, const grasp::Grasp& g, const PickSettings& settings
   return out;
 }
 
-/// The grasp as the arm executes it with its TCP at `tcp` (object frame): `g` itself, or for a
-/// turn of it (arms with fewer than 6 joints reach a grasp turned about its closing axis,
-/// in_plane_turns) the hand closed and scored there with the planners' closing; when that
-/// closing is not force closure the grasp says so (no contacts, ε 0).
-grasp::Grasp executed_grasp(Cell& c, const grasp::Grasp& g, const Pose& tcp) {
-  const grasp::PoseDistance moved = grasp::pose_distance(g.pose, tcp);
-  if (moved.rotation < 1e-4 && moved.translation < 1e-6) return g;
-  grasp::GraspEvalSettings es;
-  es.compute_volume = false;
-  es.closing.preshape = g.preshape;
-  const grasp::GraspEvaluation e = grasp::evaluate_grasp(c.u.hand, c.object->mesh, c.object->bvh,
-                                                         c.object->info, tcp, es, c.quality_ws);
-  grasp::Grasp out = g;
-  out.pose = tcp;
-  out.final_q = e.closing.q;
-  out.contacts = e.valid ? e.closing.contacts : std::vector<hand::HandContact>{};
-  out.quality.force_closure = e.valid;
-  out.quality.epsilon = e.valid ? e.quality.epsilon : 0.0;
-  return out;
-}
-
 /// The result with its status, message and total time.
 PickResult finished(PickResult& r, const Stopwatch& clock, PickStatus st, std::string msg) {
   r.status = st;
   r.message = std::move(msg);
   r.timings.total_s = clock.seconds();
   return r;
-}
-
-/// The physics simulation of a cell: the part (decomposed within `decomposition_budget_s`, or
-/// read from the disk cache) with the scenario's arm, hand and fixtures.
-std::unique_ptr<sim::PickSimulator> make_simulator(const Scenario& s, const ScenarioPart& part,
-                                                   const robot::RobotModel& arm,
-                                                   const hand::HandModel& hand,
-                                                   const geometry::TriangleMesh& mesh,
-                                                   double decomposition_budget_s) {
-  sim::SimObject object;
-  object.name = part.name;
-  object.mesh = mesh;
-  object.mass = part.mass;
-  object.decomposition.budget_s = decomposition_budget_s;
-  sim::PickRobot pick_robot{arm, s.flange_link, s.tcp_link, s.base};
-  return std::make_unique<sim::PickSimulator>(hand, pick_robot, object, s.fixtures);
 }
 
 /// The grasp planner of each batch. "auto": the medial-grid planner's grasps first; when none
@@ -483,6 +504,7 @@ struct GraspTrials {
                               r.timings.ik_s);
     if (out.status != Reach::kOk) {
       ++(out.status == Reach::kBelowSupport ? r.counts.below_support
+         : out.status == Reach::kTurnedMiss ? r.counts.turned_miss
          : out.status == Reach::kNoIk       ? r.counts.no_ik
                                             : r.counts.collides);
       return false;
@@ -543,9 +565,8 @@ struct GraspTrials {
     Stopwatch sim_clock;
     r.sim = simulator.simulate(req);
     r.timings.sim_s += sim_clock.seconds();
-    const Pose object_to_base = cell.u.world_to_base * cell.u.part_world;
-    r.grasp = executed_grasp(cell, g, object_to_base.inverse() * tcp_pose(cell.u, reached.q_g));
-    r.grasp_turn_deg = grasp::pose_distance(g.pose, r.grasp.pose).rotation * 180 / M_PI;
+    r.grasp = reached.executed;
+    r.grasp_turn_deg = grasp::pose_distance(reached.planned, r.grasp.pose).rotation * 180 / M_PI;
     r.grasp_rank = static_cast<int>(rank) + 1;
     r.grasp_q = reached.q_g;
     r.pregrasp_q = reached.q_pre;
@@ -559,7 +580,9 @@ struct GraspTrials {
 std::string tally(const PickResult& r) {
   return std::to_string(r.counts.tried) + " of " + std::to_string(r.counts.grasps) +
          " grasps tried: " + std::to_string(r.counts.below_support) +
-         " reaching under the support, " + std::to_string(r.counts.no_ik) + " without IK, " +
+         " reaching under the support, " + std::to_string(r.counts.turned_miss) +
+         " closing on nothing turned to the arm, " + std::to_string(r.counts.no_ik) +
+         " without IK, " +
          std::to_string(r.counts.collides) + " colliding, " +
          std::to_string(r.counts.no_motion) + " without a path, " +
          std::to_string(r.counts.sim_failed) + " dropped in simulation" +
@@ -653,7 +676,7 @@ struct TurnAttempt {
     }
     // The part decomposed within a quarter of the budget left (or read from the cache).
     if (!shared_simulator) {
-      shared_simulator = make_simulator(scenario, part, u.robot.model, u.hand, u.mesh,
+      shared_simulator = detail::make_simulator(scenario, part, u.robot.model, u.hand, u.mesh,
                                         std::max(0.05, 0.25 * deadline.remaining_s()));
     }
     if (settings.keep_mjcf) r.mjcf = shared_simulator->mjcf();
@@ -707,10 +730,17 @@ struct TurnAttempt {
     candidates += planned.candidates;
     // Planned: the reached grasps (ranked best first) and those the arm does not reach.
     r.counts.grasps += static_cast<int>(planned.grasps.size() + planned.not_accepted);
+    // The reached grasps as the arm executes them, ranked best first.
+    std::vector<grasp::Grasp> executed;
+    executed.reserve(planned.grasps.size());
+    for (const grasp::Grasp& g : planned.grasps) {
+      executed.push_back(trials->reached_by_candidate.at(g.candidate_index).executed);
+    }
+    grasp::rank_grasps(executed, octx.info.center_of_mass, ps.rank);
     r.timings.grasp_s += grasp_clock.seconds() - (r.timings.ik_s - ik_before);
-    for (std::size_t rank = 0; rank < planned.grasps.size(); ++rank) {
+    for (std::size_t rank = 0; rank < executed.size(); ++rank) {
       if (deadline.expired()) return GraspTrials::Outcome::kOutOfTime;
-      const auto outcome = trials->attempt(planned.grasps[rank], rank);
+      const auto outcome = trials->attempt(executed[rank], rank);
       if (outcome == GraspTrials::Outcome::kPicked) {
         finished(r, clock, PickStatus::kSuccess,
                  "grasp " + std::to_string(r.grasp_rank) + " of " +
@@ -752,66 +782,6 @@ Scenario turned_part(const Scenario& s, const std::string& part_name, int turn_d
   return turned;
 }
 
-namespace {
-
-/// `key` of the plan's JSON object `j`, or an InputError naming the plan and the key.
-const nlohmann::json& plan_field(const nlohmann::json& j, const char* key, const std::string& name) {
-  if (!j.is_object() || !j.contains(key)) {
-    throw InputError(name + ": the plan has no '" + key +
-                     "' (write it with `pickplan pick SCENARIO --out FILE`; a pick that "
-                     "simulated no grasp has nothing to replay)");
-  }
-  return j[key];
-}
-
-}  // namespace
-
-PickPlan parse_pick_plan(const std::string& text, const std::string& name) {
-  nlohmann::json j;
-  try {
-    j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(name + ": not JSON (" + e.what() + ")");
-  }
-  try {
-    PickPlan p;
-    p.scenario = plan_field(j, "scenario", name).get<std::string>();
-    p.part = plan_field(j, "part", name).get<std::string>();
-    p.position = plan_field(j, "position", name).get<std::string>();
-    p.gripper = plan_field(j, "gripper", name).get<std::string>();
-    p.replay.part_turn_deg = plan_field(j, "part_turn_deg", name).get<int>();
-    p.replay.preshape = plan_field(plan_field(j, "grasp", name), "preshape", name).get<std::string>();
-    p.replay.approach =
-        robot::parse_trajectory_json(plan_field(j, "approach", name).dump(), name + ": approach");
-    p.replay.lift = robot::parse_trajectory_json(plan_field(j, "lift", name).dump(), name + ": lift");
-    const auto& sim = plan_field(j, "simulation", name);
-    p.success = plan_field(sim, "success", name).get<bool>();
-    p.failed_phase = plan_field(sim, "failed_phase", name).get<std::string>();
-    return p;
-  } catch (const nlohmann::json::exception& e) {
-    throw InputError(name + ": " + e.what());
-  }
-}
-
-sim::PickSimResult replay_pick(const Scenario& scenario, const std::string& part_name,
-                               const PickReplay& plan) {
-  const Deadline deadline(plan.budget_s);
-  const Scenario s = turned_part(scenario, part_name, plan.part_turn_deg);
-  const ScenarioPart& part = s.part(part_name);
-  const robot::RobotModel arm = robot::load_urdf(s.urdf);
-  const hand::HandModel hand = hand::load_hand_by_name(s.hand);
-  const geometry::TriangleMesh mesh = load_part_mesh(part);
-  const auto simulator =
-      make_simulator(s, part, arm, hand, mesh, std::max(0.05, 0.5 * deadline.remaining_s()));
-  sim::PickRequest req;
-  req.approach = plan.approach;
-  req.lift = plan.lift;
-  req.preshape_q = hand.preshape(plan.preshape);
-  req.object_pose = resting_pose(s, part, mesh);
-  req.budget_s = std::max(1e-3, deadline.remaining_s());
-  return simulator->simulate(req);
-}
-
 PickResult plan_pick(const Scenario& s, const std::string& part_name, const PickSettings& settings) {
   Stopwatch clock;
   const Deadline deadline(settings.budget_s);
@@ -832,26 +802,42 @@ PickResult plan_pick(const Scenario& s, const std::string& part_name, const Pick
     for (int round = 0; round < first; ++round) schedule.emplace_back(round, k);
   for (int round = first; round < rounds; ++round)
     for (int k = 0; k < turns; ++k) schedule.emplace_back(round, k);
-  for (const auto& [round, k] : schedule) {
-    if (deadline.expired()) break;
+  // Round `round` at turn k; false when the pick ends (picked, or out of time).
+  auto go_on = [&](int round, int k) {
+    if (deadline.expired()) return false;
     // A round whose planner found nothing has nothing to try at another turn.
     const auto r = static_cast<std::size_t>(round);
     if (k > 0 && r < streams.size() && streams[r].complete && streams[r].grasps.empty() &&
         !settings.replan_each_turn) {
-      continue;
+      return true;
     }
     if (!at[k]) {
-      if (k > 0 && !(deadline.remaining_s() > 0.05)) continue;  // too little left to load it
+      if (k > 0 && !(deadline.remaining_s() > 0.05)) return true;  // too little left to load it
       at[k] = std::make_unique<TurnAttempt>(turned_part(s, part_name, 90 * k), part_name, 90 * k,
                                             settings, deadline, simulator);
     }
-    if (at[k]->start_collides) continue;
-    const auto outcome = at[k]->run_round(r, planners[r], streams);
+    if (at[k]->start_collides) return true;
+    const auto outcome = at[k]->run_round(r, planners[std::min(r, planners.size() - 1)], streams);
     if (outcome == GraspTrials::Outcome::kPicked) {
       picked = at[k].get();
-      break;
+      return false;
     }
-    if (outcome == GraspTrials::Outcome::kOutOfTime) break;
+    return outcome != GraspTrials::Outcome::kOutOfTime;
+  };
+  bool going = true;
+  for (const auto& [round, k] : schedule) {
+    going = go_on(round, k);
+    if (!going) break;
+  }
+  // Grasps the arm reached, but none picked the part: further rounds (the last planner, new
+  // seeds) at every turn, until one picks it, the budget runs out, or reachable_rounds.
+  auto reached_some = [&] {
+    for (const auto& t : at)
+      if (t && t->trials && t->trials->reachable > 0) return true;
+    return false;
+  };
+  for (int round = rounds; going && round < settings.reachable_rounds && reached_some(); ++round) {
+    for (int k = 0; k < turns && going; ++k) going = go_on(round, k);
   }
   PickTimings spent;
   for (const auto& t : at) {
@@ -944,6 +930,7 @@ FeasibilityReport check_feasibility(const Scenario& s, const std::string& part_n
         switch (r.status) {
           case Reach::kOk: ++fp.reachable; break;
           case Reach::kBelowSupport: ++fp.below_support; break;
+          case Reach::kTurnedMiss: ++fp.turned_miss; break;
           case Reach::kNoIk: ++fp.no_ik; break;
           case Reach::kCollides: ++fp.collides; break;
         }

@@ -31,6 +31,10 @@ struct PickSettings {
   /// Grasp batches at most: when every grasp of a batch fails, the next batch comes from the
   /// last planner with the next seed (seed + 1000003 × batch).
   int grasp_rounds = 4;
+  /// Once grasps were reachable (and failed in motion planning or simulation), rounds go on
+  /// past grasp_rounds, with the last planner and new seeds at every turn, up to this many in
+  /// all, within the budget.
+  int reachable_rounds = 64;
   /// When grasp rounds fail (not for a timeout), try them again with the part turned 90° about
   /// the vertical on its support, up to this many orientations in all (1: as placed only; at
   /// most 4). CAROL found failing cells picked once the part was printed turned.
@@ -78,6 +82,9 @@ struct PickCounts {
   int grasps = 0;         ///< planned (distinct force closure)
   int tried = 0;          ///< examined for reach
   int below_support = 0;  ///< the opened hand would reach under the part's support
+  /// arms with fewer than 6 joints: each turn of the grasp into the arm's plane that the arm
+  /// reaches closes on nothing there (fewer than two fingers touch)
+  int turned_miss = 0;
   int no_ik = 0;          ///< no IK solution for the grasp, pre-grasp or lift
   int collides = 0;       ///< the arm or opened hand hits the scene there or on the way in/out
   int no_motion = 0;      ///< no path to the pre-grasp in the time left
@@ -187,7 +194,7 @@ struct FeasibilityPlanner {
   int turn_deg = 0;
   long candidates = 0;
   int grasps = 0;  ///< distinct force-closure grasps planned
-  int below_support = 0, no_ik = 0, collides = 0, reachable = 0;
+  int below_support = 0, turned_miss = 0, no_ik = 0, collides = 0, reachable = 0;
   std::string skipped;  ///< why the planner did not run (it does not take the hand), else empty
 };
 

@@ -1,5 +1,6 @@
-// Reads every non-STL format through assimp: triangulates polygons, applies the node
-// hierarchy's transforms (instanced meshes appear once per instance), skips points/lines.
+// Reads the formats pickplan has no reader of its own for (all but STL, OFF and 3MF)
+// through assimp: triangulates polygons, applies the node hierarchy's transforms (instanced
+// meshes appear once per instance), skips points/lines.
 #include <assimp/DefaultIOSystem.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>

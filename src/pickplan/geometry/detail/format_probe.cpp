@@ -1,23 +1,37 @@
 // What assimp does not tell or check, read from the file itself before the import:
-// the unit a 3MF or COLLADA file declares (assimp 5.2 ignores 3MF's `unit` attribute) and
-// face indices that assimp would wrap silently to 32 bits (ASCII PLY, COLLADA `<p>`, 3MF
-// `<triangle>`). Runs inside the import's child process, like assimp.
+// the unit a COLLADA file declares and face indices that assimp would wrap silently to 32
+// bits (ASCII PLY, COLLADA `<p>`); a 3MF package is checked by reading it with pickplan's
+// own reader (threemf_reader.cpp). Runs inside the import's child process, like assimp.
+// Also the zip reading that 3MF packages need.
 #include <zlib.h>
 
+#include <algorithm>
 #include <charconv>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
 
 #include "pickplan/core/error.hpp"
-#include "pickplan/core/input_file.hpp"
 #include "pickplan/geometry/detail/readers.hpp"
+#include "pickplan/geometry/detail/xml_scan.hpp"
 
 namespace pickplan::geometry::detail {
 namespace {
+
+using xml::attr;
+using xml::clip;
+using xml::iequals;
+using xml::is_space;
+using xml::line_of;
+using xml::parse_index;
+using xml::Tag;
+using xml::trim;
+using xml::XmlScanner;
 
 std::uint32_t u16(const std::uint8_t* p) { return p[0] | (std::uint32_t{p[1]} << 8); }
 std::uint32_t u32(const std::uint8_t* p) {
@@ -25,163 +39,7 @@ std::uint32_t u32(const std::uint8_t* p) {
          (std::uint32_t{p[3]} << 24);
 }
 
-char lower(char c) { return (c >= 'A' && c <= 'Z') ? static_cast<char>(c - 'A' + 'a') : c; }
-bool iequals(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    if (lower(a[i]) != lower(b[i])) return false;
-  }
-  return true;
-}
-bool is_space(char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
-
-std::string clip(std::string_view s) {
-  std::string out(s.substr(0, 40));
-  for (auto& c : out) {
-    if (static_cast<unsigned char>(c) < 32 || static_cast<unsigned char>(c) > 126) c = '?';
-  }
-  return s.size() > 40 ? out + "..." : out;
-}
-
-std::size_t line_of(std::string_view text, std::size_t pos) {
-  std::size_t n = 1;
-  for (std::size_t i = 0; i < pos && i < text.size(); ++i) n += text[i] == '\n';
-  return n;
-}
-
-// --- A small XML tag scanner (enough for the attributes and index lists we check) ---------
-struct Tag {
-  std::string_view name;   // local name (after any namespace prefix)
-  std::string_view attrs;  // the text between the name and '>'
-  std::size_t begin = 0;   // offset of '<'
-  std::size_t end = 0;     // offset just past '>'
-  bool closing = false;
-};
-
-class XmlScanner {
- public:
-  explicit XmlScanner(std::string_view text) : t_(text) {}
-  bool next(Tag& tag) {
-    for (;;) {
-      const std::size_t lt = t_.find('<', pos_);
-      if (lt == std::string_view::npos) return false;
-      if (t_.compare(lt, 4, "<!--") == 0) {
-        pos_ = skip_to(lt, "-->");
-        continue;
-      }
-      if (t_.compare(lt, 9, "<![CDATA[") == 0) {
-        pos_ = skip_to(lt, "]]>");
-        continue;
-      }
-      if (t_.compare(lt, 2, "<?") == 0 || t_.compare(lt, 2, "<!") == 0) {
-        pos_ = skip_to(lt, ">");
-        continue;
-      }
-      std::size_t i = lt + 1;
-      tag.closing = i < t_.size() && t_[i] == '/';
-      if (tag.closing) ++i;
-      const std::size_t ns = i;
-      while (i < t_.size() && !is_space(t_[i]) && t_[i] != '>' && t_[i] != '/') ++i;
-      std::string_view qname = t_.substr(ns, i - ns);
-      const auto colon = qname.rfind(':');
-      tag.name = colon == std::string_view::npos ? qname : qname.substr(colon + 1);
-      // Attribute values may hold '>' only when quoted.
-      char quote = 0;
-      std::size_t j = i;
-      for (; j < t_.size(); ++j) {
-        if (quote != 0) {
-          if (t_[j] == quote) quote = 0;
-        } else if (t_[j] == '"' || t_[j] == '\'') {
-          quote = t_[j];
-        } else if (t_[j] == '>') {
-          break;
-        }
-      }
-      if (j >= t_.size()) return false;
-      tag.attrs = t_.substr(i, j - i);
-      tag.begin = lt;
-      tag.end = j + 1;
-      pos_ = j + 1;
-      return true;
-    }
-  }
-  /// Text from the end of the last tag to the next '<'.
-  std::string_view text() const {
-    const std::size_t lt = t_.find('<', pos_);
-    return t_.substr(pos_, (lt == std::string_view::npos ? t_.size() : lt) - pos_);
-  }
-  std::size_t pos() const { return pos_; }
-
- private:
-  std::size_t skip_to(std::size_t from, std::string_view end) const {
-    const std::size_t e = t_.find(end, from);
-    return e == std::string_view::npos ? t_.size() : e + end.size();
-  }
-  std::string_view t_;
-  std::size_t pos_ = 0;
-};
-
-/// Value of attribute `key` (local name) in a tag's attribute text; nullopt when absent.
-std::optional<std::string_view> attr(std::string_view attrs, std::string_view key) {
-  std::size_t i = 0;
-  while (i < attrs.size()) {
-    while (i < attrs.size() && (is_space(attrs[i]) || attrs[i] == '/')) ++i;
-    const std::size_t ns = i;
-    while (i < attrs.size() && attrs[i] != '=' && !is_space(attrs[i])) ++i;
-    std::string_view name = attrs.substr(ns, i - ns);
-    const auto colon = name.rfind(':');
-    if (colon != std::string_view::npos) name = name.substr(colon + 1);
-    while (i < attrs.size() && is_space(attrs[i])) ++i;
-    if (i >= attrs.size() || attrs[i] != '=') {
-      if (name.empty()) return std::nullopt;
-      continue;
-    }
-    ++i;
-    while (i < attrs.size() && is_space(attrs[i])) ++i;
-    if (i >= attrs.size() || (attrs[i] != '"' && attrs[i] != '\'')) return std::nullopt;
-    const char q = attrs[i++];
-    const std::size_t vs = i;
-    while (i < attrs.size() && attrs[i] != q) ++i;
-    const std::string_view value = attrs.substr(vs, i - vs);
-    ++i;
-    if (name == key) return value;
-  }
-  return std::nullopt;
-}
-
-std::string_view trim(std::string_view s) {
-  while (!s.empty() && is_space(s.front())) s.remove_prefix(1);
-  while (!s.empty() && is_space(s.back())) s.remove_suffix(1);
-  return s;
-}
-
-// A face index as written: a non-negative decimal integer; nullopt otherwise. Values beyond
-// 64 bits saturate (they are out of range either way).
-std::optional<std::uint64_t> parse_index(std::string_view t) {
-  t = trim(t);
-  if (!t.empty() && t.front() == '+') t.remove_prefix(1);
-  if (t.empty()) return std::nullopt;
-  std::uint64_t v = 0;
-  auto [ptr, ec] = std::from_chars(t.data(), t.data() + t.size(), v);
-  if (ec == std::errc::result_out_of_range) return std::numeric_limits<std::uint64_t>::max();
-  if (ec != std::errc() || ptr != t.data() + t.size()) return std::nullopt;
-  return v;
-}
-
-// --- 3MF ---------------------------------------------------------------------------------
-// The unit is read from the start of the model part; its face indices are scanned only when
-// the whole part inflates to at most kMaxModelBytes (about 3 million triangles).
-constexpr std::size_t kUnitBytes = std::size_t{1} << 20;
-constexpr std::size_t kMaxModelBytes = std::size_t{256} << 20;
-
-struct ThreeMfUnit {
-  const char* name;
-  double metres;
-};
-constexpr ThreeMfUnit kThreeMfUnits[] = {{"micron", 1e-6},     {"millimeter", 1e-3},
-                                         {"centimeter", 1e-2}, {"inch", 0.0254},
-                                         {"foot", 0.3048},     {"meter", 1.0}};
-
+// --- zip ------------------------------------------------------------------------------
 struct ZipEntry {
   std::string_view name;
   std::uint32_t method, csize, usize, local;
@@ -219,126 +77,6 @@ bool walk_zip(std::span<const std::uint8_t> zip, F fn) {
     if (fn(e)) return true;
   }
   return true;
-}
-
-std::optional<std::string> inflate_raw(std::span<const std::uint8_t> in, std::size_t max_bytes) {
-  z_stream zs{};
-  if (inflateInit2(&zs, -MAX_WBITS) != Z_OK) return std::nullopt;
-  zs.next_in = const_cast<Bytef*>(in.data());
-  zs.avail_in = static_cast<uInt>(in.size());
-  std::string out;
-  char buf[1 << 16];
-  int rc = Z_OK;
-  while (rc == Z_OK && out.size() < max_bytes) {
-    zs.next_out = reinterpret_cast<Bytef*>(buf);
-    zs.avail_out = sizeof(buf);
-    rc = inflate(&zs, Z_NO_FLUSH);
-    if (rc != Z_OK && rc != Z_STREAM_END) break;
-    out.append(buf, sizeof(buf) - zs.avail_out);
-  }
-  inflateEnd(&zs);
-  if (rc != Z_OK && rc != Z_STREAM_END) return std::nullopt;
-  if (out.size() > max_bytes) out.resize(max_bytes);
-  return out;
-}
-
-// assimp inflates each entry of a package into memory at the size its directory declares,
-// so the declared sizes bound what it allocates: refuse a package that declares more.
-void check_inflated_size(std::span<const std::uint8_t> zip, const std::string& nm) {
-  std::uint64_t total = 0;
-  bool zip64 = false;
-  walk_zip(zip, [&](const ZipEntry& e) {
-    zip64 = zip64 || e.usize == 0xFFFFFFFFu;
-    total += e.usize;
-    return false;
-  });
-  if (zip64 || total > kMaxInputFileBytes) {
-    char gib[32];
-    std::snprintf(gib, sizeof(gib), "%.3g", static_cast<double>(total) / (1 << 30));
-    throw InputError(nm + ": the 3MF package inflates to " +
-                     (zip64 ? std::string("over 4 GiB (zip64)") : std::string(gib) + " GiB") +
-                     ", more than the 1 GiB pickplan reads (a zip bomb?); re-export the model, "
-                     "or convert it to STL");
-  }
-}
-
-std::string model_part_name(std::span<const std::uint8_t> zip) {
-  const auto rels = read_zip_entry(zip, "_rels/.rels", 1 << 20);
-  if (rels) {
-    XmlScanner xs(*rels);
-    Tag tag;
-    while (xs.next(tag)) {
-      if (tag.closing || tag.name != "Relationship") continue;
-      const auto type = attr(tag.attrs, "Type");
-      const auto target = attr(tag.attrs, "Target");
-      if (type && target && type->ends_with("/3dmodel")) {
-        std::string t(*target);
-        while (!t.empty() && t.front() == '/') t.erase(0, 1);
-        return t;
-      }
-    }
-  }
-  return "3D/3dmodel.model";
-}
-
-void read_3mf_unit(std::string_view model, RawMesh& raw) {
-  XmlScanner xs(model);
-  Tag tag;
-  while (xs.next(tag)) {
-    if (tag.closing || tag.name != "model") continue;
-    const auto unit = attr(tag.attrs, "unit");
-    if (!unit) {
-      raw.unit_metres = 1e-3;
-      raw.unit_declared = "3MF without a unit attribute (millimetre by the specification)";
-      return;
-    }
-    raw.unit_declared = "3MF unit=\"" + clip(*unit) + "\"";
-    raw.unit_metres = 0;
-    for (const auto& u : kThreeMfUnits) {
-      if (*unit == u.name) raw.unit_metres = u.metres;
-    }
-    return;
-  }
-}
-
-void probe_3mf(std::span<const std::uint8_t> zip, const std::string& nm, RawMesh& raw) {
-  check_inflated_size(zip, nm);
-  const std::string part = model_part_name(zip);
-  const auto head = read_zip_entry(zip, part, kUnitBytes);
-  if (!head) return;  // assimp reports what is wrong with the package
-  read_3mf_unit(*head, raw);
-  const auto model = read_zip_entry(zip, part, kMaxModelBytes + 1);
-  if (!model || model->size() > kMaxModelBytes) return;
-  const std::string where = nm + ": " + part;
-  XmlScanner xs(*model);
-  Tag tag;
-  std::uint64_t vertices = 0, triangle = 0;
-  std::string object = "?";
-  while (xs.next(tag)) {
-    if (tag.closing) continue;
-    if (tag.name == "object") {
-      object = std::string(attr(tag.attrs, "id").value_or("?"));
-    } else if (tag.name == "mesh") {
-      vertices = 0;
-      triangle = 0;
-    } else if (tag.name == "vertex") {
-      ++vertices;
-    } else if (tag.name == "triangle") {
-      for (const char* k : {"v1", "v2", "v3"}) {
-        const auto v = attr(tag.attrs, k);
-        const auto idx = v ? parse_index(*v) : std::nullopt;
-        if (!idx || *idx >= vertices) {
-          throw InputError(where + ":" + std::to_string(line_of(*model, tag.begin)) + ": object " +
-                           clip(object) + ", triangle " + std::to_string(triangle) + ": " + k +
-                           "=\"" + clip(v.value_or("")) + "\" " +
-                           (idx ? "is beyond the object's " + std::to_string(vertices) + " vertices"
-                                : std::string("is not a vertex index")) +
-                           ": the file is corrupt; re-export it");
-        }
-      }
-      ++triangle;
-    }
-  }
 }
 
 // --- COLLADA -----------------------------------------------------------------------------
@@ -533,8 +271,16 @@ std::string_view as_text(std::span<const std::uint8_t> b) {
 
 }  // namespace
 
-std::optional<std::string> read_zip_entry(std::span<const std::uint8_t> zip, std::string_view entry,
-                                          std::size_t max_bytes) {
+namespace {
+
+// An entry's stored bytes, as its local header places them.
+struct StoredEntry {
+  std::span<const std::uint8_t> data;
+  std::uint32_t method = 0;
+  std::uint32_t usize = 0;
+};
+
+std::optional<StoredEntry> locate(std::span<const std::uint8_t> zip, std::string_view entry) {
   std::optional<ZipEntry> found;
   const bool ok = walk_zip(zip, [&](const ZipEntry& e) {
     if (iequals(e.name, entry)) found = e;
@@ -549,19 +295,104 @@ std::optional<std::string> read_zip_entry(std::span<const std::uint8_t> zip, std
   const std::size_t data =
       std::size_t{e.local} + 30 + u16(zip.data() + e.local + 26) + u16(zip.data() + e.local + 28);
   if (data > zip.size() || e.csize > zip.size() - data) return std::nullopt;
-  if (e.method == 0) {
-    return std::string(reinterpret_cast<const char*>(zip.data() + data),
-                       std::min<std::size_t>(e.csize, max_bytes));
+  if (e.method != 0 && e.method != 8) return std::nullopt;
+  return StoredEntry{zip.subspan(data, e.csize), e.method, e.usize};
+}
+
+}  // namespace
+
+struct ZipEntryStream::Impl {
+  StoredEntry e;
+  z_stream zs{};
+  bool inflating = false;  // zs is initialised
+  bool ended = false;
+  std::size_t pos = 0;  // of a stored entry
+  ~Impl() {
+    if (inflating) inflateEnd(&zs);
   }
-  if (e.method != 8) return std::nullopt;
-  return inflate_raw(zip.subspan(data, e.csize), max_bytes);
+};
+
+ZipEntryStream::ZipEntryStream(std::span<const std::uint8_t> zip, std::string_view entry) {
+  const auto e = locate(zip, entry);
+  if (!e) return;
+  auto impl = std::make_unique<Impl>();
+  impl->e = *e;
+  if (e->method == 8) {
+    if (inflateInit2(&impl->zs, -MAX_WBITS) != Z_OK) return;
+    impl->inflating = true;
+    impl->zs.next_in = const_cast<Bytef*>(e->data.data());
+    impl->zs.avail_in = static_cast<uInt>(e->data.size());
+  }
+  impl_ = std::move(impl);
+}
+
+ZipEntryStream::~ZipEntryStream() = default;
+
+std::uint32_t ZipEntryStream::declared_size() const { return impl_ ? impl_->e.usize : 0; }
+
+std::optional<std::size_t> ZipEntryStream::read(char* out, std::size_t n) {
+  if (!impl_) return std::nullopt;
+  Impl& s = *impl_;
+  if (s.e.method == 0) {
+    const std::size_t m = std::min(n, s.e.data.size() - s.pos);
+    std::memcpy(out, s.e.data.data() + s.pos, m);
+    s.pos += m;
+    return m;
+  }
+  std::size_t done = 0;
+  while (done < n && !s.ended) {
+    const auto room = static_cast<uInt>(std::min<std::size_t>(n - done, UINT_MAX));
+    s.zs.next_out = reinterpret_cast<Bytef*>(out + done);
+    s.zs.avail_out = room;
+    const int rc = inflate(&s.zs, Z_NO_FLUSH);
+    done += room - s.zs.avail_out;
+    if (rc == Z_STREAM_END) {
+      s.ended = true;
+    } else if (rc != Z_OK) {
+      return std::nullopt;  // damaged, or cut short (Z_BUF_ERROR: no input left)
+    }
+  }
+  return done;
+}
+
+std::optional<std::string> read_zip_entry(std::span<const std::uint8_t> zip, std::string_view entry,
+                                          std::size_t max_bytes) {
+  ZipEntryStream in(zip, entry);
+  if (!in.ok()) return std::nullopt;
+  // The declared size and one byte more: an entry that inflates to its declared size (or,
+  // as callers check, beyond it) takes one buffer.
+  std::string out(std::min(max_bytes, std::size_t{in.declared_size()} + 1), '\0');
+  std::size_t have = 0;
+  while (have < max_bytes) {
+    if (have == out.size()) out.resize(std::min(max_bytes, 2 * out.size()));
+    const std::size_t want = out.size() - have;
+    const auto n = in.read(out.data() + have, want);
+    if (!n) return std::nullopt;
+    have += *n;
+    if (*n < want) break;
+  }
+  out.resize(have);
+  return out;
+}
+
+std::optional<std::vector<ZipEntryInfo>> list_zip(std::span<const std::uint8_t> zip) {
+  std::vector<ZipEntryInfo> out;
+  const bool ok = walk_zip(zip, [&](const ZipEntry& e) {
+    out.push_back({std::string(e.name), e.usize, e.method});
+    return false;
+  });
+  if (!ok) return std::nullopt;
+  return out;
 }
 
 void probe_file(std::span<const std::uint8_t> bytes, std::string_view ext, std::string_view name,
                 RawMesh& raw) {
   const std::string nm(name);
   if (ext == "3mf") {
-    probe_3mf(bytes, nm, raw);
+    // The whole model, read with pickplan's own reader: every index checked, and the unit.
+    const RawMesh own = read_3mf(bytes, name);
+    raw.unit_metres = own.unit_metres;
+    raw.unit_declared = own.unit_declared;
   } else if (ext == "dae") {
     probe_dae(as_text(bytes), nm, raw);
   } else if (ext == "ply") {

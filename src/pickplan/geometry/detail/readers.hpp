@@ -3,6 +3,7 @@
 // points, applies units and builds the TriangleMesh.
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -79,15 +80,61 @@ RawMesh read_off(std::span<const std::uint8_t> bytes, std::string_view name,
 
 /// What assimp does not tell or check, read from the file itself before the import: the
 /// unit it declares (3MF, COLLADA, glTF: stored in `raw`), and face indices beyond 32 bits or
-/// beyond the vertex count (ASCII PLY, COLLADA `<p>`, 3MF `<triangle>`), which assimp
-/// would wrap silently. Throws InputError naming the face and the index.
+/// beyond the vertex count (ASCII PLY, COLLADA `<p>`; 3MF: the whole model through
+/// read_3mf), which assimp would wrap silently. Throws InputError naming the face and the
+/// index.
 void probe_file(std::span<const std::uint8_t> bytes, std::string_view ext, std::string_view name,
                 RawMesh& raw);
 
-/// The entry `entry` of a zip archive, inflated, at most `max_bytes` of it (the rest is cut
-/// off). std::nullopt when the archive or the entry cannot be read.
+/// The entry `entry` (matched without regard to case, as OPC part names are) of a zip
+/// archive, inflated, at most `max_bytes` of it (the rest is cut off). std::nullopt when the
+/// archive or the entry cannot be read (also a compression other than stored or deflate).
 std::optional<std::string> read_zip_entry(std::span<const std::uint8_t> zip, std::string_view entry,
                                           std::size_t max_bytes);
+
+/// The entry `entry` of a zip archive (matched as read_zip_entry matches it), inflated as
+/// it is read, so that a reader can parse it in pieces.
+class ZipEntryStream {
+ public:
+  ZipEntryStream(std::span<const std::uint8_t> zip, std::string_view entry);
+  ~ZipEntryStream();
+  ZipEntryStream(const ZipEntryStream&) = delete;
+  ZipEntryStream& operator=(const ZipEntryStream&) = delete;
+  /// False when the archive or the entry cannot be read (also zip64, or a compression other
+  /// than stored or deflate).
+  bool ok() const { return impl_ != nullptr; }
+  /// The inflated size the archive's directory declares for the entry.
+  std::uint32_t declared_size() const;
+  /// Up to `n` more bytes of the entry into `out`; fewer only at its end (0 past it).
+  /// std::nullopt where the data is damaged or cut short.
+  std::optional<std::size_t> read(char* out, std::size_t n);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// One entry of a zip archive's central directory, as it declares itself.
+struct ZipEntryInfo {
+  std::string name;
+  std::uint32_t inflated_size = 0;  ///< 0xFFFFFFFF: a zip64 entry
+  std::uint32_t method = 0;         ///< 0 stored, 8 deflate
+};
+/// The entries of a zip archive's central directory; std::nullopt when it cannot be read
+/// (not a zip archive, or a damaged one).
+std::optional<std::vector<ZipEntryInfo>> list_zip(std::span<const std::uint8_t> zip);
+
+/// 3MF (pickplan's own reader): the package's root model part (found through _rels/.rels),
+/// its `<build>` items, each item's object (a `<mesh>`, or `<components>` of other objects,
+/// nested) placed by the item's and the components' transforms, and the `unit` of `<model>`
+/// (stored in the RawMesh; coordinates stay in file units). Objects in other model parts
+/// that components or items name with the production extension's `p:path` are read too.
+/// Throws InputError naming the part, the line and the problem (out-of-range or malformed
+/// indices, malformed numbers or transforms, undefined objects, component cycles, a build
+/// without items, a package over kMaxInputFileBytes of inflated content), also when reading
+/// takes longer than the file's budget; BudgetExceeded past the caller's deadline.
+RawMesh read_3mf(std::span<const std::uint8_t> bytes, std::string_view name,
+                 const LoadLimits& limits = {});
 
 /// Any assimp format. Reads from `path` when non-empty (so side files resolve), else from
 /// `bytes` with `ext` as the format hint. The import runs in a forked child process so that

@@ -13,6 +13,7 @@
 
 #include "pickplan/core/error.hpp"
 #include "pickplan/geometry/mesh_io.hpp"
+#include "pickplan/geometry/primitives.hpp"
 #include "test_support.hpp"
 #include "zip_writer.hpp"
 
@@ -110,13 +111,15 @@ TEST(LoadLimits, TheCallersDeadlineStopsEveryReaderWithBudgetExceeded) {
 }
 
 TEST(LoadLimits, ASlowImportIsKilledAtTheCallersDeadlineWithProgressOnTheWay) {
-  PICKPLAN_REQUIRE_SHARED_DATA();
-  const fs::path benchy = testing::shared_data() / "objects/benchy/3DBenchy.3mf";  // > 0.5 s
+  // A 360,000-triangle torus as OBJ: assimp imports it in about 1 s.
+  const testing::ScopedTempDir tmp;
+  const fs::path slow = tmp.path / "torus.obj";
+  save_mesh(make_torus(0.05, 0.02, 600, 300), slow);
   std::vector<double> calls;
   MeshLoadSettings s;
   s.progress = [&](double t) { calls.push_back(t); };
-  const auto full = load_mesh(benchy, s);
-  EXPECT_GT(full.mesh.num_triangles(), 200000u);
+  const auto full = load_mesh(slow, s);
+  EXPECT_EQ(full.mesh.num_triangles(), 360000u);
   ASSERT_GE(calls.size(), 1u) << "a " << full.load_time_s << " s load reported no progress";
   for (std::size_t i = 1; i < calls.size(); ++i) EXPECT_GT(calls[i], calls[i - 1]);
   EXPECT_GE(calls.front(), 0.25);
@@ -124,7 +127,7 @@ TEST(LoadLimits, ASlowImportIsKilledAtTheCallersDeadlineWithProgressOnTheWay) {
   s.progress = nullptr;
   s.deadline = Deadline(0.1);
   const auto t0 = Deadline::Clock::now();
-  const auto what = budget_exceeded_of([&] { load_mesh(benchy, s); });
+  const auto what = budget_exceeded_of([&] { load_mesh(slow, s); });
   const double took = std::chrono::duration<double>(Deadline::Clock::now() - t0).count();
   EXPECT_NE(what.find("the budget ran out while reading"), std::string::npos) << what;
 #if defined(__SANITIZE_ADDRESS__)

@@ -169,6 +169,54 @@ TEST(Closing, DenseBoxClosesLikeCoarseBox) {
   EXPECT_GE(patches, 100);  // flat patches were compared, not only points
 }
 
+// OpenedHand (the planners' retreat steps) answers as opened_hand_collides and close_hand do,
+// bit for bit, at random poses around a part: free, colliding and closing ones, the same pose
+// tested and then closed, and poses closed without a test before.
+TEST(Closing, OpenedHandAnswersAsOpenedHandCollidesAndCloseHand) {
+  const TriangleMesh part = geometry::make_demo_bracket();
+  const MeshBvh bvh(part);
+  for (const char* name : {"franka_hand", "robotiq_2f85"}) {
+    const HandModel h = load_hand(shipped_hands().at(name));
+    OpenedHand opened(h, h.default_preshape);
+    ClosingSettings cs;
+    cs.preshape = h.default_preshape;
+    Rng rng(11);
+    int collided = 0, closed_ok = 0;
+    for (int i = 0; i < 400; ++i) {
+      Pose p = Pose::Identity();
+      const Eigen::Quaterniond q(rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1),
+                                 rng.uniform(-1, 1));
+      p.linear() = q.normalized().toRotationMatrix();
+      const Vec3 c = part.bounds().center();
+      p.translation() = c + Vec3(rng.uniform(-0.06, 0.06), rng.uniform(-0.06, 0.06),
+                                 rng.uniform(-0.06, 0.06));
+      const bool hit = opened_hand_collides(h, part, bvh, p, h.default_preshape);
+      collided += hit;
+      if (i % 3 != 2) {
+        ASSERT_EQ(opened.collides(part, bvh, p), hit) << name << " pose " << i;
+      }
+      const ClosingResult a = close_hand(h, part, bvh, p, cs);
+      const ClosingResult b = opened.close(part, bvh, p, cs);
+      ASSERT_EQ(a.collision, hit);
+      ASSERT_EQ(b.collision, a.collision) << name << " pose " << i;
+      ASSERT_EQ(b.collision_link, a.collision_link);
+      ASSERT_EQ(b.status, a.status);
+      ASSERT_EQ(b.q, a.q);
+      ASSERT_EQ(b.contacts.size(), a.contacts.size());
+      for (std::size_t k = 0; k < a.contacts.size(); ++k) {
+        ASSERT_EQ(b.contacts[k].point, a.contacts[k].point);
+        ASSERT_EQ(b.contacts[k].normal, a.contacts[k].normal);
+      }
+      closed_ok += !a.collision && a.status == Status::kOk;
+    }
+    EXPECT_GT(collided, 20) << name;  // the sample has both kinds, and closings that touch
+    EXPECT_LT(collided, 380) << name;
+    EXPECT_GT(closed_ok, 5) << name;
+  }
+  const HandModel h = load_hand(shipped_hands().at("franka_hand"));
+  EXPECT_THROW(OpenedHand(h, "no_such_preshape"), InputError);
+}
+
 }  // namespace
 }  // namespace pickplan::hand
 

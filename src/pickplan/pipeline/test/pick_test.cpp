@@ -185,7 +185,7 @@ TEST(Feasibility, ExhaustiveCheckFindsAReachableGraspOrProvesNone) {
     turns.insert(c.turn_deg);
     if (!c.skipped.empty()) continue;
     ++planners_run;
-    EXPECT_EQ(c.below_support + c.no_ik + c.collides, c.grasps) << c.planner << " " << c.turn_deg;
+    EXPECT_EQ(c.below_support + c.turned_miss + c.no_ik + c.collides, c.grasps) << c.planner << " " << c.turn_deg;
   }
   EXPECT_EQ(turns, (std::set<int>{0, 90, 180, 270}));
   EXPECT_GE(planners_run, 4 * 3);  // at least three planners take the Franka hand at each turn

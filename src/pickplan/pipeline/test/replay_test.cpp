@@ -66,6 +66,7 @@ TEST(PickReplay, AFailedAttemptReplaysAsFailed) {
   PickSettings ps;
   ps.grasps = 1;  // the first reached grasp only, no retries, no part turns
   ps.grasp_rounds = 1;
+  ps.reachable_rounds = 1;
   ps.part_turns = 1;
   ps.grasp_planner = "antipodal";
   const auto r = plan_pick(cell, "pinion", ps);
@@ -94,6 +95,7 @@ TEST(PickReplay, GraspRoundsReplayedAtALaterTurnPickAsPlanningAgain) {
   EXPECT_EQ(replayed.grasp_q, planned.grasp_q);
   EXPECT_EQ(replayed.counts.grasps, planned.counts.grasps);
   EXPECT_EQ(replayed.counts.tried, planned.counts.tried);
+  EXPECT_EQ(replayed.counts.turned_miss, planned.counts.turned_miss);
   EXPECT_EQ(replayed.counts.no_ik, planned.counts.no_ik);
   EXPECT_EQ(replayed.counts.sim_failed, planned.counts.sim_failed);
   expect_same(replayed.sim, planned.sim, "rotor front youbot_gripper");
