@@ -42,20 +42,29 @@ constexpr double kSlack = 0.5;
 
 TEST(CliBudget, GraspsPlanBudgetCoversLoadingTheMesh) {
   PICKPLAN_REQUIRE_SHARED_DATA();
-  // 3DBenchy (3MF, 225k triangles): 0.2 s ends while it is read or prepared for planning; with
-  // more grasps asked for than it has, 1 s ends while planning.
+  // 3DBenchy (3MF, 225k triangles) takes most of a second to read and prepare for planning:
+  // 0.2 s ends before planning (exit 1, no grasps); 1 s may end in planning, which returns the
+  // grasps found so far (exit 0). Either way the command keeps its budget.
   const auto benchy = quote(shared_data() / "objects/benchy/3DBenchy.3mf");
   for (double budget : {0.2, 1.0}) {
     const auto t = timed_cli("grasps plan " + benchy + " --hand franka_hand --planner antipodal " +
                              "--n 1000000 --budget " + std::to_string(budget) + " --json");
-    EXPECT_EQ(t.r.exit_code, 1) << t.r.err;
     EXPECT_LE(t.seconds, budget + kSlack) << "budget " << budget;
     const auto j = json::parse(t.r.out);
     EXPECT_EQ(j["status"], "timeout") << t.r.out;
     EXPECT_LE(j["time_s"].get<double>(), budget + kSlack) << t.r.out;
-    EXPECT_NE(j["message"].get<std::string>().find("budget"), std::string::npos) << t.r.out;
-    EXPECT_NE(t.r.err.find("timeout: "), std::string::npos) << t.r.err;
     EXPECT_EQ(t.r.err.find("internal error"), std::string::npos) << t.r.err;
+    const bool planned = j.contains("grasps") && !j["grasps"].empty();
+    if (budget < 0.5) {
+      EXPECT_FALSE(planned) << "0.2 s should end before planning";
+    }
+    if (planned) {
+      EXPECT_EQ(t.r.exit_code, 0) << t.r.err;
+    } else {
+      EXPECT_EQ(t.r.exit_code, 1) << t.r.err;
+      EXPECT_NE(j["message"].get<std::string>().find("budget"), std::string::npos) << t.r.out;
+      EXPECT_NE(t.r.err.find("timeout: "), std::string::npos) << t.r.err;
+    }
   }
 }
 
