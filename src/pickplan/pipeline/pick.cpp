@@ -357,10 +357,10 @@ grasp::PlanSettings cell_plan_settings(Cell& c) {
 /// turn of it (arms with fewer than 6 joints reach a grasp turned about its closing axis,
 /// in_plane_turns) the hand closed and scored there with the planners' closing; when that
 /// closing is not force closure the grasp says so (no contacts, ε 0).
-/// `*misses` (when given): that closing met no collision of the opened hand and fewer than two
-/// fingers touched (the hand closes on nothing there).
-grasp::Grasp executed_grasp(Cell& c, const grasp::Grasp& g, const Pose& tcp, bool* misses = nullptr) {
-  if (misses) *misses = false;
+/// `misses`: that closing met no collision of the opened hand and fewer than two fingers
+/// touched (the hand closes on nothing there).
+grasp::Grasp executed_grasp(Cell& c, const grasp::Grasp& g, const Pose& tcp, bool& misses) {
+  misses = false;
   const grasp::PoseDistance moved = grasp::pose_distance(g.pose, tcp);
   if (moved.rotation < 1e-4 && moved.translation < 1e-6) return g;
   grasp::GraspEvalSettings es;
@@ -368,7 +368,7 @@ grasp::Grasp executed_grasp(Cell& c, const grasp::Grasp& g, const Pose& tcp, boo
   es.closing.preshape = g.preshape;
   const grasp::GraspEvaluation e = grasp::evaluate_grasp(c.u.hand, c.object->mesh, c.object->bvh,
                                                          c.object->info, tcp, es, c.quality_ws);
-  if (misses) *misses = !e.closing.collision && e.closing.status != Status::kOk;
+  misses = !e.closing.collision && e.closing.status != Status::kOk;
   grasp::Grasp out = g;
   out.pose = tcp;
   out.final_q = e.closing.q;
@@ -409,7 +409,7 @@ Reached reach_grasp(Cell& c, const grasp::Grasp& g, const PickSettings& settings
     out.q_g = ik(u, t, u.start, seed, deadline);
     if (out.q_g.empty()) continue;
     bool misses = false;
-    out.executed = executed_grasp(c, g, base_from_object.inverse() * tcp_pose(u, out.q_g), &misses);
+    out.executed = executed_grasp(c, g, base_from_object.inverse() * tcp_pose(u, out.q_g), misses);
     if (!misses || u.active.size() >= 6) break;
     missed = true;
     out.q_g.clear();
